@@ -1,0 +1,137 @@
+"""Command-line interface: ``dffsm info ROBOT``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict
+from typing import TYPE_CHECKING
+
+from .exceptions import DffsmError
+
+if TYPE_CHECKING:
+    from .robot import FreeFloatingRobot
+
+__all__ = ["main"]
+
+
+def _xacro_pairs(items: Sequence[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise DffsmError(f"--arg takes NAME=VALUE, got {item!r}")
+        out[key] = value
+    return out
+
+
+def _load(args: argparse.Namespace) -> FreeFloatingRobot:
+    from .robot import load_robot
+
+    return load_robot(
+        args.robot,
+        root=args.root,
+        task=args.task,
+        end_effectors=tuple(s for s in args.end_effectors.split(",") if s),
+        xacro_args=_xacro_pairs(args.arg) or None,
+    )
+
+
+def _info(args: argparse.Namespace) -> int:
+    from .checks import self_check
+
+    robot = _load(args)
+    check = self_check(robot, samples=args.samples, seed=args.seed)
+    if args.json:
+        report = {
+            "source": robot.source,
+            "root": robot.root,
+            "task": robot.task,
+            "dof": {"base": robot.nb, "arms": robot.n, "task": robot.m},
+            "joints": list(robot.joint_names),
+            "bodies": [{"name": b.name, "joint": b.joint, "mass_kg": b.mass} for b in robot.bodies],
+            "end_effectors": list(robot.end_effectors),
+            "total_mass_kg": robot.total_mass,
+            "self_check": asdict(check),
+        }
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"robot        {robot.source}")
+    print(f"root joint   {robot.root} ({robot.nb} base DoF), task {robot.task} ({robot.m} rows)")
+    print(f"arm joints   {robot.n}: {', '.join(robot.joint_names)}")
+    print(f"end effectors {', '.join(robot.end_effectors)}")
+    print("bodies")
+    for b in robot.bodies:
+        print(f"  {b.name:<28s} {b.mass:10.4f} kg   (joint {b.joint})")
+    print(f"total mass   {robot.total_mass:.4f} kg")
+    n_theta = "n/a" if check.regressor != check.regressor else robot.kinematic_parameters().size
+    print(f"kinematic parameters theta_k: {n_theta}")
+    print(f"self-checks on {check.samples} random states (seed {args.seed}), worst residual:")
+    rows = [
+        ("M symmetry (relative)", check.symmetry, ""),
+        ("M smallest eigenvalue", check.min_eigenvalue, "kg m^2"),
+        ("dM/dt - 2C skew (relative, FD)", check.skew, ""),
+        ("M ddq + C dq - tau vs aba", check.aba, "N m"),
+        ("J dq - dx/dt (FD)", check.jacobian, "m/s"),
+        ("base momentum of T dq", check.momentum, "kg m/s | kg m^2/s"),
+        ("Y_k theta_k - x_dot", check.regressor, "m/s"),
+        ("J_hat(theta_k) - J", check.j_hat, ""),
+    ]
+    for label, value, unit in rows:
+        print(f"  {label:<34s} {value:10.3e} {unit}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``dffsm`` command.
+
+    Returns:
+        The parser.
+    """
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="dffsm", description="Dual-arm free-floating space manipulators."
+    )
+    parser.add_argument("--version", action="version", version=f"dffsm {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    info = sub.add_parser("info", help="describe a robot and check its reduced model")
+    info.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
+    info.add_argument("--root", choices=("planar", "free-flyer"), default=None)
+    info.add_argument("--task", choices=("position", "pose"), default="position")
+    info.add_argument("--end-effectors", default="a_ee,b_ee", help="comma-separated frames")
+    info.add_argument(
+        "--arg",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="xacro argument (repeatable)",
+    )
+    info.add_argument("--samples", type=int, default=20, help="random states for the checks")
+    info.add_argument("--seed", type=int, default=0)
+    info.add_argument("--json", action="store_true", help="print a JSON report")
+    info.set_defaults(func=_info)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``dffsm`` command.
+
+    Args:
+        argv: Arguments (default ``sys.argv[1:]``).
+
+    Returns:
+        Exit status: 0 on success, 2 on bad input.
+    """
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except DffsmError as exc:
+        print(f"dffsm: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

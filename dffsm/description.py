@@ -1,0 +1,368 @@
+"""Robot descriptions: URDF and xacro files read into URDF text, arms composed on a base.
+
+Nothing here knows about dynamics; it turns files into checked URDF text that
+:mod:`dffsm.robot` hands to Pinocchio.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from .exceptions import InertiaError, RobotDescriptionError, XacroArgumentError
+
+__all__ = [
+    "ArmMount",
+    "compose_robot",
+    "example_robot_data_dir",
+    "read_description",
+    "robots_dir",
+]
+
+_XACRO_NS = "http://www.ros.org/wiki/xacro"
+URDF_SUFFIXES = (".urdf", ".xacro", ".urdf.xacro")
+
+
+def robots_dir() -> Path:
+    """Folder holding the robot descriptions shipped with dffsm.
+
+    Returns:
+        ``dffsm/_robots`` in an installed wheel, else the repository's ``robots/``.
+    """
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "_robots", here.parent / "robots"):
+        if candidate.is_dir():
+            return candidate
+    raise RobotDescriptionError(
+        "the shipped robot descriptions are missing; reinstall dffsm", str(here / "_robots")
+    )
+
+
+def example_robot_data_dir() -> Path:
+    """Share folder of the ``example-robot-data`` package (it holds ``robots/``).
+
+    Returns:
+        The folder that ``package://example-robot-data/...`` URIs resolve against.
+
+    Raises:
+        RobotDescriptionError: If the package is not installed.
+    """
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError as exc:
+        raise RobotDescriptionError(
+            "example-robot-data is not installed: pip install example-robot-data",
+            "example-robot-data",
+        ) from exc
+    for sub in ("cmeel.prefix/share/example-robot-data", "share/example-robot-data"):
+        path = Path(str(dist.locate_file(sub)))
+        if (path / "robots").is_dir():
+            return path
+    raise RobotDescriptionError(
+        "example-robot-data is installed but its robots/ folder was not found",
+        str(dist.locate_file("")),
+    )
+
+
+def declared_xacro_args(path: Path) -> list[str]:
+    """Names of the ``<xacro:arg>`` elements declared in a xacro file.
+
+    Args:
+        path: The xacro file.
+
+    Returns:
+        The declared argument names, in file order.
+    """
+    root = _parse_xml(path.read_text(), str(path))
+    return [el.get("name", "") for el in root.iter(f"{{{_XACRO_NS}}}arg")]
+
+
+def read_description(path: str | Path, xacro_args: Mapping[str, object] | None = None) -> str:
+    """Read a URDF or xacro file into URDF text, checked for physical inertias.
+
+    Args:
+        path: A ``.urdf``, ``.xacro`` or ``.urdf.xacro`` file.
+        xacro_args: Values for the xacro arguments (xacro files only); values are
+            turned into strings, lists and tuples into space-separated ones.
+
+    Returns:
+        The URDF XML text.
+
+    Raises:
+        RobotDescriptionError: If the file is missing, has another suffix, is not
+            a ``<robot>`` document, or xacro fails.
+        XacroArgumentError: If an argument is not declared in the file.
+        InertiaError: If a link has a negative mass or a non-positive-definite inertia.
+    """
+    path = Path(path)
+    name = path.name.lower()
+    if not path.is_file():
+        raise RobotDescriptionError(f"robot description {path} does not exist", str(path))
+    if name.endswith(".xacro"):
+        text = _expand_xacro(path, xacro_args or {})
+    elif name.endswith(".urdf"):
+        if xacro_args:
+            raise RobotDescriptionError(
+                f"{path} is plain URDF: xacro arguments {sorted(xacro_args)} cannot apply; "
+                "pass a .xacro file or drop xacro_args",
+                str(path),
+            )
+        text = path.read_text()
+    else:
+        raise RobotDescriptionError(
+            f"{path} is not a robot description: expected a file ending in "
+            + ", ".join(URDF_SUFFIXES),
+            str(path),
+        )
+    check_description(text, str(path))
+    return text
+
+
+def _expand_xacro(path: Path, args: Mapping[str, object]) -> str:
+    valid = declared_xacro_args(path)
+    for key in args:
+        if key not in valid:
+            raise XacroArgumentError(str(path), key, valid)
+    subargs = {k: _xacro_value(v) for k, v in args.items()}
+    try:
+        from xacrodoc import XacroDoc
+    except ImportError as exc:  # pragma: no cover - a declared dependency
+        raise RobotDescriptionError(
+            "xacro needs xacrodoc: pip install xacrodoc", str(path)
+        ) from exc
+    try:
+        doc = XacroDoc.from_file(str(path), subargs=subargs, resolve_packages=False)
+        return str(doc.to_urdf_string())
+    except Exception as exc:  # xacro raises many unrelated types
+        raise RobotDescriptionError(f"xacro failed on {path}: {exc}", str(path)) from exc
+
+
+def _xacro_value(value: object) -> str:
+    if isinstance(value, str):
+        return value
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return " ".join(repr(float(v)) for v in value)
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _parse_xml(text: str, source: str) -> ET.Element:
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise RobotDescriptionError(f"{source} is not well-formed XML: {exc}", source) from exc
+
+
+def check_description(text: str, source: str = "<string>") -> ET.Element:
+    """Check URDF text: a ``<robot>`` root, links with physical inertial data.
+
+    Args:
+        text: URDF XML.
+        source: Where it came from, for messages.
+
+    Returns:
+        The parsed root element.
+
+    Raises:
+        RobotDescriptionError: If the root element is not ``<robot>`` or it has no links.
+        InertiaError: If a link has a negative mass, or a mass with a rotational
+            inertia that is not positive definite or breaks the triangle inequality.
+    """
+    root = _parse_xml(text, source)
+    if root.tag != "robot":
+        raise RobotDescriptionError(
+            f"{source} is not URDF: its root element is <{root.tag}>, expected <robot>", source
+        )
+    links = root.findall("link")
+    if not links:
+        raise RobotDescriptionError(f"{source} has no <link> elements", source)
+    for link in links:
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        mass_el = inertial.find("mass")
+        mass = float(mass_el.get("value", "0")) if mass_el is not None else 0.0
+        inertia = _inertia_matrix(inertial.find("inertia"))
+        eig = np.linalg.eigvalsh(inertia)
+        body = link.get("name", "?")
+        if mass < 0 or not math.isfinite(mass):
+            raise InertiaError(source, body, mass, eig, "the mass is negative")
+        if mass == 0:
+            if np.any(np.abs(eig) > 0):
+                raise InertiaError(source, body, mass, eig, "zero mass with a non-zero inertia")
+            continue  # a massless frame link
+        check_inertia(source, body, mass, inertia)
+    return root
+
+
+def check_inertia(source: str, body: str, mass: float, inertia: np.ndarray) -> None:
+    """Check one body's mass and rotational inertia about its CoM.
+
+    Args:
+        source: Where the body comes from, for the message.
+        body: Body name.
+        mass: Mass [kg].
+        inertia: 3x3 rotational inertia about the CoM [kg m^2].
+
+    Raises:
+        InertiaError: If the mass is not positive or the inertia is not positive
+            definite or breaks the triangle inequality.
+    """
+    eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    if not mass > 0:
+        raise InertiaError(source, body, mass, eig, "the mass is not positive")
+    if not np.all(eig > 0):
+        raise InertiaError(source, body, mass, eig, "the inertia is not positive definite")
+    tol = 1e-9 * float(eig.max())
+    if eig[0] + eig[1] < eig[2] - tol:
+        raise InertiaError(source, body, mass, eig, "the inertia breaks the triangle inequality")
+
+
+def _inertia_matrix(el: ET.Element | None) -> np.ndarray:
+    if el is None:
+        return np.zeros((3, 3))
+    g = {k: float(el.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    return np.array(
+        [
+            [g["ixx"], g["ixy"], g["ixz"]],
+            [g["ixy"], g["iyy"], g["iyz"]],
+            [g["ixz"], g["iyz"], g["izz"]],
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class ArmMount:
+    """One arm to mount on a composed robot's base.
+
+    Attributes:
+        urdf: The arm's URDF or xacro file.
+        prefix: Prepended to every link and joint name of the arm (e.g. ``"a_"``).
+        tip: Link of the arm (unprefixed name) that carries the end effector.
+        ee: Name of the end-effector link added at the tip (e.g. ``"a_ee"``).
+        xyz: Mount position of the arm's root link in the base frame [m].
+        rpy: Mount orientation (roll, pitch, yaw) in the base frame [rad].
+        tip_offset: Position of the end effector in the tip link's frame [m].
+        xacro_args: Arguments when ``urdf`` is a xacro file.
+    """
+
+    urdf: str | Path
+    prefix: str
+    tip: str
+    ee: str
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    tip_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    xacro_args: Mapping[str, object] = field(default_factory=dict)
+
+
+def compose_robot(
+    arms: Sequence[ArmMount],
+    *,
+    name: str = "dual_arm",
+    base_size: tuple[float, float, float] = (1.0, 1.0, 1.0),
+    base_mass: float = 100.0,
+    base_inertia: tuple[float, float, float] | None = None,
+) -> str:
+    """Mount arms from their own URDF files on a box-shaped base.
+
+    Every link and joint of an arm is renamed with its prefix, so the same arm
+    can be mounted twice; the arm's root link is fixed to the base at the mount.
+    Links without an ``<inertial>`` stay massless frames. ``package://`` mesh
+    URIs are kept as they are.
+
+    Args:
+        arms: The arms, in the order their joints should appear.
+        name: The composed robot's name.
+        base_size: Box edge lengths [m] (visual geometry and default inertia).
+        base_mass: Base mass [kg].
+        base_inertia: Principal inertias (ixx, iyy, izz) about the base CoM
+            [kg m^2]; by default those of a uniform box.
+
+    Returns:
+        URDF text of the composed robot; its root link is ``base``.
+
+    Raises:
+        RobotDescriptionError: If an arm file cannot be read, a tip link does
+            not exist, or two arms produce the same names.
+    """
+    sx, sy, sz = base_size
+    if base_inertia is None:
+        base_inertia = (
+            base_mass * (sy**2 + sz**2) / 12,
+            base_mass * (sx**2 + sz**2) / 12,
+            base_mass * (sx**2 + sy**2) / 12,
+        )
+    robot = ET.Element("robot", name=name)
+    ET.SubElement(robot, "material", name="base_grey").append(
+        ET.Element("color", rgba="0.75 0.75 0.78 1.0")
+    )
+    base = ET.SubElement(robot, "link", name="base")
+    inertial = ET.SubElement(base, "inertial")
+    ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
+    ET.SubElement(inertial, "mass", value=repr(float(base_mass)))
+    ixx, iyy, izz = (repr(float(v)) for v in base_inertia)
+    ET.SubElement(inertial, "inertia", ixx=ixx, ixy="0", ixz="0", iyy=iyy, iyz="0", izz=izz)
+    visual = ET.SubElement(base, "visual")
+    ET.SubElement(visual, "origin", xyz="0 0 0", rpy="0 0 0")
+    ET.SubElement(ET.SubElement(visual, "geometry"), "box", size=f"{sx} {sy} {sz}")
+    ET.SubElement(visual, "material", name="base_grey")
+
+    names: set[str] = {"base"}
+    materials: set[str] = {"base_grey"}
+    for arm in arms:
+        source = str(arm.urdf)
+        arm_root = _parse_xml(read_description(arm.urdf, arm.xacro_args or None), source)
+        link_names = [el.get("name", "") for el in arm_root.findall("link")]
+        if arm.tip not in link_names:
+            raise RobotDescriptionError(
+                f"tip link {arm.tip!r} is not in {source}; its links are: " + ", ".join(link_names),
+                source,
+            )
+        children = {j.find("child").get("link") for j in arm_root.findall("joint")}  # type: ignore[union-attr]
+        roots = [n for n in link_names if n not in children]
+        if len(roots) != 1:
+            raise RobotDescriptionError(
+                f"{source} must be one tree with one root link, found roots {roots}", source
+            )
+        for el in arm_root:
+            if el.tag in ("link", "joint"):
+                el.set("name", arm.prefix + el.get("name", ""))
+                for ref in ("parent", "child"):
+                    sub = el.find(ref)
+                    if sub is not None:
+                        sub.set("link", arm.prefix + sub.get("link", ""))
+                if el.get("name") in names:
+                    raise RobotDescriptionError(
+                        f"name {el.get('name')!r} occurs twice in the composed robot; "
+                        "give each arm its own prefix",
+                        source,
+                    )
+                names.add(el.get("name", ""))
+                robot.append(el)
+            elif el.tag == "material" and el.get("name") not in materials:
+                # the same arm mounted twice brings the same materials: keep one
+                materials.add(el.get("name", ""))
+                robot.append(el)
+        mount = ET.SubElement(robot, "joint", name=f"{arm.prefix}mount", type="fixed")
+        ET.SubElement(mount, "parent", link="base")
+        ET.SubElement(mount, "child", link=arm.prefix + roots[0])
+        ET.SubElement(mount, "origin", xyz=_vec(arm.xyz), rpy=_vec(arm.rpy))
+        tip = ET.SubElement(robot, "joint", name=f"{arm.ee}_joint", type="fixed")
+        ET.SubElement(tip, "parent", link=arm.prefix + arm.tip)
+        ET.SubElement(tip, "child", link=arm.ee)
+        ET.SubElement(tip, "origin", xyz=_vec(arm.tip_offset), rpy="0 0 0")
+        ET.SubElement(robot, "link", name=arm.ee)
+    ET.indent(robot)
+    return ET.tostring(robot, encoding="unicode")
+
+
+def _vec(v: Sequence[float]) -> str:
+    return " ".join(repr(float(x)) for x in v)

@@ -1,0 +1,172 @@
+"""Exception types of dffsm.
+
+Every error the package raises on bad input derives from :class:`DffsmError`,
+so a caller can catch one type. Each subclass keeps the offending values as
+attributes, so a program can react to them without parsing the message.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+__all__ = [
+    "DffsmError",
+    "InertiaError",
+    "InvalidOptionError",
+    "InvalidParameterError",
+    "RobotDescriptionError",
+    "ShapeError",
+    "UnknownNameError",
+    "UnsupportedJointError",
+    "XacroArgumentError",
+]
+
+
+class DffsmError(Exception):
+    """Root of every error raised by dffsm on bad input or a failed run."""
+
+
+class RobotDescriptionError(DffsmError):
+    """A robot description file cannot be read as URDF or xacro.
+
+    Attributes:
+        path: The file (or ``"<string>"`` for in-memory text).
+    """
+
+    def __init__(self, message: str, path: str) -> None:
+        """Keep the path beside the message."""
+        super().__init__(message)
+        self.path = path
+
+
+class XacroArgumentError(RobotDescriptionError):
+    """A xacro argument was given that the file does not declare.
+
+    Attributes:
+        name: The unknown argument.
+        valid: The arguments the file declares.
+    """
+
+    def __init__(self, path: str, name: str, valid: Sequence[str]) -> None:
+        """Build the message from the unknown name and the declared ones."""
+        super().__init__(
+            f"xacro argument {name!r} is not declared in {path}; "
+            f"declared arguments: {', '.join(sorted(valid)) or '(none)'}",
+            path,
+        )
+        self.name = name
+        self.valid = tuple(valid)
+
+
+class InertiaError(RobotDescriptionError):
+    """A body has a non-positive mass or an inertia that is not positive definite.
+
+    Attributes:
+        body: The link (body) name.
+        mass: Its mass [kg].
+        eigenvalues: Eigenvalues of its rotational inertia about the CoM [kg m^2].
+    """
+
+    def __init__(
+        self, path: str, body: str, mass: float, eigenvalues: Iterable[float], why: str
+    ) -> None:
+        """Build the message from the body and what is wrong with it."""
+        eig = tuple(float(e) for e in eigenvalues)
+        super().__init__(
+            f"body {body!r} in {path}: {why} (mass {mass:g} kg, inertia eigenvalues "
+            f"{', '.join(f'{e:g}' for e in eig)} kg m^2); every moving body needs a "
+            "positive mass and a positive-definite inertia satisfying the triangle "
+            "inequality",
+            path,
+        )
+        self.body = body
+        self.mass = mass
+        self.eigenvalues = eig
+
+
+class UnknownNameError(DffsmError, LookupError):
+    """A frame, link or joint name that the robot does not have.
+
+    Attributes:
+        kind: What was looked up (``"frame"``, ``"link"``, ...).
+        name: The name asked for.
+        available: The names there are.
+    """
+
+    def __init__(self, kind: str, name: str, available: Sequence[str]) -> None:
+        """Build the message listing the names there are."""
+        super().__init__(
+            f"no {kind} named {name!r}; the {kind}s are: {', '.join(available) or '(none)'}"
+        )
+        self.kind = kind
+        self.name = name
+        self.available = tuple(available)
+
+    def __str__(self) -> str:
+        """Plain message (LookupError would quote it)."""
+        return str(self.args[0])
+
+
+class InvalidOptionError(DffsmError, ValueError):
+    """An option has a value outside its valid set.
+
+    Attributes:
+        option: The option's name.
+        value: The value given.
+        valid: The values allowed.
+    """
+
+    def __init__(self, option: str, value: object, valid: Sequence[object]) -> None:
+        """Build the message listing the valid values."""
+        super().__init__(
+            f"{option}={value!r} is not supported; choose one of: "
+            + ", ".join(repr(v) for v in valid)
+        )
+        self.option = option
+        self.value = value
+        self.valid = tuple(valid)
+
+
+class InvalidParameterError(DffsmError, ValueError):
+    """A numeric parameter is outside its valid range.
+
+    Attributes:
+        name: The parameter.
+        value: The value given.
+    """
+
+    def __init__(self, name: str, value: object, why: str) -> None:
+        """Build the message from the parameter, its value and the rule it breaks."""
+        super().__init__(f"{name}={value!r}: {why}")
+        self.name = name
+        self.value = value
+
+
+class ShapeError(DffsmError, ValueError):
+    """An array does not have the shape the call needs.
+
+    Attributes:
+        name: The argument.
+        expected: The shape needed.
+        actual: The shape given.
+    """
+
+    def __init__(self, name: str, expected: tuple[int, ...], actual: tuple[int, ...]) -> None:
+        """Build the message stating both shapes."""
+        super().__init__(f"{name} has shape {actual}, expected {expected}")
+        self.name = name
+        self.expected = expected
+        self.actual = actual
+
+
+class UnsupportedJointError(DffsmError):
+    """A joint type that an algorithm cannot handle.
+
+    Attributes:
+        joints: The offending joint names.
+    """
+
+    def __init__(self, joints: Sequence[str], why: str) -> None:
+        """Build the message listing the joints."""
+        super().__init__(f"joints {', '.join(joints)}: {why}")
+        self.joints = tuple(joints)

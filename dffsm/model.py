@@ -1,0 +1,180 @@
+"""Reduced (base-eliminated) dynamics of a free-floating tree at zero momentum.
+
+With the momentum conjugate to the base at zero, ``H_bb v_b + H_bm dq = 0``, so
+the full velocity is ``nu = T dq`` with ``T = [G; I]``, ``G = -H_bb^-1 H_bm``.
+The reduced model (DESIGN.md section 1) is
+
+- ``M* = T' H T = H_mm - H_bm' H_bb^-1 H_bm``,
+- ``C* = T' C(q, T dq) T``,
+- ``J_g = J_e T``,
+
+and ``M* ddq + C* dq = tau`` holds exactly along the full dynamics.
+
+:meth:`ReducedModel.compute` is the hot path; it makes the fewest Pinocchio
+calls that give every quantity (``crba``; ``computeCoriolisMatrix``, which also
+leaves the joint placements and Jacobians in ``data``) and does the small dense
+algebra with LAPACK's Cholesky solve instead of a general solver.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg.lapack import dposv
+
+from .exceptions import DffsmError
+
+__all__ = ["ReducedDynamics", "ReducedModel"]
+
+
+@dataclass
+class ReducedDynamics:
+    """The reduced model at one state.
+
+    Attributes:
+        M: Reduced inertia ``M*`` (n x n) [kg m^2 for revolute joints].
+        C: Reduced Coriolis matrix ``C*`` (n x n), ``M*_dot - 2 C*`` skew-symmetric
+            [kg m^2/s].
+        J: Generalized Jacobian of the task (m x n): position rows [m/rad],
+            orientation rows [rad/rad] (world angular velocity).
+        x: Task coordinates (m): positions [m]; orientation rows (pose task) hold
+            the yaw [rad] (planar) or the rotation vector ``log3(R)`` [rad] (spatial).
+        T: Velocity map (nv x n): full velocity ``nu = T dq`` at zero momentum.
+        nu: The full zero-momentum velocity ``T dq`` (base rates in the base frame,
+            as Pinocchio's root joint defines them) [m/s, rad/s].
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    J: np.ndarray
+    x: np.ndarray
+    T: np.ndarray
+    nu: np.ndarray
+
+
+class ReducedModel:
+    """Workspace for the reduced dynamics of one Pinocchio model.
+
+    Args:
+        model: Full model; joint 1 is the floating root with ``nb`` velocity rows.
+        nb: Base velocity dimension (3 planar, 6 free-flyer).
+        frame_ids: End-effector frame ids, in task order.
+        rows: Rows of each frame's 6-row ``LOCAL_WORLD_ALIGNED`` Jacobian
+            (linear 0-2, angular 3-5) that make up the task, per end effector.
+        orientation: ``"none"``, ``"yaw"`` or ``"log3"``: how orientation rows of
+            ``x`` are formed.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        nb: int,
+        frame_ids: Sequence[int],
+        rows: Sequence[int],
+        orientation: str,
+    ) -> None:
+        """Allocate the workspace."""
+        self.model = model
+        self.data = model.createData()
+        self.nb = nb
+        self.n = model.nv - nb
+        self.frame_ids = tuple(int(f) for f in frame_ids)
+        self.rows = np.asarray(rows, dtype=int)
+        self.pos_rows = self.rows[self.rows < 3]
+        self.orientation = orientation
+        # a basic slice avoids the copy that fancy indexing makes on the hot path
+        k = len(self.rows)
+        contiguous = np.array_equal(self.rows, np.arange(k))
+        self._row_index: slice | np.ndarray = slice(0, k) if contiguous else self.rows
+        self._pos_index: slice | np.ndarray = (
+            slice(0, len(self.pos_rows))
+            if np.array_equal(self.pos_rows, np.arange(len(self.pos_rows)))
+            else self.pos_rows
+        )
+        self._T0 = np.zeros((model.nv, self.n))
+        self._T0[nb:] = np.eye(self.n)
+
+    def base_map(self, H: np.ndarray) -> np.ndarray:
+        """Solve ``H_bb X = H_bm`` by Cholesky; ``G = -X``.
+
+        Args:
+            H: Full joint-space inertia (nv x nv).
+
+        Returns:
+            X (nb x n).
+
+        Raises:
+            DffsmError: If ``H_bb`` is not positive definite.
+        """
+        nb = self.nb
+        _, X, info = dposv(H[:nb, :nb], H[:nb, nb:])
+        if info != 0:
+            raise DffsmError(
+                f"the base inertia H_bb is not positive definite (LAPACK dposv info={info}); "
+                "check the base link's mass and inertia"
+            )
+        return np.asarray(X)
+
+    def velocity_map(self, q: np.ndarray) -> np.ndarray:
+        """``T(q)`` alone (nv x n).
+
+        Args:
+            q: Full configuration (nq).
+
+        Returns:
+            The velocity map.
+        """
+        H = pin.crba(self.model, self.data, q)
+        T = self._T0.copy()
+        T[: self.nb] = -self.base_map(H)
+        return T
+
+    def compute(self, q: np.ndarray, dq: np.ndarray) -> ReducedDynamics:
+        """Reduced dynamics at ``(q, dq)``; inputs are not checked here.
+
+        Args:
+            q: Full configuration (nq).
+            dq: Arm joint rates (n) [rad/s].
+
+        Returns:
+            The reduced model.
+        """
+        model, data, nb = self.model, self.data, self.nb
+        H = pin.crba(model, data, q)
+        T = self._T0.copy()
+        T[:nb] = -self.base_map(H)
+        # T'HT = H_m: T, because the base rows H_b: T vanish at zero momentum
+        M = H[nb:] @ T
+        nu = T @ dq
+        Cfull = pin.computeCoriolisMatrix(model, data, q, nu)
+        C = T.T @ (Cfull @ T)
+        rows = self._row_index
+        Je = np.concatenate(
+            [
+                pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[rows]
+                for f in self.frame_ids
+            ]
+        )
+        J = Je @ T
+        x = self.task_coordinates()
+        return ReducedDynamics(M=M, C=C, J=J, x=x, T=T, nu=nu)
+
+    def task_coordinates(self) -> np.ndarray:
+        """Task coordinates from the joint placements already in ``data``.
+
+        Returns:
+            ``x`` as described in :class:`ReducedDynamics`.
+        """
+        parts = []
+        for f in self.frame_ids:
+            oMf = pin.updateFramePlacement(self.model, self.data, f)
+            parts.append(oMf.translation[self._pos_index])
+            if self.orientation == "yaw":
+                R = oMf.rotation
+                parts.append(np.array([np.arctan2(R[1, 0], R[0, 0])]))
+            elif self.orientation == "log3":
+                parts.append(pin.log3(oMf.rotation))
+        return np.concatenate(parts)

@@ -1,0 +1,58 @@
+"""Shared fixtures: the robots every model test runs on, and seeded states."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import dffsm
+
+# The paper robot; a variant of the same xacro with other link counts and
+# lengths; two real UR5 arms on a box with a free-flyer root; and pose tasks.
+VARIANT_ARGS = {
+    "a_lengths": "0.3 0.5 0.4 0.35",
+    "a_masses": "4 8 6 3",
+    "a_inertias": "0.04 0.08 0.06 0.03",
+    "b_lengths": "0.6 0.9",
+    "b_masses": "9 12",
+    "b_inertias": "0.09 0.15",
+}
+
+ROBOT_SPECS = {
+    "paper": dict(path="paper"),
+    "variant": dict(path="paper", xacro_args=VARIANT_ARGS),
+    "paper-free-flyer": dict(path="paper", root="free-flyer"),
+    "dual-ur5": dict(path="dual-ur5"),
+    "paper-pose": dict(path="paper", task="pose"),
+    "dual-ur5-pose": dict(path="dual-ur5", task="pose"),
+}
+
+_CACHE: dict[str, dffsm.FreeFloatingRobot] = {}
+
+
+def get_robot(name: str) -> dffsm.FreeFloatingRobot:
+    if name not in _CACHE:
+        spec = dict(ROBOT_SPECS[name])
+        _CACHE[name] = dffsm.load_robot(spec.pop("path"), **spec)
+    return _CACHE[name]
+
+
+@pytest.fixture(params=list(ROBOT_SPECS), scope="session")
+def robot(request: pytest.FixtureRequest) -> dffsm.FreeFloatingRobot:
+    return get_robot(request.param)
+
+
+@pytest.fixture(params=["paper", "variant", "dual-ur5"], scope="session")
+def position_robot(request: pytest.FixtureRequest) -> dffsm.FreeFloatingRobot:
+    return get_robot(request.param)
+
+
+@pytest.fixture(scope="session")
+def paper() -> dffsm.FreeFloatingRobot:
+    return get_robot("paper")
+
+
+def random_state(robot: dffsm.FreeFloatingRobot, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A seeded configuration and arm rates [rad/s]."""
+    rng = np.random.default_rng(seed)
+    return robot.random_configuration(rng), rng.standard_normal(robot.n)
