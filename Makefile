@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench figures clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/dffsm info paper
+	$(BIN)/dffsm run sims/paper.toml --out out/paper
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
@@ -28,3 +28,8 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
+
+# The README's figures and comparison tables (60 s runs under three controllers).
+figures: $(STAMP)
+	$(BIN)/dffsm compare sims/paper.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-paper --quiet
+	$(BIN)/dffsm compare sims/paper_tuned.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-tuned --quiet

@@ -2,6 +2,7 @@
 
 Load a robot with :func:`load_robot`; its :meth:`~FreeFloatingRobot.reduced_dynamics`
 gives the base-eliminated model that the controllers and observers use.
+:func:`simulate` runs a scenario (:func:`load_scenario`) in closed loop.
 """
 
 from __future__ import annotations
@@ -19,7 +20,10 @@ from .exceptions import (
     XacroArgumentError,
 )
 from .model import ReducedDynamics
+from .results import Result, ResultError, load_result
 from .robot import BUILTIN_ROBOTS, Body, FreeFloatingRobot, load_robot, robot_from_urdf
+from .scenario import Scenario, ScenarioError, load_scenario
+from .simulation import SimulationDiverged, simulate
 
 __version__ = "0.1.0"
 
@@ -33,6 +37,11 @@ __all__ = [
     "InvalidOptionError",
     "InvalidParameterError",
     "ReducedDynamics",
+    "Result",
+    "ResultError",
+    "Scenario",
+    "ScenarioError",
+    "SimulationDiverged",
     "RobotDescriptionError",
     "ShapeError",
     "UnknownNameError",
@@ -41,6 +50,9 @@ __all__ = [
     "__version__",
     "compose_robot",
     "example_robot_data_dir",
+    "load_result",
     "load_robot",
+    "load_scenario",
     "robot_from_urdf",
+    "simulate",
 ]

@@ -1,4 +1,4 @@
-"""Command-line interface: ``dffsm info ROBOT``."""
+"""Command-line interface: ``dffsm info | run | compare``."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import json
 import sys
 from collections.abc import Sequence
 from dataclasses import asdict
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .exceptions import DffsmError
@@ -84,6 +85,83 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from .plots import save_all
+    from .scenario import load_scenario
+    from .simulation import SimulationDiverged, simulate
+
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out)
+    try:
+        result = simulate(
+            scenario,
+            controller=args.controller,
+            duration=args.duration,
+            seed=args.seed,
+            progress=not args.quiet and sys.stderr.isatty(),
+        )
+    except SimulationDiverged as exc:
+        # keep what there is: the arrays up to the blow-up and their plots
+        if len(exc.result.t):
+            written = exc.result.save(out)
+            if not args.no_plots:
+                written += save_all(exc.result, out)
+            print(f"partial result written to {out}: {', '.join(p.name for p in written)}")
+        raise
+    written = result.save(out)
+    if not args.no_plots:
+        written += save_all(result, out)
+    summary = result.summary()
+    for ee, err in summary["tracking_error_m"].items():
+        print(
+            f"{ee}: RMS error {1e3 * err['rms']:.3f} mm, after {summary['transient_s']:g} s "
+            f"{1e3 * err['rms_after_transient']:.3f} mm "
+            f"(max {1e3 * err['max_after_transient']:.3f} mm)"
+        )
+    print(
+        f"max |tau| {summary['max_abs_tau_Nm']:.4g} N m, max |momentum| "
+        f"{summary['max_abs_momentum']:.3g}, real-time factor {summary['real_time_factor']:.2f}x"
+    )
+    print(f"wrote {', '.join(p.name for p in written)} to {out}")
+    return 0
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from .plots import compare_errors, comparison_table
+    from .results import Result, write_atomic
+    from .scenario import CONTROLLERS, load_scenario
+    from .simulation import simulate
+
+    scenario = load_scenario(args.scenario)
+    names = [c for c in args.controllers.split(",") if c]
+    for name in names:
+        if name not in CONTROLLERS:
+            from .exceptions import InvalidOptionError
+
+            raise InvalidOptionError("controller", name, list(CONTROLLERS))
+    out = Path(args.out)
+    results: dict[str, Result] = {}
+    for name in names:
+        print(f"running {name} ...", flush=True)
+        result = simulate(
+            scenario,
+            controller=name,
+            duration=args.duration,
+            seed=args.seed,
+            progress=not args.quiet and sys.stderr.isatty(),
+        )
+        result.save(out / name)
+        results[name] = result
+    markdown, csv_text = comparison_table(results)
+    out.mkdir(parents=True, exist_ok=True)
+    write_atomic(out / "comparison.md", lambda fh: fh.write(markdown))
+    write_atomic(out / "comparison.csv", lambda fh: fh.write(csv_text))
+    compare_errors(results, out / "errors.png")
+    print(markdown)
+    print(f"wrote comparison.md, comparison.csv, errors.png and one folder per controller to {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``dffsm`` command.
 
@@ -113,6 +191,25 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--seed", type=int, default=0)
     info.add_argument("--json", action="store_true", help="print a JSON report")
     info.set_defaults(func=_info)
+
+    run = sub.add_parser("run", help="simulate a scenario in closed loop and write the results")
+    run.add_argument("scenario", help="scenario TOML file (see sims/)")
+    run.add_argument("--out", required=True, help="output folder")
+    run.add_argument("--duration", type=float, default=None, help="override [s]")
+    run.add_argument("--controller", default=None, help="override: adsc-smdo, adsc, ct-pd, ...")
+    run.add_argument("--seed", type=int, default=None)
+    run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(func=_run)
+
+    cmp = sub.add_parser("compare", help="run a scenario under several controllers")
+    cmp.add_argument("scenario")
+    cmp.add_argument("--controllers", default="adsc-smdo,adsc,ct-pd")
+    cmp.add_argument("--out", required=True)
+    cmp.add_argument("--duration", type=float, default=None)
+    cmp.add_argument("--seed", type=int, default=None)
+    cmp.add_argument("--quiet", action="store_true")
+    cmp.set_defaults(func=_compare)
     return parser
 
 

@@ -23,6 +23,17 @@ from .exceptions import ShapeError, UnsupportedJointError
 
 __all__ = ["VirtualManipulator", "skew"]
 
+# Levi-Civita symbol, to build stacks of cross-product matrices in one einsum
+_EPS = np.zeros((3, 3, 3))
+_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
+_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
+
+
+def _skews(a: np.ndarray) -> np.ndarray:
+    """Stack of cross-product matrices of the rows of ``a`` (k x 3 -> k x 3 x 3)."""
+    return np.einsum("ikj,nk->nij", _EPS, a)
+
+
 # Joints whose motion is a pure rotation about an axis through the joint origin.
 _REVOLUTE = {
     "JointModelRX",
@@ -80,6 +91,16 @@ class VirtualManipulator:
         self.bodies = list(range(1, model.njoints))
         self.W = np.stack([self._vectors(f) for f in self.frame_ids])  # (n_ee, n_bodies, 3)
         self.mask = self._identifiable()
+        # support[b, j]: velocity j moves body b (j belongs to a joint on b's chain)
+        self.support = np.zeros((len(self.bodies), model.nv))
+        for b_idx, b in enumerate(self.bodies):
+            for k in model.supports[b]:
+                if k > 0:
+                    jm = model.joints[k]
+                    self.support[b_idx, jm.idx_v : jm.idx_v + jm.nv] = 1.0
+        p = len(self.pos_rows)
+        self._select = np.zeros((3, p))
+        self._select[self.pos_rows, np.arange(p)] = 1.0
 
     def _vectors(self, frame_id: int) -> np.ndarray:
         """``w_b^e`` for one end effector: shape (n_bodies, 3), body-fixed [m]."""
@@ -210,6 +231,56 @@ class VirtualManipulator:
             for e in range(n_ee):
                 out[e * p : (e + 1) * p] -= (skew(R @ W[e, b_idx]) @ Jw)[self.pos_rows]
         return out @ T
+
+    def _rotations(self, data: pin.Data) -> np.ndarray:
+        return np.array([data.oMi[b].rotation for b in self.bodies])
+
+    def jacobian_from_data(self, data: pin.Data, T: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """Fast :meth:`jacobian` from the joint placements and Jacobians in ``data``.
+
+        Column j of the world joint Jacobian holds the axis ``a_j`` of velocity j,
+        so ``-sum_b [R_b w_b]x J_omega,b`` has column ``a_j x U_j`` with
+        ``U_j = sum over the bodies j moves of R_b w_b``.
+
+        Args:
+            data: Data after ``computeJointJacobians`` (or ``computeCoriolisMatrix``).
+            T: Velocity map (nv x n).
+            theta: Parameter estimate (``n_params``) [m].
+
+        Returns:
+            ``J_hat`` (n_ee * len(pos_rows), n) [m/rad].
+        """
+        W = np.zeros(self.W.shape)
+        W[self.mask] = theta
+        u = np.einsum("bij,ebj->ebi", self._rotations(data), W)
+        U = np.einsum("bj,ebi->eji", self.support, u)
+        # a_j x U_j as one batched matrix product (np.cross is ~10x slower here)
+        cols = (_skews(data.J[3:].T)[None] @ U[..., None])[..., 0]  # (n_ee, nv, 3)
+        Jfull = np.einsum("eji,ip->epj", cols, self._select).reshape(-1, self.model.nv)
+        return np.asarray(Jfull @ T)
+
+    def regressor_transpose_from_data(
+        self, data: pin.Data, v: np.ndarray, z: np.ndarray
+    ) -> np.ndarray:
+        """Fast ``Y_k(q, omega)' z`` from the joint placements and Jacobians in ``data``.
+
+        Block (e, b) of ``Y_k' z`` is ``R_b' (z_e x omega_b)``, so the regressor
+        itself is never formed.
+
+        Args:
+            data: Data after ``computeJointJacobians`` (or ``computeCoriolisMatrix``).
+            v: Full velocity (nv).
+            z: A task-position-space vector (n_ee * len(pos_rows)) [m].
+
+        Returns:
+            ``Y_k' z`` (``n_params``).
+        """
+        n_ee = self.W.shape[0]
+        omega = (self.support * v) @ data.J[3:].T  # (n_bodies, 3) world body rates
+        ze = z.reshape(n_ee, -1) @ self._select.T  # (n_ee, 3)
+        c = np.einsum("eij,bj->ebi", _skews(ze), omega)  # z_e x omega_b
+        out = np.einsum("bji,ebj->ebi", self._rotations(data), c)
+        return np.asarray(out[self.mask])
 
     def relative_positions(self, q: np.ndarray, theta: np.ndarray | None = None) -> np.ndarray:
         """``sum_b R_b w_b^e`` for each end effector: ``p_e - p_G`` [m].

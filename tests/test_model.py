@@ -223,3 +223,26 @@ def test_momentum_stays_zero_under_aba_rk4(name):
     robot = get_robot(name)
     drift = rk4_momentum_drift(robot, 1e-3, duration=0.5)
     assert drift < 1e-9
+
+
+@PROPERTY
+@given(seed=SEEDS)
+def test_fast_kinematics_match_reference(position_robot, seed):
+    """The vectorised J_hat and Y_k' z used on the control path equal the plain loops."""
+    robot = position_robot
+    kin = robot.kinematics
+    q, dq = random_state(robot, seed)
+    rng = np.random.default_rng(seed)
+    theta = kin.parameters() * (1 + 0.1 * rng.standard_normal(kin.n_params))
+    red = robot.reduced_dynamics(q, dq)
+    data = robot.model.createData()
+    pin.computeJointJacobians(robot.model, data, q)
+    np.testing.assert_allclose(
+        kin.jacobian_from_data(data, red.T, theta), kin.jacobian(q, red.T, theta), atol=1e-13
+    )
+    z = rng.standard_normal(robot.m)
+    np.testing.assert_allclose(
+        kin.regressor_transpose_from_data(data, red.nu, z),
+        kin.regressor(q, red.nu).T @ z,
+        atol=1e-13,
+    )

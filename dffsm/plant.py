@@ -1,0 +1,212 @@
+"""The true plant: full floating-base dynamics through ``pin.aba``, never the reduced model.
+
+Torques are held constant over a control period (zero-order hold); the joint
+disturbance is evaluated at every RK4 stage time. The configuration is
+integrated on its manifold (Runge-Kutta-Munthe-Kaas, see
+:mod:`dffsm.integrators`), with the chart correction applied to the base block
+only when every arm joint is a plain 1-DoF joint (its block is the identity).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg.lapack import dgesv
+
+from .exceptions import InvalidParameterError
+from .integrators import rk4_step
+from .measurement import Measurement
+from .references import Disturbance
+from .robot import FreeFloatingRobot
+
+__all__ = ["Plant"]
+
+
+class Plant:
+    """A simulated free-floating robot.
+
+    Args:
+        robot: The *true* robot (typically a perturbed copy of the nominal one).
+        disturbance: Joint torque disturbance ``d(t)``, or None.
+        substeps: RK4 steps per control period.
+        torque_limit: Symmetric saturation of the commanded torques [N m], or None.
+        noise_q: Std of the joint-angle measurement noise [rad].
+        noise_v: Std of the joint-rate and base-twist measurement noise [rad/s, m/s].
+        noise_x: Std of the end-effector position noise [m].
+        seed: Seed of the measurement noise.
+    """
+
+    def __init__(
+        self,
+        robot: FreeFloatingRobot,
+        disturbance: Disturbance | None = None,
+        *,
+        substeps: int = 1,
+        torque_limit: float | None = None,
+        noise_q: float = 0.0,
+        noise_v: float = 0.0,
+        noise_x: float = 0.0,
+        seed: int = 0,
+    ) -> None:
+        """Set up the plant at the neutral configuration, at rest."""
+        if substeps < 1:
+            raise InvalidParameterError("substeps", substeps, "must be at least 1")
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.disturbance = disturbance
+        self.substeps = int(substeps)
+        self.torque_limit = torque_limit
+        self.noise = (float(noise_q), float(noise_v), float(noise_x))
+        self.rng = np.random.default_rng(seed)
+        self.nb, self.n = robot.nb, robot.n
+        self._tau = np.zeros(robot.nv)
+        model = self.model
+        self._simple_arms = all(
+            model.joints[k].nq == model.joints[k].nv == 1 for k in range(2, model.njoints)
+        )
+        self.t = 0.0
+        self.q = robot.neutral()
+        self.v = np.zeros(robot.nv)
+
+    def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
+        """Set the state.
+
+        Args:
+            q: Configuration (nq).
+            v: Velocity (nv).
+            t: Time [s].
+        """
+        self.q = np.array(q, dtype=float)
+        self.v = np.array(v, dtype=float)
+        self.t = float(t)
+
+    def saturate(self, tau: np.ndarray) -> np.ndarray:
+        """Apply the torque limit.
+
+        Args:
+            tau: Commanded torques (n) [N m].
+
+        Returns:
+            Applied torques [N m].
+        """
+        if self.torque_limit is None:
+            return tau
+        return np.clip(tau, -self.torque_limit, self.torque_limit)
+
+    def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
+        """Full acceleration under torque ``tau`` plus the disturbance at ``t``.
+
+        Args:
+            q: Configuration (nq).
+            v: Velocity (nv).
+            tau: Arm torques (n) [N m].
+            t: Time [s].
+
+        Returns:
+            ``nu_dot`` (nv).
+        """
+        full = self._tau
+        full[self.nb :] = tau
+        if self.disturbance is not None:
+            full[self.nb :] += self.disturbance.evaluate(t)
+        return np.asarray(pin.aba(self.model, self.data, q, v, full))
+
+    def _chart_rate(self, q0: np.ndarray, xi: np.ndarray, v: np.ndarray) -> np.ndarray:
+        D = pin.dIntegrate(self.model, q0, xi, pin.ArgumentPosition.ARG1)
+        if not self._simple_arms:
+            return np.asarray(np.linalg.solve(D, v))
+        nb = self.nb
+        out = v.copy()
+        out[:nb] = dgesv(D[:nb, :nb], v[:nb])[2]
+        return out
+
+    def step(self, tau: np.ndarray, h: float) -> np.ndarray:
+        """Advance one control period under the zero-order-held torque.
+
+        Args:
+            tau: Applied arm torques (n) [N m] (already saturated).
+            h: Control period [s].
+
+        Returns:
+            The acceleration at the start of the period (nv): the plant's own
+            ``nu_dot`` at the tick, which gives the true lumped disturbance.
+        """
+        dt = h / self.substeps
+        q, v, t = self.q, self.v, self.t
+        a_start = None
+        model = self.model
+        for _ in range(self.substeps):
+            a1 = self.accel(q, v, tau, t)
+            if a_start is None:
+                a_start = a1
+            xi = 0.5 * dt * v
+            v2 = v + 0.5 * dt * a1
+            q2 = pin.integrate(model, q, xi)
+            x2 = self._chart_rate(q, xi, v2)
+            a2 = self.accel(q2, v2, tau, t + 0.5 * dt)
+            xi = 0.5 * dt * x2
+            v3 = v + 0.5 * dt * a2
+            q3 = pin.integrate(model, q, xi)
+            x3 = self._chart_rate(q, xi, v3)
+            a3 = self.accel(q3, v3, tau, t + 0.5 * dt)
+            xi = dt * x3
+            v4 = v + dt * a3
+            q4 = pin.integrate(model, q, xi)
+            x4 = self._chart_rate(q, xi, v4)
+            a4 = self.accel(q4, v4, tau, t + dt)
+            q = pin.integrate(model, q, (dt / 6.0) * (v + 2.0 * x2 + 2.0 * x3 + x4))
+            v = v + (dt / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            t = t + dt
+        self.q, self.v, self.t = q, v, t
+        assert a_start is not None
+        return a_start
+
+    def step_reference(self, tau: np.ndarray, h: float) -> None:
+        """The same step through the plain :func:`dffsm.integrators.rk4_step` (for tests).
+
+        Args:
+            tau: Applied arm torques (n) [N m].
+            h: Control period [s].
+        """
+        dt = h / self.substeps
+        for _ in range(self.substeps):
+            t = self.t
+            times = iter((t, t + 0.5 * dt, t + 0.5 * dt, t + dt))
+
+            def accel(q: np.ndarray, v: np.ndarray, times: Iterator[float] = times) -> np.ndarray:
+                return self.accel(q, v, tau, next(times))
+
+            self.q, self.v = rk4_step(self.model, self.q, self.v, accel, dt)
+            self.t = t + dt
+
+    def task_positions(self) -> np.ndarray:
+        """True task coordinates at the current state (m) [m, rad]."""
+        return self.robot.task_position(self.q)
+
+    def momentum(self) -> np.ndarray:
+        """Momentum conjugate to the base at the current state (nb)."""
+        H = pin.crba(self.model, self.data, self.q)
+        return np.asarray(H[: self.nb] @ self.v)
+
+    def measure(self) -> Measurement:
+        """Sensor readings at the current state, with the configured noise.
+
+        Returns:
+            The measurement.
+        """
+        q, v, x = self.q, self.v, self.task_positions()
+        sq, sv, sx = self.noise
+        if sq > 0:
+            q = pin.integrate(self.model, q, sq * self.rng.standard_normal(self.robot.nv))
+        else:
+            q = q.copy()
+        if sv > 0:
+            v = v + sv * self.rng.standard_normal(v.shape)
+        else:
+            v = v.copy()
+        if sx > 0:
+            x = x + sx * self.rng.standard_normal(x.shape)
+        return Measurement(t=self.t, q=q, v=v, x=x)

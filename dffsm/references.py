@@ -1,0 +1,338 @@
+"""Desired paths and joint disturbances, as functions of time.
+
+A path gives one end effector's desired position, velocity and acceleration;
+a disturbance gives the joint torque disturbance ``d(t)`` added in the plant.
+All are frozen dataclasses, evaluated in closed form at any time (the plant
+evaluates disturbances at RK4 stage times, not only at control ticks).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "BandLimitedDisturbance",
+    "CirclePath",
+    "ConstantDisturbance",
+    "ConstantPath",
+    "Disturbance",
+    "LinePath",
+    "MinimumJerkPath",
+    "Path",
+    "SinusoidPath",
+    "SinusoidalDisturbance",
+    "TaskReference",
+]
+
+
+class Path:
+    """A desired end-effector path ``x_d(t)``."""
+
+    dim: int
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position [m], velocity [m/s] and acceleration [m/s^2] at time ``t`` [s].
+
+        Args:
+            t: Time [s].
+
+        Returns:
+            ``(x, x_dot, x_ddot)``, each of length :attr:`dim`.
+        """
+        raise NotImplementedError
+
+
+def _vec(values: tuple[float, ...]) -> np.ndarray:
+    return np.asarray(values, dtype=float)
+
+
+@dataclass(frozen=True)
+class ConstantPath(Path):
+    """Hold a point.
+
+    Attributes:
+        point: The point [m].
+    """
+
+    point: tuple[float, ...]
+
+    @property
+    def dim(self) -> int:  # type: ignore[override]
+        """Dimension of the point."""
+        return len(self.point)
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate`."""
+        z = np.zeros(self.dim)
+        return _vec(self.point), z, z.copy()
+
+
+@dataclass(frozen=True)
+class CirclePath(Path):
+    """``x = center + radius (sin(w t + phase) u + cos(w t + phase) v)``.
+
+    With the default axes this is the paper's form
+    ``x = r sin(w t) + c_x, y = r cos(w t) + c_y``.
+
+    Attributes:
+        center: Circle centre [m].
+        radius: Radius [m].
+        omega: Angular rate w [rad/s].
+        phase: Phase [rad].
+        u: First in-plane unit axis (multiplies the sine).
+        v: Second in-plane unit axis (multiplies the cosine).
+    """
+
+    center: tuple[float, ...]
+    radius: float
+    omega: float
+    phase: float = 0.0
+    u: tuple[float, ...] | None = None
+    v: tuple[float, ...] | None = None
+
+    @property
+    def dim(self) -> int:  # type: ignore[override]
+        """Dimension of the centre."""
+        return len(self.center)
+
+    def __post_init__(self) -> None:
+        """Cache the centre and axes as arrays (evaluated every control tick)."""
+        d = self.dim
+        u = _vec(self.u) if self.u is not None else np.eye(d)[0]
+        v = _vec(self.v) if self.v is not None else np.eye(d)[1]
+        if u.shape != (d,) or v.shape != (d,):
+            raise ValueError(f"circle axes u, v must have {d} components like the centre")
+        object.__setattr__(self, "_arrays", (_vec(self.center), u, v))
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate`."""
+        center, u, v = self._arrays  # type: ignore[attr-defined]
+        a = self.omega * t + self.phase
+        s, c = math.sin(a), math.cos(a)
+        r, w = self.radius, self.omega
+        x = center + r * (s * u + c * v)
+        xd = r * w * (c * u - s * v)
+        xdd = -r * w * w * (s * u + c * v)
+        return x, xd, xdd
+
+
+@dataclass(frozen=True)
+class SinusoidPath(Path):
+    """Per axis ``x_i = center_i + amplitude_i sin(omega_i t + phase_i)``.
+
+    Attributes:
+        center: Mean position [m].
+        amplitude: Amplitudes [m].
+        omega: Angular rates [rad/s].
+        phase: Phases [rad].
+    """
+
+    center: tuple[float, ...]
+    amplitude: tuple[float, ...]
+    omega: tuple[float, ...]
+    phase: tuple[float, ...] = ()
+
+    @property
+    def dim(self) -> int:  # type: ignore[override]
+        """Dimension of the centre."""
+        return len(self.center)
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate`."""
+        A, w = _vec(self.amplitude), _vec(self.omega)
+        ph = _vec(self.phase) if self.phase else np.zeros(self.dim)
+        a = w * t + ph
+        return _vec(self.center) + A * np.sin(a), A * w * np.cos(a), -A * w * w * np.sin(a)
+
+
+@dataclass(frozen=True)
+class LinePath(Path):
+    """Constant velocity from a start point: ``x = start + velocity t``.
+
+    Attributes:
+        start: Start point [m].
+        velocity: Velocity [m/s].
+    """
+
+    start: tuple[float, ...]
+    velocity: tuple[float, ...]
+
+    @property
+    def dim(self) -> int:  # type: ignore[override]
+        """Dimension of the start point."""
+        return len(self.start)
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate`."""
+        vel = _vec(self.velocity)
+        return _vec(self.start) + vel * t, vel, np.zeros(self.dim)
+
+
+@dataclass(frozen=True)
+class MinimumJerkPath(Path):
+    """Minimum-jerk point-to-point motion, at rest at both ends.
+
+    Attributes:
+        start: Start point [m].
+        goal: Goal point [m].
+        duration: Motion time [s]; the goal is held afterwards.
+        t0: Start time [s].
+    """
+
+    start: tuple[float, ...]
+    goal: tuple[float, ...]
+    duration: float
+    t0: float = 0.0
+
+    @property
+    def dim(self) -> int:  # type: ignore[override]
+        """Dimension of the start point."""
+        return len(self.start)
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate`."""
+        T = self.duration
+        s = min(max((t - self.t0) / T, 0.0), 1.0)
+        p = 10 * s**3 - 15 * s**4 + 6 * s**5
+        dp = (30 * s**2 - 60 * s**3 + 30 * s**4) / T if 0.0 < s < 1.0 else 0.0
+        ddp = (60 * s - 180 * s**2 + 120 * s**3) / T**2 if 0.0 < s < 1.0 else 0.0
+        a, b = _vec(self.start), _vec(self.goal)
+        return a + p * (b - a), dp * (b - a), ddp * (b - a)
+
+
+class Disturbance:
+    """A joint torque disturbance ``d(t)`` [N m]."""
+
+    def evaluate(self, t: float) -> np.ndarray:
+        """Disturbance at time ``t``.
+
+        Args:
+            t: Time [s].
+
+        Returns:
+            ``d(t)`` (n) [N m].
+        """
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class ConstantDisturbance(Disturbance):
+    """A constant torque.
+
+    Attributes:
+        value: Torque per joint [N m].
+    """
+
+    value: tuple[float, ...]
+
+    def evaluate(self, t: float) -> np.ndarray:
+        """See :meth:`Disturbance.evaluate`."""
+        return _vec(self.value)
+
+
+@dataclass(frozen=True)
+class SinusoidalDisturbance(Disturbance):
+    """Per joint ``d_i = amplitude_i sin(omega_i t + phase_i)``.
+
+    The paper's disturbance is ``amplitude = (0.05, 0.06, 0.04)`` per arm,
+    ``omega = 0.05 rad/s``, ``phase = (0, pi/2, 0)`` (the cosine row).
+
+    Attributes:
+        amplitude: Amplitudes [N m].
+        omega: Angular rates [rad/s] (one value, or one per joint).
+        phase: Phases [rad] (empty: all zero).
+    """
+
+    amplitude: tuple[float, ...]
+    omega: tuple[float, ...]
+    phase: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        """Cache the arrays (evaluated at every RK4 stage)."""
+        A = _vec(self.amplitude)
+        ph = _vec(self.phase) if self.phase else np.zeros_like(A)
+        w = np.broadcast_to(_vec(self.omega), A.shape).copy()
+        if ph.shape != A.shape:
+            raise ValueError("sinusoid phase must have one entry per amplitude")
+        object.__setattr__(self, "_arrays", (A, w, ph))
+
+    def evaluate(self, t: float) -> np.ndarray:
+        """See :meth:`Disturbance.evaluate`."""
+        A, w, ph = self._arrays  # type: ignore[attr-defined]
+        return np.asarray(A * np.sin(w * t + ph))
+
+
+@dataclass(frozen=True)
+class BandLimitedDisturbance(Disturbance):
+    """Seeded band-limited random torque: a sum of sinusoids below a cutoff.
+
+    Each joint gets ``components`` sinusoids with frequencies uniform in
+    ``(0, cutoff]``, random phases, and amplitudes scaled so the RMS is ``rms``.
+    Smooth and defined at every time, so it can be evaluated at RK4 stages.
+
+    Attributes:
+        rms: RMS torque per joint [N m].
+        cutoff: Highest frequency [Hz].
+        n: Number of joints.
+        seed: Random seed.
+        components: Sinusoids per joint.
+    """
+
+    rms: tuple[float, ...]
+    cutoff: float
+    n: int
+    seed: int = 0
+    components: int = 16
+    _table: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        """Draw the frequencies, phases and amplitudes once."""
+        rng = np.random.default_rng(self.seed)
+        k = self.components
+        w = 2 * np.pi * self.cutoff * rng.uniform(0.0, 1.0, (self.n, k))
+        ph = rng.uniform(0.0, 2 * np.pi, (self.n, k))
+        rms = np.broadcast_to(_vec(self.rms), (self.n,))
+        amp = np.repeat((rms * np.sqrt(2.0 / k))[:, None], k, axis=1)
+        object.__setattr__(self, "_table", (w, ph, amp))
+
+    def evaluate(self, t: float) -> np.ndarray:
+        """See :meth:`Disturbance.evaluate`."""
+        w, ph, amp = self._table
+        return np.asarray((amp * np.sin(w * t + ph)).sum(axis=1))
+
+
+@dataclass(frozen=True)
+class TaskReference:
+    """The desired task: one path per end effector, stacked in task order.
+
+    Attributes:
+        paths: One path per end effector.
+    """
+
+    paths: tuple[Path, ...]
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Stacked ``(x_d, x_d_dot, x_d_ddot)`` at time ``t`` [m, m/s, m/s^2].
+
+        Args:
+            t: Time [s].
+
+        Returns:
+            Three arrays of length m (shared with the next call at the same ``t``:
+            do not modify them).
+        """
+        cached = self.__dict__.get("_cache")
+        if cached is not None and cached[0] == t:
+            return cached[1]
+        parts = [p.evaluate(t) for p in self.paths]
+        out = (
+            np.concatenate([p[0] for p in parts]),
+            np.concatenate([p[1] for p in parts]),
+            np.concatenate([p[2] for p in parts]),
+        )
+        # the controller and the logger both ask for the same tick
+        object.__setattr__(self, "_cache", (t, out))
+        return out

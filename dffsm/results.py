@@ -1,0 +1,235 @@
+"""Simulation results: arrays at the control ticks, their schema, metrics and files.
+
+A :class:`Result` is written as ``result.npz`` (arrays named as in
+:data:`SCHEMA`, plus a JSON ``info`` string) and ``summary.json``; both are
+written atomically (a temporary file renamed into place), so an interrupted
+write never leaves a truncated file behind.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .exceptions import DffsmError
+
+__all__ = ["SCHEMA", "Result", "ResultError", "load_result", "write_atomic"]
+
+#: Array name -> (shape, unit, meaning). N is the number of control ticks.
+SCHEMA: dict[str, tuple[str, str, str]] = {
+    "t": ("(N,)", "s", "time of each control tick"),
+    "q": ("(N, nq)", "m | rad | -", "plant configuration (Pinocchio: base pose, then joints)"),
+    "v": ("(N, nv)", "m/s | rad/s", "plant velocity (base twist in the base frame, then dq)"),
+    "tau": ("(N, n)", "N m", "joint torques applied over [t, t + h) (after saturation)"),
+    "x": ("(N, m)", "m", "actual end-effector task positions (plant)"),
+    "x_des": ("(N, m)", "m", "desired end-effector task positions"),
+    "delta": ("(N, n)", "N m", "true lumped disturbance M0* ddq + C0* dq - tau (DESIGN 3)"),
+    "delta_hat": ("(N, n)", "N m", "observer estimate of delta (zero without observer)"),
+    "theta_hat": ("(N, p)", "m", "kinematic parameter estimate theta_k_hat"),
+    "momentum": ("(N, nb)", "kg m/s | kg m^2/s", "plant momentum conjugate to the base"),
+}
+
+
+class ResultError(DffsmError):
+    """A results folder or file that cannot be read.
+
+    Attributes:
+        path: The folder or file.
+    """
+
+    def __init__(self, message: str, path: str) -> None:
+        """Keep the path."""
+        super().__init__(message)
+        self.path = path
+
+
+@dataclass
+class Result:
+    """One closed-loop run, sampled at the control ticks.
+
+    Attributes:
+        t: Tick times (N) [s].
+        q: Plant configurations (N, nq).
+        v: Plant velocities (N, nv) [m/s, rad/s].
+        tau: Applied joint torques (N, n) [N m].
+        x: Actual task positions (N, m) [m].
+        x_des: Desired task positions (N, m) [m].
+        delta: True lumped disturbance (N, n) [N m].
+        delta_hat: Observer estimate (N, n) [N m].
+        theta_hat: Kinematic parameter estimate (N, p) [m].
+        momentum: Plant base-conjugate momentum (N, nb) [kg m/s, kg m^2/s].
+        info: Metadata: ``robot``, ``end_effectors``, ``ee_dim`` (task rows per
+            end effector), ``joint_names``, ``controller``, ``seed``,
+            ``transient`` [s], ``scenario`` (fully resolved), ``wall_time`` [s],
+            and ``diverged`` (a message, when the run stopped early).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    x: np.ndarray
+    x_des: np.ndarray
+    delta: np.ndarray
+    delta_hat: np.ndarray
+    theta_hat: np.ndarray
+    momentum: np.ndarray
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_ee(self) -> int:
+        """Number of end effectors."""
+        return len(self.info.get("end_effectors", ())) or 2
+
+    @property
+    def ee_dim(self) -> int:
+        """Task rows per end effector (2 planar, 3 spatial)."""
+        return int(self.info.get("ee_dim", self.x.shape[1] // self.n_ee))
+
+    def error_norms(self) -> np.ndarray:
+        """``||z_1||`` per end effector over time (N, n_ee) [m]."""
+        err = (self.x - self.x_des).reshape(len(self.t), self.n_ee, self.ee_dim)
+        return np.asarray(np.linalg.norm(err, axis=2))
+
+    def summary(self) -> dict[str, Any]:
+        """Metrics of the run (what ``summary.json`` holds).
+
+        Returns:
+            A JSON-ready dict; lengths [m], torques [N m], times [s].
+        """
+        e = self.error_norms()
+        transient = float(self.info.get("transient", 0.0))
+        after = self.t >= transient
+        if not after.any():
+            after = np.ones_like(self.t, dtype=bool)
+        names = list(self.info.get("end_effectors", [f"ee{i}" for i in range(self.n_ee)]))
+        dd = np.linalg.norm(self.delta - self.delta_hat, axis=1)
+        duration = float(self.t[-1] - self.t[0]) if len(self.t) > 1 else 0.0
+        h = float(self.info.get("control_period", 0.0))
+        wall = float(self.info.get("wall_time", float("nan")))
+        simulated = duration + h
+        out: dict[str, Any] = {
+            "tracking_error_m": {
+                name: {
+                    "rms": _rms(e[:, i]),
+                    "max": float(e[:, i].max()),
+                    "rms_after_transient": _rms(e[after, i]),
+                    "max_after_transient": float(e[after, i].max()),
+                    "final": float(e[-1, i]),
+                }
+                for i, name in enumerate(names)
+            },
+            "transient_s": transient,
+            "max_abs_tau_Nm": float(np.abs(self.tau).max()),
+            "observer_error_Nm": {
+                "final": float(dd[-1]),
+                "mean": float(dd.mean()),
+                "mean_after_transient": float(dd[after].mean()),
+                "delta_norm_mean": float(np.linalg.norm(self.delta, axis=1).mean()),
+            },
+            "max_abs_momentum": float(np.abs(self.momentum).max()),
+            "simulated_time_s": simulated,
+            "wall_time_s": wall,
+            "real_time_factor": simulated / wall if wall > 0 else float("nan"),
+            "steps": len(self.t),
+        }
+        for key in ("controller", "seed", "robot", "diverged", "versions", "scenario"):
+            if key in self.info:
+                out[key] = self.info[key]
+        return out
+
+    def save(self, folder: str | Path) -> list[Path]:
+        """Write ``result.npz`` and ``summary.json`` into ``folder`` atomically.
+
+        Args:
+            folder: Output folder (created if missing).
+
+        Returns:
+            The files written.
+        """
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        arrays = {name: getattr(self, name) for name in SCHEMA}
+        arrays["info"] = np.array(json.dumps(self.info, default=_json_default))
+        npz = folder / "result.npz"
+
+        def write_npz(fh: Any) -> None:
+            np.savez_compressed(fh, **arrays)
+
+        write_atomic(npz, write_npz, binary=True)
+        summary = folder / "summary.json"
+        text = json.dumps(self.summary(), indent=2, default=_json_default) + "\n"
+        write_atomic(summary, lambda fh: fh.write(text))
+        return [npz, summary]
+
+
+def write_atomic(path: Path, write: Any, binary: bool = False) -> None:
+    """Write a file through a temporary file in the same folder, then rename it.
+
+    Args:
+        path: Destination.
+        write: Callable receiving the open file.
+        binary: Open in binary mode.
+    """
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb" if binary else "w") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_result(folder: str | Path) -> Result:
+    """Read a result written by :meth:`Result.save`.
+
+    Args:
+        folder: The results folder (or its ``result.npz``).
+
+    Returns:
+        The result.
+
+    Raises:
+        ResultError: If there is no readable result there.
+    """
+    folder = Path(folder)
+    npz = folder if folder.suffix == ".npz" else folder / "result.npz"
+    if not npz.is_file():
+        raise ResultError(
+            f"no result in {folder}: {npz.name} is missing (write one with `dffsm run`)",
+            str(folder),
+        )
+    try:
+        with np.load(npz, allow_pickle=False) as data:
+            missing = [name for name in SCHEMA if name not in data]
+            if missing:
+                raise ResultError(f"{npz} lacks arrays {missing}", str(npz))
+            arrays = {name: data[name] for name in SCHEMA}
+            info = json.loads(str(data["info"])) if "info" in data else {}
+    except (OSError, ValueError) as exc:
+        raise ResultError(f"{npz} is not a readable result: {exc}", str(npz)) from exc
+    return Result(**arrays, info=info)
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(a))))
+
+
+def _json_default(obj: object) -> object:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    if isinstance(obj, Mapping):
+        return dict(obj)
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")

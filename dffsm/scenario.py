@@ -1,0 +1,422 @@
+"""Scenario files: TOML into frozen, validated dataclasses.
+
+A scenario names the robot, the true plant's deviation from it, the start,
+the paths, the disturbance, the controller and observer gains and the run
+length. Every table accepts only its own keys; an unknown key is reported with
+the valid ones, a bad value with the rule it breaks. See ``sims/paper.toml``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import fnmatch
+import math
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, cast
+
+from . import references as refs
+from .controllers.adsc import AdscGains
+from .controllers.ct_pd import ComputedTorqueGains
+from .exceptions import DffsmError, InvalidOptionError, InvalidParameterError
+from .observers.smdo import SmdoGains
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib  # type: ignore[import-not-found]
+
+__all__ = [
+    "CONTROLLERS",
+    "ControlConfig",
+    "InitialConfig",
+    "PlantConfig",
+    "RobotConfig",
+    "Scenario",
+    "ScenarioError",
+    "load_scenario",
+    "scenario_from_dict",
+]
+
+#: Controller names and what they switch on.
+CONTROLLERS = {
+    "adsc-smdo": "ADSC with the sliding-mode observer and kinematic adaptation (the paper)",
+    "adsc": "ADSC with kinematic adaptation, no observer",
+    "adsc-smdo-fixed": "ADSC with the observer, kinematic adaptation off",
+    "ct-pd": "task-space computed torque + PD on the nominal model",
+}
+
+PATHS: dict[str, type] = {
+    "circle": refs.CirclePath,
+    "constant": refs.ConstantPath,
+    "sinusoid": refs.SinusoidPath,
+    "line": refs.LinePath,
+    "minimum-jerk": refs.MinimumJerkPath,
+}
+DISTURBANCES: dict[str, type | None] = {
+    "none": None,
+    "constant": refs.ConstantDisturbance,
+    "sinusoid": refs.SinusoidalDisturbance,
+    "band-limited": refs.BandLimitedDisturbance,
+}
+
+
+class ScenarioError(DffsmError):
+    """A scenario file or table that is not valid.
+
+    Attributes:
+        where: The table or key at fault (e.g. ``"observer.lambda_9"``).
+    """
+
+    def __init__(self, where: str, message: str) -> None:
+        """Prefix the message with the place."""
+        super().__init__(f"{where}: {message}")
+        self.where = where
+
+
+Scale = float | Mapping[str, float]
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Which robot the controller models.
+
+    Attributes:
+        path: URDF/xacro file (relative to the scenario file) or a shipped name.
+        root: ``"planar"`` or ``"free-flyer"`` (default: the robot's own).
+        end_effectors: End-effector frames, in task order.
+        xacro_args: xacro arguments.
+    """
+
+    path: str = "paper"
+    root: str | None = None
+    end_effectors: tuple[str, ...] = ("a_ee", "b_ee")
+    xacro_args: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The true plant: scale factors against the nominal robot and the simulator.
+
+    Scales are a number for every body or a table from body names (shell-style
+    patterns allowed, e.g. ``"a_*"``) to factors.
+
+    Attributes:
+        mass_scale: Mass factors.
+        inertia_scale: Rotational inertia factors.
+        length_scale: Geometry factors.
+        substeps: RK4 steps per control period.
+        torque_limit: Saturation [N m]; 0 for none.
+        noise_q: Joint-angle noise std [rad].
+        noise_v: Rate noise std [rad/s].
+        noise_x: End-effector position noise std [m].
+    """
+
+    mass_scale: Scale = 1.0
+    inertia_scale: Scale = 1.0
+    length_scale: Scale = 1.0
+    substeps: int = 1
+    torque_limit: float = 0.0
+    noise_q: float = 0.0
+    noise_v: float = 0.0
+    noise_x: float = 0.0
+
+
+@dataclass(frozen=True)
+class InitialConfig:
+    """The start: base pose, at rest, each end effector offset from its path's start.
+
+    Attributes:
+        base_position: Base position in the inertial frame [m] (2 planar, 3 spatial).
+        base_yaw: Base yaw [rad] (planar).
+        base_rpy: Base roll, pitch, yaw [rad] (free-flyer).
+        joint_guess: Initial guess of the arm joint angles for the IK [rad]
+            (selects the branch, e.g. elbow-out).
+        offsets: Offset of each end effector from its path's start point [m].
+    """
+
+    base_position: tuple[float, ...] = (0.0, 0.5)
+    base_yaw: float = 0.0
+    base_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    joint_guess: tuple[float, ...] = ()
+    offsets: tuple[tuple[float, ...], ...] = ()
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    """Controller choice, rate and the initial kinematic estimate.
+
+    Attributes:
+        controller: One of :data:`CONTROLLERS`.
+        rate: Control rate [Hz].
+        duration: Run length [s].
+        transient: Time after which "after transient" metrics count [s].
+        seed: Seed (measurement noise, random disturbances).
+        estimate_length_scale: Length factors of the model that gives
+            ``theta_hat(0)`` (the kinematic uncertainty), as plant scales.
+    """
+
+    controller: str = "adsc-smdo"
+    rate: float = 1000.0
+    duration: float = 60.0
+    transient: float = 20.0
+    seed: int = 0
+    estimate_length_scale: Scale = 1.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete, validated scenario.
+
+    Attributes:
+        name: Scenario name.
+        robot: Robot model.
+        plant: True plant.
+        initial: Start.
+        paths: One path per end effector.
+        disturbance: Joint disturbance table (``type`` plus its fields), resolved later.
+        control: Controller choice, rate, run length.
+        adsc: ADSC gains.
+        observer: SMDO gains (``c_0 = 0`` means: compute from the model).
+        ct_pd: Computed-torque gains.
+        source: The file it came from (paths in it are relative to its folder).
+    """
+
+    name: str
+    robot: RobotConfig
+    plant: PlantConfig
+    initial: InitialConfig
+    paths: tuple[refs.Path, ...]
+    disturbance: Mapping[str, Any]
+    control: ControlConfig
+    adsc: AdscGains
+    observer: SmdoGains
+    ct_pd: ComputedTorqueGains
+    source: str = ""
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with some fields changed (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+    def with_control(self, **changes: Any) -> Scenario:
+        """A copy with control fields changed (``controller``, ``duration``, ``seed``...)."""
+        return dataclasses.replace(self, control=dataclasses.replace(self.control, **changes))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fully resolved scenario as plain data (for ``summary.json``)."""
+        out: dict[str, Any] = {"name": self.name, "source": self.source}
+        for key in ("robot", "plant", "initial", "control", "adsc", "observer", "ct_pd"):
+            out[key] = _plain(dataclasses.asdict(getattr(self, key)))
+        out["paths"] = [
+            {"type": _path_type(p), **_plain(dataclasses.asdict(cast(Any, p)))} for p in self.paths
+        ]
+        out["disturbance"] = _plain(dict(self.disturbance))
+        return out
+
+    def disturbance_model(self, n: int) -> refs.Disturbance | None:
+        """Build the disturbance for ``n`` joints.
+
+        Args:
+            n: Number of joints.
+
+        Returns:
+            The disturbance, or None.
+
+        Raises:
+            ScenarioError: If its size does not match ``n``.
+        """
+        table = dict(self.disturbance)
+        kind = table.pop("type", "none")
+        cls = DISTURBANCES[kind]
+        if cls is None:
+            return None
+        if cls is refs.BandLimitedDisturbance:
+            table.setdefault("n", n)
+            table.setdefault("seed", self.control.seed)
+        dist = _build(cls, table, "disturbance")
+        size = len(dist.evaluate(0.0))
+        if size != n:
+            raise ScenarioError(
+                "disturbance", f"gives {size} joint torques but the robot has {n} joints"
+            )
+        return dist
+
+
+def _path_type(p: refs.Path) -> str:
+    return next(k for k, v in PATHS.items() if isinstance(p, v))
+
+
+def _plain(obj: Any) -> Any:
+    if isinstance(obj, Mapping):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+def _freeze(value: Any) -> Any:
+    if isinstance(value, list):
+        return tuple(_freeze(v) for v in value)
+    return value
+
+
+def _build(cls: type, table: Mapping[str, Any], where: str) -> Any:
+    """Instantiate a dataclass from a table, rejecting unknown keys."""
+    if not isinstance(table, Mapping):
+        raise ScenarioError(where, f"expected a table, got {table!r}")
+    names = [f.name for f in dataclasses.fields(cls) if f.init]
+    for key in table:
+        if key not in names:
+            raise ScenarioError(f"{where}.{key}", f"unknown key; valid keys: {', '.join(names)}")
+    try:
+        return cls(**{k: _freeze(v) for k, v in table.items()})
+    except InvalidParameterError as exc:
+        raise ScenarioError(where, str(exc)) from exc
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(where, str(exc)) from exc
+
+
+TOP_LEVEL = (
+    "name",
+    "robot",
+    "plant",
+    "initial",
+    "paths",
+    "disturbance",
+    "control",
+    "adsc",
+    "observer",
+    "ct_pd",
+)
+
+
+def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
+    """Validate a scenario given as nested tables.
+
+    Args:
+        data: The tables (as read from TOML).
+        source: Where it came from.
+
+    Returns:
+        The scenario.
+
+    Raises:
+        ScenarioError: On an unknown key, a bad value or a missing table.
+    """
+    for key in data:
+        if key not in TOP_LEVEL:
+            raise ScenarioError(key, f"unknown table; valid tables: {', '.join(TOP_LEVEL)}")
+    robot = _build(RobotConfig, data.get("robot", {}), "robot")
+    plant = _build(PlantConfig, data.get("plant", {}), "plant")
+    initial = _build(InitialConfig, data.get("initial", {}), "initial")
+    control = _build(ControlConfig, data.get("control", {}), "control")
+    adsc = _build(AdscGains, data.get("adsc", {}), "adsc")
+    observer = _build(SmdoGains, data.get("observer", {}), "observer")
+    ct_pd = _build(ComputedTorqueGains, data.get("ct_pd", {}), "ct_pd")
+    if control.controller not in CONTROLLERS:
+        raise ScenarioError(
+            "control.controller",
+            str(InvalidOptionError("controller", control.controller, list(CONTROLLERS))),
+        )
+    for name in ("rate", "duration"):
+        value = getattr(control, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ScenarioError(f"control.{name}", f"{value!r} must be a positive number")
+    if control.transient < 0:
+        raise ScenarioError("control.transient", f"{control.transient!r} must be >= 0")
+    if not isinstance(plant.substeps, int) or plant.substeps < 1:
+        raise ScenarioError(
+            "plant.substeps", f"{plant.substeps!r} must be an integer >= 1 (RK4 steps per period)"
+        )
+    for name in ("torque_limit", "noise_q", "noise_v", "noise_x"):
+        if getattr(plant, name) < 0:
+            raise ScenarioError(f"plant.{name}", f"{getattr(plant, name)!r} must be >= 0")
+    raw_paths = data.get("paths")
+    if not raw_paths:
+        raise ScenarioError("paths", "give one [[paths]] table per end effector")
+    paths = []
+    for i, table in enumerate(raw_paths):
+        table = dict(table)
+        kind = table.pop("type", None)
+        if kind not in PATHS:
+            raise ScenarioError(
+                f"paths[{i}].type",
+                f"{kind!r} is not a path type; choose one of: " + ", ".join(PATHS),
+            )
+        paths.append(_build(PATHS[kind], table, f"paths[{i}]"))
+    if len(paths) != len(robot.end_effectors):
+        raise ScenarioError(
+            "paths", f"{len(paths)} paths for {len(robot.end_effectors)} end effectors"
+        )
+    disturbance = dict(data.get("disturbance", {"type": "none"}))
+    kind = disturbance.get("type", "none")
+    if kind not in DISTURBANCES:
+        raise ScenarioError(
+            "disturbance.type",
+            f"{kind!r} is not a disturbance; choose one of: " + ", ".join(DISTURBANCES),
+        )
+    return Scenario(
+        name=str(data.get("name", Path(source).stem)),
+        robot=robot,
+        plant=plant,
+        initial=initial,
+        paths=tuple(paths),
+        disturbance=disturbance,
+        control=control,
+        adsc=adsc,
+        observer=observer,
+        ct_pd=ct_pd,
+        source=source,
+    )
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file.
+
+    Args:
+        path: The file.
+
+    Returns:
+        The scenario.
+
+    Raises:
+        ScenarioError: If it is missing, not TOML, or not valid.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(str(path), "scenario file does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(str(path), f"not valid TOML: {exc}") from exc
+    return scenario_from_dict(data, str(path))
+
+
+def expand_scales(value: Scale, bodies: tuple[str, ...], where: str) -> Scale:
+    """Resolve shell-style body patterns in a scale table.
+
+    Args:
+        value: A number or a table of patterns to factors.
+        bodies: The robot's body names.
+        where: The key, for messages.
+
+    Returns:
+        A number or a table of body names to factors.
+
+    Raises:
+        ScenarioError: If a pattern matches no body.
+    """
+    if not isinstance(value, Mapping):
+        return value
+    out: dict[str, float] = {}
+    for pattern, factor in value.items():
+        hits = fnmatch.filter(bodies, pattern)
+        if not hits:
+            raise ScenarioError(
+                f"{where}.{pattern}", f"matches no body; bodies: {', '.join(bodies)}"
+            )
+        for name in hits:
+            out[name] = factor
+    return out

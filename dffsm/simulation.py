@@ -1,0 +1,388 @@
+"""The closed loop: scenario -> nominal model, true plant, controller -> :class:`Result`.
+
+The controller gets the nominal robot and measurements only; the plant gets
+the perturbed robot and torques only.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg.lapack import dposv
+
+from .controllers import AdscController, ComputedTorquePD, Controller
+from .exceptions import DffsmError
+from .model import ReducedModel
+from .observers import SlidingModeObserver, coriolis_bound
+from .plant import Plant
+from .references import TaskReference
+from .results import Result
+from .robot import FreeFloatingRobot, load_robot
+from .scenario import CONTROLLERS, Scenario, ScenarioError, expand_scales
+
+__all__ = ["SimulationDiverged", "build", "initial_state", "simulate"]
+
+#: A state beyond these is a blow-up, not a motion [rad/s, m/s].
+MAX_SPEED = 1e3
+
+
+class SimulationDiverged(DffsmError):
+    """The run blew up; the result up to that point is kept.
+
+    Attributes:
+        time: Simulated time of the blow-up [s].
+        quantity: What went bad (``"v"``, ``"tau"``, ...).
+        result: The result up to the last good tick.
+    """
+
+    def __init__(self, time: float, quantity: str, detail: str, result: Result) -> None:
+        """Build the message from the time and the quantity."""
+        super().__init__(f"simulation diverged at t = {time:.4f} s: {quantity} {detail}")
+        self.time = time
+        self.quantity = quantity
+        self.result = result
+
+
+def _resolve(base: Path, path: str) -> str:
+    candidate = base / path
+    return str(candidate) if candidate.exists() else path
+
+
+def initial_state(
+    robot: FreeFloatingRobot, scenario: Scenario, reference: TaskReference
+) -> tuple[np.ndarray, np.ndarray]:
+    """Configuration at rest with each end effector at its offset path start (IK).
+
+    The base pose is the scenario's; the arm joints come from damped Newton
+    steps from ``initial.joint_guess`` on the nominal model.
+
+    Args:
+        robot: Nominal robot.
+        scenario: The scenario.
+        reference: The paths.
+
+    Returns:
+        ``(q0, v0)`` with ``v0 = 0`` (zero momentum).
+
+    Raises:
+        ScenarioError: If the start is not reachable.
+    """
+    init = scenario.initial
+    nb, n = robot.nb, robot.n
+    q = robot.neutral()
+    pos = np.asarray(init.base_position, dtype=float)
+    if robot.root == "planar":
+        if pos.shape != (2,):
+            raise ScenarioError("initial.base_position", "a planar base takes [x, y] [m]")
+        q[:2] = pos
+        q[2], q[3] = np.cos(init.base_yaw), np.sin(init.base_yaw)
+    else:
+        if pos.shape != (3,):
+            raise ScenarioError("initial.base_position", "a free-flyer base takes [x, y, z] [m]")
+        q[:3] = pos
+        quat = pin.Quaternion(pin.rpy.rpyToMatrix(*init.base_rpy))
+        q[3:7] = quat.coeffs()
+    if init.joint_guess:
+        if len(init.joint_guess) != n:
+            raise ScenarioError(
+                "initial.joint_guess", f"has {len(init.joint_guess)} angles, the robot {n} joints"
+            )
+        q[robot.nq - n :] = init.joint_guess
+    x0 = reference.evaluate(0.0)[0]
+    target = x0.copy()
+    p = len(robot.pos_rows)
+    if init.offsets:
+        if len(init.offsets) != len(robot.end_effectors) or any(len(o) != p for o in init.offsets):
+            raise ScenarioError(
+                "initial.offsets", f"give {len(robot.end_effectors)} offsets of {p} coordinates"
+            )
+        target += np.concatenate([np.asarray(o, dtype=float) for o in init.offsets])
+    if target.shape != (robot.m,):
+        raise ScenarioError(
+            "paths", f"the paths give {target.size} coordinates, the task {robot.m}"
+        )
+    red = ReducedModel(robot.model, nb, robot.frame_ids, robot.task_rows, "none")
+    err = np.inf
+    for _ in range(500):
+        pin.computeJointJacobians(robot.model, red.data, q)
+        pin.framesForwardKinematics(robot.model, red.data, q)
+        x = red.task_coordinates()
+        err_vec = target - x
+        err = float(np.linalg.norm(err_vec))
+        if err < 1e-12:
+            break
+        Je = np.concatenate(
+            [
+                pin.getFrameJacobian(robot.model, red.data, f, pin.LOCAL_WORLD_ALIGNED)[
+                    list(robot.task_rows)
+                ]
+                for f in robot.frame_ids
+            ]
+        )[:, nb:]
+        step = Je.T @ np.linalg.solve(Je @ Je.T + 1e-6 * np.eye(robot.m), err_vec)
+        norm = np.linalg.norm(step)
+        if norm > 0.2:
+            step *= 0.2 / norm
+        v = np.concatenate([np.zeros(nb), step])
+        q = pin.integrate(robot.model, q, v)
+    if err > 1e-8:
+        raise ScenarioError(
+            "initial",
+            f"unreachable start: the IK from initial.joint_guess ends {err:.3g} m from the "
+            f"targets {np.round(target, 4).tolist()} m (path starts plus offsets) with the base "
+            f"at {pos.tolist()} m; move the paths or the base, or change joint_guess",
+        )
+    return q, np.zeros(robot.nv)
+
+
+def build(
+    scenario: Scenario,
+) -> tuple[FreeFloatingRobot, Plant, Controller, TaskReference, np.ndarray, np.ndarray]:
+    """Everything a run needs, from a scenario.
+
+    Args:
+        scenario: The scenario.
+
+    Returns:
+        ``(nominal robot, plant, controller, reference, q0, v0)``.
+
+    Raises:
+        DffsmError: A subclass naming what is wrong.
+    """
+    base = Path(scenario.source).parent if scenario.source else Path(".")
+    rc = scenario.robot
+    robot = load_robot(
+        _resolve(base, rc.path),
+        root=rc.root,
+        end_effectors=rc.end_effectors,
+        task="position",
+        xacro_args=dict(rc.xacro_args) or None,
+    )
+    bodies = robot.body_names
+    pc = scenario.plant
+    true_robot = robot.perturbed(
+        mass_scale=expand_scales(pc.mass_scale, bodies, "plant.mass_scale"),
+        inertia_scale=expand_scales(pc.inertia_scale, bodies, "plant.inertia_scale"),
+        length_scale=expand_scales(pc.length_scale, bodies, "plant.length_scale"),
+    )
+    control = scenario.control
+    plant = Plant(
+        true_robot,
+        scenario.disturbance_model(robot.n),
+        substeps=pc.substeps,
+        torque_limit=pc.torque_limit or None,
+        noise_q=pc.noise_q,
+        noise_v=pc.noise_v,
+        noise_x=pc.noise_x,
+        seed=control.seed,
+    )
+    reference = TaskReference(scenario.paths)
+    for i, path in enumerate(scenario.paths):
+        if path.dim != len(robot.pos_rows):
+            raise ScenarioError(
+                f"paths[{i}]",
+                f"is {path.dim}-D but the task has {len(robot.pos_rows)} "
+                "coordinates per end effector",
+            )
+    period = 1.0 / control.rate
+    name = control.controller
+    if name not in CONTROLLERS:
+        raise ScenarioError(
+            "control.controller", f"{name!r}; choose one of: {', '.join(CONTROLLERS)}"
+        )
+    controller: Controller
+    if name == "ct-pd":
+        controller = ComputedTorquePD(robot, reference, scenario.ct_pd, period)
+    else:
+        estimate = robot.perturbed(
+            length_scale=expand_scales(
+                control.estimate_length_scale, bodies, "control.estimate_length_scale"
+            )
+        )
+        observer = None
+        if name in ("adsc-smdo", "adsc-smdo-fixed"):
+            gains = scenario.observer
+            if gains.c_0 == 0:
+                gains = type(gains)(**{**gains.__dict__, "c_0": coriolis_bound(robot)})
+            observer = SlidingModeObserver(robot.n, gains)
+        controller = AdscController(
+            robot,
+            reference,
+            scenario.adsc,
+            estimate.kinematic_parameters(),
+            period,
+            observer=observer,
+            adapt=name != "adsc-smdo-fixed",
+            name=name,
+        )
+    q0, v0 = initial_state(robot, scenario, reference)
+    return robot, plant, controller, reference, q0, v0
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": sys.version.split()[0]}
+    for dist in ("dffsm", "pin", "numpy", "scipy"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = "unknown"
+    return out
+
+
+class _Progress:
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.total, self.enabled = total, enabled
+        self.next = 0
+        self.start = time.perf_counter()
+
+    def update(self, k: int, t: float) -> None:
+        if not self.enabled or k < self.next:
+            return
+        self.next = k + max(self.total // 100, 1)
+        frac = k / self.total
+        bar = "#" * int(30 * frac)
+        elapsed = time.perf_counter() - self.start
+        rate = f"{t / elapsed:5.1f}x real time" if elapsed > 0 else ""
+        sys.stderr.write(f"\r[{bar:<30s}] {100 * frac:5.1f}%  t = {t:7.2f} s  {rate}")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    controller: str | None = None,
+    duration: float | None = None,
+    seed: int | None = None,
+    progress: bool = False,
+) -> Result:
+    """Run a scenario in closed loop.
+
+    Args:
+        scenario: The scenario.
+        controller: Override ``control.controller``.
+        duration: Override ``control.duration`` [s].
+        seed: Override ``control.seed``.
+        progress: Draw a progress bar on stderr.
+
+    Returns:
+        The result, sampled at every control tick.
+
+    Raises:
+        SimulationDiverged: If the state or torque stops being finite or bounded;
+            it carries the result so far.
+    """
+    changes: dict[str, Any] = {}
+    if controller is not None:
+        changes["controller"] = controller
+    if duration is not None:
+        changes["duration"] = duration
+    if seed is not None:
+        changes["seed"] = seed
+    if changes:
+        scenario = scenario.with_control(**changes)
+    control = scenario.control
+    robot, plant, ctrl, reference, q0, v0 = build(scenario)
+    h = 1.0 / control.rate
+    steps = int(round(control.duration * control.rate))
+    plant.reset(q0, v0, 0.0)
+    nb, n, m = robot.nb, robot.n, robot.m
+    theta0 = ctrl.theta_hat
+    p = 0 if theta0 is None else theta0.size
+    log = {
+        "t": np.zeros(steps),
+        "q": np.zeros((steps, robot.nq)),
+        "v": np.zeros((steps, robot.nv)),
+        "tau": np.zeros((steps, n)),
+        "x": np.zeros((steps, m)),
+        "x_des": np.zeros((steps, m)),
+        "delta": np.zeros((steps, n)),
+        "delta_hat": np.zeros((steps, n)),
+        "theta_hat": np.zeros((steps, p)),
+        "momentum": np.zeros((steps, nb)),
+    }
+    # the true lumped disturbance uses the nominal model at the true state
+    oracle = robot.model.createData()
+    info: dict[str, Any] = {
+        "robot": robot.source,
+        "end_effectors": list(robot.end_effectors),
+        "ee_dim": len(robot.pos_rows),
+        "joint_names": list(robot.joint_names),
+        "controller": ctrl.name,
+        "seed": control.seed,
+        "transient": control.transient,
+        "control_period": h,
+        "versions": _versions(),
+        "scenario": scenario.to_dict(),
+    }
+
+    def ctrl_xd(t: float) -> np.ndarray:
+        return reference.evaluate(t)[0]
+
+    eye_n = np.eye(n)
+    T = np.zeros((robot.nv, n))
+    T[nb:] = eye_n
+    bar = _Progress(steps, progress)
+    start = time.perf_counter()
+    first = plant.measure()
+    ctrl.reset(first)
+    done = 0
+    problem: tuple[str, str] | None = None
+    for k in range(steps):
+        t = k * h
+        meas = first if k == 0 else plant.measure()
+        meas.t = t
+        delta_hat = ctrl.delta_hat
+        if delta_hat is not None:
+            log["delta_hat"][k] = delta_hat
+        tau = plant.saturate(ctrl.step(t, meas))
+        if not np.all(np.isfinite(tau)):
+            problem = ("tau", "is not finite")
+            break
+        ctrl.applied(tau)
+        q, v = plant.q, plant.v
+        log["t"][k] = t
+        log["q"][k] = q
+        log["v"][k] = v
+        log["tau"][k] = tau
+        log["x"][k] = meas.x if plant.noise[2] == 0 else plant.task_positions()
+        log["x_des"][k] = ctrl_xd(t)
+        if p:
+            log["theta_hat"][k] = ctrl.theta_hat
+        a = plant.step(tau, h)
+        H = pin.crba(robot.model, oracle, q)
+        T[:nb] = -dposv(H[:nb, :nb], H[:nb, nb:])[1]
+        rhs = pin.rnea(robot.model, oracle, q, T @ v[nb:], T @ a[nb:])
+        log["delta"][k] = T.T @ rhs - tau
+        log["momentum"][k] = _momentum(plant, q, v)
+        done = k + 1
+        speed = float(np.abs(plant.v).max())
+        if not np.isfinite(speed):
+            problem = ("v", "is not finite")
+            break
+        if speed > MAX_SPEED:
+            problem = ("v", f"exceeds {MAX_SPEED:g} (max |v| = {speed:.3g})")
+            break
+        bar.update(k, t)
+    bar.close()
+    info["wall_time"] = time.perf_counter() - start
+    result = Result(**{key: val[:done] for key, val in log.items()}, info=info)
+    if problem is not None:
+        t_bad = done * h
+        info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
+        raise SimulationDiverged(t_bad, problem[0], problem[1], result)
+    return result
+
+
+def _momentum(plant: Plant, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    H = pin.crba(plant.model, plant.data, q)
+    return np.asarray(H[: plant.nb] @ v)

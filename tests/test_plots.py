@@ -1,0 +1,165 @@
+"""Figures and comparison tables of results (dffsm.plots) on synthetic runs."""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("matplotlib")
+
+from matplotlib.image import imread  # noqa: E402
+
+from dffsm import plots  # noqa: E402
+from dffsm.results import Result  # noqa: E402
+
+N = 500
+EES = ["a_ee", "b_ee"]
+
+
+def synthetic_result(
+    ee_dim: int = 2, n: int = 6, controller: str = "adsc-smdo", rate: float = 2.0, seed: int = 0
+) -> Result:
+    """Two arms tracking circles with an exponentially decaying error."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 5.0, N)
+    n_ee = len(EES)
+    m = n_ee * ee_dim
+    x_des = np.zeros((N, m))
+    for i in range(n_ee):
+        c = 0.8 * (1 if i == 0 else -1)
+        x_des[:, i * ee_dim] = c + 0.2 * np.cos(2 * np.pi * 0.3 * t)
+        x_des[:, i * ee_dim + 1] = 1.0 + 0.2 * np.sin(2 * np.pi * 0.3 * t)
+        if ee_dim == 3:
+            x_des[:, i * ee_dim + 2] = 0.1 * np.sin(2 * np.pi * 0.2 * t)
+    offset = rng.normal(scale=0.05, size=m)
+    x = x_des + np.exp(-rate * t)[:, None] * offset[None, :]
+    tau = np.sin(np.outer(t, np.arange(1, n + 1))) * np.linspace(1.0, 5.0, n)
+    delta = 0.5 * np.cos(np.outer(t, np.arange(1, n + 1)))
+    delta_hat = delta * (1 - np.exp(-5.0 * t))[:, None]
+    info = {
+        "end_effectors": EES,
+        "ee_dim": ee_dim,
+        "joint_names": [f"{arm}_joint{j}" for arm in ("a", "b") for j in range(n // 2)],
+        "transient": 1.0,
+        "controller": controller,
+        "control_period": float(t[1] - t[0]),
+        "wall_time": 0.5,
+    }
+    return Result(
+        t=t,
+        q=np.zeros((N, n + 3)),
+        v=np.zeros((N, n + 3)),
+        tau=tau,
+        x=x,
+        x_des=x_des,
+        delta=delta,
+        delta_hat=delta_hat,
+        theta_hat=np.zeros((N, 4)),
+        momentum=np.zeros((N, 3)),
+        info=info,
+    )
+
+
+def assert_image(path: Path) -> None:
+    assert path.is_file()
+    img = imread(path)
+    assert img.ndim == 3 and img.shape[2] in (3, 4)
+    assert img.shape[0] > 100 and img.shape[1] > 100
+    assert float(np.var(img[..., :3])) > 1e-3, f"{path.name} looks blank"
+
+
+def test_save_all_writes_four_images(tmp_path: Path) -> None:
+    folder = tmp_path / "figs"
+    paths = plots.save_all(synthetic_result(), folder)
+    assert [p.name for p in paths] == ["tracking.png", "torques.png", "errors.png", "observer.png"]
+    for p in paths:
+        assert p.parent == folder
+        assert_image(p)
+    # atomic writes leave no temporary files behind
+    assert sorted(f.name for f in folder.iterdir()) == sorted(p.name for p in paths)
+
+
+def test_spatial_result_plots(tmp_path: Path) -> None:
+    paths = plots.save_all(synthetic_result(ee_dim=3), tmp_path)
+    for p in paths:
+        assert_image(p)
+
+
+def test_single_figures_accept_str_paths(tmp_path: Path) -> None:
+    res = synthetic_result()
+    out = plots.errors(res, str(tmp_path / "sub" / "e.png"))
+    assert out == tmp_path / "sub" / "e.png"
+    assert_image(out)
+
+
+def test_zero_error_is_plotted_on_log_axis(tmp_path: Path) -> None:
+    res = synthetic_result()
+    res.x = res.x_des.copy()
+    assert_image(plots.errors(res, tmp_path / "e.png"))
+
+
+def test_compare_errors(tmp_path: Path) -> None:
+    results = {
+        "adsc-smdo": synthetic_result(rate=3.0),
+        "pd": synthetic_result(controller="pd", rate=0.5, seed=1),
+    }
+    assert_image(plots.compare_errors(results, tmp_path / "cmp.png"))
+
+
+def _rms_mm(res: Result, i: int, after: bool = False) -> float:
+    err = res.x - res.x_des
+    d = res.ee_dim
+    norm = np.linalg.norm(err[:, i * d : (i + 1) * d], axis=1)
+    if after:
+        norm = norm[res.t >= res.info["transient"]]
+    return float(np.sqrt(np.mean(norm**2)) * 1000.0)
+
+
+def test_comparison_table() -> None:
+    results = {
+        "adsc-smdo": synthetic_result(rate=3.0),
+        "pd": synthetic_result(controller="pd", rate=0.5, seed=1),
+        "ct": synthetic_result(controller="ct", rate=1.0, seed=2),
+    }
+    md, text = plots.comparison_table(results)
+
+    md_lines = md.strip().splitlines()
+    assert md_lines[0].startswith("| controller |")
+    assert set(md_lines[1].replace("|", "")) == {"-"}
+    assert md_lines[1].startswith("|---|")
+    assert len(md_lines) == 2 + len(results)
+
+    rows = list(csv.reader(io.StringIO(text)))
+    header, body = rows[0], rows[1:]
+    assert header[0] == "controller"
+    for ee in EES:
+        assert f"rms_{ee} [mm]" in header
+        assert f"rms_after_{ee} [mm]" in header
+    for col in ("max_tau [N m]", "obs_err_mean [N m]", "rtf"):
+        assert col in header
+    assert len(header) == 1 + 2 * len(EES) + 3
+    assert [r[0] for r in body] == list(results)
+    assert all(len(r) == len(header) for r in body)
+
+    for row in body:
+        res = results[row[0]]
+        cells = dict(zip(header, row, strict=True))
+        for i, ee in enumerate(EES):
+            expected = _rms_mm(res, i)
+            assert float(cells[f"rms_{ee} [mm]"]) == pytest.approx(expected, rel=1e-3)
+            expected_after = _rms_mm(res, i, after=True)
+            assert float(cells[f"rms_after_{ee} [mm]"]) == pytest.approx(expected_after, rel=1e-3)
+        assert float(cells["max_tau [N m]"]) == pytest.approx(np.abs(res.tau).max(), rel=1e-3)
+        # the rows of the markdown carry the same cells
+        assert any(line.startswith(f"| {row[0]} |") and cells["rtf"] in line for line in md_lines)
+
+
+def test_compare_errors_needs_results(tmp_path: Path) -> None:
+    from dffsm.exceptions import DffsmError
+
+    with pytest.raises(DffsmError):
+        plots.compare_errors({}, tmp_path / "x.png")

@@ -1,0 +1,320 @@
+"""Closed loop: observer, controllers, plant integrator, scenario files and `dffsm run`."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import dffsm
+from dffsm.cli import main
+from dffsm.observers import SlidingModeObserver, SmdoGains, coriolis_bound
+from dffsm.plant import Plant
+from dffsm.references import ConstantDisturbance, SinusoidalDisturbance
+from dffsm.results import SCHEMA, load_result
+from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
+from dffsm.simulation import SimulationDiverged, simulate
+
+SIMS = Path(__file__).resolve().parent.parent / "sims"
+PAPER = load_scenario(SIMS / "paper.toml")
+TUNED = load_scenario(SIMS / "paper_tuned.toml")
+START = np.array([0.0, -0.6, 1.2, 0.0, 0.6, -1.2])
+
+
+def paper_start(robot):
+    q = robot.neutral()
+    q[:2] = [0.0, 0.5]
+    q[4:] = START
+    return q
+
+
+def test_observer_alone_converges_to_known_disturbance(paper):
+    """Exact model, so the lumped disturbance is the joint disturbance itself."""
+    d = ConstantDisturbance((0.05, -0.06, 0.04, -0.05, 0.06, -0.04))
+    plant = Plant(paper, d)
+    plant.reset(paper_start(paper), np.zeros(paper.nv))
+    gains = SmdoGains(
+        lambda_1=0.3, lambda_2=2.0, lambda_3=2.0, lambda_4=0.3, c_0=coriolis_bound(paper)
+    )
+    obs = SlidingModeObserver(paper.n, gains)
+    obs.reset(np.zeros(paper.n))
+    h = 1e-3
+    err = []
+    for k in range(4000):
+        t = k * h
+        dq = plant.v[paper.nb :]
+        tau = 0.3 * np.sin(0.7 * t + np.arange(paper.n))
+        red = paper.reduced_dynamics(plant.q, dq)
+        obs.advance(dq, red.M, red.C, tau, h)
+        plant.step(tau, h)
+        err.append(np.linalg.norm(obs.estimate - d.evaluate(t)))
+    err = np.array(err)
+    d_norm = np.linalg.norm(d.value)
+    assert err[0] == pytest.approx(d_norm, rel=0.05)
+    # within 3 s the estimate is within 20 % of ||d|| and stays there
+    assert err[3000:].max() < 0.2 * d_norm
+
+
+def short(scenario, **control):
+    return scenario.with_control(**control)
+
+
+def test_error_decays_without_disturbance_and_exact_model():
+    exact = PAPER.replace(
+        plant=dataclasses.replace(PAPER.plant, mass_scale=1.0, inertia_scale=1.0),
+        disturbance={"type": "none"},
+    ).with_control(estimate_length_scale=1.0)
+    e = simulate(exact, duration=10.0).error_norms()
+    assert e[0].max() == pytest.approx(0.05, abs=1e-6)  # the 5 cm start offset
+    assert e[-1].max() < 0.3 * e[0].max()
+    assert e[-1].max() < e[5000].max() < e[1000].max()
+
+
+def test_paper_setup_stays_bounded():
+    r = simulate(PAPER, duration=10.0)
+    e = r.error_norms()
+    assert e.max() <= 0.05 + 1e-9
+    assert e[-1].max() < 0.02
+    assert np.abs(r.tau).max() < 5.0
+
+
+def rms_after(result, t0):
+    e = result.error_norms()[result.t >= t0]
+    return float(np.sqrt(np.mean(e**2)))
+
+
+def test_tuned_observer_beats_adsc_without_observer():
+    with_obs = simulate(TUNED, duration=20.0)
+    without = simulate(TUNED, duration=20.0, controller="adsc")
+    assert rms_after(with_obs, 10.0) < rms_after(without, 10.0)
+    obs_err = np.linalg.norm(with_obs.delta - with_obs.delta_hat, axis=1)[10000:].mean()
+    assert obs_err < 0.2 * np.linalg.norm(with_obs.delta, axis=1)[10000:].mean()
+    assert np.abs(without.delta_hat).max() == 0.0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the paper's law theta_hat_dot = gamma_k (Y_k' z_1 - mu_k theta_hat) is driven by the "
+    "tracking error alone, without persistent excitation: measured here, it lets J_hat drift "
+    "away from J (error 0.09 -> 0.10 at gamma_k = 0.5, -> 0.58 at 5) while z_1 shrinks",
+)
+def test_adaptation_reduces_jacobian_error():
+    fast = PAPER.replace(adsc=dataclasses.replace(PAPER.adsc, gamma_k=20.0, mu_k=0.0))
+    r = simulate(fast, duration=10.0)
+    robot = dffsm.load_robot("paper")
+
+    def jac_err(k):
+        q = r.q[k]
+        return np.linalg.norm(
+            robot.J_hat(q, r.theta_hat[k]) - robot.reduced_dynamics(q, r.v[k, 3:]).J
+        )
+
+    early = np.mean([jac_err(k) for k in range(0, 200, 20)])
+    late = np.mean([jac_err(k) for k in range(9000, 10000, 100)])
+    assert late < 0.7 * early
+
+
+def smooth_plant(robot, substeps=1):
+    d = SinusoidalDisturbance(
+        amplitude=tuple(2.0 for _ in range(robot.n)),
+        omega=(3.0,),
+        phase=tuple(float(i) for i in range(robot.n)),
+    )
+    plant = Plant(robot, d, substeps=substeps)
+    q = paper_start(robot) if robot.root == "planar" else robot.neutral()
+    plant.reset(q, robot.zero_momentum_velocity(q, 0.5 * np.ones(robot.n)))
+    return plant
+
+
+def run_plant(robot, h, duration, substeps=1):
+    plant = smooth_plant(robot, substeps)
+    drift = 0.0
+    # the input is the smooth disturbance alone, evaluated at the stages: a zero-order-held
+    # torque would itself differ between step sizes at first order
+    tau = np.zeros(robot.n)
+    for _ in range(int(round(duration / h))):
+        plant.step(tau, h)
+        drift = max(drift, np.abs(plant.momentum()).max())
+    return plant, drift
+
+
+@pytest.mark.parametrize("name", ["paper", "dual-ur5"])
+def test_plant_rk4_is_fourth_order_with_base_position(name):
+    from conftest import get_robot
+
+    robot = get_robot(name)
+    ref, _ = run_plant(robot, 1e-3, 0.5, substeps=8)
+    errors = []
+    for h in (2e-2, 1e-2):
+        p, _ = run_plant(robot, h, 0.5)
+        # the configuration error in the tangent space: base position and yaw included
+        errors.append(np.linalg.norm(pin.difference(robot.model, ref.q, p.q)))
+        base_err = np.linalg.norm(pin.difference(robot.model, ref.q, p.q)[:3])
+        assert base_err > 0
+    ratio = errors[0] / errors[1]
+    # fourth order gives ~16 (measured: 16 on the paper robot, 24-30 on the UR5s, whose leading
+    # error term is small for this input); the frame-mixing shortcut gives 4 in the base position
+    assert 12.0 < ratio < 32.0, ratio
+
+
+def test_fast_plant_step_matches_reference_integrator(paper):
+    a, b = smooth_plant(paper), smooth_plant(paper)
+    for k in range(50):
+        tau = np.sin(k * 1e-3 + np.arange(paper.n))
+        a.step(tau, 1e-3)
+        b.step_reference(tau, 1e-3)
+    np.testing.assert_allclose(a.q, b.q, atol=1e-12)
+    np.testing.assert_allclose(a.v, b.v, atol=1e-12)
+
+
+def test_momentum_drift_shrinks_with_the_step(paper):
+    _, coarse = run_plant(paper, 2e-2, 1.0)
+    _, fine = run_plant(paper, 1e-2, 1.0)
+    assert fine < coarse / 8
+
+
+def test_paper_scenario_conserves_momentum_for_60_s():
+    r = simulate(PAPER)
+    assert r.t[-1] == pytest.approx(60.0 - 1e-3)
+    assert np.abs(r.momentum).max() < 1e-9
+
+
+def test_same_seed_gives_identical_runs():
+    noisy = PAPER.replace(
+        plant=dataclasses.replace(PAPER.plant, noise_q=1e-5, noise_v=1e-4, noise_x=1e-5)
+    )
+    a = simulate(noisy, duration=0.5, seed=3)
+    b = simulate(noisy, duration=0.5, seed=3)
+    c = simulate(noisy, duration=0.5, seed=4)
+    for name in SCHEMA:
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert not np.array_equal(a.tau, c.tau)
+
+
+def test_run_writes_every_file(tmp_path):
+    out = tmp_path / "run"
+    assert (
+        main(["run", str(SIMS / "paper.toml"), "--out", str(out), "--duration", "0.3", "--quiet"])
+        == 0
+    )
+    for name in (
+        "result.npz",
+        "summary.json",
+        "tracking.png",
+        "torques.png",
+        "errors.png",
+        "observer.png",
+    ):
+        assert (out / name).stat().st_size > 0, name
+    result = load_result(out)
+    assert result.q.shape == (300, 10) and result.tau.shape == (300, 6)
+    summary = json.loads((out / "summary.json").read_text())
+    for key in (
+        "tracking_error_m",
+        "max_abs_tau_Nm",
+        "observer_error_Nm",
+        "max_abs_momentum",
+        "wall_time_s",
+        "real_time_factor",
+        "seed",
+        "versions",
+        "scenario",
+    ):
+        assert key in summary, key
+    assert summary["scenario"]["observer"]["lambda_1"] == 0.01
+    assert not list(out.glob(".*tmp"))
+
+
+def test_compare_writes_table(tmp_path):
+    out = tmp_path / "cmp"
+    assert (
+        main(
+            [
+                "compare",
+                str(SIMS / "paper.toml"),
+                "--controllers",
+                "adsc-smdo,ct-pd",
+                "--out",
+                str(out),
+                "--duration",
+                "0.2",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    table = (out / "comparison.md").read_text()
+    assert "adsc-smdo" in table and "ct-pd" in table
+    assert (out / "comparison.csv").read_text().count("\n") >= 3
+    assert (out / "errors.png").stat().st_size > 0
+
+
+def test_divergence_is_reported_and_partial_result_kept(tmp_path):
+    wild = PAPER.replace(adsc=dataclasses.replace(PAPER.adsc, c_2=1e5))
+    with pytest.raises(SimulationDiverged) as err:
+        simulate(wild, duration=2.0)
+    assert err.value.time < 2.0
+    assert err.value.quantity in ("v", "tau")
+    assert f"{err.value.time:.4f}" in str(err.value)
+    assert 0 < len(err.value.result.t) < 2000
+
+
+def base_dict():
+    import tomllib
+
+    return tomllib.loads((SIMS / "paper.toml").read_text())
+
+
+@pytest.mark.parametrize(
+    "edit, match",
+    [
+        (
+            lambda d: d["observer"].update(lambda_9=1.0),
+            r"observer.lambda_9: unknown key; valid keys: lambda_1",
+        ),
+        (
+            lambda d: d["observer"].update(lambda_2=-1.0),
+            r"observer.lambda_2=-1.0: observer gains must be",
+        ),
+        (lambda d: d["adsc"].update(gamma_alpha=0.0), r"gamma_alpha=0.0: the filter time constant"),
+        (lambda d: d["control"].update(rate=-5.0), r"control.rate: -5.0 must be a positive"),
+        (lambda d: d["control"].update(controller="pid"), r"choose one of: 'adsc-smdo'"),
+        (lambda d: d["plant"].update(substeps=0), r"plant.substeps: 0 must be an integer >= 1"),
+        (lambda d: d.update(extra={}), r"extra: unknown table"),
+        (lambda d: d["paths"][0].update(type="spiral"), r"paths\[0\].type: 'spiral' is not a path"),
+        (lambda d: d["paths"].pop(), r"1 paths for 2 end effectors"),
+        (lambda d: d["disturbance"].update(type="gust"), r"'gust' is not a disturbance"),
+    ],
+)
+def test_invalid_scenarios_are_rejected(edit, match):
+    data = base_dict()
+    edit(data)
+    with pytest.raises(ScenarioError, match=match):
+        scenario_from_dict(data, str(SIMS / "paper.toml"))
+
+
+def test_unreachable_start_is_reported():
+    data = base_dict()
+    data["paths"][0]["center"] = [0.1, 4.0]
+    scenario = scenario_from_dict(data, str(SIMS / "paper.toml"))
+    with pytest.raises(ScenarioError, match="unreachable start"):
+        simulate(scenario, duration=0.01)
+
+
+def test_bad_scale_pattern_is_reported():
+    scenario = PAPER.with_control(estimate_length_scale={"c_*": 0.9})
+    with pytest.raises(ScenarioError, match="matches no body; bodies: base, a_link1"):
+        simulate(scenario, duration=0.01)
+
+
+def test_spatial_ur5_runs_and_tracks():
+    scenario = load_scenario(SIMS / "spatial_ur5.toml")
+    r = simulate(scenario, duration=4.0)
+    e = r.error_norms()
+    assert r.x.shape[1] == 6
+    assert e[-1].max() < 0.5 * e[0].max()
+    assert np.abs(r.momentum).max() < 1e-9
