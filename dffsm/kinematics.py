@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from .exceptions import ShapeError, UnsupportedJointError
+from .kernels import FREE_FLYER_ROOT, PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED, body_rotations
 
 __all__ = ["VirtualManipulator", "skew"]
 
@@ -29,9 +30,13 @@ _EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
 _EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
 
 
+# skew(a).ravel() == a @ _SKEW_MAP: one matrix product builds a whole stack
+_SKEW_MAP = np.ascontiguousarray(_EPS.transpose(1, 0, 2).reshape(3, 9))
+
+
 def _skews(a: np.ndarray) -> np.ndarray:
     """Stack of cross-product matrices of the rows of ``a`` (k x 3 -> k x 3 x 3)."""
-    return np.einsum("ikj,nk->nij", _EPS, a)
+    return (a @ _SKEW_MAP).reshape(-1, 3, 3)
 
 
 # Joints whose motion is a pure rotation about an axis through the joint origin.
@@ -88,8 +93,14 @@ class VirtualManipulator:
         self.data = model.createData()
         self.frame_ids = tuple(frame_ids)
         self.pos_rows = np.asarray(pos_rows, dtype=int)
+        p = len(self.pos_rows)
+        # a basic slice when the rows are leading axes (x, y[, z]): no fancy-index copy
+        self._pos: slice | np.ndarray = (
+            slice(0, p) if np.array_equal(self.pos_rows, np.arange(p)) else self.pos_rows
+        )
         self.bodies = list(range(1, model.njoints))
         self.W = np.stack([self._vectors(f) for f in self.frame_ids])  # (n_ee, n_bodies, 3)
+        self._fk = self._fk_tables()
         self.mask = self._identifiable()
         # support[b, j]: velocity j moves body b (j belongs to a joint on b's chain)
         self.support = np.zeros((len(self.bodies), model.nv))
@@ -98,9 +109,6 @@ class VirtualManipulator:
                 if k > 0:
                     jm = model.joints[k]
                     self.support[b_idx, jm.idx_v : jm.idx_v + jm.nv] = 1.0
-        p = len(self.pos_rows)
-        self._select = np.zeros((3, p))
-        self._select[self.pos_rows, np.arange(p)] = 1.0
 
     def _vectors(self, frame_id: int) -> np.ndarray:
         """``w_b^e`` for one end effector: shape (n_bodies, 3), body-fixed [m]."""
@@ -232,10 +240,60 @@ class VirtualManipulator:
                 out[e * p : (e + 1) * p] -= (skew(R @ W[e, b_idx]) @ Jw)[self.pos_rows]
         return out @ T
 
-    def _rotations(self, data: pin.Data) -> np.ndarray:
-        return np.array([data.oMi[b].rotation for b in self.bodies])
+    def rotations(self, data: pin.Data) -> np.ndarray:
+        """World rotations of the bodies, stacked (n_bodies, 3, 3).
 
-    def jacobian_from_data(self, data: pin.Data, T: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        Args:
+            data: Data with the joint placements filled.
+
+        Returns:
+            ``R_b`` for every body, base first.
+        """
+        oMi = data.oMi
+        return np.array([oMi[b].rotation for b in self.bodies])
+
+    def rotations_from_q(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`rotations` computed from ``q`` in one compiled call.
+
+        Args:
+            q: Configuration (nq).
+
+        Returns:
+            ``R_b`` for every body, base first (n_bodies x 3 x 3).
+        """
+        return body_rotations(q, *self._fk)
+
+    def _fk_tables(self) -> tuple[np.ndarray, ...]:
+        model = self.model
+        nbod = len(self.bodies)
+        kind = np.zeros(nbod, dtype=np.int64)
+        parent = np.zeros(nbod, dtype=np.int64)
+        idx_q = np.zeros(nbod, dtype=np.int64)
+        placement = np.zeros((nbod, 3, 3))
+        axis = np.zeros((nbod, 3))
+        for b_idx, k in enumerate(self.bodies):
+            joint = model.joints[k]
+            name = joint.shortname()
+            parent[b_idx] = model.parents[k] - 1  # body index; the root's parent is -1
+            idx_q[b_idx] = joint.idx_q
+            placement[b_idx] = model.jointPlacements[k].rotation
+            if k == 1:
+                kind[b_idx] = {"JointModelPlanar": PLANAR_ROOT}.get(name, FREE_FLYER_ROOT)
+                continue
+            kind[b_idx] = REVOLUTE_UNBOUNDED if joint.nq == 2 else REVOLUTE
+            if name[-1] in "XYZ" and "Unaligned" not in name:
+                axis[b_idx] = np.eye(3)["XYZ".index(name[-1])]
+            else:
+                axis[b_idx] = joint.extract().axis
+        return kind, parent, idx_q, placement, axis
+
+    def jacobian_from_data(
+        self,
+        data: pin.Data,
+        T: np.ndarray,
+        theta: np.ndarray,
+        R: np.ndarray | None = None,
+    ) -> np.ndarray:
         """Fast :meth:`jacobian` from the joint placements and Jacobians in ``data``.
 
         Column j of the world joint Jacobian holds the axis ``a_j`` of velocity j,
@@ -246,21 +304,28 @@ class VirtualManipulator:
             data: Data after ``computeJointJacobians`` (or ``computeCoriolisMatrix``).
             T: Velocity map (nv x n).
             theta: Parameter estimate (``n_params``) [m].
+            R: :meth:`rotations` of ``data``, if already at hand.
 
         Returns:
             ``J_hat`` (n_ee * len(pos_rows), n) [m/rad].
         """
+        if R is None:
+            R = self.rotations(data)
         W = np.zeros(self.W.shape)
         W[self.mask] = theta
-        u = np.einsum("bij,ebj->ebi", self._rotations(data), W)
-        U = np.einsum("bj,ebi->eji", self.support, u)
+        u = (R @ W[..., None])[..., 0]  # (n_ee, n_bodies, 3): R_b w_b
+        U = self.support.T @ u  # (n_ee, nv, 3)
         # a_j x U_j as one batched matrix product (np.cross is ~10x slower here)
-        cols = (_skews(data.J[3:].T)[None] @ U[..., None])[..., 0]  # (n_ee, nv, 3)
-        Jfull = np.einsum("eji,ip->epj", cols, self._select).reshape(-1, self.model.nv)
+        cols = (_skews(data.J[3:].T) @ U[..., None])[..., 0]
+        Jfull = cols[:, :, self._pos].transpose(0, 2, 1).reshape(-1, self.model.nv)
         return np.asarray(Jfull @ T)
 
     def regressor_transpose_from_data(
-        self, data: pin.Data, v: np.ndarray, z: np.ndarray
+        self,
+        data: pin.Data,
+        v: np.ndarray,
+        z: np.ndarray,
+        R: np.ndarray | None = None,
     ) -> np.ndarray:
         """Fast ``Y_k(q, omega)' z`` from the joint placements and Jacobians in ``data``.
 
@@ -271,15 +336,19 @@ class VirtualManipulator:
             data: Data after ``computeJointJacobians`` (or ``computeCoriolisMatrix``).
             v: Full velocity (nv).
             z: A task-position-space vector (n_ee * len(pos_rows)) [m].
+            R: :meth:`rotations` of ``data``, if already at hand.
 
         Returns:
             ``Y_k' z`` (``n_params``).
         """
+        if R is None:
+            R = self.rotations(data)
         n_ee = self.W.shape[0]
-        omega = (self.support * v) @ data.J[3:].T  # (n_bodies, 3) world body rates
-        ze = z.reshape(n_ee, -1) @ self._select.T  # (n_ee, 3)
-        c = np.einsum("eij,bj->ebi", _skews(ze), omega)  # z_e x omega_b
-        out = np.einsum("bji,ebj->ebi", self._rotations(data), c)
+        omega = data.J[3:] @ (self.support * v).T  # (3, n_bodies) world body rates
+        ze = np.zeros((n_ee, 3))
+        ze[:, self._pos] = z.reshape(n_ee, -1)
+        c = _skews(ze) @ omega  # (n_ee, 3, n_bodies): z_e x omega_b
+        out = (R.transpose(0, 2, 1) @ c.transpose(0, 2, 1)[..., None])[..., 0]
         return np.asarray(out[self.mask])
 
     def relative_positions(self, q: np.ndarray, theta: np.ndarray | None = None) -> np.ndarray:

@@ -13,10 +13,10 @@ from collections.abc import Iterator
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dgesv
 
 from .exceptions import InvalidParameterError
 from .integrators import rk4_step
+from .kernels import chart_rate
 from .measurement import Measurement
 from .references import Disturbance
 from .robot import FreeFloatingRobot
@@ -67,6 +67,8 @@ class Plant:
         self._simple_arms = all(
             model.joints[k].nq == model.joints[k].nv == 1 for k in range(2, model.njoints)
         )
+        self._table: np.ndarray | None = None
+        self._table_dt = 0.0
         self.t = 0.0
         self.q = robot.neutral()
         self.v = np.zeros(robot.nv)
@@ -118,10 +120,27 @@ class Plant:
         D = pin.dIntegrate(self.model, q0, xi, pin.ArgumentPosition.ARG1)
         if not self._simple_arms:
             return np.asarray(np.linalg.solve(D, v))
-        nb = self.nb
-        out = v.copy()
-        out[:nb] = dgesv(D[:nb, :nb], v[:nb])[2]
-        return out
+        return chart_rate(D, v, self.nb)
+
+    def tabulate_disturbance(self, h: float, steps: int) -> None:
+        """Evaluate the disturbance at every RK4 stage time of a run in advance.
+
+        The stage times of substep ``j`` are ``(2j + {0, 1, 2}) dt / 2``; a run
+        knows them all, and one vectorised evaluation replaces four per substep.
+
+        Args:
+            h: Control period [s].
+            steps: Number of control periods.
+        """
+        if self.disturbance is None:
+            self._table = None
+            return
+        dt = h / self.substeps
+        times = np.arange(2 * steps * self.substeps + 1) * (0.5 * dt)
+        table = np.zeros((len(times), self.robot.nv))
+        table[:, self.nb :] = self.disturbance.evaluate_many(times)
+        self._table = table
+        self._table_dt = dt
 
     def step(self, tau: np.ndarray, h: float) -> np.ndarray:
         """Advance one control period under the zero-order-held torque.
@@ -137,29 +156,44 @@ class Plant:
         dt = h / self.substeps
         q, v, t = self.q, self.v, self.t
         a_start = None
-        model = self.model
+        model, data = self.model, self.data
+        half = 0.5 * dt
+        table = self._table
+        j = int(round(t / dt)) if table is not None else 0
+        use_table = (
+            table is not None
+            and abs(j * dt - t) <= 1e-9 * dt
+            and (2 * (j + self.substeps) < len(table))
+        )
+        pad = np.zeros(self.robot.nv)
+        pad[self.nb :] = tau
+        tab = table if table is not None else pad[None]
+
+        def accel(qs: np.ndarray, vs: np.ndarray, stage: int, ts: float) -> np.ndarray:
+            if use_table:
+                return np.asarray(pin.aba(model, data, qs, vs, pad + tab[stage]))
+            return self.accel(qs, vs, tau, ts)
+
         for _ in range(self.substeps):
-            a1 = self.accel(q, v, tau, t)
+            a1 = accel(q, v, 2 * j, t)
             if a_start is None:
                 a_start = a1
-            xi = 0.5 * dt * v
-            v2 = v + 0.5 * dt * a1
-            q2 = pin.integrate(model, q, xi)
+            xi = half * v
+            v2 = v + half * a1
             x2 = self._chart_rate(q, xi, v2)
-            a2 = self.accel(q2, v2, tau, t + 0.5 * dt)
-            xi = 0.5 * dt * x2
-            v3 = v + 0.5 * dt * a2
-            q3 = pin.integrate(model, q, xi)
+            a2 = accel(pin.integrate(model, q, xi), v2, 2 * j + 1, t + half)
+            xi = half * x2
+            v3 = v + half * a2
             x3 = self._chart_rate(q, xi, v3)
-            a3 = self.accel(q3, v3, tau, t + 0.5 * dt)
+            a3 = accel(pin.integrate(model, q, xi), v3, 2 * j + 1, t + half)
             xi = dt * x3
             v4 = v + dt * a3
-            q4 = pin.integrate(model, q, xi)
             x4 = self._chart_rate(q, xi, v4)
-            a4 = self.accel(q4, v4, tau, t + dt)
+            a4 = accel(pin.integrate(model, q, xi), v4, 2 * j + 2, t + dt)
             q = pin.integrate(model, q, (dt / 6.0) * (v + 2.0 * x2 + 2.0 * x3 + x4))
             v = v + (dt / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
             t = t + dt
+            j += 1
         self.q, self.v, self.t = q, v, t
         assert a_start is not None
         return a_start

@@ -44,6 +44,18 @@ class Path:
         """
         raise NotImplementedError
 
+    def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`evaluate` at many times at once.
+
+        Args:
+            t: Times (N) [s].
+
+        Returns:
+            ``(x, x_dot, x_ddot)``, each (N, :attr:`dim`).
+        """
+        rows = [self.evaluate(float(tk)) for tk in t]
+        return tuple(np.array([r[i] for r in rows]).reshape(len(t), self.dim) for i in range(3))  # type: ignore[return-value]
+
 
 def _vec(values: tuple[float, ...]) -> np.ndarray:
     return np.asarray(values, dtype=float)
@@ -68,6 +80,11 @@ class ConstantPath(Path):
         """See :meth:`Path.evaluate`."""
         z = np.zeros(self.dim)
         return _vec(self.point), z, z.copy()
+
+    def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate_many`."""
+        z = np.zeros((len(t), self.dim))
+        return np.repeat(_vec(self.point)[None], len(t), 0), z, z.copy()
 
 
 @dataclass(frozen=True)
@@ -118,6 +135,18 @@ class CirclePath(Path):
         xdd = -r * w * w * (s * u + c * v)
         return x, xd, xdd
 
+    def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate_many`."""
+        center, u, v = self._arrays  # type: ignore[attr-defined]
+        a = self.omega * np.asarray(t, dtype=float) + self.phase
+        s, c = np.sin(a)[:, None], np.cos(a)[:, None]
+        r, w = self.radius, self.omega
+        return (
+            center + r * (s * u + c * v),
+            r * w * (c * u - s * v),
+            -r * w * w * (s * u + c * v),
+        )
+
 
 @dataclass(frozen=True)
 class SinusoidPath(Path):
@@ -147,6 +176,13 @@ class SinusoidPath(Path):
         a = w * t + ph
         return _vec(self.center) + A * np.sin(a), A * w * np.cos(a), -A * w * w * np.sin(a)
 
+    def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate_many`."""
+        A, w = _vec(self.amplitude), _vec(self.omega)
+        ph = _vec(self.phase) if self.phase else np.zeros(self.dim)
+        a = np.asarray(t, dtype=float)[:, None] * w + ph
+        return _vec(self.center) + A * np.sin(a), A * w * np.cos(a), -A * w * w * np.sin(a)
+
 
 @dataclass(frozen=True)
 class LinePath(Path):
@@ -169,6 +205,16 @@ class LinePath(Path):
         """See :meth:`Path.evaluate`."""
         vel = _vec(self.velocity)
         return _vec(self.start) + vel * t, vel, np.zeros(self.dim)
+
+    def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate_many`."""
+        t = np.asarray(t, dtype=float)[:, None]
+        vel = _vec(self.velocity)
+        return (
+            _vec(self.start) + vel * t,
+            np.repeat(vel[None], len(t), 0),
+            np.zeros((len(t), self.dim)),
+        )
 
 
 @dataclass(frozen=True)
@@ -217,6 +263,17 @@ class Disturbance:
         """
         raise NotImplementedError
 
+    def evaluate_many(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`evaluate` at many times at once.
+
+        Args:
+            t: Times (N) [s].
+
+        Returns:
+            ``d`` (N, n) [N m].
+        """
+        return np.array([self.evaluate(float(tk)) for tk in t])
+
 
 @dataclass(frozen=True)
 class ConstantDisturbance(Disturbance):
@@ -264,6 +321,11 @@ class SinusoidalDisturbance(Disturbance):
         A, w, ph = self._arrays  # type: ignore[attr-defined]
         return np.asarray(A * np.sin(w * t + ph))
 
+    def evaluate_many(self, t: np.ndarray) -> np.ndarray:
+        """See :meth:`Disturbance.evaluate_many`."""
+        A, w, ph = self._arrays  # type: ignore[attr-defined]
+        return np.asarray(A * np.sin(np.asarray(t)[:, None] * w + ph))
+
 
 @dataclass(frozen=True)
 class BandLimitedDisturbance(Disturbance):
@@ -303,6 +365,15 @@ class BandLimitedDisturbance(Disturbance):
         w, ph, amp = self._table
         return np.asarray((amp * np.sin(w * t + ph)).sum(axis=1))
 
+    def evaluate_many(self, t: np.ndarray) -> np.ndarray:
+        """See :meth:`Disturbance.evaluate_many`."""
+        w, ph, amp = self._table
+        tt = np.asarray(t, dtype=float)
+        out = np.zeros((len(tt), self.n))
+        for k in range(w.shape[1]):  # a loop over components keeps the memory at N x n
+            out += amp[:, k] * np.sin(np.outer(tt, w[:, k]) + ph[:, k])
+        return out
+
 
 @dataclass(frozen=True)
 class TaskReference:
@@ -324,6 +395,11 @@ class TaskReference:
             Three arrays of length m (shared with the next call at the same ``t``:
             do not modify them).
         """
+        table = self.__dict__.get("_table")
+        if table is not None:
+            k = table[0].get(t)
+            if k is not None:
+                return table[1][k], table[2][k], table[3][k]
         cached = self.__dict__.get("_cache")
         if cached is not None and cached[0] == t:
             return cached[1]
@@ -336,3 +412,17 @@ class TaskReference:
         # the controller and the logger both ask for the same tick
         object.__setattr__(self, "_cache", (t, out))
         return out
+
+    def tabulate(self, times: np.ndarray) -> None:
+        """Evaluate at all ``times`` at once, for later :meth:`evaluate` calls.
+
+        Calls at exactly those times read the table: a closed-loop run knows its
+        ticks in advance.
+
+        Args:
+            times: Tick times [s].
+        """
+        parts = [p.evaluate_many(times) for p in self.paths]
+        x, xd, xdd = (np.concatenate([p[i] for p in parts], axis=1) for i in range(3))
+        index = {float(tk): k for k, tk in enumerate(times)}
+        object.__setattr__(self, "_table", (index, x, xd, xdd))

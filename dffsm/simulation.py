@@ -6,6 +6,7 @@ the perturbed robot and torques only.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from importlib import metadata
@@ -14,10 +15,10 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
 
 from .controllers import AdscController, ComputedTorquePD, Controller
 from .exceptions import DffsmError
+from .kernels import base_elimination
 from .model import ReducedModel
 from .observers import SlidingModeObserver, coriolis_bound
 from .plant import Plant
@@ -325,9 +326,9 @@ def simulate(
         "scenario": scenario.to_dict(),
     }
 
-    def ctrl_xd(t: float) -> np.ndarray:
-        return reference.evaluate(t)[0]
-
+    times = np.arange(steps) * h
+    reference.tabulate(times)
+    plant.tabulate_disturbance(h, steps)
     eye_n = np.eye(n)
     T = np.zeros((robot.nv, n))
     T[nb:] = eye_n
@@ -337,40 +338,50 @@ def simulate(
     ctrl.reset(first)
     done = 0
     problem: tuple[str, str] | None = None
+    # the loop body is the hot path: arrays bound to locals, no dict lookups per tick
+    log_t, log_q, log_v, log_tau = log["t"], log["q"], log["v"], log["tau"]
+    log_x, log_xd, log_delta, log_dhat = log["x"], log["x_des"], log["delta"], log["delta_hat"]
+    log_theta, log_mom = log["theta_hat"], log["momentum"]
+    nominal, true_model, true_data = robot.model, plant.model, plant.data
+    exact_x = plant.noise[2] == 0
     for k in range(steps):
-        t = k * h
+        t = float(times[k])
         meas = first if k == 0 else plant.measure()
         meas.t = t
         delta_hat = ctrl.delta_hat
         if delta_hat is not None:
-            log["delta_hat"][k] = delta_hat
+            log_dhat[k] = delta_hat
         tau = plant.saturate(ctrl.step(t, meas))
-        if not np.all(np.isfinite(tau)):
+        if not math.isfinite(float(tau.sum())):
             problem = ("tau", "is not finite")
             break
         ctrl.applied(tau)
         q, v = plant.q, plant.v
-        log["t"][k] = t
-        log["q"][k] = q
-        log["v"][k] = v
-        log["tau"][k] = tau
-        log["x"][k] = meas.x if plant.noise[2] == 0 else plant.task_positions()
-        log["x_des"][k] = ctrl_xd(t)
+        log_t[k] = t
+        log_q[k] = q
+        log_v[k] = v
+        log_tau[k] = tau
+        log_x[k] = meas.x if exact_x else plant.task_positions()
+        log_xd[k] = reference.evaluate(t)[0]
         if p:
-            log["theta_hat"][k] = ctrl.theta_hat
+            log_theta[k] = ctrl.theta_hat
+        log_mom[k] = pin.crba(true_model, true_data, q)[:nb] @ v
         a = plant.step(tau, h)
-        H = pin.crba(robot.model, oracle, q)
-        T[:nb] = -dposv(H[:nb, :nb], H[:nb, nb:])[1]
-        rhs = pin.rnea(robot.model, oracle, q, T @ v[nb:], T @ a[nb:])
-        log["delta"][k] = T.T @ rhs - tau
-        log["momentum"][k] = _momentum(plant, q, v)
+        # delta = M0* ddq + C0* dq - tau = T0' rnea0(q, T0 dq, T0 ddq) - tau (zero gravity)
+        H = pin.crba(nominal, oracle, q)
+        _, nu0, _ = base_elimination(H, nb, v[nb:], T)
+        rhs = pin.rnea(nominal, oracle, q, nu0, T @ a[nb:])
+        log_delta[k] = T.T @ rhs - tau
         done = k + 1
-        speed = float(np.abs(plant.v).max())
-        if not np.isfinite(speed):
-            problem = ("v", "is not finite")
-            break
-        if speed > MAX_SPEED:
-            problem = ("v", f"exceeds {MAX_SPEED:g} (max |v| = {speed:.3g})")
+        vn = plant.v
+        speed = max(vn.max(), -vn.min())
+        if not speed <= MAX_SPEED:  # also catches NaN
+            detail = (
+                "is not finite"
+                if not math.isfinite(speed)
+                else (f"exceeds {MAX_SPEED:g} (max |v| = {speed:.3g})")
+            )
+            problem = ("v", detail)
             break
         bar.update(k, t)
     bar.close()
@@ -381,8 +392,3 @@ def simulate(
         info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
         raise SimulationDiverged(t_bad, problem[0], problem[1], result)
     return result
-
-
-def _momentum(plant: Plant, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    H = pin.crba(plant.model, plant.data, q)
-    return np.asarray(H[: plant.nb] @ v)

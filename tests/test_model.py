@@ -246,3 +246,13 @@ def test_fast_kinematics_match_reference(position_robot, seed):
         kin.regressor(q, red.nu).T @ z,
         atol=1e-13,
     )
+
+
+@PROPERTY
+@given(seed=SEEDS)
+def test_compiled_body_rotations_match_pinocchio(robot, seed):
+    q, _ = random_state(robot, seed)
+    kin = robot.kinematics
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q)
+    np.testing.assert_allclose(kin.rotations_from_q(q), kin.rotations(data), atol=1e-14)

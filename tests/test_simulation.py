@@ -318,3 +318,94 @@ def test_spatial_ur5_runs_and_tracks():
     assert r.x.shape[1] == 6
     assert e[-1].max() < 0.5 * e[0].max()
     assert np.abs(r.momentum).max() < 1e-9
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        dffsm.references.CirclePath(center=(0.1, 2.2), radius=0.1, omega=0.3, phase=0.2),
+        dffsm.references.CirclePath(
+            center=(0.0, 1.0, 0.5), radius=0.05, omega=0.6, u=(0.8, 0.6, 0.0), v=(0.0, 0.0, 1.0)
+        ),
+        dffsm.references.SinusoidPath(center=(0.0, 1.0), amplitude=(0.1, 0.2), omega=(1.0, 2.0)),
+        dffsm.references.LinePath(start=(0.0, 1.0), velocity=(0.01, -0.02)),
+        dffsm.references.ConstantPath(point=(0.3, 1.2)),
+        dffsm.references.MinimumJerkPath(start=(0.0, 1.0), goal=(0.2, 1.1), duration=2.0, t0=0.5),
+    ],
+)
+def test_tabulated_paths_match_pointwise_evaluation(path):
+    times = np.arange(4000) * 1e-3
+    many = path.evaluate_many(times)
+    for k in (0, 1, 499, 1500, 3999):
+        for i, value in enumerate(path.evaluate(float(times[k]))):
+            np.testing.assert_allclose(many[i][k], value, rtol=0, atol=1e-14)
+    # a minimum-jerk move is smooth: its velocity is the derivative of its position
+    fd = np.gradient(many[0], times, axis=0)
+    np.testing.assert_allclose(fd[1:-1], many[1][1:-1], atol=1e-5)
+
+
+@pytest.mark.parametrize("scenario_file", ["paper_tuned.toml", "spatial_ur5.toml"])
+def test_compiled_control_step_matches_reference(scenario_file):
+    """The numba kernels of the ADSC and the SMDO give the NumPy reference's numbers."""
+    from dffsm.simulation import build
+
+    scenario = load_scenario(SIMS / scenario_file)
+    runs = []
+    for fast in (True, False):
+        robot, plant, ctrl, ref, q0, v0 = build(scenario)
+        plant.reset(q0, v0)
+        ctrl.reset(plant.measure())
+        taus, thetas, deltas = [], [], []
+        for k in range(300):
+            t = k * 1e-3
+            meas = plant.measure()
+            tau = ctrl.step(t, meas) if fast else ctrl.step_reference(t, meas)
+            if fast:
+                ctrl.applied(tau)
+            else:
+                dq, M, C = ctrl._last
+                ctrl.observer.advance_reference(dq, M, C, tau, ctrl.h)
+            plant.step(tau, 1e-3)
+            taus.append(tau.copy())
+            thetas.append(ctrl.theta_hat.copy())
+            deltas.append(ctrl.delta_hat.copy())
+        runs.append((np.array(taus), np.array(thetas), np.array(deltas)))
+    for fast_arr, ref_arr in zip(runs[0], runs[1], strict=True):
+        np.testing.assert_allclose(fast_arr, ref_arr, rtol=0, atol=1e-10)
+    assert np.abs(runs[0][2]).max() > 0  # the observer did move
+
+
+@pytest.mark.parametrize(
+    "dist",
+    [
+        SinusoidalDisturbance(amplitude=(0.1, 0.2), omega=(0.5, 3.0), phase=(0.0, 1.0)),
+        ConstantDisturbance((0.1, -0.2)),
+        dffsm.references.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=5),
+    ],
+)
+def test_tabulated_disturbances_match_pointwise(dist):
+    times = np.linspace(0.0, 7.0, 301)
+    many = dist.evaluate_many(times)
+    for k in (0, 17, 300):
+        np.testing.assert_allclose(many[k], dist.evaluate(float(times[k])), rtol=0, atol=1e-14)
+
+
+def test_band_limited_disturbance_has_its_rms_and_seed():
+    d = dffsm.references.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=5)
+    samples = d.evaluate_many(np.linspace(0.0, 2000.0, 200001))
+    np.testing.assert_allclose(np.sqrt((samples**2).mean(axis=0)), [0.1, 0.3], rtol=0.15)
+    same = dffsm.references.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=5)
+    other = dffsm.references.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=6)
+    assert np.array_equal(same.evaluate(1.3), d.evaluate(1.3))
+    assert not np.array_equal(other.evaluate(1.3), d.evaluate(1.3))
+
+
+def test_tabulated_plant_step_matches_direct_evaluation(paper):
+    a, b = smooth_plant(paper), smooth_plant(paper)
+    a.tabulate_disturbance(1e-3, 100)
+    for k in range(100):
+        tau = np.sin(k * 1e-3 + np.arange(paper.n))
+        a.step(tau, 1e-3)
+        b.step_reference(tau, 1e-3)
+    np.testing.assert_allclose(a.q, b.q, atol=1e-12)
+    np.testing.assert_allclose(a.v, b.v, atol=1e-12)

@@ -16,9 +16,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
 from ..exceptions import DffsmError, InvalidParameterError
+from ..kernels import adsc_step, base_elimination
 from ..measurement import Measurement
 from ..observers.base import Observer
 from ..references import TaskReference
@@ -111,6 +113,16 @@ class AdscController(Controller):
         self._zeros = np.zeros(robot.n)
         self._started = False
         self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._T = np.zeros((robot.nv, robot.n))
+        self._T[robot.nb :] = np.eye(robot.n)
+        self._index = np.argwhere(self.kin.mask).astype(np.int64)
+        self._gains = np.array(
+            [gains.c_1, gains.c_2, gains.gamma_k, gains.mu_k, gains.gamma_alpha, gains.dls]
+        )
+        if self.robot.pos_rows != tuple(range(len(self.robot.pos_rows))):
+            raise InvalidParameterError(
+                "robot.pos_rows", self.robot.pos_rows, "the task rows must be x, y[, z]"
+            )
 
     def reset(self, measurement: Measurement) -> None:
         """Start: ``theta_hat = theta0``, the filter at ``alpha(0)`` on the first step."""
@@ -131,7 +143,54 @@ class AdscController(Controller):
         return self.theta
 
     def step(self, t: float, measurement: Measurement) -> np.ndarray:
-        """Torques for the next period (see the module docstring)."""
+        """Torques for the next period (see the module docstring).
+
+        The fast path: Pinocchio for ``H``, ``C`` and the joint placements, the
+        dense algebra in :func:`dffsm.kernels.adsc_step`. Equal to
+        :meth:`step_reference` to round-off.
+        """
+        nb = self.robot.nb
+        q, v = measurement.q, measurement.v
+        dq = v[nb:]
+        model, data = self._reduced.model, self._reduced.data
+        H = pin.crba(model, data, q)
+        M, nu, ok = base_elimination(H, nb, dq, self._T)
+        if not ok:
+            raise DffsmError(f"the base inertia is not positive definite at t={t:g} s")
+        Cfull = pin.computeCoriolisMatrix(model, data, q, nu)
+        R = self.kin.rotations_from_q(q)
+        xd, xd_dot, _ = self.reference.evaluate(t)
+        delta_hat = self._zeros if self.observer is None else self.observer.estimate
+        tau, theta, alpha_bar, C, ok = adsc_step(
+            Cfull,
+            self._T,
+            M,
+            measurement.x,
+            xd,
+            xd_dot,
+            R,
+            data.J[3:],
+            self.kin.support,
+            self._index,
+            self.theta,
+            self.alpha_bar,
+            self._started,
+            v,
+            len(self.robot.pos_rows),
+            self._gains,
+            self.h,
+            self.adapt,
+            delta_hat,
+        )
+        if not ok:
+            raise DffsmError(f"damped least squares failed at t={t:g} s")
+        self._started = True
+        self.theta, self.alpha_bar = theta, alpha_bar
+        self._last = (dq, M, C)
+        return tau
+
+    def step_reference(self, t: float, measurement: Measurement) -> np.ndarray:
+        """The same tick in plain NumPy, written as the equations read (for tests)."""
         g, nb = self.gains, self.robot.nb
         q, v = measurement.q, measurement.v
         dq = v[nb:]
@@ -139,7 +198,8 @@ class AdscController(Controller):
         data = self._reduced.data  # joint placements and Jacobians at q
         xd, xd_dot, _ = self.reference.evaluate(t)
         z1 = measurement.x - xd
-        J = self.kin.jacobian_from_data(data, red.T, self.theta)
+        R = self.kin.rotations(data)
+        J = self.kin.jacobian_from_data(data, red.T, self.theta, R)
         _, y, info = dposv(g.dls * self._eye_m + J @ J.T, xd_dot - g.c_1 * z1)
         if info != 0:
             raise DffsmError(f"damped least squares failed at t={t:g} s (dposv info={info})")
@@ -152,7 +212,7 @@ class AdscController(Controller):
         delta_hat = self._zeros if self.observer is None else self.observer.estimate
         tau = red.M @ alpha_bar_dot + red.C @ self.alpha_bar - J.T @ z1 - g.c_2 * z2 - delta_hat
         if self.adapt and g.gamma_k > 0:
-            Ytz = self.kin.regressor_transpose_from_data(data, v, z1)
+            Ytz = self.kin.regressor_transpose_from_data(data, v, z1, R)
             self.theta = self.theta + self.h * g.gamma_k * (Ytz - g.mu_k * self.theta)
         self.alpha_bar = self.alpha_bar + self.h * alpha_bar_dot
         self._last = (dq, red.M, red.C)

@@ -19,6 +19,7 @@ import numpy as np
 from scipy.linalg.lapack import dposv
 
 from ..exceptions import DffsmError, InvalidParameterError
+from ..kernels import smdo_advance
 from .base import Observer
 
 __all__ = ["SlidingModeObserver", "SmdoGains", "coriolis_bound"]
@@ -70,6 +71,16 @@ class SlidingModeObserver(Observer):
         self.s_hat = np.zeros(n)
         self.delta_hat = np.zeros(n)
         self._rhs = np.zeros((n, 2))
+        self._gains = np.array(
+            [
+                gains.lambda_1,
+                gains.lambda_2,
+                gains.lambda_3,
+                gains.lambda_4,
+                gains.beta_d,
+                gains.c_0,
+            ]
+        )
 
     def reset(self, dq: np.ndarray) -> None:
         """Start with ``s = 0``, ``s_hat = 0``, ``delta_hat = 0``.
@@ -89,7 +100,20 @@ class SlidingModeObserver(Observer):
     def advance(
         self, dq: np.ndarray, M0: np.ndarray, C0: np.ndarray, tau: np.ndarray, h: float
     ) -> None:
-        """One forward-Euler step of the observer (see :meth:`Observer.advance`)."""
+        """One forward-Euler step of the observer (see :meth:`Observer.advance`).
+
+        Runs :func:`dffsm.kernels.smdo_advance`; equal to :meth:`advance_reference`.
+        """
+        self.xi_dot, self.s_hat, self.delta_hat, ok = smdo_advance(
+            dq, M0, C0, tau, h, self.xi_dot, self.s_hat, self.delta_hat, self._gains
+        )
+        if not ok:
+            raise DffsmError("M0 is not positive definite in the observer")
+
+    def advance_reference(
+        self, dq: np.ndarray, M0: np.ndarray, C0: np.ndarray, tau: np.ndarray, h: float
+    ) -> None:
+        """The same step in plain NumPy, written as the equations read (for tests)."""
         g = self.gains
         s = dq - self.xi_dot
         s_err = s - self.s_hat

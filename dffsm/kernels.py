@@ -1,0 +1,339 @@
+"""Compiled kernels for the per-tick dense algebra of the controller and the observer.
+
+At 1 kHz the control step is dozens of operations on 3x3 to 9x9 arrays, where
+NumPy's per-call overhead (about 1 us) dominates. These numba kernels do that
+algebra in one call each; the Pinocchio calls stay outside. Each kernel has a
+plain NumPy reference it is tested against (``AdscController.step_reference``,
+``SlidingModeObserver.advance_reference``). Compiled code is cached on disk, so
+the compile cost (a few seconds) is paid once per installation, not per run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["adsc_step", "base_elimination", "body_rotations", "chart_rate", "smdo_advance"]
+
+
+@njit(cache=True)
+def _cholesky_solve(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Solve ``A X = B`` for symmetric positive-definite ``A`` (small, dense)."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 1):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                if s <= 0.0:
+                    return np.zeros_like(B), False
+                L[i, i] = np.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    X = B.copy()
+    for c in range(X.shape[1]):
+        for i in range(n):
+            s = X[i, c]
+            for k in range(i):
+                s -= L[i, k] * X[k, c]
+            X[i, c] = s / L[i, i]
+        for i in range(n - 1, -1, -1):
+            s = X[i, c]
+            for k in range(i + 1, n):
+                s -= L[k, i] * X[k, c]
+            X[i, c] = s / L[i, i]
+    return X, True
+
+
+@njit(cache=True)
+def base_elimination(
+    H: np.ndarray, nb: int, dq: np.ndarray, T: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Zero-momentum map: fill ``T[:nb] = -H_bb^-1 H_bm``; return ``M* = H_m: T`` and ``T dq``.
+
+    Args:
+        H: Full joint-space inertia (nv x nv).
+        nb: Base velocity dimension.
+        dq: Arm joint rates (n).
+        T: Velocity map (nv x n) whose lower block is the identity; updated in place.
+
+    Returns:
+        ``(M*, nu, ok)``; ``ok`` is False if ``H_bb`` is not positive definite.
+    """
+    X, ok = _cholesky_solve(np.ascontiguousarray(H[:nb, :nb]), np.ascontiguousarray(H[:nb, nb:]))
+    T[:nb] = -X
+    M = np.ascontiguousarray(H[nb:]) @ T
+    return M, T @ dq, ok
+
+
+@njit(cache=True)
+def adsc_step(
+    Cfull: np.ndarray,
+    T: np.ndarray,
+    M: np.ndarray,
+    x: np.ndarray,
+    xd: np.ndarray,
+    xd_dot: np.ndarray,
+    R: np.ndarray,
+    axes: np.ndarray,
+    support: np.ndarray,
+    index: np.ndarray,
+    theta: np.ndarray,
+    alpha_bar: np.ndarray,
+    started: bool,
+    v: np.ndarray,
+    p_e: int,
+    gains: np.ndarray,
+    h: float,
+    adapt: bool,
+    delta_hat: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """One ADSC tick (see :mod:`dffsm.controllers.adsc` for the equations).
+
+    Args:
+        Cfull: Full Coriolis matrix at ``(q, T dq)`` (nv x nv).
+        T: Velocity map (nv x n).
+        M: Reduced inertia (n x n).
+        x: Measured task positions (m) [m].
+        xd: Desired positions (m) [m].
+        xd_dot: Desired velocities (m) [m/s].
+        R: Body rotations (n_bodies x 3 x 3).
+        axes: Angular rows of the world joint Jacobian (3 x nv).
+        support: ``support[b, j] = 1`` where velocity j moves body b.
+        index: (n_params x 3) end effector, body, axis of each parameter.
+        theta: Parameter estimate [m].
+        alpha_bar: Filter state [rad/s].
+        started: False on the first tick (the filter starts at alpha).
+        v: Measured full velocity (nv).
+        p_e: Task rows per end effector (leading axes x, y[, z]).
+        gains: ``(c_1, c_2, gamma_k, mu_k, gamma_alpha, dls)``.
+        h: Control period [s].
+        adapt: Update theta.
+        delta_hat: Disturbance estimate (n) [N m].
+
+    Returns:
+        ``(tau, theta_next, alpha_bar_next, C*, ok)``.
+    """
+    c1, c2, gamma_k, mu_k, gamma_alpha, dls = (
+        gains[0],
+        gains[1],
+        gains[2],
+        gains[3],
+        gains[4],
+        gains[5],
+    )
+    nv, n = T.shape
+    nb = nv - n
+    m = x.shape[0]
+    n_ee = m // p_e
+    nbod = R.shape[0]
+    dq = v[nb:]
+    C = T.T @ (Cfull @ T)
+    W = np.zeros((n_ee, nbod, 3))
+    for i in range(index.shape[0]):
+        W[index[i, 0], index[i, 1], index[i, 2]] = theta[i]
+    # J_hat column j: a_j x U_j, U_j = sum over the bodies j moves of R_b w_b
+    Jf = np.zeros((m, nv))
+    for e in range(n_ee):
+        U = np.zeros((nv, 3))
+        for b in range(nbod):
+            u = R[b] @ W[e, b]
+            for j in range(nv):
+                if support[b, j] != 0.0:
+                    U[j] += u
+        for j in range(nv):
+            a0, a1, a2 = axes[0, j], axes[1, j], axes[2, j]
+            col = (
+                a1 * U[j, 2] - a2 * U[j, 1],
+                a2 * U[j, 0] - a0 * U[j, 2],
+                a0 * U[j, 1] - a1 * U[j, 0],
+            )
+            for r in range(p_e):
+                Jf[e * p_e + r, j] = col[r]
+    J = Jf @ T
+    z1 = x - xd
+    G = J @ J.T
+    for i in range(m):
+        G[i, i] += dls
+    y, ok = _cholesky_solve(G, (xd_dot - c1 * z1).reshape(m, 1))
+    Jt = np.ascontiguousarray(J.T)
+    alpha = Jt @ np.ascontiguousarray(y[:, 0])
+    ab = alpha.copy() if not started else alpha_bar
+    ab_dot = (alpha - ab) / gamma_alpha
+    z2 = dq - ab
+    tau = M @ ab_dot + C @ ab - Jt @ z1 - c2 * z2 - delta_hat
+    theta_next = theta
+    if adapt and gamma_k > 0.0:
+        # block (e, b) of Y_k' z_1 is R_b' (z_e x omega_b)
+        omega = np.zeros((nbod, 3))
+        for b in range(nbod):
+            for j in range(nv):
+                if support[b, j] != 0.0:
+                    omega[b] += axes[:, j] * v[j]
+        Ytz = np.zeros(theta.shape[0])
+        for i in range(index.shape[0]):
+            e, b, k = index[i, 0], index[i, 1], index[i, 2]
+            ze = np.zeros(3)
+            ze[:p_e] = z1[e * p_e : (e + 1) * p_e]
+            w = omega[b]
+            c = np.array(
+                (
+                    ze[1] * w[2] - ze[2] * w[1],
+                    ze[2] * w[0] - ze[0] * w[2],
+                    ze[0] * w[1] - ze[1] * w[0],
+                )
+            )
+            Ytz[i] = R[b, 0, k] * c[0] + R[b, 1, k] * c[1] + R[b, 2, k] * c[2]
+        theta_next = theta + h * gamma_k * (Ytz - mu_k * theta)
+    return tau, theta_next, ab + h * ab_dot, C, ok
+
+
+@njit(cache=True)
+def smdo_advance(
+    dq: np.ndarray,
+    M: np.ndarray,
+    C: np.ndarray,
+    tau: np.ndarray,
+    h: float,
+    xi_dot: np.ndarray,
+    s_hat: np.ndarray,
+    delta_hat: np.ndarray,
+    gains: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """One forward-Euler step of the SMDO (see :mod:`dffsm.observers.smdo`).
+
+    Args:
+        dq: Joint rates (n) [rad/s].
+        M: Nominal reduced inertia (n x n).
+        C: Nominal reduced Coriolis matrix (n x n).
+        tau: Applied torque (n) [N m].
+        h: Period [s].
+        xi_dot: Auxiliary velocity state.
+        s_hat: Sliding-variable estimate.
+        delta_hat: Disturbance estimate [N m].
+        gains: ``(lambda_1, lambda_2, lambda_3, lambda_4, beta_d, c_0)``.
+
+    Returns:
+        ``(xi_dot, s_hat, delta_hat, ok)`` after the step.
+    """
+    l1, l2, l3, l4, beta_d, c0 = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
+    n = dq.shape[0]
+    s = dq - xi_dot
+    s_err = s - s_hat
+    sgn = np.sign(s_err)
+    lam0 = c0 * np.sqrt(np.dot(dq, dq))
+    rhs = np.empty((n, 2))
+    rhs[:, 0] = tau + lam0 * s - C @ dq
+    rhs[:, 1] = -lam0 * s_hat + l1 * sgn + delta_hat
+    sol, ok = _cholesky_solve(M, rhs)
+    sigma = l1 * sgn
+    ddelta = l2 * s_err + l3 * sigma + (beta_d + l4) * np.sign(sigma)
+    return xi_dot + h * sol[:, 0], s_hat + h * sol[:, 1], delta_hat + h * ddelta, ok
+
+
+@njit(cache=True)
+def chart_rate(D: np.ndarray, v: np.ndarray, nb: int) -> np.ndarray:
+    """``D^-1 v`` where ``D`` is the identity outside its leading ``nb x nb`` block.
+
+    The chart correction of the Lie-group RK4 (``dIntegrate`` is the identity on
+    1-DoF arm joints); Gaussian elimination with partial pivoting on the block.
+
+    Args:
+        D: ``dIntegrate`` Jacobian (nv x nv).
+        v: Velocity (nv).
+        nb: Size of the base block.
+
+    Returns:
+        The chart velocity (nv).
+    """
+    A = D[:nb, :nb].copy()
+    out = v.copy()
+    b = out[:nb]
+    for c in range(nb):
+        p = c
+        for r in range(c + 1, nb):
+            if abs(A[r, c]) > abs(A[p, c]):
+                p = r
+        if p != c:
+            for k in range(nb):
+                A[c, k], A[p, k] = A[p, k], A[c, k]
+            b[c], b[p] = b[p], b[c]
+        for r in range(c + 1, nb):
+            f = A[r, c] / A[c, c]
+            for k in range(c, nb):
+                A[r, k] -= f * A[c, k]
+            b[r] -= f * b[c]
+    for c in range(nb - 1, -1, -1):
+        s = b[c]
+        for k in range(c + 1, nb):
+            s -= A[c, k] * b[k]
+        b[c] = s / A[c, c]
+    return out
+
+
+#: Joint kinds understood by :func:`body_rotations`.
+PLANAR_ROOT, FREE_FLYER_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def body_rotations(
+    q: np.ndarray,
+    kind: np.ndarray,
+    parent: np.ndarray,
+    idx_q: np.ndarray,
+    placement: np.ndarray,
+    axis: np.ndarray,
+) -> np.ndarray:
+    """World rotations of the bodies of a floating tree with revolute joints.
+
+    ``R_k = R_parent P_k Rot(a_k, q_k)``; the root's rotation comes from its
+    yaw (planar, ``cos, sin`` in ``q[2:4]``) or its quaternion (free-flyer,
+    ``x, y, z, w`` in ``q[3:7]``). Reading the same from Pinocchio's ``oMi``
+    costs about 1 us per body in Python.
+
+    Args:
+        q: Configuration (nq).
+        kind: Per body (joint order), one of the kinds above.
+        parent: Parent body index (-1 for the root).
+        idx_q: First configuration index of each joint.
+        placement: Rotation of each joint placement (n_bodies x 3 x 3).
+        axis: Unit rotation axis of each revolute joint (n_bodies x 3).
+
+    Returns:
+        ``R_b`` (n_bodies x 3 x 3).
+    """
+    nbod = kind.shape[0]
+    out = np.empty((nbod, 3, 3))
+    for b in range(nbod):
+        i = idx_q[b]
+        if kind[b] == PLANAR_ROOT:
+            c, s = q[i + 2], q[i + 3]
+            J = np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
+        elif kind[b] == FREE_FLYER_ROOT:
+            x, y, z, w = q[i + 3], q[i + 4], q[i + 5], q[i + 6]
+            J = np.array(
+                (
+                    (1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+                    (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+                    (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
+                )
+            )
+        else:
+            if kind[b] == REVOLUTE:
+                c, s = np.cos(q[i]), np.sin(q[i])
+            else:
+                c, s = q[i], q[i + 1]
+            a0, a1, a2 = axis[b, 0], axis[b, 1], axis[b, 2]
+            t = 1.0 - c
+            J = np.array(
+                (
+                    (c + t * a0 * a0, t * a0 * a1 - s * a2, t * a0 * a2 + s * a1),
+                    (t * a0 * a1 + s * a2, c + t * a1 * a1, t * a1 * a2 - s * a0),
+                    (t * a0 * a2 - s * a1, t * a1 * a2 + s * a0, c + t * a2 * a2),
+                )
+            )
+        local = placement[b] @ J
+        out[b] = local if parent[b] < 0 else out[parent[b]] @ local
+    return out
