@@ -13,7 +13,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["adsc_step", "base_elimination", "body_rotations", "chart_rate", "smdo_advance"]
+__all__ = [
+    "adsc_step",
+    "base_elimination",
+    "body_rotations",
+    "chart_rate",
+    "rk4_combine",
+    "rk4_stage",
+    "smdo_advance",
+    "warm_up",
+]
 
 
 @njit(cache=True)
@@ -77,7 +86,7 @@ def adsc_step(
     xd: np.ndarray,
     xd_dot: np.ndarray,
     R: np.ndarray,
-    axes: np.ndarray,
+    jac: np.ndarray,
     support: np.ndarray,
     index: np.ndarray,
     theta: np.ndarray,
@@ -100,7 +109,7 @@ def adsc_step(
         xd: Desired positions (m) [m].
         xd_dot: Desired velocities (m) [m/s].
         R: Body rotations (n_bodies x 3 x 3).
-        axes: Angular rows of the world joint Jacobian (3 x nv).
+        jac: World joint Jacobian ``data.J`` (6 x nv); rows 3-5 hold the joint axes.
         support: ``support[b, j] = 1`` where velocity j moves body b.
         index: (n_params x 3) end effector, body, axis of each parameter.
         theta: Parameter estimate [m].
@@ -130,6 +139,7 @@ def adsc_step(
     n_ee = m // p_e
     nbod = R.shape[0]
     dq = v[nb:]
+    axes = np.ascontiguousarray(jac[3:])
     C = T.T @ (Cfull @ T)
     W = np.zeros((n_ee, nbod, 3))
     for i in range(index.shape[0]):
@@ -337,3 +347,79 @@ def body_rotations(
         local = placement[b] @ J
         out[b] = local if parent[b] < 0 else out[parent[b]] @ local
     return out
+
+
+@njit(cache=True)
+def rk4_stage(
+    c: float, x: np.ndarray, v: np.ndarray, a: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Chart offset and velocity of the next RK4 stage: ``(c x, v + c a)``."""
+    return c * x, v + c * a
+
+
+@njit(cache=True)
+def rk4_combine(
+    dt: float,
+    x1: np.ndarray,
+    x2: np.ndarray,
+    x3: np.ndarray,
+    x4: np.ndarray,
+    v: np.ndarray,
+    a1: np.ndarray,
+    a2: np.ndarray,
+    a3: np.ndarray,
+    a4: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """RK4 weights: chart step ``dt/6 (x1 + 2 x2 + 2 x3 + x4)`` and the new velocity."""
+    w = dt / 6.0
+    return w * (x1 + 2.0 * x2 + 2.0 * x3 + x4), v + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+
+
+def warm_up() -> None:
+    """Load every kernel (from numba's on-disk cache, or compile it) before a timed run.
+
+    Loading a cached kernel takes ~0.1 s on its first call in a process; without
+    this, that cost lands inside the first control ticks of a run.
+    """
+    n, nb, nbod = 2, 3, 3
+    nv = n + nb
+    H = np.eye(nv)
+    T = np.zeros((nv, n))
+    T[nb:] = np.eye(n)
+    v = np.zeros(nv)
+    dq = np.zeros(n)
+    M, nu, _ = base_elimination(H, nb, dq, T)
+    R = body_rotations(
+        np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+        np.array([PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED], dtype=np.int64),
+        np.array([-1, 0, 1], dtype=np.int64),
+        np.array([0, 4, 5], dtype=np.int64),
+        np.tile(np.eye(3), (nbod, 1, 1)),
+        np.tile(np.array([0.0, 0.0, 1.0]), (nbod, 1)),
+    )
+    x = np.zeros(2)
+    adsc_step(
+        H,
+        T,
+        M,
+        x,
+        x,
+        x,
+        R,
+        np.asfortranarray(np.zeros((6, nv))),  # Pinocchio's data.J is column-major
+        np.ones((nbod, nv)),
+        np.zeros((1, 3), dtype=np.int64),
+        np.zeros(1),
+        dq,
+        False,
+        v,
+        2,
+        np.array([1.0, 1.0, 1.0, 0.0, 1.0, 1e-3]),
+        1e-3,
+        True,
+        dq,
+    )
+    smdo_advance(dq, M, M, dq, 1e-3, dq, dq, dq, np.ones(6))
+    chart_rate(H, v, nb)
+    xi, v2 = rk4_stage(0.5, v, v, v)
+    rk4_combine(1e-3, v, v, v, v, v, v, v, v, v)

@@ -16,7 +16,7 @@ import pinocchio as pin
 
 from .exceptions import InvalidParameterError
 from .integrators import rk4_step
-from .kernels import chart_rate
+from .kernels import chart_rate, rk4_combine, rk4_stage
 from .measurement import Measurement
 from .references import Disturbance
 from .robot import FreeFloatingRobot
@@ -178,20 +178,17 @@ class Plant:
             a1 = accel(q, v, 2 * j, t)
             if a_start is None:
                 a_start = a1
-            xi = half * v
-            v2 = v + half * a1
+            xi, v2 = rk4_stage(half, v, v, a1)
             x2 = self._chart_rate(q, xi, v2)
             a2 = accel(pin.integrate(model, q, xi), v2, 2 * j + 1, t + half)
-            xi = half * x2
-            v3 = v + half * a2
+            xi, v3 = rk4_stage(half, x2, v, a2)
             x3 = self._chart_rate(q, xi, v3)
             a3 = accel(pin.integrate(model, q, xi), v3, 2 * j + 1, t + half)
-            xi = dt * x3
-            v4 = v + dt * a3
+            xi, v4 = rk4_stage(dt, x3, v, a3)
             x4 = self._chart_rate(q, xi, v4)
             a4 = accel(pin.integrate(model, q, xi), v4, 2 * j + 2, t + dt)
-            q = pin.integrate(model, q, (dt / 6.0) * (v + 2.0 * x2 + 2.0 * x3 + x4))
-            v = v + (dt / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            step, v = rk4_combine(dt, v, x2, x3, x4, v, a1, a2, a3, a4)
+            q = pin.integrate(model, q, step)
             t = t + dt
             j += 1
         self.q, self.v, self.t = q, v, t

@@ -67,7 +67,9 @@ class Result:
         momentum: Plant base-conjugate momentum (N, nb) [kg m/s, kg m^2/s].
         info: Metadata: ``robot``, ``end_effectors``, ``ee_dim`` (task rows per
             end effector), ``joint_names``, ``controller``, ``seed``,
-            ``transient`` [s], ``scenario`` (fully resolved), ``wall_time`` [s],
+            ``transient`` [s], ``scenario`` (fully resolved), ``wall_time`` [s]
+            (the control loop), ``startup_s`` [s] (model building and kernel
+            loading, outside the loop),
             and ``diverged`` (a message, when the run stopped early).
     """
 
@@ -137,6 +139,7 @@ class Result:
             "max_abs_momentum": float(np.abs(self.momentum).max()),
             "simulated_time_s": simulated,
             "wall_time_s": wall,
+            "startup_s": float(self.info.get("startup_s", float("nan"))),
             "real_time_factor": simulated / wall if wall > 0 else float("nan"),
             "steps": len(self.t),
         }

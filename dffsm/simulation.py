@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .controllers import AdscController, ComputedTorquePD, Controller
 from .exceptions import DffsmError
 from .kernels import base_elimination
@@ -292,6 +293,7 @@ def simulate(
     if changes:
         scenario = scenario.with_control(**changes)
     control = scenario.control
+    t_build = time.perf_counter()
     robot, plant, ctrl, reference, q0, v0 = build(scenario)
     h = 1.0 / control.rate
     steps = int(round(control.duration * control.rate))
@@ -332,6 +334,8 @@ def simulate(
     eye_n = np.eye(n)
     T = np.zeros((robot.nv, n))
     T[nb:] = eye_n
+    kernels.warm_up()
+    info["startup_s"] = time.perf_counter() - t_build
     bar = _Progress(steps, progress)
     start = time.perf_counter()
     first = plant.measure()

@@ -115,7 +115,7 @@ class AdscController(Controller):
         self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._T = np.zeros((robot.nv, robot.n))
         self._T[robot.nb :] = np.eye(robot.n)
-        self._index = np.argwhere(self.kin.mask).astype(np.int64)
+        self._index = np.ascontiguousarray(np.argwhere(self.kin.mask), dtype=np.int64)
         self._gains = np.array(
             [gains.c_1, gains.c_2, gains.gamma_k, gains.mu_k, gains.gamma_alpha, gains.dls]
         )
@@ -169,7 +169,7 @@ class AdscController(Controller):
             xd,
             xd_dot,
             R,
-            data.J[3:],
+            data.J,
             self.kin.support,
             self._index,
             self.theta,
