@@ -7,6 +7,7 @@ attributes, so a program can react to them without parsing the message.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 
 __all__ = [
@@ -19,6 +20,7 @@ __all__ = [
     "UnknownNameError",
     "UnsupportedJointError",
     "XacroArgumentError",
+    "check_non_negative",
 ]
 
 
@@ -140,6 +142,30 @@ class InvalidParameterError(DffsmError, ValueError):
         super().__init__(f"{name}={value!r}: {why}")
         self.name = name
         self.value = value
+
+
+def check_non_negative(obj: object, table: str, names: Sequence[str], what: str) -> None:
+    """Reject fields of a configuration that are not finite non-negative numbers.
+
+    Args:
+        obj: The configuration (a dataclass).
+        table: Its scenario table, for the message (``"observer"``).
+        names: The fields to check.
+        what: What they are, for the message (``"observer gains"``).
+
+    Raises:
+        InvalidParameterError: Naming the first bad field and its value.
+    """
+    for name in names:
+        value = getattr(obj, name)
+        try:
+            ok = math.isfinite(value) and value >= 0
+        except TypeError:
+            ok = False
+        if not ok:
+            raise InvalidParameterError(
+                f"{table}.{name}", value, f"{what} must be finite and non-negative"
+            )
 
 
 class ShapeError(DffsmError, ValueError):

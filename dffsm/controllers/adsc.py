@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
-from ..exceptions import DffsmError, InvalidParameterError
+from ..exceptions import DffsmError, InvalidParameterError, check_non_negative
 from ..kernels import adsc_step, base_elimination
 from ..measurement import Measurement
 from ..observers.base import Observer
@@ -52,15 +52,10 @@ class AdscGains:
 
     def __post_init__(self) -> None:
         """Reject negative gains and a non-positive filter constant."""
-        for name in ("c_1", "c_2", "gamma_k", "mu_k", "dls"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise InvalidParameterError(
-                    f"controller.{name}", value, "controller gains must be finite and >= 0"
-                )
+        check_non_negative(self, "adsc", ("c_1", "c_2", "gamma_k", "mu_k", "dls"), "ADSC gains")
         if not (np.isfinite(self.gamma_alpha) and self.gamma_alpha > 0):
             raise InvalidParameterError(
-                "controller.gamma_alpha",
+                "adsc.gamma_alpha",
                 self.gamma_alpha,
                 "the filter time constant must be positive (it divides alpha - alpha_bar)",
             )

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dposv
 
-from ..exceptions import DffsmError, InvalidParameterError
+from ..exceptions import DffsmError, check_non_negative
 from ..measurement import Measurement
 from ..references import TaskReference
 from ..robot import FreeFloatingRobot
@@ -41,12 +41,7 @@ class ComputedTorqueGains:
 
     def __post_init__(self) -> None:
         """Reject negative gains."""
-        for name in ("kp", "kd", "k_null", "dls"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise InvalidParameterError(
-                    f"ct_pd.{name}", value, "computed-torque gains must be finite and >= 0"
-                )
+        check_non_negative(self, "ct_pd", ("kp", "kd", "k_null", "dls"), "computed-torque gains")
 
 
 class ComputedTorquePD(Controller):

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dposv
 
-from ..exceptions import DffsmError, InvalidParameterError
+from ..exceptions import DffsmError, check_non_negative
 from ..kernels import smdo_advance
 from .base import Observer
 
@@ -47,12 +47,8 @@ class SmdoGains:
 
     def __post_init__(self) -> None:
         """Reject negative gains."""
-        for name in ("lambda_1", "lambda_2", "lambda_3", "lambda_4", "beta_d", "c_0"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise InvalidParameterError(
-                    f"observer.{name}", value, "observer gains must be finite and non-negative"
-                )
+        names = ("lambda_1", "lambda_2", "lambda_3", "lambda_4", "beta_d", "c_0")
+        check_non_negative(self, "observer", names, "observer gains")
 
 
 class SlidingModeObserver(Observer):
