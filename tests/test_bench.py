@@ -1,0 +1,20 @@
+"""The benchmark runs and reports consistent figures (no timing assertions)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from dffsm.bench import format_report, run_benchmark
+
+SIMS = Path(__file__).resolve().parent.parent / "sims"
+
+
+def test_benchmark_reports_every_part():
+    report = run_benchmark(str(SIMS / "paper.toml"), steps=60, repeat=1, scaling=False)
+    for part in ("model", "controller", "observer", "plant"):
+        assert report["fast_us"][part] > 0 and report["reference_us"][part] > 0
+    total = sum(report["fast_us"][p] for p in ("model", "controller", "observer", "plant"))
+    assert abs(report["step_fast_us"] - total) < 1e-9
+    assert report["floor_us"] > 0 and report["real_time_factor"] > 0
+    text = format_report(report)
+    assert "floor (bare Pinocchio calls)" in text and "speed-up over the reference" in text
