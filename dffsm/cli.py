@@ -1,4 +1,4 @@
-"""Command-line interface: ``dffsm info | run | compare``."""
+"""Command-line interface: ``dffsm info | run | compare | view | export``."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 from .exceptions import DffsmError
 
 if TYPE_CHECKING:
+    from .results import Result as _Result
     from .robot import FreeFloatingRobot
 
 __all__ = ["main"]
@@ -106,11 +107,18 @@ def _run(args: argparse.Namespace) -> int:
             written = exc.result.save(out)
             if not args.no_plots:
                 written += save_all(exc.result, out)
+            if args.html:
+                try:
+                    written.append(_write_html(exc.result, args.html))
+                except DffsmError as html_exc:
+                    print(f"no HTML animation of the partial result: {html_exc}", file=sys.stderr)
             print(f"partial result written to {out}: {', '.join(p.name for p in written)}")
         raise
     written = result.save(out)
     if not args.no_plots:
         written += save_all(result, out)
+    if args.html:
+        written.append(_write_html(result, args.html))
     summary = result.summary()
     for ee, err in summary["tracking_error_m"].items():
         print(
@@ -123,6 +131,35 @@ def _run(args: argparse.Namespace) -> int:
         f"{summary['max_abs_momentum']:.3g}, real-time factor {summary['real_time_factor']:.2f}x"
     )
     print(f"wrote {', '.join(p.name for p in written)} to {out}")
+    return 0
+
+
+def _write_html(result: _Result, path: str) -> Path:
+    from .viz import to_html
+
+    return to_html(result, path)
+
+
+def _view(args: argparse.Namespace) -> int:
+    from .results import load_result
+    from .viz import show
+
+    result = load_result(args.dir)
+    show(result, speed=args.speed, loop=args.loop, fps=args.fps, port=args.port, block=True)
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from .results import load_result
+    from .viz import frame_indices, to_html
+
+    result = load_result(args.dir)
+    path = to_html(result, args.html, fps=args.fps, speed=args.speed, loop=args.loop)
+    frames = len(frame_indices(result.t, args.fps, args.speed))
+    print(
+        f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, {frames} frames at {args.fps:g} fps, "
+        f"speed x{args.speed:g}); open it in any browser, offline"
+    )
     return 0
 
 
@@ -200,6 +237,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=None)
     run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--html", metavar="FILE", default=None, help="also write a self-contained HTML animation"
+    )
     run.set_defaults(func=_run)
 
     cmp = sub.add_parser("compare", help="run a scenario under several controllers")
@@ -210,6 +250,22 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.add_argument("--seed", type=int, default=None)
     cmp.add_argument("--quiet", action="store_true")
     cmp.set_defaults(func=_compare)
+
+    view = sub.add_parser("view", help="play a result in meshcat (a local server; Ctrl-C stops)")
+    view.add_argument("dir", help="results folder (from dffsm run)")
+    view.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
+    view.add_argument("--loop", action="store_true", help="repeat forever")
+    view.add_argument("--port", type=int, default=None, help="web port on 127.0.0.1")
+    view.add_argument("--fps", type=float, default=60.0, help="display rate [frames/s]")
+    view.set_defaults(func=_view)
+
+    export = sub.add_parser("export", help="write a result as one self-contained HTML file")
+    export.add_argument("dir", help="results folder (from dffsm run)")
+    export.add_argument("--html", metavar="FILE", required=True, help="the HTML file to write")
+    export.add_argument("--fps", type=float, default=30.0, help="display rate [frames/s]")
+    export.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
+    export.add_argument("--loop", action="store_true", help="repeat forever")
+    export.set_defaults(func=_export)
     return parser
 
 
