@@ -1,4 +1,4 @@
-"""Command-line interface: ``dffsm info | run | compare | view | export``."""
+"""Command-line interface: ``dffsm info | run | compare | view | export | export-mjcf | bench``."""
 
 from __future__ import annotations
 
@@ -199,6 +199,33 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_mjcf(args: argparse.Namespace) -> int:
+    from .mjcf import export_mjcf_command
+
+    return export_mjcf_command(
+        args.robot,
+        args.output,
+        args.root,
+        _xacro_pairs(args.arg),
+        end_effectors=tuple(s for s in args.end_effectors.split(",") if s),
+    )
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from .bench import format_report, run_benchmark
+    from .results import write_atomic
+
+    report = run_benchmark(
+        args.scenario, steps=args.steps, repeat=args.repeat, scaling=not args.no_scaling
+    )
+    print(format_report(report))
+    if args.json:
+        text = json.dumps(report, indent=2) + "\n"
+        write_atomic(Path(args.json), lambda fh: fh.write(text))
+        print(f"wrote {args.json}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``dffsm`` command.
 
@@ -266,6 +293,28 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
     export.add_argument("--loop", action="store_true", help="repeat forever")
     export.set_defaults(func=_export)
+
+    mj = sub.add_parser("export-mjcf", help="write a robot as MJCF (for MuJoCo)")
+    mj.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
+    mj.add_argument("-o", "--output", required=True, help="the MJCF file to write")
+    mj.add_argument("--root", choices=("planar", "free-flyer"), default=None)
+    mj.add_argument("--end-effectors", default="a_ee,b_ee", help="comma-separated frames")
+    mj.add_argument(
+        "--arg",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="xacro argument (repeatable)",
+    )
+    mj.set_defaults(func=_export_mjcf)
+
+    bench = sub.add_parser("bench", help="cost per control step, reference loop and floor")
+    bench.add_argument("--scenario", default="sims/paper.toml")
+    bench.add_argument("--steps", type=int, default=2000, help="control ticks per measurement")
+    bench.add_argument("--repeat", type=int, default=5, help="repeats (medians are reported)")
+    bench.add_argument("--no-scaling", action="store_true", help="skip the 3/6/9-link robots")
+    bench.add_argument("--json", metavar="FILE", default=None, help="also write the figures")
+    bench.set_defaults(func=_bench)
     return parser
 
 

@@ -30,6 +30,7 @@ else:  # pragma: no cover
 
 __all__ = [
     "CONTROLLERS",
+    "ENGINES",
     "ControlConfig",
     "InitialConfig",
     "PlantConfig",
@@ -47,6 +48,9 @@ CONTROLLERS = {
     "adsc-smdo-fixed": "ADSC with the observer, kinematic adaptation off",
     "ct-pd": "task-space computed torque + PD on the nominal model",
 }
+
+#: Simulation engines of the true plant (``[plant] engine``).
+ENGINES = ("pinocchio", "mujoco")
 
 PATHS: dict[str, type] = {
     "circle": refs.CirclePath,
@@ -112,6 +116,10 @@ class PlantConfig:
         noise_q: Joint-angle noise std [rad].
         noise_v: Rate noise std [rad/s].
         noise_x: End-effector position noise std [m].
+        engine: Dynamics of the true plant, one of :data:`ENGINES`: ``"pinocchio"``
+            (``aba``, :class:`~dffsm.plant.Plant`) or ``"mujoco"`` (MuJoCo on the
+            exported MJCF, :class:`~dffsm.mujoco_plant.MujocoPlant`, for
+            independent validation; needs ``pip install 'dffsm[mujoco]'``).
     """
 
     mass_scale: Scale = 1.0
@@ -122,6 +130,7 @@ class PlantConfig:
     noise_q: float = 0.0
     noise_v: float = 0.0
     noise_x: float = 0.0
+    engine: str = "pinocchio"
 
 
 @dataclass(frozen=True)
@@ -333,6 +342,11 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     for name in ("torque_limit", "noise_q", "noise_v", "noise_x"):
         if getattr(plant, name) < 0:
             raise ScenarioError(f"plant.{name}", f"{getattr(plant, name)!r} must be >= 0")
+    if plant.engine not in ENGINES:
+        raise ScenarioError(
+            "plant.engine",
+            f"{plant.engine!r} is not a simulation engine; choose one of: " + ", ".join(ENGINES),
+        )
     raw_paths = data.get("paths")
     if not raw_paths:
         raise ScenarioError("paths", "give one [[paths]] table per end effector")

@@ -21,6 +21,7 @@ from .controllers import AdscController, ComputedTorquePD, Controller
 from .exceptions import DffsmError
 from .kernels import base_elimination
 from .model import ReducedModel
+from .mujoco_plant import MujocoPlant
 from .observers import SlidingModeObserver, coriolis_bound
 from .plant import Plant
 from .references import TaskReference
@@ -145,14 +146,18 @@ def initial_state(
 
 def build(
     scenario: Scenario,
-) -> tuple[FreeFloatingRobot, Plant, Controller, TaskReference, np.ndarray, np.ndarray]:
+) -> tuple[
+    FreeFloatingRobot, Plant | MujocoPlant, Controller, TaskReference, np.ndarray, np.ndarray
+]:
     """Everything a run needs, from a scenario.
 
     Args:
         scenario: The scenario.
 
     Returns:
-        ``(nominal robot, plant, controller, reference, q0, v0)``.
+        ``(nominal robot, plant, controller, reference, q0, v0)``; the plant is a
+        :class:`~dffsm.mujoco_plant.MujocoPlant` when ``plant.engine`` is
+        ``"mujoco"``, else a :class:`~dffsm.plant.Plant`.
 
     Raises:
         DffsmError: A subclass naming what is wrong.
@@ -174,7 +179,8 @@ def build(
         length_scale=expand_scales(pc.length_scale, bodies, "plant.length_scale"),
     )
     control = scenario.control
-    plant = Plant(
+    engine: type[Plant] | type[MujocoPlant] = MujocoPlant if pc.engine == "mujoco" else Plant
+    plant = engine(
         true_robot,
         scenario.disturbance_model(robot.n),
         substeps=pc.substeps,
@@ -229,7 +235,7 @@ def build(
 
 def _versions() -> dict[str, str]:
     out = {"python": sys.version.split()[0]}
-    for dist in ("dffsm", "pin", "numpy", "scipy"):
+    for dist in ("dffsm", "pin", "numpy", "scipy", "numba", "mujoco"):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:

@@ -18,3 +18,26 @@ def test_benchmark_reports_every_part():
     assert report["floor_us"] > 0 and report["real_time_factor"] > 0
     text = format_report(report)
     assert "floor (bare Pinocchio calls)" in text and "speed-up over the reference" in text
+
+
+def test_bench_command_writes_json(tmp_path):
+    import json
+
+    from dffsm.cli import main
+
+    out = tmp_path / "bench.json"
+    argv = [
+        "bench",
+        "--scenario",
+        str(SIMS / "paper.toml"),
+        "--steps",
+        "40",
+        "--repeat",
+        "1",
+        "--no-scaling",
+        "--json",
+        str(out),
+    ]
+    assert main(argv) == 0
+    report = json.loads(out.read_text())
+    assert report["step_fast_us"] > 0 and "scaling" not in report

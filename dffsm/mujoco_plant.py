@@ -1,0 +1,583 @@
+"""An independent plant: the same robot simulated by MuJoCo's dynamics (``[plant] engine``).
+
+:class:`MujocoPlant` has the interface and conventions of :class:`dffsm.plant.Plant`
+(``reset``, ``saturate``, ``accel``, ``tabulate_disturbance``, ``step``,
+``measure``, ``momentum``, ``task_positions``; ``q``/``v`` in Pinocchio's layout),
+so the controllers and :func:`dffsm.simulation.simulate` run against it unchanged.
+Its dynamics come from MuJoCo only, on the model :func:`dffsm.mjcf.to_mjcf` writes
+from the true robot; Pinocchio is used for nothing but unit conversions of the
+measurement noise, and to give callers ``model``/``data`` of the true robot.
+
+Integration:
+    Classical RK4 on MuJoCo's own state ``(qpos, qvel)`` at ``h / substeps``,
+    with the stage accelerations ``qacc`` from ``mj_forward`` (MuJoCo's built-in
+    integrator is not used: it would hold ``qfrc_applied`` over the step).
+    The torque is zero-order held over the control period; the joint
+    disturbance is evaluated at every RK4 stage time (``t``, ``t + dt/2`` twice,
+    ``t + dt``), exactly like :class:`~dffsm.plant.Plant`; both enter as
+    ``qfrc_applied`` on the arm dofs. Slide and hinge coordinates (the planar
+    root, the arm joints) are Euclidean, so RK4 on them is plain RK4; a free
+    joint's quaternion follows ``quat_dot = quat * (0, omega) / 2`` (RK4 in the
+    embedding, normalised after each step), which is fourth-order too. The
+    Pinocchio plant integrates on the Lie group instead: the two agree to
+    ``O(dt^4)``, far below the test tolerance.
+
+Conventions (MuJoCo -> Pinocchio):
+    * planar root: MuJoCo ``qpos = (x, y, yaw)``, ``qvel = (x_dot, y_dot)`` in
+      the world frame then ``yaw_dot``; Pinocchio ``q = (x, y, cos, sin)``,
+      ``v = R' (x_dot, y_dot), yaw_dot`` (base frame);
+    * free-flyer root: MuJoCo quaternion ``w, x, y, z``, linear velocity in the
+      world frame, angular velocity in the body frame; Pinocchio quaternion
+      ``x, y, z, w``, both rates in the base frame;
+    * accelerations: Pinocchio's base acceleration is the derivative of the
+      base-frame rates, ``a_lin = R' p_ddot - omega x v_lin``.
+
+Momentum (:meth:`MujocoPlant.momentum`): from MuJoCo's ``mj_subtreeVel``
+(linear momentum ``m c_dot`` and angular momentum about the system CoM, world
+frame), moved to the base origin and rotated into the base frame: the same
+base-conjugate quantity as ``H_b: v`` in :meth:`dffsm.plant.Plant.momentum`.
+"""
+
+from __future__ import annotations
+
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import InvalidParameterError, ShapeError
+from .measurement import Measurement
+from .mjcf import MjcfError, joint_specs, to_mjcf
+from .references import Disturbance
+from .robot import FreeFloatingRobot
+
+__all__ = ["MujocoPlant", "MujocoUnavailableError", "import_mujoco"]
+
+
+class MujocoUnavailableError(MjcfError):
+    """The ``mujoco`` package is not installed (``pip install 'dffsm[mujoco]'``)."""
+
+
+def import_mujoco() -> ModuleType:
+    """Import MuJoCo's Python bindings.
+
+    Returns:
+        The ``mujoco`` module.
+
+    Raises:
+        MujocoUnavailableError: If it is not installed, with the install command.
+    """
+    try:
+        import mujoco
+    except ImportError as exc:
+        raise MujocoUnavailableError(
+            f"the MuJoCo plant needs the mujoco package ({exc}); install it with "
+            "pip install 'dffsm[mujoco]' (or pip install mujoco), or set "
+            '[plant] engine = "pinocchio"'
+        ) from exc
+    return mujoco
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of quaternions in ``w, x, y, z`` order."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.array(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ]
+    )
+
+
+class MujocoPlant:
+    """A simulated free-floating robot whose dynamics are MuJoCo's.
+
+    Same arguments as :class:`dffsm.plant.Plant`.
+
+    Args:
+        robot: The *true* robot (typically a perturbed copy of the nominal one);
+            it is exported with :func:`dffsm.mjcf.to_mjcf` and compiled.
+        disturbance: Joint torque disturbance ``d(t)``, or None.
+        substeps: RK4 steps per control period.
+        torque_limit: Symmetric saturation of the commanded torques [N m], or None.
+        noise_q: Std of the joint-angle measurement noise [rad].
+        noise_v: Std of the joint-rate and base-twist measurement noise [rad/s, m/s].
+        noise_x: Std of the end-effector position noise [m].
+        seed: Seed of the measurement noise.
+
+    Attributes:
+        mj_model: The compiled ``mujoco.MjModel``.
+        mj_data: Its ``mujoco.MjData`` (scratch: holds the last evaluated stage).
+        xml: The MJCF text.
+        model: Pinocchio model of the true robot (not used by the dynamics).
+        data: A Pinocchio data for it.
+
+    Raises:
+        MujocoUnavailableError: If MuJoCo is not installed.
+        MjcfError: If MuJoCo rejects the exported model.
+        UnsupportedJointError: If the robot has a joint MJCF export does not map.
+        InvalidParameterError: If ``substeps < 1``.
+    """
+
+    def __init__(
+        self,
+        robot: FreeFloatingRobot,
+        disturbance: Disturbance | None = None,
+        *,
+        substeps: int = 1,
+        torque_limit: float | None = None,
+        noise_q: float = 0.0,
+        noise_v: float = 0.0,
+        noise_x: float = 0.0,
+        seed: int = 0,
+    ) -> None:
+        """Export and compile the robot, at the neutral configuration, at rest."""
+        if substeps < 1:
+            raise InvalidParameterError("substeps", substeps, "must be at least 1")
+        mujoco = import_mujoco()
+        self._mj: Any = mujoco
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.disturbance = disturbance
+        self.substeps = int(substeps)
+        self.torque_limit = torque_limit
+        self.noise = (float(noise_q), float(noise_v), float(noise_x))
+        self.rng = np.random.default_rng(seed)
+        self.nb, self.n = robot.nb, robot.n
+        self.xml = to_mjcf(robot, visual=False, actuators=False)
+        try:
+            self.mj_model = mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError as exc:
+            raise MjcfError(f"MuJoCo rejects the MJCF of {robot.source}: {exc}") from exc
+        self.mj_data = mujoco.MjData(self.mj_model)
+        self._layout(mujoco)
+        self._table: np.ndarray | None = None
+        self._table_dt = 0.0
+        self._fwd_state: tuple[bytes, bytes] | None = None
+        self.t = 0.0
+        self.reset(robot.neutral(), np.zeros(robot.nv))
+
+    # ------------------------------------------------------------------ layout
+    def _layout(self, mujoco: Any) -> None:
+        """Index maps between Pinocchio's (q, v) and MuJoCo's (qpos, qvel)."""
+        m, pm = self.mj_model, self.model
+        specs = joint_specs(pm)
+
+        def jid(name: str) -> int:
+            j = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name))
+            if j < 0:
+                raise MjcfError(f"joint {name!r} is missing from the compiled MJCF")
+            return j
+
+        root = specs[0]
+        self._planar = root.kind == "planar"
+        first = jid(root.names[0])
+        self._rq = int(m.jnt_qposadr[first])  # root qpos address
+        self._rd = int(m.jnt_dofadr[first])  # root dof address
+        if self._planar:
+            for offset, name in enumerate(root.names):
+                j = jid(name)
+                if m.jnt_qposadr[j] != self._rq + offset or m.jnt_dofadr[j] != self._rd + offset:
+                    raise MjcfError("the planar root's MJCF joints are not contiguous")
+        # arm joints: Pinocchio idx_q/idx_v -> MuJoCo qpos/dof addresses
+        plain_q, plain_mq, unb_q, unb_mq, arm_v, arm_d = [], [], [], [], [], []
+        for spec in specs[1:]:
+            joint = pm.joints[spec.index]
+            j = jid(spec.names[0])
+            if spec.kind == "hinge-unbounded":
+                unb_q.append(joint.idx_q)
+                unb_mq.append(int(m.jnt_qposadr[j]))
+            else:
+                plain_q.append(joint.idx_q)
+                plain_mq.append(int(m.jnt_qposadr[j]))
+            arm_v.append(joint.idx_v)
+            arm_d.append(int(m.jnt_dofadr[j]))
+        self._plain_q = np.array(plain_q, dtype=int)
+        self._plain_mq = np.array(plain_mq, dtype=int)
+        self._unb_q = np.array(unb_q, dtype=int)
+        self._unb_mq = np.array(unb_mq, dtype=int)
+        # arm velocities in Pinocchio's order (idx_v - nb is the position in tau)
+        order = np.argsort(arm_v)
+        self._arm_v = np.array(arm_v, dtype=int)[order]
+        self._arm_d = np.array(arm_d, dtype=int)[order]
+        if not np.array_equal(self._arm_v, np.arange(self.nb, self.nb + self.n)):
+            raise MjcfError("the arm joints do not cover Pinocchio's velocity vector")
+        # MuJoCo qpos_dot = qvel on every coordinate except a free joint's quaternion
+        free = not self._planar
+        self._q_of_dof = np.array(
+            [
+                m.jnt_qposadr[m.dof_jntid[d]] + (d - m.jnt_dofadr[m.dof_jntid[d]])
+                for d in range(m.nv)
+                if not (free and self._rd + 3 <= d < self._rd + 6)
+            ],
+            dtype=int,
+        )
+        self._d_plain = np.array(
+            [d for d in range(m.nv) if not (free and self._rd + 3 <= d < self._rd + 6)],
+            dtype=int,
+        )
+        if m.nv != self.model.nv:
+            raise MjcfError(f"MuJoCo has nv {m.nv}, Pinocchio {self.model.nv}")
+        self._site_ids = []
+        for ee in self.robot.end_effectors:
+            s = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, ee))
+            if s < 0:
+                raise MjcfError(f"end-effector site {ee!r} is missing from the compiled MJCF")
+            self._site_ids.append(s)
+        self._root_body = int(m.jnt_bodyid[first])
+        self._pos_rows = list(self.robot.pos_rows)
+        self._task_rows = self.robot.task_rows
+        self._mass = float(m.body_subtreemass[self._root_body])
+
+    # ------------------------------------------------------------------ conversions
+    def to_mujoco(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pinocchio ``(q, v)`` -> MuJoCo ``(qpos, qvel)``.
+
+        Args:
+            q: Configuration (nq), Pinocchio layout.
+            v: Velocity (nv), base rates in the base frame.
+
+        Returns:
+            ``(qpos, qvel)`` [m, rad; m/s, rad/s].
+
+        Raises:
+            ShapeError: If ``q`` or ``v`` has the wrong shape.
+        """
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        if q.shape != (self.model.nq,):
+            raise ShapeError("q", (self.model.nq,), q.shape)
+        if v.shape != (self.model.nv,):
+            raise ShapeError("v", (self.model.nv,), v.shape)
+        m = self.mj_model
+        qpos = np.zeros(m.nq)
+        qvel = np.zeros(m.nv)
+        rq, rd = self._rq, self._rd
+        if self._planar:
+            c, s = q[2], q[3]
+            yaw = float(np.arctan2(s, c))
+            cy, sy = np.cos(yaw), np.sin(yaw)
+            qpos[rq : rq + 3] = q[0], q[1], yaw
+            qvel[rd] = cy * v[0] - sy * v[1]
+            qvel[rd + 1] = sy * v[0] + cy * v[1]
+            qvel[rd + 2] = v[2]
+        else:
+            quat = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized()  # (w, x, y, z)
+            R = quat.toRotationMatrix()
+            qpos[rq : rq + 3] = q[:3]
+            qpos[rq + 3 : rq + 7] = quat.w, quat.x, quat.y, quat.z
+            qvel[rd : rd + 3] = R @ v[:3]
+            qvel[rd + 3 : rd + 6] = v[3:6]
+        qpos[self._plain_mq] = q[self._plain_q]
+        if self._unb_q.size:
+            qpos[self._unb_mq] = np.arctan2(q[self._unb_q + 1], q[self._unb_q])
+        qvel[self._arm_d] = v[self._arm_v]
+        return qpos, qvel
+
+    def _rotation(self, qpos: np.ndarray) -> np.ndarray:
+        rq = self._rq
+        if self._planar:
+            c, s = np.cos(qpos[rq + 2]), np.sin(qpos[rq + 2])
+            return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        w, x, y, z = qpos[rq + 3 : rq + 7] / np.linalg.norm(qpos[rq + 3 : rq + 7])
+        return np.asarray(pin.Quaternion(w, x, y, z).toRotationMatrix())
+
+    def to_pinocchio(
+        self, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """MuJoCo ``(qpos, qvel[, qacc])`` -> Pinocchio ``(q, v[, a])``.
+
+        Args:
+            qpos: MuJoCo configuration (nq_mj).
+            qvel: MuJoCo velocity (nv).
+            qacc: MuJoCo acceleration (nv), or None.
+
+        Returns:
+            ``(q, v, a)``: Pinocchio layout, base rates and their time
+            derivatives in the base frame; ``a`` is None without ``qacc``.
+        """
+        q = np.zeros(self.model.nq)
+        v = np.zeros(self.model.nv)
+        a = None if qacc is None else np.zeros(self.model.nv)
+        rq, rd = self._rq, self._rd
+        if self._planar:
+            yaw = qpos[rq + 2]
+            c, s = np.cos(yaw), np.sin(yaw)
+            q[:4] = qpos[rq], qpos[rq + 1], c, s
+            vx = c * qvel[rd] + s * qvel[rd + 1]
+            vy = -s * qvel[rd] + c * qvel[rd + 1]
+            w = qvel[rd + 2]
+            v[:3] = vx, vy, w
+            if a is not None and qacc is not None:
+                a[0] = c * qacc[rd] + s * qacc[rd + 1] + w * vy
+                a[1] = -s * qacc[rd] + c * qacc[rd + 1] - w * vx
+                a[2] = qacc[rd + 2]
+        else:
+            quat = qpos[rq + 3 : rq + 7] / np.linalg.norm(qpos[rq + 3 : rq + 7])
+            R = np.asarray(pin.Quaternion(*quat).toRotationMatrix())
+            q[:3] = qpos[rq : rq + 3]
+            q[3:7] = quat[1], quat[2], quat[3], quat[0]
+            v_lin = R.T @ qvel[rd : rd + 3]
+            omega = qvel[rd + 3 : rd + 6]
+            v[:3] = v_lin
+            v[3:6] = omega
+            if a is not None and qacc is not None:
+                a[:3] = R.T @ qacc[rd : rd + 3] - np.cross(omega, v_lin)
+                a[3:6] = qacc[rd + 3 : rd + 6]
+        q[self._plain_q] = qpos[self._plain_mq]
+        if self._unb_q.size:
+            angle = qpos[self._unb_mq]
+            q[self._unb_q] = np.cos(angle)
+            q[self._unb_q + 1] = np.sin(angle)
+        v[self._arm_v] = qvel[self._arm_d]
+        if a is not None and qacc is not None:
+            a[self._arm_v] = qacc[self._arm_d]
+        return q, v, a
+
+    # ------------------------------------------------------------------ state
+    @property
+    def q(self) -> np.ndarray:
+        """Configuration (nq), Pinocchio layout [m, rad, -]."""
+        return self._q
+
+    @property
+    def v(self) -> np.ndarray:
+        """Velocity (nv): base rates in the base frame, then joint rates [m/s, rad/s]."""
+        return self._v
+
+    @property
+    def qpos(self) -> np.ndarray:
+        """MuJoCo configuration (a copy) [m, rad, -]."""
+        return self._qpos.copy()
+
+    @property
+    def qvel(self) -> np.ndarray:
+        """MuJoCo velocity (a copy) [m/s, rad/s]."""
+        return self._qvel.copy()
+
+    def _set_mj_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        self._qpos, self._qvel = qpos, qvel
+        q, v, _ = self.to_pinocchio(qpos, qvel)
+        self._q, self._v = q, v
+
+    def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
+        """Set the state.
+
+        Args:
+            q: Configuration (nq), Pinocchio layout.
+            v: Velocity (nv), base rates in the base frame.
+            t: Time [s].
+
+        Raises:
+            ShapeError: If ``q`` or ``v`` has the wrong shape.
+        """
+        qpos, qvel = self.to_mujoco(q, v)
+        self._set_mj_state(qpos, qvel)
+        self.t = float(t)
+
+    def saturate(self, tau: np.ndarray) -> np.ndarray:
+        """Apply the torque limit.
+
+        Args:
+            tau: Commanded torques (n) [N m].
+
+        Returns:
+            Applied torques [N m].
+        """
+        if self.torque_limit is None:
+            return tau
+        return np.clip(tau, -self.torque_limit, self.torque_limit)
+
+    # ------------------------------------------------------------------ dynamics
+    def _forward(self, qpos: np.ndarray, qvel: np.ndarray, force: np.ndarray | None) -> None:
+        """``mj_forward`` at a state, with generalized forces on the arm dofs [N m]."""
+        d = self.mj_data
+        d.qpos[:] = qpos
+        if not self._planar:  # stage quaternions are not unit: hand MuJoCo a unit one
+            rq = self._rq
+            d.qpos[rq + 3 : rq + 7] /= np.linalg.norm(qpos[rq + 3 : rq + 7])
+        d.qvel[:] = qvel
+        d.qfrc_applied[:] = 0.0
+        if force is not None:
+            d.qfrc_applied[self._arm_d] = force
+        self._mj.mj_forward(self.mj_model, d)
+        self._fwd_state = None
+
+    def _qacc(self, qpos: np.ndarray, qvel: np.ndarray, force: np.ndarray) -> np.ndarray:
+        self._forward(qpos, qvel, force)
+        return np.array(self.mj_data.qacc)
+
+    def _qpos_dot(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        out = np.zeros(self.mj_model.nq)
+        out[self._q_of_dof] = qvel[self._d_plain]
+        if not self._planar:
+            rq, rd = self._rq, self._rd
+            omega = np.concatenate([[0.0], qvel[rd + 3 : rd + 6]])
+            out[rq + 3 : rq + 7] = 0.5 * _quat_mul(qpos[rq + 3 : rq + 7], omega)
+        return out
+
+    def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
+        """Full acceleration under ``tau`` plus the disturbance at ``t``, from MuJoCo.
+
+        Args:
+            q: Configuration (nq), Pinocchio layout.
+            v: Velocity (nv), base rates in the base frame.
+            tau: Arm torques (n) [N m].
+            t: Time [s].
+
+        Returns:
+            ``nu_dot`` (nv) in Pinocchio's convention (derivative of the base-frame rates).
+        """
+        force = np.array(tau, dtype=float)
+        if self.disturbance is not None:
+            force = force + self.disturbance.evaluate(t)
+        qpos, qvel = self.to_mujoco(q, v)
+        qacc = self._qacc(qpos, qvel, force)
+        a = self.to_pinocchio(qpos, qvel, qacc)[2]
+        assert a is not None
+        return a
+
+    def tabulate_disturbance(self, h: float, steps: int) -> None:
+        """Evaluate the disturbance at every RK4 stage time of a run in advance.
+
+        Same stage times as :meth:`dffsm.plant.Plant.tabulate_disturbance`:
+        ``(2j + {0, 1, 2}) dt / 2`` for substep ``j``.
+
+        Args:
+            h: Control period [s].
+            steps: Number of control periods.
+        """
+        if self.disturbance is None:
+            self._table = None
+            return
+        dt = h / self.substeps
+        times = np.arange(2 * steps * self.substeps + 1) * (0.5 * dt)
+        self._table = np.asarray(self.disturbance.evaluate_many(times))
+        self._table_dt = dt
+
+    def step(self, tau: np.ndarray, h: float) -> np.ndarray:
+        """Advance one control period under the zero-order-held torque (RK4 on MuJoCo).
+
+        Args:
+            tau: Applied arm torques (n) [N m] (already saturated).
+            h: Control period [s].
+
+        Returns:
+            The acceleration at the start of the period (nv), Pinocchio convention.
+        """
+        dt = h / self.substeps
+        half = 0.5 * dt
+        tau = np.asarray(tau, dtype=float)
+        y_q, y_v, t = self._qpos, self._qvel, self.t
+        table, dist = self._table, self.disturbance
+        j = int(round(t / dt)) if table is not None else 0
+        use_table = (
+            table is not None
+            and abs(j * dt - t) <= 1e-9 * dt
+            and 2 * (j + self.substeps) < len(table)
+        )
+
+        def force(stage: int, ts: float) -> np.ndarray:
+            if dist is None:
+                return tau
+            if use_table:
+                assert table is not None
+                return tau + table[stage]
+            return tau + dist.evaluate(ts)
+
+        a_start = None
+        for _ in range(self.substeps):
+            k1q = self._qpos_dot(y_q, y_v)
+            k1v = self._qacc(y_q, y_v, force(2 * j, t))
+            if a_start is None:
+                a_start = self.to_pinocchio(y_q, y_v, k1v)[2]
+            q2, v2 = y_q + half * k1q, y_v + half * k1v
+            k2q = self._qpos_dot(q2, v2)
+            k2v = self._qacc(q2, v2, force(2 * j + 1, t + half))
+            q3, v3 = y_q + half * k2q, y_v + half * k2v
+            k3q = self._qpos_dot(q3, v3)
+            k3v = self._qacc(q3, v3, force(2 * j + 1, t + half))
+            q4, v4 = y_q + dt * k3q, y_v + dt * k3v
+            k4q = self._qpos_dot(q4, v4)
+            k4v = self._qacc(q4, v4, force(2 * j + 2, t + dt))
+            y_q = y_q + (dt / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+            y_v = y_v + (dt / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+            if not self._planar:
+                rq = self._rq
+                y_q[rq + 3 : rq + 7] /= np.linalg.norm(y_q[rq + 3 : rq + 7])
+            t = t + dt
+            j += 1
+        self._set_mj_state(y_q, y_v)
+        self.t = t
+        assert a_start is not None
+        return a_start
+
+    # ------------------------------------------------------------------ readings
+    def _sync(self) -> None:
+        """Make ``mj_data`` hold the current state (kinematics and velocities)."""
+        key = (self._qpos.tobytes(), self._qvel.tobytes())
+        if self._fwd_state != key:
+            self._forward(self._qpos, self._qvel, None)
+            self._fwd_state = key
+
+    def task_positions(self) -> np.ndarray:
+        """True task coordinates at the current state, from MuJoCo's sites (m) [m, rad]."""
+        self._sync()
+        d = self.mj_data
+        parts = []
+        for s in self._site_ids:
+            parts.append(np.asarray(d.site_xpos[s])[self._pos_rows])
+            if self.robot.task == "pose":
+                R = np.asarray(d.site_xmat[s]).reshape(3, 3)
+                if self._planar:
+                    parts.append(np.array([np.arctan2(R[1, 0], R[0, 0])]))
+                else:
+                    parts.append(np.asarray(pin.log3(R)))
+        return np.concatenate(parts)
+
+    def momentum(self) -> np.ndarray:
+        """Momentum conjugate to the base at the current state, from ``mj_subtreeVel`` (nb).
+
+        Returns:
+            Planar ``(p_x, p_y)`` [kg m/s] and ``L_z`` [kg m^2/s]; free-flyer
+            linear [kg m/s] then angular [kg m^2/s]; base frame, angular
+            momentum about the base origin (as ``H_b: v``).
+        """
+        self._sync()
+        d, b = self.mj_data, self._root_body
+        self._mj.mj_subtreeVel(self.mj_model, d)
+        p = self._mass * np.asarray(d.subtree_linvel[b])
+        lever = np.asarray(d.subtree_com[b]) - np.asarray(d.xpos[b])
+        L = np.asarray(d.subtree_angmom[b]) + np.cross(lever, p)
+        R = np.asarray(d.xmat[b]).reshape(3, 3)
+        p_b, L_b = R.T @ p, R.T @ L
+        if self._planar:
+            return np.array([p_b[0], p_b[1], L_b[2]])
+        return np.concatenate([p_b, L_b])
+
+    def measure(self) -> Measurement:
+        """Sensor readings at the current state, with the configured noise.
+
+        The same noise model and random stream as :meth:`dffsm.plant.Plant.measure`.
+
+        Returns:
+            The measurement (Pinocchio conventions).
+        """
+        q, v, x = self._q, self._v, self.task_positions()
+        sq, sv, sx = self.noise
+        if sq > 0:
+            q = pin.integrate(self.model, q, sq * self.rng.standard_normal(self.robot.nv))
+        else:
+            q = q.copy()
+        if sv > 0:
+            v = v + sv * self.rng.standard_normal(v.shape)
+        else:
+            v = v.copy()
+        if sx > 0:
+            x = x + sx * self.rng.standard_normal(x.shape)
+        return Measurement(t=self.t, q=q, v=v, x=x)
