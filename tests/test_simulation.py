@@ -96,13 +96,43 @@ def test_tuned_observer_beats_adsc_without_observer():
     assert np.abs(without.delta_hat).max() == 0.0
 
 
+def test_adaptation_reduces_jacobian_error_from_a_wrong_estimate():
+    """Start on the path with an exact plant: the only error is kinematic.
+
+    After one lap (20 s) the robot is back at its start configuration, so the
+    Jacobian errors at t = 0 and t = 20 s compare like with like.
+    """
+    robot = dffsm.load_robot("paper")
+    theta = robot.kinematic_parameters()
+    base = PAPER.replace(
+        plant=dataclasses.replace(PAPER.plant, mass_scale=1.0, inertia_scale=1.0),
+        disturbance={"type": "none"},
+        initial=dataclasses.replace(PAPER.initial, offsets=((0.0, 0.0), (0.0, 0.0))),
+    )
+    errors = {}
+    for gamma in (0.0, 10.0):
+        scenario = base.replace(adsc=dataclasses.replace(PAPER.adsc, gamma_k=gamma, mu_k=0.0))
+        r = simulate(scenario, duration=20.0)
+        q, dq = r.q[-1], r.v[-1, robot.nb :]
+        J = robot.reduced_dynamics(q, dq).J
+        errors[gamma] = (
+            np.linalg.norm(robot.J_hat(q, r.theta_hat[-1]) - J),
+            np.linalg.norm(r.theta_hat[-1] - theta),
+            np.linalg.norm(r.theta_hat[0] - theta),
+        )
+    fixed, adapted = errors[0.0], errors[10.0]
+    assert fixed[1] == pytest.approx(fixed[2])  # gamma_k = 0 holds the estimate
+    assert adapted[0] < 0.97 * fixed[0]
+    assert adapted[1] < adapted[2]
+
+
 @pytest.mark.xfail(
     strict=True,
-    reason="the paper's law theta_hat_dot = gamma_k (Y_k' z_1 - mu_k theta_hat) is driven by the "
-    "tracking error alone, without persistent excitation: measured here, it lets J_hat drift "
-    "away from J (error 0.09 -> 0.10 at gamma_k = 0.5, -> 0.58 at 5) while z_1 shrinks",
+    reason="with the paper's 5 cm start offset, the transient's z_1 and z_2 push theta_hat "
+    "along directions the 4-row task cannot see (28 parameters): J_hat drifts away from J "
+    "(error 0.09 -> 0.10 at gamma_k = 0.5, -> 0.58 at 5) while z_1 shrinks",
 )
-def test_adaptation_reduces_jacobian_error():
+def test_adaptation_through_the_start_transient_reduces_jacobian_error():
     fast = PAPER.replace(adsc=dataclasses.replace(PAPER.adsc, gamma_k=20.0, mu_k=0.0))
     r = simulate(fast, duration=10.0)
     robot = dffsm.load_robot("paper")
