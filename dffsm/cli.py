@@ -1,4 +1,8 @@
-"""Command-line interface: ``dffsm info | run | compare | view | export | export-mjcf | bench``."""
+"""Command-line interface of dffsm.
+
+Subcommands: ``info``, ``run``, ``compare``, ``view``, ``export``, ``export-mjcf``,
+``bench``, ``sweep`` and ``tune``.
+"""
 
 from __future__ import annotations
 
@@ -226,6 +230,45 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from .sweep import export_run, run_sweep_command
+
+    if args.replay:
+        path = export_run(args.out, args.replay, args.replay_to or f"{args.replay}.toml")
+        print(f"wrote {path}; replay it with: dffsm run {path} --out out/{args.replay}")
+        return 0
+    return run_sweep_command(
+        args.sweep,
+        args.out,
+        samples=args.samples,
+        duration=args.duration,
+        seed=args.seed,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        quiet=args.quiet,
+    )
+
+
+def _tune(args: argparse.Namespace) -> int:
+    from .tune import tune_command
+
+    return tune_command(
+        args.scenario,
+        args.params,
+        args.budget,
+        args.out,
+        plants=args.plants,
+        spread=args.spread,
+        duration=args.duration,
+        seed=args.seed,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        controller=args.controller,
+        quiet=args.quiet,
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``dffsm`` command.
 
@@ -315,6 +358,44 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--no-scaling", action="store_true", help="skip the 3/6/9-link robots")
     bench.add_argument("--json", metavar="FILE", default=None, help="also write the figures")
     bench.set_defaults(func=_bench)
+
+    sweep = sub.add_parser("sweep", help="Monte Carlo robustness study (local or Dask)")
+    sweep.add_argument("sweep", help="sweep TOML file (see sims/sweep_paper.toml)")
+    sweep.add_argument("--out", required=True, help="output folder")
+    sweep.add_argument("--samples", type=int, default=None, help="override the sample count")
+    sweep.add_argument("--duration", type=float, default=None, help="override [s]")
+    sweep.add_argument("--seed", type=int, default=None, help="override the sweep seed")
+    sweep.add_argument("--workers", type=int, default=None, help="local processes (all cores)")
+    sweep.add_argument(
+        "--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask cluster"
+    )
+    sweep.add_argument("--resume", action="store_true", help="finish an interrupted sweep")
+    sweep.add_argument(
+        "--replay",
+        metavar="RUN_ID",
+        default=None,
+        help="write one run's scenario file (for dffsm run) instead of sweeping",
+    )
+    sweep.add_argument("--replay-to", metavar="FILE", default=None)
+    sweep.add_argument("--quiet", action="store_true")
+    sweep.set_defaults(func=_sweep)
+
+    tune = sub.add_parser("tune", help="tune gains with an optimiser over sampled plants")
+    tune.add_argument("scenario")
+    tune.add_argument(
+        "--params", required=True, help="comma-separated: NAME, TABLE.NAME or NAME=LOW:HIGH"
+    )
+    tune.add_argument("--budget", type=int, required=True, help="cost evaluations")
+    tune.add_argument("--out", required=True, help="the tuned scenario file to write")
+    tune.add_argument("--plants", type=int, default=3, help="sampled plants per evaluation")
+    tune.add_argument("--spread", type=float, default=0.2, help="plant scale spread (+-)")
+    tune.add_argument("--duration", type=float, default=None, help="override [s]")
+    tune.add_argument("--seed", type=int, default=0)
+    tune.add_argument("--workers", type=int, default=None)
+    tune.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT")
+    tune.add_argument("--controller", default=None)
+    tune.add_argument("--quiet", action="store_true")
+    tune.set_defaults(func=_tune)
     return parser
 
 
