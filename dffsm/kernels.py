@@ -18,6 +18,7 @@ __all__ = [
     "base_elimination",
     "body_rotations",
     "chart_rate",
+    "end_effector_positions",
     "rk4_combine",
     "rk4_stage",
     "smdo_advance",
@@ -347,6 +348,61 @@ def body_rotations(
         local = placement[b] @ J
         out[b] = local if parent[b] < 0 else out[parent[b]] @ local
     return out
+
+
+@njit(cache=True)
+def end_effector_positions(
+    q: np.ndarray,
+    kind: np.ndarray,
+    parent: np.ndarray,
+    idx_q: np.ndarray,
+    placement: np.ndarray,
+    axis: np.ndarray,
+    offset: np.ndarray,
+    ee_body: np.ndarray,
+    ee_offset: np.ndarray,
+    p_e: int,
+) -> np.ndarray:
+    """World positions of end-effector frames (the leading ``p_e`` axes of each).
+
+    ``p_k = p_parent + R_parent t_k`` along the tree, with the rotations of
+    :func:`body_rotations` and the root's position from ``q``.
+
+    Args:
+        q: Configuration (nq).
+        kind: As in :func:`body_rotations`.
+        parent: As in :func:`body_rotations`.
+        idx_q: As in :func:`body_rotations`.
+        placement: As in :func:`body_rotations`.
+        axis: As in :func:`body_rotations`.
+        offset: Translation of each joint placement in its parent's frame (n_bodies x 3).
+        ee_body: Body carrying each end-effector frame.
+        ee_offset: Position of each frame in its body's frame (n_ee x 3).
+        p_e: Task rows per end effector.
+
+    Returns:
+        ``x`` (n_ee * p_e) [m].
+    """
+    R = body_rotations(q, kind, parent, idx_q, placement, axis)
+    nbod = kind.shape[0]
+    p = np.empty((nbod, 3))
+    for b in range(nbod):
+        if parent[b] < 0:
+            i = idx_q[b]
+            p[b] = offset[b]
+            p[b, 0] += q[i]
+            p[b, 1] += q[i + 1]
+            if kind[b] == FREE_FLYER_ROOT:
+                p[b, 2] += q[i + 2]
+        else:
+            p[b] = p[parent[b]] + R[parent[b]] @ offset[b]
+    n_ee = ee_body.shape[0]
+    x = np.empty(n_ee * p_e)
+    for e in range(n_ee):
+        b = ee_body[e]
+        w = p[b] + R[b] @ ee_offset[e]
+        x[e * p_e : (e + 1) * p_e] = w[:p_e]
+    return x
 
 
 @njit(cache=True)

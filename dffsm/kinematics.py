@@ -22,7 +22,7 @@ import pinocchio as pin
 from .exceptions import ShapeError, UnsupportedJointError
 from .kernels import FREE_FLYER_ROOT, PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED, body_rotations
 
-__all__ = ["VirtualManipulator", "skew"]
+__all__ = ["VirtualManipulator", "fk_tables", "skew"]
 
 # Levi-Civita symbol, to build stacks of cross-product matrices in one einsum
 _EPS = np.zeros((3, 3, 3))
@@ -100,7 +100,7 @@ class VirtualManipulator:
         )
         self.bodies = list(range(1, model.njoints))
         self.W = np.stack([self._vectors(f) for f in self.frame_ids])  # (n_ee, n_bodies, 3)
-        self._fk = self._fk_tables()
+        self._fk = fk_tables(model)[:5]
         self.mask = self._identifiable()
         # support[b, j]: velocity j moves body b (j belongs to a joint on b's chain)
         self.support = np.zeros((len(self.bodies), model.nv))
@@ -263,30 +263,6 @@ class VirtualManipulator:
         """
         return body_rotations(q, *self._fk)
 
-    def _fk_tables(self) -> tuple[np.ndarray, ...]:
-        model = self.model
-        nbod = len(self.bodies)
-        kind = np.zeros(nbod, dtype=np.int64)
-        parent = np.zeros(nbod, dtype=np.int64)
-        idx_q = np.zeros(nbod, dtype=np.int64)
-        placement = np.zeros((nbod, 3, 3))
-        axis = np.zeros((nbod, 3))
-        for b_idx, k in enumerate(self.bodies):
-            joint = model.joints[k]
-            name = joint.shortname()
-            parent[b_idx] = model.parents[k] - 1  # body index; the root's parent is -1
-            idx_q[b_idx] = joint.idx_q
-            placement[b_idx] = model.jointPlacements[k].rotation
-            if k == 1:
-                kind[b_idx] = {"JointModelPlanar": PLANAR_ROOT}.get(name, FREE_FLYER_ROOT)
-                continue
-            kind[b_idx] = REVOLUTE_UNBOUNDED if joint.nq == 2 else REVOLUTE
-            if name[-1] in "XYZ" and "Unaligned" not in name:
-                axis[b_idx] = np.eye(3)["XYZ".index(name[-1])]
-            else:
-                axis[b_idx] = joint.extract().axis
-        return kind, parent, idx_q, placement, axis
-
     def jacobian_from_data(
         self,
         data: pin.Data,
@@ -367,3 +343,47 @@ class VirtualManipulator:
         for b_idx, b in enumerate(self.bodies):
             out += W[:, b_idx, :] @ self.data.oMi[b].rotation.T
         return out
+
+
+def fk_tables(model: pin.Model) -> tuple[np.ndarray, ...]:
+    """Tables for the compiled kinematics (:func:`dffsm.kernels.body_rotations`).
+
+    Args:
+        model: A floating-base model whose other joints are revolute.
+
+    Returns:
+        ``(kind, parent, idx_q, placement, axis, offset)`` per body (joint order).
+
+    Raises:
+        UnsupportedJointError: If a non-root joint is not revolute.
+    """
+    bad = [
+        model.names[k]
+        for k in range(2, model.njoints)
+        if model.joints[k].shortname() not in _REVOLUTE
+    ]
+    if bad:
+        raise UnsupportedJointError(bad, "the compiled kinematics need revolute arm joints")
+    nbod = model.njoints - 1
+    kind = np.zeros(nbod, dtype=np.int64)
+    parent = np.zeros(nbod, dtype=np.int64)
+    idx_q = np.zeros(nbod, dtype=np.int64)
+    placement = np.zeros((nbod, 3, 3))
+    axis = np.zeros((nbod, 3))
+    offset = np.zeros((nbod, 3))
+    for b_idx, k in enumerate(range(1, model.njoints)):
+        joint = model.joints[k]
+        name = joint.shortname()
+        parent[b_idx] = model.parents[k] - 1  # body index; the root's parent is -1
+        idx_q[b_idx] = joint.idx_q
+        placement[b_idx] = model.jointPlacements[k].rotation
+        offset[b_idx] = model.jointPlacements[k].translation
+        if k == 1:
+            kind[b_idx] = {"JointModelPlanar": PLANAR_ROOT}.get(name, FREE_FLYER_ROOT)
+            continue
+        kind[b_idx] = REVOLUTE_UNBOUNDED if joint.nq == 2 else REVOLUTE
+        if name[-1] in "XYZ" and "Unaligned" not in name:
+            axis[b_idx] = np.eye(3)["XYZ".index(name[-1])]
+        else:
+            axis[b_idx] = joint.extract().axis
+    return kind, parent, idx_q, placement, axis, offset

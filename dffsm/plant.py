@@ -10,13 +10,15 @@ only when every arm joint is a plain 1-DoF joint (its block is the identity).
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import InvalidParameterError
+from .exceptions import InvalidParameterError, UnsupportedJointError
 from .integrators import rk4_step
-from .kernels import chart_rate, rk4_combine, rk4_stage
+from .kernels import chart_rate, end_effector_positions, rk4_combine, rk4_stage
+from .kinematics import fk_tables
 from .measurement import Measurement
 from .references import Disturbance
 from .robot import FreeFloatingRobot
@@ -67,6 +69,7 @@ class Plant:
         self._simple_arms = all(
             model.joints[k].nq == model.joints[k].nv == 1 for k in range(2, model.njoints)
         )
+        self._ee_tables = self._end_effector_tables()
         self._table: np.ndarray | None = None
         self._table_dt = 0.0
         self.t = 0.0
@@ -215,7 +218,26 @@ class Plant:
 
     def task_positions(self) -> np.ndarray:
         """True task coordinates at the current state (m) [m, rad]."""
+        if self._ee_tables is not None:
+            return np.asarray(end_effector_positions(self.q, *self._ee_tables))
         return self.robot.task_position(self.q)
+
+    def _end_effector_tables(self) -> tuple[Any, ...] | None:
+        """Tables for the compiled end-effector positions, or None (Pinocchio's are used).
+
+        Only position tasks on revolute trees take the compiled path.
+        """
+        robot = self.robot
+        if robot.task != "position" or robot.pos_rows != tuple(range(len(robot.pos_rows))):
+            return None
+        try:
+            tables = fk_tables(self.model)
+        except UnsupportedJointError:
+            return None
+        frames = [self.model.frames[f] for f in robot.frame_ids]
+        ee_body = np.array([f.parentJoint - 1 for f in frames], dtype=np.int64)
+        ee_offset = np.array([f.placement.translation for f in frames])
+        return (*tables, ee_body, ee_offset, len(robot.pos_rows))
 
     def momentum(self) -> np.ndarray:
         """Momentum conjugate to the base at the current state (nb)."""

@@ -384,8 +384,8 @@ def simulate(
         log_delta[k] = T.T @ rhs - tau
         done = k + 1
         vn = plant.v
-        speed = max(vn.max(), -vn.min())
-        if not speed <= MAX_SPEED:  # also catches NaN
+        if not float(np.dot(vn, vn)) <= MAX_SPEED**2:  # also catches NaN
+            speed = float(np.abs(vn).max())
             detail = (
                 "is not finite"
                 if not math.isfinite(speed)

@@ -439,3 +439,16 @@ def test_tabulated_plant_step_matches_direct_evaluation(paper):
         b.step_reference(tau, 1e-3)
     np.testing.assert_allclose(a.q, b.q, atol=1e-12)
     np.testing.assert_allclose(a.v, b.v, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["paper", "variant", "dual-ur5", "paper-free-flyer"])
+def test_compiled_end_effector_positions_match_pinocchio(name):
+    from conftest import get_robot, random_state
+
+    robot = get_robot(name)
+    plant = Plant(robot)
+    assert plant._ee_tables is not None
+    for seed in range(5):
+        q, _ = random_state(robot, seed)
+        plant.reset(q, np.zeros(robot.nv))
+        np.testing.assert_allclose(plant.task_positions(), robot.task_position(q), atol=1e-13)
