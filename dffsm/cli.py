@@ -96,7 +96,7 @@ def _run(args: argparse.Namespace) -> int:
     from .simulation import SimulationDiverged, simulate
 
     scenario = load_scenario(args.scenario)
-    out = Path(args.out)
+    out = _output_folder(args.out)
     try:
         result = simulate(
             scenario,
@@ -124,18 +124,31 @@ def _run(args: argparse.Namespace) -> int:
     if args.html:
         written.append(_write_html(result, args.html))
     summary = result.summary()
+    short = summary["simulated_time_s"] <= summary["transient_s"]
     for ee, err in summary["tracking_error_m"].items():
-        print(
-            f"{ee}: RMS error {1e3 * err['rms']:.3f} mm, after {summary['transient_s']:g} s "
-            f"{1e3 * err['rms_after_transient']:.3f} mm "
+        after = (
+            "(the run is shorter than the transient)"
+            if short
+            else f"after {summary['transient_s']:g} s {1e3 * err['rms_after_transient']:.3f} mm "
             f"(max {1e3 * err['max_after_transient']:.3f} mm)"
         )
+        print(f"{ee}: RMS error {1e3 * err['rms']:.3f} mm, {after}")
     print(
         f"max |tau| {summary['max_abs_tau_Nm']:.4g} N m, max |momentum| "
         f"{summary['max_abs_momentum']:.3g}, real-time factor {summary['real_time_factor']:.2f}x"
     )
     print(f"wrote {', '.join(p.name for p in written)} to {out}")
     return 0
+
+
+def _output_folder(path: str) -> Path:
+    """Create the output folder up front, so a bad path fails before a long run."""
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DffsmError(f"cannot use {out} as the output folder: {exc.strerror or exc}") from exc
+    return out
 
 
 def _write_html(result: _Result, path: str) -> Path:
@@ -171,7 +184,7 @@ def _compare(args: argparse.Namespace) -> int:
     from .plots import compare_errors, comparison_table
     from .results import Result, write_atomic
     from .scenario import CONTROLLERS, load_scenario
-    from .simulation import simulate
+    from .simulation import SimulationDiverged, simulate
 
     scenario = load_scenario(args.scenario)
     names = [c for c in args.controllers.split(",") if c]
@@ -180,19 +193,29 @@ def _compare(args: argparse.Namespace) -> int:
             from .exceptions import InvalidOptionError
 
             raise InvalidOptionError("controller", name, list(CONTROLLERS))
-    out = Path(args.out)
+    out = _output_folder(args.out)
     results: dict[str, Result] = {}
     for name in names:
         print(f"running {name} ...", flush=True)
-        result = simulate(
-            scenario,
-            controller=name,
-            duration=args.duration,
-            seed=args.seed,
-            progress=not args.quiet and sys.stderr.isatty(),
-        )
+        try:
+            result = simulate(
+                scenario,
+                controller=name,
+                duration=args.duration,
+                seed=args.seed,
+                progress=not args.quiet and sys.stderr.isatty(),
+            )
+        except SimulationDiverged as exc:
+            # the others still run; this one's table row covers the time before the blow-up
+            print(f"{name}: {exc}", file=sys.stderr)
+            result = exc.result
+            if not len(result.t):
+                continue
         result.save(out / name)
-        results[name] = result
+        diverged = result.info.get("diverged")
+        results[f"{name} (diverged {diverged})" if diverged else name] = result
+    if not results:
+        raise DffsmError("every controller diverged at the first tick; nothing to compare")
     markdown, csv_text = comparison_table(results)
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "comparison.md", lambda fh: fh.write(markdown))

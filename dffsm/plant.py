@@ -158,14 +158,15 @@ class Plant:
         """
         dt = h / self.substeps
         q, v, t = self.q, self.v, self.t
-        a_start = None
+        a_start: np.ndarray | None = None
         model, data = self.model, self.data
         half = 0.5 * dt
         table = self._table
         j = int(round(t / dt)) if table is not None else 0
         use_table = (
             table is not None
-            and abs(j * dt - t) <= 1e-9 * dt
+            and abs(self._table_dt - dt) <= 1e-12 * dt
+            and abs(j * dt - t) <= 1e-6 * dt
             and (2 * (j + self.substeps) < len(table))
         )
         pad = np.zeros(self.robot.nv)
@@ -194,9 +195,9 @@ class Plant:
             q = pin.integrate(model, q, step)
             t = t + dt
             j += 1
-        self.q, self.v, self.t = q, v, t
-        assert a_start is not None
-        return a_start
+        # on a tabulated grid the clock is the substep count: no drift from t += dt
+        self.q, self.v, self.t = q, v, (j * dt if use_table else t)
+        return a_start if a_start is not None else np.zeros(self.robot.nv)
 
     def step_reference(self, tau: np.ndarray, h: float) -> None:
         """The same step through the plain :func:`dffsm.integrators.rk4_step` (for tests).

@@ -166,9 +166,10 @@ class Result:
         def write_npz(fh: Any) -> None:
             np.savez_compressed(fh, **arrays)
 
+        # the summary first: if it cannot be made, neither file is touched
+        text = json.dumps(self.summary(), indent=2, default=_json_default) + "\n"
         write_atomic(npz, write_npz, binary=True)
         summary = folder / "summary.json"
-        text = json.dumps(self.summary(), indent=2, default=_json_default) + "\n"
         write_atomic(summary, lambda fh: fh.write(text))
         return [npz, summary]
 
@@ -185,10 +186,18 @@ def write_atomic(path: Path, write: Any, binary: bool = False) -> None:
     try:
         with os.fdopen(fd, "wb" if binary else "w") as fh:
             write(fh)
+        # mkstemp makes the file owner-only; give it the permissions open() would
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def load_result(folder: str | Path) -> Result:

@@ -551,7 +551,7 @@ def load_robot(
         InvalidParameterError: Fewer than two end effectors.
     """
     key = str(path)
-    if key in BUILTIN_ROBOTS and not Path(key).exists():
+    if key in BUILTIN_ROBOTS and not Path(key).is_file():
         root = root or BUILTIN_ROBOTS[key]
         if key == "paper":
             path = robots_dir() / "dffsm.urdf.xacro"
@@ -564,7 +564,7 @@ def load_robot(
             return robot_from_urdf(
                 urdf, root=root, end_effectors=end_effectors, task=task, source="dual-ur5"
             )
-    elif Path(key).suffix == "" and not Path(key).exists():
+    elif Path(key).suffix == "" and not Path(key).is_file():
         raise RobotDescriptionError(
             f"{key!r} is neither a file nor a shipped robot; shipped robots: "
             + ", ".join(BUILTIN_ROBOTS),

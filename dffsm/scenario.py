@@ -37,6 +37,7 @@ __all__ = [
     "RobotConfig",
     "Scenario",
     "ScenarioError",
+    "check_control",
     "load_scenario",
     "scenario_from_dict",
 ]
@@ -271,14 +272,57 @@ def _freeze(value: Any) -> Any:
     return value
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _check_type(annotation: str, value: Any) -> str | None:
+    """What is wrong with ``value`` for a field annotated ``annotation`` (None if fine)."""
+    if value is None and "None" in annotation:
+        return None
+    if "Mapping[str, Any]" in annotation:
+        return None if isinstance(value, Mapping) else "must be a table"
+    if annotation.startswith("Scale"):
+        if _is_number(value):
+            return None
+        if isinstance(value, Mapping) and all(_is_number(v) for v in value.values()):
+            return None
+        return "must be a number or a table of body names (or patterns) to numbers"
+    if annotation.startswith("tuple[tuple"):
+        ok = isinstance(value, (list, tuple)) and all(
+            isinstance(row, (list, tuple)) and all(_is_number(x) for x in row) for row in value
+        )
+        return None if ok else "must be a list of lists of numbers"
+    if annotation.startswith("tuple[str"):
+        ok = isinstance(value, (list, tuple)) and all(isinstance(x, str) for x in value)
+        return None if ok else "must be a list of strings"
+    if annotation.startswith("tuple"):
+        ok = isinstance(value, (list, tuple)) and all(_is_number(x) for x in value)
+        return None if ok else "must be a list of numbers"
+    if annotation.startswith("bool"):
+        return None if isinstance(value, bool) else "must be true or false"
+    if annotation.startswith("int"):
+        ok = isinstance(value, int) and not isinstance(value, bool)
+        return None if ok else "must be an integer"
+    if annotation.startswith("float"):
+        return None if _is_number(value) else "must be a finite number"
+    if annotation.startswith("str"):
+        return None if isinstance(value, str) else "must be a string"
+    return None
+
+
 def _build(cls: type, table: Mapping[str, Any], where: str) -> Any:
-    """Instantiate a dataclass from a table, rejecting unknown keys."""
+    """Instantiate a dataclass from a table, rejecting unknown keys and wrong types."""
     if not isinstance(table, Mapping):
         raise ScenarioError(where, f"expected a table, got {table!r}")
-    names = [f.name for f in dataclasses.fields(cls) if f.init]
-    for key in table:
-        if key not in names:
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    names = list(fields)
+    for key, value in table.items():
+        if key not in fields:
             raise ScenarioError(f"{where}.{key}", f"unknown key; valid keys: {', '.join(names)}")
+        problem = _check_type(str(fields[key].type), value)
+        if problem:
+            raise ScenarioError(f"{where}.{key}", f"{value!r} {problem}")
     try:
         return cls(**{k: _freeze(v) for k, v in table.items()})
     except InvalidParameterError as exc:
@@ -329,12 +373,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
             "control.controller",
             str(InvalidOptionError("controller", control.controller, list(CONTROLLERS))),
         )
-    for name in ("rate", "duration"):
-        value = getattr(control, name)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-            raise ScenarioError(f"control.{name}", f"{value!r} must be a positive number")
-    if control.transient < 0:
-        raise ScenarioError("control.transient", f"{control.transient!r} must be >= 0")
+    check_control(control)
     if not isinstance(plant.substeps, int) or plant.substeps < 1:
         raise ScenarioError(
             "plant.substeps", f"{plant.substeps!r} must be an integer >= 1 (RK4 steps per period)"
@@ -354,7 +393,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     for i, table in enumerate(raw_paths):
         table = dict(table)
         kind = table.pop("type", None)
-        if kind not in PATHS:
+        if not isinstance(kind, str) or kind not in PATHS:
             raise ScenarioError(
                 f"paths[{i}].type",
                 f"{kind!r} is not a path type; choose one of: " + ", ".join(PATHS),
@@ -366,7 +405,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         )
     disturbance = dict(data.get("disturbance", {"type": "none"}))
     kind = disturbance.get("type", "none")
-    if kind not in DISTURBANCES:
+    if not isinstance(kind, str) or kind not in DISTURBANCES:
         raise ScenarioError(
             "disturbance.type",
             f"{kind!r} is not a disturbance; choose one of: " + ", ".join(DISTURBANCES),
@@ -384,6 +423,31 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         ct_pd=ct_pd,
         source=source,
     )
+
+
+def check_control(control: ControlConfig) -> None:
+    """Validate the run settings (also after command-line overrides).
+
+    Args:
+        control: The settings.
+
+    Raises:
+        ScenarioError: Naming the bad setting.
+    """
+    for name in ("rate", "duration"):
+        value = getattr(control, name)
+        if not (_is_number(value) and value > 0):
+            raise ScenarioError(f"control.{name}", f"{value!r} must be a positive number")
+    if int(round(control.duration * control.rate)) < 1:
+        raise ScenarioError(
+            "control.duration",
+            f"{control.duration!r} s is shorter than one control period (rate {control.rate} Hz)",
+        )
+    if not (_is_number(control.transient) and control.transient >= 0):
+        raise ScenarioError("control.transient", f"{control.transient!r} must be >= 0")
+    seed = control.seed
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+        raise ScenarioError("control.seed", f"{seed!r} must be an integer >= 0")
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -27,7 +27,7 @@ from .plant import Plant
 from .references import TaskReference
 from .results import Result
 from .robot import FreeFloatingRobot, load_robot
-from .scenario import CONTROLLERS, Scenario, ScenarioError, expand_scales
+from .scenario import CONTROLLERS, Scenario, ScenarioError, check_control, expand_scales
 
 __all__ = ["SimulationDiverged", "build", "initial_state", "simulate"]
 
@@ -298,6 +298,7 @@ def simulate(
         changes["seed"] = seed
     if changes:
         scenario = scenario.with_control(**changes)
+    check_control(scenario.control)
     control = scenario.control
     t_build = time.perf_counter()
     robot, plant, ctrl, reference, q0, v0 = build(scenario)

@@ -129,6 +129,16 @@
     </xacro:unless>
   </xacro:macro>
 
+  <!-- The per-arm lists must agree: say so instead of silently dropping entries. -->
+  <xacro:macro name="check_arm" params="arm">
+    <xacro:property name="A" value="${arms[arm]}"/>
+    <xacro:if value="${not (len(A['L']) == len(A['m']) == len(A['I'])) or len(A['L']) == 0}">
+      <xacro:element xacro:name="${xacro.fatal('%s_lengths, %s_masses and %s_inertias must list one value per link; they have %d, %d and %d' % (arm, arm, arm, len(A['L']), len(A['m']), len(A['I'])))}"/>
+    </xacro:if>
+  </xacro:macro>
+  <xacro:check_arm arm="a"/>
+  <xacro:check_arm arm="b"/>
+
   <xacro:arm_link arm="a" i="0"/>
   <xacro:arm_link arm="b" i="0"/>
 </robot>

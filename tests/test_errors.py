@@ -118,6 +118,9 @@ def test_xacro_args_on_plain_urdf(tmp_path):
 def test_mismatched_link_lists_reported_by_xacro():
     with pytest.raises(dffsm.RobotDescriptionError, match="xacro failed"):
         dffsm.load_robot("paper", xacro_args={"a_lengths": "0.2 0.75 0.75 0.5"})
+    # a shorter list must not silently drop the extra masses and inertias
+    with pytest.raises(dffsm.RobotDescriptionError, match="they have 2, 3 and 3"):
+        dffsm.load_robot("paper", xacro_args={"b_lengths": "0.3 0.5"})
 
 
 def test_errors_share_the_root_type():

@@ -452,3 +452,100 @@ def test_compiled_end_effector_positions_match_pinocchio(name):
         q, _ = random_state(robot, seed)
         plant.reset(q, np.zeros(robot.nv))
         np.testing.assert_allclose(plant.task_positions(), robot.task_position(q), atol=1e-13)
+
+
+def test_plant_clock_stays_on_the_tabulated_grid(paper):
+    """20 s of 1 ms steps read the disturbance table throughout (no silent fallback)."""
+    plant = smooth_plant(paper)
+    steps = 20000
+    plant.tabulate_disturbance(1e-3, steps)
+    calls = {"n": 0}
+    direct = plant.accel
+
+    def counting(*args):
+        calls["n"] += 1
+        return direct(*args)
+
+    plant.accel = counting  # only the untabulated path calls it
+    tau = np.zeros(paper.n)
+    for _ in range(steps):
+        plant.step(tau, 1e-3)
+    assert calls["n"] == 0
+    assert plant.t == pytest.approx(20.0, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "table, key, value, match",
+    [
+        ("control", "transient", "x", "control.transient: 'x' must be a finite number"),
+        ("plant", "torque_limit", "x", "plant.torque_limit: 'x' must be a finite number"),
+        ("disturbance", "type", ["sinusoid"], "is not a disturbance"),
+        ("initial", "base_position", "ab", "initial.base_position: 'ab' must be a list of numbers"),
+        ("initial", "joint_guess", ["a"] * 6, "must be a list of numbers"),
+        ("robot", "path", 5, "robot.path: 5 must be a string"),
+        ("robot", "end_effectors", "a_ee", "must be a list of strings"),
+        ("control", "seed", 1.5, "control.seed: 1.5 must be an integer"),
+        ("control", "seed", -1, "control.seed: -1 must be an integer >= 0"),
+    ],
+)
+def test_wrongly_typed_scenario_values_are_rejected(table, key, value, match):
+    data = base_dict()
+    data[table][key] = value
+    with pytest.raises(ScenarioError, match=match):
+        scenario_from_dict(data, str(SIMS / "paper.toml"))
+
+
+@pytest.mark.parametrize("duration", [-1.0, float("nan"), float("inf"), 0.0, 1e-4])
+def test_bad_duration_override_is_rejected(duration):
+    with pytest.raises(ScenarioError, match="control.duration"):
+        simulate(PAPER, duration=duration)
+
+
+def test_run_to_an_unusable_folder_fails_before_simulating(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    argv = ["run", str(SIMS / "paper.toml"), "--out", str(blocker / "out"), "--quiet"]
+    assert main(argv) == 2
+    assert "cannot use" in capsys.readouterr().err
+
+
+def test_compare_keeps_going_when_one_controller_diverges(tmp_path):
+    data = base_dict()
+    data["ct_pd"]["kp"] = 1e9
+    path = tmp_path / "wild.toml"
+    import tomli_w
+
+    data["robot"]["path"] = "paper"
+    path.write_bytes(tomli_w.dumps(data).encode())
+    out = tmp_path / "cmp"
+    argv = [
+        "compare",
+        str(path),
+        "--controllers",
+        "ct-pd,adsc",
+        "--out",
+        str(out),
+        "--duration",
+        "0.3",
+        "--quiet",
+    ]
+    assert main(argv) == 0
+    table = (out / "comparison.md").read_text()
+    assert "ct-pd (diverged at t =" in table and "| adsc |" in table
+    assert (out / "ct-pd" / "result.npz").exists()
+
+
+def test_results_are_readable_by_others(tmp_path):
+    import os
+    import stat
+
+    out = tmp_path / "r"
+    assert (
+        main(["run", str(SIMS / "paper.toml"), "--out", str(out), "--duration", "0.05", "--quiet"])
+        == 0
+    )
+    umask = os.umask(0)
+    os.umask(umask)
+    for name in ("result.npz", "summary.json", "tracking.png"):
+        mode = stat.S_IMODE((out / name).stat().st_mode)
+        assert mode == 0o666 & ~umask, (name, oct(mode))
