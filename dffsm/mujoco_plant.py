@@ -46,9 +46,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import InvalidParameterError, ShapeError
-from .measurement import Measurement
+from .exceptions import ShapeError
 from .mjcf import MjcfError, joint_specs, to_mjcf
+from .plant import PlantBase
 from .references import Disturbance
 from .robot import FreeFloatingRobot
 
@@ -93,7 +93,7 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
-class MujocoPlant:
+class MujocoPlant(PlantBase):
     """A simulated free-floating robot whose dynamics are MuJoCo's.
 
     Same arguments as :class:`dffsm.plant.Plant`.
@@ -136,19 +136,18 @@ class MujocoPlant:
         seed: int = 0,
     ) -> None:
         """Export and compile the robot, at the neutral configuration, at rest."""
-        if substeps < 1:
-            raise InvalidParameterError("substeps", substeps, "must be at least 1")
+        super().__init__(
+            robot,
+            disturbance,
+            substeps=substeps,
+            torque_limit=torque_limit,
+            noise_q=noise_q,
+            noise_v=noise_v,
+            noise_x=noise_x,
+            seed=seed,
+        )
         mujoco = import_mujoco()
         self._mj: Any = mujoco
-        self.robot = robot
-        self.model = robot.model
-        self.data = robot.model.createData()
-        self.disturbance = disturbance
-        self.substeps = int(substeps)
-        self.torque_limit = torque_limit
-        self.noise = (float(noise_q), float(noise_v), float(noise_x))
-        self.rng = np.random.default_rng(seed)
-        self.nb, self.n = robot.nb, robot.n
         self.xml = to_mjcf(robot, visual=False, actuators=False)
         try:
             self.mj_model = mujoco.MjModel.from_xml_string(self.xml)
@@ -156,8 +155,6 @@ class MujocoPlant:
             raise MjcfError(f"MuJoCo rejects the MJCF of {robot.source}: {exc}") from exc
         self.mj_data = mujoco.MjData(self.mj_model)
         self._layout(mujoco)
-        self._table: np.ndarray | None = None
-        self._table_dt = 0.0
         self._fwd_state: tuple[bytes, bytes] | None = None
         self.t = 0.0
         self.reset(robot.neutral(), np.zeros(robot.nv))
@@ -340,13 +337,14 @@ class MujocoPlant:
         return q, v, a
 
     # ------------------------------------------------------------------ state
+    # read-only views of the MuJoCo state (the base class declares plain attributes)
     @property
-    def q(self) -> np.ndarray:
+    def q(self) -> np.ndarray:  # type: ignore[override]
         """Configuration (nq), Pinocchio layout [m, rad, -]."""
         return self._q
 
     @property
-    def v(self) -> np.ndarray:
+    def v(self) -> np.ndarray:  # type: ignore[override]
         """Velocity (nv): base rates in the base frame, then joint rates [m/s, rad/s]."""
         return self._v
 
@@ -379,19 +377,6 @@ class MujocoPlant:
         qpos, qvel = self.to_mujoco(q, v)
         self._set_mj_state(qpos, qvel)
         self.t = float(t)
-
-    def saturate(self, tau: np.ndarray) -> np.ndarray:
-        """Apply the torque limit.
-
-        Args:
-            tau: Commanded torques (n) [N m].
-
-        Returns:
-            Applied torques [N m].
-        """
-        if self.torque_limit is None:
-            return tau
-        return np.clip(tau, -self.torque_limit, self.torque_limit)
 
     # ------------------------------------------------------------------ dynamics
     def _forward(self, qpos: np.ndarray, qvel: np.ndarray, force: np.ndarray | None) -> None:
@@ -559,25 +544,3 @@ class MujocoPlant:
         if self._planar:
             return np.array([p_b[0], p_b[1], L_b[2]])
         return np.concatenate([p_b, L_b])
-
-    def measure(self) -> Measurement:
-        """Sensor readings at the current state, with the configured noise.
-
-        The same noise model and random stream as :meth:`dffsm.plant.Plant.measure`.
-
-        Returns:
-            The measurement (Pinocchio conventions).
-        """
-        q, v, x = self._q, self._v, self.task_positions()
-        sq, sv, sx = self.noise
-        if sq > 0:
-            q = pin.integrate(self.model, q, sq * self.rng.standard_normal(self.robot.nv))
-        else:
-            q = q.copy()
-        if sv > 0:
-            v = v + sv * self.rng.standard_normal(v.shape)
-        else:
-            v = v.copy()
-        if sx > 0:
-            x = x + sx * self.rng.standard_normal(x.shape)
-        return Measurement(t=self.t, q=q, v=v, x=x)

@@ -23,11 +23,16 @@ from .measurement import Measurement
 from .references import Disturbance
 from .robot import FreeFloatingRobot
 
-__all__ = ["Plant"]
+__all__ = ["Plant", "PlantBase"]
 
 
-class Plant:
-    """A simulated free-floating robot.
+class PlantBase:
+    """What every plant shares: the true robot, its disturbance, saturation and sensors.
+
+    A plant offers ``q``, ``v`` and ``t`` (Pinocchio conventions: base rates in
+    the base frame), ``reset``, ``step(tau, h)``, ``task_positions``,
+    ``momentum`` and ``tabulate_disturbance``; the controller only ever sees
+    :meth:`measure`.
 
     Args:
         robot: The *true* robot (typically a perturbed copy of the nominal one).
@@ -38,6 +43,97 @@ class Plant:
         noise_v: Std of the joint-rate and base-twist measurement noise [rad/s, m/s].
         noise_x: Std of the end-effector position noise [m].
         seed: Seed of the measurement noise.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    t: float
+
+    def __init__(
+        self,
+        robot: FreeFloatingRobot,
+        disturbance: Disturbance | None = None,
+        *,
+        substeps: int = 1,
+        torque_limit: float | None = None,
+        noise_q: float = 0.0,
+        noise_v: float = 0.0,
+        noise_x: float = 0.0,
+        seed: int = 0,
+    ) -> None:
+        """Keep the settings; subclasses set up the state."""
+        if substeps < 1:
+            raise InvalidParameterError("substeps", substeps, "must be at least 1")
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.disturbance = disturbance
+        self.substeps = int(substeps)
+        self.torque_limit = torque_limit
+        self.noise = (float(noise_q), float(noise_v), float(noise_x))
+        self.rng = np.random.default_rng(seed)
+        self.nb, self.n = robot.nb, robot.n
+        self._table: np.ndarray | None = None
+        self._table_dt = 0.0
+
+    def saturate(self, tau: np.ndarray) -> np.ndarray:
+        """Apply the torque limit.
+
+        Args:
+            tau: Commanded torques (n) [N m].
+
+        Returns:
+            Applied torques [N m].
+        """
+        if self.torque_limit is None:
+            return tau
+        return np.clip(tau, -self.torque_limit, self.torque_limit)
+
+    def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
+        """Set the state (Pinocchio conventions) and the time [s]."""
+        raise NotImplementedError
+
+    def step(self, tau: np.ndarray, h: float) -> np.ndarray:
+        """Advance one control period; return the acceleration at its start (nv)."""
+        raise NotImplementedError
+
+    def tabulate_disturbance(self, h: float, steps: int) -> None:
+        """Evaluate the disturbance at a run's RK4 stage times in advance."""
+        raise NotImplementedError
+
+    def task_positions(self) -> np.ndarray:
+        """True task coordinates at the current state (m) [m, rad]."""
+        raise NotImplementedError
+
+    def momentum(self) -> np.ndarray:
+        """Momentum conjugate to the base at the current state (nb)."""
+        raise NotImplementedError
+
+    def measure(self) -> Measurement:
+        """Sensor readings at the current state, with the configured noise.
+
+        Returns:
+            The measurement.
+        """
+        q, v, x = self.q, self.v, self.task_positions()
+        sq, sv, sx = self.noise
+        if sq > 0:
+            q = pin.integrate(self.model, q, sq * self.rng.standard_normal(self.robot.nv))
+        else:
+            q = q.copy()
+        if sv > 0:
+            v = v + sv * self.rng.standard_normal(v.shape)
+        else:
+            v = v.copy()
+        if sx > 0:
+            x = x + sx * self.rng.standard_normal(x.shape)
+        return Measurement(t=self.t, q=q, v=v, x=x)
+
+
+class Plant(PlantBase):
+    """The Pinocchio plant: ``aba`` and Lie-group RK4 (see the module docstring).
+
+    Args: as :class:`PlantBase`.
     """
 
     def __init__(
@@ -53,25 +149,22 @@ class Plant:
         seed: int = 0,
     ) -> None:
         """Set up the plant at the neutral configuration, at rest."""
-        if substeps < 1:
-            raise InvalidParameterError("substeps", substeps, "must be at least 1")
-        self.robot = robot
-        self.model = robot.model
-        self.data = robot.model.createData()
-        self.disturbance = disturbance
-        self.substeps = int(substeps)
-        self.torque_limit = torque_limit
-        self.noise = (float(noise_q), float(noise_v), float(noise_x))
-        self.rng = np.random.default_rng(seed)
-        self.nb, self.n = robot.nb, robot.n
+        super().__init__(
+            robot,
+            disturbance,
+            substeps=substeps,
+            torque_limit=torque_limit,
+            noise_q=noise_q,
+            noise_v=noise_v,
+            noise_x=noise_x,
+            seed=seed,
+        )
         self._tau = np.zeros(robot.nv)
         model = self.model
         self._simple_arms = all(
             model.joints[k].nq == model.joints[k].nv == 1 for k in range(2, model.njoints)
         )
         self._ee_tables = self._end_effector_tables()
-        self._table: np.ndarray | None = None
-        self._table_dt = 0.0
         self.t = 0.0
         self.q = robot.neutral()
         self.v = np.zeros(robot.nv)
@@ -87,19 +180,6 @@ class Plant:
         self.q = np.array(q, dtype=float)
         self.v = np.array(v, dtype=float)
         self.t = float(t)
-
-    def saturate(self, tau: np.ndarray) -> np.ndarray:
-        """Apply the torque limit.
-
-        Args:
-            tau: Commanded torques (n) [N m].
-
-        Returns:
-            Applied torques [N m].
-        """
-        if self.torque_limit is None:
-            return tau
-        return np.clip(tau, -self.torque_limit, self.torque_limit)
 
     def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
         """Full acceleration under torque ``tau`` plus the disturbance at ``t``.
@@ -244,23 +324,3 @@ class Plant:
         """Momentum conjugate to the base at the current state (nb)."""
         H = pin.crba(self.model, self.data, self.q)
         return np.asarray(H[: self.nb] @ self.v)
-
-    def measure(self) -> Measurement:
-        """Sensor readings at the current state, with the configured noise.
-
-        Returns:
-            The measurement.
-        """
-        q, v, x = self.q, self.v, self.task_positions()
-        sq, sv, sx = self.noise
-        if sq > 0:
-            q = pin.integrate(self.model, q, sq * self.rng.standard_normal(self.robot.nv))
-        else:
-            q = q.copy()
-        if sv > 0:
-            v = v + sv * self.rng.standard_normal(v.shape)
-        else:
-            v = v.copy()
-        if sx > 0:
-            x = x + sx * self.rng.standard_normal(x.shape)
-        return Measurement(t=self.t, q=q, v=v, x=x)

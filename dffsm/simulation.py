@@ -23,7 +23,7 @@ from .kernels import base_elimination
 from .model import ReducedModel
 from .mujoco_plant import MujocoPlant
 from .observers import SlidingModeObserver, coriolis_bound
-from .plant import Plant
+from .plant import Plant, PlantBase
 from .references import TaskReference
 from .results import Result
 from .robot import FreeFloatingRobot, load_robot
@@ -147,7 +147,7 @@ def initial_state(
 def build(
     scenario: Scenario,
 ) -> tuple[
-    FreeFloatingRobot, Plant | MujocoPlant, Controller, TaskReference, np.ndarray, np.ndarray
+    FreeFloatingRobot, PlantBase, Controller, TaskReference, np.ndarray, np.ndarray
 ]:
     """Everything a run needs, from a scenario.
 
@@ -179,7 +179,7 @@ def build(
         length_scale=expand_scales(pc.length_scale, bodies, "plant.length_scale"),
     )
     control = scenario.control
-    engine: type[Plant] | type[MujocoPlant] = MujocoPlant if pc.engine == "mujoco" else Plant
+    engine: type[PlantBase] = MujocoPlant if pc.engine == "mujoco" else Plant
     plant = engine(
         true_robot,
         scenario.disturbance_model(robot.n),
