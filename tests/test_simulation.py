@@ -401,7 +401,8 @@ def test_compiled_control_step_matches_reference(scenario_file):
             deltas.append(ctrl.delta_hat.copy())
         runs.append((np.array(taus), np.array(thetas), np.array(deltas)))
     for fast_arr, ref_arr in zip(runs[0], runs[1], strict=True):
-        np.testing.assert_allclose(fast_arr, ref_arr, rtol=0, atol=1e-10)
+        # issue 5: the compiled path may not change results beyond 1e-12
+        np.testing.assert_allclose(fast_arr, ref_arr, rtol=0, atol=1e-12)
     assert np.abs(runs[0][2]).max() > 0  # the observer did move
 
 
