@@ -21,6 +21,8 @@ __all__ = [
     "end_effector_positions",
     "rk4_combine",
     "rk4_stage",
+    "se2_chart_rate",
+    "se2_integrate",
     "smdo_advance",
     "warm_up",
 ]
@@ -282,6 +284,71 @@ def chart_rate(D: np.ndarray, v: np.ndarray, nb: int) -> np.ndarray:
             s -= A[c, k] * b[k]
         b[c] = s / A[c, c]
     return out
+
+
+@njit(cache=True)
+def se2_integrate(q: np.ndarray, xi: np.ndarray, out: np.ndarray) -> None:
+    """``out = q (+) xi`` on a planar root then 1-DoF joints (Pinocchio's planar integrate).
+
+    The root block is ``exp`` on SE(2) with ``(x, y, cos, sin)`` coordinates
+    and the twist in the base frame, written as Pinocchio writes it (no
+    renormalisation); the remaining coordinates add ``xi``.
+
+    Args:
+        q: Configuration (nq = nv + 1).
+        xi: Tangent step (nv): base ``(v_x, v_y, omega)`` [m, rad], then joints [rad].
+        out: Result (nq), written in place; may not alias ``q``.
+    """
+    vx, vy, w = xi[0], xi[1], xi[2]
+    sv, cv = np.sin(w), np.cos(w)
+    if abs(w) > 1e-14:
+        tx = (-vy + vy * cv + vx * sv) / w
+        ty = (vx + vy * sv - vx * cv) / w
+    else:
+        tx, ty = vx, vy
+    c0, s0 = q[2], q[3]
+    out[0] = c0 * tx - s0 * ty + q[0]
+    out[1] = s0 * tx + c0 * ty + q[1]
+    out[2] = c0 * cv - s0 * sv
+    out[3] = s0 * cv + c0 * sv
+    for i in range(4, q.shape[0]):
+        out[i] = q[i] + xi[i - 1]
+
+
+@njit(cache=True)
+def se2_chart_rate(xi: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """Chart velocity of the Lie-group RK4 on a planar root: solve ``Jr(xi) out = v``.
+
+    ``Jr`` is the right Jacobian of SE(2)'s exponential (Pinocchio's
+    ``dIntegrate`` with respect to the tangent), the identity on 1-DoF joints:
+    ``Jr = [[a, b, r_0], [-b, a, r_1], [0, 0, 1]]`` with ``a = sin w / w``,
+    ``b = (1 - cos w) / w`` and ``r = (A rho_0 - B rho_1, B rho_0 + A rho_1)``,
+    ``A = (w - sin w) / w^2``, ``B = (1 - cos w) / w^2``; series below 1e-2 rad.
+
+    Args:
+        xi: Tangent step (nv).
+        v: Velocity (nv).
+        out: Result (nv), written in place; may alias ``v``.
+    """
+    w = xi[2]
+    if abs(w) < 1e-2:
+        w2 = w * w
+        A = w * (1.0 / 6.0 - w2 * (1.0 / 120.0 - w2 * (1.0 / 5040.0 - w2 / 362880.0)))
+        B = 0.5 - w2 * (1.0 / 24.0 - w2 * (1.0 / 720.0 - w2 / 40320.0))
+    else:
+        sh = np.sin(0.5 * w)
+        A = (w - np.sin(w)) / (w * w)
+        B = 2.0 * sh * sh / (w * w)
+    a, b = 1.0 - w * A, w * B
+    wz = v[2]
+    r0 = v[0] - (A * xi[0] - B * xi[1]) * wz
+    r1 = v[1] - (B * xi[0] + A * xi[1]) * wz
+    det = a * a + b * b
+    out[0] = (a * r0 - b * r1) / det
+    out[1] = (b * r0 + a * r1) / det
+    out[2] = wz
+    for i in range(3, v.shape[0]):
+        out[i] = v[i]
 
 
 #: Joint kinds understood by :func:`body_rotations`.

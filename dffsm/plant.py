@@ -17,7 +17,14 @@ import pinocchio as pin
 
 from .exceptions import InvalidParameterError, UnsupportedJointError
 from .integrators import rk4_step
-from .kernels import chart_rate, end_effector_positions, rk4_combine, rk4_stage
+from .kernels import (
+    chart_rate,
+    end_effector_positions,
+    rk4_combine,
+    rk4_stage,
+    se2_chart_rate,
+    se2_integrate,
+)
 from .kinematics import fk_tables
 from .measurement import Measurement
 from .references import Disturbance
@@ -164,6 +171,8 @@ class Plant(PlantBase):
         self._simple_arms = all(
             model.joints[k].nq == model.joints[k].nv == 1 for k in range(2, model.njoints)
         )
+        # a planar root with 1-DoF arms integrates in compiled SE(2) code, not pin.integrate
+        self._planar = self._simple_arms and model.joints[1].shortname() == "JointModelPlanar"
         self._ee_tables = self._end_effector_tables()
         self.t = 0.0
         self.q = robot.neutral()
@@ -199,7 +208,18 @@ class Plant(PlantBase):
             full[self.nb :] += self.disturbance.evaluate(t)
         return np.asarray(pin.aba(self.model, self.data, q, v, full))
 
+    def _integrate(self, q: np.ndarray, xi: np.ndarray) -> np.ndarray:
+        if not self._planar:
+            return np.asarray(pin.integrate(self.model, q, xi))
+        out = np.empty_like(q)
+        se2_integrate(q, xi, out)
+        return out
+
     def _chart_rate(self, q0: np.ndarray, xi: np.ndarray, v: np.ndarray) -> np.ndarray:
+        if self._planar:
+            out = np.empty_like(v)
+            se2_chart_rate(xi, v, out)
+            return out
         D = pin.dIntegrate(self.model, q0, xi, pin.ArgumentPosition.ARG1)
         if not self._simple_arms:
             return np.asarray(np.linalg.solve(D, v))
@@ -264,15 +284,15 @@ class Plant(PlantBase):
                 a_start = a1
             xi, v2 = rk4_stage(half, v, v, a1)
             x2 = self._chart_rate(q, xi, v2)
-            a2 = accel(pin.integrate(model, q, xi), v2, 2 * j + 1, t + half)
+            a2 = accel(self._integrate(q, xi), v2, 2 * j + 1, t + half)
             xi, v3 = rk4_stage(half, x2, v, a2)
             x3 = self._chart_rate(q, xi, v3)
-            a3 = accel(pin.integrate(model, q, xi), v3, 2 * j + 1, t + half)
+            a3 = accel(self._integrate(q, xi), v3, 2 * j + 1, t + half)
             xi, v4 = rk4_stage(dt, x3, v, a3)
             x4 = self._chart_rate(q, xi, v4)
-            a4 = accel(pin.integrate(model, q, xi), v4, 2 * j + 2, t + dt)
+            a4 = accel(self._integrate(q, xi), v4, 2 * j + 2, t + dt)
             step, v = rk4_combine(dt, v, x2, x3, x4, v, a1, a2, a3, a4)
-            q = pin.integrate(model, q, step)
+            q = self._integrate(q, step)
             t = t + dt
             j += 1
         # on a tabulated grid the clock is the substep count: no drift from t += dt

@@ -413,6 +413,19 @@ class TaskReference:
         object.__setattr__(self, "_cache", (t, out))
         return out
 
+    def evaluate_many(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Stacked ``(x_d, x_d_dot, x_d_ddot)`` at many times, one row per time.
+
+        Args:
+            times: Times [s].
+
+        Returns:
+            Three arrays of shape (len(times), m) [m, m/s, m/s^2].
+        """
+        parts = [p.evaluate_many(times) for p in self.paths]
+        x, xd, xdd = (np.concatenate([p[i] for p in parts], axis=1) for i in range(3))
+        return x, xd, xdd
+
     def tabulate(self, times: np.ndarray) -> None:
         """Evaluate at all ``times`` at once, for later :meth:`evaluate` calls.
 
@@ -422,7 +435,6 @@ class TaskReference:
         Args:
             times: Tick times [s].
         """
-        parts = [p.evaluate_many(times) for p in self.paths]
-        x, xd, xdd = (np.concatenate([p[i] for p in parts], axis=1) for i in range(3))
+        x, xd, xdd = self.evaluate_many(times)
         index = {float(tk): k for k, tk in enumerate(times)}
         object.__setattr__(self, "_table", (index, x, xd, xdd))

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from . import kernels
+from . import fastloop, kernels
 from .controllers import AdscController, ComputedTorquePD, Controller
 from .exceptions import DffsmError
 from .kernels import base_elimination
@@ -146,9 +146,7 @@ def initial_state(
 
 def build(
     scenario: Scenario,
-) -> tuple[
-    FreeFloatingRobot, PlantBase, Controller, TaskReference, np.ndarray, np.ndarray
-]:
+) -> tuple[FreeFloatingRobot, PlantBase, Controller, TaskReference, np.ndarray, np.ndarray]:
     """Everything a run needs, from a scenario.
 
     Args:
@@ -320,8 +318,6 @@ def simulate(
         "theta_hat": np.zeros((steps, p)),
         "momentum": np.zeros((steps, nb)),
     }
-    # the true lumped disturbance uses the nominal model at the true state
-    oracle = robot.model.createData()
     info: dict[str, Any] = {
         "robot": robot.source,
         "end_effectors": list(robot.end_effectors),
@@ -338,24 +334,135 @@ def simulate(
     times = np.arange(steps) * h
     reference.tabulate(times)
     plant.tabulate_disturbance(h, steps)
-    eye_n = np.eye(n)
-    T = np.zeros((robot.nv, n))
-    T[nb:] = eye_n
     kernels.warm_up()
+    why_not = fastloop.unsupported(plant, ctrl)
+    fast: fastloop.FastLoop | None = None
+    if why_not is None and isinstance(plant, Plant) and isinstance(ctrl, AdscController):
+        x_d, x_d_dot, _ = reference.evaluate_many(times)
+        fast = fastloop.FastLoop(plant, ctrl, np.hstack([x_d, x_d_dot]), steps, h)
+        fast.warm_up()
+    info["loop"] = "fast" if fast is not None else f"objects: {why_not}"
     info["startup_s"] = time.perf_counter() - t_build
     bar = _Progress(steps, progress)
     start = time.perf_counter()
+    if fast is not None:
+        ctrl.reset(fast.measure_first())
+        fast.load_controller()
+        done, status = fast.run(lambda k: bar.update(k, float(times[k])))
+        info["loop_s"] = time.perf_counter() - start
+        cols = fast.columns(done)
+        for key in ("q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat"):
+            log[key][:done] = cols[key]
+        log["t"][:done] = times[:done]
+        exact = plant.noise[0] == 0 and plant.noise[1] == 0
+        _diagnostics(robot, plant, log, None if exact else cols["a_start"], done)
+        problem = fast.problem(status, done)
+    else:
+        done, problem = _object_loop(plant, ctrl, reference, robot, log, times, h, bar)
+        info["loop_s"] = time.perf_counter() - start
+    bar.close()
+    info["wall_time"] = time.perf_counter() - start
+    result = Result(**{key: val[:done] for key, val in log.items()}, info=info)
+    if problem is not None:
+        t_bad = done * h
+        info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
+        raise SimulationDiverged(t_bad, problem[0], problem[1], result)
+    return result
+
+
+def true_disturbance(
+    robot: FreeFloatingRobot,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    ddq: np.ndarray,
+    tau: np.ndarray,
+) -> np.ndarray:
+    """The true lumped disturbance ``delta = M0* ddq + C0* dq - tau`` at the true state.
+
+    ``M0*``, ``C0*`` are the nominal reduced matrices: ``delta`` is what the
+    observer should estimate. One ``rnea`` gives both products,
+    ``T0' rnea0(q, T0 dq, T0 ddq)`` (zero gravity).
+
+    Args:
+        robot: The nominal robot.
+        data: A scratch data of the nominal model.
+        q: True configuration (nq).
+        v: True velocity (nv).
+        ddq: True joint accelerations (n) [rad/s^2].
+        tau: Applied torques (n) [N m].
+
+    Returns:
+        ``delta`` (n) [N m].
+    """
+    nb = robot.nb
+    T = np.zeros((robot.nv, robot.n))
+    T[nb:] = np.eye(robot.n)
+    H = pin.crba(robot.model, data, q)
+    _, nu0, _ = base_elimination(H, nb, v[nb:], T)
+    rhs = pin.rnea(robot.model, data, q, nu0, T @ ddq)
+    return np.asarray(T.T @ rhs - tau)
+
+
+def _diagnostics(
+    robot: FreeFloatingRobot,
+    plant: PlantBase,
+    log: dict[str, np.ndarray],
+    a_start: np.ndarray | None,
+    done: int,
+) -> None:
+    """Fill the momentum (and, given the accelerations, ``delta``) of the fast loop's log.
+
+    Args:
+        robot: The nominal robot.
+        plant: The plant (its model is the true one).
+        log: The run's log, filled up to ``done`` ticks.
+        a_start: Plant accelerations at each tick (done x nv), or None when the
+            loop computed ``delta`` itself (exact measurements).
+        done: Ticks completed.
+    """
+    nb = robot.nb
+    true_model, true_data = plant.model, plant.model.createData()
+    q, v, mom = log["q"], log["v"], log["momentum"]
+    for k in range(done):
+        mom[k] = pin.crba(true_model, true_data, q[k])[:nb] @ v[k]
+    if a_start is not None:
+        oracle = robot.model.createData()
+        for k in range(done):
+            log["delta"][k] = true_disturbance(
+                robot, oracle, q[k], v[k], a_start[k, nb:], log["tau"][k]
+            )
+
+
+def _object_loop(
+    plant: PlantBase,
+    ctrl: Controller,
+    reference: TaskReference,
+    robot: FreeFloatingRobot,
+    log: dict[str, np.ndarray],
+    times: np.ndarray,
+    h: float,
+    bar: _Progress,
+) -> tuple[int, tuple[str, str] | None]:
+    """The loop over plant, controller and observer objects (any plant, any controller).
+
+    Returns:
+        Ticks completed and the problem that stopped the run, if any.
+    """
+    nb = robot.nb
     first = plant.measure()
     ctrl.reset(first)
     done = 0
     problem: tuple[str, str] | None = None
+    p = log["theta_hat"].shape[1]
     # the loop body is the hot path: arrays bound to locals, no dict lookups per tick
     log_t, log_q, log_v, log_tau = log["t"], log["q"], log["v"], log["tau"]
     log_x, log_xd, log_delta, log_dhat = log["x"], log["x_des"], log["delta"], log["delta_hat"]
     log_theta, log_mom = log["theta_hat"], log["momentum"]
-    nominal, true_model, true_data = robot.model, plant.model, plant.data
+    true_model, true_data = plant.model, plant.data
+    oracle = robot.model.createData()
     exact_x = plant.noise[2] == 0
-    for k in range(steps):
+    for k in range(len(times)):
         t = float(times[k])
         meas = first if k == 0 else plant.measure()
         meas.t = t
@@ -378,28 +485,19 @@ def simulate(
             log_theta[k] = ctrl.theta_hat
         log_mom[k] = pin.crba(true_model, true_data, q)[:nb] @ v
         a = plant.step(tau, h)
-        # delta = M0* ddq + C0* dq - tau = T0' rnea0(q, T0 dq, T0 ddq) - tau (zero gravity)
-        H = pin.crba(nominal, oracle, q)
-        _, nu0, _ = base_elimination(H, nb, v[nb:], T)
-        rhs = pin.rnea(nominal, oracle, q, nu0, T @ a[nb:])
-        log_delta[k] = T.T @ rhs - tau
+        log_delta[k] = true_disturbance(robot, oracle, q, v, a[nb:], tau)
         done = k + 1
         vn = plant.v
         if not float(np.dot(vn, vn)) <= MAX_SPEED**2:  # also catches NaN
-            speed = float(np.abs(vn).max())
-            detail = (
-                "is not finite"
-                if not math.isfinite(speed)
-                else (f"exceeds {MAX_SPEED:g} (max |v| = {speed:.3g})")
-            )
-            problem = ("v", detail)
+            problem = ("v", _speed_problem(vn))
             break
         bar.update(k, t)
-    bar.close()
-    info["wall_time"] = time.perf_counter() - start
-    result = Result(**{key: val[:done] for key, val in log.items()}, info=info)
-    if problem is not None:
-        t_bad = done * h
-        info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
-        raise SimulationDiverged(t_bad, problem[0], problem[1], result)
-    return result
+    return done, problem
+
+
+def _speed_problem(v: np.ndarray) -> str:
+    """Why a velocity counts as a blow-up."""
+    speed = float(np.abs(v).max())
+    if not math.isfinite(speed):
+        return "is not finite"
+    return f"exceeds {MAX_SPEED:g} (max |v| = {speed:.3g})"

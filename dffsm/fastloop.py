@@ -1,0 +1,1148 @@
+"""The closed loop as one hot loop: six Pinocchio calls and five compiled kernels a tick.
+
+The object loop of :func:`dffsm.simulation.simulate` (plant, controller and
+observer objects talking through arrays) costs ~70 us a tick, most of it the
+Python glue around ~40 calls. This module runs the same equations with the
+least glue Pinocchio's public API allows:
+
+``crba`` -> base elimination -> ``computeCoriolisMatrix`` -> ADSC + SMDO ->
+4 x (``aba`` -> RK4 stage) on the true plant.
+
+All state lives in one float buffer ``F`` and one int buffer ``I`` (named
+regions, see :class:`_Buffers`), so a kernel call unboxes a handful of arrays,
+and the kernels allocate nothing. The object loop stays the reference: the
+tests run both on the same scenarios and hold them to 1e-12.
+
+Covered: the Pinocchio plant with a planar root and 1-DoF revolute arm
+joints, the ADSC with or without the SMDO, position tasks, any substeps,
+torque limit, disturbance and sensor noise. Anything else runs the object
+loop (:func:`unsupported` says why).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numba import njit
+
+from .controllers import AdscController
+from .controllers.base import Controller
+from .exceptions import DffsmError
+from .kernels import PLANAR_ROOT, REVOLUTE, se2_chart_rate, se2_integrate
+from .measurement import Measurement
+from .observers import SlidingModeObserver
+from .plant import Plant, PlantBase
+
+__all__ = ["FastLoop", "unsupported"]
+
+# ---- int buffer I: scalars first -------------------------------------------------
+(
+    _NQ,
+    _NV,
+    _N,
+    _M,
+    _NB,
+    _NP,
+    _PE,
+    _NBOD,
+    _NEE,
+    _SUB,
+    _STARTED,
+    _ADAPT,
+    _OBSERVER,
+    _SATURATE,
+    _EXACT_X,
+    _EXACT_QV,
+    _NOISE_W,
+    _HAS_DIST,
+    _STEPS,
+    _LOG_W,
+    _DIST_ROWS,
+    # log columns
+    _LQ,
+    _LV,
+    _LTAU,
+    _LX,
+    _LXD,
+    _LDELTA,
+    _LDHAT,
+    _LTHETA,
+    _LASTART,
+    _NSCALARS,
+) = range(31)
+
+# ---- float regions of F (offset, length at I[_NSCALARS + 2 r]) ------------------
+_FLOAT_REGIONS = (
+    "q",  # plant configuration (nq)
+    "v",  # plant velocity (nv)
+    "qm",  # measured configuration (nq)
+    "vm",  # measured velocity (nv)
+    "xm",  # measured task positions (m)
+    "qs",  # aba input: stage configuration (nq)
+    "vs",  # aba input: stage velocity (nv)
+    "fs",  # aba input: generalised force (nv)
+    "nu",  # controller: zero-momentum velocity T dq (nv)
+    "T",  # velocity map (nv x n)
+    "Mr",  # reduced inertia (n x n)
+    "Cr",  # reduced Coriolis matrix (n x n)
+    "tau",  # applied torque (n)
+    "theta",  # kinematic estimate (np)
+    "ab",  # filter state alpha_bar (n)
+    "xi_dot",  # observer state (n)
+    "s_hat",  # observer state (n)
+    "d_hat",  # observer estimate (n)
+    "acc",  # RK4 stage accelerations (4 x nv)
+    "chart",  # RK4 chart velocities (4 x nv)
+    "xi",  # RK4 stage offset / step (nv)
+    "gains",  # c_1, c_2, gamma_k, mu_k, gamma_alpha, dls, h, dt, torque limit
+    "ogains",  # lambda_1..4, beta_d, c_0
+    "sigma",  # noise std: q, v, x
+    "support",  # nominal: support[b, j] (nbod x nv)
+    "place_nom",  # nominal joint placement rotations (nbod x 9)
+    "axis_nom",  # nominal joint axes (nbod x 3)
+    "place_true",  # true joint placement rotations (nbod x 9)
+    "axis_true",  # true joint axes (nbod x 3)
+    "offset_true",  # true joint placement translations (nbod x 3)
+    "ee_offset",  # true end-effector frame positions in their bodies (nee x 3)
+    "R",  # scratch: body rotations (nbod x 9)
+    "P",  # scratch: body positions (nbod x 3)
+    "xt",  # scratch: true task positions (m)
+    "CT",  # scratch: C T (nv x n)
+    "W",  # scratch: virtual-manipulator vectors (nee x nbod x 3)
+    "U",  # scratch (nv x 3)
+    "Jf",  # scratch: J_hat on all velocities (m x nv)
+    "Jh",  # scratch: J_hat (m x n)
+    "G",  # scratch: J J' + dls I (m x m)
+    "L",  # scratch: Cholesky factor (k x k, k = max(nb, m, n))
+    "y",  # scratch (max(m, n))
+    "z1",  # scratch: task error (m)
+    "alpha",  # scratch (n)
+    "abdot",  # scratch (n)
+    "omega",  # scratch: body angular velocities (nbod x 3)
+    "r1",  # scratch (n)
+    "r2",  # scratch (n)
+    "ref",  # x_d, x_d_dot at every tick (steps x 2m) [m, m/s]
+    "dist",  # disturbance at every RK4 stage time (rows x nv) [N m]
+    "noise",  # standard normal draws of every tick (steps x width)
+    "log",  # the log, one row per tick (steps x width)
+)
+# ---- int regions of I ------------------------------------------------------------
+_INT_REGIONS = (
+    "kind_nom",
+    "parent_nom",
+    "iq_nom",
+    "kind_true",
+    "parent_true",
+    "iq_true",
+    "ee_body",
+    "index",  # (np x 3): end effector, body, axis of each parameter
+)
+(
+    _Q,
+    _V,
+    _QM,
+    _VM,
+    _XM,
+    _QS,
+    _VS,
+    _FS,
+    _NU,
+    _T,
+    _MR,
+    _CR,
+    _TAU,
+    _THETA,
+    _AB,
+    _XIDOT,
+    _SHAT,
+    _DHAT,
+    _ACC,
+    _CHART,
+    _XI,
+    _GAINS,
+    _OGAINS,
+    _SIGMA,
+    _SUPPORT,
+    _PLACE_NOM,
+    _AXIS_NOM,
+    _PLACE_TRUE,
+    _AXIS_TRUE,
+    _OFFSET_TRUE,
+    _EE_OFFSET,
+    _R,
+    _P,
+    _XT,
+    _CT,
+    _W,
+    _U,
+    _JF,
+    _JH,
+    _G,
+    _L,
+    _Y,
+    _Z1,
+    _ALPHA,
+    _ABDOT,
+    _OMEGA,
+    _R1,
+    _R2,
+    _REF,
+    _DIST,
+    _NOISE,
+    _LOG,
+) = range(len(_FLOAT_REGIONS))
+_KIND_NOM, _PARENT_NOM, _IQ_NOM, _KIND_TRUE, _PARENT_TRUE, _IQ_TRUE, _EE_BODY, _INDEX = range(
+    len(_INT_REGIONS)
+)
+_INT_BASE = _NSCALARS + 2 * len(_FLOAT_REGIONS)
+
+#: Status codes of the kernels (0: go on).
+OK, BASE_NOT_PD, DLS_FAILED, TAU_NOT_FINITE, OBSERVER_NOT_PD, V_BAD = range(6)
+MAX_SPEED = 1e3
+
+
+@njit(inline="always")
+def _f(F: np.ndarray, I: np.ndarray, r: int) -> np.ndarray:  # noqa: E741
+    o = I[_NSCALARS + 2 * r]
+    return F[o : o + I[_NSCALARS + 2 * r + 1]]
+
+
+@njit(inline="always")
+def _i(I: np.ndarray, r: int) -> np.ndarray:  # noqa: E741
+    o = I[_INT_BASE + 2 * r]
+    return I[o : o + I[_INT_BASE + 2 * r + 1]]
+
+
+@njit(inline="always")
+def _table(F: np.ndarray, I: np.ndarray, r: int, cols: int) -> np.ndarray:  # noqa: E741
+    a = _f(F, I, r)
+    return a.reshape((a.shape[0] // cols, cols))
+
+
+# ---- small allocation-free linear algebra ----------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def _cholesky(A: np.ndarray, L: np.ndarray, n: int) -> bool:
+    """Lower factor of the leading ``n x n`` block of ``A`` into ``L``; False if not PD."""
+    for i in range(n):
+        for j in range(i + 1):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                if not s > 0.0:
+                    return False
+                L[i, i] = math.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _cholesky_solve(L: np.ndarray, b: np.ndarray, n: int) -> None:
+    """Solve ``L L' x = b`` in place."""
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * b[k]
+        b[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * b[k]
+        b[i] = s / L[i, i]
+
+
+@njit(cache=True, error_model="numpy")
+def _rotations(
+    q: np.ndarray,
+    kind: np.ndarray,
+    parent: np.ndarray,
+    iq: np.ndarray,
+    place: np.ndarray,
+    axis: np.ndarray,
+    R: np.ndarray,
+) -> None:
+    """Body rotations ``R_b = R_parent P_b Rot(a_b, q_b)`` (planar root, revolute joints)."""
+    for b in range(kind.shape[0]):
+        i = iq[b]
+        if kind[b] == PLANAR_ROOT:
+            c, s = q[i + 2], q[i + 3]
+            j00, j01, j02, j10, j11, j12, j20, j21, j22 = c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0
+        else:
+            c, s = math.cos(q[i]), math.sin(q[i])
+            a0, a1, a2 = axis[b, 0], axis[b, 1], axis[b, 2]
+            t = 1.0 - c
+            j00, j01, j02 = c + t * a0 * a0, t * a0 * a1 - s * a2, t * a0 * a2 + s * a1
+            j10, j11, j12 = t * a0 * a1 + s * a2, c + t * a1 * a1, t * a1 * a2 - s * a0
+            j20, j21, j22 = t * a0 * a2 - s * a1, t * a1 * a2 + s * a0, c + t * a2 * a2
+        for r in range(3):
+            p0, p1, p2 = place[b, 3 * r], place[b, 3 * r + 1], place[b, 3 * r + 2]
+            R[b, 3 * r] = p0 * j00 + p1 * j10 + p2 * j20
+            R[b, 3 * r + 1] = p0 * j01 + p1 * j11 + p2 * j21
+            R[b, 3 * r + 2] = p0 * j02 + p1 * j12 + p2 * j22
+        p = parent[b]
+        if p >= 0:
+            for col in range(3):
+                l0, l1, l2 = R[b, col], R[b, 3 + col], R[b, 6 + col]
+                for r in range(3):
+                    R[b, 3 * r + col] = (
+                        R[p, 3 * r] * l0 + R[p, 3 * r + 1] * l1 + R[p, 3 * r + 2] * l2
+                    )
+
+
+@njit(cache=True, error_model="numpy")
+def _task_positions(F: np.ndarray, I: np.ndarray, q: np.ndarray, out: np.ndarray) -> None:  # noqa: E741
+    """True end-effector positions (leading ``p_e`` axes) at ``q``."""
+    nbod, nee, pe = I[_NBOD], I[_NEE], I[_PE]
+    kind, parent, iq = _i(I, _KIND_TRUE), _i(I, _PARENT_TRUE), _i(I, _IQ_TRUE)
+    R = _f(F, I, _R).reshape((nbod, 9))
+    P = _f(F, I, _P).reshape((nbod, 3))
+    off = _f(F, I, _OFFSET_TRUE).reshape((nbod, 3))
+    eo = _f(F, I, _EE_OFFSET).reshape((nee, 3))
+    ee_body = _i(I, _EE_BODY)
+    _rotations(
+        q,
+        kind,
+        parent,
+        iq,
+        _f(F, I, _PLACE_TRUE).reshape((nbod, 9)),
+        _f(F, I, _AXIS_TRUE).reshape((nbod, 3)),
+        R,
+    )
+    for b in range(nbod):
+        p = parent[b]
+        if p < 0:
+            i = iq[b]
+            P[b, 0] = off[b, 0] + q[i]
+            P[b, 1] = off[b, 1] + q[i + 1]
+            P[b, 2] = off[b, 2]
+        else:
+            for r in range(3):
+                P[b, r] = P[p, r] + (
+                    R[p, 3 * r] * off[b, 0]
+                    + R[p, 3 * r + 1] * off[b, 1]
+                    + R[p, 3 * r + 2] * off[b, 2]
+                )
+    for e in range(nee):
+        b = ee_body[e]
+        for r in range(pe):
+            out[e * pe + r] = P[b, r] + (
+                R[b, 3 * r] * eo[e, 0] + R[b, 3 * r + 1] * eo[e, 1] + R[b, 3 * r + 2] * eo[e, 2]
+            )
+
+
+# ---- the kernels of one tick -----------------------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def measure_kernel(F: np.ndarray, I: np.ndarray, k: int) -> None:  # noqa: E741
+    """Sensor readings ``qm, vm, xm`` at the plant state, with the noise row ``k``.
+
+    Mirrors :meth:`dffsm.plant.PlantBase.measure`: the draws of a tick come in
+    the order q, v, x, each only when its std is positive.
+    """
+    nq, nv, m = I[_NQ], I[_NV], I[_M]
+    q, v = _f(F, I, _Q), _f(F, I, _V)
+    qm, vm, xm = _f(F, I, _QM), _f(F, I, _VM), _f(F, I, _XM)
+    sig = _f(F, I, _SIGMA)
+    noise = _table(F, I, _NOISE, max(I[_NOISE_W], 1))
+    _task_positions(F, I, q, xm)
+    c = 0
+    if sig[0] > 0.0:
+        xi = _f(F, I, _XI)
+        for i in range(nv):
+            xi[i] = sig[0] * noise[k, c + i]
+        c += nv
+        se2_integrate(q, xi, qm)
+    else:
+        for i in range(nq):
+            qm[i] = q[i]
+    if sig[1] > 0.0:
+        for i in range(nv):
+            vm[i] = v[i] + sig[1] * noise[k, c + i]
+        c += nv
+    else:
+        for i in range(nv):
+            vm[i] = v[i]
+    if sig[2] > 0.0:
+        for i in range(m):
+            xm[i] = xm[i] + sig[2] * noise[k, c + i]
+
+
+@njit(cache=True, error_model="numpy")
+def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray) -> int:  # noqa: E741
+    """Base elimination at the measured state: ``T``, ``M* = H_m: T`` and ``nu = T dq``."""
+    nv, n, nb = I[_NV], I[_N], I[_NB]
+    T = _f(F, I, _T).reshape((nv, n))
+    Mr = _f(F, I, _MR).reshape((n, n))
+    nu, vm = _f(F, I, _NU), _f(F, I, _VM)
+    kk = max(nb, I[_M], n)
+    L = _f(F, I, _L).reshape((kk, kk))
+    if not _cholesky(H, L, nb):
+        return BASE_NOT_PD
+    col = _f(F, I, _Y)
+    for j in range(n):
+        for i in range(nb):
+            col[i] = H[i, nb + j]
+        _cholesky_solve(L, col, nb)
+        for i in range(nb):
+            T[i, j] = -col[i]
+    for i in range(n):
+        for j in range(n):
+            Mr[i, j] = H[nb + i, nb + j]
+        for c in range(nb):
+            f = H[nb + i, c]
+            for j in range(n):
+                Mr[i, j] += f * T[c, j]
+    for i in range(nb):
+        s = 0.0
+        for j in range(n):
+            s += T[i, j] * vm[nb + j]
+        nu[i] = s
+    for j in range(n):
+        nu[nb + j] = vm[nb + j]
+    return OK
+
+
+@njit(cache=True, error_model="numpy")
+def control_kernel(
+    F: np.ndarray,
+    I: np.ndarray,  # noqa: E741
+    Cf: np.ndarray,
+    Jw: np.ndarray,
+    k: int,
+) -> int:
+    """ADSC torque, saturation, the SMDO step and the tick's log row (see the controllers)."""
+    nq, nv, n, m, nb = I[_NQ], I[_NV], I[_N], I[_M], I[_NB]
+    npar, pe, nbod, nee = I[_NP], I[_PE], I[_NBOD], I[_NEE]
+    g = _f(F, I, _GAINS)
+    c1, c2, gamma_k, mu_k, gamma_alpha, dls, h = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
+    T = _f(F, I, _T).reshape((nv, n))
+    Mr = _f(F, I, _MR).reshape((n, n))
+    Cr = _f(F, I, _CR).reshape((n, n))
+    CT = _f(F, I, _CT).reshape((nv, n))
+    vm, xm, qm = _f(F, I, _VM), _f(F, I, _XM), _f(F, I, _QM)
+    theta, ab, d_hat, tau = _f(F, I, _THETA), _f(F, I, _AB), _f(F, I, _DHAT), _f(F, I, _TAU)
+    R = _f(F, I, _R).reshape((nbod, 9))
+    support = _f(F, I, _SUPPORT).reshape((nbod, nv))
+    index = _i(I, _INDEX).reshape((npar, 3))
+    ref = _table(F, I, _REF, 2 * m)
+    # C* = T' C T, with T = [G; I]
+    # (the reduction index runs outside the output index: independent sums, same order)
+    for i in range(nv):
+        for j in range(n):
+            CT[i, j] = Cf[i, nb + j]
+        for c in range(nb):
+            f = Cf[i, c]
+            for j in range(n):
+                CT[i, j] += f * T[c, j]
+    for i in range(n):
+        for j in range(n):
+            Cr[i, j] = CT[nb + i, j]
+        for c in range(nb):
+            f = T[c, i]
+            for j in range(n):
+                Cr[i, j] += f * CT[c, j]
+    # J_hat: column j of end effector e is a_j x U_j, U_j = sum over bodies j moves of R_b w_b
+    _rotations(
+        qm,
+        _i(I, _KIND_NOM),
+        _i(I, _PARENT_NOM),
+        _i(I, _IQ_NOM),
+        _f(F, I, _PLACE_NOM).reshape((nbod, 9)),
+        _f(F, I, _AXIS_NOM).reshape((nbod, 3)),
+        R,
+    )
+    W = _f(F, I, _W).reshape((nee, nbod, 3))
+    W[:] = 0.0
+    for i in range(npar):
+        W[index[i, 0], index[i, 1], index[i, 2]] = theta[i]
+    U = _f(F, I, _U).reshape((nv, 3))
+    Jf = _f(F, I, _JF).reshape((m, nv))
+    Jh = _f(F, I, _JH).reshape((m, n))
+    for e in range(nee):
+        U[:] = 0.0
+        for b in range(nbod):
+            w0, w1, w2 = W[e, b, 0], W[e, b, 1], W[e, b, 2]
+            if w0 == 0.0 and w1 == 0.0 and w2 == 0.0:
+                continue
+            u0 = R[b, 0] * w0 + R[b, 1] * w1 + R[b, 2] * w2
+            u1 = R[b, 3] * w0 + R[b, 4] * w1 + R[b, 5] * w2
+            u2 = R[b, 6] * w0 + R[b, 7] * w1 + R[b, 8] * w2
+            for j in range(nv):
+                if support[b, j] != 0.0:
+                    U[j, 0] += u0
+                    U[j, 1] += u1
+                    U[j, 2] += u2
+        for j in range(nv):
+            a0, a1, a2 = Jw[3, j], Jw[4, j], Jw[5, j]
+            col0 = a1 * U[j, 2] - a2 * U[j, 1]
+            col1 = a2 * U[j, 0] - a0 * U[j, 2]
+            col2 = a0 * U[j, 1] - a1 * U[j, 0]
+            Jf[e * pe, j] = col0
+            if pe > 1:
+                Jf[e * pe + 1, j] = col1
+            if pe > 2:
+                Jf[e * pe + 2, j] = col2
+    for i in range(m):
+        for j in range(n):
+            Jh[i, j] = Jf[i, nb + j]
+        for c in range(nb):
+            f = Jf[i, c]
+            for j in range(n):
+                Jh[i, j] += f * T[c, j]
+    # damped least squares: alpha = J' (dls I + J J')^-1 (xd_dot - c_1 z_1)
+    z1, y = _f(F, I, _Z1), _f(F, I, _Y)
+    Gm = _f(F, I, _G).reshape((m, m))
+    kk = max(nb, m, n)
+    L = _f(F, I, _L).reshape((kk, kk))
+    for i in range(m):
+        z1[i] = xm[i] - ref[k, i]
+        y[i] = ref[k, m + i] - c1 * z1[i]
+        for j in range(i + 1):
+            s = 0.0
+            for c in range(n):
+                s += Jh[i, c] * Jh[j, c]
+            Gm[i, j] = s
+            Gm[j, i] = s
+        Gm[i, i] += dls
+    if not _cholesky(Gm, L, m):
+        return DLS_FAILED
+    _cholesky_solve(L, y, m)
+    alpha, abdot = _f(F, I, _ALPHA), _f(F, I, _ABDOT)
+    for j in range(n):
+        s = 0.0
+        for i in range(m):
+            s += Jh[i, j] * y[i]
+        alpha[j] = s
+    if I[_STARTED] == 0:
+        for j in range(n):
+            ab[j] = alpha[j]
+        I[_STARTED] = 1
+    for j in range(n):
+        abdot[j] = (alpha[j] - ab[j]) / gamma_alpha
+    total = 0.0
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += Mr[i, j] * abdot[j] + Cr[i, j] * ab[j]
+        jz = 0.0
+        for r in range(m):
+            jz += Jh[r, i] * z1[r]
+        tau[i] = s - jz - c2 * (vm[nb + i] - ab[i]) - d_hat[i]
+        total += tau[i]
+    if I[_SATURATE] != 0:
+        lim = g[8]
+        for i in range(n):
+            tau[i] = min(max(tau[i], -lim), lim)
+        total = 0.0
+        for i in range(n):
+            total += tau[i]
+    if not math.isfinite(total):
+        return TAU_NOT_FINITE
+    # the log row holds the estimate used for this torque, before the observer moves it
+    row = _table(F, I, _LOG, I[_LOG_W])[k]
+    for i in range(n):
+        row[I[_LDHAT] + i] = d_hat[i]
+    # adaptive law: block (e, b) of Y_k' z_1 is R_b' (z_e x omega_b)
+    if I[_ADAPT] != 0 and gamma_k > 0.0:
+        omega = _f(F, I, _OMEGA).reshape((nbod, 3))
+        omega[:] = 0.0
+        for b in range(nbod):
+            for j in range(nv):
+                if support[b, j] != 0.0:
+                    omega[b, 0] += Jw[3, j] * vm[j]
+                    omega[b, 1] += Jw[4, j] * vm[j]
+                    omega[b, 2] += Jw[5, j] * vm[j]
+        for i in range(npar):
+            e, b, ax = index[i, 0], index[i, 1], index[i, 2]
+            ze0 = z1[e * pe]
+            ze1 = z1[e * pe + 1] if pe > 1 else 0.0
+            ze2 = z1[e * pe + 2] if pe > 2 else 0.0
+            w0, w1, w2 = omega[b, 0], omega[b, 1], omega[b, 2]
+            cr0 = ze1 * w2 - ze2 * w1
+            cr1 = ze2 * w0 - ze0 * w2
+            cr2 = ze0 * w1 - ze1 * w0
+            ytz = R[b, ax] * cr0 + R[b, 3 + ax] * cr1 + R[b, 6 + ax] * cr2
+            theta[i] = theta[i] + h * gamma_k * (ytz - mu_k * theta[i])
+    for j in range(n):
+        ab[j] = ab[j] + h * abdot[j]
+    # the SMDO with the torque actually applied
+    if I[_OBSERVER] != 0:
+        og = _f(F, I, _OGAINS)
+        l1, l2, l3, l4, beta_d, c0 = og[0], og[1], og[2], og[3], og[4], og[5]
+        xi_dot, s_hat = _f(F, I, _XIDOT), _f(F, I, _SHAT)
+        r1, r2 = _f(F, I, _R1), _f(F, I, _R2)
+        nrm = 0.0
+        for i in range(n):
+            nrm += vm[nb + i] * vm[nb + i]
+        lam0 = c0 * math.sqrt(nrm)
+        L2 = _f(F, I, _L).reshape((kk, kk))
+        if not _cholesky(Mr, L2, n):
+            return OBSERVER_NOT_PD
+        for i in range(n):
+            cdq = 0.0
+            for j in range(n):
+                cdq += Cr[i, j] * vm[nb + j]
+            s_i = vm[nb + i] - xi_dot[i]
+            r1[i] = tau[i] + lam0 * s_i - cdq
+        for i in range(n):
+            s_err = vm[nb + i] - xi_dot[i] - s_hat[i]
+            sgn = (s_err > 0.0) - (s_err < 0.0)
+            r2[i] = -lam0 * s_hat[i] + l1 * sgn + d_hat[i]
+        _cholesky_solve(L2, r1, n)
+        _cholesky_solve(L2, r2, n)
+        for i in range(n):
+            s_err = vm[nb + i] - xi_dot[i] - s_hat[i]
+            sgn = (s_err > 0.0) - (s_err < 0.0)
+            sigma = l1 * sgn
+            ssig = (sigma > 0.0) - (sigma < 0.0)
+            xi_dot[i] = xi_dot[i] + h * r1[i]
+            s_hat[i] = s_hat[i] + h * r2[i]
+            d_hat[i] = d_hat[i] + h * (l2 * s_err + l3 * sigma + (beta_d + l4) * ssig)
+    # log the tick and hand the torque to the plant
+    q, v = _f(F, I, _Q), _f(F, I, _V)
+    for i in range(nq):
+        row[I[_LQ] + i] = q[i]
+    for i in range(nv):
+        row[I[_LV] + i] = v[i]
+    for i in range(n):
+        row[I[_LTAU] + i] = tau[i]
+    if I[_EXACT_X] != 0:
+        for i in range(m):
+            row[I[_LX] + i] = xm[i]
+    else:
+        xt = _f(F, I, _XT)
+        _task_positions(F, I, q, xt)
+        for i in range(m):
+            row[I[_LX] + i] = xt[i]
+    for i in range(m):
+        row[I[_LXD] + i] = ref[k, i]
+    for i in range(npar):
+        row[I[_LTHETA] + i] = theta[i]
+    _force(F, I, 2 * k * I[_SUB])
+    return OK
+
+
+@njit(inline="always")
+def _force(F: np.ndarray, I: np.ndarray, stage_row: int) -> None:  # noqa: E741
+    """``fs = [0; tau + d(t_stage)]`` from the disturbance table."""
+    nb, n = I[_NB], I[_N]
+    dist = _table(F, I, _DIST, I[_NV])
+    fs, tau = _f(F, I, _FS), _f(F, I, _TAU)
+    r = stage_row if I[_HAS_DIST] != 0 else 0
+    for i in range(nb):
+        fs[i] = 0.0
+    for i in range(n):
+        fs[nb + i] = tau[i] + dist[r, nb + i]
+
+
+@njit(cache=True, error_model="numpy")
+def stage_kernel(
+    F: np.ndarray,
+    I: np.ndarray,  # noqa: E741
+    a: np.ndarray,
+    k: int,
+    j: int,
+    i: int,
+) -> None:
+    """After ``aba`` of RK4 stage ``i`` (0, 1, 2) of substep ``j``: the next stage's input.
+
+    Stage ``i + 1`` is at ``q (+) c x_i`` with velocity ``v + c a_i`` (``c`` half
+    a step, then a step), and ``x_{i+1}`` solves the chart correction.
+    """
+    nv = I[_NV]
+    dt = _f(F, I, _GAINS)[7]
+    q, v = _f(F, I, _Q), _f(F, I, _V)
+    qs, vs, xi = _f(F, I, _QS), _f(F, I, _VS), _f(F, I, _XI)
+    acc = _f(F, I, _ACC).reshape((4, nv))
+    chart = _f(F, I, _CHART).reshape((4, nv))
+    c = 0.5 * dt if i < 2 else dt
+    for r in range(nv):
+        acc[i, r] = a[r]
+        xi[r] = c * (v[r] if i == 0 else chart[i, r])
+        vs[r] = v[r] + c * a[r]
+    if i == 0 and j == k * I[_SUB]:
+        row = _table(F, I, _LOG, I[_LOG_W])[k]
+        for r in range(nv):
+            row[I[_LASTART] + r] = a[r]
+    se2_chart_rate(xi, vs, chart[i + 1])
+    se2_integrate(q, xi, qs)
+    _force(F, I, 2 * j + (1 if i < 2 else 2))
+
+
+@njit(cache=True, error_model="numpy")
+def finish_kernel(
+    F: np.ndarray,
+    I: np.ndarray,  # noqa: E741
+    a: np.ndarray,
+    k: int,
+    j: int,
+    last: bool,
+) -> int:
+    """After the fourth ``aba``: the RK4 step; at a tick's end the check and the next reading."""
+    nq, nv, n, nb = I[_NQ], I[_NV], I[_N], I[_NB]
+    dt = _f(F, I, _GAINS)[7]
+    q, v, qs, xi = _f(F, I, _Q), _f(F, I, _V), _f(F, I, _QS), _f(F, I, _XI)
+    acc = _f(F, I, _ACC).reshape((4, nv))
+    chart = _f(F, I, _CHART).reshape((4, nv))
+    w = dt / 6.0
+    for r in range(nv):
+        xi[r] = w * (v[r] + 2.0 * chart[1, r] + 2.0 * chart[2, r] + chart[3, r])
+        v[r] = v[r] + w * (acc[0, r] + 2.0 * acc[1, r] + 2.0 * acc[2, r] + a[r])
+    se2_integrate(q, xi, qs)
+    for r in range(nq):
+        q[r] = qs[r]
+    if not last:
+        _force(F, I, 2 * (j + 1))
+        return OK
+    row = _table(F, I, _LOG, I[_LOG_W])[k]
+    if I[_EXACT_QV] != 0:
+        # delta = M0* ddq + C0* dq - tau at the true (= measured) state
+        Mr = _f(F, I, _MR).reshape((n, n))
+        Cr = _f(F, I, _CR).reshape((n, n))
+        vm, tau = _f(F, I, _VM), _f(F, I, _TAU)
+        a0 = I[_LASTART] + nb
+        for i in range(n):
+            s = 0.0
+            for c in range(n):
+                s += Mr[i, c] * row[a0 + c] + Cr[i, c] * vm[nb + c]
+            row[I[_LDELTA] + i] = s - tau[i]
+    ss = 0.0
+    for r in range(nv):
+        ss += v[r] * v[r]
+    if not ss <= MAX_SPEED * MAX_SPEED:
+        return V_BAD
+    if k + 1 < I[_STEPS]:
+        measure_kernel(F, I, k + 1)
+    return OK
+
+
+# ---- the Python side -------------------------------------------------------------
+
+
+def unsupported(plant: PlantBase, controller: Controller) -> str | None:
+    """Why the fast loop cannot run this pair, or None if it can.
+
+    Args:
+        plant: The plant.
+        controller: The controller.
+
+    Returns:
+        A reason, or None.
+    """
+    if type(plant) is not Plant:
+        return f"the plant is {type(plant).__name__}, not the Pinocchio plant"
+    if not isinstance(controller, AdscController):
+        return f"the controller is {controller.name!r}, not an ADSC"
+    obs = controller.observer
+    if obs is not None and type(obs) is not SlidingModeObserver:
+        return f"the observer is {type(obs).__name__}"
+    for robot in (plant.robot, controller.robot):
+        model = robot.model
+        if model.joints[1].shortname() != "JointModelPlanar":
+            return "the root joint is not planar"
+        if not all(model.joints[j].nq == model.joints[j].nv == 1 for j in range(2, model.njoints)):
+            return "an arm joint is not a 1-DoF joint"
+    if plant._ee_tables is None:
+        return "the plant's task is not an end-effector position task on revolute joints"
+    kinds = controller.kin._fk[0]
+    if not np.all(kinds[1:] == REVOLUTE):
+        return "an arm joint is not a bounded revolute joint"
+    return None
+
+
+def _smdo(controller: AdscController) -> SlidingModeObserver | None:
+    """The controller's observer (an SMDO, as :func:`unsupported` has checked), or None."""
+    obs = controller.observer
+    return obs if isinstance(obs, SlidingModeObserver) else None
+
+
+class _Buffers:
+    """Builds ``F`` and ``I``: named float and int regions with their offsets."""
+
+    def __init__(self, scalars: dict[int, int]) -> None:
+        self.scalars = scalars
+        self.floats: dict[str, np.ndarray] = {}
+        self.ints: dict[str, np.ndarray] = {}
+
+    def build(self) -> tuple[np.ndarray, np.ndarray, dict[str, slice]]:
+        sizes = [self.floats[name].size for name in _FLOAT_REGIONS]
+        F = np.zeros(max(sum(sizes), 1))
+        I = np.zeros(_INT_BASE + 2 * len(_INT_REGIONS), dtype=np.int64)  # noqa: E741
+        for key, val in self.scalars.items():
+            I[key] = val
+        where: dict[str, slice] = {}
+        off = 0
+        for r, name in enumerate(_FLOAT_REGIONS):
+            arr = self.floats[name].ravel()
+            F[off : off + arr.size] = arr
+            I[_NSCALARS + 2 * r], I[_NSCALARS + 2 * r + 1] = off, arr.size
+            where[name] = slice(off, off + arr.size)
+            off += arr.size
+        parts = [I]
+        off = I.size
+        for r, name in enumerate(_INT_REGIONS):
+            arr = self.ints[name].ravel().astype(np.int64)
+            I[_INT_BASE + 2 * r], I[_INT_BASE + 2 * r + 1] = off, arr.size
+            parts.append(arr)
+            off += arr.size
+        return F, np.concatenate(parts), where
+
+
+class FastLoop:
+    """The fused closed loop for one plant and ADSC controller (see the module docstring).
+
+    Args:
+        plant: The Pinocchio plant, already reset to the initial state and
+            with its disturbance tabulated for the run.
+        controller: The ADSC controller, already reset on the first measurement.
+        ref: ``[x_d, x_d_dot]`` at every tick (steps x 2m) [m, m/s].
+        steps: Number of control ticks.
+        period: Control period [s].
+
+    Raises:
+        ValueError: If :func:`unsupported` names a reason.
+    """
+
+    def __init__(
+        self,
+        plant: Plant,
+        controller: AdscController,
+        ref: np.ndarray,
+        steps: int,
+        period: float,
+    ) -> None:
+        """Lay out the buffers from the objects' current state."""
+        reason = unsupported(plant, controller)
+        if reason is not None:
+            raise ValueError(f"the fast loop does not cover this run: {reason}")
+        robot = controller.robot
+        nq, nv, n, m, nb = robot.nq, robot.nv, robot.n, robot.m, robot.nb
+        kin = controller.kin
+        nbod = robot.model.njoints - 1
+        npar = controller.theta.size
+        pe = len(robot.pos_rows)
+        nee = m // pe
+        self.plant, self.controller = plant, controller
+        self.steps, self.h = steps, float(period)
+        if ref.shape != (steps, 2 * m):
+            raise ValueError(f"ref has shape {ref.shape}, expected {(steps, 2 * m)}")
+        dist = plant._table if plant._table is not None else np.zeros((1, nv))
+        sq, sv, sx = plant.noise
+        width = (nv if sq > 0 else 0) + (nv if sv > 0 else 0) + (m if sx > 0 else 0)
+        cols: dict[str, int] = {}
+        off = 0
+        for name, size in (
+            ("q", nq),
+            ("v", nv),
+            ("tau", n),
+            ("x", m),
+            ("x_des", m),
+            ("delta", n),
+            ("delta_hat", n),
+            ("theta_hat", npar),
+            ("a_start", nv),
+        ):
+            cols[name] = off
+            off += size
+        self.cols = cols
+        self.log_width = off
+        obs = _smdo(controller)
+        scalars = {
+            _NQ: nq,
+            _NV: nv,
+            _N: n,
+            _M: m,
+            _NB: nb,
+            _NP: npar,
+            _PE: pe,
+            _NBOD: nbod,
+            _NEE: nee,
+            _SUB: plant.substeps,
+            _STARTED: int(controller._started),
+            _ADAPT: int(controller.adapt),
+            _OBSERVER: int(obs is not None),
+            _SATURATE: int(plant.torque_limit is not None),
+            _EXACT_X: int(sx == 0),
+            _EXACT_QV: int(sq == 0 and sv == 0),
+            _NOISE_W: width,
+            _HAS_DIST: int(plant._table is not None),
+            _STEPS: steps,
+            _LOG_W: off,
+            _DIST_ROWS: dist.shape[0],
+            _LQ: cols["q"],
+            _LV: cols["v"],
+            _LTAU: cols["tau"],
+            _LX: cols["x"],
+            _LXD: cols["x_des"],
+            _LDELTA: cols["delta"],
+            _LDHAT: cols["delta_hat"],
+            _LTHETA: cols["theta_hat"],
+            _LASTART: cols["a_start"],
+        }
+        g = controller.gains
+        kk = max(nb, m, n)
+        true_tables = plant._ee_tables
+        if true_tables is None:  # unsupported() has said so already; this narrows the type
+            raise ValueError("the plant has no compiled end-effector tables")
+        kind_t, parent_t, iq_t, place_t, axis_t, offset_t, ee_body, ee_offset, _ = true_tables
+        kind_n, parent_n, iq_n, place_n, axis_n = kin._fk
+        b = _Buffers(scalars)
+        b.floats = {
+            "q": plant.q,
+            "v": plant.v,
+            "qm": np.zeros(nq),
+            "vm": np.zeros(nv),
+            "xm": np.zeros(m),
+            "qs": np.zeros(nq),
+            "vs": np.zeros(nv),
+            "fs": np.zeros(nv),
+            "nu": np.zeros(nv),
+            "T": controller._T,
+            "Mr": np.zeros((n, n)),
+            "Cr": np.zeros((n, n)),
+            "tau": np.zeros(n),
+            "theta": controller.theta,
+            "ab": controller.alpha_bar,
+            "xi_dot": obs.xi_dot if obs is not None else np.zeros(n),
+            "s_hat": obs.s_hat if obs is not None else np.zeros(n),
+            "d_hat": obs.delta_hat if obs is not None else np.zeros(n),
+            "acc": np.zeros((4, nv)),
+            "chart": np.zeros((4, nv)),
+            "xi": np.zeros(nv),
+            "gains": np.array(
+                [
+                    g.c_1,
+                    g.c_2,
+                    g.gamma_k,
+                    g.mu_k,
+                    g.gamma_alpha,
+                    g.dls,
+                    controller.h,
+                    self.h / plant.substeps,
+                    plant.torque_limit or 0.0,
+                ]
+            ),
+            "ogains": obs._gains if obs is not None else np.zeros(6),
+            "sigma": np.array([sq, sv, sx]),
+            "support": kin.support,
+            "place_nom": place_n,
+            "axis_nom": axis_n,
+            "place_true": place_t,
+            "axis_true": axis_t,
+            "offset_true": offset_t,
+            "ee_offset": ee_offset,
+            "R": np.zeros((nbod, 9)),
+            "P": np.zeros((nbod, 3)),
+            "xt": np.zeros(m),
+            "CT": np.zeros((nv, n)),
+            "W": np.zeros((nee, nbod, 3)),
+            "U": np.zeros((nv, 3)),
+            "Jf": np.zeros((m, nv)),
+            "Jh": np.zeros((m, n)),
+            "G": np.zeros((m, m)),
+            "L": np.zeros((kk, kk)),
+            "y": np.zeros(kk),
+            "z1": np.zeros(m),
+            "alpha": np.zeros(n),
+            "abdot": np.zeros(n),
+            "omega": np.zeros((nbod, 3)),
+            "r1": np.zeros(n),
+            "r2": np.zeros(n),
+            "ref": ref,
+            "dist": dist,
+            # the draws of every tick, in the order PlantBase.measure makes them
+            "noise": plant.rng.standard_normal((steps, width)) if width else np.zeros(steps),
+            "log": np.zeros((steps, off)),
+        }
+        b.ints = {
+            "kind_nom": kind_n,
+            "parent_nom": parent_n,
+            "iq_nom": iq_n,
+            "kind_true": kind_t,
+            "parent_true": parent_t,
+            "iq_true": iq_t,
+            "ee_body": ee_body,
+            "index": controller._index,
+        }
+        self.F, self.I, self._where = b.build()
+        self.log = self.view("log").reshape(steps, off)
+
+    def measure_first(self) -> Measurement:
+        """The reading at the first tick (from the first noise row), as the object loop takes it.
+
+        Returns:
+            A copy of the measurement.
+        """
+        measure_kernel(self.F, self.I, 0)
+        return Measurement(
+            t=self.plant.t,
+            q=self.view("qm").copy(),
+            v=self.view("vm").copy(),
+            x=self.view("xm").copy(),
+        )
+
+    def load_controller(self) -> None:
+        """Copy the controller's and observer's state (after their ``reset``) into the buffer."""
+        ctrl = self.controller
+        self.view("theta")[:] = ctrl.theta
+        self.view("ab")[:] = ctrl.alpha_bar
+        self.I[_STARTED] = int(ctrl._started)
+        obs = _smdo(ctrl)
+        if obs is not None:
+            self.view("xi_dot")[:] = obs.xi_dot
+            self.view("s_hat")[:] = obs.s_hat
+            self.view("d_hat")[:] = obs.delta_hat
+
+    def warm_up(self) -> None:
+        """Load every kernel (numba's disk cache) on a scratch copy, outside the timed loop."""
+        F, I = self.F.copy(), self.I.copy()  # noqa: E741
+        ctrl, plant = self.controller, self.plant
+        nom, nd = ctrl._reduced.model, ctrl._reduced.model.createData()
+        td = plant.model.createData()
+        where = self._where
+        qm, nu = F[where["qm"]], F[where["nu"]]
+        measure_kernel(F, I, 0)
+        model_kernel(F, I, pin.crba(nom, nd, qm))
+        control_kernel(F, I, pin.computeCoriolisMatrix(nom, nd, qm, nu), nd.J, 0)
+        a = pin.aba(plant.model, td, F[where["q"]], F[where["v"]], F[where["fs"]])
+        stage_kernel(F, I, a, 0, 0, 0)
+        finish_kernel(F, I, a, 0, 0, True)
+
+    def problem(self, status: int, done: int) -> tuple[str, str] | None:
+        """The status of :meth:`run` as the object loop reports it.
+
+        Args:
+            status: Status code.
+            done: Ticks completed.
+
+        Returns:
+            ``(quantity, detail)`` for a blow-up, or None.
+
+        Raises:
+            DffsmError: For a model failure (the object loop raises the same).
+        """
+        t = done * self.h
+        if status == OK:
+            return None
+        if status == TAU_NOT_FINITE:
+            return ("tau", "is not finite")
+        if status == V_BAD:
+            v = self.view("v")
+            speed = float(np.abs(v).max())
+            detail = (
+                "is not finite"
+                if not math.isfinite(speed)
+                else f"exceeds {MAX_SPEED:g} (max |v| = {speed:.3g})"
+            )
+            return ("v", detail)
+        if status == BASE_NOT_PD:
+            raise DffsmError(f"the base inertia is not positive definite at t={t:g} s")
+        if status == DLS_FAILED:
+            raise DffsmError(f"damped least squares failed at t={t:g} s")
+        raise DffsmError("M0 is not positive definite in the observer")
+
+    def view(self, name: str) -> np.ndarray:
+        """A float region of the buffer (a view), e.g. ``"q"``, ``"theta"``.
+
+        Args:
+            name: Region name (see ``_FLOAT_REGIONS``).
+
+        Returns:
+            The 1-D view.
+        """
+        return self.F[self._where[name]]
+
+    def run(self, progress: Callable[[int], None] | None = None) -> tuple[int, int]:
+        """Run the ticks.
+
+        Args:
+            progress: Called with the tick index now and then, or None.
+
+        Returns:
+            ``(done, status)``: ticks completed and the status code (:data:`OK`
+            when the run went through).
+        """
+        plant, ctrl = self.plant, self.controller
+        F, I = self.F, self.I  # noqa: E741
+        nom, nd = ctrl._reduced.model, ctrl._reduced.data
+        tm, td = plant.model, plant.data
+        q, v, qm = self.view("q"), self.view("v"), self.view("qm")
+        qs, vs, fs, nu = self.view("qs"), self.view("vs"), self.view("fs"), self.view("nu")
+        crba, coriolis, aba = pin.crba, pin.computeCoriolisMatrix, pin.aba
+        model_k, control_k, stage_k, finish_k = (
+            model_kernel,
+            control_kernel,
+            stage_kernel,
+            finish_kernel,
+        )
+        sub = int(I[_SUB])
+        # the joint Jacobians computeCoriolisMatrix leaves in data, as a view
+        Jw = nd.J
+        every = max(self.steps // 100, 1)
+        status = OK
+        done = 0
+        for k in range(self.steps):
+            status = model_k(F, I, crba(nom, nd, qm))
+            if status:
+                break
+            status = control_k(F, I, coriolis(nom, nd, qm, nu), Jw, k)
+            if status:
+                break
+            j = k * sub
+            for s in range(sub - 1):
+                stage_k(F, I, aba(tm, td, q, v, fs), k, j + s, 0)
+                stage_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, 1)
+                stage_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, 2)
+                finish_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, False)
+            j += sub - 1
+            stage_k(F, I, aba(tm, td, q, v, fs), k, j, 0)
+            stage_k(F, I, aba(tm, td, qs, vs, fs), k, j, 1)
+            stage_k(F, I, aba(tm, td, qs, vs, fs), k, j, 2)
+            status = finish_k(F, I, aba(tm, td, qs, vs, fs), k, j, True)
+            done = k + 1
+            if status:
+                break
+            if progress is not None and k % every == 0:
+                progress(k)
+        self._write_back(done)
+        return done, status
+
+    def _write_back(self, done: int) -> None:
+        """Leave the objects in the state the run ended in."""
+        plant, ctrl = self.plant, self.controller
+        plant.t = plant.t + done * self.h
+        plant.q = self.view("q").copy()
+        plant.v = self.view("v").copy()
+        ctrl.theta = self.view("theta").copy()
+        ctrl.alpha_bar = self.view("ab").copy()
+        ctrl._started = bool(self.I[_STARTED])
+        obs = _smdo(ctrl)
+        if obs is not None:
+            obs.xi_dot = self.view("xi_dot").copy()
+            obs.s_hat = self.view("s_hat").copy()
+            obs.delta_hat = self.view("d_hat").copy()
+
+    def columns(self, done: int) -> dict[str, Any]:
+        """The log, cut into the result's fields, up to ``done`` ticks.
+
+        Args:
+            done: Ticks completed.
+
+        Returns:
+            Arrays keyed like :class:`dffsm.results.Result`'s fields (and ``a_start``).
+        """
+        out: dict[str, Any] = {}
+        names = list(self.cols)
+        for i, name in enumerate(names):
+            start = self.cols[name]
+            stop = self.cols[names[i + 1]] if i + 1 < len(names) else self.log_width
+            out[name] = np.ascontiguousarray(self.log[:done, start:stop])
+        return out

@@ -1,0 +1,187 @@
+"""The fused closed loop against the object loop, and its Lie-group kernels against Pinocchio."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import VARIANT_ARGS
+
+from dffsm import fastloop, simulation
+from dffsm.kernels import se2_chart_rate, se2_integrate
+from dffsm.robot import load_robot
+from dffsm.scenario import load_scenario
+from dffsm.simulation import SimulationDiverged, build, simulate
+
+SIMS = Path(__file__).resolve().parent.parent / "sims"
+PAPER = load_scenario(SIMS / "paper.toml")
+FIELDS = ("q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat", "momentum")
+
+
+def object_loop(monkeypatch: pytest.MonkeyPatch, scenario, **kw):
+    with monkeypatch.context() as m:
+        m.setattr(fastloop, "unsupported", lambda plant, ctrl: "forced by the test")
+        return simulate(scenario, **kw)
+
+
+def plant_with(**fields):
+    return PAPER.replace(plant=dataclasses.replace(PAPER.plant, **fields))
+
+
+CASES = {
+    "paper adsc-smdo": PAPER,
+    "adsc (no observer)": PAPER.with_control(controller="adsc"),
+    "adsc-smdo-fixed": PAPER.with_control(controller="adsc-smdo-fixed"),
+    "tuned": load_scenario(SIMS / "paper_tuned.toml"),
+    "sensor noise": plant_with(noise_q=1e-5, noise_v=1e-4, noise_x=1e-5),
+    "two substeps, torque limit": plant_with(substeps=2, torque_limit=0.5),
+    "no disturbance": PAPER.replace(disturbance={"type": "none"}),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_fast_loop_matches_object_loop(name, monkeypatch):
+    """300 ticks of the fused loop equal the object loop to 1e-12 of each field's size."""
+    scenario = CASES[name]
+    fast = simulate(scenario, duration=0.3)
+    assert fast.info["loop"] == "fast"
+    ref = object_loop(monkeypatch, scenario, duration=0.3)
+    assert ref.info["loop"].startswith("objects")
+    for field in FIELDS:
+        a, b = getattr(fast, field), getattr(ref, field)
+        assert a.shape == b.shape, field
+        scale = max(float(np.abs(b).max()), 1.0) if b.size else 1.0
+        err = float(np.abs(a - b).max()) if b.size else 0.0
+        assert err <= 1e-12 * scale, f"{field}: {err:.3g} (scale {scale:.3g})"
+
+
+def test_fast_loop_on_another_arm_geometry(monkeypatch):
+    """A 4+2-link robot: other sizes of every buffer region."""
+    scenario = PAPER.replace(robot=dataclasses.replace(PAPER.robot, xacro_args=VARIANT_ARGS))
+    fast = simulate(scenario, duration=0.2)
+    ref = object_loop(monkeypatch, scenario, duration=0.2)
+    assert fast.info["loop"] == "fast"
+    for field in FIELDS:
+        a, b = getattr(fast, field), getattr(ref, field)
+        scale = max(float(np.abs(b).max()), 1.0) if b.size else 1.0
+        assert np.abs(a - b).max(initial=0.0) <= 1e-12 * scale, field
+
+
+def test_fast_loop_is_bit_reproducible():
+    noisy = plant_with(noise_q=1e-5, noise_v=1e-4, noise_x=1e-5)
+    a = simulate(noisy, duration=0.2, seed=3)
+    b = simulate(noisy, duration=0.2, seed=3)
+    c = simulate(noisy, duration=0.2, seed=4)
+    for field in FIELDS:
+        assert np.array_equal(getattr(a, field), getattr(b, field)), field
+    assert not np.array_equal(a.tau, c.tau)
+
+
+def test_fast_loop_reports_divergence_like_the_object_loop(monkeypatch):
+    wild = PAPER.replace(adsc=dataclasses.replace(PAPER.adsc, c_2=1e5))
+    with pytest.raises(SimulationDiverged) as fast:
+        simulate(wild, duration=2.0)
+    with pytest.raises(SimulationDiverged) as ref:
+        object_loop(monkeypatch, wild, duration=2.0)
+    assert fast.value.time == ref.value.time
+    assert fast.value.quantity == ref.value.quantity
+    assert str(fast.value) == str(ref.value)
+    assert len(fast.value.result.t) == len(ref.value.result.t) > 0
+    np.testing.assert_allclose(fast.value.result.q, ref.value.result.q, rtol=0, atol=1e-9)
+
+
+def test_fast_loop_leaves_the_objects_in_the_final_state():
+    robot, plant, ctrl, reference, q0, v0 = build(PAPER)
+    steps, h = 50, 1e-3
+    times = np.arange(steps) * h
+    plant.reset(q0, v0)
+    plant.tabulate_disturbance(h, steps)
+    x_d, x_d_dot, _ = reference.evaluate_many(times)
+    loop = fastloop.FastLoop(plant, ctrl, np.hstack([x_d, x_d_dot]), steps, h)
+    ctrl.reset(loop.measure_first())
+    loop.load_controller()
+    done, status = loop.run()
+    assert (done, status) == (steps, fastloop.OK)
+    assert plant.t == pytest.approx(steps * h)
+    assert np.array_equal(plant.q, loop.view("q"))
+    assert np.array_equal(ctrl.theta, loop.view("theta"))
+    assert ctrl.observer is not None
+    assert np.array_equal(ctrl.observer.delta_hat, loop.view("d_hat"))
+
+
+@pytest.mark.parametrize(
+    "scenario, reason",
+    [
+        (PAPER.with_control(controller="ct-pd"), "not an ADSC"),
+        (load_scenario(SIMS / "spatial_ur5.toml"), "not planar"),
+    ],
+    ids=["ct-pd", "free-flyer UR5"],
+)
+def test_other_runs_take_the_object_loop_and_say_why(scenario, reason):
+    result = simulate(scenario, duration=0.05)
+    assert result.info["loop"].startswith("objects") and reason in result.info["loop"]
+
+
+def test_fast_loop_refuses_what_it_does_not_cover():
+    robot, plant, ctrl, *_ = build(PAPER.with_control(controller="ct-pd"))
+    assert "not an ADSC" in (fastloop.unsupported(plant, ctrl) or "")
+    with pytest.raises(ValueError, match="does not cover"):
+        fastloop.FastLoop(plant, ctrl, np.zeros((1, 8)), 1, 1e-3)  # type: ignore[arg-type]
+
+
+@pytest.fixture(scope="module")
+def planar():
+    return load_robot("paper").model
+
+
+@pytest.mark.parametrize("scale", [0.0, 1e-9, 1e-5, 1e-3, 9.99e-3, 1.001e-2, 0.3, 3.0])
+def test_se2_integrate_matches_pinocchio(planar, scale):
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q = pin.randomConfiguration(planar, -3 * np.ones(planar.nq), 3 * np.ones(planar.nq))
+        xi = scale * rng.standard_normal(planar.nv)
+        out = np.empty(planar.nq)
+        se2_integrate(q, xi, out)
+        np.testing.assert_allclose(out, pin.integrate(planar, q, xi), rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("scale", [0.0, 1e-9, 1e-5, 1e-3, 9.99e-3, 1.001e-2, 0.3, 3.0])
+def test_se2_chart_rate_inverts_pinocchio_dintegrate(planar, scale):
+    """``Jr(xi) x = v`` with Pinocchio's ``dIntegrate`` (itself good to ~1e-13 near 1e-3 rad)."""
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        q = pin.randomConfiguration(planar, -3 * np.ones(planar.nq), 3 * np.ones(planar.nq))
+        xi = scale * rng.standard_normal(planar.nv)
+        v = rng.standard_normal(planar.nv)
+        x = np.empty(planar.nv)
+        se2_chart_rate(xi, v, x)
+        D = pin.dIntegrate(planar, q, xi, pin.ArgumentPosition.ARG1)
+        np.testing.assert_allclose(D @ x, v, rtol=0, atol=2e-12)
+
+
+def test_se2_chart_rate_is_the_derivative_of_integrate(planar):
+    """Independent of Pinocchio's Jacobian: central differences of ``q (+) (xi + e x)``."""
+    rng = np.random.default_rng(9)
+    q = pin.randomConfiguration(planar, -np.ones(planar.nq), np.ones(planar.nq))
+    for scale in (1e-4, 5e-3, 0.5):
+        xi = scale * rng.standard_normal(planar.nv)
+        v = rng.standard_normal(planar.nv)
+        x = np.empty(planar.nv)
+        se2_chart_rate(xi, v, x)
+        # d/de [ (q (+) xi)^-1 (q (+) (xi + e x)) ] at e = 0 is Jr(xi) x = v
+        eps = 1e-6
+        plus = pin.integrate(planar, q, xi + eps * x)
+        minus = pin.integrate(planar, q, xi - eps * x)
+        mid = pin.integrate(planar, q, xi)
+        rate = (pin.difference(planar, mid, plus) - pin.difference(planar, mid, minus)) / (2 * eps)
+        np.testing.assert_allclose(rate, v, rtol=0, atol=1e-8)
+
+
+def test_paper_run_records_the_fast_loop_and_its_time():
+    result = simulate(PAPER, duration=0.1)
+    assert result.info["loop"] == "fast"
+    assert 0 < result.info["loop_s"] <= result.info["wall_time"]
+    assert simulation.MAX_SPEED == fastloop.MAX_SPEED
