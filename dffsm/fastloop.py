@@ -25,6 +25,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+import numba
 import numpy as np
 import pinocchio as pin
 from numba import njit
@@ -62,6 +63,7 @@ __all__ = ["FastLoop", "unsupported"]
     _STEPS,
     _LOG_W,
     _DIST_ROWS,
+    _SHARED_R,
     # log columns
     _LQ,
     _LV,
@@ -72,8 +74,9 @@ __all__ = ["FastLoop", "unsupported"]
     _LDHAT,
     _LTHETA,
     _LASTART,
+    _LMOM,
     _NSCALARS,
-) = range(31)
+) = range(33)
 
 # ---- float regions of F (offset, length at I[_NSCALARS + 2 r]) ------------------
 _FLOAT_REGIONS = (
@@ -101,19 +104,23 @@ _FLOAT_REGIONS = (
     "gains",  # c_1, c_2, gamma_k, mu_k, gamma_alpha, dls, h, dt, torque limit
     "ogains",  # lambda_1..4, beta_d, c_0
     "sigma",  # noise std: q, v, x
-    "support",  # nominal: support[b, j] (nbod x nv)
     "place_nom",  # nominal joint placement rotations (nbod x 9)
     "axis_nom",  # nominal joint axes (nbod x 3)
     "place_true",  # true joint placement rotations (nbod x 9)
     "axis_true",  # true joint axes (nbod x 3)
     "offset_true",  # true joint placement translations (nbod x 3)
     "ee_offset",  # true end-effector frame positions in their bodies (nee x 3)
+    "mass_true",  # true body masses (nbod) [kg]
+    "com_true",  # true body CoMs in their frames (nbod x 3) [m]
+    "inertia_true",  # true rotational inertias about the CoMs, body frames (nbod x 9)
+    "mom",  # momentum conjugate to the base at the plant state (nb)
+    "om_t",  # scratch: true body angular velocities, world (nbod x 3)
+    "vo_t",  # scratch: true body-origin velocities, world (nbod x 3)
     "R",  # scratch: body rotations (nbod x 9)
     "P",  # scratch: body positions (nbod x 3)
     "xt",  # scratch: true task positions (m)
     "CT",  # scratch: C T (nv x n)
     "W",  # scratch: virtual-manipulator vectors (nee x nbod x 3)
-    "U",  # scratch (nv x 3)
     "Jf",  # scratch: J_hat on all velocities (m x nv)
     "Jh",  # scratch: J_hat (m x n)
     "G",  # scratch: J J' + dls I (m x m)
@@ -123,8 +130,8 @@ _FLOAT_REGIONS = (
     "alpha",  # scratch (n)
     "abdot",  # scratch (n)
     "omega",  # scratch: body angular velocities (nbod x 3)
-    "r1",  # scratch (n)
-    "r2",  # scratch (n)
+    "rr",  # scratch: the observer's two right-hand sides (n x 2)
+    "S",  # scratch: subtree sums (nbod x 3)
     "ref",  # x_d, x_d_dot at every tick (steps x 2m) [m, m/s]
     "dist",  # disturbance at every RK4 stage time (rows x nv) [N m]
     "noise",  # standard normal draws of every tick (steps x width)
@@ -140,6 +147,7 @@ _INT_REGIONS = (
     "iq_true",
     "ee_body",
     "index",  # (np x 3): end effector, body, axis of each parameter
+    "vbody",  # (nv): the body each velocity moves first (its joint's child)
 )
 (
     _Q,
@@ -166,19 +174,23 @@ _INT_REGIONS = (
     _GAINS,
     _OGAINS,
     _SIGMA,
-    _SUPPORT,
     _PLACE_NOM,
     _AXIS_NOM,
     _PLACE_TRUE,
     _AXIS_TRUE,
     _OFFSET_TRUE,
     _EE_OFFSET,
+    _MASS_TRUE,
+    _COM_TRUE,
+    _INERTIA_TRUE,
+    _MOM,
+    _OM_T,
+    _VO_T,
     _R,
     _P,
     _XT,
     _CT,
     _W,
-    _U,
     _JF,
     _JH,
     _G,
@@ -188,15 +200,15 @@ _INT_REGIONS = (
     _ALPHA,
     _ABDOT,
     _OMEGA,
-    _R1,
-    _R2,
+    _RR,
+    _S,
     _REF,
     _DIST,
     _NOISE,
     _LOG,
 ) = range(len(_FLOAT_REGIONS))
-_KIND_NOM, _PARENT_NOM, _IQ_NOM, _KIND_TRUE, _PARENT_TRUE, _IQ_TRUE, _EE_BODY, _INDEX = range(
-    len(_INT_REGIONS)
+_KIND_NOM, _PARENT_NOM, _IQ_NOM, _KIND_TRUE, _PARENT_TRUE, _IQ_TRUE, _EE_BODY, _INDEX, _VBODY = (
+    range(len(_INT_REGIONS))
 )
 _INT_BASE = _NSCALARS + 2 * len(_FLOAT_REGIONS)
 
@@ -256,6 +268,28 @@ def _cholesky_solve(L: np.ndarray, b: np.ndarray, n: int) -> None:
         for k in range(i + 1, n):
             s -= L[k, i] * b[k]
         b[i] = s / L[i, i]
+
+
+@njit(cache=True, error_model="numpy")
+def _cholesky_solve_columns(L: np.ndarray, B: np.ndarray, n: int) -> None:
+    """Solve ``L L' X = B`` in place for every column of ``B`` (columns interleaved)."""
+    nc = B.shape[1]
+    for i in range(n):
+        for k in range(i):
+            f = L[i, k]
+            for c in range(nc):
+                B[i, c] -= f * B[k, c]
+        d = L[i, i]
+        for c in range(nc):
+            B[i, c] = B[i, c] / d
+    for i in range(n - 1, -1, -1):
+        for k in range(i + 1, n):
+            f = L[k, i]
+            for c in range(nc):
+                B[i, c] -= f * B[k, c]
+        d = L[i, i]
+        for c in range(nc):
+            B[i, c] = B[i, c] / d
 
 
 @njit(cache=True, error_model="numpy")
@@ -337,6 +371,88 @@ def _task_positions(F: np.ndarray, I: np.ndarray, q: np.ndarray, out: np.ndarray
             )
 
 
+@njit(cache=True, error_model="numpy")
+def _momentum(F: np.ndarray, I: np.ndarray, v: np.ndarray) -> None:  # noqa: E741
+    """Momentum conjugate to the base (``H_b: v``) from the rotations and origins in R, P.
+
+    The bodies' spatial momenta summed in the world frame, moved to the base
+    origin and expressed in the base frame (where Pinocchio's root velocity
+    lives), then projected on the root's motion: ``(p_x, p_y, L_z)`` planar.
+    Called right after :func:`_task_positions` at the same configuration.
+    """
+    nbod, nb = I[_NBOD], I[_NB]
+    parent = _i(I, _PARENT_TRUE)
+    R = _f(F, I, _R).reshape((nbod, 9))
+    P = _f(F, I, _P).reshape((nbod, 3))
+    axis = _f(F, I, _AXIS_TRUE).reshape((nbod, 3))
+    mass = _f(F, I, _MASS_TRUE)
+    com = _f(F, I, _COM_TRUE).reshape((nbod, 3))
+    inertia = _f(F, I, _INERTIA_TRUE).reshape((nbod, 9))
+    om = _f(F, I, _OM_T).reshape((nbod, 3))
+    vo = _f(F, I, _VO_T).reshape((nbod, 3))
+    out = _f(F, I, _MOM)
+    lin = (v[0], v[1], 0.0) if nb == 3 else (v[0], v[1], v[2])
+    ang = (0.0, 0.0, v[2]) if nb == 3 else (v[3], v[4], v[5])
+    for r in range(3):
+        vo[0, r] = R[0, 3 * r] * lin[0] + R[0, 3 * r + 1] * lin[1] + R[0, 3 * r + 2] * lin[2]
+        om[0, r] = R[0, 3 * r] * ang[0] + R[0, 3 * r + 1] * ang[1] + R[0, 3 * r + 2] * ang[2]
+    for b in range(1, nbod):
+        p = parent[b]
+        qd = v[nb + b - 1]
+        d0, d1, d2 = P[b, 0] - P[p, 0], P[b, 1] - P[p, 1], P[b, 2] - P[p, 2]
+        w0, w1, w2 = om[p, 0], om[p, 1], om[p, 2]
+        vo[b, 0] = vo[p, 0] + w1 * d2 - w2 * d1
+        vo[b, 1] = vo[p, 1] + w2 * d0 - w0 * d2
+        vo[b, 2] = vo[p, 2] + w0 * d1 - w1 * d0
+        for r in range(3):
+            a = (
+                R[b, 3 * r] * axis[b, 0]
+                + R[b, 3 * r + 1] * axis[b, 1]
+                + R[b, 3 * r + 2] * axis[b, 2]
+            )
+            om[b, r] = om[p, r] + a * qd
+    L0 = L1 = L2 = K0 = K1 = K2 = 0.0
+    for b in range(nbod):
+        # lever c = R_b com_b; CoM velocity v_o + omega x c
+        c0 = R[b, 0] * com[b, 0] + R[b, 1] * com[b, 1] + R[b, 2] * com[b, 2]
+        c1 = R[b, 3] * com[b, 0] + R[b, 4] * com[b, 1] + R[b, 5] * com[b, 2]
+        c2 = R[b, 6] * com[b, 0] + R[b, 7] * com[b, 1] + R[b, 8] * com[b, 2]
+        w0, w1, w2 = om[b, 0], om[b, 1], om[b, 2]
+        u0 = vo[b, 0] + w1 * c2 - w2 * c1
+        u1 = vo[b, 1] + w2 * c0 - w0 * c2
+        u2 = vo[b, 2] + w0 * c1 - w1 * c0
+        mb = mass[b]
+        L0 += mb * u0
+        L1 += mb * u1
+        L2 += mb * u2
+        # R I R' omega: body-frame rates, inertia, back to the world
+        b0 = R[b, 0] * w0 + R[b, 3] * w1 + R[b, 6] * w2
+        b1 = R[b, 1] * w0 + R[b, 4] * w1 + R[b, 7] * w2
+        b2 = R[b, 2] * w0 + R[b, 5] * w1 + R[b, 8] * w2
+        i0 = inertia[b, 0] * b0 + inertia[b, 1] * b1 + inertia[b, 2] * b2
+        i1 = inertia[b, 3] * b0 + inertia[b, 4] * b1 + inertia[b, 5] * b2
+        i2 = inertia[b, 6] * b0 + inertia[b, 7] * b1 + inertia[b, 8] * b2
+        x0, x1, x2 = P[b, 0] + c0, P[b, 1] + c1, P[b, 2] + c2
+        K0 += R[b, 0] * i0 + R[b, 1] * i1 + R[b, 2] * i2 + mb * (x1 * u2 - x2 * u1)
+        K1 += R[b, 3] * i0 + R[b, 4] * i1 + R[b, 5] * i2 + mb * (x2 * u0 - x0 * u2)
+        K2 += R[b, 6] * i0 + R[b, 7] * i1 + R[b, 8] * i2 + mb * (x0 * u1 - x1 * u0)
+    # angular momentum about the base origin, then both parts in the base frame
+    p0, p1, p2 = P[0, 0], P[0, 1], P[0, 2]
+    K0 -= p1 * L2 - p2 * L1
+    K1 -= p2 * L0 - p0 * L2
+    K2 -= p0 * L1 - p1 * L0
+    Lb0 = R[0, 0] * L0 + R[0, 3] * L1 + R[0, 6] * L2
+    Lb1 = R[0, 1] * L0 + R[0, 4] * L1 + R[0, 7] * L2
+    Lb2 = R[0, 2] * L0 + R[0, 5] * L1 + R[0, 8] * L2
+    Kb0 = R[0, 0] * K0 + R[0, 3] * K1 + R[0, 6] * K2
+    Kb1 = R[0, 1] * K0 + R[0, 4] * K1 + R[0, 7] * K2
+    Kb2 = R[0, 2] * K0 + R[0, 5] * K1 + R[0, 8] * K2
+    if nb == 3:
+        out[0], out[1], out[2] = Lb0, Lb1, Kb2
+    else:
+        out[0], out[1], out[2], out[3], out[4], out[5] = Lb0, Lb1, Lb2, Kb0, Kb1, Kb2
+
+
 # ---- the kernels of one tick -----------------------------------------------------
 
 
@@ -353,6 +469,7 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int) -> None:  # noqa: E741
     sig = _f(F, I, _SIGMA)
     noise = _table(F, I, _NOISE, max(I[_NOISE_W], 1))
     _task_positions(F, I, q, xm)
+    _momentum(F, I, v)
     c = 0
     if sig[0] > 0.0:
         xi = _f(F, I, _XI)
@@ -386,13 +503,14 @@ def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray) -> int:  # noqa: E
     L = _f(F, I, _L).reshape((kk, kk))
     if not _cholesky(H, L, nb):
         return BASE_NOT_PD
-    col = _f(F, I, _Y)
-    for j in range(n):
-        for i in range(nb):
-            col[i] = H[i, nb + j]
-        _cholesky_solve(L, col, nb)
-        for i in range(nb):
-            T[i, j] = -col[i]
+    Tb = T[:nb]
+    for i in range(nb):
+        for j in range(n):
+            Tb[i, j] = H[i, nb + j]
+    _cholesky_solve_columns(L, Tb, nb)
+    for i in range(nb):
+        for j in range(n):
+            Tb[i, j] = -Tb[i, j]
     for i in range(n):
         for j in range(n):
             Mr[i, j] = H[nb + i, nb + j]
@@ -430,7 +548,6 @@ def control_kernel(
     vm, xm, qm = _f(F, I, _VM), _f(F, I, _XM), _f(F, I, _QM)
     theta, ab, d_hat, tau = _f(F, I, _THETA), _f(F, I, _AB), _f(F, I, _DHAT), _f(F, I, _TAU)
     R = _f(F, I, _R).reshape((nbod, 9))
-    support = _f(F, I, _SUPPORT).reshape((nbod, nv))
     index = _i(I, _INDEX).reshape((npar, 3))
     ref = _table(F, I, _REF, 2 * m)
     # C* = T' C T, with T = [G; I]
@@ -450,46 +567,45 @@ def control_kernel(
             for j in range(n):
                 Cr[i, j] += f * CT[c, j]
     # J_hat: column j of end effector e is a_j x U_j, U_j = sum over bodies j moves of R_b w_b
-    _rotations(
-        qm,
-        _i(I, _KIND_NOM),
-        _i(I, _PARENT_NOM),
-        _i(I, _IQ_NOM),
-        _f(F, I, _PLACE_NOM).reshape((nbod, 9)),
-        _f(F, I, _AXIS_NOM).reshape((nbod, 3)),
-        R,
-    )
+    if I[_SHARED_R] == 0:  # else the reading left the same rotations in R
+        _rotations(
+            qm,
+            _i(I, _KIND_NOM),
+            _i(I, _PARENT_NOM),
+            _i(I, _IQ_NOM),
+            _f(F, I, _PLACE_NOM).reshape((nbod, 9)),
+            _f(F, I, _AXIS_NOM).reshape((nbod, 3)),
+            R,
+        )
     W = _f(F, I, _W).reshape((nee, nbod, 3))
     W[:] = 0.0
     for i in range(npar):
         W[index[i, 0], index[i, 1], index[i, 2]] = theta[i]
-    U = _f(F, I, _U).reshape((nv, 3))
     Jf = _f(F, I, _JF).reshape((m, nv))
     Jh = _f(F, I, _JH).reshape((m, n))
+    S = _f(F, I, _S).reshape((nbod, 3))
+    parent, vbody = _i(I, _PARENT_NOM), _i(I, _VBODY)
     for e in range(nee):
-        U[:] = 0.0
+        # S_b = sum over b's subtree of R_c w_c; U_j = S of the body velocity j moves
         for b in range(nbod):
             w0, w1, w2 = W[e, b, 0], W[e, b, 1], W[e, b, 2]
-            if w0 == 0.0 and w1 == 0.0 and w2 == 0.0:
-                continue
-            u0 = R[b, 0] * w0 + R[b, 1] * w1 + R[b, 2] * w2
-            u1 = R[b, 3] * w0 + R[b, 4] * w1 + R[b, 5] * w2
-            u2 = R[b, 6] * w0 + R[b, 7] * w1 + R[b, 8] * w2
-            for j in range(nv):
-                if support[b, j] != 0.0:
-                    U[j, 0] += u0
-                    U[j, 1] += u1
-                    U[j, 2] += u2
+            S[b, 0] = R[b, 0] * w0 + R[b, 1] * w1 + R[b, 2] * w2
+            S[b, 1] = R[b, 3] * w0 + R[b, 4] * w1 + R[b, 5] * w2
+            S[b, 2] = R[b, 6] * w0 + R[b, 7] * w1 + R[b, 8] * w2
+        for b in range(nbod - 1, 0, -1):
+            p = parent[b]
+            S[p, 0] += S[b, 0]
+            S[p, 1] += S[b, 1]
+            S[p, 2] += S[b, 2]
         for j in range(nv):
+            b = vbody[j]
+            u0, u1, u2 = S[b, 0], S[b, 1], S[b, 2]
             a0, a1, a2 = Jw[3, j], Jw[4, j], Jw[5, j]
-            col0 = a1 * U[j, 2] - a2 * U[j, 1]
-            col1 = a2 * U[j, 0] - a0 * U[j, 2]
-            col2 = a0 * U[j, 1] - a1 * U[j, 0]
-            Jf[e * pe, j] = col0
+            Jf[e * pe, j] = a1 * u2 - a2 * u1
             if pe > 1:
-                Jf[e * pe + 1, j] = col1
+                Jf[e * pe + 1, j] = a2 * u0 - a0 * u2
             if pe > 2:
-                Jf[e * pe + 2, j] = col2
+                Jf[e * pe + 2, j] = a0 * u1 - a1 * u0
     for i in range(m):
         for j in range(n):
             Jh[i, j] = Jf[i, nb + j]
@@ -552,23 +668,32 @@ def control_kernel(
         row[I[_LDHAT] + i] = d_hat[i]
     # adaptive law: block (e, b) of Y_k' z_1 is R_b' (z_e x omega_b)
     if I[_ADAPT] != 0 and gamma_k > 0.0:
+        # omega_b = omega_parent + the axes of b's own velocities times their rates
         omega = _f(F, I, _OMEGA).reshape((nbod, 3))
         omega[:] = 0.0
-        for b in range(nbod):
-            for j in range(nv):
-                if support[b, j] != 0.0:
-                    omega[b, 0] += Jw[3, j] * vm[j]
-                    omega[b, 1] += Jw[4, j] * vm[j]
-                    omega[b, 2] += Jw[5, j] * vm[j]
+        for j in range(nv):
+            b = vbody[j]
+            omega[b, 0] += Jw[3, j] * vm[j]
+            omega[b, 1] += Jw[4, j] * vm[j]
+            omega[b, 2] += Jw[5, j] * vm[j]
+        for b in range(1, nbod):
+            p = parent[b]
+            omega[b, 0] += omega[p, 0]
+            omega[b, 1] += omega[p, 1]
+            omega[b, 2] += omega[p, 2]
+        last_e, last_b = -1, -1
+        cr0 = cr1 = cr2 = 0.0
         for i in range(npar):
             e, b, ax = index[i, 0], index[i, 1], index[i, 2]
-            ze0 = z1[e * pe]
-            ze1 = z1[e * pe + 1] if pe > 1 else 0.0
-            ze2 = z1[e * pe + 2] if pe > 2 else 0.0
-            w0, w1, w2 = omega[b, 0], omega[b, 1], omega[b, 2]
-            cr0 = ze1 * w2 - ze2 * w1
-            cr1 = ze2 * w0 - ze0 * w2
-            cr2 = ze0 * w1 - ze1 * w0
+            if e != last_e or b != last_b:
+                ze0 = z1[e * pe]
+                ze1 = z1[e * pe + 1] if pe > 1 else 0.0
+                ze2 = z1[e * pe + 2] if pe > 2 else 0.0
+                w0, w1, w2 = omega[b, 0], omega[b, 1], omega[b, 2]
+                cr0 = ze1 * w2 - ze2 * w1
+                cr1 = ze2 * w0 - ze0 * w2
+                cr2 = ze0 * w1 - ze1 * w0
+                last_e, last_b = e, b
             ytz = R[b, ax] * cr0 + R[b, 3 + ax] * cr1 + R[b, 6 + ax] * cr2
             theta[i] = theta[i] + h * gamma_k * (ytz - mu_k * theta[i])
     for j in range(n):
@@ -578,7 +703,7 @@ def control_kernel(
         og = _f(F, I, _OGAINS)
         l1, l2, l3, l4, beta_d, c0 = og[0], og[1], og[2], og[3], og[4], og[5]
         xi_dot, s_hat = _f(F, I, _XIDOT), _f(F, I, _SHAT)
-        r1, r2 = _f(F, I, _R1), _f(F, I, _R2)
+        rr = _f(F, I, _RR).reshape((n, 2))
         nrm = 0.0
         for i in range(n):
             nrm += vm[nb + i] * vm[nb + i]
@@ -591,20 +716,19 @@ def control_kernel(
             for j in range(n):
                 cdq += Cr[i, j] * vm[nb + j]
             s_i = vm[nb + i] - xi_dot[i]
-            r1[i] = tau[i] + lam0 * s_i - cdq
+            rr[i, 0] = tau[i] + lam0 * s_i - cdq
         for i in range(n):
             s_err = vm[nb + i] - xi_dot[i] - s_hat[i]
             sgn = (s_err > 0.0) - (s_err < 0.0)
-            r2[i] = -lam0 * s_hat[i] + l1 * sgn + d_hat[i]
-        _cholesky_solve(L2, r1, n)
-        _cholesky_solve(L2, r2, n)
+            rr[i, 1] = -lam0 * s_hat[i] + l1 * sgn + d_hat[i]
+        _cholesky_solve_columns(L2, rr, n)
         for i in range(n):
             s_err = vm[nb + i] - xi_dot[i] - s_hat[i]
             sgn = (s_err > 0.0) - (s_err < 0.0)
             sigma = l1 * sgn
             ssig = (sigma > 0.0) - (sigma < 0.0)
-            xi_dot[i] = xi_dot[i] + h * r1[i]
-            s_hat[i] = s_hat[i] + h * r2[i]
+            xi_dot[i] = xi_dot[i] + h * rr[i, 0]
+            s_hat[i] = s_hat[i] + h * rr[i, 1]
             d_hat[i] = d_hat[i] + h * (l2 * s_err + l3 * sigma + (beta_d + l4) * ssig)
     # log the tick and hand the torque to the plant
     q, v = _f(F, I, _Q), _f(F, I, _V)
@@ -626,6 +750,9 @@ def control_kernel(
         row[I[_LXD] + i] = ref[k, i]
     for i in range(npar):
         row[I[_LTHETA] + i] = theta[i]
+    mom = _f(F, I, _MOM)
+    for i in range(nb):
+        row[I[_LMOM] + i] = mom[i]
     _force(F, I, 2 * k * I[_SUB])
     return OK
 
@@ -758,6 +885,23 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
     return None
 
 
+def _velocity_bodies(model: pin.Model) -> np.ndarray:
+    """For each velocity index, the body (joint order, root 0) its joint moves."""
+    out = np.zeros(model.nv, dtype=np.int64)
+    for k in range(1, model.njoints):
+        joint = model.joints[k]
+        out[joint.idx_v : joint.idx_v + joint.nv] = k - 1
+    return out
+
+
+def _entry_point(kernel: Any, args: tuple[Any, ...]) -> Callable[..., Any]:
+    """The compiled entry point of ``kernel`` for the types of ``args``, or the kernel."""
+    try:
+        return kernel.overloads[tuple(numba.typeof(a) for a in args)].entry_point
+    except (AttributeError, KeyError, ValueError):
+        return kernel
+
+
 def _smdo(controller: AdscController) -> SlidingModeObserver | None:
     """The controller's observer (an SMDO, as :func:`unsupported` has checked), or None."""
     obs = controller.observer
@@ -849,11 +993,17 @@ class FastLoop:
             ("delta_hat", n),
             ("theta_hat", npar),
             ("a_start", nv),
+            ("momentum", nb),
         ):
             cols[name] = off
             off += size
         self.cols = cols
         self.log_width = off
+        true_tables = plant._ee_tables
+        if true_tables is None:  # unsupported() has said so already; this narrows the type
+            raise ValueError("the plant has no compiled end-effector tables")
+        kind_t, parent_t, iq_t, place_t, axis_t, offset_t, ee_body, ee_offset, _ = true_tables
+        kind_n, parent_n, iq_n, place_n, axis_n = kin._fk
         obs = _smdo(controller)
         scalars = {
             _NQ: nq,
@@ -877,6 +1027,19 @@ class FastLoop:
             _STEPS: steps,
             _LOG_W: off,
             _DIST_ROWS: dist.shape[0],
+            # exact joint readings and the same joint frames: the controller's body
+            # rotations are the ones the reading of x has just computed
+            _SHARED_R: int(
+                sq == 0
+                and all(
+                    np.array_equal(a, b)
+                    for a, b in zip(
+                        (kind_n, parent_n, iq_n, place_n, axis_n),
+                        (kind_t, parent_t, iq_t, place_t, axis_t),
+                        strict=True,
+                    )
+                )
+            ),
             _LQ: cols["q"],
             _LV: cols["v"],
             _LTAU: cols["tau"],
@@ -886,14 +1049,10 @@ class FastLoop:
             _LDHAT: cols["delta_hat"],
             _LTHETA: cols["theta_hat"],
             _LASTART: cols["a_start"],
+            _LMOM: cols["momentum"],
         }
         g = controller.gains
         kk = max(nb, m, n)
-        true_tables = plant._ee_tables
-        if true_tables is None:  # unsupported() has said so already; this narrows the type
-            raise ValueError("the plant has no compiled end-effector tables")
-        kind_t, parent_t, iq_t, place_t, axis_t, offset_t, ee_body, ee_offset, _ = true_tables
-        kind_n, parent_n, iq_n, place_n, axis_n = kin._fk
         b = _Buffers(scalars)
         b.floats = {
             "q": plant.q,
@@ -932,19 +1091,23 @@ class FastLoop:
             ),
             "ogains": obs._gains if obs is not None else np.zeros(6),
             "sigma": np.array([sq, sv, sx]),
-            "support": kin.support,
             "place_nom": place_n,
             "axis_nom": axis_n,
             "place_true": place_t,
             "axis_true": axis_t,
             "offset_true": offset_t,
             "ee_offset": ee_offset,
+            "mass_true": np.array([plant.model.inertias[k].mass for k in range(1, nbod + 1)]),
+            "com_true": np.array([plant.model.inertias[k].lever for k in range(1, nbod + 1)]),
+            "inertia_true": np.array([plant.model.inertias[k].inertia for k in range(1, nbod + 1)]),
+            "mom": np.zeros(nb),
+            "om_t": np.zeros((nbod, 3)),
+            "vo_t": np.zeros((nbod, 3)),
             "R": np.zeros((nbod, 9)),
             "P": np.zeros((nbod, 3)),
             "xt": np.zeros(m),
             "CT": np.zeros((nv, n)),
             "W": np.zeros((nee, nbod, 3)),
-            "U": np.zeros((nv, 3)),
             "Jf": np.zeros((m, nv)),
             "Jh": np.zeros((m, n)),
             "G": np.zeros((m, m)),
@@ -954,8 +1117,8 @@ class FastLoop:
             "alpha": np.zeros(n),
             "abdot": np.zeros(n),
             "omega": np.zeros((nbod, 3)),
-            "r1": np.zeros(n),
-            "r2": np.zeros(n),
+            "rr": np.zeros((n, 2)),
+            "S": np.zeros((nbod, 3)),
             "ref": ref,
             "dist": dist,
             # the draws of every tick, in the order PlantBase.measure makes them
@@ -971,8 +1134,10 @@ class FastLoop:
             "iq_true": iq_t,
             "ee_body": ee_body,
             "index": controller._index,
+            "vbody": _velocity_bodies(robot.model),
         }
         self.F, self.I, self._where = b.build()
+        self._entries: dict[str, Callable[..., Any]] = {}
         self.log = self.view("log").reshape(steps, off)
 
     def measure_first(self) -> Measurement:
@@ -1002,19 +1167,31 @@ class FastLoop:
             self.view("d_hat")[:] = obs.delta_hat
 
     def warm_up(self) -> None:
-        """Load every kernel (numba's disk cache) on a scratch copy, outside the timed loop."""
+        """Load every kernel (numba's disk cache) on a scratch copy, outside the timed loop.
+
+        Also looks up each kernel's compiled entry point for the argument types
+        the loop passes: calling it skips numba's per-call type dispatch (~0.1 us
+        a call, a tenth of the glue). The types are fixed by construction (the
+        buffers are ours, Pinocchio returns the same kinds of arrays every
+        time); if numba keeps its overloads elsewhere, the dispatchers are used.
+        """
         F, I = self.F.copy(), self.I.copy()  # noqa: E741
         ctrl, plant = self.controller, self.plant
         nom, nd = ctrl._reduced.model, ctrl._reduced.model.createData()
         td = plant.model.createData()
         where = self._where
         qm, nu = F[where["qm"]], F[where["nu"]]
-        measure_kernel(F, I, 0)
-        model_kernel(F, I, pin.crba(nom, nd, qm))
-        control_kernel(F, I, pin.computeCoriolisMatrix(nom, nd, qm, nu), nd.J, 0)
+        calls: list[tuple[Any, tuple[Any, ...]]] = [
+            (measure_kernel, (F, I, 0)),
+            (model_kernel, (F, I, pin.crba(nom, nd, qm))),
+            (control_kernel, (F, I, pin.computeCoriolisMatrix(nom, nd, qm, nu), nd.J, 0)),
+        ]
         a = pin.aba(plant.model, td, F[where["q"]], F[where["v"]], F[where["fs"]])
-        stage_kernel(F, I, a, 0, 0, 0)
-        finish_kernel(F, I, a, 0, 0, True)
+        calls += [(stage_kernel, (F, I, a, 0, 0, 0)), (finish_kernel, (F, I, a, 0, 0, True))]
+        self._entries = {}
+        for kernel, args in calls:
+            kernel(*args)
+            self._entries[kernel.__name__] = _entry_point(kernel, args)
 
     def problem(self, status: int, done: int) -> tuple[str, str] | None:
         """The status of :meth:`run` as the object loop reports it.
@@ -1077,11 +1254,14 @@ class FastLoop:
         q, v, qm = self.view("q"), self.view("v"), self.view("qm")
         qs, vs, fs, nu = self.view("qs"), self.view("vs"), self.view("fs"), self.view("nu")
         crba, coriolis, aba = pin.crba, pin.computeCoriolisMatrix, pin.aba
+        if not self._entries:
+            self.warm_up()
+        entries = self._entries
         model_k, control_k, stage_k, finish_k = (
-            model_kernel,
-            control_kernel,
-            stage_kernel,
-            finish_kernel,
+            entries["model_kernel"],
+            entries["control_kernel"],
+            entries["stage_kernel"],
+            entries["finish_kernel"],
         )
         sub = int(I[_SUB])
         # the joint Jacobians computeCoriolisMatrix leaves in data, as a view

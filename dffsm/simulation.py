@@ -351,11 +351,11 @@ def simulate(
         done, status = fast.run(lambda k: bar.update(k, float(times[k])))
         info["loop_s"] = time.perf_counter() - start
         cols = fast.columns(done)
-        for key in ("q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat"):
+        for key in ("q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat", "momentum"):
             log[key][:done] = cols[key]
         log["t"][:done] = times[:done]
-        exact = plant.noise[0] == 0 and plant.noise[1] == 0
-        _diagnostics(robot, plant, log, None if exact else cols["a_start"], done)
+        if plant.noise[0] > 0 or plant.noise[1] > 0:
+            _diagnostics(robot, log, cols["a_start"], done)
         problem = fast.problem(status, done)
     else:
         done, problem = _object_loop(plant, ctrl, reference, robot, log, times, h, bar)
@@ -406,32 +406,26 @@ def true_disturbance(
 
 def _diagnostics(
     robot: FreeFloatingRobot,
-    plant: PlantBase,
     log: dict[str, np.ndarray],
-    a_start: np.ndarray | None,
+    a_start: np.ndarray,
     done: int,
 ) -> None:
-    """Fill the momentum (and, given the accelerations, ``delta``) of the fast loop's log.
+    """Fill ``delta`` of the fast loop's log at the true states (under sensor noise).
+
+    With exact readings the loop has it already, from the nominal reduced
+    matrices it computed at the (true) measured state.
 
     Args:
         robot: The nominal robot.
-        plant: The plant (its model is the true one).
         log: The run's log, filled up to ``done`` ticks.
-        a_start: Plant accelerations at each tick (done x nv), or None when the
-            loop computed ``delta`` itself (exact measurements).
+        a_start: Plant accelerations at each tick (done x nv).
         done: Ticks completed.
     """
     nb = robot.nb
-    true_model, true_data = plant.model, plant.model.createData()
-    q, v, mom = log["q"], log["v"], log["momentum"]
+    oracle = robot.model.createData()
+    q, v, tau = log["q"], log["v"], log["tau"]
     for k in range(done):
-        mom[k] = pin.crba(true_model, true_data, q[k])[:nb] @ v[k]
-    if a_start is not None:
-        oracle = robot.model.createData()
-        for k in range(done):
-            log["delta"][k] = true_disturbance(
-                robot, oracle, q[k], v[k], a_start[k, nb:], log["tau"][k]
-            )
+        log["delta"][k] = true_disturbance(robot, oracle, q[k], v[k], a_start[k, nb:], tau[k])
 
 
 def _object_loop(

@@ -185,3 +185,33 @@ def test_paper_run_records_the_fast_loop_and_its_time():
     assert result.info["loop"] == "fast"
     assert 0 < result.info["loop_s"] <= result.info["wall_time"]
     assert simulation.MAX_SPEED == fastloop.MAX_SPEED
+
+
+def _loop_for(scenario, steps=5):
+    robot, plant, ctrl, reference, q0, v0 = build(scenario)
+    h = 1.0 / scenario.control.rate
+    plant.reset(q0, v0)
+    plant.tabulate_disturbance(h, steps)
+    x_d, x_d_dot, _ = reference.evaluate_many(np.arange(steps) * h)
+    return plant, fastloop.FastLoop(plant, ctrl, np.hstack([x_d, x_d_dot]), steps, h)
+
+
+@pytest.mark.parametrize("geometry", ["paper", "variant"])
+def test_compiled_momentum_and_positions_match_pinocchio(geometry):
+    """At states with momentum (not the run's zero), the reading's p and x equal crba's and FK's."""
+    scenario = PAPER
+    if geometry == "variant":
+        scenario = PAPER.replace(robot=dataclasses.replace(PAPER.robot, xacro_args=VARIANT_ARGS))
+    plant, loop = _loop_for(scenario)
+    model, data = plant.model, plant.model.createData()
+    rng = np.random.default_rng(11)
+    for _ in range(10):
+        q = pin.randomConfiguration(model, -3 * np.ones(model.nq), 3 * np.ones(model.nq))
+        v = rng.standard_normal(model.nv)
+        loop.view("q")[:] = q
+        loop.view("v")[:] = v
+        fastloop.measure_kernel(loop.F, loop.I, 0)
+        expected = pin.crba(model, data, q)[: plant.nb] @ v
+        assert np.abs(expected).max() > 0.1
+        np.testing.assert_allclose(loop.view("mom"), expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(loop.view("xm"), plant.robot.task_position(q), atol=1e-13)
