@@ -13,8 +13,8 @@ regions, see :class:`_Buffers`), so a kernel call unboxes a handful of arrays,
 and the kernels allocate nothing. The object loop stays the reference: the
 tests run both on the same scenarios and hold them to 1e-12.
 
-Covered: the Pinocchio plant with a planar root and 1-DoF revolute arm
-joints, the ADSC with or without the SMDO, position tasks, any substeps,
+Covered: the Pinocchio plant with a planar or free-flyer root and 1-DoF revolute
+arm joints, the ADSC with or without the SMDO, position tasks, any substeps,
 torque limit, disturbance and sensor noise. Anything else runs the object
 loop (:func:`unsupported` says why).
 """
@@ -33,7 +33,15 @@ from numba import njit
 from .controllers import AdscController
 from .controllers.base import Controller
 from .exceptions import DffsmError
-from .kernels import PLANAR_ROOT, REVOLUTE, se2_chart_rate, se2_integrate
+from .kernels import (
+    FREE_FLYER_ROOT,
+    PLANAR_ROOT,
+    REVOLUTE,
+    se2_chart_rate,
+    se2_integrate,
+    se3_chart_rate,
+    se3_integrate,
+)
 from .measurement import Measurement
 from .observers import SlidingModeObserver
 from .plant import Plant, PlantBase
@@ -64,6 +72,7 @@ __all__ = ["FastLoop", "unsupported"]
     _LOG_W,
     _DIST_ROWS,
     _SHARED_R,
+    _ROOT,
     # log columns
     _LQ,
     _LV,
@@ -76,7 +85,7 @@ __all__ = ["FastLoop", "unsupported"]
     _LASTART,
     _LMOM,
     _NSCALARS,
-) = range(33)
+) = range(34)
 
 # ---- float regions of F (offset, length at I[_NSCALARS + 2 r]) ------------------
 _FLOAT_REGIONS = (
@@ -302,12 +311,17 @@ def _rotations(
     axis: np.ndarray,
     R: np.ndarray,
 ) -> None:
-    """Body rotations ``R_b = R_parent P_b Rot(a_b, q_b)`` (planar root, revolute joints)."""
+    """Body rotations ``R_b = R_parent P_b Rot(a_b, q_b)`` (planar/free-flyer root, revolute)."""
     for b in range(kind.shape[0]):
         i = iq[b]
         if kind[b] == PLANAR_ROOT:
             c, s = q[i + 2], q[i + 3]
             j00, j01, j02, j10, j11, j12, j20, j21, j22 = c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0
+        elif kind[b] == FREE_FLYER_ROOT:
+            x, y, z, w = q[i + 3], q[i + 4], q[i + 5], q[i + 6]
+            j00, j01, j02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+            j10, j11, j12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+            j20, j21, j22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
         else:
             c, s = math.cos(q[i]), math.sin(q[i])
             a0, a1, a2 = axis[b, 0], axis[b, 1], axis[b, 2]
@@ -355,7 +369,7 @@ def _task_positions(F: np.ndarray, I: np.ndarray, q: np.ndarray, out: np.ndarray
             i = iq[b]
             P[b, 0] = off[b, 0] + q[i]
             P[b, 1] = off[b, 1] + q[i + 1]
-            P[b, 2] = off[b, 2]
+            P[b, 2] = off[b, 2] + (q[i + 2] if kind[b] == FREE_FLYER_ROOT else 0.0)
         else:
             for r in range(3):
                 P[b, r] = P[p, r] + (
@@ -453,6 +467,22 @@ def _momentum(F: np.ndarray, I: np.ndarray, v: np.ndarray) -> None:  # noqa: E74
         out[0], out[1], out[2], out[3], out[4], out[5] = Lb0, Lb1, Lb2, Kb0, Kb1, Kb2
 
 
+@njit(inline="always")
+def _integrate(I: np.ndarray, q: np.ndarray, xi: np.ndarray, out: np.ndarray) -> None:  # noqa: E741
+    if I[_ROOT] == FREE_FLYER_ROOT:
+        se3_integrate(q, xi, out)
+    else:
+        se2_integrate(q, xi, out)
+
+
+@njit(inline="always")
+def _chart(I: np.ndarray, xi: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:  # noqa: E741
+    if I[_ROOT] == FREE_FLYER_ROOT:
+        se3_chart_rate(xi, v, out)
+    else:
+        se2_chart_rate(xi, v, out)
+
+
 # ---- the kernels of one tick -----------------------------------------------------
 
 
@@ -476,7 +506,7 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int) -> None:  # noqa: E741
         for i in range(nv):
             xi[i] = sig[0] * noise[k, c + i]
         c += nv
-        se2_integrate(q, xi, qm)
+        _integrate(I, q, xi, qm)
     else:
         for i in range(nq):
             qm[i] = q[i]
@@ -799,8 +829,8 @@ def stage_kernel(
         row = _table(F, I, _LOG, I[_LOG_W])[k]
         for r in range(nv):
             row[I[_LASTART] + r] = a[r]
-    se2_chart_rate(xi, vs, chart[i + 1])
-    se2_integrate(q, xi, qs)
+    _chart(I, xi, vs, chart[i + 1])
+    _integrate(I, q, xi, qs)
     _force(F, I, 2 * j + (1 if i < 2 else 2))
 
 
@@ -823,7 +853,7 @@ def finish_kernel(
     for r in range(nv):
         xi[r] = w * (v[r] + 2.0 * chart[1, r] + 2.0 * chart[2, r] + chart[3, r])
         v[r] = v[r] + w * (acc[0, r] + 2.0 * acc[1, r] + 2.0 * acc[2, r] + a[r])
-    se2_integrate(q, xi, qs)
+    _integrate(I, q, xi, qs)
     for r in range(nq):
         q[r] = qs[r]
     if not last:
@@ -873,8 +903,8 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         return f"the observer is {type(obs).__name__}"
     for robot in (plant.robot, controller.robot):
         model = robot.model
-        if model.joints[1].shortname() != "JointModelPlanar":
-            return "the root joint is not planar"
+        if model.joints[1].shortname() not in ("JointModelPlanar", "JointModelFreeFlyer"):
+            return f"the root joint is {model.joints[1].shortname()}, not planar or free-flyer"
         if not all(model.joints[j].nq == model.joints[j].nv == 1 for j in range(2, model.njoints)):
             return "an arm joint is not a 1-DoF joint"
     if plant._ee_tables is None:
@@ -1050,6 +1080,7 @@ class FastLoop:
             _LTHETA: cols["theta_hat"],
             _LASTART: cols["a_start"],
             _LMOM: cols["momentum"],
+            _ROOT: int(kind_t[0]),
         }
         g = controller.gains
         kk = max(nb, m, n)

@@ -24,6 +24,8 @@ from .kernels import (
     rk4_stage,
     se2_chart_rate,
     se2_integrate,
+    se3_chart_rate,
+    se3_integrate,
 )
 from .kinematics import fk_tables
 from .measurement import Measurement
@@ -171,8 +173,17 @@ class Plant(PlantBase):
         self._simple_arms = all(
             model.joints[k].nq == model.joints[k].nv == 1 for k in range(2, model.njoints)
         )
-        # a planar root with 1-DoF arms integrates in compiled SE(2) code, not pin.integrate
-        self._planar = self._simple_arms and model.joints[1].shortname() == "JointModelPlanar"
+        # planar and free-flyer roots with 1-DoF arms integrate in compiled SE(2)/SE(3)
+        # code: cheaper than pin.integrate, and pin.dIntegrate is only good to ~1e-13
+        # (planar) and ~2e-8 (free-flyer) near its series switch at 1e-3 rad
+        self._lie = (
+            {
+                "JointModelPlanar": (se2_integrate, se2_chart_rate),
+                "JointModelFreeFlyer": (se3_integrate, se3_chart_rate),
+            }.get(model.joints[1].shortname())
+            if self._simple_arms
+            else None
+        )
         self._ee_tables = self._end_effector_tables()
         self.t = 0.0
         self.q = robot.neutral()
@@ -209,16 +220,16 @@ class Plant(PlantBase):
         return np.asarray(pin.aba(self.model, self.data, q, v, full))
 
     def _integrate(self, q: np.ndarray, xi: np.ndarray) -> np.ndarray:
-        if not self._planar:
+        if self._lie is None:
             return np.asarray(pin.integrate(self.model, q, xi))
         out = np.empty_like(q)
-        se2_integrate(q, xi, out)
+        self._lie[0](q, xi, out)
         return out
 
     def _chart_rate(self, q0: np.ndarray, xi: np.ndarray, v: np.ndarray) -> np.ndarray:
-        if self._planar:
+        if self._lie is not None:
             out = np.empty_like(v)
-            se2_chart_rate(xi, v, out)
+            self._lie[1](xi, v, out)
             return out
         D = pin.dIntegrate(self.model, q0, xi, pin.ArgumentPosition.ARG1)
         if not self._simple_arms:

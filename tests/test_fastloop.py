@@ -11,7 +11,7 @@ import pytest
 from conftest import VARIANT_ARGS
 
 from dffsm import fastloop, simulation
-from dffsm.kernels import se2_chart_rate, se2_integrate
+from dffsm.kernels import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from dffsm.robot import load_robot
 from dffsm.scenario import load_scenario
 from dffsm.simulation import SimulationDiverged, build, simulate
@@ -39,6 +39,7 @@ CASES = {
     "sensor noise": plant_with(noise_q=1e-5, noise_v=1e-4, noise_x=1e-5),
     "two substeps, torque limit": plant_with(substeps=2, torque_limit=0.5),
     "no disturbance": PAPER.replace(disturbance={"type": "none"}),
+    "free-flyer UR5": load_scenario(SIMS / "spatial_ur5.toml"),
 }
 
 
@@ -116,11 +117,13 @@ def test_fast_loop_leaves_the_objects_in_the_final_state():
     "scenario, reason",
     [
         (PAPER.with_control(controller="ct-pd"), "not an ADSC"),
-        (load_scenario(SIMS / "spatial_ur5.toml"), "not planar"),
+        (plant_with(engine="mujoco"), "not the Pinocchio plant"),
     ],
-    ids=["ct-pd", "free-flyer UR5"],
+    ids=["ct-pd", "mujoco"],
 )
 def test_other_runs_take_the_object_loop_and_say_why(scenario, reason):
+    if scenario.plant.engine == "mujoco":
+        pytest.importorskip("mujoco")
     result = simulate(scenario, duration=0.05)
     assert result.info["loop"].startswith("objects") and reason in result.info["loop"]
 
@@ -180,6 +183,54 @@ def test_se2_chart_rate_is_the_derivative_of_integrate(planar):
         np.testing.assert_allclose(rate, v, rtol=0, atol=1e-8)
 
 
+@pytest.fixture(scope="module")
+def spatial():
+    return load_robot("dual-ur5").model
+
+
+@pytest.mark.parametrize("scale", [0.0, 1e-9, 1e-5, 1e-3, 1e-2, 0.3, 3.0])
+def test_se3_integrate_matches_pinocchio(spatial, scale):
+    rng = np.random.default_rng(17)
+    for _ in range(20):
+        q = pin.randomConfiguration(spatial, -3 * np.ones(spatial.nq), 3 * np.ones(spatial.nq))
+        xi = scale * rng.standard_normal(spatial.nv)
+        out = np.empty(spatial.nq)
+        se3_integrate(q, xi, out)
+        np.testing.assert_allclose(out, pin.integrate(spatial, q, xi), rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("scale", [0.0, 1e-9, 1e-5, 1e-2, 0.3, 1.5])
+def test_se3_chart_rate_inverts_pinocchio_dintegrate(spatial, scale):
+    """Pinocchio's Jexp6 is itself off by ~2e-11 at 1e-2 rad and ~2e-8 at 1e-3 rad (its series
+    switch; the finite-difference test below is the independent check), so 1e-10 here."""
+    rng = np.random.default_rng(18)
+    for _ in range(20):
+        q = pin.randomConfiguration(spatial, -3 * np.ones(spatial.nq), 3 * np.ones(spatial.nq))
+        xi = scale * rng.standard_normal(spatial.nv)
+        v = rng.standard_normal(spatial.nv)
+        x = np.empty(spatial.nv)
+        se3_chart_rate(xi, v, x)
+        D = pin.dIntegrate(spatial, q, xi, pin.ArgumentPosition.ARG1)
+        np.testing.assert_allclose(D @ x, v, rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize("scale", [1e-5, 1e-3, 1e-2, 0.3, 1.5])
+def test_se3_chart_rate_is_the_derivative_of_integrate(spatial, scale):
+    """Central differences of ``q (+) (xi + e x)``, both sides of the series switch at 1 rad."""
+    rng = np.random.default_rng(19)
+    q = pin.randomConfiguration(spatial, -np.ones(spatial.nq), np.ones(spatial.nq))
+    for _ in range(5):
+        xi = scale * rng.standard_normal(spatial.nv)
+        v = rng.standard_normal(spatial.nv)
+        x = np.empty(spatial.nv)
+        se3_chart_rate(xi, v, x)
+        eps = 1e-6
+        mid = pin.integrate(spatial, q, xi)
+        plus = pin.difference(spatial, mid, pin.integrate(spatial, q, xi + eps * x))
+        minus = pin.difference(spatial, mid, pin.integrate(spatial, q, xi - eps * x))
+        np.testing.assert_allclose((plus - minus) / (2 * eps), v, rtol=0, atol=1e-8)
+
+
 def test_paper_run_records_the_fast_loop_and_its_time():
     result = simulate(PAPER, duration=0.1)
     assert result.info["loop"] == "fast"
@@ -196,12 +247,17 @@ def _loop_for(scenario, steps=5):
     return plant, fastloop.FastLoop(plant, ctrl, np.hstack([x_d, x_d_dot]), steps, h)
 
 
-@pytest.mark.parametrize("geometry", ["paper", "variant"])
+GEOMETRIES = {
+    "paper": PAPER,
+    "variant": PAPER.replace(robot=dataclasses.replace(PAPER.robot, xacro_args=VARIANT_ARGS)),
+    "free-flyer UR5": load_scenario(SIMS / "spatial_ur5.toml"),
+}
+
+
+@pytest.mark.parametrize("geometry", list(GEOMETRIES))
 def test_compiled_momentum_and_positions_match_pinocchio(geometry):
     """At states with momentum (not the run's zero), the reading's p and x equal crba's and FK's."""
-    scenario = PAPER
-    if geometry == "variant":
-        scenario = PAPER.replace(robot=dataclasses.replace(PAPER.robot, xacro_args=VARIANT_ARGS))
+    scenario = GEOMETRIES[geometry]
     plant, loop = _loop_for(scenario)
     model, data = plant.model, plant.model.createData()
     rng = np.random.default_rng(11)
