@@ -3,14 +3,18 @@
 Figures printed (and returned as a dict, JSON-ready), all medians over
 several repeats in one process:
 
-- the cost per control step of the fast path, split into model (Pinocchio's
-  ``crba`` and ``computeCoriolisMatrix`` with the base elimination and body
-  rotations), controller (the rest of the ADSC tick), observer, plant (four
-  RK4 stages through ``aba``) and the loop's own logging;
-- the same for the reference loop: the NumPy versions of the controller,
-  observer and plant (``step_reference``, ``advance_reference``), written the
-  obvious way;
-- the floor: the bare Pinocchio calls one step needs, timed alone;
+- the cost per control step of the fused loop (:mod:`dffsm.fastloop`, what
+  ``dffsm run`` uses), measured whole over a run of ticks and split into model
+  (``crba``, the base elimination, ``computeCoriolisMatrix``), controller
+  (the ADSC kernel without the observer), observer (the SMDO's share of that
+  kernel) and plant (four ``aba`` with the RK4 stages and the next reading);
+- the same for the object loop (plant, controller and observer objects with
+  compiled kernels each) and for the reference loop: the NumPy versions of the
+  controller, observer and plant (``step_reference``, ``advance_reference``),
+  written the obvious way;
+- the floor: the bare Pinocchio calls one fused step needs (``crba``,
+  ``computeCoriolisMatrix``, four ``aba``), timed alone;
+- the real-time factor of a 10 s run, end to end;
 - how the cost per step grows with the robot: 3, 6 and 9 links per arm,
   planar and spatial (free-flyer root).
 """
@@ -18,17 +22,24 @@ several repeats in one process:
 from __future__ import annotations
 
 import dataclasses
+import os
 import platform
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 import pinocchio as pin
 
-from . import kernels
+from . import fastloop, kernels
+from .controllers import AdscController
+from .exceptions import DffsmError
+from .fastloop import FastLoop
 from .kernels import base_elimination
+from .plant import Plant
 from .scenario import Scenario, load_scenario
 from .simulation import build
 
@@ -129,43 +140,108 @@ def _loop_costs(scenario: Scenario, steps: int, repeat: int, reference: bool) ->
     return out
 
 
-def _floor(scenario: Scenario, steps: int, repeat: int) -> float:
-    """The bare Pinocchio calls of one step [us].
+def _fused_loop(scenario: Scenario, steps: int) -> FastLoop:
+    """A fused loop set up as :func:`dffsm.simulation.simulate` sets it up."""
+    robot, plant, ctrl, ref, q0, v0 = build(scenario)
+    if not isinstance(plant, Plant) or not isinstance(ctrl, AdscController):
+        raise DffsmError(f"the fused loop does not cover {scenario.name!r}")
+    h = 1.0 / scenario.control.rate
+    times = np.arange(steps) * h
+    ref.tabulate(times)
+    plant.tabulate_disturbance(h, steps)
+    plant.reset(q0, v0)
+    x_d, x_d_dot, _ = ref.evaluate_many(times)
+    loop = FastLoop(plant, ctrl, np.hstack([x_d, x_d_dot]), steps, h)
+    loop.warm_up()
+    ctrl.reset(loop.measure_first())
+    loop.load_controller()
+    return loop
 
-    The controller's model, four RK4 stages, and the logging (momentum, true
-    disturbance, end-effector positions).
+
+def _fused_costs(scenario: Scenario, steps: int, repeat: int) -> dict[str, float]:
+    """Per-step cost of the fused loop [us]: the whole tick measured, and its parts.
+
+    The parts are timed at the state a run of ``steps`` ticks ends in, on a
+    copy of the buffers, through the same entry points the loop calls.
     """
+    loop = _fused_loop(scenario, steps)
+    F0, I0 = loop.F.copy(), loop.I.copy()
+    whole = []
+    for _ in range(repeat):
+        loop.F[:], loop.I[:] = F0, I0
+        start = time.perf_counter()
+        done, _ = loop.run()
+        whole.append((time.perf_counter() - start) / max(done, 1))
+    F, I = loop.F.copy(), loop.I.copy()  # noqa: E741
+    ctrl, plant = loop.controller, loop.plant
+    nom, nd = ctrl._reduced.model, ctrl._reduced.model.createData()
+    tm, td = plant.model, plant.model.createData()
+    where = loop._where
+    q, v, qm = F[where["q"]], F[where["v"]], F[where["qm"]]
+    qs, vs, fs, nu = F[where["qs"]], F[where["vs"]], F[where["fs"]], F[where["nu"]]
+    e = loop._entries
+    model_k, control_k = e["model_kernel"], e["control_kernel"]
+    stage_k, finish_k = e["stage_kernel"], e["finish_kernel"]
+    k = steps - 1
+    I_no_obs = I.copy()
+    I_no_obs[fastloop._OBSERVER] = 0
+    C = pin.computeCoriolisMatrix(nom, nd, qm, nu)
+    J = nd.J
+
+    def model_part() -> None:
+        model_k(F, I, pin.crba(nom, nd, qm))
+        pin.computeCoriolisMatrix(nom, nd, qm, nu)
+
+    def controller_part() -> None:
+        control_k(F, I_no_obs, C, J, k)
+
+    def with_observer() -> None:
+        control_k(F, I, C, J, k)
+
+    q0, v0 = q.copy(), v.copy()
+
+    def plant_part() -> None:
+        q[:], v[:] = q0, v0  # the same state each time
+        stage_k(F, I, pin.aba(tm, td, q, v, fs), k, k, 0)
+        stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, k, 1)
+        stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, k, 2)
+        finish_k(F, I, pin.aba(tm, td, qs, vs, fs), k, k, True)
+
+    def copy_only() -> None:
+        q[:], v[:] = q0, v0
+
+    number = max(steps, 200)
+    out = {"model": _median_us(model_part, number, repeat)}
+    out["controller"] = _median_us(controller_part, number, repeat)
+    out["observer"] = max(_median_us(with_observer, number, repeat) - out["controller"], 0.0)
+    out["plant"] = max(
+        _median_us(plant_part, number, repeat) - _median_us(copy_only, number, repeat), 0.0
+    )
+    out["whole"] = 1e6 * statistics.median(whole)
+    return out
+
+
+def _floor(scenario: Scenario, steps: int, repeat: int) -> float:
+    """The bare Pinocchio calls of one fused step [us]: ``crba``, Coriolis, four ``aba``."""
     (robot, plant, _, _, _, _, _), meas, _ = _record(scenario, steps)
     model, data = robot.model, robot.model.createData()
     pmodel, pdata = plant.model, plant.model.createData()
-    nv = robot.nv
-    zeros = np.zeros(nv)
-    xi = 1e-4 * np.ones(nv)
-    frames = robot.frame_ids
-
-    def bare(k: int) -> None:
-        m = meas[k]
-        pin.crba(model, data, m.q)
-        pin.computeCoriolisMatrix(model, data, m.q, m.v)
-        for _ in range(4):
-            pin.aba(pmodel, pdata, m.q, m.v, zeros)
-        for _ in range(3):
-            pin.dIntegrate(pmodel, m.q, xi, pin.ArgumentPosition.ARG1)
-        for _ in range(4):
-            pin.integrate(pmodel, m.q, xi)
-        pin.crba(pmodel, pdata, m.q)
-        pin.crba(model, data, m.q)
-        pin.rnea(model, data, m.q, m.v, zeros)
-        pin.forwardKinematics(pmodel, pdata, m.q)
-        for f in frames:
-            pin.updateFramePlacement(pmodel, pdata, f)
-
+    tau = np.zeros(robot.nv)
+    crba, coriolis, aba = pin.crba, pin.computeCoriolisMatrix, pin.aba
+    qs = [m.q for m in meas]
+    vs = [m.v for m in meas]
     state = {"k": 0}
 
     def call() -> None:
         k = state["k"]
         state["k"] = (k + 1) % steps
-        bare(k)
+        q, v = qs[k], vs[k]
+        crba(model, data, q)
+        coriolis(model, data, q, v)
+        aba(pmodel, pdata, q, v, tau)
+        aba(pmodel, pdata, q, v, tau)
+        aba(pmodel, pdata, q, v, tau)
+        aba(pmodel, pdata, q, v, tau)
 
     return _median_us(call, steps, repeat)
 
@@ -231,7 +307,8 @@ def run_benchmark(
     """
     kernels.warm_up()
     scenario = load_scenario(scenario_path)
-    fast = _loop_costs(scenario, steps, repeat, reference=False)
+    fused = _fused_costs(scenario, steps, repeat)
+    objects = _loop_costs(scenario, steps, repeat, reference=False)
     ref = _loop_costs(scenario, steps, max(1, repeat // 2), reference=True)
     floor = _floor(scenario, steps, repeat)
     from .simulation import simulate
@@ -240,43 +317,61 @@ def run_benchmark(
     for _ in range(max(1, repeat // 2)):
         result = simulate(scenario, duration=10.0)
         rtfs.append(result.summary()["real_time_factor"])
-    step_fast = fast["model"] + fast["controller"] + fast["observer"] + fast["plant"]
-    step_ref = ref["model"] + ref["controller"] + ref["observer"] + ref["plant"]
-    rtf = statistics.median(rtfs)
+    parts = ("model", "controller", "observer", "plant")
+    step_fused = fused["whole"]
+    step_objects = sum(objects[p] for p in parts)
+    step_ref = sum(ref[p] for p in parts)
     report: dict[str, Any] = {
         "scenario": scenario_path,
-        "machine": f"{platform.machine()} {platform.processor()}".strip(),
+        "machine": _machine(),
         "python": platform.python_version(),
         "pinocchio": pin.__version__,
-        "fast_us": fast,
+        "numba": numba.__version__,
+        "fast_us": fused,
+        "objects_us": objects,
         "reference_us": ref,
-        "step_fast_us": step_fast,
+        "step_fast_us": step_fused,
+        "step_objects_us": step_objects,
         "step_reference_us": step_ref,
         "floor_us": floor,
-        "speedup_vs_reference": step_ref / step_fast,
-        "ratio_to_floor": step_fast / floor,
-        "real_time_factor": rtf,
-        "loop_overhead_us": max(1e6 / (1000.0 * rtf) - step_fast, 0.0),
+        "speedup_vs_reference": step_ref / step_fused,
+        "ratio_to_floor": step_fused / floor,
+        "real_time_factor": statistics.median(rtfs),
+        "targets": {"step_us": 16.5, "real_time_factor": 60.0, "speedup": 10.0, "floor": 1.2},
     }
     if scaling:
         rows = []
         for root in ("planar", "free-flyer"):
             for links in (3, 6, 9):
                 sc = _scaling_scenario(scenario, links, root)
-                costs = _loop_costs(sc, max(steps // 4, 200), max(1, repeat // 2), reference=False)
+                n = max(steps // 4, 200)
+                costs = _fused_costs(sc, n, max(1, repeat // 2))
+                low = _floor(sc, n, max(1, repeat // 2))
                 rows.append(
                     {
                         "root": root,
                         "links_per_arm": links,
-                        "step_us": costs["model"]
-                        + costs["controller"]
-                        + costs["observer"]
-                        + costs["plant"],
-                        **{f"{k}_us": v for k, v in costs.items() if k != "controller_total"},
+                        "step_us": costs["whole"],
+                        "floor_us": low,
+                        "ratio_to_floor": costs["whole"] / low,
+                        **{f"{k}_us": v for k, v in costs.items() if k != "whole"},
                     }
                 )
         report["scaling"] = rows
     return report
+
+
+def _machine() -> str:
+    """CPU model and core count, for the record."""
+    name = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                name = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{name}, {os.cpu_count()} cores, {platform.system()} {platform.machine()}"
 
 
 def format_report(report: dict[str, Any]) -> str:
@@ -288,26 +383,28 @@ def format_report(report: dict[str, Any]) -> str:
     Returns:
         A table as text.
     """
-    f, r = report["fast_us"], report["reference_us"]
+    f, o, r = report["fast_us"], report["objects_us"], report["reference_us"]
     lines = [
-        f"scenario {report['scenario']} on {report['machine']}, pinocchio {report['pinocchio']}",
-        "cost per control step [us]     fast   reference",
+        f"scenario {report['scenario']}",
+        f"machine  {report['machine']}; pinocchio {report['pinocchio']}, numba {report['numba']}",
+        "cost per control step [us]        fused   objects   reference",
     ]
     for key in ("model", "controller", "observer", "plant"):
-        lines.append(f"  {key:<26s} {f[key]:8.1f} {r[key]:10.1f}")
+        lines.append(f"  {key:<30s} {f[key]:7.1f} {o[key]:9.1f} {r[key]:11.1f}")
     lines += [
-        f"  {'step (sum)':<26s} {report['step_fast_us']:8.1f} {report['step_reference_us']:10.1f}",
-        f"  {'loop (logging, checks)':<26s} {report['loop_overhead_us']:8.1f}",
-        f"floor (bare Pinocchio calls)   {report['floor_us']:8.1f} us",
-        f"speed-up over the reference    {report['speedup_vs_reference']:8.2f}x",
-        f"ratio to the floor             {report['ratio_to_floor']:8.2f}x",
-        f"real-time factor (10 s run)    {report['real_time_factor']:8.2f}x",
+        f"  {'step':<30s} {report['step_fast_us']:7.1f} {report['step_objects_us']:9.1f} "
+        f"{report['step_reference_us']:11.1f}",
+        "  (fused: the whole tick measured over a run; others: the parts summed)",
+        f"floor (bare Pinocchio calls)      {report['floor_us']:7.1f} us",
+        f"ratio to the floor                {report['ratio_to_floor']:7.2f}x   (target 1.2x)",
+        f"speed-up over the reference       {report['speedup_vs_reference']:7.2f}x   (target 10x)",
+        f"real-time factor (10 s run)       {report['real_time_factor']:7.1f}x   (target 60x)",
     ]
     if "scaling" in report:
-        lines.append("scaling             links/arm   step [us]   model  controller  plant")
+        lines.append("scaling, fused    links/arm   step [us]   floor [us]   ratio")
         for row in report["scaling"]:
             lines.append(
-                f"  {row['root']:<18s} {row['links_per_arm']:6d} {row['step_us']:11.1f} "
-                f"{row['model_us']:7.1f} {row['controller_us']:10.1f} {row['plant_us']:7.1f}"
+                f"  {row['root']:<16s} {row['links_per_arm']:6d} {row['step_us']:11.1f} "
+                f"{row['floor_us']:12.1f} {row['ratio_to_floor']:7.2f}"
             )
     return "\n".join(lines)

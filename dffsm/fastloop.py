@@ -948,7 +948,9 @@ class _Buffers:
 
     def build(self) -> tuple[np.ndarray, np.ndarray, dict[str, slice]]:
         sizes = [self.floats[name].size for name in _FLOAT_REGIONS]
-        F = np.zeros(max(sum(sizes), 1))
+        # filled, not calloc'ed: the page faults of the log land here, not in the loop
+        F = np.empty(max(sum(sizes), 1))
+        F.fill(0.0)
         I = np.zeros(_INT_BASE + 2 * len(_INT_REGIONS), dtype=np.int64)  # noqa: E741
         for key, val in self.scalars.items():
             I[key] = val

@@ -351,9 +351,8 @@ def simulate(
         done, status = fast.run(lambda k: bar.update(k, float(times[k])))
         info["loop_s"] = time.perf_counter() - start
         cols = fast.columns(done)
-        for key in ("q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat", "momentum"):
-            log[key][:done] = cols[key]
-        log["t"][:done] = times[:done]
+        log.update({key: cols[key] for key in log if key != "t"})
+        log["t"] = times[:done].copy()
         if plant.noise[0] > 0 or plant.noise[1] > 0:
             _diagnostics(robot, log, cols["a_start"], done)
         problem = fast.problem(status, done)

@@ -11,11 +11,15 @@ SIMS = Path(__file__).resolve().parent.parent / "sims"
 
 def test_benchmark_reports_every_part():
     report = run_benchmark(str(SIMS / "paper.toml"), steps=60, repeat=1, scaling=False)
-    for part in ("model", "controller", "observer", "plant"):
-        assert report["fast_us"][part] > 0 and report["reference_us"][part] > 0
-    total = sum(report["fast_us"][p] for p in ("model", "controller", "observer", "plant"))
-    assert abs(report["step_fast_us"] - total) < 1e-9
+    parts = ("model", "controller", "observer", "plant")
+    for part in parts:
+        for loop in ("fast_us", "objects_us", "reference_us"):
+            assert report[loop][part] >= 0, (loop, part)  # a difference of two timings
+    total = sum(report["reference_us"][p] for p in parts)
+    assert abs(report["step_reference_us"] - total) < 1e-9
+    assert report["step_fast_us"] == report["fast_us"]["whole"]
     assert report["floor_us"] > 0 and report["real_time_factor"] > 0
+    assert report["ratio_to_floor"] == report["step_fast_us"] / report["floor_us"]
     text = format_report(report)
     assert "floor (bare Pinocchio calls)" in text and "speed-up over the reference" in text
 
