@@ -14,7 +14,7 @@ several repeats in one process:
   written the obvious way;
 - the floor: the bare Pinocchio calls one fused step needs (``crba``,
   ``computeCoriolisMatrix``, four ``aba``), timed alone;
-- the real-time factor of a 10 s run, end to end;
+- the real-time factor of the whole scenario run by ``simulate``, end to end;
 - how the cost per step grows with the robot: 3, 6 and 9 links per arm,
   planar and spatial (free-flyer root).
 """
@@ -166,12 +166,16 @@ def _fused_costs(scenario: Scenario, steps: int, repeat: int) -> dict[str, float
     """
     loop = _fused_loop(scenario, steps)
     F0, I0 = loop.F.copy(), loop.I.copy()
-    whole = []
+    floor_call = _floor_call(scenario, steps)
+    # the whole tick and the floor alternate, so the VM's slow swings hit both alike
+    whole, floor, ratios = [], [], []
     for _ in range(repeat):
         loop.F[:], loop.I[:] = F0, I0
         start = time.perf_counter()
         done, _ = loop.run()
         whole.append((time.perf_counter() - start) / max(done, 1))
+        floor.append(_median_us(floor_call, steps, 1) * 1e-6)
+        ratios.append(whole[-1] / floor[-1])
     F, I = loop.F.copy(), loop.I.copy()  # noqa: E741
     ctrl, plant = loop.controller, loop.plant
     nom, nd = ctrl._reduced.model, ctrl._reduced.model.createData()
@@ -218,11 +222,16 @@ def _fused_costs(scenario: Scenario, steps: int, repeat: int) -> dict[str, float
         _median_us(plant_part, number, repeat) - _median_us(copy_only, number, repeat), 0.0
     )
     out["whole"] = 1e6 * statistics.median(whole)
+    out["floor"] = 1e6 * statistics.median(floor)
+    out["ratio_to_floor"] = statistics.median(ratios)
     return out
 
 
-def _floor(scenario: Scenario, steps: int, repeat: int) -> float:
-    """The bare Pinocchio calls of one fused step [us]: ``crba``, Coriolis, four ``aba``."""
+def _floor_call(scenario: Scenario, steps: int) -> Callable[[], None]:
+    """One call of the bare Pinocchio work of a fused step: ``crba``, Coriolis, four ``aba``.
+
+    Each call takes the next recorded state of a run, cycling.
+    """
     (robot, plant, _, _, _, _, _), meas, _ = _record(scenario, steps)
     model, data = robot.model, robot.model.createData()
     pmodel, pdata = plant.model, plant.model.createData()
@@ -243,7 +252,7 @@ def _floor(scenario: Scenario, steps: int, repeat: int) -> float:
         aba(pmodel, pdata, q, v, tau)
         aba(pmodel, pdata, q, v, tau)
 
-    return _median_us(call, steps, repeat)
+    return call
 
 
 def _scaling_scenario(base: Scenario, links: int, root: str) -> Scenario:
@@ -310,12 +319,13 @@ def run_benchmark(
     fused = _fused_costs(scenario, steps, repeat)
     objects = _loop_costs(scenario, steps, repeat, reference=False)
     ref = _loop_costs(scenario, steps, max(1, repeat // 2), reference=True)
-    floor = _floor(scenario, steps, repeat)
+    floor = fused.pop("floor")
+    ratio = fused.pop("ratio_to_floor")
     from .simulation import simulate
 
     rtfs = []
     for _ in range(max(1, repeat // 2)):
-        result = simulate(scenario, duration=10.0)
+        result = simulate(scenario)
         rtfs.append(result.summary()["real_time_factor"])
     parts = ("model", "controller", "observer", "plant")
     step_fused = fused["whole"]
@@ -335,7 +345,7 @@ def run_benchmark(
         "step_reference_us": step_ref,
         "floor_us": floor,
         "speedup_vs_reference": step_ref / step_fused,
-        "ratio_to_floor": step_fused / floor,
+        "ratio_to_floor": ratio,
         "real_time_factor": statistics.median(rtfs),
         "targets": {"step_us": 16.5, "real_time_factor": 60.0, "speedup": 10.0, "floor": 1.2},
     }
@@ -346,15 +356,13 @@ def run_benchmark(
                 sc = _scaling_scenario(scenario, links, root)
                 n = max(steps // 4, 200)
                 costs = _fused_costs(sc, n, max(1, repeat // 2))
-                low = _floor(sc, n, max(1, repeat // 2))
                 rows.append(
                     {
                         "root": root,
                         "links_per_arm": links,
-                        "step_us": costs["whole"],
-                        "floor_us": low,
-                        "ratio_to_floor": costs["whole"] / low,
-                        **{f"{k}_us": v for k, v in costs.items() if k != "whole"},
+                        "step_us": costs.pop("whole"),
+                        "ratio_to_floor": costs.pop("ratio_to_floor"),
+                        **{f"{k}_us": v for k, v in costs.items()},
                     }
                 )
         report["scaling"] = rows
@@ -396,9 +404,11 @@ def format_report(report: dict[str, Any]) -> str:
         f"{report['step_reference_us']:11.1f}",
         "  (fused: the whole tick measured over a run; others: the parts summed)",
         f"floor (bare Pinocchio calls)      {report['floor_us']:7.1f} us",
-        f"ratio to the floor                {report['ratio_to_floor']:7.2f}x   (target 1.2x)",
+        f"ratio to the floor                {report['ratio_to_floor']:7.2f}x   (target 1.2x;"
+        " median of the per-repeat ratios, step and floor timed in turn)",
         f"speed-up over the reference       {report['speedup_vs_reference']:7.2f}x   (target 10x)",
-        f"real-time factor (10 s run)       {report['real_time_factor']:7.1f}x   (target 60x)",
+        f"real-time factor (whole scenario) {report['real_time_factor']:7.1f}x   (target 60x;"
+        " end to end, result included)",
     ]
     if "scaling" in report:
         lines.append("scaling, fused    links/arm   step [us]   floor [us]   ratio")

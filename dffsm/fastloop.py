@@ -37,6 +37,8 @@ from .kernels import (
     FREE_FLYER_ROOT,
     PLANAR_ROOT,
     REVOLUTE,
+    cholesky_into,
+    cholesky_solve_into,
     se2_chart_rate,
     se2_integrate,
     se3_chart_rate,
@@ -247,58 +249,21 @@ def _table(F: np.ndarray, I: np.ndarray, r: int, cols: int) -> np.ndarray:  # no
 # ---- small allocation-free linear algebra ----------------------------------------
 
 
-@njit(cache=True, error_model="numpy")
-def _cholesky(A: np.ndarray, L: np.ndarray, n: int) -> bool:
-    """Lower factor of the leading ``n x n`` block of ``A`` into ``L``; False if not PD."""
-    for i in range(n):
-        for j in range(i + 1):
-            s = A[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i == j:
-                if not s > 0.0:
-                    return False
-                L[i, i] = math.sqrt(s)
-            else:
-                L[i, j] = s / L[j, j]
-    return True
+@njit(inline="always")
+def _times_T(A: np.ndarray, T: np.ndarray, nb: int, out: np.ndarray) -> None:
+    """``out = A T`` for ``T = [G; I]`` (``G`` its first ``nb`` rows): ``A_:m + A_:b G``.
 
-
-@njit(cache=True, error_model="numpy")
-def _cholesky_solve(L: np.ndarray, b: np.ndarray, n: int) -> None:
-    """Solve ``L L' x = b`` in place."""
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= L[i, k] * b[k]
-        b[i] = s / L[i, i]
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for k in range(i + 1, n):
-            s -= L[k, i] * b[k]
-        b[i] = s / L[i, i]
-
-
-@njit(cache=True, error_model="numpy")
-def _cholesky_solve_columns(L: np.ndarray, B: np.ndarray, n: int) -> None:
-    """Solve ``L L' X = B`` in place for every column of ``B`` (columns interleaved)."""
-    nc = B.shape[1]
-    for i in range(n):
-        for k in range(i):
-            f = L[i, k]
-            for c in range(nc):
-                B[i, c] -= f * B[k, c]
-        d = L[i, i]
-        for c in range(nc):
-            B[i, c] = B[i, c] / d
-    for i in range(n - 1, -1, -1):
-        for k in range(i + 1, n):
-            f = L[k, i]
-            for c in range(nc):
-                B[i, c] -= f * B[k, c]
-        d = L[i, i]
-        for c in range(nc):
-            B[i, c] = B[i, c] / d
+    The reduction index runs outside the output index: independent sums in the
+    same order as a plain dot product.
+    """
+    n = T.shape[1]
+    for i in range(out.shape[0]):
+        for j in range(n):
+            out[i, j] = A[i, nb + j]
+        for c in range(nb):
+            f = A[i, c]
+            for j in range(n):
+                out[i, j] += f * T[c, j]
 
 
 @njit(cache=True, error_model="numpy")
@@ -531,23 +496,17 @@ def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray) -> int:  # noqa: E
     nu, vm = _f(F, I, _NU), _f(F, I, _VM)
     kk = max(nb, I[_M], n)
     L = _f(F, I, _L).reshape((kk, kk))
-    if not _cholesky(H, L, nb):
+    if not cholesky_into(H, L, nb):
         return BASE_NOT_PD
     Tb = T[:nb]
     for i in range(nb):
         for j in range(n):
             Tb[i, j] = H[i, nb + j]
-    _cholesky_solve_columns(L, Tb, nb)
+    cholesky_solve_into(L, Tb, nb)
     for i in range(nb):
         for j in range(n):
             Tb[i, j] = -Tb[i, j]
-    for i in range(n):
-        for j in range(n):
-            Mr[i, j] = H[nb + i, nb + j]
-        for c in range(nb):
-            f = H[nb + i, c]
-            for j in range(n):
-                Mr[i, j] += f * T[c, j]
+    _times_T(H[nb:], T, nb, Mr)
     for i in range(nb):
         s = 0.0
         for j in range(n):
@@ -581,14 +540,7 @@ def control_kernel(
     index = _i(I, _INDEX).reshape((npar, 3))
     ref = _table(F, I, _REF, 2 * m)
     # C* = T' C T, with T = [G; I]
-    # (the reduction index runs outside the output index: independent sums, same order)
-    for i in range(nv):
-        for j in range(n):
-            CT[i, j] = Cf[i, nb + j]
-        for c in range(nb):
-            f = Cf[i, c]
-            for j in range(n):
-                CT[i, j] += f * T[c, j]
+    _times_T(Cf, T, nb, CT)
     for i in range(n):
         for j in range(n):
             Cr[i, j] = CT[nb + i, j]
@@ -636,13 +588,7 @@ def control_kernel(
                 Jf[e * pe + 1, j] = a2 * u0 - a0 * u2
             if pe > 2:
                 Jf[e * pe + 2, j] = a0 * u1 - a1 * u0
-    for i in range(m):
-        for j in range(n):
-            Jh[i, j] = Jf[i, nb + j]
-        for c in range(nb):
-            f = Jf[i, c]
-            for j in range(n):
-                Jh[i, j] += f * T[c, j]
+    _times_T(Jf, T, nb, Jh)
     # damped least squares: alpha = J' (dls I + J J')^-1 (xd_dot - c_1 z_1)
     z1, y = _f(F, I, _Z1), _f(F, I, _Y)
     Gm = _f(F, I, _G).reshape((m, m))
@@ -658,9 +604,9 @@ def control_kernel(
             Gm[i, j] = s
             Gm[j, i] = s
         Gm[i, i] += dls
-    if not _cholesky(Gm, L, m):
+    if not cholesky_into(Gm, L, m):
         return DLS_FAILED
-    _cholesky_solve(L, y, m)
+    cholesky_solve_into(L, y.reshape((y.shape[0], 1)), m)
     alpha, abdot = _f(F, I, _ALPHA), _f(F, I, _ABDOT)
     for j in range(n):
         s = 0.0
@@ -739,7 +685,7 @@ def control_kernel(
             nrm += vm[nb + i] * vm[nb + i]
         lam0 = c0 * math.sqrt(nrm)
         L2 = _f(F, I, _L).reshape((kk, kk))
-        if not _cholesky(Mr, L2, n):
+        if not cholesky_into(Mr, L2, n):
             return OBSERVER_NOT_PD
         for i in range(n):
             cdq = 0.0
@@ -751,7 +697,7 @@ def control_kernel(
             s_err = vm[nb + i] - xi_dot[i] - s_hat[i]
             sgn = (s_err > 0.0) - (s_err < 0.0)
             rr[i, 1] = -lam0 * s_hat[i] + l1 * sgn + d_hat[i]
-        _cholesky_solve_columns(L2, rr, n)
+        cholesky_solve_into(L2, rr, n)
         for i in range(n):
             s_err = vm[nb + i] - xi_dot[i] - s_hat[i]
             sgn = (s_err > 0.0) - (s_err < 0.0)

@@ -10,6 +10,8 @@ the compile cost (a few seconds) is paid once per installation, not per run.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -18,6 +20,8 @@ __all__ = [
     "base_elimination",
     "body_rotations",
     "chart_rate",
+    "cholesky_into",
+    "cholesky_solve_into",
     "end_effector_positions",
     "rk4_combine",
     "rk4_stage",
@@ -53,33 +57,53 @@ _BERNOULLI_OVER_FACTORIAL = _bernoulli_over_factorial(41)
 
 
 @njit(cache=True)
-def _cholesky_solve(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Solve ``A X = B`` for symmetric positive-definite ``A`` (small, dense)."""
-    n = A.shape[0]
-    L = np.zeros((n, n))
+def cholesky_into(A: np.ndarray, L: np.ndarray, n: int) -> bool:
+    """Lower factor of the leading ``n x n`` block of ``A`` into ``L``; False if not PD."""
     for i in range(n):
         for j in range(i + 1):
             s = A[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
             if i == j:
-                if s <= 0.0:
-                    return np.zeros_like(B), False
-                L[i, i] = np.sqrt(s)
+                if not s > 0.0:
+                    return False
+                L[i, i] = math.sqrt(s)
             else:
                 L[i, j] = s / L[j, j]
+    return True
+
+
+@njit(cache=True)
+def cholesky_solve_into(L: np.ndarray, B: np.ndarray, n: int) -> None:
+    """Solve ``L L' X = B`` in place for every column of ``B`` (columns interleaved)."""
+    nc = B.shape[1]
+    for i in range(n):
+        for k in range(i):
+            f = L[i, k]
+            for c in range(nc):
+                B[i, c] -= f * B[k, c]
+        d = L[i, i]
+        for c in range(nc):
+            B[i, c] = B[i, c] / d
+    for i in range(n - 1, -1, -1):
+        for k in range(i + 1, n):
+            f = L[k, i]
+            for c in range(nc):
+                B[i, c] -= f * B[k, c]
+        d = L[i, i]
+        for c in range(nc):
+            B[i, c] = B[i, c] / d
+
+
+@njit(cache=True)
+def _cholesky_solve(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Solve ``A X = B`` for symmetric positive-definite ``A`` (small, dense)."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    if not cholesky_into(A, L, n):
+        return np.zeros_like(B), False
     X = B.copy()
-    for c in range(X.shape[1]):
-        for i in range(n):
-            s = X[i, c]
-            for k in range(i):
-                s -= L[i, k] * X[k, c]
-            X[i, c] = s / L[i, i]
-        for i in range(n - 1, -1, -1):
-            s = X[i, c]
-            for k in range(i + 1, n):
-                s -= L[k, i] * X[k, c]
-            X[i, c] = s / L[i, i]
+    cholesky_solve_into(L, X, n)
     return X, True
 
 

@@ -67,10 +67,12 @@ class Result:
         momentum: Plant base-conjugate momentum (N, nb) [kg m/s, kg m^2/s].
         info: Metadata: ``robot``, ``end_effectors``, ``ee_dim`` (task rows per
             end effector), ``joint_names``, ``controller``, ``seed``,
-            ``transient`` [s], ``scenario`` (fully resolved), ``wall_time`` [s]
-            (the control loop), ``startup_s`` [s] (model building and kernel
-            loading, outside the loop),
-            and ``diverged`` (a message, when the run stopped early).
+            ``transient`` [s], ``scenario`` (fully resolved), ``loop``
+            (``"fast"`` for :mod:`dffsm.fastloop`, else ``"objects: <why>"``),
+            ``loop_s`` [s] (the control loop alone), ``wall_time`` [s] (the
+            loop and putting the result together), ``startup_s`` [s] (model
+            building and kernel loading, before both), and ``diverged`` (a
+            message, when the run stopped early).
     """
 
     t: np.ndarray
@@ -141,9 +143,10 @@ class Result:
             "wall_time_s": wall,
             "startup_s": float(self.info.get("startup_s", float("nan"))),
             "real_time_factor": simulated / wall if wall > 0 else float("nan"),
+            "loop_s": float(self.info.get("loop_s", float("nan"))),
             "steps": len(self.t),
         }
-        for key in ("controller", "seed", "robot", "diverged", "versions", "scenario"):
+        for key in ("controller", "loop", "seed", "robot", "diverged", "versions", "scenario"):
             if key in self.info:
                 out[key] = self.info[key]
         return out

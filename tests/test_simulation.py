@@ -250,12 +250,15 @@ def test_run_writes_every_file(tmp_path):
         "max_abs_momentum",
         "wall_time_s",
         "real_time_factor",
+        "loop_s",
+        "loop",
         "seed",
         "versions",
         "scenario",
     ):
         assert key in summary, key
     assert summary["scenario"]["observer"]["lambda_1"] == 0.01
+    assert summary["loop"] == "fast" and 0 < summary["loop_s"] <= summary["wall_time_s"]
     assert not list(out.glob(".*tmp"))
 
 
