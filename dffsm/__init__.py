@@ -17,6 +17,7 @@ from .exceptions import (
     ShapeError,
     UnknownNameError,
     UnsupportedJointError,
+    UnsupportedRunError,
     XacroArgumentError,
 )
 from .model import ReducedDynamics
@@ -46,6 +47,7 @@ __all__ = [
     "ShapeError",
     "UnknownNameError",
     "UnsupportedJointError",
+    "UnsupportedRunError",
     "XacroArgumentError",
     "__version__",
     "compose_robot",

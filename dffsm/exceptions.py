@@ -19,6 +19,7 @@ __all__ = [
     "ShapeError",
     "UnknownNameError",
     "UnsupportedJointError",
+    "UnsupportedRunError",
     "XacroArgumentError",
     "check_non_negative",
 ]
@@ -196,3 +197,16 @@ class UnsupportedJointError(DffsmError):
         """Build the message listing the joints."""
         super().__init__(f"joints {', '.join(joints)}: {why}")
         self.joints = tuple(joints)
+
+
+class UnsupportedRunError(DffsmError):
+    """A specialised path (the fused loop) was asked to run what it does not cover.
+
+    Attributes:
+        reason: What it does not cover, e.g. ``"the controller is 'ct-pd', not an ADSC"``.
+    """
+
+    def __init__(self, reason: str) -> None:
+        """Build the message from the reason."""
+        super().__init__(f"the fast loop does not cover this run: {reason}")
+        self.reason = reason

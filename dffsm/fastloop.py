@@ -32,7 +32,7 @@ from numba import njit
 
 from .controllers import AdscController
 from .controllers.base import Controller
-from .exceptions import DffsmError
+from .exceptions import DffsmError, ShapeError, UnsupportedRunError
 from .kernels import (
     FREE_FLYER_ROOT,
     PLANAR_ROOT,
@@ -930,7 +930,8 @@ class FastLoop:
         period: Control period [s].
 
     Raises:
-        ValueError: If :func:`unsupported` names a reason.
+        UnsupportedRunError: If :func:`unsupported` names a reason.
+        ShapeError: If ``ref`` is not (steps x 2m).
     """
 
     def __init__(
@@ -944,7 +945,7 @@ class FastLoop:
         """Lay out the buffers from the objects' current state."""
         reason = unsupported(plant, controller)
         if reason is not None:
-            raise ValueError(f"the fast loop does not cover this run: {reason}")
+            raise UnsupportedRunError(reason)
         robot = controller.robot
         nq, nv, n, m, nb = robot.nq, robot.nv, robot.n, robot.m, robot.nb
         kin = controller.kin
@@ -955,7 +956,7 @@ class FastLoop:
         self.plant, self.controller = plant, controller
         self.steps, self.h = steps, float(period)
         if ref.shape != (steps, 2 * m):
-            raise ValueError(f"ref has shape {ref.shape}, expected {(steps, 2 * m)}")
+            raise ShapeError("ref", (steps, 2 * m), ref.shape)
         dist = plant._table if plant._table is not None else np.zeros((1, nv))
         sq, sv, sx = plant.noise
         width = (nv if sq > 0 else 0) + (nv if sv > 0 else 0) + (m if sx > 0 else 0)
@@ -979,7 +980,7 @@ class FastLoop:
         self.log_width = off
         true_tables = plant._ee_tables
         if true_tables is None:  # unsupported() has said so already; this narrows the type
-            raise ValueError("the plant has no compiled end-effector tables")
+            raise UnsupportedRunError("the plant has no compiled end-effector tables")
         kind_t, parent_t, iq_t, place_t, axis_t, offset_t, ee_body, ee_offset, _ = true_tables
         kind_n, parent_n, iq_n, place_n, axis_n = kin._fk
         obs = _smdo(controller)

@@ -11,6 +11,7 @@ import pytest
 from conftest import VARIANT_ARGS
 
 from dffsm import fastloop, simulation
+from dffsm.exceptions import ShapeError, UnsupportedRunError
 from dffsm.kernels import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from dffsm.robot import load_robot
 from dffsm.scenario import load_scenario
@@ -131,8 +132,15 @@ def test_other_runs_take_the_object_loop_and_say_why(scenario, reason):
 def test_fast_loop_refuses_what_it_does_not_cover():
     robot, plant, ctrl, *_ = build(PAPER.with_control(controller="ct-pd"))
     assert "not an ADSC" in (fastloop.unsupported(plant, ctrl) or "")
-    with pytest.raises(ValueError, match="does not cover"):
+    with pytest.raises(UnsupportedRunError, match="does not cover this run: .*not an ADSC") as err:
         fastloop.FastLoop(plant, ctrl, np.zeros((1, 8)), 1, 1e-3)  # type: ignore[arg-type]
+    assert "not an ADSC" in err.value.reason
+
+
+def test_fast_loop_states_a_wrong_reference_shape():
+    robot, plant, ctrl, *_ = build(PAPER)
+    with pytest.raises(ShapeError, match=r"ref has shape \(3, 8\), expected \(5, 8\)"):
+        fastloop.FastLoop(plant, ctrl, np.zeros((3, 8)), 5, 1e-3)
 
 
 @pytest.fixture(scope="module")
