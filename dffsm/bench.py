@@ -13,7 +13,8 @@ several repeats in one process:
   controller, observer and plant (``step_reference``, ``advance_reference``),
   written the obvious way;
 - the floor: the bare Pinocchio calls one fused step needs (``crba``,
-  ``computeCoriolisMatrix``, four ``aba``), timed alone;
+  ``computeCoriolisMatrix``, four ``aba`` a substep), timed alone, in turn
+  with the fused step;
 - the real-time factor of the whole scenario run by ``simulate``, end to end;
 - how the cost per step grows with the robot: 3, 6 and 9 links per arm,
   planar and spatial (free-flyer root).
@@ -57,7 +58,7 @@ def _median_us(fn: Callable[[], object], number: int, repeat: int) -> float:
 
 
 def _record(scenario: Scenario, steps: int) -> tuple[Any, list[Any], list[np.ndarray]]:
-    """Run the fast loop once and keep the measurements and torques of every tick."""
+    """Run the object loop once and keep the measurements and torques of every tick."""
     robot, plant, ctrl, ref, q0, v0 = build(scenario)
     h = 1.0 / scenario.control.rate
     times = np.arange(steps) * h
@@ -186,7 +187,9 @@ def _fused_costs(scenario: Scenario, steps: int, repeat: int) -> dict[str, float
     e = loop._entries
     model_k, control_k = e["model_kernel"], e["control_kernel"]
     stage_k, finish_k = e["stage_kernel"], e["finish_kernel"]
-    k = steps - 1
+    # not the last tick: there the finish kernel skips the next reading
+    k = max(steps - 2, 0)
+    sub = plant.substeps
     I_no_obs = I.copy()
     I_no_obs[fastloop._OBSERVER] = 0
     C = pin.computeCoriolisMatrix(nom, nd, qm, nu)
@@ -205,22 +208,21 @@ def _fused_costs(scenario: Scenario, steps: int, repeat: int) -> dict[str, float
     q0, v0 = q.copy(), v.copy()
 
     def plant_part() -> None:
-        q[:], v[:] = q0, v0  # the same state each time
-        stage_k(F, I, pin.aba(tm, td, q, v, fs), k, k, 0)
-        stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, k, 1)
-        stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, k, 2)
-        finish_k(F, I, pin.aba(tm, td, qs, vs, fs), k, k, True)
-
-    def copy_only() -> None:
-        q[:], v[:] = q0, v0
+        q[:], v[:] = q0, v0  # the same state each time (~0.1 us, counted in)
+        for s in range(sub):
+            j = k * sub + s
+            stage_k(F, I, pin.aba(tm, td, q, v, fs), k, j, 0)
+            stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, 1)
+            stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, 2)
+            finish_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, s == sub - 1)
 
     number = max(steps, 200)
     out = {"model": _median_us(model_part, number, repeat)}
     out["controller"] = _median_us(controller_part, number, repeat)
-    out["observer"] = max(_median_us(with_observer, number, repeat) - out["controller"], 0.0)
-    out["plant"] = max(
-        _median_us(plant_part, number, repeat) - _median_us(copy_only, number, repeat), 0.0
-    )
+    # the SMDO's share of the kernel: a difference of two timings, so it can come out
+    # at (or, from noise, below) zero; reported as measured
+    out["observer"] = _median_us(with_observer, number, repeat) - out["controller"]
+    out["plant"] = _median_us(plant_part, number, repeat)
     out["whole"] = 1e6 * statistics.median(whole)
     out["floor"] = 1e6 * statistics.median(floor)
     out["ratio_to_floor"] = statistics.median(ratios)
@@ -228,7 +230,7 @@ def _fused_costs(scenario: Scenario, steps: int, repeat: int) -> dict[str, float
 
 
 def _floor_call(scenario: Scenario, steps: int) -> Callable[[], None]:
-    """One call of the bare Pinocchio work of a fused step: ``crba``, Coriolis, four ``aba``.
+    """One call of the bare Pinocchio work of a fused step: ``crba``, Coriolis, 4 ``aba`` a substep.
 
     Each call takes the next recorded state of a run, cycling.
     """
@@ -236,6 +238,7 @@ def _floor_call(scenario: Scenario, steps: int) -> Callable[[], None]:
     model, data = robot.model, robot.model.createData()
     pmodel, pdata = plant.model, plant.model.createData()
     tau = np.zeros(robot.nv)
+    sub = plant.substeps
     crba, coriolis, aba = pin.crba, pin.computeCoriolisMatrix, pin.aba
     qs = [m.q for m in meas]
     vs = [m.v for m in meas]
@@ -247,10 +250,11 @@ def _floor_call(scenario: Scenario, steps: int) -> Callable[[], None]:
         q, v = qs[k], vs[k]
         crba(model, data, q)
         coriolis(model, data, q, v)
-        aba(pmodel, pdata, q, v, tau)
-        aba(pmodel, pdata, q, v, tau)
-        aba(pmodel, pdata, q, v, tau)
-        aba(pmodel, pdata, q, v, tau)
+        for _ in range(sub):
+            aba(pmodel, pdata, q, v, tau)
+            aba(pmodel, pdata, q, v, tau)
+            aba(pmodel, pdata, q, v, tau)
+            aba(pmodel, pdata, q, v, tau)
 
     return call
 

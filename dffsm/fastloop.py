@@ -32,7 +32,7 @@ from numba import njit
 
 from .controllers import AdscController
 from .controllers.base import Controller
-from .exceptions import DffsmError, ShapeError, UnsupportedRunError
+from .exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
 from .kernels import (
     FREE_FLYER_ROOT,
     PLANAR_ROOT,
@@ -46,7 +46,7 @@ from .kernels import (
 )
 from .measurement import Measurement
 from .observers import SlidingModeObserver
-from .plant import Plant, PlantBase
+from .plant import MAX_SPEED, Plant, PlantBase, speed_problem
 
 __all__ = ["FastLoop", "unsupported"]
 
@@ -72,7 +72,6 @@ __all__ = ["FastLoop", "unsupported"]
     _HAS_DIST,
     _STEPS,
     _LOG_W,
-    _DIST_ROWS,
     _SHARED_R,
     _ROOT,
     # log columns
@@ -87,7 +86,7 @@ __all__ = ["FastLoop", "unsupported"]
     _LASTART,
     _LMOM,
     _NSCALARS,
-) = range(34)
+) = range(33)
 
 # ---- float regions of F (offset, length at I[_NSCALARS + 2 r]) ------------------
 _FLOAT_REGIONS = (
@@ -112,9 +111,9 @@ _FLOAT_REGIONS = (
     "acc",  # RK4 stage accelerations (4 x nv)
     "chart",  # RK4 chart velocities (4 x nv)
     "xi",  # RK4 stage offset / step (nv)
-    "gains",  # c_1, c_2, gamma_k, mu_k, gamma_alpha, dls, h, dt, torque limit
-    "ogains",  # lambda_1..4, beta_d, c_0
-    "sigma",  # noise std: q, v, x
+    "gains",  # c_1, c_2, gamma_k, mu_k, gamma_alpha, dls, h [s], dt [s], torque limit [N m]
+    "ogains",  # lambda_1..4, beta_d, c_0 (units as in SmdoGains)
+    "sigma",  # noise std: q [rad], v [rad/s, m/s], x [m]
     "place_nom",  # nominal joint placement rotations (nbod x 9)
     "axis_nom",  # nominal joint axes (nbod x 3)
     "place_true",  # true joint placement rotations (nbod x 9)
@@ -225,7 +224,6 @@ _INT_BASE = _NSCALARS + 2 * len(_FLOAT_REGIONS)
 
 #: Status codes of the kernels (0: go on).
 OK, BASE_NOT_PD, DLS_FAILED, TAU_NOT_FINITE, OBSERVER_NOT_PD, V_BAD = range(6)
-MAX_SPEED = 1e3
 
 
 @njit(inline="always")
@@ -456,7 +454,13 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int) -> None:  # noqa: E741
     """Sensor readings ``qm, vm, xm`` at the plant state, with the noise row ``k``.
 
     Mirrors :meth:`dffsm.plant.PlantBase.measure`: the draws of a tick come in
-    the order q, v, x, each only when its std is positive.
+    the order q, v, x, each only when its std is positive. Also leaves the
+    true body rotations and origins in ``R``, ``P`` and the momentum in ``mom``.
+
+    Args:
+        F: Float buffer.
+        I: Int buffer.
+        k: Tick whose noise row is used.
     """
     nq, nv, m = I[_NQ], I[_NV], I[_M]
     q, v = _f(F, I, _Q), _f(F, I, _V)
@@ -489,7 +493,16 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int) -> None:  # noqa: E741
 
 @njit(cache=True, error_model="numpy")
 def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray) -> int:  # noqa: E741
-    """Base elimination at the measured state: ``T``, ``M* = H_m: T`` and ``nu = T dq``."""
+    """Base elimination at the measured state: ``T``, ``M* = H_m: T`` and ``nu = T dq``.
+
+    Args:
+        F: Float buffer.
+        I: Int buffer.
+        H: Nominal joint-space inertia at ``qm`` (``crba``), nv x nv.
+
+    Returns:
+        :data:`OK`, or :data:`BASE_NOT_PD`.
+    """
     nv, n, nb = I[_NV], I[_N], I[_NB]
     T = _f(F, I, _T).reshape((nv, n))
     Mr = _f(F, I, _MR).reshape((n, n))
@@ -525,7 +538,18 @@ def control_kernel(
     Jw: np.ndarray,
     k: int,
 ) -> int:
-    """ADSC torque, saturation, the SMDO step and the tick's log row (see the controllers)."""
+    """ADSC torque, saturation, the SMDO step and the tick's log row (see the controllers).
+
+    Args:
+        F: Float buffer.
+        I: Int buffer.
+        Cf: Nominal Coriolis matrix at ``(qm, nu)`` (``computeCoriolisMatrix``), nv x nv.
+        Jw: The world joint Jacobians ``data.J`` that call leaves (6 x nv).
+        k: Tick.
+
+    Returns:
+        :data:`OK`, :data:`DLS_FAILED`, :data:`TAU_NOT_FINITE` or :data:`OBSERVER_NOT_PD`.
+    """
     nq, nv, n, m, nb = I[_NQ], I[_NV], I[_N], I[_M], I[_NB]
     npar, pe, nbod, nee = I[_NP], I[_PE], I[_NBOD], I[_NEE]
     g = _f(F, I, _GAINS)
@@ -759,6 +783,14 @@ def stage_kernel(
 
     Stage ``i + 1`` is at ``q (+) c x_i`` with velocity ``v + c a_i`` (``c`` half
     a step, then a step), and ``x_{i+1}`` solves the chart correction.
+
+    Args:
+        F: Float buffer.
+        I: Int buffer.
+        a: ``aba``'s acceleration at stage ``i`` (nv).
+        k: Tick.
+        j: Substep, counted over the run.
+        i: Stage.
     """
     nv = I[_NV]
     dt = _f(F, I, _GAINS)[7]
@@ -789,7 +821,20 @@ def finish_kernel(
     j: int,
     last: bool,
 ) -> int:
-    """After the fourth ``aba``: the RK4 step; at a tick's end the check and the next reading."""
+    """After the fourth ``aba``: the RK4 step; at a tick's end the check and the next reading.
+
+    Args:
+        F: Float buffer.
+        I: Int buffer.
+        a: ``aba``'s acceleration at the fourth stage (nv).
+        k: Tick.
+        j: Substep, counted over the run.
+        last: The tick's last substep.
+
+    Returns:
+        :data:`OK`, or :data:`V_BAD` when the new velocity is not finite or
+        beyond :data:`~dffsm.plant.MAX_SPEED`.
+    """
     nq, nv, n, nb = I[_NQ], I[_NV], I[_N], I[_NB]
     dt = _f(F, I, _GAINS)[7]
     q, v, qs, xi = _f(F, I, _Q), _f(F, I, _V), _f(F, I, _QS), _f(F, I, _XI)
@@ -842,8 +887,9 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
     """
     if type(plant) is not Plant:
         return f"the plant is {type(plant).__name__}, not the Pinocchio plant"
-    if not isinstance(controller, AdscController):
-        return f"the controller is {controller.name!r}, not an ADSC"
+    # exact types: a subclass may override what the kernels would silently skip
+    if type(controller) is not AdscController:
+        return f"the controller is {controller.name!r} ({type(controller).__name__}), not an ADSC"
     obs = controller.observer
     if obs is not None and type(obs) is not SlidingModeObserver:
         return f"the observer is {type(obs).__name__}"
@@ -853,12 +899,44 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
             return f"the root joint is {model.joints[1].shortname()}, not planar or free-flyer"
         if not all(model.joints[j].nq == model.joints[j].nv == 1 for j in range(2, model.njoints)):
             return "an arm joint is not a 1-DoF joint"
+        if not np.array_equal(model.jointPlacements[1].rotation, np.eye(3)):
+            return "the root joint's placement is rotated"
+    true, nominal = plant.robot, controller.robot
+    if (
+        true.model.nq != nominal.model.nq
+        or list(true.model.parents) != list(nominal.model.parents)
+        or len(true.frame_ids) != len(nominal.frame_ids)
+        or true.pos_rows != nominal.pos_rows
+    ):
+        return "the true and nominal robots differ in structure (tree, end effectors or task)"
     if plant._ee_tables is None:
         return "the plant's task is not an end-effector position task on revolute joints"
     kinds = controller.kin._fk[0]
     if not np.all(kinds[1:] == REVOLUTE):
         return "an arm joint is not a bounded revolute joint"
     return None
+
+
+def _check_table(plant: Plant, steps: int, period: float) -> None:
+    """The disturbance table must hold every RK4 stage time of the run, from t = 0.
+
+    Raises:
+        UnsupportedRunError: If it does not (the object plant would fall back to
+            evaluating the disturbance; the kernels only read the table).
+    """
+    if plant.t != 0.0:
+        raise UnsupportedRunError(f"the plant's clock starts at {plant.t:g} s, not 0")
+    if plant.disturbance is None:
+        return
+    table, dt = plant._table, period / plant.substeps
+    rows = 2 * steps * plant.substeps + 1
+    if table is None:
+        raise UnsupportedRunError("the disturbance is not tabulated (Plant.tabulate_disturbance)")
+    if abs(plant._table_dt - dt) > 1e-12 * dt or len(table) < rows:
+        raise UnsupportedRunError(
+            f"the disturbance table has {len(table)} rows at {plant._table_dt:g} s; "
+            f"the run needs {rows} at {dt:g} s"
+        )
 
 
 def _velocity_bodies(model: pin.Model) -> np.ndarray:
@@ -878,6 +956,11 @@ def _entry_point(kernel: Any, args: tuple[Any, ...]) -> Callable[..., Any]:
         return kernel
 
 
+def _pinocchio_types(*arrays: np.ndarray) -> tuple[Any, ...]:
+    """Numba's types (dtype, dimensions, layout) of the arrays Pinocchio hands the kernels."""
+    return tuple(numba.typeof(a) for a in arrays)
+
+
 def _smdo(controller: AdscController) -> SlidingModeObserver | None:
     """The controller's observer (an SMDO, as :func:`unsupported` has checked), or None."""
     obs = controller.observer
@@ -893,6 +976,13 @@ class _Buffers:
         self.ints: dict[str, np.ndarray] = {}
 
     def build(self) -> tuple[np.ndarray, np.ndarray, dict[str, slice]]:
+        """Concatenate the regions.
+
+        Returns:
+            ``(F, I, where)``: the float buffer, the int buffer (scalars, the
+            offset and length of every region, then the int regions) and each
+            float region's slice of ``F``.
+        """
         sizes = [self.floats[name].size for name in _FLOAT_REGIONS]
         # filled, not calloc'ed: the page faults of the log land here, not in the loop
         F = np.empty(max(sum(sizes), 1))
@@ -930,8 +1020,14 @@ class FastLoop:
         period: Control period [s].
 
     Raises:
-        UnsupportedRunError: If :func:`unsupported` names a reason.
+        UnsupportedRunError: If :func:`unsupported` names a reason, or the
+            disturbance table does not cover the run from t = 0.
         ShapeError: If ``ref`` is not (steps x 2m).
+        InvalidParameterError: If ``steps`` < 1.
+
+    The sensor noise of every tick is drawn from the plant's generator here,
+    in the order the object loop draws it (so a seed gives the same readings);
+    after a run that stops early the generator is further along than there.
     """
 
     def __init__(
@@ -946,6 +1042,9 @@ class FastLoop:
         reason = unsupported(plant, controller)
         if reason is not None:
             raise UnsupportedRunError(reason)
+        if steps < 1:
+            raise InvalidParameterError("steps", steps, "a run needs at least one tick")
+        _check_table(plant, steps, period)
         robot = controller.robot
         nq, nv, n, m, nb = robot.nq, robot.nv, robot.n, robot.m, robot.nb
         kin = controller.kin
@@ -1005,7 +1104,6 @@ class FastLoop:
             _HAS_DIST: int(plant._table is not None),
             _STEPS: steps,
             _LOG_W: off,
-            _DIST_ROWS: dist.shape[0],
             # exact joint readings and the same joint frames: the controller's body
             # rotations are the ones the reading of x has just computed
             _SHARED_R: int(
@@ -1118,6 +1216,7 @@ class FastLoop:
         }
         self.F, self.I, self._where = b.build()
         self._entries: dict[str, Callable[..., Any]] = {}
+        self._pinocchio_types: tuple[Any, ...] = ()
         self.log = self.view("log").reshape(steps, off)
 
     def measure_first(self) -> Measurement:
@@ -1172,6 +1271,36 @@ class FastLoop:
         for kernel, args in calls:
             kernel(*args)
             self._entries[kernel.__name__] = _entry_point(kernel, args)
+        self._pinocchio_types = _pinocchio_types(calls[1][1][2], calls[2][1][2], calls[2][1][3], a)
+
+    def _entries_for_run(self) -> dict[str, Callable[..., Any]]:
+        """The entry points, if what Pinocchio returns now has the warm-up's types.
+
+        An entry point does no type checks (a C-order array read as F-order
+        would be read wrong, not refused); so the kinds of arrays the run's own
+        Pinocchio data give are compared with the warm-up's once, and on any
+        difference the loop calls the checking dispatchers instead.
+        """
+        if not self._entries:
+            self.warm_up()
+        ctrl, plant = self.controller, self.plant
+        nom, nd = ctrl._reduced.model, ctrl._reduced.data
+        qm, nu = self.view("qm"), self.view("nu")
+        now = _pinocchio_types(
+            pin.crba(nom, nd, qm),
+            pin.computeCoriolisMatrix(nom, nd, qm, nu),
+            nd.J,
+            pin.aba(plant.model, plant.data, self.view("q"), self.view("v"), self.view("fs")),
+        )
+        if now != self._pinocchio_types:
+            checked: dict[str, Callable[..., Any]] = {
+                "model_kernel": model_kernel,
+                "control_kernel": control_kernel,
+                "stage_kernel": stage_kernel,
+                "finish_kernel": finish_kernel,
+            }
+            return checked
+        return self._entries
 
     def problem(self, status: int, done: int) -> tuple[str, str] | None:
         """The status of :meth:`run` as the object loop reports it.
@@ -1192,19 +1321,14 @@ class FastLoop:
         if status == TAU_NOT_FINITE:
             return ("tau", "is not finite")
         if status == V_BAD:
-            v = self.view("v")
-            speed = float(np.abs(v).max())
-            detail = (
-                "is not finite"
-                if not math.isfinite(speed)
-                else f"exceeds {MAX_SPEED:g} (max |v| = {speed:.3g})"
-            )
-            return ("v", detail)
+            return ("v", speed_problem(self.view("v")) or "is not finite")
         if status == BASE_NOT_PD:
             raise DffsmError(f"the base inertia is not positive definite at t={t:g} s")
         if status == DLS_FAILED:
             raise DffsmError(f"damped least squares failed at t={t:g} s")
-        raise DffsmError("M0 is not positive definite in the observer")
+        if status == OBSERVER_NOT_PD:
+            raise DffsmError("M0 is not positive definite in the observer")
+        raise DffsmError(f"the fast loop stopped with unknown status {status} at t={t:g} s")
 
     def view(self, name: str) -> np.ndarray:
         """A float region of the buffer (a view), e.g. ``"q"``, ``"theta"``.
@@ -1234,9 +1358,7 @@ class FastLoop:
         q, v, qm = self.view("q"), self.view("v"), self.view("qm")
         qs, vs, fs, nu = self.view("qs"), self.view("vs"), self.view("fs"), self.view("nu")
         crba, coriolis, aba = pin.crba, pin.computeCoriolisMatrix, pin.aba
-        if not self._entries:
-            self.warm_up()
-        entries = self._entries
+        entries = self._entries_for_run()
         model_k, control_k, stage_k, finish_k = (
             entries["model_kernel"],
             entries["control_kernel"],
@@ -1281,6 +1403,12 @@ class FastLoop:
         plant.t = plant.t + done * self.h
         plant.q = self.view("q").copy()
         plant.v = self.view("v").copy()
+        nb, n = ctrl.robot.nb, ctrl.robot.n
+        ctrl._last = (
+            self.view("vm")[nb:].copy(),
+            self.view("Mr").reshape(n, n).copy(),
+            self.view("Cr").reshape(n, n).copy(),
+        )
         ctrl.theta = self.view("theta").copy()
         ctrl.alpha_bar = self.view("ab").copy()
         ctrl._started = bool(self.I[_STARTED])

@@ -58,7 +58,16 @@ _BERNOULLI_OVER_FACTORIAL = _bernoulli_over_factorial(41)
 
 @njit(cache=True)
 def cholesky_into(A: np.ndarray, L: np.ndarray, n: int) -> bool:
-    """Lower factor of the leading ``n x n`` block of ``A`` into ``L``; False if not PD."""
+    """Lower Cholesky factor of the leading ``n x n`` block of ``A`` into ``L`` (no allocation).
+
+    Args:
+        A: Symmetric matrix (only its lower triangle is read).
+        L: Output, at least n x n; its lower triangle is written.
+        n: Size.
+
+    Returns:
+        False if the block is not positive definite (or not finite).
+    """
     for i in range(n):
         for j in range(i + 1):
             s = A[i, j]
@@ -75,7 +84,16 @@ def cholesky_into(A: np.ndarray, L: np.ndarray, n: int) -> bool:
 
 @njit(cache=True)
 def cholesky_solve_into(L: np.ndarray, B: np.ndarray, n: int) -> None:
-    """Solve ``L L' X = B`` in place for every column of ``B`` (columns interleaved)."""
+    """Solve ``L L' X = B`` in place for every column of ``B`` (columns interleaved).
+
+    Each entry sees the same operations in the same order as a column-by-column
+    solve, so the result is the same to the bit.
+
+    Args:
+        L: Lower factor from :func:`cholesky_into`.
+        B: Right-hand sides (n x k), overwritten by the solution.
+        n: Size.
+    """
     nc = B.shape[1]
     for i in range(n):
         for k in range(i):
@@ -641,12 +659,15 @@ def end_effector_positions(
     p = np.empty((nbod, 3))
     for b in range(nbod):
         if parent[b] < 0:
+            # the root's translation is in its placement's frame
             i = idx_q[b]
-            p[b] = offset[b]
-            p[b, 0] += q[i]
-            p[b, 1] += q[i + 1]
-            if kind[b] == FREE_FLYER_ROOT:
-                p[b, 2] += q[i + 2]
+            lz = q[i + 2] if kind[b] == FREE_FLYER_ROOT else 0.0
+            for r in range(3):
+                p[b, r] = offset[b, r] + (
+                    placement[b, r, 0] * q[i]
+                    + placement[b, r, 1] * q[i + 1]
+                    + placement[b, r, 2] * lz
+                )
         else:
             p[b] = p[parent[b]] + R[parent[b]] @ offset[b]
     n_ee = ee_body.shape[0]

@@ -18,7 +18,6 @@ import pinocchio as pin
 from .exceptions import InvalidParameterError, UnsupportedJointError
 from .integrators import rk4_step
 from .kernels import (
-    chart_rate,
     end_effector_positions,
     rk4_combine,
     rk4_stage,
@@ -32,7 +31,28 @@ from .measurement import Measurement
 from .references import Disturbance
 from .robot import FreeFloatingRobot
 
-__all__ = ["Plant", "PlantBase"]
+__all__ = ["MAX_SPEED", "Plant", "PlantBase", "speed_problem"]
+
+#: A plant velocity beyond this is a blow-up, not a motion [rad/s, m/s]; both
+#: loops stop the run there.
+MAX_SPEED = 1e3
+
+
+def speed_problem(v: np.ndarray) -> str | None:
+    """Why a plant velocity counts as a blow-up, or None if it does not.
+
+    Args:
+        v: Velocity (nv) [m/s, rad/s].
+
+    Returns:
+        ``"is not finite"``, ``"exceeds ..."`` or None.
+    """
+    if float(np.dot(v, v)) <= MAX_SPEED**2:  # also False for NaN
+        return None
+    speed = float(np.abs(v).max())
+    if not np.isfinite(speed):
+        return "is not finite"
+    return f"exceeds {MAX_SPEED:g} (max |v| = {speed:.3g})"
 
 
 class PlantBase:
@@ -175,7 +195,7 @@ class Plant(PlantBase):
         )
         # planar and free-flyer roots with 1-DoF arms integrate in compiled SE(2)/SE(3)
         # code: cheaper than pin.integrate, and pin.dIntegrate is only good to ~1e-13
-        # (planar) and ~2e-8 (free-flyer) near its series switch at 1e-3 rad
+        # (planar) and ~1e-7 (free-flyer) near its series switch at 1e-3 rad
         self._lie = (
             {
                 "JointModelPlanar": (se2_integrate, se2_chart_rate),
@@ -232,9 +252,7 @@ class Plant(PlantBase):
             self._lie[1](xi, v, out)
             return out
         D = pin.dIntegrate(self.model, q0, xi, pin.ArgumentPosition.ARG1)
-        if not self._simple_arms:
-            return np.asarray(np.linalg.solve(D, v))
-        return chart_rate(D, v, self.nb)
+        return np.asarray(np.linalg.solve(D, v))
 
     def tabulate_disturbance(self, h: float, steps: int) -> None:
         """Evaluate the disturbance at every RK4 stage time of a run in advance.

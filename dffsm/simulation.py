@@ -23,16 +23,13 @@ from .kernels import base_elimination
 from .model import ReducedModel
 from .mujoco_plant import MujocoPlant
 from .observers import SlidingModeObserver, coriolis_bound
-from .plant import Plant, PlantBase
+from .plant import Plant, PlantBase, speed_problem
 from .references import TaskReference
 from .results import Result
 from .robot import FreeFloatingRobot, load_robot
 from .scenario import CONTROLLERS, Scenario, ScenarioError, check_control, expand_scales
 
 __all__ = ["SimulationDiverged", "build", "initial_state", "simulate"]
-
-#: A state beyond these is a blow-up, not a motion [rad/s, m/s].
-MAX_SPEED = 1e3
 
 
 class SimulationDiverged(DffsmError):
@@ -480,17 +477,9 @@ def _object_loop(
         a = plant.step(tau, h)
         log_delta[k] = true_disturbance(robot, oracle, q, v, a[nb:], tau)
         done = k + 1
-        vn = plant.v
-        if not float(np.dot(vn, vn)) <= MAX_SPEED**2:  # also catches NaN
-            problem = ("v", _speed_problem(vn))
+        detail = speed_problem(plant.v)
+        if detail is not None:
+            problem = ("v", detail)
             break
         bar.update(k, t)
     return done, problem
-
-
-def _speed_problem(v: np.ndarray) -> str:
-    """Why a velocity counts as a blow-up."""
-    speed = float(np.abs(v).max())
-    if not math.isfinite(speed):
-        return "is not finite"
-    return f"exceeds {MAX_SPEED:g} (max |v| = {speed:.3g})"

@@ -13,13 +13,15 @@ def test_benchmark_reports_every_part():
     report = run_benchmark(str(SIMS / "paper.toml"), steps=60, repeat=1, scaling=False)
     parts = ("model", "controller", "observer", "plant")
     for part in parts:
-        for loop in ("fast_us", "objects_us", "reference_us"):
-            assert report[loop][part] >= 0, (loop, part)  # a difference of two timings
-    total = sum(report["reference_us"][p] for p in parts)
-    assert abs(report["step_reference_us"] - total) < 1e-9
-    assert report["step_fast_us"] == report["fast_us"]["whole"]
+        for loop in ("objects_us", "reference_us"):
+            assert report[loop][part] > 0, (loop, part)
+    for part in ("model", "controller", "plant"):
+        assert report["fast_us"][part] > 0, part
+    # the parts of the fused tick are timed apart; together they cannot beat the whole
+    # by much, nor can the whole beat its own Pinocchio calls
     assert report["floor_us"] > 0 and report["real_time_factor"] > 0
-    assert report["ratio_to_floor"] > 0
+    assert report["step_fast_us"] > 0.5 * report["floor_us"]
+    assert report["step_reference_us"] > report["step_fast_us"]
     text = format_report(report)
     assert "floor (bare Pinocchio calls)" in text and "speed-up over the reference" in text
 

@@ -10,8 +10,8 @@ import pinocchio as pin
 import pytest
 from conftest import VARIANT_ARGS
 
-from dffsm import fastloop, simulation
-from dffsm.exceptions import ShapeError, UnsupportedRunError
+from dffsm import fastloop
+from dffsm.exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
 from dffsm.kernels import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from dffsm.robot import load_robot
 from dffsm.scenario import load_scenario
@@ -41,6 +41,13 @@ CASES = {
     "two substeps, torque limit": plant_with(substeps=2, torque_limit=0.5),
     "no disturbance": PAPER.replace(disturbance={"type": "none"}),
     "free-flyer UR5": load_scenario(SIMS / "spatial_ur5.toml"),
+    "free-flyer UR5, noise, three substeps, torque limit": (
+        lambda sc: sc.replace(
+            plant=dataclasses.replace(
+                sc.plant, noise_q=1e-5, noise_v=1e-4, noise_x=1e-5, substeps=3, torque_limit=2.0
+            )
+        )
+    )(load_scenario(SIMS / "spatial_ur5.toml")),
 }
 
 
@@ -52,11 +59,22 @@ def test_fast_loop_matches_object_loop(name, monkeypatch):
     assert fast.info["loop"] == "fast"
     ref = object_loop(monkeypatch, scenario, duration=0.3)
     assert ref.info["loop"].startswith("objects")
+    assert_same_run(fast, ref)
+
+
+def assert_same_run(fast, ref):
+    """Every field to 1e-12 of its own size; the momentum (zero to round-off in these runs,
+    checked at states with momentum below) only to stay at round-off in both."""
     for field in FIELDS:
         a, b = getattr(fast, field), getattr(ref, field)
         assert a.shape == b.shape, field
-        scale = max(float(np.abs(b).max()), 1.0) if b.size else 1.0
-        err = float(np.abs(a - b).max()) if b.size else 0.0
+        if not b.size:
+            continue
+        err = float(np.abs(a - b).max())
+        if field == "momentum":
+            assert max(np.abs(a).max(), np.abs(b).max()) < 1e-11, field
+            continue
+        scale = float(np.abs(b).max())
         assert err <= 1e-12 * scale, f"{field}: {err:.3g} (scale {scale:.3g})"
 
 
@@ -66,10 +84,7 @@ def test_fast_loop_on_another_arm_geometry(monkeypatch):
     fast = simulate(scenario, duration=0.2)
     ref = object_loop(monkeypatch, scenario, duration=0.2)
     assert fast.info["loop"] == "fast"
-    for field in FIELDS:
-        a, b = getattr(fast, field), getattr(ref, field)
-        scale = max(float(np.abs(b).max()), 1.0) if b.size else 1.0
-        assert np.abs(a - b).max(initial=0.0) <= 1e-12 * scale, field
+    assert_same_run(fast, ref)
 
 
 def test_fast_loop_is_bit_reproducible():
@@ -138,7 +153,8 @@ def test_fast_loop_refuses_what_it_does_not_cover():
 
 
 def test_fast_loop_states_a_wrong_reference_shape():
-    robot, plant, ctrl, *_ = build(PAPER)
+    plant, loop = _loop_for(PAPER, steps=5)
+    ctrl = loop.controller
     with pytest.raises(ShapeError, match=r"ref has shape \(3, 8\), expected \(5, 8\)"):
         fastloop.FastLoop(plant, ctrl, np.zeros((3, 8)), 5, 1e-3)
 
@@ -209,7 +225,7 @@ def test_se3_integrate_matches_pinocchio(spatial, scale):
 
 @pytest.mark.parametrize("scale", [0.0, 1e-9, 1e-5, 1e-2, 0.3, 1.5])
 def test_se3_chart_rate_inverts_pinocchio_dintegrate(spatial, scale):
-    """Pinocchio's Jexp6 is itself off by ~2e-11 at 1e-2 rad and ~2e-8 at 1e-3 rad (its series
+    """Pinocchio's Jexp6 is itself off by ~2e-11 at 1e-2 rad and ~1e-7 at 1e-3 rad (its series
     switch; the finite-difference test below is the independent check), so 1e-10 here."""
     rng = np.random.default_rng(18)
     for _ in range(20):
@@ -243,7 +259,6 @@ def test_paper_run_records_the_fast_loop_and_its_time():
     result = simulate(PAPER, duration=0.1)
     assert result.info["loop"] == "fast"
     assert 0 < result.info["loop_s"] <= result.info["wall_time"]
-    assert simulation.MAX_SPEED == fastloop.MAX_SPEED
 
 
 def _loop_for(scenario, steps=5):
@@ -279,3 +294,115 @@ def test_compiled_momentum_and_positions_match_pinocchio(geometry):
         assert np.abs(expected).max() > 0.1
         np.testing.assert_allclose(loop.view("mom"), expected, rtol=0, atol=1e-12)
         np.testing.assert_allclose(loop.view("xm"), plant.robot.task_position(q), atol=1e-13)
+
+
+def test_fast_loop_refuses_runs_it_would_get_wrong():
+    plant, loop = _loop_for(PAPER)
+    ctrl = loop.controller
+    with pytest.raises(InvalidParameterError, match="steps"):
+        fastloop.FastLoop(plant, ctrl, np.zeros((0, 8)), 0, 1e-3)
+    # a disturbance table for another step, too short, or none; a clock not at 0
+    plant.tabulate_disturbance(2e-3, 5)
+    with pytest.raises(UnsupportedRunError, match="disturbance table"):
+        fastloop.FastLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
+    plant.tabulate_disturbance(1e-3, 3)
+    with pytest.raises(UnsupportedRunError, match="needs 11 at"):
+        fastloop.FastLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
+    plant._table = None
+    with pytest.raises(UnsupportedRunError, match="not tabulated"):
+        fastloop.FastLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
+    plant.tabulate_disturbance(1e-3, 5)
+    plant.t = 0.01
+    with pytest.raises(UnsupportedRunError, match="clock starts at 0.01 s"):
+        fastloop.FastLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
+
+
+def test_unsupported_names_structural_mismatches_and_subclasses():
+    robot, plant, ctrl, *_ = build(PAPER)
+    assert fastloop.unsupported(plant, ctrl) is None
+    other = build(PAPER.replace(robot=dataclasses.replace(PAPER.robot, xacro_args=VARIANT_ARGS)))
+    assert "differ in structure" in (fastloop.unsupported(other[1], ctrl) or "")
+
+    class Tweaked(type(ctrl)):  # type: ignore[misc]
+        pass
+
+    ctrl.__class__ = Tweaked
+    assert "Tweaked" in (fastloop.unsupported(plant, ctrl) or "")
+
+
+def _rotated_root(robot):
+    model = robot.model.copy()
+    placement = model.jointPlacements[1]
+    model.jointPlacements[1] = pin.SE3(
+        pin.rpy.rpyToMatrix(0.0, 0.0, 0.4), placement.translation + 0.1
+    )
+    return type(robot)(
+        model,
+        root=robot.root,
+        task=robot.task,
+        end_effectors=robot.end_effectors,
+        urdf=robot.urdf,
+        source=robot.source,
+    )
+
+
+@pytest.mark.parametrize("name", ["paper", "dual-ur5"])
+def test_compiled_positions_follow_a_rotated_root_placement(name):
+    """The object plant's compiled x against Pinocchio; the fused loop refuses such a root."""
+    from dffsm.plant import Plant
+
+    robot = _rotated_root(load_robot(name))
+    plant = Plant(robot)
+    for _ in range(5):
+        q = pin.randomConfiguration(robot.model, -np.ones(robot.nq), np.ones(robot.nq))
+        plant.reset(q, np.zeros(robot.nv))
+        np.testing.assert_allclose(plant.task_positions(), robot.task_position(q), atol=1e-13)
+    _, _, ctrl, *_ = build(PAPER)
+    if name == "paper":
+        assert "placement is rotated" in (fastloop.unsupported(plant, ctrl) or "")
+
+
+def test_fast_loop_stops_on_a_non_finite_torque_like_the_object_loop():
+    plant, loop = _loop_for(PAPER, steps=20)
+    ref = loop.view("ref").reshape(20, 8)
+    ref[5, 0] = np.nan
+    loop.controller.reset(loop.measure_first())
+    loop.load_controller()
+    done, status = loop.run()
+    assert (done, status) == (5, fastloop.TAU_NOT_FINITE)
+    assert loop.problem(status, done) == ("tau", "is not finite")
+    assert np.all(loop.log[5:] == 0.0) and np.all(np.isfinite(loop.log[:5]))
+
+
+@pytest.mark.parametrize(
+    "status, match",
+    [
+        (fastloop.BASE_NOT_PD, "base inertia is not positive definite at t=0.003 s"),
+        (fastloop.DLS_FAILED, "damped least squares failed at t=0.003 s"),
+        (fastloop.OBSERVER_NOT_PD, "M0 is not positive definite in the observer"),
+        (99, "unknown status 99"),
+    ],
+)
+def test_model_failures_raise_what_the_object_loop_raises(status, match):
+    _, loop = _loop_for(PAPER)
+    with pytest.raises(DffsmError, match=match):
+        loop.problem(status, 3)
+
+
+def test_unchecked_entry_points_only_with_the_warm_up_types():
+    """If Pinocchio's arrays ever came back in another layout, the checking dispatchers run."""
+    plant, loop = _loop_for(PAPER, steps=30)
+    loop.warm_up()
+    assert loop._entries_for_run()["control_kernel"] is not fastloop.control_kernel
+    F0, I0 = loop.F.copy(), loop.I.copy()
+    loop.controller.reset(loop.measure_first())
+    loop.load_controller()
+    assert loop.run() == (30, fastloop.OK)
+    fast_log = loop.log.copy()
+    loop.F[:], loop.I[:] = F0, I0
+    loop._pinocchio_types = ("another layout",)
+    assert loop._entries_for_run()["control_kernel"] is fastloop.control_kernel
+    loop.controller.reset(loop.measure_first())
+    loop.load_controller()
+    assert loop.run() == (30, fastloop.OK)
+    assert np.array_equal(loop.log, fast_log)
