@@ -135,6 +135,7 @@ _FLOAT_REGIONS = (
     "Jh",  # scratch: J_hat (m x n)
     "G",  # scratch: J J' + dls I (m x m)
     "L",  # scratch: Cholesky factor (k x k, k = max(nb, m, n))
+    "A",  # scratch: H_bb (nb x nb)
     "y",  # scratch (max(m, n))
     "z1",  # scratch: task error (m)
     "alpha",  # scratch (n)
@@ -205,6 +206,7 @@ _INT_REGIONS = (
     _JH,
     _G,
     _L,
+    _A,
     _Y,
     _Z1,
     _ALPHA,
@@ -239,29 +241,45 @@ def _i(I: np.ndarray, r: int) -> np.ndarray:  # noqa: E741
 
 
 @njit(inline="always")
-def _table(F: np.ndarray, I: np.ndarray, r: int, cols: int) -> np.ndarray:  # noqa: E741
-    a = _f(F, I, r)
-    return a.reshape((a.shape[0] // cols, cols))
+def _row(F: np.ndarray, I: np.ndarray, r: int, width: int, i: int) -> np.ndarray:  # noqa: E741
+    # row i of a region read as rows of `width`: a 1-D slice, which numba makes for free
+    # (a reshape to 2-D costs ~20 ns of reference counting and checks, a dozen a kernel)
+    o = I[_NSCALARS + 2 * r] + i * width
+    return F[o : o + width]
 
 
 # ---- small allocation-free linear algebra ----------------------------------------
 
 
 @njit(inline="always")
-def _times_T(A: np.ndarray, T: np.ndarray, nb: int, out: np.ndarray) -> None:
-    """``out = A T`` for ``T = [G; I]`` (``G`` its first ``nb`` rows): ``A_:m + A_:b G``.
+def _times_T(A: np.ndarray, r0: int, T: np.ndarray, nb: int, out: np.ndarray) -> None:
+    """``out = A[r0:] T`` for ``T = [G; I]``: ``A_:m + A_:b G``, row by row.
 
+    ``A`` is a 2-D array (Pinocchio's), ``T`` (nv x n) and ``out`` are flat.
     The reduction index runs outside the output index: independent sums in the
     same order as a plain dot product.
     """
-    n = T.shape[1]
-    for i in range(out.shape[0]):
+    n = T.shape[0] // A.shape[1]
+    for i in range(out.shape[0] // n):
         for j in range(n):
-            out[i, j] = A[i, nb + j]
+            out[i * n + j] = A[r0 + i, nb + j]
         for c in range(nb):
-            f = A[i, c]
+            f = A[r0 + i, c]
             for j in range(n):
-                out[i, j] += f * T[c, j]
+                out[i * n + j] += f * T[c * n + j]
+
+
+@njit(inline="always")
+def _times_T_flat(A: np.ndarray, T: np.ndarray, nb: int, nv: int, out: np.ndarray) -> None:
+    """:func:`_times_T` for a flat ``A`` (rows of ``nv``)."""
+    n = T.shape[0] // nv
+    for i in range(out.shape[0] // n):
+        for j in range(n):
+            out[i * n + j] = A[i * nv + nb + j]
+        for c in range(nb):
+            f = A[i * nv + c]
+            for j in range(n):
+                out[i * n + j] += f * T[c * n + j]
 
 
 @njit(cache=True, error_model="numpy")
@@ -274,7 +292,12 @@ def _rotations(
     axis: np.ndarray,
     R: np.ndarray,
 ) -> None:
-    """Body rotations ``R_b = R_parent P_b Rot(a_b, q_b)`` (planar/free-flyer root, revolute)."""
+    """Body rotations ``R_b = R_parent P_b Rot(a_b, q_b)`` (planar/free-flyer root, revolute).
+
+    ``place`` and ``R`` hold a row-major 3x3 per body (nbod * 9), ``axis`` a
+    3-vector per body: flat, as every table of this module's kernels, since
+    numba's 2-D reshapes cost ~20 ns each.
+    """
     for b in range(kind.shape[0]):
         i = iq[b]
         if kind[b] == PLANAR_ROOT:
@@ -287,23 +310,25 @@ def _rotations(
             j20, j21, j22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
         else:
             c, s = math.cos(q[i]), math.sin(q[i])
-            a0, a1, a2 = axis[b, 0], axis[b, 1], axis[b, 2]
+            a0, a1, a2 = axis[3 * b], axis[3 * b + 1], axis[3 * b + 2]
             t = 1.0 - c
             j00, j01, j02 = c + t * a0 * a0, t * a0 * a1 - s * a2, t * a0 * a2 + s * a1
             j10, j11, j12 = t * a0 * a1 + s * a2, c + t * a1 * a1, t * a1 * a2 - s * a0
             j20, j21, j22 = t * a0 * a2 - s * a1, t * a1 * a2 + s * a0, c + t * a2 * a2
         for r in range(3):
-            p0, p1, p2 = place[b, 3 * r], place[b, 3 * r + 1], place[b, 3 * r + 2]
-            R[b, 3 * r] = p0 * j00 + p1 * j10 + p2 * j20
-            R[b, 3 * r + 1] = p0 * j01 + p1 * j11 + p2 * j21
-            R[b, 3 * r + 2] = p0 * j02 + p1 * j12 + p2 * j22
+            p0, p1, p2 = place[9 * b + 3 * r], place[9 * b + 3 * r + 1], place[9 * b + 3 * r + 2]
+            R[9 * b + 3 * r] = p0 * j00 + p1 * j10 + p2 * j20
+            R[9 * b + 3 * r + 1] = p0 * j01 + p1 * j11 + p2 * j21
+            R[9 * b + 3 * r + 2] = p0 * j02 + p1 * j12 + p2 * j22
         p = parent[b]
         if p >= 0:
             for col in range(3):
-                l0, l1, l2 = R[b, col], R[b, 3 + col], R[b, 6 + col]
+                l0, l1, l2 = R[9 * b + col], R[9 * b + 3 + col], R[9 * b + 6 + col]
                 for r in range(3):
-                    R[b, 3 * r + col] = (
-                        R[p, 3 * r] * l0 + R[p, 3 * r + 1] * l1 + R[p, 3 * r + 2] * l2
+                    R[9 * b + 3 * r + col] = (
+                        R[9 * p + 3 * r] * l0
+                        + R[9 * p + 3 * r + 1] * l1
+                        + R[9 * p + 3 * r + 2] * l2
                     )
 
 
@@ -312,39 +337,41 @@ def _task_positions(F: np.ndarray, I: np.ndarray, q: np.ndarray, out: np.ndarray
     """True end-effector positions (leading ``p_e`` axes) at ``q``."""
     nbod, nee, pe = I[_NBOD], I[_NEE], I[_PE]
     kind, parent, iq = _i(I, _KIND_TRUE), _i(I, _PARENT_TRUE), _i(I, _IQ_TRUE)
-    R = _f(F, I, _R).reshape((nbod, 9))
-    P = _f(F, I, _P).reshape((nbod, 3))
-    off = _f(F, I, _OFFSET_TRUE).reshape((nbod, 3))
-    eo = _f(F, I, _EE_OFFSET).reshape((nee, 3))
+    R = _f(F, I, _R)
+    P = _f(F, I, _P)
+    off = _f(F, I, _OFFSET_TRUE)
+    eo = _f(F, I, _EE_OFFSET)
     ee_body = _i(I, _EE_BODY)
     _rotations(
         q,
         kind,
         parent,
         iq,
-        _f(F, I, _PLACE_TRUE).reshape((nbod, 9)),
-        _f(F, I, _AXIS_TRUE).reshape((nbod, 3)),
+        _f(F, I, _PLACE_TRUE),
+        _f(F, I, _AXIS_TRUE),
         R,
     )
     for b in range(nbod):
         p = parent[b]
         if p < 0:
             i = iq[b]
-            P[b, 0] = off[b, 0] + q[i]
-            P[b, 1] = off[b, 1] + q[i + 1]
-            P[b, 2] = off[b, 2] + (q[i + 2] if kind[b] == FREE_FLYER_ROOT else 0.0)
+            P[3 * b] = off[3 * b] + q[i]
+            P[3 * b + 1] = off[3 * b + 1] + q[i + 1]
+            P[3 * b + 2] = off[3 * b + 2] + (q[i + 2] if kind[b] == FREE_FLYER_ROOT else 0.0)
         else:
             for r in range(3):
-                P[b, r] = P[p, r] + (
-                    R[p, 3 * r] * off[b, 0]
-                    + R[p, 3 * r + 1] * off[b, 1]
-                    + R[p, 3 * r + 2] * off[b, 2]
+                P[3 * b + r] = P[3 * p + r] + (
+                    R[9 * p + 3 * r] * off[3 * b]
+                    + R[9 * p + 3 * r + 1] * off[3 * b + 1]
+                    + R[9 * p + 3 * r + 2] * off[3 * b + 2]
                 )
     for e in range(nee):
         b = ee_body[e]
         for r in range(pe):
-            out[e * pe + r] = P[b, r] + (
-                R[b, 3 * r] * eo[e, 0] + R[b, 3 * r + 1] * eo[e, 1] + R[b, 3 * r + 2] * eo[e, 2]
+            out[e * pe + r] = P[3 * b + r] + (
+                R[9 * b + 3 * r] * eo[3 * e]
+                + R[9 * b + 3 * r + 1] * eo[3 * e + 1]
+                + R[9 * b + 3 * r + 2] * eo[3 * e + 2]
             )
 
 
@@ -359,71 +386,87 @@ def _momentum(F: np.ndarray, I: np.ndarray, v: np.ndarray) -> None:  # noqa: E74
     """
     nbod, nb = I[_NBOD], I[_NB]
     parent = _i(I, _PARENT_TRUE)
-    R = _f(F, I, _R).reshape((nbod, 9))
-    P = _f(F, I, _P).reshape((nbod, 3))
-    axis = _f(F, I, _AXIS_TRUE).reshape((nbod, 3))
+    R = _f(F, I, _R)
+    P = _f(F, I, _P)
+    axis = _f(F, I, _AXIS_TRUE)
     mass = _f(F, I, _MASS_TRUE)
-    com = _f(F, I, _COM_TRUE).reshape((nbod, 3))
-    inertia = _f(F, I, _INERTIA_TRUE).reshape((nbod, 9))
-    om = _f(F, I, _OM_T).reshape((nbod, 3))
-    vo = _f(F, I, _VO_T).reshape((nbod, 3))
+    com = _f(F, I, _COM_TRUE)
+    inertia = _f(F, I, _INERTIA_TRUE)
+    om = _f(F, I, _OM_T)
+    vo = _f(F, I, _VO_T)
     out = _f(F, I, _MOM)
     lin = (v[0], v[1], 0.0) if nb == 3 else (v[0], v[1], v[2])
     ang = (0.0, 0.0, v[2]) if nb == 3 else (v[3], v[4], v[5])
     for r in range(3):
-        vo[0, r] = R[0, 3 * r] * lin[0] + R[0, 3 * r + 1] * lin[1] + R[0, 3 * r + 2] * lin[2]
-        om[0, r] = R[0, 3 * r] * ang[0] + R[0, 3 * r + 1] * ang[1] + R[0, 3 * r + 2] * ang[2]
+        vo[3 * 0 + r] = (
+            R[9 * 0 + 3 * r] * lin[0]
+            + R[9 * 0 + 3 * r + 1] * lin[1]
+            + R[9 * 0 + 3 * r + 2] * lin[2]
+        )
+        om[3 * 0 + r] = (
+            R[9 * 0 + 3 * r] * ang[0]
+            + R[9 * 0 + 3 * r + 1] * ang[1]
+            + R[9 * 0 + 3 * r + 2] * ang[2]
+        )
     for b in range(1, nbod):
         p = parent[b]
         qd = v[nb + b - 1]
-        d0, d1, d2 = P[b, 0] - P[p, 0], P[b, 1] - P[p, 1], P[b, 2] - P[p, 2]
-        w0, w1, w2 = om[p, 0], om[p, 1], om[p, 2]
-        vo[b, 0] = vo[p, 0] + w1 * d2 - w2 * d1
-        vo[b, 1] = vo[p, 1] + w2 * d0 - w0 * d2
-        vo[b, 2] = vo[p, 2] + w0 * d1 - w1 * d0
+        d0, d1, d2 = P[3 * b] - P[3 * p], P[3 * b + 1] - P[3 * p + 1], P[3 * b + 2] - P[3 * p + 2]
+        w0, w1, w2 = om[3 * p], om[3 * p + 1], om[3 * p + 2]
+        vo[3 * b] = vo[3 * p] + w1 * d2 - w2 * d1
+        vo[3 * b + 1] = vo[3 * p + 1] + w2 * d0 - w0 * d2
+        vo[3 * b + 2] = vo[3 * p + 2] + w0 * d1 - w1 * d0
         for r in range(3):
             a = (
-                R[b, 3 * r] * axis[b, 0]
-                + R[b, 3 * r + 1] * axis[b, 1]
-                + R[b, 3 * r + 2] * axis[b, 2]
+                R[9 * b + 3 * r] * axis[3 * b]
+                + R[9 * b + 3 * r + 1] * axis[3 * b + 1]
+                + R[9 * b + 3 * r + 2] * axis[3 * b + 2]
             )
-            om[b, r] = om[p, r] + a * qd
+            om[3 * b + r] = om[3 * p + r] + a * qd
     L0 = L1 = L2 = K0 = K1 = K2 = 0.0
     for b in range(nbod):
         # lever c = R_b com_b; CoM velocity v_o + omega x c
-        c0 = R[b, 0] * com[b, 0] + R[b, 1] * com[b, 1] + R[b, 2] * com[b, 2]
-        c1 = R[b, 3] * com[b, 0] + R[b, 4] * com[b, 1] + R[b, 5] * com[b, 2]
-        c2 = R[b, 6] * com[b, 0] + R[b, 7] * com[b, 1] + R[b, 8] * com[b, 2]
-        w0, w1, w2 = om[b, 0], om[b, 1], om[b, 2]
-        u0 = vo[b, 0] + w1 * c2 - w2 * c1
-        u1 = vo[b, 1] + w2 * c0 - w0 * c2
-        u2 = vo[b, 2] + w0 * c1 - w1 * c0
+        c0 = R[9 * b] * com[3 * b] + R[9 * b + 1] * com[3 * b + 1] + R[9 * b + 2] * com[3 * b + 2]
+        c1 = (
+            R[9 * b + 3] * com[3 * b]
+            + R[9 * b + 4] * com[3 * b + 1]
+            + R[9 * b + 5] * com[3 * b + 2]
+        )
+        c2 = (
+            R[9 * b + 6] * com[3 * b]
+            + R[9 * b + 7] * com[3 * b + 1]
+            + R[9 * b + 8] * com[3 * b + 2]
+        )
+        w0, w1, w2 = om[3 * b], om[3 * b + 1], om[3 * b + 2]
+        u0 = vo[3 * b] + w1 * c2 - w2 * c1
+        u1 = vo[3 * b + 1] + w2 * c0 - w0 * c2
+        u2 = vo[3 * b + 2] + w0 * c1 - w1 * c0
         mb = mass[b]
         L0 += mb * u0
         L1 += mb * u1
         L2 += mb * u2
         # R I R' omega: body-frame rates, inertia, back to the world
-        b0 = R[b, 0] * w0 + R[b, 3] * w1 + R[b, 6] * w2
-        b1 = R[b, 1] * w0 + R[b, 4] * w1 + R[b, 7] * w2
-        b2 = R[b, 2] * w0 + R[b, 5] * w1 + R[b, 8] * w2
-        i0 = inertia[b, 0] * b0 + inertia[b, 1] * b1 + inertia[b, 2] * b2
-        i1 = inertia[b, 3] * b0 + inertia[b, 4] * b1 + inertia[b, 5] * b2
-        i2 = inertia[b, 6] * b0 + inertia[b, 7] * b1 + inertia[b, 8] * b2
-        x0, x1, x2 = P[b, 0] + c0, P[b, 1] + c1, P[b, 2] + c2
-        K0 += R[b, 0] * i0 + R[b, 1] * i1 + R[b, 2] * i2 + mb * (x1 * u2 - x2 * u1)
-        K1 += R[b, 3] * i0 + R[b, 4] * i1 + R[b, 5] * i2 + mb * (x2 * u0 - x0 * u2)
-        K2 += R[b, 6] * i0 + R[b, 7] * i1 + R[b, 8] * i2 + mb * (x0 * u1 - x1 * u0)
+        b0 = R[9 * b] * w0 + R[9 * b + 3] * w1 + R[9 * b + 6] * w2
+        b1 = R[9 * b + 1] * w0 + R[9 * b + 4] * w1 + R[9 * b + 7] * w2
+        b2 = R[9 * b + 2] * w0 + R[9 * b + 5] * w1 + R[9 * b + 8] * w2
+        i0 = inertia[9 * b] * b0 + inertia[9 * b + 1] * b1 + inertia[9 * b + 2] * b2
+        i1 = inertia[9 * b + 3] * b0 + inertia[9 * b + 4] * b1 + inertia[9 * b + 5] * b2
+        i2 = inertia[9 * b + 6] * b0 + inertia[9 * b + 7] * b1 + inertia[9 * b + 8] * b2
+        x0, x1, x2 = P[3 * b] + c0, P[3 * b + 1] + c1, P[3 * b + 2] + c2
+        K0 += R[9 * b] * i0 + R[9 * b + 1] * i1 + R[9 * b + 2] * i2 + mb * (x1 * u2 - x2 * u1)
+        K1 += R[9 * b + 3] * i0 + R[9 * b + 4] * i1 + R[9 * b + 5] * i2 + mb * (x2 * u0 - x0 * u2)
+        K2 += R[9 * b + 6] * i0 + R[9 * b + 7] * i1 + R[9 * b + 8] * i2 + mb * (x0 * u1 - x1 * u0)
     # angular momentum about the base origin, then both parts in the base frame
-    p0, p1, p2 = P[0, 0], P[0, 1], P[0, 2]
+    p0, p1, p2 = P[3 * 0], P[3 * 0 + 1], P[3 * 0 + 2]
     K0 -= p1 * L2 - p2 * L1
     K1 -= p2 * L0 - p0 * L2
     K2 -= p0 * L1 - p1 * L0
-    Lb0 = R[0, 0] * L0 + R[0, 3] * L1 + R[0, 6] * L2
-    Lb1 = R[0, 1] * L0 + R[0, 4] * L1 + R[0, 7] * L2
-    Lb2 = R[0, 2] * L0 + R[0, 5] * L1 + R[0, 8] * L2
-    Kb0 = R[0, 0] * K0 + R[0, 3] * K1 + R[0, 6] * K2
-    Kb1 = R[0, 1] * K0 + R[0, 4] * K1 + R[0, 7] * K2
-    Kb2 = R[0, 2] * K0 + R[0, 5] * K1 + R[0, 8] * K2
+    Lb0 = R[9 * 0] * L0 + R[9 * 0 + 3] * L1 + R[9 * 0 + 6] * L2
+    Lb1 = R[9 * 0 + 1] * L0 + R[9 * 0 + 4] * L1 + R[9 * 0 + 7] * L2
+    Lb2 = R[9 * 0 + 2] * L0 + R[9 * 0 + 5] * L1 + R[9 * 0 + 8] * L2
+    Kb0 = R[9 * 0] * K0 + R[9 * 0 + 3] * K1 + R[9 * 0 + 6] * K2
+    Kb1 = R[9 * 0 + 1] * K0 + R[9 * 0 + 4] * K1 + R[9 * 0 + 7] * K2
+    Kb2 = R[9 * 0 + 2] * K0 + R[9 * 0 + 5] * K1 + R[9 * 0 + 8] * K2
     if nb == 3:
         out[0], out[1], out[2] = Lb0, Lb1, Kb2
     else:
@@ -466,14 +509,14 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int) -> None:  # noqa: E741
     q, v = _f(F, I, _Q), _f(F, I, _V)
     qm, vm, xm = _f(F, I, _QM), _f(F, I, _VM), _f(F, I, _XM)
     sig = _f(F, I, _SIGMA)
-    noise = _table(F, I, _NOISE, max(I[_NOISE_W], 1))
+    noise = _row(F, I, _NOISE, max(I[_NOISE_W], 1), k)
     _task_positions(F, I, q, xm)
     _momentum(F, I, v)
     c = 0
     if sig[0] > 0.0:
         xi = _f(F, I, _XI)
         for i in range(nv):
-            xi[i] = sig[0] * noise[k, c + i]
+            xi[i] = sig[0] * noise[c + i]
         c += nv
         _integrate(I, q, xi, qm)
     else:
@@ -481,14 +524,14 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int) -> None:  # noqa: E741
             qm[i] = q[i]
     if sig[1] > 0.0:
         for i in range(nv):
-            vm[i] = v[i] + sig[1] * noise[k, c + i]
+            vm[i] = v[i] + sig[1] * noise[c + i]
         c += nv
     else:
         for i in range(nv):
             vm[i] = v[i]
     if sig[2] > 0.0:
         for i in range(m):
-            xm[i] = xm[i] + sig[2] * noise[k, c + i]
+            xm[i] = xm[i] + sig[2] * noise[c + i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -503,27 +546,26 @@ def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray) -> int:  # noqa: E
     Returns:
         :data:`OK`, or :data:`BASE_NOT_PD`.
     """
-    nv, n, nb = I[_NV], I[_N], I[_NB]
-    T = _f(F, I, _T).reshape((nv, n))
-    Mr = _f(F, I, _MR).reshape((n, n))
+    n, nb = I[_N], I[_NB]
+    T, Mr, L, A = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _L), _f(F, I, _A)
     nu, vm = _f(F, I, _NU), _f(F, I, _VM)
-    kk = max(nb, I[_M], n)
-    L = _f(F, I, _L).reshape((kk, kk))
-    if not cholesky_into(H, L, nb):
+    for i in range(nb):
+        for j in range(nb):
+            A[i * nb + j] = H[i, j]
+    if not cholesky_into(A, L, nb):
         return BASE_NOT_PD
-    Tb = T[:nb]
+    # the first nb rows of T are G = -H_bb^-1 H_bm
     for i in range(nb):
         for j in range(n):
-            Tb[i, j] = H[i, nb + j]
-    cholesky_solve_into(L, Tb, nb)
-    for i in range(nb):
-        for j in range(n):
-            Tb[i, j] = -Tb[i, j]
-    _times_T(H[nb:], T, nb, Mr)
+            T[i * n + j] = H[i, nb + j]
+    cholesky_solve_into(L, T, nb, n)
+    for i in range(nb * n):
+        T[i] = -T[i]
+    _times_T(H, nb, T, nb, Mr)
     for i in range(nb):
         s = 0.0
         for j in range(n):
-            s += T[i, j] * vm[nb + j]
+            s += T[i * n + j] * vm[nb + j]
         nu[i] = s
     for j in range(n):
         nu[nb + j] = vm[nb + j]
@@ -554,24 +596,21 @@ def control_kernel(
     npar, pe, nbod, nee = I[_NP], I[_PE], I[_NBOD], I[_NEE]
     g = _f(F, I, _GAINS)
     c1, c2, gamma_k, mu_k, gamma_alpha, dls, h = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
-    T = _f(F, I, _T).reshape((nv, n))
-    Mr = _f(F, I, _MR).reshape((n, n))
-    Cr = _f(F, I, _CR).reshape((n, n))
-    CT = _f(F, I, _CT).reshape((nv, n))
+    T, Mr, Cr, CT = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _CR), _f(F, I, _CT)
     vm, xm, qm = _f(F, I, _VM), _f(F, I, _XM), _f(F, I, _QM)
     theta, ab, d_hat, tau = _f(F, I, _THETA), _f(F, I, _AB), _f(F, I, _DHAT), _f(F, I, _TAU)
-    R = _f(F, I, _R).reshape((nbod, 9))
-    index = _i(I, _INDEX).reshape((npar, 3))
-    ref = _table(F, I, _REF, 2 * m)
+    R = _f(F, I, _R)
+    index = _i(I, _INDEX)
+    ref = _row(F, I, _REF, 2 * m, k)
     # C* = T' C T, with T = [G; I]
-    _times_T(Cf, T, nb, CT)
+    _times_T(Cf, 0, T, nb, CT)
     for i in range(n):
         for j in range(n):
-            Cr[i, j] = CT[nb + i, j]
+            Cr[i * n + j] = CT[(nb + i) * n + j]
         for c in range(nb):
-            f = T[c, i]
+            f = T[c * n + i]
             for j in range(n):
-                Cr[i, j] += f * CT[c, j]
+                Cr[i * n + j] += f * CT[c * n + j]
     # J_hat: column j of end effector e is a_j x U_j, U_j = sum over bodies j moves of R_b w_b
     if I[_SHARED_R] == 0:  # else the reading left the same rotations in R
         _rotations(
@@ -579,63 +618,62 @@ def control_kernel(
             _i(I, _KIND_NOM),
             _i(I, _PARENT_NOM),
             _i(I, _IQ_NOM),
-            _f(F, I, _PLACE_NOM).reshape((nbod, 9)),
-            _f(F, I, _AXIS_NOM).reshape((nbod, 3)),
+            _f(F, I, _PLACE_NOM),
+            _f(F, I, _AXIS_NOM),
             R,
         )
-    W = _f(F, I, _W).reshape((nee, nbod, 3))
+    W = _f(F, I, _W)
     W[:] = 0.0
     for i in range(npar):
-        W[index[i, 0], index[i, 1], index[i, 2]] = theta[i]
-    Jf = _f(F, I, _JF).reshape((m, nv))
-    Jh = _f(F, I, _JH).reshape((m, n))
-    S = _f(F, I, _S).reshape((nbod, 3))
+        W[3 * (index[3 * i] * nbod + index[3 * i + 1]) + index[3 * i + 2]] = theta[i]
+    Jf, Jh = _f(F, I, _JF), _f(F, I, _JH)
+    S = _f(F, I, _S)
     parent, vbody = _i(I, _PARENT_NOM), _i(I, _VBODY)
     for e in range(nee):
         # S_b = sum over b's subtree of R_c w_c; U_j = S of the body velocity j moves
         for b in range(nbod):
-            w0, w1, w2 = W[e, b, 0], W[e, b, 1], W[e, b, 2]
-            S[b, 0] = R[b, 0] * w0 + R[b, 1] * w1 + R[b, 2] * w2
-            S[b, 1] = R[b, 3] * w0 + R[b, 4] * w1 + R[b, 5] * w2
-            S[b, 2] = R[b, 6] * w0 + R[b, 7] * w1 + R[b, 8] * w2
+            wo = 3 * (e * nbod + b)
+            w0, w1, w2 = W[wo], W[wo + 1], W[wo + 2]
+            S[3 * b] = R[9 * b] * w0 + R[9 * b + 1] * w1 + R[9 * b + 2] * w2
+            S[3 * b + 1] = R[9 * b + 3] * w0 + R[9 * b + 4] * w1 + R[9 * b + 5] * w2
+            S[3 * b + 2] = R[9 * b + 6] * w0 + R[9 * b + 7] * w1 + R[9 * b + 8] * w2
         for b in range(nbod - 1, 0, -1):
             p = parent[b]
-            S[p, 0] += S[b, 0]
-            S[p, 1] += S[b, 1]
-            S[p, 2] += S[b, 2]
+            S[3 * p] += S[3 * b]
+            S[3 * p + 1] += S[3 * b + 1]
+            S[3 * p + 2] += S[3 * b + 2]
         for j in range(nv):
             b = vbody[j]
-            u0, u1, u2 = S[b, 0], S[b, 1], S[b, 2]
+            u0, u1, u2 = S[3 * b], S[3 * b + 1], S[3 * b + 2]
             a0, a1, a2 = Jw[3, j], Jw[4, j], Jw[5, j]
-            Jf[e * pe, j] = a1 * u2 - a2 * u1
+            Jf[(e * pe) * nv + j] = a1 * u2 - a2 * u1
             if pe > 1:
-                Jf[e * pe + 1, j] = a2 * u0 - a0 * u2
+                Jf[(e * pe + 1) * nv + j] = a2 * u0 - a0 * u2
             if pe > 2:
-                Jf[e * pe + 2, j] = a0 * u1 - a1 * u0
-    _times_T(Jf, T, nb, Jh)
+                Jf[(e * pe + 2) * nv + j] = a0 * u1 - a1 * u0
+    _times_T_flat(Jf, T, nb, nv, Jh)
     # damped least squares: alpha = J' (dls I + J J')^-1 (xd_dot - c_1 z_1)
     z1, y = _f(F, I, _Z1), _f(F, I, _Y)
-    Gm = _f(F, I, _G).reshape((m, m))
-    kk = max(nb, m, n)
-    L = _f(F, I, _L).reshape((kk, kk))
+    Gm = _f(F, I, _G)
+    L = _f(F, I, _L)
     for i in range(m):
-        z1[i] = xm[i] - ref[k, i]
-        y[i] = ref[k, m + i] - c1 * z1[i]
+        z1[i] = xm[i] - ref[i]
+        y[i] = ref[m + i] - c1 * z1[i]
         for j in range(i + 1):
             s = 0.0
             for c in range(n):
-                s += Jh[i, c] * Jh[j, c]
-            Gm[i, j] = s
-            Gm[j, i] = s
-        Gm[i, i] += dls
+                s += Jh[i * n + c] * Jh[j * n + c]
+            Gm[i * m + j] = s
+            Gm[j * m + i] = s
+        Gm[i * m + i] += dls
     if not cholesky_into(Gm, L, m):
         return DLS_FAILED
-    cholesky_solve_into(L, y.reshape((y.shape[0], 1)), m)
+    cholesky_solve_into(L, y, m, 1)
     alpha, abdot = _f(F, I, _ALPHA), _f(F, I, _ABDOT)
     for j in range(n):
         s = 0.0
         for i in range(m):
-            s += Jh[i, j] * y[i]
+            s += Jh[i * n + j] * y[i]
         alpha[j] = s
     if I[_STARTED] == 0:
         for j in range(n):
@@ -647,10 +685,10 @@ def control_kernel(
     for i in range(n):
         s = 0.0
         for j in range(n):
-            s += Mr[i, j] * abdot[j] + Cr[i, j] * ab[j]
+            s += Mr[i * n + j] * abdot[j] + Cr[i * n + j] * ab[j]
         jz = 0.0
         for r in range(m):
-            jz += Jh[r, i] * z1[r]
+            jz += Jh[r * n + i] * z1[r]
         tau[i] = s - jz - c2 * (vm[nb + i] - ab[i]) - d_hat[i]
         total += tau[i]
     if I[_SATURATE] != 0:
@@ -663,38 +701,38 @@ def control_kernel(
     if not math.isfinite(total):
         return TAU_NOT_FINITE
     # the log row holds the estimate used for this torque, before the observer moves it
-    row = _table(F, I, _LOG, I[_LOG_W])[k]
+    row = _row(F, I, _LOG, I[_LOG_W], k)
     for i in range(n):
         row[I[_LDHAT] + i] = d_hat[i]
     # adaptive law: block (e, b) of Y_k' z_1 is R_b' (z_e x omega_b)
     if I[_ADAPT] != 0 and gamma_k > 0.0:
         # omega_b = omega_parent + the axes of b's own velocities times their rates
-        omega = _f(F, I, _OMEGA).reshape((nbod, 3))
+        omega = _f(F, I, _OMEGA)
         omega[:] = 0.0
         for j in range(nv):
             b = vbody[j]
-            omega[b, 0] += Jw[3, j] * vm[j]
-            omega[b, 1] += Jw[4, j] * vm[j]
-            omega[b, 2] += Jw[5, j] * vm[j]
+            omega[3 * b] += Jw[3, j] * vm[j]
+            omega[3 * b + 1] += Jw[4, j] * vm[j]
+            omega[3 * b + 2] += Jw[5, j] * vm[j]
         for b in range(1, nbod):
             p = parent[b]
-            omega[b, 0] += omega[p, 0]
-            omega[b, 1] += omega[p, 1]
-            omega[b, 2] += omega[p, 2]
+            omega[3 * b] += omega[3 * p]
+            omega[3 * b + 1] += omega[3 * p + 1]
+            omega[3 * b + 2] += omega[3 * p + 2]
         last_e, last_b = -1, -1
         cr0 = cr1 = cr2 = 0.0
         for i in range(npar):
-            e, b, ax = index[i, 0], index[i, 1], index[i, 2]
+            e, b, ax = index[3 * i], index[3 * i + 1], index[3 * i + 2]
             if e != last_e or b != last_b:
                 ze0 = z1[e * pe]
                 ze1 = z1[e * pe + 1] if pe > 1 else 0.0
                 ze2 = z1[e * pe + 2] if pe > 2 else 0.0
-                w0, w1, w2 = omega[b, 0], omega[b, 1], omega[b, 2]
+                w0, w1, w2 = omega[3 * b], omega[3 * b + 1], omega[3 * b + 2]
                 cr0 = ze1 * w2 - ze2 * w1
                 cr1 = ze2 * w0 - ze0 * w2
                 cr2 = ze0 * w1 - ze1 * w0
                 last_e, last_b = e, b
-            ytz = R[b, ax] * cr0 + R[b, 3 + ax] * cr1 + R[b, 6 + ax] * cr2
+            ytz = R[9 * b + ax] * cr0 + R[9 * b + 3 + ax] * cr1 + R[9 * b + 6 + ax] * cr2
             theta[i] = theta[i] + h * gamma_k * (ytz - mu_k * theta[i])
     for j in range(n):
         ab[j] = ab[j] + h * abdot[j]
@@ -703,32 +741,32 @@ def control_kernel(
         og = _f(F, I, _OGAINS)
         l1, l2, l3, l4, beta_d, c0 = og[0], og[1], og[2], og[3], og[4], og[5]
         xi_dot, s_hat = _f(F, I, _XIDOT), _f(F, I, _SHAT)
-        rr = _f(F, I, _RR).reshape((n, 2))
+        rr = _f(F, I, _RR)
         nrm = 0.0
         for i in range(n):
             nrm += vm[nb + i] * vm[nb + i]
         lam0 = c0 * math.sqrt(nrm)
-        L2 = _f(F, I, _L).reshape((kk, kk))
+        L2 = _f(F, I, _L)
         if not cholesky_into(Mr, L2, n):
             return OBSERVER_NOT_PD
         for i in range(n):
             cdq = 0.0
             for j in range(n):
-                cdq += Cr[i, j] * vm[nb + j]
+                cdq += Cr[i * n + j] * vm[nb + j]
             s_i = vm[nb + i] - xi_dot[i]
-            rr[i, 0] = tau[i] + lam0 * s_i - cdq
+            rr[i * 2 + 0] = tau[i] + lam0 * s_i - cdq
         for i in range(n):
             s_err = vm[nb + i] - xi_dot[i] - s_hat[i]
             sgn = (s_err > 0.0) - (s_err < 0.0)
-            rr[i, 1] = -lam0 * s_hat[i] + l1 * sgn + d_hat[i]
-        cholesky_solve_into(L2, rr, n)
+            rr[i * 2 + 1] = -lam0 * s_hat[i] + l1 * sgn + d_hat[i]
+        cholesky_solve_into(L2, rr, n, 2)
         for i in range(n):
             s_err = vm[nb + i] - xi_dot[i] - s_hat[i]
             sgn = (s_err > 0.0) - (s_err < 0.0)
             sigma = l1 * sgn
             ssig = (sigma > 0.0) - (sigma < 0.0)
-            xi_dot[i] = xi_dot[i] + h * rr[i, 0]
-            s_hat[i] = s_hat[i] + h * rr[i, 1]
+            xi_dot[i] = xi_dot[i] + h * rr[i * 2 + 0]
+            s_hat[i] = s_hat[i] + h * rr[i * 2 + 1]
             d_hat[i] = d_hat[i] + h * (l2 * s_err + l3 * sigma + (beta_d + l4) * ssig)
     # log the tick and hand the torque to the plant
     q, v = _f(F, I, _Q), _f(F, I, _V)
@@ -747,7 +785,7 @@ def control_kernel(
         for i in range(m):
             row[I[_LX] + i] = xt[i]
     for i in range(m):
-        row[I[_LXD] + i] = ref[k, i]
+        row[I[_LXD] + i] = ref[i]
     for i in range(npar):
         row[I[_LTHETA] + i] = theta[i]
     mom = _f(F, I, _MOM)
@@ -761,13 +799,12 @@ def control_kernel(
 def _force(F: np.ndarray, I: np.ndarray, stage_row: int) -> None:  # noqa: E741
     """``fs = [0; tau + d(t_stage)]`` from the disturbance table."""
     nb, n = I[_NB], I[_N]
-    dist = _table(F, I, _DIST, I[_NV])
     fs, tau = _f(F, I, _FS), _f(F, I, _TAU)
-    r = stage_row if I[_HAS_DIST] != 0 else 0
+    dist = _row(F, I, _DIST, I[_NV], stage_row if I[_HAS_DIST] != 0 else 0)
     for i in range(nb):
         fs[i] = 0.0
     for i in range(n):
-        fs[nb + i] = tau[i] + dist[r, nb + i]
+        fs[nb + i] = tau[i] + dist[nb + i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -796,18 +833,18 @@ def stage_kernel(
     dt = _f(F, I, _GAINS)[7]
     q, v = _f(F, I, _Q), _f(F, I, _V)
     qs, vs, xi = _f(F, I, _QS), _f(F, I, _VS), _f(F, I, _XI)
-    acc = _f(F, I, _ACC).reshape((4, nv))
-    chart = _f(F, I, _CHART).reshape((4, nv))
+    acc = _row(F, I, _ACC, nv, i)
+    prev = _row(F, I, _CHART, nv, i)  # x_i (unused at i = 0: x_1 = v)
     c = 0.5 * dt if i < 2 else dt
     for r in range(nv):
-        acc[i, r] = a[r]
-        xi[r] = c * (v[r] if i == 0 else chart[i, r])
+        acc[r] = a[r]
+        xi[r] = c * (v[r] if i == 0 else prev[r])
         vs[r] = v[r] + c * a[r]
     if i == 0 and j == k * I[_SUB]:
-        row = _table(F, I, _LOG, I[_LOG_W])[k]
+        row = _row(F, I, _LOG, I[_LOG_W], k)
         for r in range(nv):
             row[I[_LASTART] + r] = a[r]
-    _chart(I, xi, vs, chart[i + 1])
+    _chart(I, xi, vs, _row(F, I, _CHART, nv, i + 1))
     _integrate(I, q, xi, qs)
     _force(F, I, 2 * j + (1 if i < 2 else 2))
 
@@ -838,29 +875,28 @@ def finish_kernel(
     nq, nv, n, nb = I[_NQ], I[_NV], I[_N], I[_NB]
     dt = _f(F, I, _GAINS)[7]
     q, v, qs, xi = _f(F, I, _Q), _f(F, I, _V), _f(F, I, _QS), _f(F, I, _XI)
-    acc = _f(F, I, _ACC).reshape((4, nv))
-    chart = _f(F, I, _CHART).reshape((4, nv))
+    a1, a2, a3 = _row(F, I, _ACC, nv, 0), _row(F, I, _ACC, nv, 1), _row(F, I, _ACC, nv, 2)
+    x2, x3, x4 = _row(F, I, _CHART, nv, 1), _row(F, I, _CHART, nv, 2), _row(F, I, _CHART, nv, 3)
     w = dt / 6.0
     for r in range(nv):
-        xi[r] = w * (v[r] + 2.0 * chart[1, r] + 2.0 * chart[2, r] + chart[3, r])
-        v[r] = v[r] + w * (acc[0, r] + 2.0 * acc[1, r] + 2.0 * acc[2, r] + a[r])
+        xi[r] = w * (v[r] + 2.0 * x2[r] + 2.0 * x3[r] + x4[r])
+        v[r] = v[r] + w * (a1[r] + 2.0 * a2[r] + 2.0 * a3[r] + a[r])
     _integrate(I, q, xi, qs)
     for r in range(nq):
         q[r] = qs[r]
     if not last:
         _force(F, I, 2 * (j + 1))
         return OK
-    row = _table(F, I, _LOG, I[_LOG_W])[k]
+    row = _row(F, I, _LOG, I[_LOG_W], k)
     if I[_EXACT_QV] != 0:
         # delta = M0* ddq + C0* dq - tau at the true (= measured) state
-        Mr = _f(F, I, _MR).reshape((n, n))
-        Cr = _f(F, I, _CR).reshape((n, n))
+        Mr, Cr = _f(F, I, _MR), _f(F, I, _CR)
         vm, tau = _f(F, I, _VM), _f(F, I, _TAU)
         a0 = I[_LASTART] + nb
         for i in range(n):
             s = 0.0
             for c in range(n):
-                s += Mr[i, c] * row[a0 + c] + Cr[i, c] * vm[nb + c]
+                s += Mr[i * n + c] * row[a0 + c] + Cr[i * n + c] * vm[nb + c]
             row[I[_LDELTA] + i] = s - tau[i]
     ss = 0.0
     for r in range(nv):
@@ -1190,6 +1226,7 @@ class FastLoop:
             "Jh": np.zeros((m, n)),
             "G": np.zeros((m, m)),
             "L": np.zeros((kk, kk)),
+            "A": np.zeros((nb, nb)),
             "y": np.zeros(kk),
             "z1": np.zeros(m),
             "alpha": np.zeros(n),

@@ -58,70 +58,73 @@ _BERNOULLI_OVER_FACTORIAL = _bernoulli_over_factorial(41)
 
 @njit(cache=True)
 def cholesky_into(A: np.ndarray, L: np.ndarray, n: int) -> bool:
-    """Lower Cholesky factor of the leading ``n x n`` block of ``A`` into ``L`` (no allocation).
+    """Lower Cholesky factor of ``A`` into ``L`` (no allocation).
+
+    Both are flat, row-major n x n: the hot kernels keep every matrix flat,
+    since numba's 2-D views cost ~20 ns each to make.
 
     Args:
-        A: Symmetric matrix (only its lower triangle is read).
-        L: Output, at least n x n; its lower triangle is written.
+        A: Symmetric matrix (n * n; only its lower triangle is read).
+        L: Output (n * n); its lower triangle is written.
         n: Size.
 
     Returns:
-        False if the block is not positive definite (or not finite).
+        False if ``A`` is not positive definite (or not finite).
     """
     for i in range(n):
         for j in range(i + 1):
-            s = A[i, j]
+            s = A[i * n + j]
             for k in range(j):
-                s -= L[i, k] * L[j, k]
+                s -= L[i * n + k] * L[j * n + k]
             if i == j:
                 if not s > 0.0:
                     return False
-                L[i, i] = math.sqrt(s)
+                L[i * n + i] = math.sqrt(s)
             else:
-                L[i, j] = s / L[j, j]
+                L[i * n + j] = s / L[j * n + j]
     return True
 
 
 @njit(cache=True)
-def cholesky_solve_into(L: np.ndarray, B: np.ndarray, n: int) -> None:
+def cholesky_solve_into(L: np.ndarray, B: np.ndarray, n: int, nc: int) -> None:
     """Solve ``L L' X = B`` in place for every column of ``B`` (columns interleaved).
 
     Each entry sees the same operations in the same order as a column-by-column
     solve, so the result is the same to the bit.
 
     Args:
-        L: Lower factor from :func:`cholesky_into`.
-        B: Right-hand sides (n x k), overwritten by the solution.
+        L: Lower factor from :func:`cholesky_into` (n * n, flat).
+        B: Right-hand sides, flat row-major n x nc, overwritten by the solution.
         n: Size.
+        nc: Number of right-hand sides.
     """
-    nc = B.shape[1]
     for i in range(n):
         for k in range(i):
-            f = L[i, k]
+            f = L[i * n + k]
             for c in range(nc):
-                B[i, c] -= f * B[k, c]
-        d = L[i, i]
+                B[i * nc + c] -= f * B[k * nc + c]
+        d = L[i * n + i]
         for c in range(nc):
-            B[i, c] = B[i, c] / d
+            B[i * nc + c] = B[i * nc + c] / d
     for i in range(n - 1, -1, -1):
         for k in range(i + 1, n):
-            f = L[k, i]
+            f = L[k * n + i]
             for c in range(nc):
-                B[i, c] -= f * B[k, c]
-        d = L[i, i]
+                B[i * nc + c] -= f * B[k * nc + c]
+        d = L[i * n + i]
         for c in range(nc):
-            B[i, c] = B[i, c] / d
+            B[i * nc + c] = B[i * nc + c] / d
 
 
 @njit(cache=True)
 def _cholesky_solve(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, bool]:
     """Solve ``A X = B`` for symmetric positive-definite ``A`` (small, dense)."""
-    n = A.shape[0]
-    L = np.zeros((n, n))
-    if not cholesky_into(A, L, n):
+    n, nc = A.shape[0], B.shape[1]
+    L = np.zeros(n * n)
+    if not cholesky_into(np.ascontiguousarray(A).reshape(n * n), L, n):
         return np.zeros_like(B), False
-    X = B.copy()
-    cholesky_solve_into(L, X, n)
+    X = np.ascontiguousarray(B).copy()
+    cholesky_solve_into(L, X.reshape(n * nc), n, nc)
     return X, True
 
 
