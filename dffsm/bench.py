@@ -79,7 +79,14 @@ def _record(scenario: Scenario, steps: int) -> tuple[Any, list[Any], list[np.nda
 
 
 def _loop_costs(scenario: Scenario, steps: int, repeat: int, reference: bool) -> dict[str, float]:
-    """Per-step cost of each part of the closed loop [us], fast or reference path."""
+    """Per-step cost of each part of the object or reference loop [us], medians of ``repeat``."""
+    once = _loop_timer(scenario, steps, reference)
+    runs = [once() for _ in range(repeat)]
+    return {key: statistics.median(r[key] for r in runs) for key in runs[0]}
+
+
+def _loop_timer(scenario: Scenario, steps: int, reference: bool) -> Callable[[], dict[str, float]]:
+    """A callable timing each part of the object (or reference) loop once [us per step]."""
     (robot, plant, ctrl, _, q0, v0, h), meas, taus = _record(scenario, steps)
     nb = robot.nb
     model, data = ctrl._reduced.model, ctrl._reduced.data
@@ -129,16 +136,19 @@ def _loop_costs(scenario: Scenario, steps: int, repeat: int, reference: bool) ->
         plant.reset(m.q, m.v, m.t)
         return plant.step_reference(taus[k], h) if reference else plant.step(taus[k], h)
 
-    number = steps
-    out = {
-        "model": _median_us(cycle(model_part), number, repeat),
-        "controller_total": _median_us(cycle(controller_part), number, repeat),
-        "observer": _median_us(cycle(observer_part), number, repeat),
-        "plant": _median_us(cycle(plant_part), number, repeat),
-    }
-    out["controller"] = max(out["controller_total"] - out["model"], 0.0)
-    plant.reset(q0, v0)
-    return out
+    def once() -> dict[str, float]:
+        out = {
+            "model": _median_us(cycle(model_part), steps, 1),
+            "controller_total": _median_us(cycle(controller_part), steps, 1),
+            "observer": _median_us(cycle(observer_part), steps, 1),
+            "plant": _median_us(cycle(plant_part), steps, 1),
+        }
+        # the controller's step includes its model part: the difference of two timings
+        out["controller"] = out["controller_total"] - out["model"]
+        plant.reset(q0, v0)
+        return out
+
+    return once
 
 
 def _fused_loop(scenario: Scenario, steps: int) -> FastLoop:
@@ -159,17 +169,24 @@ def _fused_loop(scenario: Scenario, steps: int) -> FastLoop:
     return loop
 
 
-def _fused_costs(scenario: Scenario, steps: int, repeat: int) -> dict[str, float]:
+def _fused_costs(
+    scenario: Scenario,
+    steps: int,
+    repeat: int,
+    reference: Callable[[], dict[str, float]] | None = None,
+) -> dict[str, float]:
     """Per-step cost of the fused loop [us]: the whole tick measured, and its parts.
 
-    The parts are timed at the state a run of ``steps`` ticks ends in, on a
-    copy of the buffers, through the same entry points the loop calls.
+    The whole tick, the floor and (given its timer) the reference loop are
+    timed in turn, ``repeat`` times, so the VM's slow swings hit them alike;
+    the ratios are medians of the per-repeat ratios. The parts are timed at
+    the state a run of ``steps`` ticks ends in, on a copy of the buffers,
+    through the same entry points the loop calls.
     """
     loop = _fused_loop(scenario, steps)
     F0, I0 = loop.F.copy(), loop.I.copy()
     floor_call = _floor_call(scenario, steps)
-    # the whole tick and the floor alternate, so the VM's slow swings hit both alike
-    whole, floor, ratios = [], [], []
+    whole, floor, ratios, speedups = [], [], [], []
     for _ in range(repeat):
         loop.F[:], loop.I[:] = F0, I0
         start = time.perf_counter()
@@ -177,6 +194,10 @@ def _fused_costs(scenario: Scenario, steps: int, repeat: int) -> dict[str, float
         whole.append((time.perf_counter() - start) / max(done, 1))
         floor.append(_median_us(floor_call, steps, 1) * 1e-6)
         ratios.append(whole[-1] / floor[-1])
+        if reference is not None:
+            parts = reference()
+            step = sum(parts[p] for p in ("model", "controller", "observer", "plant"))
+            speedups.append(step * 1e-6 / whole[-1])
     F, I = loop.F.copy(), loop.I.copy()  # noqa: E741
     ctrl, plant = loop.controller, loop.plant
     nom, nd = ctrl._reduced.model, ctrl._reduced.model.createData()
@@ -226,6 +247,8 @@ def _fused_costs(scenario: Scenario, steps: int, repeat: int) -> dict[str, float
     out["whole"] = 1e6 * statistics.median(whole)
     out["floor"] = 1e6 * statistics.median(floor)
     out["ratio_to_floor"] = statistics.median(ratios)
+    if speedups:
+        out["speedup_vs_reference"] = statistics.median(speedups)
     return out
 
 
@@ -320,11 +343,19 @@ def run_benchmark(
     """
     kernels.warm_up()
     scenario = load_scenario(scenario_path)
-    fused = _fused_costs(scenario, steps, repeat)
+    ref_once = _loop_timer(scenario, steps, reference=True)
+    ref_runs: list[dict[str, float]] = []
+
+    def reference() -> dict[str, float]:
+        ref_runs.append(ref_once())
+        return ref_runs[-1]
+
+    fused = _fused_costs(scenario, steps, repeat, reference)
     objects = _loop_costs(scenario, steps, repeat, reference=False)
-    ref = _loop_costs(scenario, steps, max(1, repeat // 2), reference=True)
+    ref = {key: statistics.median(r[key] for r in ref_runs) for key in ref_runs[0]}
     floor = fused.pop("floor")
     ratio = fused.pop("ratio_to_floor")
+    speedup = fused.pop("speedup_vs_reference")
     from .simulation import simulate
 
     rtfs = []
@@ -348,7 +379,7 @@ def run_benchmark(
         "step_objects_us": step_objects,
         "step_reference_us": step_ref,
         "floor_us": floor,
-        "speedup_vs_reference": step_ref / step_fused,
+        "speedup_vs_reference": speedup,
         "ratio_to_floor": ratio,
         "real_time_factor": statistics.median(rtfs),
         "targets": {"step_us": 16.5, "real_time_factor": 60.0, "speedup": 10.0, "floor": 1.2},
@@ -410,7 +441,8 @@ def format_report(report: dict[str, Any]) -> str:
         f"floor (bare Pinocchio calls)      {report['floor_us']:7.1f} us",
         f"ratio to the floor                {report['ratio_to_floor']:7.2f}x   (target 1.2x;"
         " median of the per-repeat ratios, step and floor timed in turn)",
-        f"speed-up over the reference       {report['speedup_vs_reference']:7.2f}x   (target 10x)",
+        f"speed-up over the reference       {report['speedup_vs_reference']:7.2f}x   (target 10x;"
+        " median of the per-repeat ratios, timed in turn)",
         f"real-time factor (whole scenario) {report['real_time_factor']:7.1f}x   (target 60x;"
         " end to end, result included)",
     ]
