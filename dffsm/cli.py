@@ -135,7 +135,8 @@ def _run(args: argparse.Namespace) -> int:
         print(f"{ee}: RMS error {1e3 * err['rms']:.3f} mm, {after}")
     print(
         f"max |tau| {summary['max_abs_tau_Nm']:.4g} N m, max |momentum| "
-        f"{summary['max_abs_momentum']:.3g}, real-time factor {summary['real_time_factor']:.2f}x"
+        f"{summary['max_abs_momentum']:.3g}, real-time factor {summary['real_time_factor']:.2f}x "
+        f"({'fused' if summary.get('loop') == 'fast' else 'object'} loop)"
     )
     print(f"wrote {', '.join(p.name for p in written)} to {out}")
     return 0
