@@ -1,17 +1,18 @@
-"""The closed loop as one hot loop: six Pinocchio calls and five compiled kernels a tick.
+"""The closed loop as one hot loop: six Pinocchio calls and six compiled-kernel calls a tick.
 
 The object loop of :func:`dffsm.simulation.simulate` (plant, controller and
 observer objects talking through arrays) costs ~70 us a tick, most of it the
 Python glue around ~40 calls. This module runs the same equations with the
 least glue Pinocchio's public API allows:
 
-``crba`` -> base elimination -> ``computeCoriolisMatrix`` -> ADSC + SMDO ->
-4 x (``aba`` -> RK4 stage) on the true plant.
+``crba`` -> :func:`model_kernel` -> ``computeCoriolisMatrix`` ->
+:func:`control_kernel` -> 3 x (``aba`` -> :func:`stage_kernel`) -> ``aba`` ->
+:func:`finish_kernel` (which also takes the next reading, :func:`measure_kernel`).
 
-All state lives in one float buffer ``F`` and one int buffer ``I`` (named
-regions, see :class:`_Buffers`), so a kernel call unboxes a handful of arrays,
-and the kernels allocate nothing. The object loop stays the reference: the
-tests run both on the same scenarios and hold them to 1e-12.
+All state lives in one float buffer ``F`` and one int buffer ``I`` (named,
+flat regions, see :class:`_Buffers`), so a kernel call unboxes a handful of
+arrays, and the kernels allocate nothing. The object loop stays the
+reference: the tests run both on the same scenarios and hold them to 1e-12.
 
 Covered: the Pinocchio plant with a planar or free-flyer root and 1-DoF revolute
 arm joints, the ADSC with or without the SMDO, position tasks, any substeps,
