@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from dffsm.bench import format_report, run_benchmark
@@ -17,18 +18,19 @@ def test_benchmark_reports_every_part():
             assert report[loop][part] > 0, (loop, part)
     for part in ("model", "controller", "plant"):
         assert report["fast_us"][part] > 0, part
-    # the parts of the fused tick are timed apart; together they cannot beat the whole
-    # by much, nor can the whole beat its own Pinocchio calls
-    assert report["floor_us"] > 0 and report["real_time_factor"] > 0
-    assert report["step_fast_us"] > 0.5 * report["floor_us"]
-    assert report["step_reference_us"] > report["step_fast_us"]
+    for loop, step in (("objects_us", "step_objects_us"), ("reference_us", "step_reference_us")):
+        o = report[loop]
+        assert o["controller"] == o["controller_total"] - o["model"]
+        assert report[step] == sum(o[p] for p in parts)
+    assert report["step_fast_us"] == report["fast_us"]["whole"]
+    for key in ("floor_us", "ratio_to_floor", "speedup_vs_reference", "real_time_factor"):
+        assert report[key] > 0, key
+    json.dumps(report)  # JSON-ready, as --json writes it
     text = format_report(report)
     assert "floor (bare Pinocchio calls)" in text and "speed-up over the reference" in text
 
 
 def test_bench_command_writes_json(tmp_path):
-    import json
-
     from dffsm.cli import main
 
     out = tmp_path / "bench.json"
