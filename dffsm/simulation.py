@@ -436,6 +436,16 @@ def _object_loop(
 ) -> tuple[int, tuple[str, str] | None]:
     """The loop over plant, controller and observer objects (any plant, any controller).
 
+    Args:
+        plant: The plant, reset to the initial state, its disturbance tabulated.
+        ctrl: The controller (reset here on the first reading).
+        reference: The desired paths, tabulated at ``times``.
+        robot: The nominal robot (for the true lumped disturbance).
+        log: Preallocated log arrays, filled row by row.
+        times: Tick times [s].
+        h: Control period [s].
+        bar: Progress bar.
+
     Returns:
         Ticks completed and the problem that stopped the run, if any.
     """
