@@ -49,8 +49,6 @@ import pinocchio as pin
 from .exceptions import ShapeError
 from .mjcf import MjcfError, joint_specs, to_mjcf
 from .plant import PlantBase
-from .references import Disturbance
-from .robot import FreeFloatingRobot
 
 __all__ = ["MujocoPlant", "MujocoUnavailableError", "import_mujoco"]
 
@@ -123,29 +121,9 @@ class MujocoPlant(PlantBase):
         InvalidParameterError: If ``substeps < 1``.
     """
 
-    def __init__(
-        self,
-        robot: FreeFloatingRobot,
-        disturbance: Disturbance | None = None,
-        *,
-        substeps: int = 1,
-        torque_limit: float | None = None,
-        noise_q: float = 0.0,
-        noise_v: float = 0.0,
-        noise_x: float = 0.0,
-        seed: int = 0,
-    ) -> None:
+    def _setup(self) -> None:
         """Export and compile the robot, at the neutral configuration, at rest."""
-        super().__init__(
-            robot,
-            disturbance,
-            substeps=substeps,
-            torque_limit=torque_limit,
-            noise_q=noise_q,
-            noise_v=noise_v,
-            noise_x=noise_x,
-            seed=seed,
-        )
+        robot = self.robot
         mujoco = import_mujoco()
         self._mj: Any = mujoco
         self.xml = to_mjcf(robot, visual=False, actuators=False)

@@ -90,7 +90,7 @@ class PlantBase:
         noise_x: float = 0.0,
         seed: int = 0,
     ) -> None:
-        """Keep the settings; subclasses set up the state."""
+        """Keep the settings, then let the engine set up its state (:meth:`_setup`)."""
         if substeps < 1:
             raise InvalidParameterError("substeps", substeps, "must be at least 1")
         self.robot = robot
@@ -104,6 +104,11 @@ class PlantBase:
         self.nb, self.n = robot.nb, robot.n
         self._table: np.ndarray | None = None
         self._table_dt = 0.0
+        self._setup()
+
+    def _setup(self) -> None:
+        """Engine-specific set-up, once the settings are kept (the state, at rest)."""
+        raise NotImplementedError
 
     def saturate(self, tau: np.ndarray) -> np.ndarray:
         """Apply the torque limit.
@@ -165,29 +170,9 @@ class Plant(PlantBase):
     Args: as :class:`PlantBase`.
     """
 
-    def __init__(
-        self,
-        robot: FreeFloatingRobot,
-        disturbance: Disturbance | None = None,
-        *,
-        substeps: int = 1,
-        torque_limit: float | None = None,
-        noise_q: float = 0.0,
-        noise_v: float = 0.0,
-        noise_x: float = 0.0,
-        seed: int = 0,
-    ) -> None:
-        """Set up the plant at the neutral configuration, at rest."""
-        super().__init__(
-            robot,
-            disturbance,
-            substeps=substeps,
-            torque_limit=torque_limit,
-            noise_q=noise_q,
-            noise_v=noise_v,
-            noise_x=noise_x,
-            seed=seed,
-        )
+    def _setup(self) -> None:
+        """The plant at the neutral configuration, at rest."""
+        robot = self.robot
         self._tau = np.zeros(robot.nv)
         model = self.model
         self._simple_arms = all(
