@@ -11,7 +11,6 @@ from __future__ import annotations
 import dataclasses
 import fnmatch
 import math
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,11 +21,7 @@ from .controllers.adsc import AdscGains
 from .controllers.ct_pd import ComputedTorqueGains
 from .exceptions import DffsmError, InvalidOptionError, InvalidParameterError
 from .observers.smdo import SmdoGains
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib  # type: ignore[import-not-found]
+from .toml_files import TomlError, read_toml
 
 __all__ = [
     "CONTROLLERS",
@@ -466,8 +461,8 @@ def load_scenario(path: str | Path) -> Scenario:
     if not path.is_file():
         raise ScenarioError(str(path), "scenario file does not exist")
     try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
+        data = read_toml(path)
+    except TomlError as exc:
         raise ScenarioError(str(path), f"not valid TOML: {exc}") from exc
     return scenario_from_dict(data, str(path))
 

@@ -100,11 +100,7 @@ from .scenario import (
     load_scenario,
     scenario_from_dict,
 )
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib  # type: ignore[import-not-found]
+from .toml_files import TomlError, read_toml
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -586,8 +582,8 @@ def load_sweep(path: str | Path) -> SweepSpec:
     if not path.is_file():
         raise SweepError(str(path), "sweep file does not exist")
     try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
+        data = read_toml(path)
+    except TomlError as exc:
         raise SweepError(str(path), f"not valid TOML: {exc}") from exc
     return sweep_from_dict(data, str(path))
 

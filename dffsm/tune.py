@@ -48,11 +48,7 @@ from .sweep import (
     sweep_from_dict,
     write_scenario,
 )
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib  # type: ignore[import-not-found]
+from .toml_files import TomlError, read_toml
 
 __all__ = [
     "FAILED_COST",
@@ -251,8 +247,8 @@ def plant_spec(path: str | Path, plants: int = 3, spread: float = 0.2, seed: int
         raise TuneError("spread", f"{spread!r} must be in [0, 1)", value=spread)
     path = Path(path)
     try:
-        is_sweep = "sweep" in tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError):
+        is_sweep = "sweep" in read_toml(path)
+    except (OSError, TomlError):
         is_sweep = False  # load_scenario says what is wrong
     if is_sweep:
         return load_sweep(path).with_overrides(samples=plants, seed=seed)
