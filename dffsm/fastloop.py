@@ -36,14 +36,15 @@ from .controllers.base import Controller
 from .exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
 from .kernels import (
     FREE_FLYER_ROOT,
-    PLANAR_ROOT,
     REVOLUTE,
     cholesky_into,
     cholesky_solve_into,
+    rotations_into,
     se2_chart_rate,
     se2_integrate,
     se3_chart_rate,
     se3_integrate,
+    task_positions_into,
 )
 from .measurement import Measurement
 from .observers import SlidingModeObserver
@@ -283,97 +284,24 @@ def _times_T_flat(A: np.ndarray, T: np.ndarray, nb: int, nv: int, out: np.ndarra
                 out[i * n + j] += f * T[c * n + j]
 
 
-@njit(cache=True, error_model="numpy")
-def _rotations(
-    q: np.ndarray,
-    kind: np.ndarray,
-    parent: np.ndarray,
-    iq: np.ndarray,
-    place: np.ndarray,
-    axis: np.ndarray,
-    R: np.ndarray,
-) -> None:
-    """Body rotations ``R_b = R_parent P_b Rot(a_b, q_b)`` (planar/free-flyer root, revolute).
-
-    ``place`` and ``R`` hold a row-major 3x3 per body (nbod * 9), ``axis`` a
-    3-vector per body: flat, as every table of this module's kernels, since
-    numba's 2-D reshapes cost ~20 ns each.
-    """
-    for b in range(kind.shape[0]):
-        i = iq[b]
-        if kind[b] == PLANAR_ROOT:
-            c, s = q[i + 2], q[i + 3]
-            j00, j01, j02, j10, j11, j12, j20, j21, j22 = c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0
-        elif kind[b] == FREE_FLYER_ROOT:
-            x, y, z, w = q[i + 3], q[i + 4], q[i + 5], q[i + 6]
-            j00, j01, j02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
-            j10, j11, j12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
-            j20, j21, j22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
-        else:
-            c, s = math.cos(q[i]), math.sin(q[i])
-            a0, a1, a2 = axis[3 * b], axis[3 * b + 1], axis[3 * b + 2]
-            t = 1.0 - c
-            j00, j01, j02 = c + t * a0 * a0, t * a0 * a1 - s * a2, t * a0 * a2 + s * a1
-            j10, j11, j12 = t * a0 * a1 + s * a2, c + t * a1 * a1, t * a1 * a2 - s * a0
-            j20, j21, j22 = t * a0 * a2 - s * a1, t * a1 * a2 + s * a0, c + t * a2 * a2
-        for r in range(3):
-            p0, p1, p2 = place[9 * b + 3 * r], place[9 * b + 3 * r + 1], place[9 * b + 3 * r + 2]
-            R[9 * b + 3 * r] = p0 * j00 + p1 * j10 + p2 * j20
-            R[9 * b + 3 * r + 1] = p0 * j01 + p1 * j11 + p2 * j21
-            R[9 * b + 3 * r + 2] = p0 * j02 + p1 * j12 + p2 * j22
-        p = parent[b]
-        if p >= 0:
-            for col in range(3):
-                l0, l1, l2 = R[9 * b + col], R[9 * b + 3 + col], R[9 * b + 6 + col]
-                for r in range(3):
-                    R[9 * b + 3 * r + col] = (
-                        R[9 * p + 3 * r] * l0
-                        + R[9 * p + 3 * r + 1] * l1
-                        + R[9 * p + 3 * r + 2] * l2
-                    )
-
-
-@njit(cache=True, error_model="numpy")
+@njit(inline="always")
 def _task_positions(F: np.ndarray, I: np.ndarray, q: np.ndarray, out: np.ndarray) -> None:  # noqa: E741
-    """True end-effector positions (leading ``p_e`` axes) at ``q``."""
-    nbod, nee, pe = I[_NBOD], I[_NEE], I[_PE]
-    kind, parent, iq = _i(I, _KIND_TRUE), _i(I, _PARENT_TRUE), _i(I, _IQ_TRUE)
-    R = _f(F, I, _R)
-    P = _f(F, I, _P)
-    off = _f(F, I, _OFFSET_TRUE)
-    eo = _f(F, I, _EE_OFFSET)
-    ee_body = _i(I, _EE_BODY)
-    _rotations(
+    """True end-effector positions at ``q``; leaves the true rotations in R, origins in P."""
+    task_positions_into(
         q,
-        kind,
-        parent,
-        iq,
+        _i(I, _KIND_TRUE),
+        _i(I, _PARENT_TRUE),
+        _i(I, _IQ_TRUE),
         _f(F, I, _PLACE_TRUE),
         _f(F, I, _AXIS_TRUE),
-        R,
+        _f(F, I, _OFFSET_TRUE),
+        _i(I, _EE_BODY),
+        _f(F, I, _EE_OFFSET),
+        I[_PE],
+        _f(F, I, _R),
+        _f(F, I, _P),
+        out,
     )
-    for b in range(nbod):
-        p = parent[b]
-        if p < 0:
-            i = iq[b]
-            P[3 * b] = off[3 * b] + q[i]
-            P[3 * b + 1] = off[3 * b + 1] + q[i + 1]
-            P[3 * b + 2] = off[3 * b + 2] + (q[i + 2] if kind[b] == FREE_FLYER_ROOT else 0.0)
-        else:
-            for r in range(3):
-                P[3 * b + r] = P[3 * p + r] + (
-                    R[9 * p + 3 * r] * off[3 * b]
-                    + R[9 * p + 3 * r + 1] * off[3 * b + 1]
-                    + R[9 * p + 3 * r + 2] * off[3 * b + 2]
-                )
-    for e in range(nee):
-        b = ee_body[e]
-        for r in range(pe):
-            out[e * pe + r] = P[3 * b + r] + (
-                R[9 * b + 3 * r] * eo[3 * e]
-                + R[9 * b + 3 * r + 1] * eo[3 * e + 1]
-                + R[9 * b + 3 * r + 2] * eo[3 * e + 2]
-            )
 
 
 @njit(cache=True, error_model="numpy")
@@ -614,7 +542,7 @@ def control_kernel(
                 Cr[i * n + j] += f * CT[c * n + j]
     # J_hat: column j of end effector e is a_j x U_j, U_j = sum over bodies j moves of R_b w_b
     if I[_SHARED_R] == 0:  # else the reading left the same rotations in R
-        _rotations(
+        rotations_into(
             qm,
             _i(I, _KIND_NOM),
             _i(I, _PARENT_NOM),

@@ -25,11 +25,13 @@ __all__ = [
     "end_effector_positions",
     "rk4_combine",
     "rk4_stage",
+    "rotations_into",
     "se2_chart_rate",
     "se2_integrate",
     "se3_chart_rate",
     "se3_integrate",
     "smdo_advance",
+    "task_positions_into",
     "warm_up",
 ]
 
@@ -558,8 +560,139 @@ def se3_chart_rate(xi: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
         out[i] = v[i]
 
 
-#: Joint kinds understood by :func:`body_rotations`.
+#: Joint kinds understood by :func:`rotations_into`.
 PLANAR_ROOT, FREE_FLYER_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def rotations_into(
+    q: np.ndarray,
+    kind: np.ndarray,
+    parent: np.ndarray,
+    iq: np.ndarray,
+    place: np.ndarray,
+    axis: np.ndarray,
+    R: np.ndarray,
+) -> None:
+    """World rotations ``R_b = R_parent P_b Rot(a_b, q_b)`` of a floating tree, no allocation.
+
+    The root's rotation comes from its yaw (planar, ``cos, sin`` in
+    ``q[2:4]``) or its quaternion (free-flyer, ``x, y, z, w`` in ``q[3:7]``).
+    Tables are flat: a row-major 3x3 per body in ``place`` and ``R`` (nbod * 9),
+    a 3-vector per body in ``axis`` (numba's 2-D views cost ~20 ns each on the
+    fused loop's hot path). Reading the same from Pinocchio's ``oMi`` costs
+    about 1 us per body in Python.
+
+    Args:
+        q: Configuration (nq).
+        kind: Per body (joint order), one of the kinds above.
+        parent: Parent body index (-1 for the root).
+        iq: First configuration index of each joint.
+        place: Rotation of each joint placement (nbod * 9).
+        axis: Unit rotation axis of each revolute joint (nbod * 3).
+        R: Output (nbod * 9).
+    """
+    for b in range(kind.shape[0]):
+        i = iq[b]
+        if kind[b] == PLANAR_ROOT:
+            c, s = q[i + 2], q[i + 3]
+            j00, j01, j02, j10, j11, j12, j20, j21, j22 = c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0
+        elif kind[b] == FREE_FLYER_ROOT:
+            x, y, z, w = q[i + 3], q[i + 4], q[i + 5], q[i + 6]
+            j00, j01, j02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+            j10, j11, j12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+            j20, j21, j22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+        else:
+            if kind[b] == REVOLUTE:
+                c, s = math.cos(q[i]), math.sin(q[i])
+            else:
+                c, s = q[i], q[i + 1]
+            a0, a1, a2 = axis[3 * b], axis[3 * b + 1], axis[3 * b + 2]
+            t = 1.0 - c
+            j00, j01, j02 = c + t * a0 * a0, t * a0 * a1 - s * a2, t * a0 * a2 + s * a1
+            j10, j11, j12 = t * a0 * a1 + s * a2, c + t * a1 * a1, t * a1 * a2 - s * a0
+            j20, j21, j22 = t * a0 * a2 - s * a1, t * a1 * a2 + s * a0, c + t * a2 * a2
+        for r in range(3):
+            p0, p1, p2 = place[9 * b + 3 * r], place[9 * b + 3 * r + 1], place[9 * b + 3 * r + 2]
+            R[9 * b + 3 * r] = p0 * j00 + p1 * j10 + p2 * j20
+            R[9 * b + 3 * r + 1] = p0 * j01 + p1 * j11 + p2 * j21
+            R[9 * b + 3 * r + 2] = p0 * j02 + p1 * j12 + p2 * j22
+        p = parent[b]
+        if p >= 0:
+            for col in range(3):
+                l0, l1, l2 = R[9 * b + col], R[9 * b + 3 + col], R[9 * b + 6 + col]
+                for r in range(3):
+                    R[9 * b + 3 * r + col] = (
+                        R[9 * p + 3 * r] * l0
+                        + R[9 * p + 3 * r + 1] * l1
+                        + R[9 * p + 3 * r + 2] * l2
+                    )
+
+
+@njit(cache=True)
+def task_positions_into(
+    q: np.ndarray,
+    kind: np.ndarray,
+    parent: np.ndarray,
+    iq: np.ndarray,
+    place: np.ndarray,
+    axis: np.ndarray,
+    offset: np.ndarray,
+    ee_body: np.ndarray,
+    ee_offset: np.ndarray,
+    p_e: int,
+    R: np.ndarray,
+    P: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """World positions of end-effector frames (the leading ``p_e`` axes of each), no allocation.
+
+    ``p_k = p_parent + R_parent t_k`` along the tree, with the rotations of
+    :func:`rotations_into`; the root's translation is in its placement's frame.
+    Leaves the body rotations in ``R`` and the joint origins in ``P``.
+
+    Args:
+        q: Configuration (nq).
+        kind: As in :func:`rotations_into`.
+        parent: As in :func:`rotations_into`.
+        iq: As in :func:`rotations_into`.
+        place: As in :func:`rotations_into` (nbod * 9).
+        axis: As in :func:`rotations_into` (nbod * 3).
+        offset: Translation of each joint placement in its parent's frame (nbod * 3).
+        ee_body: Body carrying each end-effector frame.
+        ee_offset: Position of each frame in its body's frame (n_ee * 3).
+        p_e: Task rows per end effector.
+        R: Output rotations (nbod * 9).
+        P: Output joint origins (nbod * 3) [m].
+        out: Output ``x`` (n_ee * p_e) [m].
+    """
+    rotations_into(q, kind, parent, iq, place, axis, R)
+    for b in range(kind.shape[0]):
+        p = parent[b]
+        if p < 0:
+            i = iq[b]
+            lz = q[i + 2] if kind[b] == FREE_FLYER_ROOT else 0.0
+            for r in range(3):
+                P[3 * b + r] = offset[3 * b + r] + (
+                    place[9 * b + 3 * r] * q[i]
+                    + place[9 * b + 3 * r + 1] * q[i + 1]
+                    + place[9 * b + 3 * r + 2] * lz
+                )
+        else:
+            for r in range(3):
+                P[3 * b + r] = P[3 * p + r] + (
+                    R[9 * p + 3 * r] * offset[3 * b]
+                    + R[9 * p + 3 * r + 1] * offset[3 * b + 1]
+                    + R[9 * p + 3 * r + 2] * offset[3 * b + 2]
+                )
+    for e in range(ee_body.shape[0]):
+        b = ee_body[e]
+        for r in range(p_e):
+            out[e * p_e + r] = P[3 * b + r] + (
+                R[9 * b + 3 * r] * ee_offset[3 * e]
+                + R[9 * b + 3 * r + 1] * ee_offset[3 * e + 1]
+                + R[9 * b + 3 * r + 2] * ee_offset[3 * e + 2]
+            )
 
 
 @njit(cache=True)
@@ -571,12 +704,7 @@ def body_rotations(
     placement: np.ndarray,
     axis: np.ndarray,
 ) -> np.ndarray:
-    """World rotations of the bodies of a floating tree with revolute joints.
-
-    ``R_k = R_parent P_k Rot(a_k, q_k)``; the root's rotation comes from its
-    yaw (planar, ``cos, sin`` in ``q[2:4]``) or its quaternion (free-flyer,
-    ``x, y, z, w`` in ``q[3:7]``). Reading the same from Pinocchio's ``oMi``
-    costs about 1 us per body in Python.
+    """:func:`rotations_into` with the tables of :func:`dffsm.kinematics.fk_tables`.
 
     Args:
         q: Configuration (nq).
@@ -590,38 +718,17 @@ def body_rotations(
         ``R_b`` (n_bodies x 3 x 3).
     """
     nbod = kind.shape[0]
-    out = np.empty((nbod, 3, 3))
-    for b in range(nbod):
-        i = idx_q[b]
-        if kind[b] == PLANAR_ROOT:
-            c, s = q[i + 2], q[i + 3]
-            J = np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
-        elif kind[b] == FREE_FLYER_ROOT:
-            x, y, z, w = q[i + 3], q[i + 4], q[i + 5], q[i + 6]
-            J = np.array(
-                (
-                    (1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
-                    (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
-                    (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
-                )
-            )
-        else:
-            if kind[b] == REVOLUTE:
-                c, s = np.cos(q[i]), np.sin(q[i])
-            else:
-                c, s = q[i], q[i + 1]
-            a0, a1, a2 = axis[b, 0], axis[b, 1], axis[b, 2]
-            t = 1.0 - c
-            J = np.array(
-                (
-                    (c + t * a0 * a0, t * a0 * a1 - s * a2, t * a0 * a2 + s * a1),
-                    (t * a0 * a1 + s * a2, c + t * a1 * a1, t * a1 * a2 - s * a0),
-                    (t * a0 * a2 - s * a1, t * a1 * a2 + s * a0, c + t * a2 * a2),
-                )
-            )
-        local = placement[b] @ J
-        out[b] = local if parent[b] < 0 else out[parent[b]] @ local
-    return out
+    R = np.empty(nbod * 9)
+    rotations_into(
+        q,
+        kind,
+        parent,
+        idx_q,
+        np.ascontiguousarray(placement).reshape(nbod * 9),
+        np.ascontiguousarray(axis).reshape(nbod * 3),
+        R,
+    )
+    return R.reshape((nbod, 3, 3))
 
 
 @njit(cache=True)
@@ -637,10 +744,7 @@ def end_effector_positions(
     ee_offset: np.ndarray,
     p_e: int,
 ) -> np.ndarray:
-    """World positions of end-effector frames (the leading ``p_e`` axes of each).
-
-    ``p_k = p_parent + R_parent t_k`` along the tree, with the rotations of
-    :func:`body_rotations` and the root's position from ``q``.
+    """:func:`task_positions_into` with the tables of :func:`dffsm.kinematics.fk_tables`.
 
     Args:
         q: Configuration (nq).
@@ -657,28 +761,23 @@ def end_effector_positions(
     Returns:
         ``x`` (n_ee * p_e) [m].
     """
-    R = body_rotations(q, kind, parent, idx_q, placement, axis)
-    nbod = kind.shape[0]
-    p = np.empty((nbod, 3))
-    for b in range(nbod):
-        if parent[b] < 0:
-            # the root's translation is in its placement's frame
-            i = idx_q[b]
-            lz = q[i + 2] if kind[b] == FREE_FLYER_ROOT else 0.0
-            for r in range(3):
-                p[b, r] = offset[b, r] + (
-                    placement[b, r, 0] * q[i]
-                    + placement[b, r, 1] * q[i + 1]
-                    + placement[b, r, 2] * lz
-                )
-        else:
-            p[b] = p[parent[b]] + R[parent[b]] @ offset[b]
-    n_ee = ee_body.shape[0]
+    nbod, n_ee = kind.shape[0], ee_body.shape[0]
     x = np.empty(n_ee * p_e)
-    for e in range(n_ee):
-        b = ee_body[e]
-        w = p[b] + R[b] @ ee_offset[e]
-        x[e * p_e : (e + 1) * p_e] = w[:p_e]
+    task_positions_into(
+        q,
+        kind,
+        parent,
+        idx_q,
+        np.ascontiguousarray(placement).reshape(nbod * 9),
+        np.ascontiguousarray(axis).reshape(nbod * 3),
+        np.ascontiguousarray(offset).reshape(nbod * 3),
+        ee_body,
+        np.ascontiguousarray(ee_offset).reshape(n_ee * 3),
+        p_e,
+        np.empty(nbod * 9),
+        np.empty(nbod * 3),
+        x,
+    )
     return x
 
 
