@@ -897,7 +897,7 @@ def _check_table(plant: Plant, steps: int, period: float) -> None:
     rows = 2 * steps * plant.substeps + 1
     if table is None:
         raise UnsupportedRunError("the disturbance is not tabulated (Plant.tabulate_disturbance)")
-    if abs(plant._table_dt - dt) > 1e-12 * dt or len(table) < rows:
+    if not plant.table_covers(dt, 0, steps * plant.substeps):
         raise UnsupportedRunError(
             f"the disturbance table has {len(table)} rows at {plant._table_dt:g} s; "
             f"the run needs {rows} at {dt:g} s"

@@ -259,6 +259,24 @@ class Plant(PlantBase):
         self._table = table
         self._table_dt = dt
 
+    def table_covers(self, dt: float, j: int, substeps: int) -> bool:
+        """Whether the disturbance table holds every stage time of ``substeps`` steps from ``j``.
+
+        Args:
+            dt: RK4 step [s].
+            j: First step, counted from t = 0.
+            substeps: Number of steps.
+
+        Returns:
+            True if the table was made for ``dt`` and is long enough.
+        """
+        table = self._table
+        return (
+            table is not None
+            and abs(self._table_dt - dt) <= 1e-12 * dt
+            and 2 * (j + substeps) < len(table)
+        )
+
     def step(self, tau: np.ndarray, h: float) -> np.ndarray:
         """Advance one control period under the zero-order-held torque.
 
@@ -277,12 +295,7 @@ class Plant(PlantBase):
         half = 0.5 * dt
         table = self._table
         j = int(round(t / dt)) if table is not None else 0
-        use_table = (
-            table is not None
-            and abs(self._table_dt - dt) <= 1e-12 * dt
-            and abs(j * dt - t) <= 1e-6 * dt
-            and (2 * (j + self.substeps) < len(table))
-        )
+        use_table = self.table_covers(dt, j, self.substeps) and abs(j * dt - t) <= 1e-6 * dt
         pad = np.zeros(self.robot.nv)
         pad[self.nb :] = tau
         tab = table if table is not None else pad[None]
