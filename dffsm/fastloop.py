@@ -36,7 +36,6 @@ from .controllers.base import Controller
 from .exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
 from .kernels import (
     FREE_FLYER_ROOT,
-    REVOLUTE,
     cholesky_into,
     cholesky_solve_into,
     rotations_into,
@@ -876,9 +875,6 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         return "the true and nominal robots differ in structure (tree, end effectors or task)"
     if plant._ee_tables is None:
         return "the plant's task is not an end-effector position task on revolute joints"
-    kinds = controller.kin._fk[0]
-    if not np.all(kinds[1:] == REVOLUTE):
-        return "an arm joint is not a bounded revolute joint"
     return None
 
 

@@ -366,38 +366,44 @@ def simulate(
     return result
 
 
-def true_disturbance(
-    robot: FreeFloatingRobot,
-    data: pin.Data,
-    q: np.ndarray,
-    v: np.ndarray,
-    ddq: np.ndarray,
-    tau: np.ndarray,
-) -> np.ndarray:
+class _TrueDisturbance:
     """The true lumped disturbance ``delta = M0* ddq + C0* dq - tau`` at the true state.
 
     ``M0*``, ``C0*`` are the nominal reduced matrices: ``delta`` is what the
     observer should estimate. One ``rnea`` gives both products,
-    ``T0' rnea0(q, T0 dq, T0 ddq)`` (zero gravity).
+    ``T0' rnea0(q, T0 dq, T0 ddq)`` (zero gravity). Keeps its Pinocchio data
+    and the velocity map for a whole run.
 
     Args:
         robot: The nominal robot.
-        data: A scratch data of the nominal model.
-        q: True configuration (nq).
-        v: True velocity (nv).
-        ddq: True joint accelerations (n) [rad/s^2].
-        tau: Applied torques (n) [N m].
-
-    Returns:
-        ``delta`` (n) [N m].
     """
-    nb = robot.nb
-    T = np.zeros((robot.nv, robot.n))
-    T[nb:] = np.eye(robot.n)
-    H = pin.crba(robot.model, data, q)
-    _, nu0, _ = base_elimination(H, nb, v[nb:], T)
-    rhs = pin.rnea(robot.model, data, q, nu0, T @ ddq)
-    return np.asarray(T.T @ rhs - tau)
+
+    def __init__(self, robot: FreeFloatingRobot) -> None:
+        """Allocate the workspace."""
+        self.robot = robot
+        self.data = robot.model.createData()
+        self.T = np.zeros((robot.nv, robot.n))
+        self.T[robot.nb :] = np.eye(robot.n)
+
+    def __call__(
+        self, q: np.ndarray, v: np.ndarray, ddq: np.ndarray, tau: np.ndarray
+    ) -> np.ndarray:
+        """``delta`` at one state.
+
+        Args:
+            q: True configuration (nq).
+            v: True velocity (nv).
+            ddq: True joint accelerations (n) [rad/s^2].
+            tau: Applied torques (n) [N m].
+
+        Returns:
+            ``delta`` (n) [N m].
+        """
+        model, data, T, nb = self.robot.model, self.data, self.T, self.robot.nb
+        H = pin.crba(model, data, q)
+        _, nu0, _ = base_elimination(H, nb, v[nb:], T)
+        rhs = pin.rnea(model, data, q, nu0, T @ ddq)
+        return np.asarray(T.T @ rhs - tau)
 
 
 def _diagnostics(
@@ -418,10 +424,10 @@ def _diagnostics(
         done: Ticks completed.
     """
     nb = robot.nb
-    oracle = robot.model.createData()
+    oracle = _TrueDisturbance(robot)
     q, v, tau = log["q"], log["v"], log["tau"]
     for k in range(done):
-        log["delta"][k] = true_disturbance(robot, oracle, q[k], v[k], a_start[k, nb:], tau[k])
+        log["delta"][k] = oracle(q[k], v[k], a_start[k, nb:], tau[k])
 
 
 def _object_loop(
@@ -460,7 +466,7 @@ def _object_loop(
     log_x, log_xd, log_delta, log_dhat = log["x"], log["x_des"], log["delta"], log["delta_hat"]
     log_theta, log_mom = log["theta_hat"], log["momentum"]
     true_model, true_data = plant.model, plant.data
-    oracle = robot.model.createData()
+    oracle = _TrueDisturbance(robot)
     exact_x = plant.noise[2] == 0
     for k in range(len(times)):
         t = float(times[k])
@@ -485,7 +491,7 @@ def _object_loop(
             log_theta[k] = ctrl.theta_hat
         log_mom[k] = pin.crba(true_model, true_data, q)[:nb] @ v
         a = plant.step(tau, h)
-        log_delta[k] = true_disturbance(robot, oracle, q, v, a[nb:], tau)
+        log_delta[k] = oracle(q, v, a[nb:], tau)
         done = k + 1
         detail = speed_problem(plant.v)
         if detail is not None:
