@@ -145,7 +145,7 @@ _FLOAT_REGIONS = (
     "rr",  # scratch: the observer's two right-hand sides (n x 2)
     "S",  # scratch: subtree sums (nbod x 3)
     "ref",  # x_d, x_d_dot at every tick (steps x 2m) [m, m/s]
-    "dist",  # disturbance at every RK4 stage time (rows x nv) [N m]
+    "dist",  # disturbance at every RK4 stage time (rows x n) [N m]
     "noise",  # standard normal draws of every tick (steps x width)
     "log",  # the log, one row per tick (steps x width)
 )
@@ -728,11 +728,11 @@ def _force(F: np.ndarray, I: np.ndarray, stage_row: int) -> None:  # noqa: E741
     """``fs = [0; tau + d(t_stage)]`` from the disturbance table."""
     nb, n = I[_NB], I[_N]
     fs, tau = _f(F, I, _FS), _f(F, I, _TAU)
-    dist = _row(F, I, _DIST, I[_NV], stage_row if I[_HAS_DIST] != 0 else 0)
+    dist = _row(F, I, _DIST, n, stage_row if I[_HAS_DIST] != 0 else 0)
     for i in range(nb):
         fs[i] = 0.0
     for i in range(n):
-        fs[nb + i] = tau[i] + dist[nb + i]
+        fs[nb + i] = tau[i] + dist[i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -1017,7 +1017,7 @@ class FastLoop:
         self.steps, self.h = steps, float(period)
         if ref.shape != (steps, 2 * m):
             raise ShapeError("ref", (steps, 2 * m), ref.shape)
-        dist = plant._table if plant._table is not None else np.zeros((1, nv))
+        dist = plant._table if plant._table is not None else np.zeros((1, n))
         sq, sv, sx = plant.noise
         width = (nv if sq > 0 else 0) + (nv if sv > 0 else 0) + (m if sx > 0 else 0)
         cols: dict[str, int] = {}

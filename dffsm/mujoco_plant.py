@@ -405,24 +405,6 @@ class MujocoPlant(PlantBase):
         assert a is not None
         return a
 
-    def tabulate_disturbance(self, h: float, steps: int) -> None:
-        """Evaluate the disturbance at every RK4 stage time of a run in advance.
-
-        Same stage times as :meth:`dffsm.plant.Plant.tabulate_disturbance`:
-        ``(2j + {0, 1, 2}) dt / 2`` for substep ``j``.
-
-        Args:
-            h: Control period [s].
-            steps: Number of control periods.
-        """
-        if self.disturbance is None:
-            self._table = None
-            return
-        dt = h / self.substeps
-        times = np.arange(2 * steps * self.substeps + 1) * (0.5 * dt)
-        self._table = np.asarray(self.disturbance.evaluate_many(times))
-        self._table_dt = dt
-
     def step(self, tau: np.ndarray, h: float) -> np.ndarray:
         """Advance one control period under the zero-order-held torque (RK4 on MuJoCo).
 
@@ -439,17 +421,12 @@ class MujocoPlant(PlantBase):
         y_q, y_v, t = self._qpos, self._qvel, self.t
         table, dist = self._table, self.disturbance
         j = int(round(t / dt)) if table is not None else 0
-        use_table = (
-            table is not None
-            and abs(j * dt - t) <= 1e-9 * dt
-            and 2 * (j + self.substeps) < len(table)
-        )
+        use_table = self.table_covers(dt, j, self.substeps) and abs(j * dt - t) <= 1e-9 * dt
 
         def force(stage: int, ts: float) -> np.ndarray:
             if dist is None:
                 return tau
-            if use_table:
-                assert table is not None
+            if use_table and table is not None:
                 return tau + table[stage]
             return tau + dist.evaluate(ts)
 

@@ -132,8 +132,41 @@ class PlantBase:
         raise NotImplementedError
 
     def tabulate_disturbance(self, h: float, steps: int) -> None:
-        """Evaluate the disturbance at a run's RK4 stage times in advance."""
-        raise NotImplementedError
+        """Evaluate the disturbance at every RK4 stage time of a run in advance.
+
+        The stage times of substep ``j`` are ``(2j + {0, 1, 2}) dt / 2``; a run
+        knows them all, and one vectorised evaluation replaces four per substep.
+        Row ``i`` of the table is ``d(i dt / 2)`` (n) [N m].
+
+        Args:
+            h: Control period [s].
+            steps: Number of control periods.
+        """
+        if self.disturbance is None:
+            self._table = None
+            return
+        dt = h / self.substeps
+        times = np.arange(2 * steps * self.substeps + 1) * (0.5 * dt)
+        self._table = np.asarray(self.disturbance.evaluate_many(times))
+        self._table_dt = dt
+
+    def table_covers(self, dt: float, j: int, substeps: int) -> bool:
+        """Whether the disturbance table holds every stage time of ``substeps`` steps from ``j``.
+
+        Args:
+            dt: RK4 step [s].
+            j: First step, counted from t = 0.
+            substeps: Number of steps.
+
+        Returns:
+            True if the table was made for ``dt`` and is long enough.
+        """
+        table = self._table
+        return (
+            table is not None
+            and abs(self._table_dt - dt) <= 1e-12 * dt
+            and 2 * (j + substeps) < len(table)
+        )
 
     def task_positions(self) -> np.ndarray:
         """True task coordinates at the current state (m) [m, rad]."""
@@ -239,44 +272,6 @@ class Plant(PlantBase):
         D = pin.dIntegrate(self.model, q0, xi, pin.ArgumentPosition.ARG1)
         return np.asarray(np.linalg.solve(D, v))
 
-    def tabulate_disturbance(self, h: float, steps: int) -> None:
-        """Evaluate the disturbance at every RK4 stage time of a run in advance.
-
-        The stage times of substep ``j`` are ``(2j + {0, 1, 2}) dt / 2``; a run
-        knows them all, and one vectorised evaluation replaces four per substep.
-
-        Args:
-            h: Control period [s].
-            steps: Number of control periods.
-        """
-        if self.disturbance is None:
-            self._table = None
-            return
-        dt = h / self.substeps
-        times = np.arange(2 * steps * self.substeps + 1) * (0.5 * dt)
-        table = np.zeros((len(times), self.robot.nv))
-        table[:, self.nb :] = self.disturbance.evaluate_many(times)
-        self._table = table
-        self._table_dt = dt
-
-    def table_covers(self, dt: float, j: int, substeps: int) -> bool:
-        """Whether the disturbance table holds every stage time of ``substeps`` steps from ``j``.
-
-        Args:
-            dt: RK4 step [s].
-            j: First step, counted from t = 0.
-            substeps: Number of steps.
-
-        Returns:
-            True if the table was made for ``dt`` and is long enough.
-        """
-        table = self._table
-        return (
-            table is not None
-            and abs(self._table_dt - dt) <= 1e-12 * dt
-            and 2 * (j + substeps) < len(table)
-        )
-
     def step(self, tau: np.ndarray, h: float) -> np.ndarray:
         """Advance one control period under the zero-order-held torque.
 
@@ -296,13 +291,13 @@ class Plant(PlantBase):
         table = self._table
         j = int(round(t / dt)) if table is not None else 0
         use_table = self.table_covers(dt, j, self.substeps) and abs(j * dt - t) <= 1e-6 * dt
-        pad = np.zeros(self.robot.nv)
-        pad[self.nb :] = tau
-        tab = table if table is not None else pad[None]
+        nb = self.nb
 
         def accel(qs: np.ndarray, vs: np.ndarray, stage: int, ts: float) -> np.ndarray:
-            if use_table:
-                return np.asarray(pin.aba(model, data, qs, vs, pad + tab[stage]))
+            if use_table and table is not None:
+                full = self._tau
+                full[nb:] = tau + table[stage]
+                return np.asarray(pin.aba(model, data, qs, vs, full))
             return self.accel(qs, vs, tau, ts)
 
         for _ in range(self.substeps):
