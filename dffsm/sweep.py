@@ -94,6 +94,7 @@ from .exceptions import DffsmError
 from .results import write_atomic
 from .scenario import (
     CONTROLLERS,
+    TOP_LEVEL,
     Scenario,
     ScenarioError,
     expand_scales,
@@ -136,17 +137,7 @@ _ALL_DIST_KEYS = frozenset(_COMMON_KEYS).union(*DISTRIBUTIONS.values())
 #: Keys of the ``[sweep]`` table.
 SWEEP_KEYS = ("base", "samples", "seed", "controllers", "duration", "worst")
 #: Tables of a scenario that parameters may address.
-SCENARIO_TABLES = (
-    "robot",
-    "plant",
-    "initial",
-    "paths",
-    "disturbance",
-    "control",
-    "adsc",
-    "observer",
-    "ct_pd",
-)
+SCENARIO_TABLES = tuple(key for key in TOP_LEVEL if key != "name")
 #: Scale tables: keys are body names or patterns.
 SCALE_TABLES = (
     ("plant", "mass_scale"),
