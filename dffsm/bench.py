@@ -215,16 +215,17 @@ def _fused_costs(
     I_no_obs[fastloop._OBSERVER] = 0
     C = pin.computeCoriolisMatrix(nom, nd, qm, nu)
     J = nd.J
+    shape = loop.shape
 
     def model_part() -> None:
-        model_k(F, I, pin.crba(nom, nd, qm))
+        model_k(F, I, pin.crba(nom, nd, qm), shape)
         pin.computeCoriolisMatrix(nom, nd, qm, nu)
 
     def controller_part() -> None:
-        control_k(F, I_no_obs, C, J, k)
+        control_k(F, I_no_obs, C, J, k, shape)
 
     def with_observer() -> None:
-        control_k(F, I, C, J, k)
+        control_k(F, I, C, J, k, shape)
 
     q0, v0 = q.copy(), v.copy()
 
@@ -232,10 +233,10 @@ def _fused_costs(
         q[:], v[:] = q0, v0  # the same state each time (~0.1 us, counted in)
         for s in range(sub):
             j = k * sub + s
-            stage_k(F, I, pin.aba(tm, td, q, v, fs), k, j, 0)
-            stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, 1)
-            stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, 2)
-            finish_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, s == sub - 1)
+            stage_k(F, I, pin.aba(tm, td, q, v, fs), k, j, 0, shape)
+            stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, 1, shape)
+            stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, 2, shape)
+            finish_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, s == sub - 1, shape)
 
     number = max(steps, 200)
     out = {"model": _median_us(model_part, number, repeat)}

@@ -228,6 +228,62 @@ _INT_BASE = _NSCALARS + 2 * len(_FLOAT_REGIONS)
 #: Status codes of the kernels (0: go on).
 OK, BASE_NOT_PD, DLS_FAILED, TAU_NOT_FINITE, OBSERVER_NOT_PD, V_BAD = range(6)
 
+# ---- the shape code --------------------------------------------------------------
+#: The sizes the robot's structure fixes, packed into one int (field, bits): the
+#: kernels take it as a compile-time constant (``numba.literally``), so their loops
+#: have known trip counts and LLVM unrolls them. ~1 us a tick (a twentieth), for
+#: one compile per robot shape (cached on disk like the rest).
+_SHAPE_FIELDS = (
+    ("nq", 8),
+    ("nv", 8),
+    ("n", 8),
+    ("m", 8),
+    ("nb", 3),
+    ("np", 10),
+    ("pe", 2),
+    ("nbod", 8),
+    ("nee", 6),
+    ("root", 1),
+)
+
+
+def shape_code(sizes: dict[str, int]) -> int:
+    """Pack the sizes of :data:`_SHAPE_FIELDS` into one int.
+
+    Args:
+        sizes: One non-negative int per field.
+
+    Returns:
+        The code :func:`_sizes` unpacks.
+
+    Raises:
+        UnsupportedRunError: If a size does not fit its field.
+    """
+    code, shift = 0, 0
+    for name, bits in _SHAPE_FIELDS:
+        value = int(sizes[name])
+        if not 0 <= value < 1 << bits:
+            raise UnsupportedRunError(f"{name} = {value} does not fit the {bits}-bit shape field")
+        code |= value << shift
+        shift += bits
+    return code
+
+
+@njit(inline="always")
+def _sizes(shape: int) -> tuple[int, int, int, int, int, int, int, int, int, int]:
+    """``(nq, nv, n, m, nb, np, pe, nbod, nee, root)`` from a :func:`shape_code`."""
+    nq = shape & 255
+    nv = (shape >> 8) & 255
+    n = (shape >> 16) & 255
+    m = (shape >> 24) & 255
+    nb = (shape >> 32) & 7
+    npar = (shape >> 35) & 1023
+    pe = (shape >> 45) & 3
+    nbod = (shape >> 47) & 255
+    nee = (shape >> 55) & 63
+    root = (shape >> 61) & 1
+    return nq, nv, n, m, nb, npar, pe, nbod, nee, root
+
 
 @njit(inline="always")
 def _f(F: np.ndarray, I: np.ndarray, r: int) -> np.ndarray:  # noqa: E741
@@ -253,15 +309,16 @@ def _row(F: np.ndarray, I: np.ndarray, r: int, width: int, i: int) -> np.ndarray
 
 
 @njit(inline="always")
-def _times_T(A: np.ndarray, r0: int, T: np.ndarray, nb: int, out: np.ndarray) -> None:
-    """``out = A[r0:] T`` for ``T = [G; I]``: ``A_:m + A_:b G``, row by row.
+def _times_T(
+    A: np.ndarray, r0: int, rows: int, T: np.ndarray, nb: int, n: int, out: np.ndarray
+) -> None:
+    """``out = A[r0 : r0 + rows] T`` for ``T = [G; I]``: ``A_:m + A_:b G``, row by row.
 
     ``A`` is a 2-D array (Pinocchio's), ``T`` (nv x n) and ``out`` are flat.
     The reduction index runs outside the output index: independent sums in the
     same order as a plain dot product.
     """
-    n = T.shape[0] // A.shape[1]
-    for i in range(out.shape[0] // n):
+    for i in range(rows):
         for j in range(n):
             out[i * n + j] = A[r0 + i, nb + j]
         for c in range(nb):
@@ -271,10 +328,11 @@ def _times_T(A: np.ndarray, r0: int, T: np.ndarray, nb: int, out: np.ndarray) ->
 
 
 @njit(inline="always")
-def _times_T_flat(A: np.ndarray, T: np.ndarray, nb: int, nv: int, out: np.ndarray) -> None:
-    """:func:`_times_T` for a flat ``A`` (rows of ``nv``)."""
-    n = T.shape[0] // nv
-    for i in range(out.shape[0] // n):
+def _times_T_flat(
+    A: np.ndarray, rows: int, T: np.ndarray, nb: int, nv: int, n: int, out: np.ndarray
+) -> None:
+    """:func:`_times_T` for a flat ``A`` (``rows`` rows of ``nv``)."""
+    for i in range(rows):
         for j in range(n):
             out[i * n + j] = A[i * nv + nb + j]
         for c in range(nb):
@@ -284,7 +342,13 @@ def _times_T_flat(A: np.ndarray, T: np.ndarray, nb: int, nv: int, out: np.ndarra
 
 
 @njit(inline="always")
-def _task_positions(F: np.ndarray, I: np.ndarray, q: np.ndarray, out: np.ndarray) -> None:  # noqa: E741
+def _task_positions(
+    F: np.ndarray,
+    I: np.ndarray,  # noqa: E741
+    q: np.ndarray,
+    pe: int,
+    out: np.ndarray,
+) -> None:
     """True end-effector positions at ``q``; leaves the true rotations in R, origins in P."""
     task_positions_into(
         q,
@@ -296,7 +360,7 @@ def _task_positions(F: np.ndarray, I: np.ndarray, q: np.ndarray, out: np.ndarray
         _f(F, I, _OFFSET_TRUE),
         _i(I, _EE_BODY),
         _f(F, I, _EE_OFFSET),
-        I[_PE],
+        pe,
         _f(F, I, _R),
         _f(F, I, _P),
         out,
@@ -304,7 +368,7 @@ def _task_positions(F: np.ndarray, I: np.ndarray, q: np.ndarray, out: np.ndarray
 
 
 @njit(cache=True, error_model="numpy")
-def _momentum(F: np.ndarray, I: np.ndarray, v: np.ndarray) -> None:  # noqa: E741
+def _momentum(F: np.ndarray, I: np.ndarray, v: np.ndarray, nbod: int, nb: int) -> None:  # noqa: E741
     """Momentum conjugate to the base (``H_b: v``) from the rotations and origins in R, P.
 
     The bodies' spatial momenta summed in the world frame, moved to the base
@@ -312,7 +376,6 @@ def _momentum(F: np.ndarray, I: np.ndarray, v: np.ndarray) -> None:  # noqa: E74
     lives), then projected on the root's motion: ``(p_x, p_y, L_z)`` planar.
     Called right after :func:`_task_positions` at the same configuration.
     """
-    nbod, nb = I[_NBOD], I[_NB]
     parent = _i(I, _PARENT_TRUE)
     R = _f(F, I, _R)
     P = _f(F, I, _P)
@@ -402,16 +465,16 @@ def _momentum(F: np.ndarray, I: np.ndarray, v: np.ndarray) -> None:  # noqa: E74
 
 
 @njit(inline="always")
-def _integrate(I: np.ndarray, q: np.ndarray, xi: np.ndarray, out: np.ndarray) -> None:  # noqa: E741
-    if I[_ROOT] == FREE_FLYER_ROOT:
+def _integrate(root: int, q: np.ndarray, xi: np.ndarray, out: np.ndarray) -> None:
+    if root == FREE_FLYER_ROOT:
         se3_integrate(q, xi, out)
     else:
         se2_integrate(q, xi, out)
 
 
 @njit(inline="always")
-def _chart(I: np.ndarray, xi: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:  # noqa: E741
-    if I[_ROOT] == FREE_FLYER_ROOT:
+def _chart(root: int, xi: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    if root == FREE_FLYER_ROOT:
         se3_chart_rate(xi, v, out)
     else:
         se2_chart_rate(xi, v, out)
@@ -421,7 +484,7 @@ def _chart(I: np.ndarray, xi: np.ndarray, v: np.ndarray, out: np.ndarray) -> Non
 
 
 @njit(cache=True, error_model="numpy")
-def measure_kernel(F: np.ndarray, I: np.ndarray, k: int) -> None:  # noqa: E741
+def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  # noqa: E741
     """Sensor readings ``qm, vm, xm`` at the plant state, with the noise row ``k``.
 
     Mirrors :meth:`dffsm.plant.PlantBase.measure`: the draws of a tick come in
@@ -432,21 +495,23 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int) -> None:  # noqa: E741
         F: Float buffer.
         I: Int buffer.
         k: Tick whose noise row is used.
+        shape: The :func:`shape_code`, a compile-time constant.
     """
-    nq, nv, m = I[_NQ], I[_NV], I[_M]
+    numba.literally(shape)
+    nq, nv, _, m, nb, _, pe, nbod, _, root = _sizes(shape)
     q, v = _f(F, I, _Q), _f(F, I, _V)
     qm, vm, xm = _f(F, I, _QM), _f(F, I, _VM), _f(F, I, _XM)
     sig = _f(F, I, _SIGMA)
     noise = _row(F, I, _NOISE, max(I[_NOISE_W], 1), k)
-    _task_positions(F, I, q, xm)
-    _momentum(F, I, v)
+    _task_positions(F, I, q, pe, xm)
+    _momentum(F, I, v, nbod, nb)
     c = 0
     if sig[0] > 0.0:
         xi = _f(F, I, _XI)
         for i in range(nv):
             xi[i] = sig[0] * noise[c + i]
         c += nv
-        _integrate(I, q, xi, qm)
+        _integrate(root, q, xi, qm)
     else:
         for i in range(nq):
             qm[i] = q[i]
@@ -463,18 +528,20 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int) -> None:  # noqa: E741
 
 
 @njit(cache=True, error_model="numpy")
-def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray) -> int:  # noqa: E741
+def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray, shape: int) -> int:  # noqa: E741
     """Base elimination at the measured state: ``T``, ``M* = H_m: T`` and ``nu = T dq``.
 
     Args:
         F: Float buffer.
         I: Int buffer.
         H: Nominal joint-space inertia at ``qm`` (``crba``), nv x nv.
+        shape: The :func:`shape_code`, a compile-time constant.
 
     Returns:
         :data:`OK`, or :data:`BASE_NOT_PD`.
     """
-    n, nb = I[_N], I[_NB]
+    numba.literally(shape)
+    _, _, n, _, nb, _, _, _, _, _ = _sizes(shape)
     T, Mr, L, A = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _L), _f(F, I, _A)
     nu, vm = _f(F, I, _NU), _f(F, I, _VM)
     for i in range(nb):
@@ -489,7 +556,7 @@ def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray) -> int:  # noqa: E
     cholesky_solve_into(L, T, nb, n)
     for i in range(nb * n):
         T[i] = -T[i]
-    _times_T(H, nb, T, nb, Mr)
+    _times_T(H, nb, n, T, nb, n, Mr)
     for i in range(nb):
         s = 0.0
         for j in range(n):
@@ -507,6 +574,7 @@ def control_kernel(
     Cf: np.ndarray,
     Jw: np.ndarray,
     k: int,
+    shape: int,
 ) -> int:
     """ADSC torque, saturation, the SMDO step and the tick's log row (see the controllers).
 
@@ -516,12 +584,13 @@ def control_kernel(
         Cf: Nominal Coriolis matrix at ``(qm, nu)`` (``computeCoriolisMatrix``), nv x nv.
         Jw: The world joint Jacobians ``data.J`` that call leaves (6 x nv).
         k: Tick.
+        shape: The :func:`shape_code`, a compile-time constant.
 
     Returns:
         :data:`OK`, :data:`DLS_FAILED`, :data:`TAU_NOT_FINITE` or :data:`OBSERVER_NOT_PD`.
     """
-    nq, nv, n, m, nb = I[_NQ], I[_NV], I[_N], I[_M], I[_NB]
-    npar, pe, nbod, nee = I[_NP], I[_PE], I[_NBOD], I[_NEE]
+    numba.literally(shape)
+    nq, nv, n, m, nb, npar, pe, nbod, nee, _ = _sizes(shape)
     g = _f(F, I, _GAINS)
     c1, c2, gamma_k, mu_k, gamma_alpha, dls, h = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
     T, Mr, Cr, CT = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _CR), _f(F, I, _CT)
@@ -531,7 +600,7 @@ def control_kernel(
     index = _i(I, _INDEX)
     ref = _row(F, I, _REF, 2 * m, k)
     # C* = T' C T, with T = [G; I]
-    _times_T(Cf, 0, T, nb, CT)
+    _times_T(Cf, 0, nv, T, nb, n, CT)
     for i in range(n):
         for j in range(n):
             Cr[i * n + j] = CT[(nb + i) * n + j]
@@ -579,7 +648,7 @@ def control_kernel(
                 Jf[(e * pe + 1) * nv + j] = a2 * u0 - a0 * u2
             if pe > 2:
                 Jf[(e * pe + 2) * nv + j] = a0 * u1 - a1 * u0
-    _times_T_flat(Jf, T, nb, nv, Jh)
+    _times_T_flat(Jf, m, T, nb, nv, n, Jh)
     # damped least squares: alpha = J' (dls I + J J')^-1 (xd_dot - c_1 z_1)
     z1, y = _f(F, I, _Z1), _f(F, I, _Y)
     Gm = _f(F, I, _G)
@@ -709,7 +778,7 @@ def control_kernel(
             row[I[_LX] + i] = xm[i]
     else:
         xt = _f(F, I, _XT)
-        _task_positions(F, I, q, xt)
+        _task_positions(F, I, q, pe, xt)
         for i in range(m):
             row[I[_LX] + i] = xt[i]
     for i in range(m):
@@ -719,14 +788,13 @@ def control_kernel(
     mom = _f(F, I, _MOM)
     for i in range(nb):
         row[I[_LMOM] + i] = mom[i]
-    _force(F, I, 2 * k * I[_SUB])
+    _force(F, I, 2 * k * I[_SUB], nb, n)
     return OK
 
 
 @njit(inline="always")
-def _force(F: np.ndarray, I: np.ndarray, stage_row: int) -> None:  # noqa: E741
+def _force(F: np.ndarray, I: np.ndarray, stage_row: int, nb: int, n: int) -> None:  # noqa: E741
     """``fs = [0; tau + d(t_stage)]`` from the disturbance table."""
-    nb, n = I[_NB], I[_N]
     fs, tau = _f(F, I, _FS), _f(F, I, _TAU)
     dist = _row(F, I, _DIST, n, stage_row if I[_HAS_DIST] != 0 else 0)
     for i in range(nb):
@@ -743,6 +811,7 @@ def stage_kernel(
     k: int,
     j: int,
     i: int,
+    shape: int,
 ) -> None:
     """After ``aba`` of RK4 stage ``i`` (0, 1, 2) of substep ``j``: the next stage's input.
 
@@ -756,8 +825,10 @@ def stage_kernel(
         k: Tick.
         j: Substep, counted over the run.
         i: Stage.
+        shape: The :func:`shape_code`, a compile-time constant.
     """
-    nv = I[_NV]
+    numba.literally(shape)
+    _, nv, n, _, nb, _, _, _, _, root = _sizes(shape)
     dt = _f(F, I, _GAINS)[7]
     q, v = _f(F, I, _Q), _f(F, I, _V)
     qs, vs, xi = _f(F, I, _QS), _f(F, I, _VS), _f(F, I, _XI)
@@ -772,9 +843,9 @@ def stage_kernel(
         row = _row(F, I, _LOG, I[_LOG_W], k)
         for r in range(nv):
             row[I[_LASTART] + r] = a[r]
-    _chart(I, xi, vs, _row(F, I, _CHART, nv, i + 1))
-    _integrate(I, q, xi, qs)
-    _force(F, I, 2 * j + (1 if i < 2 else 2))
+    _chart(root, xi, vs, _row(F, I, _CHART, nv, i + 1))
+    _integrate(root, q, xi, qs)
+    _force(F, I, 2 * j + (1 if i < 2 else 2), nb, n)
 
 
 @njit(cache=True, error_model="numpy")
@@ -785,6 +856,7 @@ def finish_kernel(
     k: int,
     j: int,
     last: bool,
+    shape: int,
 ) -> int:
     """After the fourth ``aba``: the RK4 step; at a tick's end the check and the next reading.
 
@@ -795,12 +867,14 @@ def finish_kernel(
         k: Tick.
         j: Substep, counted over the run.
         last: The tick's last substep.
+        shape: The :func:`shape_code`, a compile-time constant.
 
     Returns:
         :data:`OK`, or :data:`V_BAD` when the new velocity is not finite or
         beyond :data:`~dffsm.plant.MAX_SPEED`.
     """
-    nq, nv, n, nb = I[_NQ], I[_NV], I[_N], I[_NB]
+    numba.literally(shape)
+    nq, nv, n, _, nb, _, _, _, _, root = _sizes(shape)
     dt = _f(F, I, _GAINS)[7]
     q, v, qs, xi = _f(F, I, _Q), _f(F, I, _V), _f(F, I, _QS), _f(F, I, _XI)
     a1, a2, a3 = _row(F, I, _ACC, nv, 0), _row(F, I, _ACC, nv, 1), _row(F, I, _ACC, nv, 2)
@@ -809,11 +883,11 @@ def finish_kernel(
     for r in range(nv):
         xi[r] = w * (v[r] + 2.0 * x2[r] + 2.0 * x3[r] + x4[r])
         v[r] = v[r] + w * (a1[r] + 2.0 * a2[r] + 2.0 * a3[r] + a[r])
-    _integrate(I, q, xi, qs)
+    _integrate(root, q, xi, qs)
     for r in range(nq):
         q[r] = qs[r]
     if not last:
-        _force(F, I, 2 * (j + 1))
+        _force(F, I, 2 * (j + 1), nb, n)
         return OK
     row = _row(F, I, _LOG, I[_LOG_W], k)
     if I[_EXACT_QV] != 0:
@@ -832,7 +906,7 @@ def finish_kernel(
     if not ss <= MAX_SPEED * MAX_SPEED:
         return V_BAD
     if k + 1 < I[_STEPS]:
-        measure_kernel(F, I, k + 1)
+        measure_kernel(F, I, k + 1, shape)
     return OK
 
 
@@ -875,7 +949,29 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         return "the true and nominal robots differ in structure (tree, end effectors or task)"
     if plant._ee_tables is None:
         return "the plant's task is not an end-effector position task on revolute joints"
+    sizes = _shape_sizes(plant, controller)
+    for name, bits in _SHAPE_FIELDS:
+        if sizes[name] >= 1 << bits:
+            return f"{name} = {sizes[name]} is beyond the fused loop's {bits}-bit shape field"
     return None
+
+
+def _shape_sizes(plant: Plant, controller: AdscController) -> dict[str, int]:
+    """The sizes of :data:`_SHAPE_FIELDS` for a pair the fused loop covers otherwise."""
+    robot = controller.robot
+    pe = len(robot.pos_rows)
+    return {
+        "nq": robot.nq,
+        "nv": robot.nv,
+        "n": robot.n,
+        "m": robot.m,
+        "nb": robot.nb,
+        "np": controller.theta.size,
+        "pe": pe,
+        "nbod": robot.model.njoints - 1,
+        "nee": robot.m // pe,
+        "root": int(robot.model.joints[1].shortname() == "JointModelFreeFlyer"),
+    }
 
 
 def _check_table(plant: Plant, steps: int, period: float) -> None:
@@ -910,16 +1006,14 @@ def _velocity_bodies(model: pin.Model) -> np.ndarray:
 
 
 def _entry_point(kernel: Any, args: tuple[Any, ...]) -> Callable[..., Any]:
-    """The compiled entry point of ``kernel`` for the types of ``args``, or the kernel."""
-    try:
-        return kernel.overloads[tuple(numba.typeof(a) for a in args)].entry_point
-    except (AttributeError, KeyError, ValueError):
-        return kernel
+    """The compiled entry point of ``kernel`` for the types of ``args``, compiled if new.
 
-
-def _pinocchio_types(*arrays: np.ndarray) -> tuple[Any, ...]:
-    """Numba's types (dtype, dimensions, layout) of the arrays Pinocchio hands the kernels."""
-    return tuple(numba.typeof(a) for a in arrays)
+    The last argument is the shape code, which the kernels take as a literal.
+    """
+    key = (*(numba.typeof(a) for a in args[:-1]), numba.types.literal(args[-1]))
+    if key not in kernel.overloads:
+        kernel.compile(key)
+    return kernel.overloads[key].entry_point
 
 
 def _smdo(controller: AdscController) -> SlidingModeObserver | None:
@@ -1015,6 +1109,8 @@ class FastLoop:
         nee = m // pe
         self.plant, self.controller = plant, controller
         self.steps, self.h = steps, float(period)
+        #: The :func:`shape_code` every kernel call passes.
+        self.shape = shape_code(_shape_sizes(plant, controller))
         if ref.shape != (steps, 2 * m):
             raise ShapeError("ref", (steps, 2 * m), ref.shape)
         dist = plant._table if plant._table is not None else np.zeros((1, n))
@@ -1178,7 +1274,6 @@ class FastLoop:
         }
         self.F, self.I, self._where = b.build()
         self._entries: dict[str, Callable[..., Any]] = {}
-        self._pinocchio_types: tuple[Any, ...] = ()
         self.log = self.view("log").reshape(steps, off)
 
     def measure_first(self) -> Measurement:
@@ -1187,7 +1282,9 @@ class FastLoop:
         Returns:
             A copy of the measurement.
         """
-        measure_kernel(self.F, self.I, 0)
+        if not self._entries:
+            self.warm_up()
+        self._entries["measure_kernel"](self.F, self.I, 0, self.shape)
         return Measurement(
             t=self.plant.t,
             q=self.view("qm").copy(),
@@ -1208,61 +1305,29 @@ class FastLoop:
             self.view("d_hat")[:] = obs.delta_hat
 
     def warm_up(self) -> None:
-        """Load every kernel (numba's disk cache) on a scratch copy, outside the timed loop.
+        """Compile or load (numba's disk cache) each kernel for the arrays this run passes.
 
-        Also looks up each kernel's compiled entry point for the argument types
-        the loop passes: calling it skips numba's per-call type dispatch (~0.1 us
-        a call, a tenth of the glue). The types are fixed by construction (the
-        buffers are ours, Pinocchio returns the same kinds of arrays every
-        time); if numba keeps its overloads elsewhere, the dispatchers are used.
+        The loop calls each kernel's compiled entry point for exactly those
+        argument types. That skips numba's per-call dispatch (~0.1 us a call, a
+        tenth of the glue) and the retyping a dispatcher call of a kernel with
+        a literal argument pays (~0.1 s a call). An entry point checks nothing
+        (a C-order array read as F-order would be read wrong, not refused); it
+        is looked up here, at every run, for the very arrays the loop passes:
+        the buffers and what the run's own Pinocchio data return.
         """
-        F, I = self.F.copy(), self.I.copy()  # noqa: E741
-        ctrl, plant = self.controller, self.plant
-        nom, nd = ctrl._reduced.model, ctrl._reduced.model.createData()
-        td = plant.model.createData()
-        where = self._where
-        qm, nu = F[where["qm"]], F[where["nu"]]
-        calls: list[tuple[Any, tuple[Any, ...]]] = [
-            (measure_kernel, (F, I, 0)),
-            (model_kernel, (F, I, pin.crba(nom, nd, qm))),
-            (control_kernel, (F, I, pin.computeCoriolisMatrix(nom, nd, qm, nu), nd.J, 0)),
-        ]
-        a = pin.aba(plant.model, td, F[where["q"]], F[where["v"]], F[where["fs"]])
-        calls += [(stage_kernel, (F, I, a, 0, 0, 0)), (finish_kernel, (F, I, a, 0, 0, True))]
-        self._entries = {}
-        for kernel, args in calls:
-            kernel(*args)
-            self._entries[kernel.__name__] = _entry_point(kernel, args)
-        self._pinocchio_types = _pinocchio_types(calls[1][1][2], calls[2][1][2], calls[2][1][3], a)
-
-    def _entries_for_run(self) -> dict[str, Callable[..., Any]]:
-        """The entry points, if what Pinocchio returns now has the warm-up's types.
-
-        An entry point does no type checks (a C-order array read as F-order
-        would be read wrong, not refused); so the kinds of arrays the run's own
-        Pinocchio data give are compared with the warm-up's once, and on any
-        difference the loop calls the checking dispatchers instead.
-        """
-        if not self._entries:
-            self.warm_up()
+        F, I, shape = self.F, self.I, self.shape  # noqa: E741
         ctrl, plant = self.controller, self.plant
         nom, nd = ctrl._reduced.model, ctrl._reduced.data
         qm, nu = self.view("qm"), self.view("nu")
-        now = _pinocchio_types(
-            pin.crba(nom, nd, qm),
-            pin.computeCoriolisMatrix(nom, nd, qm, nu),
-            nd.J,
-            pin.aba(plant.model, plant.data, self.view("q"), self.view("v"), self.view("fs")),
-        )
-        if now != self._pinocchio_types:
-            checked: dict[str, Callable[..., Any]] = {
-                "model_kernel": model_kernel,
-                "control_kernel": control_kernel,
-                "stage_kernel": stage_kernel,
-                "finish_kernel": finish_kernel,
-            }
-            return checked
-        return self._entries
+        a = pin.aba(plant.model, plant.data, self.view("q"), self.view("v"), self.view("fs"))
+        calls: list[tuple[Any, tuple[Any, ...]]] = [
+            (measure_kernel, (F, I, 0, shape)),
+            (model_kernel, (F, I, pin.crba(nom, nd, qm), shape)),
+            (control_kernel, (F, I, pin.computeCoriolisMatrix(nom, nd, qm, nu), nd.J, 0, shape)),
+            (stage_kernel, (F, I, a, 0, 0, 0, shape)),
+            (finish_kernel, (F, I, a, 0, 0, True, shape)),
+        ]
+        self._entries = {kernel.__name__: _entry_point(kernel, args) for kernel, args in calls}
 
     def problem(self, status: int, done: int) -> tuple[str, str] | None:
         """The status of :meth:`run` as the object loop reports it.
@@ -1320,37 +1385,39 @@ class FastLoop:
         q, v, qm = self.view("q"), self.view("v"), self.view("qm")
         qs, vs, fs, nu = self.view("qs"), self.view("vs"), self.view("fs"), self.view("nu")
         crba, coriolis, aba = pin.crba, pin.computeCoriolisMatrix, pin.aba
-        entries = self._entries_for_run()
+        self.warm_up()
+        entries = self._entries
         model_k, control_k, stage_k, finish_k = (
             entries["model_kernel"],
             entries["control_kernel"],
             entries["stage_kernel"],
             entries["finish_kernel"],
         )
-        sub = int(I[_SUB])
+        sub, shape = int(I[_SUB]), self.shape
         # the joint Jacobians computeCoriolisMatrix leaves in data, as a view
         Jw = nd.J
         every = max(self.steps // 100, 1)
         status = OK
         done = 0
         for k in range(self.steps):
-            status = model_k(F, I, crba(nom, nd, qm))
+            status = model_k(F, I, crba(nom, nd, qm), shape)
             if status:
                 break
-            status = control_k(F, I, coriolis(nom, nd, qm, nu), Jw, k)
+            status = control_k(F, I, coriolis(nom, nd, qm, nu), Jw, k, shape)
             if status:
                 break
             j = k * sub
-            for s in range(sub - 1):
-                stage_k(F, I, aba(tm, td, q, v, fs), k, j + s, 0)
-                stage_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, 1)
-                stage_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, 2)
-                finish_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, False)
-            j += sub - 1
-            stage_k(F, I, aba(tm, td, q, v, fs), k, j, 0)
-            stage_k(F, I, aba(tm, td, qs, vs, fs), k, j, 1)
-            stage_k(F, I, aba(tm, td, qs, vs, fs), k, j, 2)
-            status = finish_k(F, I, aba(tm, td, qs, vs, fs), k, j, True)
+            if sub > 1:  # the test, not an empty range, in the common one-substep case
+                for s in range(sub - 1):
+                    stage_k(F, I, aba(tm, td, q, v, fs), k, j + s, 0, shape)
+                    stage_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, 1, shape)
+                    stage_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, 2, shape)
+                    finish_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, False, shape)
+                j += sub - 1
+            stage_k(F, I, aba(tm, td, q, v, fs), k, j, 0, shape)
+            stage_k(F, I, aba(tm, td, qs, vs, fs), k, j, 1, shape)
+            stage_k(F, I, aba(tm, td, qs, vs, fs), k, j, 2, shape)
+            status = finish_k(F, I, aba(tm, td, qs, vs, fs), k, j, True, shape)
             done = k + 1
             if status:
                 break

@@ -284,12 +284,13 @@ def test_compiled_momentum_and_positions_match_pinocchio(geometry):
     plant, loop = _loop_for(scenario)
     model, data = plant.model, plant.model.createData()
     rng = np.random.default_rng(11)
+    loop.warm_up()
     for _ in range(10):
         q = pin.randomConfiguration(model, -3 * np.ones(model.nq), 3 * np.ones(model.nq))
         v = rng.standard_normal(model.nv)
         loop.view("q")[:] = q
         loop.view("v")[:] = v
-        fastloop.measure_kernel(loop.F, loop.I, 0)
+        loop._entries["measure_kernel"](loop.F, loop.I, 0, loop.shape)
         expected = pin.crba(model, data, q)[: plant.nb] @ v
         assert np.abs(expected).max() > 0.1
         np.testing.assert_allclose(loop.view("mom"), expected, rtol=0, atol=1e-12)
@@ -389,20 +390,33 @@ def test_model_failures_raise_what_the_object_loop_raises(status, match):
         loop.problem(status, 3)
 
 
-def test_unchecked_entry_points_only_with_the_warm_up_types():
-    """If Pinocchio's arrays ever came back in another layout, the checking dispatchers run."""
-    plant, loop = _loop_for(PAPER, steps=30)
-    loop.warm_up()
-    assert loop._entries_for_run()["control_kernel"] is not fastloop.control_kernel
-    F0, I0 = loop.F.copy(), loop.I.copy()
+def test_entry_points_are_looked_up_for_the_arrays_passed():
+    """An entry point checks nothing, so each is the one compiled for the very array kinds given.
+
+    Handed Pinocchio's Coriolis matrix (not symmetric) and an F-order copy of
+    it, the lookup gives two entry points, and both read it right.
+    """
+    plant, loop = _loop_for(PAPER, steps=3)
     loop.controller.reset(loop.measure_first())
     loop.load_controller()
-    assert loop.run() == (30, fastloop.OK)
-    fast_log = loop.log.copy()
-    loop.F[:], loop.I[:] = F0, I0
-    loop._pinocchio_types = ("another layout",)
-    assert loop._entries_for_run()["control_kernel"] is fastloop.control_kernel
-    loop.controller.reset(loop.measure_first())
-    loop.load_controller()
-    assert loop.run() == (30, fastloop.OK)
-    assert np.array_equal(loop.log, fast_log)
+    nom, nd = loop.controller._reduced.model, loop.controller._reduced.data
+    F0, I0 = loop.F.copy(), loop.I.copy()  # noqa: E741
+    F0[loop._where["vm"]] = np.random.default_rng(5).standard_normal(loop.controller.robot.nv)
+    loop._entries["model_kernel"](F0, I0, pin.crba(nom, nd, F0[loop._where["qm"]]), loop.shape)
+    C = pin.computeCoriolisMatrix(nom, nd, F0[loop._where["qm"]], F0[loop._where["nu"]])
+    assert not np.allclose(C, C.T)
+    entries, outputs = [], []
+    for arr in (C, np.asfortranarray(C)):
+        F, I = F0.copy(), I0.copy()  # noqa: E741
+        args = (F, I, arr, nd.J, 0, loop.shape)
+        entries.append(fastloop._entry_point(fastloop.control_kernel, args))
+        assert entries[-1](*args) == fastloop.OK
+        outputs.append(F[loop._where["Cr"]].copy())
+    assert entries[0] is not entries[1]
+    assert np.array_equal(outputs[0], outputs[1])
+    # the hazard the lookup avoids: the C-order entry point reads the F-order copy transposed
+    F = F0.copy()
+    entries[0](F, I0.copy(), np.asfortranarray(C), nd.J, 0, loop.shape)
+    assert not np.allclose(F[loop._where["Cr"]], outputs[0])
+    T = F0[loop._where["T"]].reshape(loop.controller.robot.nv, -1)
+    np.testing.assert_allclose(outputs[0].reshape(T.shape[1], -1), T.T @ C @ T, atol=1e-12)
