@@ -184,11 +184,11 @@ def _fused_costs(
     through the same entry points the loop calls.
     """
     loop = _fused_loop(scenario, steps)
-    F0, I0 = loop.F.copy(), loop.I.copy()
+    F0 = loop.F.copy()
     floor_call = _floor_call(scenario, steps)
     whole, floor, ratios, speedups = [], [], [], []
     for _ in range(repeat):
-        loop.F[:], loop.I[:] = F0, I0
+        loop.F[:] = F0
         start = time.perf_counter()
         done, _ = loop.run()
         whole.append((time.perf_counter() - start) / max(done, 1))
@@ -198,7 +198,8 @@ def _fused_costs(
             parts = reference()
             step = sum(parts[p] for p in ("model", "controller", "observer", "plant"))
             speedups.append(step * 1e-6 / whole[-1])
-    F, I = loop.F.copy(), loop.I.copy()  # noqa: E741
+    F = loop.F.copy()
+    I = loop.int_part(F)  # noqa: E741
     ctrl, plant = loop.controller, loop.plant
     nom, nd = ctrl._reduced.model, ctrl._reduced.model.createData()
     tm, td = plant.model, plant.model.createData()
@@ -206,37 +207,42 @@ def _fused_costs(
     q, v, qm = F[where["q"]], F[where["v"]], F[where["qm"]]
     qs, vs, fs, nu = F[where["qs"]], F[where["vs"]], F[where["fs"]], F[where["nu"]]
     e = loop._entries
-    model_k, control_k = e["model_kernel"], e["control_kernel"]
-    stage_k, finish_k = e["stage_kernel"], e["finish_kernel"]
+    model_k, control_k, finish_k = e["model_kernel"], e["control_kernel"], e["finish_kernel"]
+    stage_0, stage_1, stage_2 = e["stage_kernel_0"], e["stage_kernel_1"], e["stage_kernel_2"]
+    shape = loop.shape
+    codes = [fastloop.stage_code(shape, i) for i in range(3)]
     # not the last tick: there the finish kernel skips the next reading
     k = max(steps - 2, 0)
     sub = plant.substeps
-    I_no_obs = I.copy()
-    I_no_obs[fastloop._OBSERVER] = 0
+    F_no_obs = F.copy()
+    loop.int_part(F_no_obs)[fastloop._OBSERVER] = 0
     C = pin.computeCoriolisMatrix(nom, nd, qm, nu)
     J = nd.J
-    shape = loop.shape
 
     def model_part() -> None:
-        model_k(F, I, pin.crba(nom, nd, qm), shape)
+        model_k(F, pin.crba(nom, nd, qm), shape)
         pin.computeCoriolisMatrix(nom, nd, qm, nu)
 
     def controller_part() -> None:
-        control_k(F, I_no_obs, C, J, k, shape)
+        control_k(F_no_obs, C, J, shape)
 
     def with_observer() -> None:
-        control_k(F, I, C, J, k, shape)
+        control_k(F, C, J, shape)
 
     q0, v0 = q.copy(), v.copy()
+    I[fastloop._TICK] = loop.int_part(F_no_obs)[fastloop._TICK] = k
 
     def plant_part() -> None:
-        q[:], v[:] = q0, v0  # the same state each time (~0.1 us, counted in)
-        for s in range(sub):
-            j = k * sub + s
-            stage_k(F, I, pin.aba(tm, td, q, v, fs), k, j, 0, shape)
-            stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, 1, shape)
-            stage_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, 2, shape)
-            finish_k(F, I, pin.aba(tm, td, qs, vs, fs), k, j, s == sub - 1, shape)
+        # the same state and tick each time (~0.2 us, counted in): the finish kernel
+        # advances the counters, and past the last tick the kernels would write
+        # beyond the log
+        q[:], v[:] = q0, v0
+        I[fastloop._TICK], I[fastloop._SUBSTEP] = k, k * sub
+        for _ in range(sub):
+            stage_0(F, pin.aba(tm, td, q, v, fs), codes[0])
+            stage_1(F, pin.aba(tm, td, qs, vs, fs), codes[1])
+            stage_2(F, pin.aba(tm, td, qs, vs, fs), codes[2])
+            finish_k(F, pin.aba(tm, td, qs, vs, fs), shape)
 
     number = max(steps, 200)
     out = {"model": _median_us(model_part, number, repeat)}

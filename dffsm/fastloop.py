@@ -9,9 +9,11 @@ least glue Pinocchio's public API allows:
 :func:`control_kernel` -> 3 x (``aba`` -> :func:`stage_kernel`) -> ``aba`` ->
 :func:`finish_kernel` (which also takes the next reading, :func:`measure_kernel`).
 
-All state lives in one float buffer ``F`` and one int buffer ``I`` (named,
-flat regions, see :class:`_Buffers`), so a kernel call unboxes a handful of
-arrays, and the kernels allocate nothing. The object loop stays the
+All state lives in one buffer ``F`` (named, flat regions, see
+:class:`_Buffers`) whose head, read as int64, is the int part ``I``: sizes,
+flags, region offsets, the tick and substep counters the kernels advance. So a
+kernel call unboxes ``F`` and what Pinocchio returned, plus one literal int,
+and the kernels allocate nothing. The object loop stays the
 reference: the tests run both on the same scenarios and hold them to 1e-12.
 
 Covered: the Pinocchio plant with a planar or free-flyer root and 1-DoF revolute
@@ -51,7 +53,7 @@ from .plant import MAX_SPEED, Plant, PlantBase, speed_problem
 
 __all__ = ["FastLoop", "unsupported"]
 
-# ---- int buffer I: scalars first -------------------------------------------------
+# ---- the int part I (the head of F, as int64): scalars first ----------------------
 (
     _NQ,
     _NV,
@@ -86,8 +88,11 @@ __all__ = ["FastLoop", "unsupported"]
     _LTHETA,
     _LASTART,
     _LMOM,
+    # counters the kernels advance: the tick and the substep (over the run)
+    _TICK,
+    _SUBSTEP,
     _NSCALARS,
-) = range(33)
+) = range(35)
 
 # ---- float regions of F (offset, length at I[_NSCALARS + 2 r]) ------------------
 _FLOAT_REGIONS = (
@@ -226,7 +231,7 @@ _KIND_NOM, _PARENT_NOM, _IQ_NOM, _KIND_TRUE, _PARENT_TRUE, _IQ_TRUE, _EE_BODY, _
 _INT_BASE = _NSCALARS + 2 * len(_FLOAT_REGIONS)
 
 #: Status codes of the kernels (0: go on).
-OK, BASE_NOT_PD, DLS_FAILED, TAU_NOT_FINITE, OBSERVER_NOT_PD, V_BAD = range(6)
+OK, BASE_NOT_PD, DLS_FAILED, TAU_NOT_FINITE, OBSERVER_NOT_PD, V_BAD, PAST_END = range(7)
 
 # ---- the shape code --------------------------------------------------------------
 #: The sizes the robot's structure fixes, packed into one int (field, bits): the
@@ -242,9 +247,11 @@ _SHAPE_FIELDS = (
     ("np", 10),
     ("pe", 2),
     ("nbod", 8),
-    ("nee", 6),
+    ("nee", 4),
     ("root", 1),
 )
+#: Where a stage kernel's code carries its RK4 stage (0, 1, 2), above the sizes.
+_STAGE_SHIFT = 60
 
 
 def shape_code(sizes: dict[str, int]) -> int:
@@ -269,6 +276,19 @@ def shape_code(sizes: dict[str, int]) -> int:
     return code
 
 
+def stage_code(shape: int, stage: int) -> int:
+    """The literal a stage kernel takes: the shape code and the RK4 stage (0, 1, 2).
+
+    Args:
+        shape: A :func:`shape_code`.
+        stage: The stage.
+
+    Returns:
+        The code.
+    """
+    return shape | stage << _STAGE_SHIFT
+
+
 @njit(inline="always")
 def _sizes(shape: int) -> tuple[int, int, int, int, int, int, int, int, int, int]:
     """``(nq, nv, n, m, nb, np, pe, nbod, nee, root)`` from a :func:`shape_code`."""
@@ -280,8 +300,8 @@ def _sizes(shape: int) -> tuple[int, int, int, int, int, int, int, int, int, int
     npar = (shape >> 35) & 1023
     pe = (shape >> 45) & 3
     nbod = (shape >> 47) & 255
-    nee = (shape >> 55) & 63
-    root = (shape >> 61) & 1
+    nee = (shape >> 55) & 15
+    root = (shape >> 59) & 1
     return nq, nv, n, m, nb, npar, pe, nbod, nee, root
 
 
@@ -295,6 +315,12 @@ def _f(F: np.ndarray, I: np.ndarray, r: int) -> np.ndarray:  # noqa: E741
 def _i(I: np.ndarray, r: int) -> np.ndarray:  # noqa: E741
     o = I[_INT_BASE + 2 * r]
     return I[o : o + I[_INT_BASE + 2 * r + 1]]
+
+
+@njit(inline="always")
+def _ints(F: np.ndarray) -> np.ndarray:
+    # the int buffer is the head of F's memory: one array to unbox per call, not two
+    return F.view(np.int64)
 
 
 @njit(inline="always")
@@ -528,12 +554,11 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  #
 
 
 @njit(cache=True, error_model="numpy")
-def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray, shape: int) -> int:  # noqa: E741
+def model_kernel(F: np.ndarray, H: np.ndarray, shape: int) -> int:
     """Base elimination at the measured state: ``T``, ``M* = H_m: T`` and ``nu = T dq``.
 
     Args:
-        F: Float buffer.
-        I: Int buffer.
+        F: The buffer.
         H: Nominal joint-space inertia at ``qm`` (``crba``), nv x nv.
         shape: The :func:`shape_code`, a compile-time constant.
 
@@ -541,6 +566,7 @@ def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray, shape: int) -> int
         :data:`OK`, or :data:`BASE_NOT_PD`.
     """
     numba.literally(shape)
+    I = _ints(F)  # noqa: E741
     _, _, n, _, nb, _, _, _, _, _ = _sizes(shape)
     T, Mr, L, A = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _L), _f(F, I, _A)
     nu, vm = _f(F, I, _NU), _f(F, I, _VM)
@@ -568,29 +594,26 @@ def model_kernel(F: np.ndarray, I: np.ndarray, H: np.ndarray, shape: int) -> int
 
 
 @njit(cache=True, error_model="numpy")
-def control_kernel(
-    F: np.ndarray,
-    I: np.ndarray,  # noqa: E741
-    Cf: np.ndarray,
-    Jw: np.ndarray,
-    k: int,
-    shape: int,
-) -> int:
+def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> int:
     """ADSC torque, saturation, the SMDO step and the tick's log row (see the controllers).
 
     Args:
-        F: Float buffer.
-        I: Int buffer.
+        F: The buffer.
         Cf: Nominal Coriolis matrix at ``(qm, nu)`` (``computeCoriolisMatrix``), nv x nv.
         Jw: The world joint Jacobians ``data.J`` that call leaves (6 x nv).
-        k: Tick.
         shape: The :func:`shape_code`, a compile-time constant.
 
     Returns:
-        :data:`OK`, :data:`DLS_FAILED`, :data:`TAU_NOT_FINITE` or :data:`OBSERVER_NOT_PD`.
+        :data:`OK`, :data:`DLS_FAILED`, :data:`TAU_NOT_FINITE`,
+        :data:`OBSERVER_NOT_PD`, or :data:`PAST_END` (the tick counter is past
+        the last tick; nothing is written).
     """
     numba.literally(shape)
+    I = _ints(F)  # noqa: E741
     nq, nv, n, m, nb, npar, pe, nbod, nee, _ = _sizes(shape)
+    k = I[_TICK]
+    if not 0 <= k < I[_STEPS]:
+        return PAST_END
     g = _f(F, I, _GAINS)
     c1, c2, gamma_k, mu_k, gamma_alpha, dls, h = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
     T, Mr, Cr, CT = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _CR), _f(F, I, _CT)
@@ -804,31 +827,23 @@ def _force(F: np.ndarray, I: np.ndarray, stage_row: int, nb: int, n: int) -> Non
 
 
 @njit(cache=True, error_model="numpy")
-def stage_kernel(
-    F: np.ndarray,
-    I: np.ndarray,  # noqa: E741
-    a: np.ndarray,
-    k: int,
-    j: int,
-    i: int,
-    shape: int,
-) -> None:
+def stage_kernel(F: np.ndarray, a: np.ndarray, code: int) -> None:
     """After ``aba`` of RK4 stage ``i`` (0, 1, 2) of substep ``j``: the next stage's input.
 
     Stage ``i + 1`` is at ``q (+) c x_i`` with velocity ``v + c a_i`` (``c`` half
     a step, then a step), and ``x_{i+1}`` solves the chart correction.
 
     Args:
-        F: Float buffer.
-        I: Int buffer.
+        F: The buffer (its counters give the tick and the substep).
         a: ``aba``'s acceleration at stage ``i`` (nv).
-        k: Tick.
-        j: Substep, counted over the run.
-        i: Stage.
-        shape: The :func:`shape_code`, a compile-time constant.
+        code: The :func:`stage_code` of the shape and the stage ``i``, a
+            compile-time constant.
     """
-    numba.literally(shape)
-    _, nv, n, _, nb, _, _, _, _, root = _sizes(shape)
+    numba.literally(code)
+    I = _ints(F)  # noqa: E741
+    _, nv, n, _, nb, _, _, _, _, root = _sizes(code)
+    i = (code >> _STAGE_SHIFT) & 3
+    k, j = I[_TICK], I[_SUBSTEP]
     dt = _f(F, I, _GAINS)[7]
     q, v = _f(F, I, _Q), _f(F, I, _V)
     qs, vs, xi = _f(F, I, _QS), _f(F, I, _VS), _f(F, I, _XI)
@@ -849,24 +864,14 @@ def stage_kernel(
 
 
 @njit(cache=True, error_model="numpy")
-def finish_kernel(
-    F: np.ndarray,
-    I: np.ndarray,  # noqa: E741
-    a: np.ndarray,
-    k: int,
-    j: int,
-    last: bool,
-    shape: int,
-) -> int:
+def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
     """After the fourth ``aba``: the RK4 step; at a tick's end the check and the next reading.
 
+    Advances the substep counter, and at the tick's last substep the tick counter.
+
     Args:
-        F: Float buffer.
-        I: Int buffer.
+        F: The buffer.
         a: ``aba``'s acceleration at the fourth stage (nv).
-        k: Tick.
-        j: Substep, counted over the run.
-        last: The tick's last substep.
         shape: The :func:`shape_code`, a compile-time constant.
 
     Returns:
@@ -874,7 +879,10 @@ def finish_kernel(
         beyond :data:`~dffsm.plant.MAX_SPEED`.
     """
     numba.literally(shape)
+    I = _ints(F)  # noqa: E741
     nq, nv, n, _, nb, _, _, _, _, root = _sizes(shape)
+    k, j = I[_TICK], I[_SUBSTEP]
+    I[_SUBSTEP] = j + 1
     dt = _f(F, I, _GAINS)[7]
     q, v, qs, xi = _f(F, I, _Q), _f(F, I, _V), _f(F, I, _QS), _f(F, I, _XI)
     a1, a2, a3 = _row(F, I, _ACC, nv, 0), _row(F, I, _ACC, nv, 1), _row(F, I, _ACC, nv, 2)
@@ -886,7 +894,7 @@ def finish_kernel(
     _integrate(root, q, xi, qs)
     for r in range(nq):
         q[r] = qs[r]
-    if not last:
+    if (j + 1) % I[_SUB] != 0:  # not the tick's last substep
         _force(F, I, 2 * (j + 1), nb, n)
         return OK
     row = _row(F, I, _LOG, I[_LOG_W], k)
@@ -907,6 +915,7 @@ def finish_kernel(
         return V_BAD
     if k + 1 < I[_STEPS]:
         measure_kernel(F, I, k + 1, shape)
+    I[_TICK] = k + 1
     return OK
 
 
@@ -1031,36 +1040,35 @@ class _Buffers:
         self.ints: dict[str, np.ndarray] = {}
 
     def build(self) -> tuple[np.ndarray, np.ndarray, dict[str, slice]]:
-        """Concatenate the regions.
+        """Lay the regions out in one buffer: the int part first, then the floats.
 
         Returns:
-            ``(F, I, where)``: the float buffer, the int buffer (scalars, the
-            offset and length of every region, then the int regions) and each
-            float region's slice of ``F``.
+            ``(F, I, where)``: the buffer, its head viewed as int64 (scalars,
+            the offset and length of every region, then the int regions), and
+            each float region's slice of ``F``.
         """
+        ints = [self.ints[name].ravel().astype(np.int64) for name in _INT_REGIONS]
+        n_int = _INT_BASE + 2 * len(_INT_REGIONS) + sum(arr.size for arr in ints)
         sizes = [self.floats[name].size for name in _FLOAT_REGIONS]
         # filled, not calloc'ed: the page faults of the log land here, not in the loop
-        F = np.empty(max(sum(sizes), 1))
+        F = np.empty(n_int + sum(sizes))
         F.fill(0.0)
-        I = np.zeros(_INT_BASE + 2 * len(_INT_REGIONS), dtype=np.int64)  # noqa: E741
+        I = F[:n_int].view(np.int64)  # noqa: E741
         for key, val in self.scalars.items():
             I[key] = val
+        off = _INT_BASE + 2 * len(_INT_REGIONS)
+        for r, arr in enumerate(ints):
+            I[_INT_BASE + 2 * r], I[_INT_BASE + 2 * r + 1] = off, arr.size
+            I[off : off + arr.size] = arr
+            off += arr.size
         where: dict[str, slice] = {}
-        off = 0
         for r, name in enumerate(_FLOAT_REGIONS):
             arr = self.floats[name].ravel()
             F[off : off + arr.size] = arr
             I[_NSCALARS + 2 * r], I[_NSCALARS + 2 * r + 1] = off, arr.size
             where[name] = slice(off, off + arr.size)
             off += arr.size
-        parts = [I]
-        off = I.size
-        for r, name in enumerate(_INT_REGIONS):
-            arr = self.ints[name].ravel().astype(np.int64)
-            I[_INT_BASE + 2 * r], I[_INT_BASE + 2 * r + 1] = off, arr.size
-            parts.append(arr)
-            off += arr.size
-        return F, np.concatenate(parts), where
+        return F, I, where
 
 
 class FastLoop:
@@ -1322,12 +1330,17 @@ class FastLoop:
         a = pin.aba(plant.model, plant.data, self.view("q"), self.view("v"), self.view("fs"))
         calls: list[tuple[Any, tuple[Any, ...]]] = [
             (measure_kernel, (F, I, 0, shape)),
-            (model_kernel, (F, I, pin.crba(nom, nd, qm), shape)),
-            (control_kernel, (F, I, pin.computeCoriolisMatrix(nom, nd, qm, nu), nd.J, 0, shape)),
-            (stage_kernel, (F, I, a, 0, 0, 0, shape)),
-            (finish_kernel, (F, I, a, 0, 0, True, shape)),
+            (model_kernel, (F, pin.crba(nom, nd, qm), shape)),
+            (control_kernel, (F, pin.computeCoriolisMatrix(nom, nd, qm, nu), nd.J, shape)),
+            *((stage_kernel, (F, a, stage_code(shape, i))) for i in range(3)),
+            (finish_kernel, (F, a, shape)),
         ]
-        self._entries = {kernel.__name__: _entry_point(kernel, args) for kernel, args in calls}
+        self._entries = {}
+        for kernel, args in calls:
+            name = kernel.__name__
+            if kernel is stage_kernel:  # one compiled kernel a stage
+                name += f"_{args[-1] >> _STAGE_SHIFT}"
+            self._entries[name] = _entry_point(kernel, args)
 
     def problem(self, status: int, done: int) -> tuple[str, str] | None:
         """The status of :meth:`run` as the object loop reports it.
@@ -1355,7 +1368,20 @@ class FastLoop:
             raise DffsmError(f"damped least squares failed at t={t:g} s")
         if status == OBSERVER_NOT_PD:
             raise DffsmError("M0 is not positive definite in the observer")
+        if status == PAST_END:
+            raise DffsmError(f"the fused loop's tick counter ran past its {self.steps} ticks")
         raise DffsmError(f"the fast loop stopped with unknown status {status} at t={t:g} s")
+
+    def int_part(self, F: np.ndarray) -> np.ndarray:
+        """The int part (the head of a buffer laid out like ``self.F``), as an int64 view.
+
+        Args:
+            F: ``self.F`` or a copy of it.
+
+        Returns:
+            The view.
+        """
+        return F[: self.I.size].view(np.int64)
 
     def view(self, name: str) -> np.ndarray:
         """A float region of the buffer (a view), e.g. ``"q"``, ``"theta"``.
@@ -1386,38 +1412,34 @@ class FastLoop:
         qs, vs, fs, nu = self.view("qs"), self.view("vs"), self.view("fs"), self.view("nu")
         crba, coriolis, aba = pin.crba, pin.computeCoriolisMatrix, pin.aba
         self.warm_up()
-        entries = self._entries
-        model_k, control_k, stage_k, finish_k = (
-            entries["model_kernel"],
-            entries["control_kernel"],
-            entries["stage_kernel"],
-            entries["finish_kernel"],
-        )
+        e = self._entries
+        model_k, control_k, finish_k = e["model_kernel"], e["control_kernel"], e["finish_kernel"]
+        stage_0, stage_1, stage_2 = e["stage_kernel_0"], e["stage_kernel_1"], e["stage_kernel_2"]
+        code_0, code_1, code_2 = (stage_code(self.shape, i) for i in range(3))
         sub, shape = int(I[_SUB]), self.shape
         # the joint Jacobians computeCoriolisMatrix leaves in data, as a view
         Jw = nd.J
         every = max(self.steps // 100, 1)
+        I[_TICK] = I[_SUBSTEP] = 0
         status = OK
         done = 0
         for k in range(self.steps):
-            status = model_k(F, I, crba(nom, nd, qm), shape)
+            status = model_k(F, crba(nom, nd, qm), shape)
             if status:
                 break
-            status = control_k(F, I, coriolis(nom, nd, qm, nu), Jw, k, shape)
+            status = control_k(F, coriolis(nom, nd, qm, nu), Jw, shape)
             if status:
                 break
-            j = k * sub
             if sub > 1:  # the test, not an empty range, in the common one-substep case
-                for s in range(sub - 1):
-                    stage_k(F, I, aba(tm, td, q, v, fs), k, j + s, 0, shape)
-                    stage_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, 1, shape)
-                    stage_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, 2, shape)
-                    finish_k(F, I, aba(tm, td, qs, vs, fs), k, j + s, False, shape)
-                j += sub - 1
-            stage_k(F, I, aba(tm, td, q, v, fs), k, j, 0, shape)
-            stage_k(F, I, aba(tm, td, qs, vs, fs), k, j, 1, shape)
-            stage_k(F, I, aba(tm, td, qs, vs, fs), k, j, 2, shape)
-            status = finish_k(F, I, aba(tm, td, qs, vs, fs), k, j, True, shape)
+                for _ in range(sub - 1):
+                    stage_0(F, aba(tm, td, q, v, fs), code_0)
+                    stage_1(F, aba(tm, td, qs, vs, fs), code_1)
+                    stage_2(F, aba(tm, td, qs, vs, fs), code_2)
+                    finish_k(F, aba(tm, td, qs, vs, fs), shape)
+            stage_0(F, aba(tm, td, q, v, fs), code_0)
+            stage_1(F, aba(tm, td, qs, vs, fs), code_1)
+            stage_2(F, aba(tm, td, qs, vs, fs), code_2)
+            status = finish_k(F, aba(tm, td, qs, vs, fs), shape)
             done = k + 1
             if status:
                 break

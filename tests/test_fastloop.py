@@ -375,6 +375,38 @@ def test_fast_loop_stops_on_a_non_finite_torque_like_the_object_loop():
     assert np.all(loop.log[5:] == 0.0) and np.all(np.isfinite(loop.log[:5]))
 
 
+def test_shape_code_round_trips_and_refuses_what_does_not_fit():
+    rng = np.random.default_rng(3)
+    names = [name for name, _ in fastloop._SHAPE_FIELDS]
+    for _ in range(200):
+        sizes = {name: int(rng.integers(0, 1 << bits)) for name, bits in fastloop._SHAPE_FIELDS}
+        code = fastloop.shape_code(sizes)
+        for stage in range(3):
+            staged = fastloop.stage_code(code, stage)
+            assert 0 <= staged < 1 << 63  # an int64 literal
+            assert fastloop._sizes.py_func(staged) == tuple(sizes[name] for name in names)
+            assert (staged >> fastloop._STAGE_SHIFT) & 3 == stage
+    sizes["np"] = 1024
+    with pytest.raises(UnsupportedRunError, match="np = 1024 does not fit the 10-bit"):
+        fastloop.shape_code(sizes)
+
+
+def test_kernels_write_nothing_past_the_last_tick():
+    """The counters live in the buffer; a kernel called past the end refuses, not overwrites."""
+    plant, loop = _loop_for(PAPER, steps=3)
+    loop.controller.reset(loop.measure_first())
+    loop.load_controller()
+    assert loop.run() == (3, fastloop.OK)
+    assert loop.I[fastloop._TICK] == 3
+    nom, nd = loop.controller._reduced.model, loop.controller._reduced.data
+    C = pin.computeCoriolisMatrix(nom, nd, loop.view("qm"), loop.view("nu"))
+    before = loop.F.view(np.int64).copy()  # bit patterns: the int part is not floats
+    assert loop._entries["control_kernel"](loop.F, C, nd.J, loop.shape) == fastloop.PAST_END
+    assert np.array_equal(loop.F.view(np.int64), before)
+    with pytest.raises(DffsmError, match="ran past its 3 ticks"):
+        loop.problem(fastloop.PAST_END, 3)
+
+
 @pytest.mark.parametrize(
     "status, match",
     [
@@ -400,15 +432,15 @@ def test_entry_points_are_looked_up_for_the_arrays_passed():
     loop.controller.reset(loop.measure_first())
     loop.load_controller()
     nom, nd = loop.controller._reduced.model, loop.controller._reduced.data
-    F0, I0 = loop.F.copy(), loop.I.copy()  # noqa: E741
+    F0 = loop.F.copy()
     F0[loop._where["vm"]] = np.random.default_rng(5).standard_normal(loop.controller.robot.nv)
-    loop._entries["model_kernel"](F0, I0, pin.crba(nom, nd, F0[loop._where["qm"]]), loop.shape)
+    loop._entries["model_kernel"](F0, pin.crba(nom, nd, F0[loop._where["qm"]]), loop.shape)
     C = pin.computeCoriolisMatrix(nom, nd, F0[loop._where["qm"]], F0[loop._where["nu"]])
     assert not np.allclose(C, C.T)
     entries, outputs = [], []
     for arr in (C, np.asfortranarray(C)):
-        F, I = F0.copy(), I0.copy()  # noqa: E741
-        args = (F, I, arr, nd.J, 0, loop.shape)
+        F = F0.copy()
+        args = (F, arr, nd.J, loop.shape)
         entries.append(fastloop._entry_point(fastloop.control_kernel, args))
         assert entries[-1](*args) == fastloop.OK
         outputs.append(F[loop._where["Cr"]].copy())
@@ -416,7 +448,7 @@ def test_entry_points_are_looked_up_for_the_arrays_passed():
     assert np.array_equal(outputs[0], outputs[1])
     # the hazard the lookup avoids: the C-order entry point reads the F-order copy transposed
     F = F0.copy()
-    entries[0](F, I0.copy(), np.asfortranarray(C), nd.J, 0, loop.shape)
+    entries[0](F, np.asfortranarray(C), nd.J, loop.shape)
     assert not np.allclose(F[loop._where["Cr"]], outputs[0])
     T = F0[loop._where["T"]].reshape(loop.controller.robot.nv, -1)
     np.testing.assert_allclose(outputs[0].reshape(T.shape[1], -1), T.T @ C @ T, atol=1e-12)
