@@ -1025,6 +1025,12 @@ def _entry_point(kernel: Any, args: tuple[Any, ...]) -> Callable[..., Any]:
     return kernel.overloads[key].entry_point
 
 
+def _array_kind(a: np.ndarray) -> tuple[Any, ...]:
+    """What numba's type of an array depends on: dtype, dimensions, layout, flags."""
+    f = a.flags
+    return (a.dtype.str, a.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned)
+
+
 def _smdo(controller: AdscController) -> SlidingModeObserver | None:
     """The controller's observer (an SMDO, as :func:`unsupported` has checked), or None."""
     obs = controller.observer
@@ -1282,6 +1288,7 @@ class FastLoop:
         }
         self.F, self.I, self._where = b.build()
         self._entries: dict[str, Callable[..., Any]] = {}
+        self._kinds: tuple[Any, ...] = ()
         self.log = self.view("log").reshape(steps, off)
 
     def measure_first(self) -> Measurement:
@@ -1321,17 +1328,24 @@ class FastLoop:
         a literal argument pays (~0.1 s a call). An entry point checks nothing
         (a C-order array read as F-order would be read wrong, not refused); it
         is looked up here, at every run, for the very arrays the loop passes:
-        the buffers and what the run's own Pinocchio data return.
+        the buffers and what the run's own Pinocchio data return. (Numba's
+        own typing of them costs ~150 us, so the lookup is redone only when
+        the kinds of Pinocchio's arrays differ from the last one's.)
         """
         F, I, shape = self.F, self.I, self.shape  # noqa: E741
         ctrl, plant = self.controller, self.plant
         nom, nd = ctrl._reduced.model, ctrl._reduced.data
         qm, nu = self.view("qm"), self.view("nu")
         a = pin.aba(plant.model, plant.data, self.view("q"), self.view("v"), self.view("fs"))
+        H = pin.crba(nom, nd, qm)
+        C = pin.computeCoriolisMatrix(nom, nd, qm, nu)
+        kinds = tuple(_array_kind(x) for x in (H, C, nd.J, a))
+        if self._entries and kinds == self._kinds:
+            return
         calls: list[tuple[Any, tuple[Any, ...]]] = [
             (measure_kernel, (F, I, 0, shape)),
-            (model_kernel, (F, pin.crba(nom, nd, qm), shape)),
-            (control_kernel, (F, pin.computeCoriolisMatrix(nom, nd, qm, nu), nd.J, shape)),
+            (model_kernel, (F, H, shape)),
+            (control_kernel, (F, C, nd.J, shape)),
             *((stage_kernel, (F, a, stage_code(shape, i))) for i in range(3)),
             (finish_kernel, (F, a, shape)),
         ]
@@ -1341,6 +1355,7 @@ class FastLoop:
             if kernel is stage_kernel:  # one compiled kernel a stage
                 name += f"_{args[-1] >> _STAGE_SHIFT}"
             self._entries[name] = _entry_point(kernel, args)
+        self._kinds = kinds
 
     def problem(self, status: int, done: int) -> tuple[str, str] | None:
         """The status of :meth:`run` as the object loop reports it.

@@ -446,6 +446,13 @@ def test_entry_points_are_looked_up_for_the_arrays_passed():
         outputs.append(F[loop._where["Cr"]].copy())
     assert entries[0] is not entries[1]
     assert np.array_equal(outputs[0], outputs[1])
+    # the run's lookup is redone only when the kinds of Pinocchio's arrays change
+    kept = loop._entries
+    loop.warm_up()
+    assert loop._entries is kept
+    loop._kinds = ("another kind",)
+    loop.warm_up()
+    assert loop._entries is not kept
     # the hazard the lookup avoids: the C-order entry point reads the F-order copy transposed
     F = F0.copy()
     entries[0](F, np.asfortranarray(C), nd.J, loop.shape)
