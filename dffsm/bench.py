@@ -161,8 +161,7 @@ def _fused_loop(scenario: Scenario, steps: int) -> FastLoop:
     ref.tabulate(times)
     plant.tabulate_disturbance(h, steps)
     plant.reset(q0, v0)
-    x_d, x_d_dot, _ = ref.evaluate_many(times)
-    loop = FastLoop(plant, ctrl, np.hstack([x_d, x_d_dot]), steps, h)
+    loop = FastLoop(plant, ctrl, np.hstack(ref.evaluate_many(times)), steps, h)
     loop.warm_up()
     ctrl.reset(loop.measure_first())
     loop.load_controller()
@@ -207,7 +206,7 @@ def _fused_costs(
     q, v, qm = F[where["q"]], F[where["v"]], F[where["qm"]]
     qs, vs, fs, nu = F[where["qs"]], F[where["vs"]], F[where["fs"]], F[where["nu"]]
     e = loop._entries
-    model_k, control_k, finish_k = e["model_kernel"], e["control_kernel"], e["finish_kernel"]
+    model_k, control_k, finish_k = e["model_kernel"], e["control"], e["finish_kernel"]
     stage_0, stage_1, stage_2 = e["stage_kernel_0"], e["stage_kernel_1"], e["stage_kernel_2"]
     shape = loop.shape
     codes = [fastloop.stage_code(shape, i) for i in range(3)]

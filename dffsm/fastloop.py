@@ -6,20 +6,22 @@ Python glue around ~40 calls. This module runs the same equations with the
 least glue Pinocchio's public API allows:
 
 ``crba`` -> :func:`model_kernel` -> ``computeCoriolisMatrix`` ->
-:func:`control_kernel` -> 3 x (``aba`` -> :func:`stage_kernel`) -> ``aba`` ->
-:func:`finish_kernel` (which also takes the next reading, :func:`measure_kernel`).
+:func:`control_kernel` (or :func:`ct_pd_kernel`) -> 3 x (``aba`` ->
+:func:`stage_kernel`) -> ``aba`` -> :func:`finish_kernel` (which also takes
+the next reading, :func:`measure_kernel`).
 
 All state lives in one buffer ``F`` (named, flat regions, see
 :class:`_Buffers`) whose head, read as int64, is the int part ``I``: sizes,
 flags, region offsets, the tick and substep counters the kernels advance. So a
 kernel call unboxes ``F`` and what Pinocchio returned, plus one literal int,
 and the kernels allocate nothing. The object loop stays the
-reference: the tests run both on the same scenarios and hold them to 1e-12.
+reference: the tests run both on the same scenarios and hold them to 1e-12
+(1e-11 for the computed torque, whose object step sums through NumPy).
 
 Covered: the Pinocchio plant with a planar or free-flyer root and 1-DoF revolute
-arm joints, the ADSC with or without the SMDO, position tasks, any substeps,
-torque limit, disturbance and sensor noise. Anything else runs the object
-loop (:func:`unsupported` says why).
+arm joints, the ADSC with or without the SMDO and the computed-torque baseline,
+position tasks, any substeps, torque limit, disturbance and sensor noise.
+Anything else runs the object loop (:func:`unsupported` says why).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
-from .controllers import AdscController
+from .controllers import AdscController, ComputedTorquePD
 from .controllers.base import Controller
 from .exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
 from .kernels import (
@@ -47,6 +49,7 @@ from .kernels import (
     se3_integrate,
     task_positions_into,
 )
+from .kinematics import fk_tables
 from .measurement import Measurement
 from .observers import SlidingModeObserver
 from .plant import MAX_SPEED, Plant, PlantBase, speed_problem
@@ -118,10 +121,14 @@ _FLOAT_REGIONS = (
     "chart",  # RK4 chart velocities (4 x nv)
     "xi",  # RK4 stage offset / step (nv)
     "gains",  # c_1, c_2, gamma_k, mu_k, gamma_alpha, dls, h [s], dt [s], torque limit [N m]
+    "ct_gains",  # computed torque: k_p [1/s^2], k_d [1/s], k_null [1/s], dls [m^2], h [s]
     "ogains",  # lambda_1..4, beta_d, c_0 (units as in SmdoGains)
     "sigma",  # noise std: q [rad], v [rad/s, m/s], x [m]
     "place_nom",  # nominal joint placement rotations (nbod x 9)
     "axis_nom",  # nominal joint axes (nbod x 3)
+    "offset_nom",  # nominal joint placement translations (nbod x 3) [m]
+    "ee_offset_nom",  # nominal end-effector frame positions in their bodies (nee x 3) [m]
+    "j_prev",  # computed torque: the last tick's Jacobian (m x n)
     "place_true",  # true joint placement rotations (nbod x 9)
     "axis_true",  # true joint axes (nbod x 3)
     "offset_true",  # true joint placement translations (nbod x 3)
@@ -148,8 +155,10 @@ _FLOAT_REGIONS = (
     "abdot",  # scratch (n)
     "omega",  # scratch: body angular velocities (nbod x 3)
     "rr",  # scratch: the observer's two right-hand sides (n x 2)
+    "sol",  # scratch: computed torque's right-hand sides, then solutions (m x (1 + n))
+    "ddq",  # scratch: computed torque's joint accelerations (n)
     "S",  # scratch: subtree sums (nbod x 3)
-    "ref",  # x_d, x_d_dot at every tick (steps x 2m) [m, m/s]
+    "ref",  # x_d, x_d_dot, x_d_ddot at every tick (steps x 3m) [m, m/s, m/s^2]
     "dist",  # disturbance at every RK4 stage time (rows x n) [N m]
     "noise",  # standard normal draws of every tick (steps x width)
     "log",  # the log, one row per tick (steps x width)
@@ -165,6 +174,7 @@ _INT_REGIONS = (
     "ee_body",
     "index",  # (np x 3): end effector, body, axis of each parameter
     "vbody",  # (nv): the body each velocity moves first (its joint's child)
+    "support",  # (nee x nv): 1 where the velocity moves the end effector's body
 )
 (
     _Q,
@@ -189,10 +199,14 @@ _INT_REGIONS = (
     _CHART,
     _XI,
     _GAINS,
+    _CT_GAINS,
     _OGAINS,
     _SIGMA,
     _PLACE_NOM,
     _AXIS_NOM,
+    _OFFSET_NOM,
+    _EE_OFFSET_NOM,
+    _J_PREV,
     _PLACE_TRUE,
     _AXIS_TRUE,
     _OFFSET_TRUE,
@@ -219,15 +233,26 @@ _INT_REGIONS = (
     _ABDOT,
     _OMEGA,
     _RR,
+    _SOL,
+    _DDQ,
     _S,
     _REF,
     _DIST,
     _NOISE,
     _LOG,
 ) = range(len(_FLOAT_REGIONS))
-_KIND_NOM, _PARENT_NOM, _IQ_NOM, _KIND_TRUE, _PARENT_TRUE, _IQ_TRUE, _EE_BODY, _INDEX, _VBODY = (
-    range(len(_INT_REGIONS))
-)
+(
+    _KIND_NOM,
+    _PARENT_NOM,
+    _IQ_NOM,
+    _KIND_TRUE,
+    _PARENT_TRUE,
+    _IQ_TRUE,
+    _EE_BODY,
+    _INDEX,
+    _VBODY,
+    _SUPPORT,
+) = range(len(_INT_REGIONS))
 _INT_BASE = _NSCALARS + 2 * len(_FLOAT_REGIONS)
 
 #: Status codes of the kernels (0: go on).
@@ -593,6 +618,78 @@ def model_kernel(F: np.ndarray, H: np.ndarray, shape: int) -> int:
     return OK
 
 
+@njit(inline="always")
+def _reduced_coriolis(
+    Cf: np.ndarray, T: np.ndarray, CT: np.ndarray, Cr: np.ndarray, nv: int, n: int, nb: int
+) -> None:
+    """``C* = T' C T`` with ``T = [G; I]`` (flat ``Cr``, n x n)."""
+    _times_T(Cf, 0, nv, T, nb, n, CT)
+    for i in range(n):
+        for j in range(n):
+            Cr[i * n + j] = CT[(nb + i) * n + j]
+        for c in range(nb):
+            f = T[c * n + i]
+            for j in range(n):
+                Cr[i * n + j] += f * CT[c * n + j]
+
+
+@njit(inline="always")
+def _saturate(F: np.ndarray, I: np.ndarray, tau: np.ndarray, total: float, n: int) -> bool:  # noqa: E741
+    """Clip ``tau`` to the torque limit if there is one; whether the torque is finite.
+
+    ``total`` is the sum of the unclipped torques (a NaN or inf anywhere shows in it).
+    """
+    if I[_SATURATE] != 0:
+        lim = _f(F, I, _GAINS)[8]
+        for i in range(n):
+            tau[i] = min(max(tau[i], -lim), lim)
+        total = 0.0
+        for i in range(n):
+            total += tau[i]
+    return math.isfinite(total)
+
+
+@njit(inline="always")
+def _log_tick(
+    F: np.ndarray,
+    I: np.ndarray,  # noqa: E741
+    row: np.ndarray,
+    ref: np.ndarray,
+    k: int,
+    nq: int,
+    nv: int,
+    n: int,
+    m: int,
+    nb: int,
+    npar: int,
+    pe: int,
+) -> None:
+    """The tick's log row: state, torque, task position, target, estimate and momentum."""
+    q, v, tau = _f(F, I, _Q), _f(F, I, _V), _f(F, I, _TAU)
+    theta, xm = _f(F, I, _THETA), _f(F, I, _XM)
+    for i in range(nq):
+        row[I[_LQ] + i] = q[i]
+    for i in range(nv):
+        row[I[_LV] + i] = v[i]
+    for i in range(n):
+        row[I[_LTAU] + i] = tau[i]
+    if I[_EXACT_X] != 0:
+        for i in range(m):
+            row[I[_LX] + i] = xm[i]
+    else:
+        xt = _f(F, I, _XT)
+        _task_positions(F, I, q, pe, xt)
+        for i in range(m):
+            row[I[_LX] + i] = xt[i]
+    for i in range(m):
+        row[I[_LXD] + i] = ref[i]
+    for i in range(npar):
+        row[I[_LTHETA] + i] = theta[i]
+    mom = _f(F, I, _MOM)
+    for i in range(nb):
+        row[I[_LMOM] + i] = mom[i]
+
+
 @njit(cache=True, error_model="numpy")
 def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> int:
     """ADSC torque, saturation, the SMDO step and the tick's log row (see the controllers).
@@ -621,16 +718,8 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
     theta, ab, d_hat, tau = _f(F, I, _THETA), _f(F, I, _AB), _f(F, I, _DHAT), _f(F, I, _TAU)
     R = _f(F, I, _R)
     index = _i(I, _INDEX)
-    ref = _row(F, I, _REF, 2 * m, k)
-    # C* = T' C T, with T = [G; I]
-    _times_T(Cf, 0, nv, T, nb, n, CT)
-    for i in range(n):
-        for j in range(n):
-            Cr[i * n + j] = CT[(nb + i) * n + j]
-        for c in range(nb):
-            f = T[c * n + i]
-            for j in range(n):
-                Cr[i * n + j] += f * CT[c * n + j]
+    ref = _row(F, I, _REF, 3 * m, k)
+    _reduced_coriolis(Cf, T, CT, Cr, nv, n, nb)
     # J_hat: column j of end effector e is a_j x U_j, U_j = sum over bodies j moves of R_b w_b
     if I[_SHARED_R] == 0:  # else the reading left the same rotations in R
         rotations_into(
@@ -711,14 +800,7 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
             jz += Jh[r * n + i] * z1[r]
         tau[i] = s - jz - c2 * (vm[nb + i] - ab[i]) - d_hat[i]
         total += tau[i]
-    if I[_SATURATE] != 0:
-        lim = g[8]
-        for i in range(n):
-            tau[i] = min(max(tau[i], -lim), lim)
-        total = 0.0
-        for i in range(n):
-            total += tau[i]
-    if not math.isfinite(total):
+    if not _saturate(F, I, tau, total, n):
         return TAU_NOT_FINITE
     # the log row holds the estimate used for this torque, before the observer moves it
     row = _row(F, I, _LOG, I[_LOG_W], k)
@@ -788,29 +870,139 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
             xi_dot[i] = xi_dot[i] + h * rr[i * 2 + 0]
             s_hat[i] = s_hat[i] + h * rr[i * 2 + 1]
             d_hat[i] = d_hat[i] + h * (l2 * s_err + l3 * sigma + (beta_d + l4) * ssig)
-    # log the tick and hand the torque to the plant
-    q, v = _f(F, I, _Q), _f(F, I, _V)
-    for i in range(nq):
-        row[I[_LQ] + i] = q[i]
-    for i in range(nv):
-        row[I[_LV] + i] = v[i]
-    for i in range(n):
-        row[I[_LTAU] + i] = tau[i]
-    if I[_EXACT_X] != 0:
-        for i in range(m):
-            row[I[_LX] + i] = xm[i]
-    else:
-        xt = _f(F, I, _XT)
-        _task_positions(F, I, q, pe, xt)
-        for i in range(m):
-            row[I[_LX] + i] = xt[i]
+    _log_tick(F, I, row, ref, k, nq, nv, n, m, nb, npar, pe)
+    _force(F, I, 2 * k * I[_SUB], nb, n)
+    return OK
+
+
+@njit(cache=True, error_model="numpy")
+def ct_pd_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> int:
+    """Computed torque + PD (:mod:`dffsm.controllers.ct_pd`), saturation and the tick's log row.
+
+    The nominal end-effector Jacobian is built as Pinocchio's
+    ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)`` builds it: the world joint
+    columns ``data.J`` of the joints that move the frame, each moved to the
+    frame's origin (``v - p x w``), at the nominal frame position.
+
+    Args:
+        F: The buffer.
+        Cf: Nominal Coriolis matrix at ``(qm, nu)`` (``computeCoriolisMatrix``), nv x nv.
+        Jw: The world joint Jacobians ``data.J`` that call leaves (6 x nv).
+        shape: The :func:`shape_code`, a compile-time constant.
+
+    Returns:
+        :data:`OK`, :data:`DLS_FAILED`, :data:`TAU_NOT_FINITE` or :data:`PAST_END`.
+    """
+    numba.literally(shape)
+    I = _ints(F)  # noqa: E741
+    nq, nv, n, m, nb, npar, pe, nbod, nee, _ = _sizes(shape)
+    k = I[_TICK]
+    if not 0 <= k < I[_STEPS]:
+        return PAST_END
+    g = _f(F, I, _CT_GAINS)
+    kp, kd, k_null, dls, h = g[0], g[1], g[2], g[3], g[4]
+    T, Mr, Cr, CT = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _CR), _f(F, I, _CT)
+    vm, xm, qm, tau = _f(F, I, _VM), _f(F, I, _XM), _f(F, I, _QM), _f(F, I, _TAU)
+    ref = _row(F, I, _REF, 3 * m, k)
+    _reduced_coriolis(Cf, T, CT, Cr, nv, n, nb)
+    R, P = _f(F, I, _R), _f(F, I, _P)
+    task_positions_into(
+        qm,
+        _i(I, _KIND_NOM),
+        _i(I, _PARENT_NOM),
+        _i(I, _IQ_NOM),
+        _f(F, I, _PLACE_NOM),
+        _f(F, I, _AXIS_NOM),
+        _f(F, I, _OFFSET_NOM),
+        _i(I, _EE_BODY),
+        _f(F, I, _EE_OFFSET_NOM),
+        pe,
+        R,
+        P,
+        _f(F, I, _XT),
+    )
+    ee_body, ee_off, support = _i(I, _EE_BODY), _f(F, I, _EE_OFFSET_NOM), _i(I, _SUPPORT)
+    Jf, Jh = _f(F, I, _JF), _f(F, I, _JH)
+    for e in range(nee):
+        b = ee_body[e]
+        o0, o1, o2 = ee_off[3 * e], ee_off[3 * e + 1], ee_off[3 * e + 2]
+        p0 = P[3 * b] + (R[9 * b] * o0 + R[9 * b + 1] * o1 + R[9 * b + 2] * o2)
+        p1 = P[3 * b + 1] + (R[9 * b + 3] * o0 + R[9 * b + 4] * o1 + R[9 * b + 5] * o2)
+        p2 = P[3 * b + 2] + (R[9 * b + 6] * o0 + R[9 * b + 7] * o1 + R[9 * b + 8] * o2)
+        for j in range(nv):
+            on = support[e * nv + j] != 0
+            w0, w1, w2 = Jw[3, j], Jw[4, j], Jw[5, j]
+            for r in range(pe):
+                if not on:
+                    val = 0.0
+                elif r == 0:
+                    val = Jw[0, j] - (p1 * w2 - p2 * w1)
+                elif r == 1:
+                    val = Jw[1, j] - (p2 * w0 - p0 * w2)
+                else:
+                    val = Jw[2, j] - (p0 * w1 - p1 * w0)
+                Jf[(e * pe + r) * nv + j] = val
+    _times_T_flat(Jf, m, T, nb, nv, n, Jh)
+    # x_ddot_cmd, with J_dot dq the backward difference of J over the last period
+    acc, jp = _f(F, I, _Z1), _f(F, I, _J_PREV)
+    started = I[_STARTED] != 0
     for i in range(m):
-        row[I[_LXD] + i] = ref[i]
-    for i in range(npar):
-        row[I[_LTHETA] + i] = theta[i]
-    mom = _f(F, I, _MOM)
-    for i in range(nb):
-        row[I[_LMOM] + i] = mom[i]
+        jdq = 0.0
+        for c in range(n):
+            jdq += Jh[i * n + c] * vm[nb + c]
+        jdot_dq = 0.0
+        if started:
+            for c in range(n):
+                jdot_dq += (Jh[i * n + c] - jp[i * n + c]) * vm[nb + c]
+            jdot_dq = jdot_dq / h
+        acc[i] = ref[2 * m + i] - kd * (jdq - ref[m + i]) - kp * (xm[i] - ref[i]) - jdot_dq
+    # (dls I + J J') [a | B] = [acc | J]
+    Gm, L, sol = _f(F, I, _G), _f(F, I, _L), _f(F, I, _SOL)
+    for i in range(m):
+        for j in range(i + 1):
+            s = 0.0
+            for c in range(n):
+                s += Jh[i * n + c] * Jh[j * n + c]
+            Gm[i * m + j] = s
+            Gm[j * m + i] = s
+        Gm[i * m + i] += dls
+        sol[i * (n + 1)] = acc[i]
+        for c in range(n):
+            sol[i * (n + 1) + 1 + c] = Jh[i * n + c]
+    if not cholesky_into(Gm, L, m):
+        return DLS_FAILED
+    cholesky_solve_into(L, sol, m, n + 1)
+    # ddq = J' a - k_null (I - J' B) dq; tau = M0* ddq + C0* dq
+    ddq = _f(F, I, _DDQ)
+    for a in range(n):
+        s = 0.0
+        for i in range(m):
+            s += Jh[i * n + a] * sol[i * (n + 1)]
+        ddq[a] = s
+    for a in range(n):
+        s = 0.0
+        for b in range(n):
+            jb = 0.0
+            for i in range(m):
+                jb += Jh[i * n + a] * sol[i * (n + 1) + 1 + b]
+            s += ((1.0 if a == b else 0.0) - jb) * vm[nb + b]
+        ddq[a] = ddq[a] - k_null * s
+    total = 0.0
+    for i in range(n):
+        s1 = 0.0
+        s2 = 0.0
+        for c in range(n):
+            s1 += Mr[i * n + c] * ddq[c]
+            s2 += Cr[i * n + c] * vm[nb + c]
+        tau[i] = s1 + s2
+        total += tau[i]
+    if not _saturate(F, I, tau, total, n):
+        return TAU_NOT_FINITE
+    for i in range(m * n):
+        jp[i] = Jh[i]
+    I[_STARTED] = 1
+    row = _row(F, I, _LOG, I[_LOG_W], k)
+    _log_tick(F, I, row, ref, k, nq, nv, n, m, nb, npar, pe)
     _force(F, I, 2 * k * I[_SUB], nb, n)
     return OK
 
@@ -934,10 +1126,15 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
     """
     if type(plant) is not Plant:
         return f"the plant is {type(plant).__name__}, not the Pinocchio plant"
-    # exact types: a subclass may override what the kernels would silently skip
-    if type(controller) is not AdscController:
-        return f"the controller is {controller.name!r} ({type(controller).__name__}), not an ADSC"
-    obs = controller.observer
+    # exact types: a subclass may override what the kernels would silently skip (the
+    # isinstance is the same test, spelled so the type checker narrows)
+    covered = (AdscController, ComputedTorquePD)
+    if type(controller) not in covered or not isinstance(controller, covered):
+        return (
+            f"the controller is {controller.name!r} ({type(controller).__name__}), "
+            "not an ADSC or the computed-torque baseline"
+        )
+    obs = getattr(controller, "observer", None)
     if obs is not None and type(obs) is not SlidingModeObserver:
         return f"the observer is {type(obs).__name__}"
     for robot in (plant.robot, controller.robot):
@@ -965,7 +1162,7 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
     return None
 
 
-def _shape_sizes(plant: Plant, controller: AdscController) -> dict[str, int]:
+def _shape_sizes(plant: Plant, controller: AdscController | ComputedTorquePD) -> dict[str, int]:
     """The sizes of :data:`_SHAPE_FIELDS` for a pair the fused loop covers otherwise."""
     robot = controller.robot
     pe = len(robot.pos_rows)
@@ -975,7 +1172,7 @@ def _shape_sizes(plant: Plant, controller: AdscController) -> dict[str, int]:
         "n": robot.n,
         "m": robot.m,
         "nb": robot.nb,
-        "np": controller.theta.size,
+        "np": _theta(controller).size,
         "pe": pe,
         "nbod": robot.model.njoints - 1,
         "nee": robot.m // pe,
@@ -1031,10 +1228,26 @@ def _array_kind(a: np.ndarray) -> tuple[Any, ...]:
     return (a.dtype.str, a.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned)
 
 
-def _smdo(controller: AdscController) -> SlidingModeObserver | None:
+def _smdo(controller: AdscController | ComputedTorquePD) -> SlidingModeObserver | None:
     """The controller's observer (an SMDO, as :func:`unsupported` has checked), or None."""
-    obs = controller.observer
+    obs = getattr(controller, "observer", None)
     return obs if isinstance(obs, SlidingModeObserver) else None
+
+
+def _theta(controller: AdscController | ComputedTorquePD) -> np.ndarray:
+    """The kinematic estimate (empty for the computed-torque baseline, which has none)."""
+    return controller.theta if isinstance(controller, AdscController) else np.zeros(0)
+
+
+def _support(model: pin.Model, ee_body: np.ndarray) -> np.ndarray:
+    """``(nee, nv)``: 1 where a velocity moves the end effector's body (its joint supports it)."""
+    out = np.zeros((len(ee_body), model.nv), dtype=np.int64)
+    for e, b in enumerate(ee_body):
+        for k in model.supports[int(b) + 1]:
+            if k > 0:
+                joint = model.joints[k]
+                out[e, joint.idx_v : joint.idx_v + joint.nv] = 1
+    return out
 
 
 class _Buffers:
@@ -1078,20 +1291,21 @@ class _Buffers:
 
 
 class FastLoop:
-    """The fused closed loop for one plant and ADSC controller (see the module docstring).
+    """The fused closed loop for one plant and controller (see the module docstring).
 
     Args:
         plant: The Pinocchio plant, already reset to the initial state and
             with its disturbance tabulated for the run.
-        controller: The ADSC controller, already reset on the first measurement.
-        ref: ``[x_d, x_d_dot]`` at every tick (steps x 2m) [m, m/s].
+        controller: The ADSC or computed-torque controller, already reset on the first
+            measurement.
+        ref: ``[x_d, x_d_dot, x_d_ddot]`` at every tick (steps x 3m) [m, m/s, m/s^2].
         steps: Number of control ticks.
         period: Control period [s].
 
     Raises:
         UnsupportedRunError: If :func:`unsupported` names a reason, or the
             disturbance table does not cover the run from t = 0.
-        ShapeError: If ``ref`` is not (steps x 2m).
+        ShapeError: If ``ref`` is not (steps x 3m).
         InvalidParameterError: If ``steps`` < 1.
 
     The sensor noise of every tick is drawn from the plant's generator here,
@@ -1102,7 +1316,7 @@ class FastLoop:
     def __init__(
         self,
         plant: Plant,
-        controller: AdscController,
+        controller: AdscController | ComputedTorquePD,
         ref: np.ndarray,
         steps: int,
         period: float,
@@ -1116,17 +1330,20 @@ class FastLoop:
         _check_table(plant, steps, period)
         robot = controller.robot
         nq, nv, n, m, nb = robot.nq, robot.nv, robot.n, robot.m, robot.nb
-        kin = controller.kin
+        adsc = controller if isinstance(controller, AdscController) else None
         nbod = robot.model.njoints - 1
-        npar = controller.theta.size
+        theta = _theta(controller)
+        npar = theta.size
         pe = len(robot.pos_rows)
         nee = m // pe
         self.plant, self.controller = plant, controller
         self.steps, self.h = steps, float(period)
         #: The :func:`shape_code` every kernel call passes.
         self.shape = shape_code(_shape_sizes(plant, controller))
-        if ref.shape != (steps, 2 * m):
-            raise ShapeError("ref", (steps, 2 * m), ref.shape)
+        #: The controller's kernel (the ADSC with its observer, or the computed torque).
+        self._control_kernel = ct_pd_kernel if adsc is None else control_kernel
+        if ref.shape != (steps, 3 * m):
+            raise ShapeError("ref", (steps, 3 * m), ref.shape)
         dist = plant._table if plant._table is not None else np.zeros((1, n))
         sq, sv, sx = plant.noise
         width = (nv if sq > 0 else 0) + (nv if sv > 0 else 0) + (m if sx > 0 else 0)
@@ -1152,7 +1369,9 @@ class FastLoop:
         if true_tables is None:  # unsupported() has said so already; this narrows the type
             raise UnsupportedRunError("the plant has no compiled end-effector tables")
         kind_t, parent_t, iq_t, place_t, axis_t, offset_t, ee_body, ee_offset, _ = true_tables
-        kind_n, parent_n, iq_n, place_n, axis_n = kin._fk
+        kind_n, parent_n, iq_n, place_n, axis_n, offset_n = fk_tables(robot.model)
+        if adsc is not None:  # the tables the ADSC's own kinematics use
+            kind_n, parent_n, iq_n, place_n, axis_n = adsc.kin._fk
         obs = _smdo(controller)
         scalars = {
             _NQ: nq,
@@ -1165,8 +1384,8 @@ class FastLoop:
             _NBOD: nbod,
             _NEE: nee,
             _SUB: plant.substeps,
-            _STARTED: int(controller._started),
-            _ADAPT: int(controller.adapt),
+            _STARTED: 0,  # load_controller sets it
+            _ADAPT: int(adsc is not None and adsc.adapt),
             _OBSERVER: int(obs is not None),
             _SATURATE: int(plant.torque_limit is not None),
             _EXACT_X: int(sx == 0),
@@ -1200,7 +1419,16 @@ class FastLoop:
             _LMOM: cols["momentum"],
             _ROOT: int(kind_t[0]),
         }
-        g = controller.gains
+        adsc_gains = [0.0] * 6
+        if adsc is not None:
+            ag = adsc.gains
+            adsc_gains = [ag.c_1, ag.c_2, ag.gamma_k, ag.mu_k, ag.gamma_alpha, ag.dls]
+        ct_gains = [0.0] * 5
+        if isinstance(controller, ComputedTorquePD):
+            cg = controller.gains
+            ct_gains = [cg.kp, cg.kd, cg.k_null, cg.dls, controller.h]
+        T0 = np.zeros((nv, n))
+        T0[nb:] = np.eye(n)
         kk = max(nb, m, n)
         b = _Buffers(scalars)
         b.floats = {
@@ -1213,12 +1441,12 @@ class FastLoop:
             "vs": np.zeros(nv),
             "fs": np.zeros(nv),
             "nu": np.zeros(nv),
-            "T": controller._T,
+            "T": T0,
             "Mr": np.zeros((n, n)),
             "Cr": np.zeros((n, n)),
             "tau": np.zeros(n),
-            "theta": controller.theta,
-            "ab": controller.alpha_bar,
+            "theta": theta,
+            "ab": adsc.alpha_bar if adsc is not None else np.zeros(n),
             "xi_dot": obs.xi_dot if obs is not None else np.zeros(n),
             "s_hat": obs.s_hat if obs is not None else np.zeros(n),
             "d_hat": obs.delta_hat if obs is not None else np.zeros(n),
@@ -1227,21 +1455,22 @@ class FastLoop:
             "xi": np.zeros(nv),
             "gains": np.array(
                 [
-                    g.c_1,
-                    g.c_2,
-                    g.gamma_k,
-                    g.mu_k,
-                    g.gamma_alpha,
-                    g.dls,
+                    *adsc_gains,
                     controller.h,
                     self.h / plant.substeps,
                     plant.torque_limit or 0.0,
                 ]
             ),
+            "ct_gains": np.array(ct_gains),
             "ogains": obs._gains if obs is not None else np.zeros(6),
             "sigma": np.array([sq, sv, sx]),
             "place_nom": place_n,
             "axis_nom": axis_n,
+            "offset_nom": offset_n,
+            "ee_offset_nom": np.array(
+                [robot.model.frames[f].placement.translation for f in robot.frame_ids]
+            ),
+            "j_prev": np.zeros((m, n)),
             "place_true": place_t,
             "axis_true": axis_t,
             "offset_true": offset_t,
@@ -1268,6 +1497,8 @@ class FastLoop:
             "abdot": np.zeros(n),
             "omega": np.zeros((nbod, 3)),
             "rr": np.zeros((n, 2)),
+            "sol": np.zeros((m, n + 1)),
+            "ddq": np.zeros(n),
             "S": np.zeros((nbod, 3)),
             "ref": ref,
             "dist": dist,
@@ -1283,8 +1514,9 @@ class FastLoop:
             "parent_true": parent_t,
             "iq_true": iq_t,
             "ee_body": ee_body,
-            "index": controller._index,
+            "index": adsc._index if adsc is not None else np.zeros((0, 3), dtype=np.int64),
             "vbody": _velocity_bodies(robot.model),
+            "support": _support(robot.model, ee_body),
         }
         self.F, self.I, self._where = b.build()
         self._entries: dict[str, Callable[..., Any]] = {}
@@ -1310,6 +1542,11 @@ class FastLoop:
     def load_controller(self) -> None:
         """Copy the controller's and observer's state (after their ``reset``) into the buffer."""
         ctrl = self.controller
+        if isinstance(ctrl, ComputedTorquePD):
+            self.I[_STARTED] = int(ctrl._J_prev is not None)
+            if ctrl._J_prev is not None:
+                self.view("j_prev")[:] = ctrl._J_prev.ravel()
+            return
         self.view("theta")[:] = ctrl.theta
         self.view("ab")[:] = ctrl.alpha_bar
         self.I[_STARTED] = int(ctrl._started)
@@ -1345,7 +1582,7 @@ class FastLoop:
         calls: list[tuple[Any, tuple[Any, ...]]] = [
             (measure_kernel, (F, I, 0, shape)),
             (model_kernel, (F, H, shape)),
-            (control_kernel, (F, C, nd.J, shape)),
+            (self._control_kernel, (F, C, nd.J, shape)),
             *((stage_kernel, (F, a, stage_code(shape, i))) for i in range(3)),
             (finish_kernel, (F, a, shape)),
         ]
@@ -1354,6 +1591,8 @@ class FastLoop:
             name = kernel.__name__
             if kernel is stage_kernel:  # one compiled kernel a stage
                 name += f"_{args[-1] >> _STAGE_SHIFT}"
+            elif kernel is self._control_kernel:
+                name = "control"
             self._entries[name] = _entry_point(kernel, args)
         self._kinds = kinds
 
@@ -1428,7 +1667,7 @@ class FastLoop:
         crba, coriolis, aba = pin.crba, pin.computeCoriolisMatrix, pin.aba
         self.warm_up()
         e = self._entries
-        model_k, control_k, finish_k = e["model_kernel"], e["control_kernel"], e["finish_kernel"]
+        model_k, control_k, finish_k = e["model_kernel"], e["control"], e["finish_kernel"]
         stage_0, stage_1, stage_2 = e["stage_kernel_0"], e["stage_kernel_1"], e["stage_kernel_2"]
         code_0, code_1, code_2 = (stage_code(self.shape, i) for i in range(3))
         sub, shape = int(I[_SUB]), self.shape
@@ -1469,7 +1708,11 @@ class FastLoop:
         plant.t = plant.t + done * self.h
         plant.q = self.view("q").copy()
         plant.v = self.view("v").copy()
-        nb, n = ctrl.robot.nb, ctrl.robot.n
+        nb, n, m = ctrl.robot.nb, ctrl.robot.n, ctrl.robot.m
+        if isinstance(ctrl, ComputedTorquePD):
+            if self.I[_STARTED]:
+                ctrl._J_prev = self.view("j_prev").reshape(m, n).copy()
+            return
         ctrl._last = (
             self.view("vm")[nb:].copy(),
             self.view("Mr").reshape(n, n).copy(),

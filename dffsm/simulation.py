@@ -334,9 +334,12 @@ def simulate(
     kernels.warm_up()
     why_not = fastloop.unsupported(plant, ctrl)
     fast: fastloop.FastLoop | None = None
-    if why_not is None and isinstance(plant, Plant) and isinstance(ctrl, AdscController):
-        x_d, x_d_dot, _ = reference.evaluate_many(times)
-        fast = fastloop.FastLoop(plant, ctrl, np.hstack([x_d, x_d_dot]), steps, h)
+    if (
+        why_not is None
+        and isinstance(plant, Plant)
+        and isinstance(ctrl, AdscController | ComputedTorquePD)
+    ):
+        fast = fastloop.FastLoop(plant, ctrl, np.hstack(reference.evaluate_many(times)), steps, h)
         fast.warm_up()
     info["loop"] = "fast" if fast is not None else f"objects: {why_not}"
     info["startup_s"] = time.perf_counter() - t_build

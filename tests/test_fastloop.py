@@ -11,6 +11,7 @@ import pytest
 from conftest import VARIANT_ARGS
 
 from dffsm import fastloop
+from dffsm.controllers import AdscController
 from dffsm.exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
 from dffsm.kernels import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from dffsm.robot import load_robot
@@ -48,22 +49,34 @@ CASES = {
             )
         )
     )(load_scenario(SIMS / "spatial_ur5.toml")),
+    "ct-pd": PAPER.with_control(controller="ct-pd"),
+    "ct-pd, noise, two substeps, torque limit": plant_with(
+        noise_q=1e-5, noise_v=1e-4, noise_x=1e-5, substeps=2, torque_limit=0.5
+    ).with_control(controller="ct-pd"),
+    "ct-pd, free-flyer UR5": load_scenario(SIMS / "spatial_ur5.toml").with_control(
+        controller="ct-pd"
+    ),
 }
 
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_fast_loop_matches_object_loop(name, monkeypatch):
-    """300 ticks of the fused loop equal the object loop to 1e-12 of each field's size."""
+    """300 ticks of the fused loop equal the object loop to 1e-12 of each field's size.
+
+    The computed torque's object step does its small products through NumPy
+    (BLAS sums in another order) and solves ``dls I + J J'`` (dls = 1e-3), which
+    scales that round-off up; there the two agree to 1e-11.
+    """
     scenario = CASES[name]
     fast = simulate(scenario, duration=0.3)
     assert fast.info["loop"] == "fast"
     ref = object_loop(monkeypatch, scenario, duration=0.3)
     assert ref.info["loop"].startswith("objects")
-    assert_same_run(fast, ref)
+    assert_same_run(fast, ref, rtol=1e-11 if name.startswith("ct-pd") else 1e-12)
 
 
-def assert_same_run(fast, ref):
-    """Every field to 1e-12 of its own size; the momentum (zero to round-off in these runs,
+def assert_same_run(fast, ref, rtol=1e-12):
+    """Every field to ``rtol`` of its own size; the momentum (zero to round-off in these runs,
     checked at states with momentum below) only to stay at round-off in both."""
     for field in FIELDS:
         a, b = getattr(fast, field), getattr(ref, field)
@@ -75,7 +88,7 @@ def assert_same_run(fast, ref):
             assert max(np.abs(a).max(), np.abs(b).max()) < 1e-11, field
             continue
         scale = float(np.abs(b).max())
-        assert err <= 1e-12 * scale, f"{field}: {err:.3g} (scale {scale:.3g})"
+        assert err <= rtol * scale, f"{field}: {err:.3g} (scale {scale:.3g})"
 
 
 def test_fast_loop_on_another_arm_geometry(monkeypatch):
@@ -116,8 +129,7 @@ def test_fast_loop_leaves_the_objects_in_the_final_state():
     times = np.arange(steps) * h
     plant.reset(q0, v0)
     plant.tabulate_disturbance(h, steps)
-    x_d, x_d_dot, _ = reference.evaluate_many(times)
-    loop = fastloop.FastLoop(plant, ctrl, np.hstack([x_d, x_d_dot]), steps, h)
+    loop = fastloop.FastLoop(plant, ctrl, np.hstack(reference.evaluate_many(times)), steps, h)
     ctrl.reset(loop.measure_first())
     loop.load_controller()
     done, status = loop.run()
@@ -129,33 +141,56 @@ def test_fast_loop_leaves_the_objects_in_the_final_state():
     assert np.array_equal(ctrl.observer.delta_hat, loop.view("d_hat"))
 
 
-@pytest.mark.parametrize(
-    "scenario, reason",
-    [
-        (PAPER.with_control(controller="ct-pd"), "not an ADSC"),
-        (plant_with(engine="mujoco"), "not the Pinocchio plant"),
-    ],
-    ids=["ct-pd", "mujoco"],
-)
-def test_other_runs_take_the_object_loop_and_say_why(scenario, reason):
-    if scenario.plant.engine == "mujoco":
-        pytest.importorskip("mujoco")
-    result = simulate(scenario, duration=0.05)
-    assert result.info["loop"].startswith("objects") and reason in result.info["loop"]
+@pytest.mark.parametrize("geometry", ["paper", "free-flyer UR5"])
+def test_computed_torque_jacobian_is_pinocchios(geometry):
+    """The ct-pd kernel's J (from data.J, moved to the nominal frames) is the object step's J."""
+    scenario = GEOMETRIES[geometry].with_control(controller="ct-pd")
+    plant, loop = _loop_for(scenario, steps=3)
+    loop.warm_up()
+    ctrl, model = loop.controller, loop.controller.robot.model
+    nom, nd = ctrl._reduced.model, ctrl._reduced.data
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q = pin.randomConfiguration(model, -3 * np.ones(model.nq), 3 * np.ones(model.nq))
+        v = rng.standard_normal(model.nv)
+        loop.view("qm")[:], loop.view("vm")[:] = q, v
+        loop.I[fastloop._TICK] = 0
+        loop._entries["model_kernel"](loop.F, pin.crba(nom, nd, q), loop.shape)
+        C = pin.computeCoriolisMatrix(nom, nd, q, loop.view("nu"))
+        assert loop._entries["control"](loop.F, C, nd.J, loop.shape) == fastloop.OK
+        expected = ctrl._reduced.compute(q, v[ctrl.robot.nb :]).J
+        J = loop.view("Jh").reshape(expected.shape)
+        assert np.abs(expected).max() > 0.1  # a real Jacobian, not zeros
+        np.testing.assert_allclose(J, expected, rtol=0, atol=1e-13)
+
+
+def test_other_runs_take_the_object_loop_and_say_why():
+    pytest.importorskip("mujoco")
+    result = simulate(plant_with(engine="mujoco"), duration=0.05)
+    assert result.info["loop"].startswith("objects")
+    assert "not the Pinocchio plant" in result.info["loop"]
+
+
+class _TweakedAdsc(AdscController):
+    """A subclass may override what the kernels would silently skip: the objects run it."""
+
+    name = "tweaked"
 
 
 def test_fast_loop_refuses_what_it_does_not_cover():
-    robot, plant, ctrl, *_ = build(PAPER.with_control(controller="ct-pd"))
-    assert "not an ADSC" in (fastloop.unsupported(plant, ctrl) or "")
-    with pytest.raises(UnsupportedRunError, match="does not cover this run: .*not an ADSC") as err:
-        fastloop.FastLoop(plant, ctrl, np.zeros((1, 8)), 1, 1e-3)  # type: ignore[arg-type]
-    assert "not an ADSC" in err.value.reason
+    robot, plant, ctrl, *_ = build(PAPER)
+    ctrl.__class__ = _TweakedAdsc
+    reason = "not an ADSC or the computed-torque baseline"
+    assert reason in (fastloop.unsupported(plant, ctrl) or "")
+    with pytest.raises(UnsupportedRunError, match=f"does not cover this run: .*{reason}") as err:
+        fastloop.FastLoop(plant, ctrl, np.zeros((1, 12)), 1, 1e-3)
+    assert reason in err.value.reason
 
 
 def test_fast_loop_states_a_wrong_reference_shape():
     plant, loop = _loop_for(PAPER, steps=5)
     ctrl = loop.controller
-    with pytest.raises(ShapeError, match=r"ref has shape \(3, 8\), expected \(5, 8\)"):
+    with pytest.raises(ShapeError, match=r"ref has shape \(3, 8\), expected \(5, 12\)"):
         fastloop.FastLoop(plant, ctrl, np.zeros((3, 8)), 5, 1e-3)
 
 
@@ -266,8 +301,8 @@ def _loop_for(scenario, steps=5):
     h = 1.0 / scenario.control.rate
     plant.reset(q0, v0)
     plant.tabulate_disturbance(h, steps)
-    x_d, x_d_dot, _ = reference.evaluate_many(np.arange(steps) * h)
-    return plant, fastloop.FastLoop(plant, ctrl, np.hstack([x_d, x_d_dot]), steps, h)
+    ref = np.hstack(reference.evaluate_many(np.arange(steps) * h))
+    return plant, fastloop.FastLoop(plant, ctrl, ref, steps, h)
 
 
 GEOMETRIES = {
@@ -363,9 +398,10 @@ def test_compiled_positions_follow_a_rotated_root_placement(name):
         assert "placement is rotated" in (fastloop.unsupported(plant, ctrl) or "")
 
 
-def test_fast_loop_stops_on_a_non_finite_torque_like_the_object_loop():
-    plant, loop = _loop_for(PAPER, steps=20)
-    ref = loop.view("ref").reshape(20, 8)
+@pytest.mark.parametrize("controller", ["adsc-smdo", "ct-pd"])
+def test_fast_loop_stops_on_a_non_finite_torque_like_the_object_loop(controller):
+    plant, loop = _loop_for(PAPER.with_control(controller=controller), steps=20)
+    ref = loop.view("ref").reshape(20, 12)
     ref[5, 0] = np.nan
     loop.controller.reset(loop.measure_first())
     loop.load_controller()
@@ -401,7 +437,7 @@ def test_kernels_write_nothing_past_the_last_tick():
     nom, nd = loop.controller._reduced.model, loop.controller._reduced.data
     C = pin.computeCoriolisMatrix(nom, nd, loop.view("qm"), loop.view("nu"))
     before = loop.F.view(np.int64).copy()  # bit patterns: the int part is not floats
-    assert loop._entries["control_kernel"](loop.F, C, nd.J, loop.shape) == fastloop.PAST_END
+    assert loop._entries["control"](loop.F, C, nd.J, loop.shape) == fastloop.PAST_END
     assert np.array_equal(loop.F.view(np.int64), before)
     with pytest.raises(DffsmError, match="ran past its 3 ticks"):
         loop.problem(fastloop.PAST_END, 3)
