@@ -77,7 +77,6 @@ __all__ = ["FastLoop", "unsupported"]
     _NOISE_W,
     _HAS_DIST,
     _STEPS,
-    _LOG_W,
     _SHARED_R,
     _ROOT,
     # log columns
@@ -95,7 +94,7 @@ __all__ = ["FastLoop", "unsupported"]
     _TICK,
     _SUBSTEP,
     _NSCALARS,
-) = range(35)
+) = range(34)
 
 # ---- float regions of F (offset, length at I[_NSCALARS + 2 r]) ------------------
 _FLOAT_REGIONS = (
@@ -161,7 +160,7 @@ _FLOAT_REGIONS = (
     "ref",  # x_d, x_d_dot, x_d_ddot at every tick (steps x 3m) [m, m/s, m/s^2]
     "dist",  # disturbance at every RK4 stage time (rows x n) [N m]
     "noise",  # standard normal draws of every tick (steps x width)
-    "log",  # the log, one row per tick (steps x width)
+    "log",  # the log, field-major: a (steps x width) block per field, in column order
 )
 # ---- int regions of I ------------------------------------------------------------
 _INT_REGIONS = (
@@ -340,6 +339,17 @@ def _f(F: np.ndarray, I: np.ndarray, r: int) -> np.ndarray:  # noqa: E741
 def _i(I: np.ndarray, r: int) -> np.ndarray:  # noqa: E741
     o = I[_INT_BASE + 2 * r]
     return I[o : o + I[_INT_BASE + 2 * r + 1]]
+
+
+@njit(inline="always")
+def _logged(F: np.ndarray, I: np.ndarray, col: int, width: int, k: int) -> np.ndarray:  # noqa: E741
+    """Tick ``k``'s entries of the log field at column ``col`` (``width`` wide).
+
+    The log is field-major (each field a steps x width block), so the result's
+    arrays are views of it rather than strided copies (~50 ms of a 60 s run).
+    """
+    o = I[_NSCALARS + 2 * _LOG] + I[_STEPS] * col + k * width
+    return F[o : o + width]
 
 
 @njit(inline="always")
@@ -653,7 +663,6 @@ def _saturate(F: np.ndarray, I: np.ndarray, tau: np.ndarray, total: float, n: in
 def _log_tick(
     F: np.ndarray,
     I: np.ndarray,  # noqa: E741
-    row: np.ndarray,
     ref: np.ndarray,
     k: int,
     nq: int,
@@ -664,30 +673,37 @@ def _log_tick(
     npar: int,
     pe: int,
 ) -> None:
-    """The tick's log row: state, torque, task position, target, estimate and momentum."""
+    """The tick's log entries: state, torque, task position, target, estimate and momentum."""
     q, v, tau = _f(F, I, _Q), _f(F, I, _V), _f(F, I, _TAU)
     theta, xm = _f(F, I, _THETA), _f(F, I, _XM)
+    out = _logged(F, I, I[_LQ], nq, k)
     for i in range(nq):
-        row[I[_LQ] + i] = q[i]
+        out[i] = q[i]
+    out = _logged(F, I, I[_LV], nv, k)
     for i in range(nv):
-        row[I[_LV] + i] = v[i]
+        out[i] = v[i]
+    out = _logged(F, I, I[_LTAU], n, k)
     for i in range(n):
-        row[I[_LTAU] + i] = tau[i]
+        out[i] = tau[i]
+    out = _logged(F, I, I[_LX], m, k)
     if I[_EXACT_X] != 0:
         for i in range(m):
-            row[I[_LX] + i] = xm[i]
+            out[i] = xm[i]
     else:
         xt = _f(F, I, _XT)
         _task_positions(F, I, q, pe, xt)
         for i in range(m):
-            row[I[_LX] + i] = xt[i]
+            out[i] = xt[i]
+    out = _logged(F, I, I[_LXD], m, k)
     for i in range(m):
-        row[I[_LXD] + i] = ref[i]
+        out[i] = ref[i]
+    out = _logged(F, I, I[_LTHETA], npar, k)
     for i in range(npar):
-        row[I[_LTHETA] + i] = theta[i]
+        out[i] = theta[i]
     mom = _f(F, I, _MOM)
+    out = _logged(F, I, I[_LMOM], nb, k)
     for i in range(nb):
-        row[I[_LMOM] + i] = mom[i]
+        out[i] = mom[i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -803,9 +819,9 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
     if not _saturate(F, I, tau, total, n):
         return TAU_NOT_FINITE
     # the log row holds the estimate used for this torque, before the observer moves it
-    row = _row(F, I, _LOG, I[_LOG_W], k)
+    out = _logged(F, I, I[_LDHAT], n, k)
     for i in range(n):
-        row[I[_LDHAT] + i] = d_hat[i]
+        out[i] = d_hat[i]
     # adaptive law: block (e, b) of Y_k' z_1 is R_b' (z_e x omega_b)
     if I[_ADAPT] != 0 and gamma_k > 0.0:
         # omega_b = omega_parent + the axes of b's own velocities times their rates
@@ -870,7 +886,7 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
             xi_dot[i] = xi_dot[i] + h * rr[i * 2 + 0]
             s_hat[i] = s_hat[i] + h * rr[i * 2 + 1]
             d_hat[i] = d_hat[i] + h * (l2 * s_err + l3 * sigma + (beta_d + l4) * ssig)
-    _log_tick(F, I, row, ref, k, nq, nv, n, m, nb, npar, pe)
+    _log_tick(F, I, ref, k, nq, nv, n, m, nb, npar, pe)
     _force(F, I, 2 * k * I[_SUB], nb, n)
     return OK
 
@@ -1001,8 +1017,7 @@ def ct_pd_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> i
     for i in range(m * n):
         jp[i] = Jh[i]
     I[_STARTED] = 1
-    row = _row(F, I, _LOG, I[_LOG_W], k)
-    _log_tick(F, I, row, ref, k, nq, nv, n, m, nb, npar, pe)
+    _log_tick(F, I, ref, k, nq, nv, n, m, nb, npar, pe)
     _force(F, I, 2 * k * I[_SUB], nb, n)
     return OK
 
@@ -1047,9 +1062,9 @@ def stage_kernel(F: np.ndarray, a: np.ndarray, code: int) -> None:
         xi[r] = c * (v[r] if i == 0 else prev[r])
         vs[r] = v[r] + c * a[r]
     if i == 0 and j == k * I[_SUB]:
-        row = _row(F, I, _LOG, I[_LOG_W], k)
+        out = _logged(F, I, I[_LASTART], nv, k)
         for r in range(nv):
-            row[I[_LASTART] + r] = a[r]
+            out[r] = a[r]
     _chart(root, xi, vs, _row(F, I, _CHART, nv, i + 1))
     _integrate(root, q, xi, qs)
     _force(F, I, 2 * j + (1 if i < 2 else 2), nb, n)
@@ -1089,17 +1104,17 @@ def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
     if (j + 1) % I[_SUB] != 0:  # not the tick's last substep
         _force(F, I, 2 * (j + 1), nb, n)
         return OK
-    row = _row(F, I, _LOG, I[_LOG_W], k)
     if I[_EXACT_QV] != 0:
         # delta = M0* ddq + C0* dq - tau at the true (= measured) state
         Mr, Cr = _f(F, I, _MR), _f(F, I, _CR)
         vm, tau = _f(F, I, _VM), _f(F, I, _TAU)
-        a0 = I[_LASTART] + nb
+        a_start = _logged(F, I, I[_LASTART], nv, k)
+        delta = _logged(F, I, I[_LDELTA], n, k)
         for i in range(n):
             s = 0.0
             for c in range(n):
-                s += Mr[i * n + c] * row[a0 + c] + Cr[i * n + c] * vm[nb + c]
-            row[I[_LDELTA] + i] = s - tau[i]
+                s += Mr[i * n + c] * a_start[nb + c] + Cr[i * n + c] * vm[nb + c]
+            delta[i] = s - tau[i]
     ss = 0.0
     for r in range(nv):
         ss += v[r] * v[r]
@@ -1364,7 +1379,6 @@ class FastLoop:
             cols[name] = off
             off += size
         self.cols = cols
-        self.log_width = off
         true_tables = plant._ee_tables
         if true_tables is None:  # unsupported() has said so already; this narrows the type
             raise UnsupportedRunError("the plant has no compiled end-effector tables")
@@ -1393,7 +1407,6 @@ class FastLoop:
             _NOISE_W: width,
             _HAS_DIST: int(plant._table is not None),
             _STEPS: steps,
-            _LOG_W: off,
             # exact joint readings and the same joint frames: the controller's body
             # rotations are the ones the reading of x has just computed
             _SHARED_R: int(
@@ -1521,7 +1534,12 @@ class FastLoop:
         self.F, self.I, self._where = b.build()
         self._entries: dict[str, Callable[..., Any]] = {}
         self._kinds: tuple[Any, ...] = ()
-        self.log = self.view("log").reshape(steps, off)
+        names = list(cols)
+        #: Each log field's width (its columns run from ``cols[name]``).
+        self.cols_width = {
+            name: (cols[names[i + 1]] if i + 1 < len(names) else off) - cols[name]
+            for i, name in enumerate(names)
+        }
 
     def measure_first(self) -> Measurement:
         """The reading at the first tick (from the first noise row), as the object loop takes it.
@@ -1728,7 +1746,7 @@ class FastLoop:
             obs.delta_hat = self.view("d_hat").copy()
 
     def columns(self, done: int) -> dict[str, Any]:
-        """The log, cut into the result's fields, up to ``done`` ticks.
+        """The log's fields up to ``done`` ticks, as views of the buffer (no copies).
 
         Args:
             done: Ticks completed.
@@ -1736,10 +1754,10 @@ class FastLoop:
         Returns:
             Arrays keyed like :class:`dffsm.results.Result`'s fields (and ``a_start``).
         """
+        log = self.view("log")
         out: dict[str, Any] = {}
-        names = list(self.cols)
-        for i, name in enumerate(names):
-            start = self.cols[name]
-            stop = self.cols[names[i + 1]] if i + 1 < len(names) else self.log_width
-            out[name] = np.ascontiguousarray(self.log[:done, start:stop])
+        for name, start in self.cols.items():
+            width = self.cols_width[name]
+            block = log[self.steps * start : self.steps * (start + width)]
+            out[name] = block.reshape(self.steps, width)[:done]
         return out

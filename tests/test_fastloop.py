@@ -408,7 +408,8 @@ def test_fast_loop_stops_on_a_non_finite_torque_like_the_object_loop(controller)
     done, status = loop.run()
     assert (done, status) == (5, fastloop.TAU_NOT_FINITE)
     assert loop.problem(status, done) == ("tau", "is not finite")
-    assert np.all(loop.log[5:] == 0.0) and np.all(np.isfinite(loop.log[:5]))
+    for name, field in loop.columns(20).items():
+        assert np.all(field[5:] == 0.0) and np.all(np.isfinite(field[:5])), name
 
 
 def test_shape_code_round_trips_and_refuses_what_does_not_fit():
