@@ -22,6 +22,9 @@ if TYPE_CHECKING:
 
 __all__ = ["main"]
 
+#: Kernel warm-up beyond this [s] was a compile (loading them from numba's cache takes <1 s).
+COMPILE_NOTICE_S = 3.0
+
 
 def _xacro_pairs(items: Sequence[str]) -> dict[str, str]:
     out = {}
@@ -138,6 +141,11 @@ def _run(args: argparse.Namespace) -> int:
         f"{summary['max_abs_momentum']:.3g}, real-time factor {summary['real_time_factor']:.2f}x "
         f"({'fused' if summary.get('loop') == 'fast' else 'object'} loop)"
     )
+    if summary["kernels_s"] > COMPILE_NOTICE_S:
+        print(
+            f"compiled the kernels in {summary['kernels_s']:.1f} s (the first run of this "
+            "robot shape, or of a new install; cached on disk for the next runs)"
+        )
     print(f"wrote {', '.join(p.name for p in written)} to {out}")
     return 0
 

@@ -260,8 +260,8 @@ OK, BASE_NOT_PD, DLS_FAILED, TAU_NOT_FINITE, OBSERVER_NOT_PD, V_BAD, PAST_END = 
 # ---- the shape code --------------------------------------------------------------
 #: The sizes the robot's structure fixes, packed into one int (field, bits): the
 #: kernels take it as a compile-time constant (``numba.literally``), so their loops
-#: have known trip counts and LLVM unrolls them. ~1 us a tick (a twentieth), for
-#: one compile per robot shape (cached on disk like the rest).
+#: have known trip counts and LLVM unrolls them: 0.4-0.9 us a tick (3-5 %), for
+#: one compile of the kernels per robot shape (~15 s, cached on disk like the rest).
 _SHAPE_FIELDS = (
     ("nq", 8),
     ("nv", 8),

@@ -71,8 +71,9 @@ class Result:
             (``"fast"`` for :mod:`dffsm.fastloop`, else ``"objects: <why>"``),
             ``loop_s`` [s] (the control loop alone), ``wall_time`` [s] (the
             loop and putting the result together), ``startup_s`` [s] (model
-            building and kernel loading, before both), and ``diverged`` (a
-            message, when the run stopped early).
+            building and kernel loading, before both), ``kernels_s`` [s] (the
+            part of it spent loading, or on a first run compiling, the
+            kernels), and ``diverged`` (a message, when the run stopped early).
     """
 
     t: np.ndarray
@@ -142,6 +143,7 @@ class Result:
             "simulated_time_s": simulated,
             "wall_time_s": wall,
             "startup_s": float(self.info.get("startup_s", float("nan"))),
+            "kernels_s": float(self.info.get("kernels_s", float("nan"))),
             "real_time_factor": simulated / wall if wall > 0 else float("nan"),
             "loop_s": float(self.info.get("loop_s", float("nan"))),
             "steps": len(self.t),

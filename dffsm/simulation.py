@@ -331,6 +331,7 @@ def simulate(
     times = np.arange(steps) * h
     reference.tabulate(times)
     plant.tabulate_disturbance(h, steps)
+    t_kernels = time.perf_counter()
     kernels.warm_up()
     why_not = fastloop.unsupported(plant, ctrl)
     fast: fastloop.FastLoop | None = None
@@ -341,6 +342,8 @@ def simulate(
     ):
         fast = fastloop.FastLoop(plant, ctrl, np.hstack(reference.evaluate_many(times)), steps, h)
         fast.warm_up()
+    # loading them from numba's disk cache takes well under a second; more is a compile
+    info["kernels_s"] = time.perf_counter() - t_kernels
     info["loop"] = "fast" if fast is not None else f"objects: {why_not}"
     info["startup_s"] = time.perf_counter() - t_build
     bar = _Progress(steps, progress)
