@@ -184,14 +184,14 @@ def _fused_costs(
     """
     loop = _fused_loop(scenario, steps)
     F0 = loop.F.copy()
-    floor_call = _floor_call(scenario, steps)
+    floor_timer = _floor_timer(scenario, steps)
     whole, floor, ratios, speedups = [], [], [], []
     for _ in range(repeat):
         loop.F[:] = F0
         start = time.perf_counter()
         done, _ = loop.run()
         whole.append((time.perf_counter() - start) / max(done, 1))
-        floor.append(_median_us(floor_call, steps, 1) * 1e-6)
+        floor.append(floor_timer())
         ratios.append(whole[-1] / floor[-1])
         if reference is not None:
             parts = reference()
@@ -258,34 +258,34 @@ def _fused_costs(
     return out
 
 
-def _floor_call(scenario: Scenario, steps: int) -> Callable[[], None]:
-    """One call of the bare Pinocchio work of a fused step: ``crba``, Coriolis, 4 ``aba`` a substep.
+def _floor_timer(scenario: Scenario, steps: int) -> Callable[[], float]:
+    """A callable timing the bare Pinocchio work of ``steps`` fused steps [s per step].
 
-    Each call takes the next recorded state of a run, cycling.
+    ``crba`` and Coriolis on the nominal model and four ``aba`` a substep on
+    the plant, at the recorded states of a run, in a plain loop over them:
+    the calls and the loop's own iteration, nothing else.
     """
     (robot, plant, _, _, _, _, _), meas, _ = _record(scenario, steps)
     model, data = robot.model, robot.model.createData()
     pmodel, pdata = plant.model, plant.model.createData()
     tau = np.zeros(robot.nv)
-    sub = plant.substeps
+    substeps = range(plant.substeps)
     crba, coriolis, aba = pin.crba, pin.computeCoriolisMatrix, pin.aba
-    qs = [m.q for m in meas]
-    vs = [m.v for m in meas]
-    state = {"k": 0}
+    states = [(m.q, m.v) for m in meas]
 
-    def call() -> None:
-        k = state["k"]
-        state["k"] = (k + 1) % steps
-        q, v = qs[k], vs[k]
-        crba(model, data, q)
-        coriolis(model, data, q, v)
-        for _ in range(sub):
-            aba(pmodel, pdata, q, v, tau)
-            aba(pmodel, pdata, q, v, tau)
-            aba(pmodel, pdata, q, v, tau)
-            aba(pmodel, pdata, q, v, tau)
+    def timed() -> float:
+        start = time.perf_counter()
+        for q, v in states:
+            crba(model, data, q)
+            coriolis(model, data, q, v)
+            for _ in substeps:
+                aba(pmodel, pdata, q, v, tau)
+                aba(pmodel, pdata, q, v, tau)
+                aba(pmodel, pdata, q, v, tau)
+                aba(pmodel, pdata, q, v, tau)
+        return (time.perf_counter() - start) / len(states)
 
-    return call
+    return timed
 
 
 def _scaling_scenario(base: Scenario, links: int, root: str) -> Scenario:
