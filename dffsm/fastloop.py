@@ -254,6 +254,11 @@ _INT_REGIONS = (
 ) = range(len(_INT_REGIONS))
 _INT_BASE = _NSCALARS + 2 * len(_FLOAT_REGIONS)
 
+#: The forward-kinematics tables (kind, parent, iq, placement rotation, axis, placement
+#: translation, end-effector offset) of the true and the nominal robot.
+_TRUE_FK = (_KIND_TRUE, _PARENT_TRUE, _IQ_TRUE, _PLACE_TRUE, _AXIS_TRUE, _OFFSET_TRUE, _EE_OFFSET)
+_NOMINAL_FK = (_KIND_NOM, _PARENT_NOM, _IQ_NOM, _PLACE_NOM, _AXIS_NOM, _OFFSET_NOM, _EE_OFFSET_NOM)
+
 #: Status codes of the kernels (0: go on).
 OK, BASE_NOT_PD, DLS_FAILED, TAU_NOT_FINITE, OBSERVER_NOT_PD, V_BAD, PAST_END = range(7)
 
@@ -353,6 +358,14 @@ def _logged(F: np.ndarray, I: np.ndarray, col: int, width: int, k: int) -> np.nd
 
 
 @njit(inline="always")
+def _log(F: np.ndarray, I: np.ndarray, col: int, k: int, src: np.ndarray, width: int) -> None:  # noqa: E741
+    """Log the first ``width`` entries of ``src`` at tick ``k`` in the field at ``col``."""
+    out = _logged(F, I, col, width, k)
+    for i in range(width):
+        out[i] = src[i]
+
+
+@njit(inline="always")
 def _ints(F: np.ndarray) -> np.ndarray:
     # the int buffer is the head of F's memory: one array to unbox per call, not two
     return F.view(np.int64)
@@ -409,18 +422,23 @@ def _task_positions(
     q: np.ndarray,
     pe: int,
     out: np.ndarray,
+    nominal: bool,
 ) -> None:
-    """True end-effector positions at ``q``; leaves the true rotations in R, origins in P."""
+    """End-effector positions at ``q`` from the true (or nominal) tables.
+
+    Leaves the body rotations in R and the joint origins in P.
+    """
+    fk = _NOMINAL_FK if nominal else _TRUE_FK
     task_positions_into(
         q,
-        _i(I, _KIND_TRUE),
-        _i(I, _PARENT_TRUE),
-        _i(I, _IQ_TRUE),
-        _f(F, I, _PLACE_TRUE),
-        _f(F, I, _AXIS_TRUE),
-        _f(F, I, _OFFSET_TRUE),
+        _i(I, fk[0]),
+        _i(I, fk[1]),
+        _i(I, fk[2]),
+        _f(F, I, fk[3]),
+        _f(F, I, fk[4]),
+        _f(F, I, fk[5]),
         _i(I, _EE_BODY),
-        _f(F, I, _EE_OFFSET),
+        _f(F, I, fk[6]),
         pe,
         _f(F, I, _R),
         _f(F, I, _P),
@@ -564,7 +582,7 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  #
     qm, vm, xm = _f(F, I, _QM), _f(F, I, _VM), _f(F, I, _XM)
     sig = _f(F, I, _SIGMA)
     noise = _row(F, I, _NOISE, max(I[_NOISE_W], 1), k)
-    _task_positions(F, I, q, pe, xm)
+    _task_positions(F, I, q, pe, xm, False)
     _momentum(F, I, v, nbod, nb)
     c = 0
     if sig[0] > 0.0:
@@ -674,36 +692,19 @@ def _log_tick(
     pe: int,
 ) -> None:
     """The tick's log entries: state, torque, task position, target, estimate and momentum."""
-    q, v, tau = _f(F, I, _Q), _f(F, I, _V), _f(F, I, _TAU)
-    theta, xm = _f(F, I, _THETA), _f(F, I, _XM)
-    out = _logged(F, I, I[_LQ], nq, k)
-    for i in range(nq):
-        out[i] = q[i]
-    out = _logged(F, I, I[_LV], nv, k)
-    for i in range(nv):
-        out[i] = v[i]
-    out = _logged(F, I, I[_LTAU], n, k)
-    for i in range(n):
-        out[i] = tau[i]
-    out = _logged(F, I, I[_LX], m, k)
+    q = _f(F, I, _Q)
+    _log(F, I, I[_LQ], k, q, nq)
+    _log(F, I, I[_LV], k, _f(F, I, _V), nv)
+    _log(F, I, I[_LTAU], k, _f(F, I, _TAU), n)
     if I[_EXACT_X] != 0:
-        for i in range(m):
-            out[i] = xm[i]
+        _log(F, I, I[_LX], k, _f(F, I, _XM), m)
     else:
         xt = _f(F, I, _XT)
-        _task_positions(F, I, q, pe, xt)
-        for i in range(m):
-            out[i] = xt[i]
-    out = _logged(F, I, I[_LXD], m, k)
-    for i in range(m):
-        out[i] = ref[i]
-    out = _logged(F, I, I[_LTHETA], npar, k)
-    for i in range(npar):
-        out[i] = theta[i]
-    mom = _f(F, I, _MOM)
-    out = _logged(F, I, I[_LMOM], nb, k)
-    for i in range(nb):
-        out[i] = mom[i]
+        _task_positions(F, I, q, pe, xt, False)
+        _log(F, I, I[_LX], k, xt, m)
+    _log(F, I, I[_LXD], k, ref, m)
+    _log(F, I, I[_LTHETA], k, _f(F, I, _THETA), npar)
+    _log(F, I, I[_LMOM], k, _f(F, I, _MOM), nb)
 
 
 @njit(cache=True, error_model="numpy")
@@ -819,9 +820,7 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
     if not _saturate(F, I, tau, total, n):
         return TAU_NOT_FINITE
     # the log row holds the estimate used for this torque, before the observer moves it
-    out = _logged(F, I, I[_LDHAT], n, k)
-    for i in range(n):
-        out[i] = d_hat[i]
+    _log(F, I, I[_LDHAT], k, d_hat, n)
     # adaptive law: block (e, b) of Y_k' z_1 is R_b' (z_e x omega_b)
     if I[_ADAPT] != 0 and gamma_k > 0.0:
         # omega_b = omega_parent + the axes of b's own velocities times their rates
@@ -922,21 +921,7 @@ def ct_pd_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> i
     ref = _row(F, I, _REF, 3 * m, k)
     _reduced_coriolis(Cf, T, CT, Cr, nv, n, nb)
     R, P = _f(F, I, _R), _f(F, I, _P)
-    task_positions_into(
-        qm,
-        _i(I, _KIND_NOM),
-        _i(I, _PARENT_NOM),
-        _i(I, _IQ_NOM),
-        _f(F, I, _PLACE_NOM),
-        _f(F, I, _AXIS_NOM),
-        _f(F, I, _OFFSET_NOM),
-        _i(I, _EE_BODY),
-        _f(F, I, _EE_OFFSET_NOM),
-        pe,
-        R,
-        P,
-        _f(F, I, _XT),
-    )
+    _task_positions(F, I, qm, pe, _f(F, I, _XT), True)
     ee_body, ee_off, support = _i(I, _EE_BODY), _f(F, I, _EE_OFFSET_NOM), _i(I, _SUPPORT)
     Jf, Jh = _f(F, I, _JF), _f(F, I, _JH)
     for e in range(nee):
@@ -1062,9 +1047,7 @@ def stage_kernel(F: np.ndarray, a: np.ndarray, code: int) -> None:
         xi[r] = c * (v[r] if i == 0 else prev[r])
         vs[r] = v[r] + c * a[r]
     if i == 0 and j == k * I[_SUB]:
-        out = _logged(F, I, I[_LASTART], nv, k)
-        for r in range(nv):
-            out[r] = a[r]
+        _log(F, I, I[_LASTART], k, a, nv)
     _chart(root, xi, vs, _row(F, I, _CHART, nv, i + 1))
     _integrate(root, q, xi, qs)
     _force(F, I, 2 * j + (1 if i < 2 else 2), nb, n)
