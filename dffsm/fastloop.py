@@ -1036,6 +1036,8 @@ def stage_kernel(F: np.ndarray, a: np.ndarray, code: int) -> None:
     _, nv, n, _, nb, _, _, _, _, root = _sizes(code)
     i = (code >> _STAGE_SHIFT) & 3
     k, j = I[_TICK], I[_SUBSTEP]
+    if not 0 <= k < I[_STEPS]:  # past the log and the disturbance table: touch nothing
+        return
     dt = _f(F, I, _GAINS)[7]
     q, v = _f(F, I, _Q), _f(F, I, _V)
     qs, vs, xi = _f(F, I, _QS), _f(F, I, _VS), _f(F, I, _XI)
@@ -1065,13 +1067,15 @@ def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
         shape: The :func:`shape_code`, a compile-time constant.
 
     Returns:
-        :data:`OK`, or :data:`V_BAD` when the new velocity is not finite or
-        beyond :data:`~dffsm.plant.MAX_SPEED`.
+        :data:`OK`, :data:`V_BAD` when the new velocity is not finite or
+        beyond :data:`~dffsm.plant.MAX_SPEED`, or :data:`PAST_END`.
     """
     numba.literally(shape)
     I = _ints(F)  # noqa: E741
     nq, nv, n, _, nb, _, _, _, _, root = _sizes(shape)
     k, j = I[_TICK], I[_SUBSTEP]
+    if not 0 <= k < I[_STEPS]:
+        return PAST_END
     I[_SUBSTEP] = j + 1
     dt = _f(F, I, _GAINS)[7]
     q, v, qs, xi = _f(F, I, _Q), _f(F, I, _V), _f(F, I, _QS), _f(F, I, _XI)

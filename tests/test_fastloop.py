@@ -439,6 +439,9 @@ def test_kernels_write_nothing_past_the_last_tick():
     C = pin.computeCoriolisMatrix(nom, nd, loop.view("qm"), loop.view("nu"))
     before = loop.F.view(np.int64).copy()  # bit patterns: the int part is not floats
     assert loop._entries["control"](loop.F, C, nd.J, loop.shape) == fastloop.PAST_END
+    a = pin.aba(plant.model, plant.data, loop.view("q"), loop.view("v"), loop.view("fs"))
+    loop._entries["stage_kernel_0"](loop.F, a, fastloop.stage_code(loop.shape, 0))
+    assert loop._entries["finish_kernel"](loop.F, a, loop.shape) == fastloop.PAST_END
     assert np.array_equal(loop.F.view(np.int64), before)
     with pytest.raises(DffsmError, match="ran past its 3 ticks"):
         loop.problem(fastloop.PAST_END, 3)
