@@ -49,7 +49,7 @@ from .kernels import (
     se3_integrate,
     task_positions_into,
 )
-from .kinematics import fk_tables
+from .kinematics import REVOLUTE_JOINTS, fk_tables
 from .measurement import Measurement
 from .observers import SlidingModeObserver
 from .plant import MAX_SPEED, Plant, PlantBase, speed_problem
@@ -366,6 +366,13 @@ def _log(F: np.ndarray, I: np.ndarray, col: int, k: int, src: np.ndarray, width:
 
 
 @njit(inline="always")
+def _counters_ok(I: np.ndarray, k: int, j: int) -> bool:  # noqa: E741
+    """Tick ``k`` is a tick of the run and substep ``j`` one of its substeps."""
+    sub = I[_SUB]
+    return 0 <= k < I[_STEPS] and k * sub <= j < (k + 1) * sub
+
+
+@njit(inline="always")
 def _ints(F: np.ndarray) -> np.ndarray:
     # the int buffer is the head of F's memory: one array to unbox per call, not two
     return F.view(np.int64)
@@ -578,6 +585,8 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  #
     """
     numba.literally(shape)
     nq, nv, _, m, nb, _, pe, nbod, _, root = _sizes(shape)
+    if not 0 <= k < I[_STEPS]:  # no such noise row
+        return
     q, v = _f(F, I, _Q), _f(F, I, _V)
     qm, vm, xm = _f(F, I, _QM), _f(F, I, _VM), _f(F, I, _XM)
     sig = _f(F, I, _SIGMA)
@@ -957,6 +966,10 @@ def ct_pd_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> i
                 jdot_dq += (Jh[i * n + c] - jp[i * n + c]) * vm[nb + c]
             jdot_dq = jdot_dq / h
         acc[i] = ref[2 * m + i] - kd * (jdq - ref[m + i]) - kp * (xm[i] - ref[i]) - jdot_dq
+    # the object step keeps J here, before its solve can fail
+    for i in range(m * n):
+        jp[i] = Jh[i]
+    I[_STARTED] = 1
     # (dls I + J J') [a | B] = [acc | J]
     Gm, L, sol = _f(F, I, _G), _f(F, I, _L), _f(F, I, _SOL)
     for i in range(m):
@@ -999,9 +1012,6 @@ def ct_pd_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> i
         total += tau[i]
     if not _saturate(F, I, tau, total, n):
         return TAU_NOT_FINITE
-    for i in range(m * n):
-        jp[i] = Jh[i]
-    I[_STARTED] = 1
     _log_tick(F, I, ref, k, nq, nv, n, m, nb, npar, pe)
     _force(F, I, 2 * k * I[_SUB], nb, n)
     return OK
@@ -1036,7 +1046,7 @@ def stage_kernel(F: np.ndarray, a: np.ndarray, code: int) -> None:
     _, nv, n, _, nb, _, _, _, _, root = _sizes(code)
     i = (code >> _STAGE_SHIFT) & 3
     k, j = I[_TICK], I[_SUBSTEP]
-    if not 0 <= k < I[_STEPS]:  # past the log and the disturbance table: touch nothing
+    if not _counters_ok(I, k, j):  # past the log or the disturbance table: touch nothing
         return
     dt = _f(F, I, _GAINS)[7]
     q, v = _f(F, I, _Q), _f(F, I, _V)
@@ -1074,7 +1084,7 @@ def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
     I = _ints(F)  # noqa: E741
     nq, nv, n, _, nb, _, _, _, _, root = _sizes(shape)
     k, j = I[_TICK], I[_SUBSTEP]
-    if not 0 <= k < I[_STEPS]:
+    if not _counters_ok(I, k, j):
         return PAST_END
     I[_SUBSTEP] = j + 1
     dt = _f(F, I, _GAINS)[7]
@@ -1143,8 +1153,10 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         model = robot.model
         if model.joints[1].shortname() not in ("JointModelPlanar", "JointModelFreeFlyer"):
             return f"the root joint is {model.joints[1].shortname()}, not planar or free-flyer"
-        if not all(model.joints[j].nq == model.joints[j].nv == 1 for j in range(2, model.njoints)):
-            return "an arm joint is not a 1-DoF joint"
+        arm = [model.joints[j] for j in range(2, model.njoints)]
+        # one angle per joint: the kernels add the step to q, and read cos, sin of it
+        if not all(j.shortname() in REVOLUTE_JOINTS and j.nq == j.nv == 1 for j in arm):
+            return "an arm joint is not a revolute joint with one angle"
         if not np.array_equal(model.jointPlacements[1].rotation, np.eye(3)):
             return "the root joint's placement is rotated"
     true, nominal = plant.robot, controller.robot
@@ -1153,6 +1165,8 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         or list(true.model.parents) != list(nominal.model.parents)
         or len(true.frame_ids) != len(nominal.frame_ids)
         or true.pos_rows != nominal.pos_rows
+        or [true.model.frames[f].parentJoint for f in true.frame_ids]
+        != [nominal.model.frames[f].parentJoint for f in nominal.frame_ids]
     ):
         return "the true and nominal robots differ in structure (tree, end effectors or task)"
     if plant._ee_tables is None:
@@ -1665,6 +1679,12 @@ class FastLoop:
         """
         plant, ctrl = self.plant, self.controller
         F, I = self.F, self.I  # noqa: E741
+        if I[_TICK] != 0 or I[_SUBSTEP] != 0:
+            # the tables start at t = 0 (see _check_table): a second run would replay them
+            raise DffsmError(
+                f"this fused loop has run (to tick {I[_TICK]} of {self.steps}); "
+                "build a new one for another run"
+            )
         nom, nd = ctrl._reduced.model, ctrl._reduced.data
         tm, td = plant.model, plant.data
         q, v, qm = self.view("q"), self.view("v"), self.view("qm")
@@ -1679,7 +1699,6 @@ class FastLoop:
         # the joint Jacobians computeCoriolisMatrix leaves in data, as a view
         Jw = nd.J
         every = max(self.steps // 100, 1)
-        I[_TICK] = I[_SUBSTEP] = 0
         status = OK
         done = 0
         for k in range(self.steps):

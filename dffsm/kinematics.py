@@ -22,7 +22,7 @@ import pinocchio as pin
 from .exceptions import ShapeError, UnsupportedJointError
 from .kernels import FREE_FLYER_ROOT, PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED, body_rotations
 
-__all__ = ["VirtualManipulator", "fk_tables", "skew"]
+__all__ = ["REVOLUTE_JOINTS", "VirtualManipulator", "fk_tables", "skew"]
 
 # Levi-Civita symbol, to build stacks of cross-product matrices in one einsum
 _EPS = np.zeros((3, 3, 3))
@@ -39,8 +39,8 @@ def _skews(a: np.ndarray) -> np.ndarray:
     return (a @ _SKEW_MAP).reshape(-1, 3, 3)
 
 
-# Joints whose motion is a pure rotation about an axis through the joint origin.
-_REVOLUTE = {
+#: Joints whose motion is a pure rotation about an axis through the joint origin.
+REVOLUTE_JOINTS = {
     "JointModelRX",
     "JointModelRY",
     "JointModelRZ",
@@ -83,7 +83,7 @@ class VirtualManipulator:
         bad = [
             model.names[k]
             for k in range(2, model.njoints)
-            if model.joints[k].shortname() not in _REVOLUTE
+            if model.joints[k].shortname() not in REVOLUTE_JOINTS
         ]
         if bad:
             raise UnsupportedJointError(
@@ -360,7 +360,7 @@ def fk_tables(model: pin.Model) -> tuple[np.ndarray, ...]:
     bad = [
         model.names[k]
         for k in range(2, model.njoints)
-        if model.joints[k].shortname() not in _REVOLUTE
+        if model.joints[k].shortname() not in REVOLUTE_JOINTS
     ]
     if bad:
         raise UnsupportedJointError(bad, "the compiled kinematics need revolute arm joints")

@@ -333,6 +333,7 @@ def simulate(
     plant.tabulate_disturbance(h, steps)
     t_kernels = time.perf_counter()
     kernels.warm_up()
+    kernels_s = time.perf_counter() - t_kernels
     why_not = fastloop.unsupported(plant, ctrl)
     fast: fastloop.FastLoop | None = None
     if (
@@ -341,9 +342,11 @@ def simulate(
         and isinstance(ctrl, AdscController | ComputedTorquePD)
     ):
         fast = fastloop.FastLoop(plant, ctrl, np.hstack(reference.evaluate_many(times)), steps, h)
+        t_kernels = time.perf_counter()
         fast.warm_up()
+        kernels_s += time.perf_counter() - t_kernels
     # loading them from numba's disk cache takes well under a second; more is a compile
-    info["kernels_s"] = time.perf_counter() - t_kernels
+    info["kernels_s"] = kernels_s
     info["loop"] = "fast" if fast is not None else f"objects: {why_not}"
     info["startup_s"] = time.perf_counter() - t_build
     bar = _Progress(steps, progress)

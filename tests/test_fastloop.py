@@ -358,6 +358,16 @@ def test_unsupported_names_structural_mismatches_and_subclasses():
     assert fastloop.unsupported(plant, ctrl) is None
     other = build(PAPER.replace(robot=dataclasses.replace(PAPER.robot, xacro_args=VARIANT_ARGS)))
     assert "differ in structure" in (fastloop.unsupported(other[1], ctrl) or "")
+    # the same tree, an end effector on another body
+    model = ctrl.robot.model
+    f = ctrl.robot.frame_ids[0]
+    frame = model.frames[f]
+    frame.parentJoint = frame.parentJoint - 1
+    model.frames[f] = frame
+    assert "differ in structure" in (fastloop.unsupported(plant, ctrl) or "")
+    frame.parentJoint = frame.parentJoint + 1
+    model.frames[f] = frame
+    assert fastloop.unsupported(plant, ctrl) is None
 
     class Tweaked(type(ctrl)):  # type: ignore[misc]
         pass
@@ -428,23 +438,58 @@ def test_shape_code_round_trips_and_refuses_what_does_not_fit():
         fastloop.shape_code(sizes)
 
 
-def test_kernels_write_nothing_past_the_last_tick():
-    """The counters live in the buffer; a kernel called past the end refuses, not overwrites."""
-    plant, loop = _loop_for(PAPER, steps=3)
+@pytest.mark.parametrize("controller", ["adsc-smdo", "ct-pd"])
+def test_kernels_write_nothing_past_the_last_tick(controller):
+    """The counters live in the buffer; a kernel called past the end refuses, not overwrites.
+
+    Past the last tick, and with the substep counter off its tick (as a stop
+    between the finishing stage's two counter updates would leave it).
+    """
+    scenario = plant_with(substeps=2).with_control(controller=controller)
+    plant, loop = _loop_for(scenario, steps=3)
     loop.controller.reset(loop.measure_first())
     loop.load_controller()
     assert loop.run() == (3, fastloop.OK)
-    assert loop.I[fastloop._TICK] == 3
+    assert (loop.I[fastloop._TICK], loop.I[fastloop._SUBSTEP]) == (3, 6)
     nom, nd = loop.controller._reduced.model, loop.controller._reduced.data
     C = pin.computeCoriolisMatrix(nom, nd, loop.view("qm"), loop.view("nu"))
-    before = loop.F.view(np.int64).copy()  # bit patterns: the int part is not floats
-    assert loop._entries["control"](loop.F, C, nd.J, loop.shape) == fastloop.PAST_END
     a = pin.aba(plant.model, plant.data, loop.view("q"), loop.view("v"), loop.view("fs"))
-    loop._entries["stage_kernel_0"](loop.F, a, fastloop.stage_code(loop.shape, 0))
-    assert loop._entries["finish_kernel"](loop.F, a, loop.shape) == fastloop.PAST_END
-    assert np.array_equal(loop.F.view(np.int64), before)
+    for tick, substep in ((3, 6), (2, 10**9), (2, 3)):
+        loop.I[fastloop._TICK], loop.I[fastloop._SUBSTEP] = tick, substep
+        before = loop.F.view(np.int64).copy()  # bit patterns: the int part is not floats
+        if tick == 3:
+            assert loop._entries["control"](loop.F, C, nd.J, loop.shape) == fastloop.PAST_END
+        for stage in range(3):
+            loop._entries[f"stage_kernel_{stage}"](
+                loop.F, a, fastloop.stage_code(loop.shape, stage)
+            )
+        assert loop._entries["finish_kernel"](loop.F, a, loop.shape) == fastloop.PAST_END
+        loop._entries["measure_kernel"](loop.F, loop.I, 3, loop.shape)
+        assert np.array_equal(loop.F.view(np.int64), before), (tick, substep)
     with pytest.raises(DffsmError, match="ran past its 3 ticks"):
         loop.problem(fastloop.PAST_END, 3)
+    # and a loop that has run does not run again from its replayed tables
+    with pytest.raises(DffsmError, match=r"has run \(to tick 2 of 3\); build a new one"):
+        loop.run()
+
+
+def test_computed_torque_state_goes_back_and_forth():
+    """After a run the controller holds the last tick's J; a J already held is loaded."""
+    plant, loop = _loop_for(PAPER.with_control(controller="ct-pd"), steps=20)
+    ctrl = loop.controller
+    ctrl.reset(loop.measure_first())
+    loop.load_controller()
+    assert loop.I[fastloop._STARTED] == 0
+    assert loop.run() == (20, fastloop.OK)
+    nb = ctrl.robot.nb
+    expected = ctrl._reduced.compute(loop.view("qm"), loop.view("vm")[nb:]).J
+    assert ctrl._J_prev is not None
+    np.testing.assert_allclose(ctrl._J_prev, expected, rtol=0, atol=1e-13)
+    plant, other = _loop_for(PAPER.with_control(controller="ct-pd"), steps=5)
+    other.controller._J_prev = ctrl._J_prev
+    other.load_controller()
+    assert other.I[fastloop._STARTED] == 1
+    assert np.array_equal(other.view("j_prev"), ctrl._J_prev.ravel())
 
 
 @pytest.mark.parametrize(

@@ -234,7 +234,7 @@ def test_run_says_when_its_kernels_took_a_compile(tmp_path, capsys, monkeypatch)
     assert main([*argv, "--out", str(tmp_path / "a")]) == 0
     assert "compiled the kernels" not in capsys.readouterr().out
     summary = json.loads((tmp_path / "a" / "summary.json").read_text())
-    assert 0 <= summary["kernels_s"] <= summary["startup_s"] < cli.COMPILE_NOTICE_S
+    assert 0 <= summary["kernels_s"] < min(summary["startup_s"], cli.COMPILE_NOTICE_S)
     monkeypatch.setattr(cli, "COMPILE_NOTICE_S", -1.0)
     assert main([*argv, "--out", str(tmp_path / "b")]) == 0
     assert re.search(r"compiled the kernels in \d+\.\d s \(the first run", capsys.readouterr().out)
