@@ -90,16 +90,20 @@ def _mark_transient(ax: Any, transient: float | None) -> None:
         ax.axvline(transient, color="0.4", linestyle=":", linewidth=1.2, label="transient")
 
 
-def _save(fig: Any, path: str | Path) -> Path:
-    """Write ``fig`` as a PNG at ``path`` atomically and close it.
+def _save(fig: Any, path: str | Path, title: str | None = None) -> Path:
+    """Title and lay out ``fig``, write it as a PNG at ``path`` atomically, and close it.
 
     Args:
         fig: The matplotlib figure.
         path: Destination file (its folder is created if missing).
+        title: The figure's title above its panels, if any.
 
     Returns:
         The path written.
     """
+    if title is not None:
+        fig.suptitle(title)
+    fig.tight_layout()
     plt = _pyplot()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -159,9 +163,7 @@ def tracking(result: Result, path: str | Path) -> Path:
             ax.legend(fontsize="x-small", ncol=2)
         if k == n_coord - 1:
             ax.set_xlabel("t [s]")
-    fig.suptitle(_title(result, "end-effector tracking"))
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, _title(result, "end-effector tracking"))
 
 
 def torques(result: Result, path: str | Path) -> Path:
@@ -189,9 +191,7 @@ def torques(result: Result, path: str | Path) -> Path:
         if len(group):
             ax.legend(fontsize="small", loc="upper right")
     axes[-1].set_xlabel("t [s]")
-    fig.suptitle(_title(result, "joint torques"))
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, _title(result, "joint torques"))
 
 
 def errors(result: Result, path: str | Path) -> Path:
@@ -215,7 +215,6 @@ def errors(result: Result, path: str | Path) -> Path:
     ax.grid(True, which="both", alpha=0.4)
     ax.legend(fontsize="small")
     ax.set_title(_title(result, "tracking error"))
-    fig.tight_layout()
     return _save(fig, path)
 
 
@@ -260,9 +259,7 @@ def observer(result: Result, path: str | Path) -> Path:
     ax_norm.set_xlabel("t [s]")
     ax_norm.set_ylabel("||delta - delta_hat|| [N m]")
     ax_norm.grid(True, alpha=0.4)
-    fig.suptitle(_title(result, "disturbance observer"))
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, _title(result, "disturbance observer"))
 
 
 def save_all(result: Result, folder: str | Path) -> list[Path]:
@@ -318,9 +315,7 @@ def compare_errors(results: Mapping[str, Result], path: str | Path) -> Path:
         ax.grid(True, which="both", alpha=0.4)
         ax.legend(fontsize="small")
     axes[-1].set_xlabel("t [s]")
-    fig.suptitle("tracking error by controller")
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, "tracking error by controller")
 
 
 def comparison_table(results: Mapping[str, Result]) -> tuple[str, str]:
