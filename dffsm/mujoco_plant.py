@@ -420,8 +420,9 @@ class MujocoPlant(PlantBase):
         tau = np.asarray(tau, dtype=float)
         y_q, y_v, t = self._qpos, self._qvel, self.t
         table, dist = self._table, self.disturbance
-        j = int(round(t / dt)) if table is not None else 0
-        use_table = self.table_covers(dt, j, self.substeps) and abs(j * dt - t) <= 1e-9 * dt
+        start = self._table_start(dt)
+        use_table = start is not None
+        j = start or 0
 
         def force(stage: int, ts: float) -> np.ndarray:
             if dist is None:
@@ -453,7 +454,7 @@ class MujocoPlant(PlantBase):
             t = t + dt
             j += 1
         self._set_mj_state(y_q, y_v)
-        self.t = t
+        self.t = j * dt if use_table else t
         assert a_start is not None
         return a_start
 

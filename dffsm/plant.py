@@ -168,6 +168,26 @@ class PlantBase:
             and 2 * (j + substeps) < len(table)
         )
 
+    def _table_start(self, dt: float) -> int | None:
+        """The table step the clock is on, if the table covers this period from there.
+
+        The clock counts as on the grid within 1e-6 of a step, and each plant
+        sets it back to ``j dt`` after a tabulated period, so a long run never
+        drifts off the table (as ``t += dt`` summed up would).
+
+        Args:
+            dt: RK4 step [s].
+
+        Returns:
+            ``j`` with ``t = j dt``, or None (the disturbance is then evaluated).
+        """
+        if self._table is None:
+            return None
+        j = int(round(self.t / dt))
+        if self.table_covers(dt, j, self.substeps) and abs(j * dt - self.t) <= 1e-6 * dt:
+            return j
+        return None
+
     def task_positions(self) -> np.ndarray:
         """True task coordinates at the current state (m) [m, rad]."""
         raise NotImplementedError
@@ -289,8 +309,9 @@ class Plant(PlantBase):
         model, data = self.model, self.data
         half = 0.5 * dt
         table = self._table
-        j = int(round(t / dt)) if table is not None else 0
-        use_table = self.table_covers(dt, j, self.substeps) and abs(j * dt - t) <= 1e-6 * dt
+        start = self._table_start(dt)
+        use_table = start is not None
+        j = start or 0
         nb = self.nb
 
         def accel(qs: np.ndarray, vs: np.ndarray, stage: int, ts: float) -> np.ndarray:
@@ -317,7 +338,6 @@ class Plant(PlantBase):
             q = self._integrate(q, step)
             t = t + dt
             j += 1
-        # on a tabulated grid the clock is the substep count: no drift from t += dt
         self.q, self.v, self.t = q, v, (j * dt if use_table else t)
         return a_start if a_start is not None else np.zeros(self.robot.nv)
 

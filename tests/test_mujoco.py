@@ -181,6 +181,34 @@ def test_disturbance_enters_like_a_joint_torque(paper):
     np.testing.assert_allclose(a, a_ref, atol=1e-10)
 
 
+@needs_mujoco
+def test_mujoco_plant_clock_stays_on_the_tabulated_grid(paper):
+    """As for the Pinocchio plant: 10 s of 1 ms steps read the table throughout.
+
+    ``t += dt`` summed up leaves the 1e-9 grid band after ~8000 steps; the
+    clock is set back to ``j dt`` after each tabulated period instead.
+    """
+    dist = _disturbance(paper.n)
+
+    class Counting:  # only the untabulated path calls evaluate
+        calls = 0
+        evaluate_many = staticmethod(dist.evaluate_many)
+
+        def evaluate(self, t):
+            Counting.calls += 1
+            return dist.evaluate(t)
+
+    plant = _plant(paper, Counting())
+    plant.reset(paper.neutral(), np.zeros(paper.nv))
+    steps = 10000
+    plant.tabulate_disturbance(1e-3, steps)
+    tau = np.zeros(paper.n)
+    for _ in range(steps):
+        plant.step(tau, 1e-3)
+    assert Counting.calls == 0
+    assert plant.t == pytest.approx(10.0, abs=1e-12)
+
+
 # ---------------------------------------------------------------------- (b) replay
 
 
