@@ -58,27 +58,16 @@ __all__ = ["FastLoop", "unsupported"]
 
 # ---- the int part I (the head of F, as int64): scalars first ----------------------
 (
-    _NQ,
-    _NV,
-    _N,
-    _M,
-    _NB,
-    _NP,
-    _PE,
-    _NBOD,
-    _NEE,
     _SUB,
     _STARTED,
     _ADAPT,
     _OBSERVER,
     _SATURATE,
-    _EXACT_X,
     _EXACT_QV,
     _NOISE_W,
     _HAS_DIST,
     _STEPS,
     _SHARED_R,
-    _ROOT,
     # log columns
     _LQ,
     _LV,
@@ -94,7 +83,7 @@ __all__ = ["FastLoop", "unsupported"]
     _TICK,
     _SUBSTEP,
     _NSCALARS,
-) = range(34)
+) = range(23)
 
 # ---- float regions of F (offset, length at I[_NSCALARS + 2 r]) ------------------
 _FLOAT_REGIONS = (
@@ -140,7 +129,7 @@ _FLOAT_REGIONS = (
     "vo_t",  # scratch: true body-origin velocities, world (nbod x 3)
     "R",  # scratch: body rotations (nbod x 9)
     "P",  # scratch: body positions (nbod x 3)
-    "xt",  # scratch: true task positions (m)
+    "xt",  # true task positions at the plant state, from the reading (m) [m]
     "CT",  # scratch: C T (nv x n)
     "W",  # scratch: virtual-manipulator vectors (nee x nbod x 3)
     "Jf",  # scratch: J_hat on all velocities (m x nv)
@@ -157,6 +146,7 @@ _FLOAT_REGIONS = (
     "sol",  # scratch: computed torque's right-hand sides, then solutions (m x (1 + n))
     "ddq",  # scratch: computed torque's joint accelerations (n)
     "S",  # scratch: subtree sums (nbod x 3)
+    "pf",  # scratch: nominal end-effector frame positions (nee x 3) [m]
     "ref",  # x_d, x_d_dot, x_d_ddot at every tick (steps x 3m) [m, m/s, m/s^2]
     "dist",  # disturbance at every RK4 stage time (rows x n) [N m]
     "noise",  # standard normal draws of every tick (steps x width)
@@ -235,6 +225,7 @@ _INT_REGIONS = (
     _SOL,
     _DDQ,
     _S,
+    _PF,
     _REF,
     _DIST,
     _NOISE,
@@ -575,7 +566,8 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  #
 
     Mirrors :meth:`dffsm.plant.PlantBase.measure`: the draws of a tick come in
     the order q, v, x, each only when its std is positive. Also leaves the
-    true body rotations and origins in ``R``, ``P`` and the momentum in ``mom``.
+    true task positions in ``xt`` (what the log records), the true body
+    rotations and origins in ``R``, ``P`` and the momentum in ``mom``.
 
     Args:
         F: Float buffer.
@@ -588,10 +580,10 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  #
     if not 0 <= k < I[_STEPS]:  # no such noise row
         return
     q, v = _f(F, I, _Q), _f(F, I, _V)
-    qm, vm, xm = _f(F, I, _QM), _f(F, I, _VM), _f(F, I, _XM)
+    qm, vm, xm, xt = _f(F, I, _QM), _f(F, I, _VM), _f(F, I, _XM), _f(F, I, _XT)
     sig = _f(F, I, _SIGMA)
     noise = _row(F, I, _NOISE, max(I[_NOISE_W], 1), k)
-    _task_positions(F, I, q, pe, xm, False)
+    _task_positions(F, I, q, pe, xt, False)
     _momentum(F, I, v, nbod, nb)
     c = 0
     if sig[0] > 0.0:
@@ -612,7 +604,10 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  #
             vm[i] = v[i]
     if sig[2] > 0.0:
         for i in range(m):
-            xm[i] = xm[i] + sig[2] * noise[c + i]
+            xm[i] = xt[i] + sig[2] * noise[c + i]
+    else:
+        for i in range(m):
+            xm[i] = xt[i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -671,6 +666,18 @@ def _reduced_coriolis(
 
 
 @njit(inline="always")
+def _dls_gram(J: np.ndarray, G: np.ndarray, m: int, n: int, dls: float) -> None:
+    """``G = J J' + dls I`` for the flat m x n ``J``: the lower triangle, all Cholesky reads."""
+    for i in range(m):
+        for j in range(i + 1):
+            s = 0.0
+            for c in range(n):
+                s += J[i * n + c] * J[j * n + c]
+            G[i * m + j] = s
+        G[i * m + i] += dls
+
+
+@njit(inline="always")
 def _saturate(F: np.ndarray, I: np.ndarray, tau: np.ndarray, total: float, n: int) -> bool:  # noqa: E741
     """Clip ``tau`` to the torque limit if there is one; whether the torque is finite.
 
@@ -698,19 +705,12 @@ def _log_tick(
     m: int,
     nb: int,
     npar: int,
-    pe: int,
 ) -> None:
     """The tick's log entries: state, torque, task position, target, estimate and momentum."""
-    q = _f(F, I, _Q)
-    _log(F, I, I[_LQ], k, q, nq)
+    _log(F, I, I[_LQ], k, _f(F, I, _Q), nq)
     _log(F, I, I[_LV], k, _f(F, I, _V), nv)
     _log(F, I, I[_LTAU], k, _f(F, I, _TAU), n)
-    if I[_EXACT_X] != 0:
-        _log(F, I, I[_LX], k, _f(F, I, _XM), m)
-    else:
-        xt = _f(F, I, _XT)
-        _task_positions(F, I, q, pe, xt, False)
-        _log(F, I, I[_LX], k, xt, m)
+    _log(F, I, I[_LX], k, _f(F, I, _XT), m)
     _log(F, I, I[_LXD], k, ref, m)
     _log(F, I, I[_LTHETA], k, _f(F, I, _THETA), npar)
     _log(F, I, I[_LMOM], k, _f(F, I, _MOM), nb)
@@ -757,8 +757,7 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
             _f(F, I, _AXIS_NOM),
             R,
         )
-    W = _f(F, I, _W)
-    W[:] = 0.0
+    W = _f(F, I, _W)  # zero but for the slots of the parameters, written here
     for i in range(npar):
         W[3 * (index[3 * i] * nbod + index[3 * i + 1]) + index[3 * i + 2]] = theta[i]
     Jf, Jh = _f(F, I, _JF), _f(F, I, _JH)
@@ -794,13 +793,7 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
     for i in range(m):
         z1[i] = xm[i] - ref[i]
         y[i] = ref[m + i] - c1 * z1[i]
-        for j in range(i + 1):
-            s = 0.0
-            for c in range(n):
-                s += Jh[i * n + c] * Jh[j * n + c]
-            Gm[i * m + j] = s
-            Gm[j * m + i] = s
-        Gm[i * m + i] += dls
+    _dls_gram(Jh, Gm, m, n, dls)
     if not cholesky_into(Gm, L, m):
         return DLS_FAILED
     cholesky_solve_into(L, y, m, 1)
@@ -894,7 +887,7 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
             xi_dot[i] = xi_dot[i] + h * rr[i * 2 + 0]
             s_hat[i] = s_hat[i] + h * rr[i * 2 + 1]
             d_hat[i] = d_hat[i] + h * (l2 * s_err + l3 * sigma + (beta_d + l4) * ssig)
-    _log_tick(F, I, ref, k, nq, nv, n, m, nb, npar, pe)
+    _log_tick(F, I, ref, k, nq, nv, n, m, nb, npar)
     _force(F, I, 2 * k * I[_SUB], nb, n)
     return OK
 
@@ -929,16 +922,13 @@ def ct_pd_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> i
     vm, xm, qm, tau = _f(F, I, _VM), _f(F, I, _XM), _f(F, I, _QM), _f(F, I, _TAU)
     ref = _row(F, I, _REF, 3 * m, k)
     _reduced_coriolis(Cf, T, CT, Cr, nv, n, nb)
-    R, P = _f(F, I, _R), _f(F, I, _P)
-    _task_positions(F, I, qm, pe, _f(F, I, _XT), True)
-    ee_body, ee_off, support = _i(I, _EE_BODY), _f(F, I, _EE_OFFSET_NOM), _i(I, _SUPPORT)
+    # the frames' full positions (all three rows), as the lever arms of the shift
+    pf = _f(F, I, _PF)
+    _task_positions(F, I, qm, 3, pf, True)
+    support = _i(I, _SUPPORT)
     Jf, Jh = _f(F, I, _JF), _f(F, I, _JH)
     for e in range(nee):
-        b = ee_body[e]
-        o0, o1, o2 = ee_off[3 * e], ee_off[3 * e + 1], ee_off[3 * e + 2]
-        p0 = P[3 * b] + (R[9 * b] * o0 + R[9 * b + 1] * o1 + R[9 * b + 2] * o2)
-        p1 = P[3 * b + 1] + (R[9 * b + 3] * o0 + R[9 * b + 4] * o1 + R[9 * b + 5] * o2)
-        p2 = P[3 * b + 2] + (R[9 * b + 6] * o0 + R[9 * b + 7] * o1 + R[9 * b + 8] * o2)
+        p0, p1, p2 = pf[3 * e], pf[3 * e + 1], pf[3 * e + 2]
         for j in range(nv):
             on = support[e * nv + j] != 0
             w0, w1, w2 = Jw[3, j], Jw[4, j], Jw[5, j]
@@ -972,14 +962,8 @@ def ct_pd_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> i
     I[_STARTED] = 1
     # (dls I + J J') [a | B] = [acc | J]
     Gm, L, sol = _f(F, I, _G), _f(F, I, _L), _f(F, I, _SOL)
+    _dls_gram(Jh, Gm, m, n, dls)
     for i in range(m):
-        for j in range(i + 1):
-            s = 0.0
-            for c in range(n):
-                s += Jh[i * n + c] * Jh[j * n + c]
-            Gm[i * m + j] = s
-            Gm[j * m + i] = s
-        Gm[i * m + i] += dls
         sol[i * (n + 1)] = acc[i]
         for c in range(n):
             sol[i * (n + 1) + 1 + c] = Jh[i * n + c]
@@ -1012,7 +996,7 @@ def ct_pd_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> i
         total += tau[i]
     if not _saturate(F, I, tau, total, n):
         return TAU_NOT_FINITE
-    _log_tick(F, I, ref, k, nq, nv, n, m, nb, npar, pe)
+    _log_tick(F, I, ref, k, nq, nv, n, m, nb, npar)
     _force(F, I, 2 * k * I[_SUB], nb, n)
     return OK
 
@@ -1062,7 +1046,8 @@ def stage_kernel(F: np.ndarray, a: np.ndarray, code: int) -> None:
         _log(F, I, I[_LASTART], k, a, nv)
     _chart(root, xi, vs, _row(F, I, _CHART, nv, i + 1))
     _integrate(root, q, xi, qs)
-    _force(F, I, 2 * j + (1 if i < 2 else 2), nb, n)
+    if i != 1:  # stage 1 runs at stage 0's half-step time: fs already holds its force
+        _force(F, I, 2 * j + (1 if i == 0 else 2), nb, n)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1098,8 +1083,9 @@ def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
     _integrate(root, q, xi, qs)
     for r in range(nq):
         q[r] = qs[r]
-    if (j + 1) % I[_SUB] != 0:  # not the tick's last substep
-        _force(F, I, 2 * (j + 1), nb, n)
+    if (j + 1) % I[_SUB] != 0:
+        # not the tick's last substep: fs holds the next one's first force already
+        # (its start is stage 2's time)
         return OK
     if I[_EXACT_QV] != 0:
         # delta = M0* ddq + C0* dq - tau at the true (= measured) state
@@ -1364,6 +1350,8 @@ class FastLoop:
         sq, sv, sx = plant.noise
         width = (nv if sq > 0 else 0) + (nv if sv > 0 else 0) + (m if sx > 0 else 0)
         cols: dict[str, int] = {}
+        #: Each log field's width (its columns run from ``cols[name]``).
+        self.cols_width: dict[str, int] = {}
         off = 0
         for name, size in (
             ("q", nq),
@@ -1378,6 +1366,7 @@ class FastLoop:
             ("momentum", nb),
         ):
             cols[name] = off
+            self.cols_width[name] = size
             off += size
         self.cols = cols
         true_tables = plant._ee_tables
@@ -1389,21 +1378,11 @@ class FastLoop:
             kind_n, parent_n, iq_n, place_n, axis_n = adsc.kin._fk
         obs = _smdo(controller)
         scalars = {
-            _NQ: nq,
-            _NV: nv,
-            _N: n,
-            _M: m,
-            _NB: nb,
-            _NP: npar,
-            _PE: pe,
-            _NBOD: nbod,
-            _NEE: nee,
             _SUB: plant.substeps,
             _STARTED: 0,  # load_controller sets it
             _ADAPT: int(adsc is not None and adsc.adapt),
             _OBSERVER: int(obs is not None),
             _SATURATE: int(plant.torque_limit is not None),
-            _EXACT_X: int(sx == 0),
             _EXACT_QV: int(sq == 0 and sv == 0),
             _NOISE_W: width,
             _HAS_DIST: int(plant._table is not None),
@@ -1431,7 +1410,6 @@ class FastLoop:
             _LTHETA: cols["theta_hat"],
             _LASTART: cols["a_start"],
             _LMOM: cols["momentum"],
-            _ROOT: int(kind_t[0]),
         }
         adsc_gains = [0.0] * 6
         if adsc is not None:
@@ -1514,6 +1492,7 @@ class FastLoop:
             "sol": np.zeros((m, n + 1)),
             "ddq": np.zeros(n),
             "S": np.zeros((nbod, 3)),
+            "pf": np.zeros((nee, 3)),
             "ref": ref,
             "dist": dist,
             # the draws of every tick, in the order PlantBase.measure makes them
@@ -1535,12 +1514,6 @@ class FastLoop:
         self.F, self.I, self._where = b.build()
         self._entries: dict[str, Callable[..., Any]] = {}
         self._kinds: tuple[Any, ...] = ()
-        names = list(cols)
-        #: Each log field's width (its columns run from ``cols[name]``).
-        self.cols_width = {
-            name: (cols[names[i + 1]] if i + 1 < len(names) else off) - cols[name]
-            for i, name in enumerate(names)
-        }
 
     def measure_first(self) -> Measurement:
         """The reading at the first tick (from the first noise row), as the object loop takes it.
