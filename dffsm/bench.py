@@ -38,9 +38,8 @@ import pinocchio as pin
 from . import fastloop, kernels
 from .controllers import AdscController
 from .exceptions import DffsmError
-from .fastloop import FastLoop
+from .fastloop import FastLoop, fused_loop
 from .kernels import base_elimination
-from .plant import Plant
 from .scenario import Scenario, load_scenario
 from .simulation import build
 
@@ -152,20 +151,14 @@ def _loop_timer(scenario: Scenario, steps: int, reference: bool) -> Callable[[],
 
 
 def _fused_loop(scenario: Scenario, steps: int) -> FastLoop:
-    """A fused loop set up as :func:`dffsm.simulation.simulate` sets it up."""
+    """A fused loop set up as :func:`dffsm.simulation.simulate` sets it up (ADSC only)."""
     robot, plant, ctrl, ref, q0, v0 = build(scenario)
-    if not isinstance(plant, Plant) or not isinstance(ctrl, AdscController):
-        raise DffsmError(f"the fused loop does not cover {scenario.name!r}")
+    if not isinstance(ctrl, AdscController):  # the parts split controller and observer
+        raise DffsmError(f"the bench's fused parts need an ADSC, not {ctrl.name!r}")
     h = 1.0 / scenario.control.rate
-    times = np.arange(steps) * h
-    ref.tabulate(times)
     plant.tabulate_disturbance(h, steps)
     plant.reset(q0, v0)
-    loop = FastLoop(plant, ctrl, np.hstack(ref.evaluate_many(times)), steps, h)
-    loop.warm_up()
-    ctrl.reset(loop.measure_first())
-    loop.load_controller()
-    return loop
+    return fused_loop(plant, ctrl, ref, steps, h)
 
 
 def _fused_costs(

@@ -27,6 +27,7 @@ Anything else runs the object loop (:func:`unsupported` says why).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -53,8 +54,9 @@ from .kinematics import REVOLUTE_JOINTS, fk_tables
 from .measurement import Measurement
 from .observers import SlidingModeObserver
 from .plant import MAX_SPEED, Plant, PlantBase, speed_problem
+from .references import TaskReference
 
-__all__ = ["FastLoop", "unsupported"]
+__all__ = ["FastLoop", "fused_loop", "unsupported"]
 
 # ---- the int part I (the head of F, as int64): scalars first ----------------------
 (
@@ -1112,6 +1114,10 @@ def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
 # ---- the Python side -------------------------------------------------------------
 
 
+#: The controllers the kernels cover (exactly these types).
+_COVERED = (AdscController, ComputedTorquePD)
+
+
 def unsupported(plant: PlantBase, controller: Controller) -> str | None:
     """Why the fast loop cannot run this pair, or None if it can.
 
@@ -1126,8 +1132,7 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         return f"the plant is {type(plant).__name__}, not the Pinocchio plant"
     # exact types: a subclass may override what the kernels would silently skip (the
     # isinstance is the same test, spelled so the type checker narrows)
-    covered = (AdscController, ComputedTorquePD)
-    if type(controller) not in covered or not isinstance(controller, covered):
+    if type(controller) not in _COVERED or not isinstance(controller, _COVERED):
         return (
             f"the controller is {controller.name!r} ({type(controller).__name__}), "
             "not an ADSC or the computed-torque baseline"
@@ -1252,6 +1257,37 @@ def _support(model: pin.Model, ee_body: np.ndarray) -> np.ndarray:
     return out
 
 
+def fused_loop(
+    plant: PlantBase, controller: Controller, reference: TaskReference, steps: int, period: float
+) -> FastLoop:
+    """The fused loop of a run from t = 0, ready to :meth:`~FastLoop.run`.
+
+    Builds the buffers (the reference tabulated at the ticks), loads the
+    kernels, takes the first reading and resets the controller on it, as
+    :func:`dffsm.simulation.simulate` runs it.
+
+    Args:
+        plant: The plant at its initial state, its disturbance tabulated for the run.
+        controller: The controller.
+        reference: The desired paths.
+        steps: Number of control ticks.
+        period: Control period [s].
+
+    Returns:
+        The loop.
+
+    Raises:
+        UnsupportedRunError: If the fused loop does not cover the run
+            (``err.reason`` says why).
+    """
+    ref = np.hstack(reference.evaluate_many(np.arange(steps) * period))
+    loop = FastLoop(plant, controller, ref, steps, period)
+    loop.warm_up()
+    controller.reset(loop.measure_first())
+    loop.load_controller()
+    return loop
+
+
 class _Buffers:
     """Builds ``F`` and ``I``: named float and int regions with their offsets."""
 
@@ -1317,8 +1353,8 @@ class FastLoop:
 
     def __init__(
         self,
-        plant: Plant,
-        controller: AdscController | ComputedTorquePD,
+        plant: PlantBase,
+        controller: Controller,
         ref: np.ndarray,
         steps: int,
         period: float,
@@ -1327,6 +1363,9 @@ class FastLoop:
         reason = unsupported(plant, controller)
         if reason is not None:
             raise UnsupportedRunError(reason)
+        # what unsupported() has checked, spelled so the type checker narrows
+        if not isinstance(plant, Plant) or not isinstance(controller, _COVERED):
+            raise UnsupportedRunError("the plant or controller is not of a covered type")
         if steps < 1:
             raise InvalidParameterError("steps", steps, "a run needs at least one tick")
         _check_table(plant, steps, period)
@@ -1513,6 +1552,8 @@ class FastLoop:
         }
         self.F, self.I, self._where = b.build()
         self._entries: dict[str, Callable[..., Any]] = {}
+        #: How long the last kernel lookup took [s] (a compile, the first time a shape runs).
+        self.kernels_s = 0.0
         self._kinds: tuple[Any, ...] = ()
 
     def measure_first(self) -> Measurement:
@@ -1561,6 +1602,7 @@ class FastLoop:
         own typing of them costs ~150 us, so the lookup is redone only when
         the kinds of Pinocchio's arrays differ from the last one's.)
         """
+        start = time.perf_counter()
         F, I, shape = self.F, self.I, self.shape  # noqa: E741
         ctrl, plant = self.controller, self.plant
         nom, nd = ctrl._reduced.model, ctrl._reduced.data
@@ -1587,6 +1629,7 @@ class FastLoop:
                 name = "control"
             self._entries[name] = _entry_point(kernel, args)
         self._kinds = kinds
+        self.kernels_s = time.perf_counter() - start
 
     def problem(self, status: int, done: int) -> tuple[str, str] | None:
         """The status of :meth:`run` as the object loop reports it.

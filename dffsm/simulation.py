@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from . import fastloop, kernels
 from .controllers import AdscController, ComputedTorquePD, Controller
-from .exceptions import DffsmError
+from .exceptions import DffsmError, UnsupportedRunError
 from .kernels import base_elimination
 from .model import ReducedModel
 from .mujoco_plant import MujocoPlant
@@ -329,22 +329,17 @@ def simulate(
     }
 
     times = np.arange(steps) * h
-    reference.tabulate(times)
     plant.tabulate_disturbance(h, steps)
     t_kernels = time.perf_counter()
     kernels.warm_up()
     kernels_s = time.perf_counter() - t_kernels
-    why_not = fastloop.unsupported(plant, ctrl)
     fast: fastloop.FastLoop | None = None
-    if (
-        why_not is None
-        and isinstance(plant, Plant)
-        and isinstance(ctrl, AdscController | ComputedTorquePD)
-    ):
-        fast = fastloop.FastLoop(plant, ctrl, np.hstack(reference.evaluate_many(times)), steps, h)
-        t_kernels = time.perf_counter()
-        fast.warm_up()
-        kernels_s += time.perf_counter() - t_kernels
+    try:
+        fast = fastloop.fused_loop(plant, ctrl, reference, steps, h)
+        kernels_s += fast.kernels_s
+    except UnsupportedRunError as err:
+        why_not = err.reason
+        reference.tabulate(times)  # the object loop reads it tick by tick
     # loading them from numba's disk cache takes well under a second; more is a compile
     info["kernels_s"] = kernels_s
     info["loop"] = "fast" if fast is not None else f"objects: {why_not}"
@@ -352,8 +347,6 @@ def simulate(
     bar = _Progress(steps, progress)
     start = time.perf_counter()
     if fast is not None:
-        ctrl.reset(fast.measure_first())
-        fast.load_controller()
         done, status = fast.run(lambda k: bar.update(k, float(times[k])))
         info["loop_s"] = time.perf_counter() - start
         cols = fast.columns(done)

@@ -126,12 +126,9 @@ def test_fast_loop_reports_divergence_like_the_object_loop(monkeypatch):
 def test_fast_loop_leaves_the_objects_in_the_final_state():
     robot, plant, ctrl, reference, q0, v0 = build(PAPER)
     steps, h = 50, 1e-3
-    times = np.arange(steps) * h
     plant.reset(q0, v0)
     plant.tabulate_disturbance(h, steps)
-    loop = fastloop.FastLoop(plant, ctrl, np.hstack(reference.evaluate_many(times)), steps, h)
-    ctrl.reset(loop.measure_first())
-    loop.load_controller()
+    loop = fastloop.fused_loop(plant, ctrl, reference, steps, h)
     done, status = loop.run()
     assert (done, status) == (steps, fastloop.OK)
     assert plant.t == pytest.approx(steps * h)
