@@ -15,7 +15,9 @@ several repeats in one process:
 - the floor: the bare Pinocchio calls one fused step needs (``crba``,
   ``computeCoriolisMatrix``, four ``aba`` a substep), timed alone, in turn
   with the fused step;
-- the real-time factor of the whole scenario run by ``simulate``, end to end;
+- the real-time factor of the whole scenario run by ``simulate``: the loop and
+  putting the result together (the ~0.2 s start-up, model building and
+  kernel loading, excluded, as in ``summary.json``);
 - how the cost per step grows with the robot: 3, 6 and 9 links per arm,
   planar and spatial (free-flyer root).
 """
@@ -426,6 +428,7 @@ def format_report(report: dict[str, Any]) -> str:
         A table as text.
     """
     f, o, r = report["fast_us"], report["objects_us"], report["reference_us"]
+    target = report["targets"]
     lines = [
         f"scenario {report['scenario']}",
         f"machine  {report['machine']}; pinocchio {report['pinocchio']}, numba {report['numba']}",
@@ -438,12 +441,12 @@ def format_report(report: dict[str, Any]) -> str:
         f"{report['step_reference_us']:11.1f}",
         "  (fused: the whole tick measured over a run; others: the parts summed)",
         f"floor (bare Pinocchio calls)      {report['floor_us']:7.1f} us",
-        f"ratio to the floor                {report['ratio_to_floor']:7.2f}x   (target 1.2x;"
-        " median of the per-repeat ratios, step and floor timed in turn)",
-        f"speed-up over the reference       {report['speedup_vs_reference']:7.2f}x   (target 10x;"
-        " median of the per-repeat ratios, timed in turn)",
-        f"real-time factor (whole scenario) {report['real_time_factor']:7.1f}x   (target 60x;"
-        " end to end, result included)",
+        f"ratio to the floor                {report['ratio_to_floor']:7.2f}x   (target "
+        f"{target['floor']:g}x; median of the per-repeat ratios, step and floor timed in turn)",
+        f"speed-up over the reference       {report['speedup_vs_reference']:7.2f}x   (target "
+        f"{target['speedup']:g}x; median of the per-repeat ratios, timed in turn)",
+        f"real-time factor (whole scenario) {report['real_time_factor']:7.1f}x   (target "
+        f"{target['real_time_factor']:g}x; the loop and the result, start-up excluded)",
     ]
     if "scaling" in report:
         lines.append("scaling, fused    links/arm   step [us]   floor [us]   ratio")
