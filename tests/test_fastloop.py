@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import VARIANT_ARGS
+from conftest import VARIANT_ARGS, get_robot
 
 from dffsm import fastloop
 from dffsm.controllers import AdscController
@@ -93,21 +93,11 @@ def assert_same_run(fast, ref, rtol=1e-12):
 
 def test_fast_loop_on_another_arm_geometry(monkeypatch):
     """A 4+2-link robot: other sizes of every buffer region."""
-    scenario = PAPER.replace(robot=dataclasses.replace(PAPER.robot, xacro_args=VARIANT_ARGS))
+    scenario = GEOMETRIES["variant"]
     fast = simulate(scenario, duration=0.2)
     ref = object_loop(monkeypatch, scenario, duration=0.2)
     assert fast.info["loop"] == "fast"
     assert_same_run(fast, ref)
-
-
-def test_fast_loop_is_bit_reproducible():
-    noisy = plant_with(noise_q=1e-5, noise_v=1e-4, noise_x=1e-5)
-    a = simulate(noisy, duration=0.2, seed=3)
-    b = simulate(noisy, duration=0.2, seed=3)
-    c = simulate(noisy, duration=0.2, seed=4)
-    for field in FIELDS:
-        assert np.array_equal(getattr(a, field), getattr(b, field)), field
-    assert not np.array_equal(a.tau, c.tau)
 
 
 def test_fast_loop_reports_divergence_like_the_object_loop(monkeypatch):
@@ -192,8 +182,8 @@ def test_fast_loop_states_a_wrong_reference_shape():
 
 
 @pytest.fixture(scope="module")
-def planar():
-    return load_robot("paper").model
+def planar(paper):
+    return paper.model
 
 
 @pytest.mark.parametrize("scale", [0.0, 1e-9, 1e-5, 1e-3, 9.99e-3, 1.001e-2, 0.3, 3.0])
@@ -241,7 +231,7 @@ def test_se2_chart_rate_is_the_derivative_of_integrate(planar):
 
 @pytest.fixture(scope="module")
 def spatial():
-    return load_robot("dual-ur5").model
+    return get_robot("dual-ur5").model
 
 
 @pytest.mark.parametrize("scale", [0.0, 1e-9, 1e-5, 1e-3, 1e-2, 0.3, 3.0])

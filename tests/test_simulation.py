@@ -214,11 +214,15 @@ def test_paper_scenario_conserves_momentum_for_60_s():
     assert np.abs(r.momentum).max() < 1e-9
 
 
-def test_same_seed_gives_identical_runs():
+@pytest.mark.parametrize("loop", ["fast", "objects"])
+def test_same_seed_gives_identical_runs(loop, monkeypatch):
+    if loop == "objects":  # the fused loop declines, so simulate runs the objects
+        monkeypatch.setattr(dffsm.fastloop, "unsupported", lambda plant, ctrl: "forced")
     noisy = PAPER.replace(
         plant=dataclasses.replace(PAPER.plant, noise_q=1e-5, noise_v=1e-4, noise_x=1e-5)
     )
     a = simulate(noisy, duration=0.5, seed=3)
+    assert a.info["loop"].startswith(loop)
     b = simulate(noisy, duration=0.5, seed=3)
     c = simulate(noisy, duration=0.5, seed=4)
     for name in SCHEMA:
