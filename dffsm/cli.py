@@ -226,7 +226,6 @@ def _compare(args: argparse.Namespace) -> int:
     if not results:
         raise DffsmError("every controller diverged at the first tick; nothing to compare")
     markdown, csv_text = comparison_table(results)
-    out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "comparison.md", lambda fh: fh.write(markdown))
     write_atomic(out / "comparison.csv", lambda fh: fh.write(csv_text))
     compare_errors(results, out / "errors.png")

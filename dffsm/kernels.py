@@ -422,6 +422,24 @@ def se2_chart_rate(xi: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
         out[i] = v[i]
 
 
+@njit(inline="always")
+def _quaternion_matrix(
+    x: float, y: float, z: float, w: float
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The rotation matrix of a unit quaternion ``(x, y, z, w)``, row by row."""
+    return (
+        1 - 2 * (y * y + z * z),
+        2 * (x * y - z * w),
+        2 * (x * z + y * w),
+        2 * (x * y + z * w),
+        1 - 2 * (x * x + z * z),
+        2 * (y * z - x * w),
+        2 * (x * z - y * w),
+        2 * (y * z + x * w),
+        1 - 2 * (x * x + y * y),
+    )
+
+
 @njit(cache=True)
 def se3_integrate(q: np.ndarray, xi: np.ndarray, out: np.ndarray) -> None:
     """``out = q (+) xi`` on a free-flyer root then 1-DoF joints (Pinocchio's integrate).
@@ -456,10 +474,10 @@ def se3_integrate(q: np.ndarray, xi: np.ndarray, out: np.ndarray) -> None:
     d0, d1, d2 = w1 * c2 - w2 * c1, w2 * c0 - w0 * c2, w0 * c1 - w1 * c0
     t0, t1, tz = v0 + B * c0 + C * d0, v1 + B * c1 + C * d1, v2 + B * c2 + C * d2
     x, y, z, w = q[3], q[4], q[5], q[6]
-    # R(quat) t
-    r0 = (1 - 2 * (y * y + z * z)) * t0 + 2 * (x * y - z * w) * t1 + 2 * (x * z + y * w) * tz
-    r1 = 2 * (x * y + z * w) * t0 + (1 - 2 * (x * x + z * z)) * t1 + 2 * (y * z - x * w) * tz
-    r2 = 2 * (x * z - y * w) * t0 + 2 * (y * z + x * w) * t1 + (1 - 2 * (x * x + y * y)) * tz
+    j00, j01, j02, j10, j11, j12, j20, j21, j22 = _quaternion_matrix(x, y, z, w)
+    r0 = j00 * t0 + j01 * t1 + j02 * tz
+    r1 = j10 * t0 + j11 * t1 + j12 * tz
+    r2 = j20 * t0 + j21 * t1 + j22 * tz
     out[0], out[1], out[2] = q[0] + r0, q[1] + r1, q[2] + r2
     ex, ey, ez, ew = sh * w0, sh * w1, sh * w2, ch
     nx = w * ex + x * ew + y * ez - z * ey
@@ -598,10 +616,9 @@ def rotations_into(
             c, s = q[i + 2], q[i + 3]
             j00, j01, j02, j10, j11, j12, j20, j21, j22 = c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0
         elif kind[b] == FREE_FLYER_ROOT:
-            x, y, z, w = q[i + 3], q[i + 4], q[i + 5], q[i + 6]
-            j00, j01, j02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
-            j10, j11, j12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
-            j20, j21, j22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+            j00, j01, j02, j10, j11, j12, j20, j21, j22 = _quaternion_matrix(
+                q[i + 3], q[i + 4], q[i + 5], q[i + 6]
+            )
         else:
             if kind[b] == REVOLUTE:
                 c, s = math.cos(q[i]), math.sin(q[i])

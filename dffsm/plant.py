@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from .exceptions import InvalidParameterError, UnsupportedJointError
-from .integrators import rk4_step
+from .integrators import chart_velocity, rk4_step
 from .kernels import (
     end_effector_positions,
     rk4_combine,
@@ -289,8 +289,7 @@ class Plant(PlantBase):
             out = np.empty_like(v)
             self._lie[1](xi, v, out)
             return out
-        D = pin.dIntegrate(self.model, q0, xi, pin.ArgumentPosition.ARG1)
-        return np.asarray(np.linalg.solve(D, v))
+        return chart_velocity(self.model, q0, xi, v)
 
     def step(self, tau: np.ndarray, h: float) -> np.ndarray:
         """Advance one control period under the zero-order-held torque.

@@ -19,6 +19,8 @@ from dffsm.references import ConstantDisturbance, SinusoidalDisturbance
 from dffsm.results import SCHEMA, load_result
 from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
 from dffsm.simulation import SimulationDiverged, simulate
+from dffsm.sweep import write_scenario
+from dffsm.toml_files import read_toml
 
 SIMS = Path(__file__).resolve().parent.parent / "sims"
 PAPER = load_scenario(SIMS / "paper.toml")
@@ -316,9 +318,7 @@ def test_divergence_is_reported_and_partial_result_kept(tmp_path):
 
 
 def base_dict():
-    import tomllib
-
-    return tomllib.loads((SIMS / "paper.toml").read_text())
+    return read_toml(SIMS / "paper.toml")
 
 
 @pytest.mark.parametrize(
@@ -535,11 +535,7 @@ def test_run_to_an_unusable_folder_fails_before_simulating(tmp_path, capsys):
 def test_compare_keeps_going_when_one_controller_diverges(tmp_path):
     data = base_dict()
     data["ct_pd"]["kp"] = 1e9
-    path = tmp_path / "wild.toml"
-    import tomli_w
-
-    data["robot"]["path"] = "paper"
-    path.write_bytes(tomli_w.dumps(data).encode())
+    path = write_scenario(data, tmp_path / "wild.toml")
     out = tmp_path / "cmp"
     argv = [
         "compare",
