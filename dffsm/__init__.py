@@ -7,7 +7,7 @@ gives the base-eliminated model that the controllers and observers use.
 
 from __future__ import annotations
 
-from .description import ArmMount, compose_robot, example_robot_data_dir
+from . import _compat
 from .exceptions import (
     DffsmError,
     InertiaError,
@@ -20,11 +20,15 @@ from .exceptions import (
     UnsupportedRunError,
     XacroArgumentError,
 )
-from .model import ReducedDynamics
+from .model.description import ArmMount, compose_robot, example_robot_data_dir
+from .model.reduced import ReducedDynamics
+from .model.robot import BUILTIN_ROBOTS, Body, FreeFloatingRobot, load_robot, robot_from_urdf
 from .results import Result, ResultError, load_result
-from .robot import BUILTIN_ROBOTS, Body, FreeFloatingRobot, load_robot, robot_from_urdf
 from .scenario import Scenario, ScenarioError, load_scenario
-from .simulation import SimulationDiverged, simulate
+from .simulation.runner import SimulationDiverged, simulate
+
+# the module paths before the subpackage layout, as aliases that warn once
+_compat.install()
 
 __version__ = "0.1.0"
 

@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING
 from .exceptions import DffsmError
 
 if TYPE_CHECKING:
+    from .model.robot import FreeFloatingRobot
     from .results import Result as _Result
-    from .robot import FreeFloatingRobot
 
 __all__ = ["main"]
 
@@ -37,7 +37,7 @@ def _xacro_pairs(items: Sequence[str]) -> dict[str, str]:
 
 
 def _load(args: argparse.Namespace) -> FreeFloatingRobot:
-    from .robot import load_robot
+    from .model.robot import load_robot
 
     return load_robot(
         args.robot,
@@ -49,7 +49,7 @@ def _load(args: argparse.Namespace) -> FreeFloatingRobot:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from .checks import self_check
+    from .model.checks import self_check
 
     robot = _load(args)
     check = self_check(robot, samples=args.samples, seed=args.seed)
@@ -94,9 +94,9 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .plots import save_all
+    from .playback.plots import save_all
     from .scenario import load_scenario
-    from .simulation import SimulationDiverged, simulate
+    from .simulation.runner import SimulationDiverged, simulate
 
     scenario = load_scenario(args.scenario)
     out = _output_folder(args.out)
@@ -161,14 +161,14 @@ def _output_folder(path: str) -> Path:
 
 
 def _write_html(result: _Result, path: str) -> Path:
-    from .viz import to_html
+    from .playback.viz import to_html
 
     return to_html(result, path)
 
 
 def _view(args: argparse.Namespace) -> int:
+    from .playback.viz import show
     from .results import load_result
-    from .viz import show
 
     result = load_result(args.dir)
     show(result, speed=args.speed, loop=args.loop, fps=args.fps, port=args.port, block=True)
@@ -176,8 +176,8 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
+    from .playback.viz import frame_indices, to_html
     from .results import load_result
-    from .viz import frame_indices, to_html
 
     result = load_result(args.dir)
     path = to_html(result, args.html, fps=args.fps, speed=args.speed, loop=args.loop)
@@ -190,10 +190,10 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from .plots import compare_errors, comparison_table
+    from .playback.plots import compare_errors, comparison_table
     from .results import Result, write_atomic
     from .scenario import CONTROLLERS, load_scenario
-    from .simulation import SimulationDiverged, simulate
+    from .simulation.runner import SimulationDiverged, simulate
 
     scenario = load_scenario(args.scenario)
     names = [c for c in args.controllers.split(",") if c]
@@ -235,7 +235,7 @@ def _compare(args: argparse.Namespace) -> int:
 
 
 def _export_mjcf(args: argparse.Namespace) -> int:
-    from .mjcf import export_mjcf_command
+    from .model.mjcf import export_mjcf_command
 
     return export_mjcf_command(
         args.robot,
@@ -247,8 +247,8 @@ def _export_mjcf(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from .bench import format_report, run_benchmark
     from .results import write_atomic
+    from .studies.bench import format_report, run_benchmark
 
     report = run_benchmark(
         args.scenario, steps=args.steps, repeat=args.repeat, scaling=not args.no_scaling
@@ -262,7 +262,7 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from .sweep import export_run, run_sweep_command
+    from .studies.sweep import export_run, run_sweep_command
 
     if args.replay:
         path = export_run(args.out, args.replay, args.replay_to or f"{args.replay}.toml")
@@ -282,7 +282,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _tune(args: argparse.Namespace) -> int:
-    from .tune import tune_command
+    from .studies.tune import tune_command
 
     return tune_command(
         args.scenario,

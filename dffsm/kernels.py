@@ -173,7 +173,7 @@ def adsc_step(
     adapt: bool,
     delta_hat: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
-    """One ADSC tick (see :mod:`dffsm.controllers.adsc` for the equations).
+    """One ADSC tick (see :mod:`dffsm.control.controllers.adsc` for the equations).
 
     Args:
         Cfull: Full Coriolis matrix at ``(q, T dq)`` (nv x nv).
@@ -286,7 +286,7 @@ def smdo_advance(
     delta_hat: np.ndarray,
     gains: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """One forward-Euler step of the SMDO (see :mod:`dffsm.observers.smdo`).
+    """One forward-Euler step of the SMDO (see :mod:`dffsm.control.observers.smdo`).
 
     Args:
         dq: Joint rates (n) [rad/s].
@@ -721,7 +721,7 @@ def body_rotations(
     placement: np.ndarray,
     axis: np.ndarray,
 ) -> np.ndarray:
-    """:func:`rotations_into` with the tables of :func:`dffsm.kinematics.fk_tables`.
+    """:func:`rotations_into` with the tables of :func:`dffsm.model.kinematics.fk_tables`.
 
     Args:
         q: Configuration (nq).
@@ -761,7 +761,7 @@ def end_effector_positions(
     ee_offset: np.ndarray,
     p_e: int,
 ) -> np.ndarray:
-    """:func:`task_positions_into` with the tables of :func:`dffsm.kinematics.fk_tables`.
+    """:func:`task_positions_into` with the tables of :func:`dffsm.model.kinematics.fk_tables`.
 
     Args:
         q: Configuration (nq).

@@ -17,10 +17,10 @@ from pathlib import Path
 from typing import Any, cast
 
 from . import references as refs
-from .controllers.adsc import AdscGains
-from .controllers.ct_pd import ComputedTorqueGains
+from .control.controllers.adsc import AdscGains
+from .control.controllers.ct_pd import ComputedTorqueGains
+from .control.observers.smdo import SmdoGains
 from .exceptions import DffsmError, InvalidOptionError, InvalidParameterError
-from .observers.smdo import SmdoGains
 from .toml_files import TomlError, read_toml
 
 __all__ = [
@@ -113,8 +113,8 @@ class PlantConfig:
         noise_v: Rate noise std [rad/s].
         noise_x: End-effector position noise std [m].
         engine: Dynamics of the true plant, one of :data:`ENGINES`: ``"pinocchio"``
-            (``aba``, :class:`~dffsm.plant.Plant`) or ``"mujoco"`` (MuJoCo on the
-            exported MJCF, :class:`~dffsm.mujoco_plant.MujocoPlant`, for
+            (``aba``, :class:`~dffsm.simulation.plant.Plant`) or ``"mujoco"`` (MuJoCo on the
+            exported MJCF, :class:`~dffsm.simulation.mujoco_plant.MujocoPlant`, for
             independent validation; needs ``pip install 'dffsm[mujoco]'``).
     """
 

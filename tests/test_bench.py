@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from dffsm.bench import format_report, run_benchmark
+from dffsm.studies.bench import format_report, run_benchmark
 
 SIMS = Path(__file__).resolve().parent.parent / "sims"
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import dffsm
-from dffsm.description import read_description, robots_dir
+from dffsm.model.description import read_description, robots_dir
 
 XACRO = robots_dir() / "dffsm.urdf.xacro"
 

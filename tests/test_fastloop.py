@@ -10,11 +10,11 @@ import pinocchio as pin
 import pytest
 from conftest import VARIANT_ARGS, get_robot
 
-from dffsm import fastloop
-from dffsm.controllers import AdscController
+from dffsm.simulation import fastloop
+from dffsm.control.controllers import AdscController
 from dffsm.exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
 from dffsm.kernels import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
-from dffsm.robot import load_robot
+from dffsm.model.robot import load_robot
 from dffsm.scenario import load_scenario
 from dffsm.simulation import SimulationDiverged, build, simulate
 
@@ -382,7 +382,7 @@ def _rotated_root(robot):
 @pytest.mark.parametrize("name", ["paper", "dual-ur5"])
 def test_compiled_positions_follow_a_rotated_root_placement(name):
     """The object plant's compiled x against Pinocchio; the fused loop refuses such a root."""
-    from dffsm.plant import Plant
+    from dffsm.simulation.plant import Plant
 
     robot = _rotated_root(load_robot(name))
     plant = Plant(robot)

@@ -9,7 +9,7 @@ from conftest import random_state
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dffsm.integrators import rk4_step
+from dffsm.simulation.integrators import rk4_step
 
 SEEDS = st.integers(0, 2**31 - 1)
 PROPERTY = settings(max_examples=15, deadline=None)

@@ -1,4 +1,4 @@
-"""Figures and comparison tables of results (dffsm.plots) on synthetic runs."""
+"""Figures and comparison tables of results (dffsm.playback.plots) on synthetic runs."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ pytest.importorskip("matplotlib")
 
 from matplotlib.image import imread  # noqa: E402
 
-from dffsm import plots  # noqa: E402
+from dffsm.playback import plots  # noqa: E402
 from dffsm.results import Result  # noqa: E402
 
 N = 500

@@ -13,13 +13,13 @@ import pytest
 
 import dffsm
 from dffsm.cli import main
-from dffsm.observers import SlidingModeObserver, SmdoGains, coriolis_bound
-from dffsm.plant import Plant
+from dffsm.control.observers import SlidingModeObserver, SmdoGains, coriolis_bound
+from dffsm.simulation.plant import Plant
 from dffsm.references import ConstantDisturbance, SinusoidalDisturbance
 from dffsm.results import SCHEMA, load_result
 from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
 from dffsm.simulation import SimulationDiverged, simulate
-from dffsm.sweep import write_scenario
+from dffsm.studies.sweep import write_scenario
 from dffsm.toml_files import read_toml
 
 SIMS = Path(__file__).resolve().parent.parent / "sims"
@@ -219,7 +219,7 @@ def test_paper_scenario_conserves_momentum_for_60_s():
 @pytest.mark.parametrize("loop", ["fast", "objects"])
 def test_same_seed_gives_identical_runs(loop, monkeypatch):
     if loop == "objects":  # the fused loop declines, so simulate runs the objects
-        monkeypatch.setattr(dffsm.fastloop, "unsupported", lambda plant, ctrl: "forced")
+        monkeypatch.setattr(dffsm.simulation.fastloop, "unsupported", lambda plant, ctrl: "forced")
     noisy = PAPER.replace(
         plant=dataclasses.replace(PAPER.plant, noise_q=1e-5, noise_v=1e-4, noise_x=1e-5)
     )

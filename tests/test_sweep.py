@@ -16,7 +16,7 @@ import pytest
 from dffsm.exceptions import DffsmError
 from dffsm.scenario import ScenarioError, load_scenario
 from dffsm.simulation import simulate
-from dffsm.sweep import (
+from dffsm.studies.sweep import (
     TIMING_COLUMNS,
     SweepError,
     export_run,
@@ -28,7 +28,7 @@ from dffsm.sweep import (
     sample_seed,
     sweep_from_dict,
 )
-from dffsm.tune import TuneError, resolve_parameters, tune_command
+from dffsm.studies.tune import TuneError, resolve_parameters, tune_command
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "sims" / "paper.toml"
@@ -154,7 +154,7 @@ scale = {{ dist = "uniform", low = 0.5, high = 2.0 }}
 
 def _start(path: Path, out: Path, workers: int) -> subprocess.Popen[bytes]:
     code = (
-        "import sys; from dffsm.sweep import run_sweep_command; "
+        "import sys; from dffsm.studies.sweep import run_sweep_command; "
         f"sys.exit(run_sweep_command({str(path)!r}, {str(out)!r}, workers={workers}, quiet=True))"
     )
     return subprocess.Popen(

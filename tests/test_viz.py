@@ -24,7 +24,7 @@ import pinocchio as pin
 import pytest
 
 import dffsm
-from dffsm import viz
+from dffsm.playback import viz
 from dffsm.cli import main
 from dffsm.exceptions import InvalidParameterError
 from dffsm.results import Result, ResultError
@@ -179,7 +179,7 @@ class Page:
 
 
 def visual_names(robot: dffsm.FreeFloatingRobot) -> list[str]:
-    from dffsm.description import example_robot_data_dir
+    from dffsm.model.description import example_robot_data_dir
 
     geom = pin.buildGeomFromUrdfString(
         robot.model,

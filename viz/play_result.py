@@ -7,7 +7,7 @@ Usage (from the repository root, with the project installed in .venv)::
     .venv/bin/python viz/play_result.py out/paper --html out/paper/view.html
 
 The same as ``dffsm view`` / ``dffsm export``, written out with the Python API
-(``dffsm.viz``): build the scene once, then serve it or write it.
+(``dffsm.playback.viz``): build the scene once, then serve it or write it.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import argparse
 import time
 
 from dffsm.results import load_result
-from dffsm.viz import LiveViewer, build_scene, scene_html
+from dffsm.playback.viz import LiveViewer, build_scene, scene_html
 
 
 def main() -> None:

@@ -90,9 +90,9 @@ from typing import Any
 
 import numpy as np
 
-from .exceptions import DffsmError
-from .results import write_atomic
-from .scenario import (
+from ..exceptions import DffsmError
+from ..results import write_atomic
+from ..scenario import (
     CONTROLLERS,
     TOP_LEVEL,
     Scenario,
@@ -101,7 +101,7 @@ from .scenario import (
     load_scenario,
     scenario_from_dict,
 )
-from .toml_files import TomlError, read_toml
+from ..toml_files import TomlError, read_toml
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -972,7 +972,7 @@ def robot_bodies(scenario: Scenario) -> tuple[str, ...]:
     Returns:
         Body names, base first.
     """
-    from .robot import load_robot
+    from ..model.robot import load_robot
 
     rc = scenario.robot
     return load_robot(
@@ -1047,7 +1047,7 @@ def execute(task: RunTask) -> dict[str, Any]:
         ``diverged_at_s``, ``metrics``, ``run_time_s`` (building and simulating),
         ``host``, ``pid``, ``finished_at`` and ``scenario``.
     """
-    from .simulation import SimulationDiverged, simulate
+    from ..simulation.runner import SimulationDiverged, simulate
 
     status, error, diverged_at, result = "ok", None, None, None
     start = time.perf_counter()
@@ -1579,7 +1579,7 @@ def _write_outputs(
     summary = _summary_markdown(spec, out, records, controllers, worst)
     write_atomic(out / "summary.md", lambda fh: fh.write(summary))
     if plots and records:
-        from .plots import _pyplot, _save
+        from ..playback.plots import _pyplot, _save
 
         _error_plots(_pyplot(), _save, out, records, controllers, _error_label(records))
 

@@ -16,18 +16,19 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from . import fastloop, kernels
-from .controllers import AdscController, ComputedTorquePD, Controller
-from .exceptions import DffsmError, UnsupportedRunError
-from .kernels import base_elimination
-from .model import ReducedModel
+from .. import kernels
+from ..control.controllers import AdscController, ComputedTorquePD, Controller
+from ..control.observers import SlidingModeObserver, coriolis_bound
+from ..exceptions import DffsmError, UnsupportedRunError
+from ..kernels import base_elimination
+from ..model.reduced import ReducedModel
+from ..model.robot import FreeFloatingRobot, load_robot
+from ..references import TaskReference
+from ..results import Result
+from ..scenario import CONTROLLERS, Scenario, ScenarioError, check_control, expand_scales
+from . import fastloop
 from .mujoco_plant import MujocoPlant
-from .observers import SlidingModeObserver, coriolis_bound
 from .plant import Plant, PlantBase, speed_problem
-from .references import TaskReference
-from .results import Result
-from .robot import FreeFloatingRobot, load_robot
-from .scenario import CONTROLLERS, Scenario, ScenarioError, check_control, expand_scales
 
 __all__ = ["SimulationDiverged", "build", "initial_state", "simulate"]
 
@@ -151,8 +152,8 @@ def build(
 
     Returns:
         ``(nominal robot, plant, controller, reference, q0, v0)``; the plant is a
-        :class:`~dffsm.mujoco_plant.MujocoPlant` when ``plant.engine`` is
-        ``"mujoco"``, else a :class:`~dffsm.plant.Plant`.
+        :class:`~dffsm.simulation.mujoco_plant.MujocoPlant` when ``plant.engine`` is
+        ``"mujoco"``, else a :class:`~dffsm.simulation.plant.Plant`.
 
     Raises:
         DffsmError: A subclass naming what is wrong.

@@ -18,7 +18,7 @@ Joint mapping (``JointSpec``):
     * revolute (bounded or unbounded, aligned or not): ``hinge`` about the
       Pinocchio joint axis; prismatic: ``slide``.
 
-The physics matches the assumptions of :mod:`dffsm.plant`: zero gravity, no
+The physics matches the assumptions of :mod:`dffsm.simulation.plant`: zero gravity, no
 contacts (every geom has ``contype = conaffinity = 0`` and contacts are
 disabled), no joint damping, armature, friction, stiffness or limits, and
 ``inertiafromgeom="false"`` so that visual geoms carry no mass. Each end
@@ -38,8 +38,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import DffsmError, InvalidParameterError, UnsupportedJointError
-from .results import write_atomic
+from ..exceptions import DffsmError, InvalidParameterError, UnsupportedJointError
+from ..results import write_atomic
 from .robot import FreeFloatingRobot, load_robot
 
 __all__ = [
@@ -201,7 +201,7 @@ def to_mjcf(
 ) -> str:
     """Write a robot as an MJCF model (see the module docstring for the mapping).
 
-    The MJCF bodies are named after the robot's bodies (:attr:`~dffsm.robot.
+    The MJCF bodies are named after the robot's bodies (:attr:`~dffsm.model.robot.
     FreeFloatingRobot.body_names`), the joints after the Pinocchio joints (the
     planar root becomes ``<root>_x``, ``<root>_y``, ``<root>_yaw``), and the end
     effectors are sites named after their frames.

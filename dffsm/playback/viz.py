@@ -50,11 +50,11 @@ from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
-from .exceptions import DffsmError, InvalidParameterError
-from .results import Result, ResultError, write_atomic
+from ..exceptions import DffsmError, InvalidParameterError
+from ..results import Result, ResultError, write_atomic
 
 if TYPE_CHECKING:
-    from .robot import FreeFloatingRobot
+    from ..model.robot import FreeFloatingRobot
 
 __all__ = [
     "EXPORT_FPS",
@@ -219,8 +219,8 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
             robot cannot be loaded.
         RobotMismatchError: If the result's arrays do not fit that robot.
     """
-    from .robot import load_robot
-    from .scenario import expand_scales
+    from ..model.robot import load_robot
+    from ..scenario import expand_scales
 
     scenario = result.info.get("scenario")
     rc = scenario.get("robot") if isinstance(scenario, Mapping) else None
@@ -297,7 +297,7 @@ def check_result_robot(result: Result, robot: FreeFloatingRobot) -> None:
 
 
 def _package_dirs(robot: FreeFloatingRobot) -> list[str]:
-    from .description import example_robot_data_dir
+    from ..model.description import example_robot_data_dir
 
     dirs = []
     try:
@@ -1378,7 +1378,7 @@ class LiveViewer:
         self._closed = False
         self._socket: Any = None
         self._stderr: IO[bytes] = tempfile.TemporaryFile()
-        code = "import sys; from dffsm.viz import _serve; _serve(*map(eval, sys.argv[1:]))"
+        code = "import sys; from dffsm.playback.viz import _serve; _serve(*map(eval, sys.argv[1:]))"
         self.process = subprocess.Popen(
             [sys.executable, "-u", "-c", code, repr(port), repr(os.getpid())],
             stdin=subprocess.DEVNULL,

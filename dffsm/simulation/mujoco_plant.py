@@ -1,10 +1,10 @@
 """An independent plant: the same robot simulated by MuJoCo's dynamics (``[plant] engine``).
 
-:class:`MujocoPlant` has the interface and conventions of :class:`dffsm.plant.Plant`
+:class:`MujocoPlant` has the interface and conventions of :class:`dffsm.simulation.plant.Plant`
 (``reset``, ``saturate``, ``accel``, ``tabulate_disturbance``, ``step``,
 ``measure``, ``momentum``, ``task_positions``; ``q``/``v`` in Pinocchio's layout),
 so the controllers and :func:`dffsm.simulation.simulate` run against it unchanged.
-Its dynamics come from MuJoCo only, on the model :func:`dffsm.mjcf.to_mjcf` writes
+Its dynamics come from MuJoCo only, on the model :func:`dffsm.model.mjcf.to_mjcf` writes
 from the true robot; Pinocchio is used for nothing but unit conversions of the
 measurement noise, and to give callers ``model``/``data`` of the true robot.
 
@@ -14,7 +14,7 @@ Integration:
     integrator is not used: it would hold ``qfrc_applied`` over the step).
     The torque is zero-order held over the control period; the joint
     disturbance is evaluated at every RK4 stage time (``t``, ``t + dt/2`` twice,
-    ``t + dt``), exactly like :class:`~dffsm.plant.Plant`; both enter as
+    ``t + dt``), exactly like :class:`~dffsm.simulation.plant.Plant`; both enter as
     ``qfrc_applied`` on the arm dofs. Slide and hinge coordinates (the planar
     root, the arm joints) are Euclidean, so RK4 on them is plain RK4; a free
     joint's quaternion follows ``quat_dot = quat * (0, omega) / 2`` (RK4 in the
@@ -35,7 +35,7 @@ Conventions (MuJoCo -> Pinocchio):
 Momentum (:meth:`MujocoPlant.momentum`): from MuJoCo's ``mj_subtreeVel``
 (linear momentum ``m c_dot`` and angular momentum about the system CoM, world
 frame), moved to the base origin and rotated into the base frame: the same
-base-conjugate quantity as ``H_b: v`` in :meth:`dffsm.plant.Plant.momentum`.
+base-conjugate quantity as ``H_b: v`` in :meth:`dffsm.simulation.plant.Plant.momentum`.
 """
 
 from __future__ import annotations
@@ -46,8 +46,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import ShapeError
-from .mjcf import MjcfError, joint_specs, to_mjcf
+from ..exceptions import ShapeError
+from ..model.mjcf import MjcfError, joint_specs, to_mjcf
 from .plant import PlantBase
 
 __all__ = ["MujocoPlant", "MujocoUnavailableError", "import_mujoco"]
@@ -94,11 +94,11 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 class MujocoPlant(PlantBase):
     """A simulated free-floating robot whose dynamics are MuJoCo's.
 
-    Same arguments as :class:`dffsm.plant.Plant`.
+    Same arguments as :class:`dffsm.simulation.plant.Plant`.
 
     Args:
         robot: The *true* robot (typically a perturbed copy of the nominal one);
-            it is exported with :func:`dffsm.mjcf.to_mjcf` and compiled.
+            it is exported with :func:`dffsm.model.mjcf.to_mjcf` and compiled.
         disturbance: Joint torque disturbance ``d(t)``, or None.
         substeps: RK4 steps per control period.
         torque_limit: Symmetric saturation of the commanded torques [N m], or None.

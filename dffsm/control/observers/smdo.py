@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dposv
 
-from ..exceptions import DffsmError, check_non_negative
-from ..kernels import smdo_advance
+from ...exceptions import DffsmError, check_non_negative
+from ...kernels import smdo_advance
 from .base import Observer
 
 __all__ = ["SlidingModeObserver", "SmdoGains", "coriolis_bound"]
@@ -132,7 +132,7 @@ def coriolis_bound(robot: object, samples: int = 200, seed: int = 0) -> float:
     """``c_0``: the largest ``||C0(q, dq)||_2 / ||dq||`` over sampled states.
 
     Args:
-        robot: The nominal :class:`~dffsm.robot.FreeFloatingRobot`.
+        robot: The nominal :class:`~dffsm.model.robot.FreeFloatingRobot`.
         samples: Number of random configurations and rate directions.
         seed: Sampling seed.
 

@@ -3,7 +3,7 @@
 Figures printed (and returned as a dict, JSON-ready), all medians over
 several repeats in one process:
 
-- the cost per control step of the fused loop (:mod:`dffsm.fastloop`, what
+- the cost per control step of the fused loop (:mod:`dffsm.simulation.fastloop`, what
   ``dffsm run`` uses), measured whole over a run of ticks and split into model
   (``crba``, the base elimination, ``computeCoriolisMatrix``), controller
   (the ADSC kernel without the observer), observer (the SMDO's share of that
@@ -37,13 +37,14 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from . import fastloop, kernels
-from .controllers import AdscController
-from .exceptions import DffsmError
-from .fastloop import FastLoop, fused_loop
-from .kernels import base_elimination
-from .scenario import Scenario, load_scenario
-from .simulation import build
+from .. import kernels
+from ..control.controllers import AdscController
+from ..exceptions import DffsmError
+from ..kernels import base_elimination
+from ..scenario import Scenario, load_scenario
+from ..simulation import fastloop
+from ..simulation.fastloop import FastLoop, fused_loop
+from ..simulation.runner import build
 
 __all__ = ["run_benchmark", "format_report"]
 
@@ -285,7 +286,7 @@ def _floor_timer(scenario: Scenario, steps: int) -> Callable[[], float]:
 
 def _scaling_scenario(base: Scenario, links: int, root: str) -> Scenario:
     """The paper scenario on a robot with ``links`` links per arm, paths at its reach."""
-    from .robot import load_robot
+    from ..model.robot import load_robot
 
     length = 1.7 / links
     args = {
@@ -304,7 +305,7 @@ def _scaling_scenario(base: Scenario, links: int, root: str) -> Scenario:
     q[robot.nq - robot.n :] = joint_guess
     x = robot.task_position(q)
     p = len(robot.pos_rows)
-    from .references import CirclePath
+    from ..references import CirclePath
 
     paths = []
     for e in range(2):
@@ -357,7 +358,7 @@ def run_benchmark(
     floor = fused.pop("floor")
     ratio = fused.pop("ratio_to_floor")
     speedup = fused.pop("speedup_vs_reference")
-    from .simulation import simulate
+    from ..simulation.runner import simulate
 
     rtfs = []
     for _ in range(max(1, repeat // 2)):

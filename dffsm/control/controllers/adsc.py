@@ -19,12 +19,12 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
-from ..exceptions import DffsmError, InvalidParameterError, check_non_negative
-from ..kernels import adsc_step, base_elimination
-from ..measurement import Measurement
+from ...exceptions import DffsmError, InvalidParameterError, check_non_negative
+from ...kernels import adsc_step, base_elimination
+from ...measurement import Measurement
+from ...model.robot import FreeFloatingRobot
+from ...references import TaskReference
 from ..observers.base import Observer
-from ..references import TaskReference
-from ..robot import FreeFloatingRobot
 from .base import Controller
 
 __all__ = ["AdscController", "AdscGains"]

@@ -6,7 +6,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from ..measurement import Measurement
+from ...measurement import Measurement
 
 __all__ = ["Controller"]
 

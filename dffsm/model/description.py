@@ -1,7 +1,7 @@
 """Robot descriptions: URDF and xacro files read into URDF text, arms composed on a base.
 
 Nothing here knows about dynamics; it turns files into checked URDF text that
-:mod:`dffsm.robot` hands to Pinocchio.
+:mod:`dffsm.model.robot` hands to Pinocchio.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .exceptions import InertiaError, RobotDescriptionError, XacroArgumentError
+from ..exceptions import InertiaError, RobotDescriptionError, XacroArgumentError
 
 __all__ = [
     "ArmMount",
@@ -35,7 +35,7 @@ def robots_dir() -> Path:
     Returns:
         ``dffsm/_robots`` in an installed wheel, else the repository's ``robots/``.
     """
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parent.parent  # the dffsm package
     for candidate in (here / "_robots", here.parent / "robots"):
         if candidate.is_dir():
             return candidate

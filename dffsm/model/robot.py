@@ -28,6 +28,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ..exceptions import (
+    DffsmError,
+    InvalidOptionError,
+    InvalidParameterError,
+    RobotDescriptionError,
+    ShapeError,
+    UnknownNameError,
+)
 from .description import (
     ArmMount,
     check_description,
@@ -37,16 +45,8 @@ from .description import (
     read_description,
     robots_dir,
 )
-from .exceptions import (
-    DffsmError,
-    InvalidOptionError,
-    InvalidParameterError,
-    RobotDescriptionError,
-    ShapeError,
-    UnknownNameError,
-)
 from .kinematics import VirtualManipulator
-from .model import ReducedDynamics, ReducedModel
+from .reduced import ReducedDynamics, ReducedModel
 
 __all__ = [
     "BUILTIN_ROBOTS",

@@ -14,7 +14,7 @@ the gains (bounds ``[g0 / span, g0 * span]`` around the scenario's gains unless
 given as ``NAME=LOW:HIGH``), with the scenario's own gains in the first
 population, deferred updating, no gradient polish, and at most ``budget`` cost
 evaluations (each one ``K`` simulations). A whole generation is evaluated at
-once on the sweep's :class:`~dffsm.sweep.Executor` (local processes or a Dask
+once on the sweep's :class:`~dffsm.studies.sweep.Executor` (local processes or a Dask
 cluster), so ``K x population`` runs go on in parallel.
 
 The plants come from a sweep file's distributions when the scenario file has a
@@ -37,9 +37,10 @@ from typing import Any
 
 import numpy as np
 
-from .exceptions import DffsmError
-from .results import write_atomic
-from .scenario import CONTROLLERS, load_scenario
+from ..exceptions import DffsmError
+from ..results import write_atomic
+from ..scenario import CONTROLLERS, load_scenario
+from ..toml_files import TomlError, read_toml
 from .sweep import (
     Executor,
     RunTask,
@@ -48,7 +49,6 @@ from .sweep import (
     sweep_from_dict,
     write_scenario,
 )
-from .toml_files import TomlError, read_toml
 
 __all__ = [
     "FAILED_COST",
@@ -273,7 +273,7 @@ def run_cost(record: Mapping[str, Any], torque_weight: float) -> tuple[float, bo
     """One run's share of the cost.
 
     Args:
-        record: The run's record (:func:`dffsm.sweep.execute`).
+        record: The run's record (:func:`dffsm.studies.sweep.execute`).
         torque_weight: ``w`` [m per N m].
 
     Returns:

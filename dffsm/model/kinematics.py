@@ -19,8 +19,8 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import ShapeError, UnsupportedJointError
-from .kernels import FREE_FLYER_ROOT, PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED, body_rotations
+from ..exceptions import ShapeError, UnsupportedJointError
+from ..kernels import FREE_FLYER_ROOT, PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED, body_rotations
 
 __all__ = ["REVOLUTE_JOINTS", "VirtualManipulator", "fk_tables", "skew"]
 

@@ -54,7 +54,7 @@ def self_check(robot: FreeFloatingRobot, samples: int = 20, seed: int = 0) -> Se
     Returns:
         The worst residuals.
     """
-    from .exceptions import UnsupportedJointError
+    from ..exceptions import UnsupportedJointError
 
     rng = np.random.default_rng(seed)
     worst = dict.fromkeys(("symmetry", "skew", "aba", "jacobian", "momentum"), 0.0)

@@ -36,10 +36,11 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
-from .controllers import AdscController, ComputedTorquePD
-from .controllers.base import Controller
-from .exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
-from .kernels import (
+from ..control.controllers import AdscController, ComputedTorquePD
+from ..control.controllers.base import Controller
+from ..control.observers import SlidingModeObserver
+from ..exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
+from ..kernels import (
     FREE_FLYER_ROOT,
     cholesky_into,
     cholesky_solve_into,
@@ -50,11 +51,10 @@ from .kernels import (
     se3_integrate,
     task_positions_into,
 )
-from .kinematics import REVOLUTE_JOINTS, fk_tables
-from .measurement import Measurement
-from .observers import SlidingModeObserver
+from ..measurement import Measurement
+from ..model.kinematics import REVOLUTE_JOINTS, fk_tables
+from ..references import TaskReference
 from .plant import MAX_SPEED, Plant, PlantBase, speed_problem
-from .references import TaskReference
 
 __all__ = ["FastLoop", "fused_loop", "unsupported"]
 
@@ -566,7 +566,7 @@ def _chart(root: int, xi: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
 def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  # noqa: E741
     """Sensor readings ``qm, vm, xm`` at the plant state, with the noise row ``k``.
 
-    Mirrors :meth:`dffsm.plant.PlantBase.measure`: the draws of a tick come in
+    Mirrors :meth:`dffsm.simulation.plant.PlantBase.measure`: the draws of a tick come in
     the order q, v, x, each only when its std is positive. Also leaves the
     true task positions in ``xt`` (what the log records), the true body
     rotations and origins in ``R``, ``P`` and the momentum in ``mom``.
@@ -896,7 +896,7 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
 
 @njit(cache=True, error_model="numpy")
 def ct_pd_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> int:
-    """Computed torque + PD (:mod:`dffsm.controllers.ct_pd`), saturation and the tick's log row.
+    """Computed torque + PD (:mod:`~dffsm.control.controllers.ct_pd`), saturation, the log row.
 
     The nominal end-effector Jacobian is built as Pinocchio's
     ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)`` builds it: the world joint
@@ -1065,7 +1065,7 @@ def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
 
     Returns:
         :data:`OK`, :data:`V_BAD` when the new velocity is not finite or
-        beyond :data:`~dffsm.plant.MAX_SPEED`, or :data:`PAST_END`.
+        beyond :data:`~dffsm.simulation.plant.MAX_SPEED`, or :data:`PAST_END`.
     """
     numba.literally(shape)
     I = _ints(F)  # noqa: E741

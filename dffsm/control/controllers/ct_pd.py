@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dposv
 
-from ..exceptions import DffsmError, check_non_negative
-from ..measurement import Measurement
-from ..references import TaskReference
-from ..robot import FreeFloatingRobot
+from ...exceptions import DffsmError, check_non_negative
+from ...measurement import Measurement
+from ...model.robot import FreeFloatingRobot
+from ...references import TaskReference
 from .base import Controller
 
 __all__ = ["ComputedTorqueGains", "ComputedTorquePD"]

@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
-from .exceptions import DffsmError
+from ..exceptions import DffsmError
 
 __all__ = ["ReducedDynamics", "ReducedModel"]
 

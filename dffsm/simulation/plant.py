@@ -3,7 +3,7 @@
 Torques are held constant over a control period (zero-order hold); the joint
 disturbance is evaluated at every RK4 stage time. The configuration is
 integrated on its manifold (Runge-Kutta-Munthe-Kaas, see
-:mod:`dffsm.integrators`), with the chart correction applied to the base block
+:mod:`dffsm.simulation.integrators`), with the chart correction applied to the base block
 only when every arm joint is a plain 1-DoF joint (its block is the identity).
 """
 
@@ -15,9 +15,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import InvalidParameterError, UnsupportedJointError
-from .integrators import chart_velocity, rk4_step
-from .kernels import (
+from ..exceptions import InvalidParameterError, UnsupportedJointError
+from ..kernels import (
     end_effector_positions,
     rk4_combine,
     rk4_stage,
@@ -26,10 +25,11 @@ from .kernels import (
     se3_chart_rate,
     se3_integrate,
 )
-from .kinematics import fk_tables
-from .measurement import Measurement
-from .references import Disturbance
-from .robot import FreeFloatingRobot
+from ..measurement import Measurement
+from ..model.kinematics import fk_tables
+from ..model.robot import FreeFloatingRobot
+from ..references import Disturbance
+from .integrators import chart_velocity, rk4_step
 
 __all__ = ["MAX_SPEED", "Plant", "PlantBase", "speed_problem"]
 
@@ -341,7 +341,7 @@ class Plant(PlantBase):
         return a_start if a_start is not None else np.zeros(self.robot.nv)
 
     def step_reference(self, tau: np.ndarray, h: float) -> None:
-        """The same step through the plain :func:`dffsm.integrators.rk4_step` (for tests).
+        """The same step through the plain :func:`~dffsm.simulation.integrators.rk4_step` (tests).
 
         Args:
             tau: Applied arm torques (n) [N m].

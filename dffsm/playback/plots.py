@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from .exceptions import DffsmError
-from .results import Result, write_atomic
+from ..exceptions import DffsmError
+from ..results import Result, write_atomic
 
 __all__ = [
     "compare_errors",
