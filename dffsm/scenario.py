@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any, cast
 
 from . import references as refs
+from .control import registry
 from .control.controllers.adsc import AdscGains
 from .control.controllers.ct_pd import ComputedTorqueGains
 from .control.observers.smdo import SmdoGains
@@ -37,13 +38,8 @@ __all__ = [
     "scenario_from_dict",
 ]
 
-#: Controller names and what they switch on.
-CONTROLLERS = {
-    "adsc-smdo": "ADSC with the sliding-mode observer and kinematic adaptation (the paper)",
-    "adsc": "ADSC with kinematic adaptation, no observer",
-    "adsc-smdo-fixed": "ADSC with the observer, kinematic adaptation off",
-    "ct-pd": "task-space computed torque + PD on the nominal model",
-}
+#: Controller names and what they switch on (read from :mod:`dffsm.control.registry`).
+CONTROLLERS = {name: entry.summary for name, entry in registry.CONTROLLERS.items()}
 
 #: Simulation engines of the true plant (``[plant] engine``).
 ENGINES = ("pinocchio", "mujoco")
@@ -154,7 +150,12 @@ class ControlConfig:
     """Controller choice, rate and the initial kinematic estimate.
 
     Attributes:
-        controller: One of :data:`CONTROLLERS`.
+        controller: A name of :data:`dffsm.control.registry.CONTROLLERS`, or a
+            plug-in ``"path/to/file.py:Class"`` (relative to the scenario file) or
+            ``"package.module:Class"``, made with ``[controller_params]``.
+        observer: The disturbance observer: ``""`` for the controller's own
+            choice, ``"none"``, a name of :data:`dffsm.control.registry.OBSERVERS`,
+            or a plug-in spec, made with ``[observer_params]``.
         rate: Control rate [Hz].
         duration: Run length [s].
         transient: Time after which "after transient" metrics count [s].
@@ -164,6 +165,7 @@ class ControlConfig:
     """
 
     controller: str = "adsc-smdo"
+    observer: str = ""
     rate: float = 1000.0
     duration: float = 60.0
     transient: float = 20.0
@@ -186,6 +188,9 @@ class Scenario:
         adsc: ADSC gains.
         observer: SMDO gains (``c_0 = 0`` means: compute from the model).
         ct_pd: Computed-torque gains.
+        controller_params: Keyword parameters of a plug-in controller.
+        observer_params: Keyword parameters of a plug-in observer.
+        adaptive_law_params: Keyword parameters of the adaptive law (e.g. ``bound``).
         source: The file it came from (paths in it are relative to its folder).
     """
 
@@ -199,6 +204,9 @@ class Scenario:
     adsc: AdscGains
     observer: SmdoGains
     ct_pd: ComputedTorqueGains
+    controller_params: Mapping[str, Any] = field(default_factory=dict)
+    observer_params: Mapping[str, Any] = field(default_factory=dict)
+    adaptive_law_params: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
 
     def replace(self, **changes: Any) -> Scenario:
@@ -214,6 +222,9 @@ class Scenario:
         out: dict[str, Any] = {"name": self.name, "source": self.source}
         for key in ("robot", "plant", "initial", "control", "adsc", "observer", "ct_pd"):
             out[key] = _plain(dataclasses.asdict(getattr(self, key)))
+        for key in _PARAM_TABLES:
+            if getattr(self, key):
+                out[key] = _plain(dict(getattr(self, key)))
         out["paths"] = [
             {"type": _path_type(p), **_plain(dataclasses.asdict(cast(Any, p)))} for p in self.paths
         ]
@@ -326,6 +337,9 @@ def _build(cls: type, table: Mapping[str, Any], where: str) -> Any:
         raise ScenarioError(where, str(exc)) from exc
 
 
+#: The free-form tables of plug-in parameters.
+_PARAM_TABLES = ("controller_params", "observer_params", "adaptive_law_params")
+
 TOP_LEVEL = (
     "name",
     "robot",
@@ -337,7 +351,16 @@ TOP_LEVEL = (
     "adsc",
     "observer",
     "ct_pd",
+    *_PARAM_TABLES,
 )
+
+
+def _check_spec(where: str, kind: str, spec: str, extra: tuple[str, ...] = ()) -> None:
+    """A registered name (or one of ``extra``) or a plug-in spec; else the valid choices."""
+    if spec in extra or spec in registry.FAMILIES[kind] or registry.is_plugin_spec(spec):
+        return
+    valid = [*extra, *registry.names(kind), "path/to/file.py:Class", "package.module:Class"]
+    raise ScenarioError(where, str(InvalidOptionError(kind.replace(" ", "_"), spec, valid)))
 
 
 def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
@@ -363,11 +386,15 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     adsc = _build(AdscGains, data.get("adsc", {}), "adsc")
     observer = _build(SmdoGains, data.get("observer", {}), "observer")
     ct_pd = _build(ComputedTorqueGains, data.get("ct_pd", {}), "ct_pd")
-    if control.controller not in CONTROLLERS:
-        raise ScenarioError(
-            "control.controller",
-            str(InvalidOptionError("controller", control.controller, list(CONTROLLERS))),
-        )
+    _check_spec("control.controller", "controller", control.controller)
+    _check_spec("control.observer", "observer", control.observer, ("", "none"))
+    _check_spec("adsc.adaptive_law", "adaptive law", adsc.adaptive_law)
+    params = {}
+    for key in _PARAM_TABLES:
+        table = data.get(key, {})
+        if not isinstance(table, Mapping):
+            raise ScenarioError(key, f"expected a table of keyword parameters, got {table!r}")
+        params[key] = {str(k): _freeze(v) for k, v in table.items()}
     check_control(control)
     if not isinstance(plant.substeps, int) or plant.substeps < 1:
         raise ScenarioError(
@@ -416,6 +443,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         adsc=adsc,
         observer=observer,
         ct_pd=ct_pd,
+        **params,
         source=source,
     )
 

@@ -14,20 +14,18 @@ def test_benchmark_reports_every_part():
     report = run_benchmark(str(SIMS / "paper.toml"), steps=60, repeat=1, scaling=False)
     parts = ("model", "controller", "observer", "plant")
     for part in parts:
-        for loop in ("objects_us", "reference_us"):
-            assert report[loop][part] > 0, (loop, part)
+        assert report["objects_us"][part] > 0, part
     for part in ("model", "controller", "plant"):
         assert report["fast_us"][part] > 0, part
-    for loop, step in (("objects_us", "step_objects_us"), ("reference_us", "step_reference_us")):
-        o = report[loop]
-        assert o["controller"] == o["controller_total"] - o["model"]
-        assert report[step] == sum(o[p] for p in parts)
+    o = report["objects_us"]
+    assert o["controller"] == o["controller_total"] - o["model"]
+    assert report["step_objects_us"] == sum(o[p] for p in parts)
     assert report["step_fast_us"] == report["fast_us"]["whole"]
-    for key in ("floor_us", "ratio_to_floor", "speedup_vs_reference", "real_time_factor"):
+    for key in ("floor_us", "ratio_to_floor", "speedup_vs_objects", "real_time_factor"):
         assert report[key] > 0, key
     json.dumps(report)  # JSON-ready, as --json writes it
     text = format_report(report)
-    assert "floor (bare Pinocchio calls)" in text and "speed-up over the reference" in text
+    assert "floor (bare Pinocchio calls)" in text and "speed-up over the object loop" in text
 
 
 def test_bench_command_writes_json(tmp_path):

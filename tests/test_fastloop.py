@@ -10,13 +10,12 @@ import pinocchio as pin
 import pytest
 from conftest import VARIANT_ARGS, get_robot
 
-from dffsm.simulation import fastloop
 from dffsm.control.controllers import AdscController
 from dffsm.exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
 from dffsm.kernels import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from dffsm.model.robot import load_robot
 from dffsm.scenario import load_scenario
-from dffsm.simulation import SimulationDiverged, build, simulate
+from dffsm.simulation import SimulationDiverged, build, fastloop, simulate
 
 SIMS = Path(__file__).resolve().parent.parent / "sims"
 PAPER = load_scenario(SIMS / "paper.toml")
@@ -135,7 +134,7 @@ def test_computed_torque_jacobian_is_pinocchios(geometry):
     plant, loop = _loop_for(scenario, steps=3)
     loop.warm_up()
     ctrl, model = loop.controller, loop.controller.robot.model
-    nom, nd = ctrl._reduced.model, ctrl._reduced.data
+    nom, nd = loop.nominal
     rng = np.random.default_rng(7)
     for _ in range(5):
         q = pin.randomConfiguration(model, -3 * np.ones(model.nq), 3 * np.ones(model.nq))
@@ -145,7 +144,7 @@ def test_computed_torque_jacobian_is_pinocchios(geometry):
         loop._entries["model_kernel"](loop.F, pin.crba(nom, nd, q), loop.shape)
         C = pin.computeCoriolisMatrix(nom, nd, q, loop.view("nu"))
         assert loop._entries["control"](loop.F, C, nd.J, loop.shape) == fastloop.OK
-        expected = ctrl._reduced.compute(q, v[ctrl.robot.nb :]).J
+        expected = ctrl.robot.reduced_dynamics(q, v[ctrl.robot.nb :]).J
         J = loop.view("Jh").reshape(expected.shape)
         assert np.abs(expected).max() > 0.1  # a real Jacobian, not zeros
         np.testing.assert_allclose(J, expected, rtol=0, atol=1e-13)
@@ -438,7 +437,7 @@ def test_kernels_write_nothing_past_the_last_tick(controller):
     loop.load_controller()
     assert loop.run() == (3, fastloop.OK)
     assert (loop.I[fastloop._TICK], loop.I[fastloop._SUBSTEP]) == (3, 6)
-    nom, nd = loop.controller._reduced.model, loop.controller._reduced.data
+    nom, nd = loop.nominal
     C = pin.computeCoriolisMatrix(nom, nd, loop.view("qm"), loop.view("nu"))
     a = pin.aba(plant.model, plant.data, loop.view("q"), loop.view("v"), loop.view("fs"))
     for tick, substep in ((3, 6), (2, 10**9), (2, 3)):
@@ -469,14 +468,14 @@ def test_computed_torque_state_goes_back_and_forth():
     assert loop.I[fastloop._STARTED] == 0
     assert loop.run() == (20, fastloop.OK)
     nb = ctrl.robot.nb
-    expected = ctrl._reduced.compute(loop.view("qm"), loop.view("vm")[nb:]).J
-    assert ctrl._J_prev is not None
-    np.testing.assert_allclose(ctrl._J_prev, expected, rtol=0, atol=1e-13)
+    expected = ctrl.robot.reduced_dynamics(loop.view("qm"), loop.view("vm")[nb:]).J
+    assert ctrl.j_prev is not None
+    np.testing.assert_allclose(ctrl.j_prev.reshape(expected.shape), expected, rtol=0, atol=1e-13)
     plant, other = _loop_for(PAPER.with_control(controller="ct-pd"), steps=5)
-    other.controller._J_prev = ctrl._J_prev
+    other.controller.j_prev = ctrl.j_prev
     other.load_controller()
     assert other.I[fastloop._STARTED] == 1
-    assert np.array_equal(other.view("j_prev"), ctrl._J_prev.ravel())
+    assert np.array_equal(other.view("j_prev"), ctrl.j_prev.ravel())
 
 
 @pytest.mark.parametrize(
@@ -503,7 +502,7 @@ def test_entry_points_are_looked_up_for_the_arrays_passed():
     plant, loop = _loop_for(PAPER, steps=3)
     loop.controller.reset(loop.measure_first())
     loop.load_controller()
-    nom, nd = loop.controller._reduced.model, loop.controller._reduced.data
+    nom, nd = loop.nominal
     F0 = loop.F.copy()
     F0[loop._where["vm"]] = np.random.default_rng(5).standard_normal(loop.controller.robot.nv)
     loop._entries["model_kernel"](F0, pin.crba(nom, nd, F0[loop._where["qm"]]), loop.shape)

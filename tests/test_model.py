@@ -9,6 +9,7 @@ from conftest import random_state
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dffsm.model.jhat import jhat_into, regressor_transpose_into, velocity_bodies
 from dffsm.simulation.integrators import rk4_step
 
 SEEDS = st.integers(0, 2**31 - 1)
@@ -227,8 +228,8 @@ def test_momentum_stays_zero_under_aba_rk4(name):
 
 @PROPERTY
 @given(seed=SEEDS)
-def test_fast_kinematics_match_reference(position_robot, seed):
-    """The vectorised J_hat and Y_k' z used on the control path equal the plain loops."""
+def test_compiled_kinematics_match_the_model(position_robot, seed):
+    """The compiled J_hat and Y_k' z the loops call equal the model's NumPy J_hat and Y_k."""
     robot = position_robot
     kin = robot.kinematics
     q, dq = random_state(robot, seed)
@@ -237,15 +238,21 @@ def test_fast_kinematics_match_reference(position_robot, seed):
     red = robot.reduced_dynamics(q, dq)
     data = robot.model.createData()
     pin.computeJointJacobians(robot.model, data, q)
-    np.testing.assert_allclose(
-        kin.jacobian_from_data(data, red.T, theta), kin.jacobian(q, red.T, theta), atol=1e-13
-    )
+    nv, n, nb, m = robot.nv, robot.n, robot.nb, robot.m
+    pe, nbod = len(robot.pos_rows), robot.model.njoints - 1
+    slots = np.argwhere(kin.mask).astype(np.int64).ravel()
+    parent, vbody = np.asarray(kin.fk[1], dtype=np.int64), velocity_bodies(robot.model)
+    R = kin.rotations(data).reshape(-1)
+    Jh = np.zeros(m * n)
+    sizes = (nv, n, nb, pe, nbod, m // pe, theta.size)
+    jhat_into(R, theta, slots, parent, vbody, data.J, np.ascontiguousarray(red.T).ravel(), sizes,
+              np.zeros(m // pe * nbod * 3), np.zeros(nbod * 3), np.zeros(m * nv), Jh)  # fmt: skip
+    np.testing.assert_allclose(Jh.reshape(m, n), kin.jacobian(q, red.T, theta), atol=1e-13)
     z = rng.standard_normal(robot.m)
-    np.testing.assert_allclose(
-        kin.regressor_transpose_from_data(data, red.nu, z),
-        kin.regressor(q, red.nu).T @ z,
-        atol=1e-13,
-    )
+    ytz = np.zeros(theta.size)
+    regressor_transpose_into(R, z, red.nu, slots, parent, vbody, data.J, (nv, pe, nbod, theta.size),
+                             np.zeros(nbod * 3), ytz)  # fmt: skip
+    np.testing.assert_allclose(ytz, kin.regressor(q, red.nu).T @ z, atol=1e-13)
 
 
 @PROPERTY

@@ -19,10 +19,10 @@ from conftest import get_robot
 
 import dffsm
 from dffsm.model.mjcf import MjcfError, export_mjcf_command, joint_specs, to_mjcf
-from dffsm.simulation.plant import Plant
 from dffsm.references import SinusoidalDisturbance
 from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
 from dffsm.simulation import build, simulate
+from dffsm.simulation.plant import Plant
 
 try:
     import mujoco

@@ -10,15 +10,16 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from oracles import AdscOracle
 
 import dffsm
 from dffsm.cli import main
 from dffsm.control.observers import SlidingModeObserver, SmdoGains, coriolis_bound
-from dffsm.simulation.plant import Plant
 from dffsm.references import ConstantDisturbance, SinusoidalDisturbance
 from dffsm.results import SCHEMA, load_result
 from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
 from dffsm.simulation import SimulationDiverged, simulate
+from dffsm.simulation.plant import Plant
 from dffsm.studies.sweep import write_scenario
 from dffsm.toml_files import read_toml
 
@@ -397,30 +398,30 @@ def test_tabulated_paths_match_pointwise_evaluation(path):
 
 
 @pytest.mark.parametrize("scenario_file", ["paper_tuned.toml", "spatial_ur5.toml"])
-def test_compiled_control_step_matches_reference(scenario_file):
-    """The numba kernels of the ADSC and the SMDO give the NumPy reference's numbers."""
+def test_compiled_control_step_matches_numpy_oracle(scenario_file):
+    """The compiled ADSC and SMDO the loops call give the NumPy textbook's numbers."""
     from dffsm.simulation import build
 
     scenario = load_scenario(SIMS / scenario_file)
     runs = []
-    for fast in (True, False):
+    for compiled in (True, False):
         robot, plant, ctrl, ref, q0, v0 = build(scenario)
         plant.reset(q0, v0)
-        ctrl.reset(plant.measure())
+        first = plant.measure()
+        ctrl.reset(first)
+        stepper = ctrl if compiled else AdscOracle(ctrl)
+        if not compiled:
+            stepper.observer.reset(first.v[robot.nb :])
         taus, thetas, deltas = [], [], []
         for k in range(300):
             t = k * 1e-3
             meas = plant.measure()
-            tau = ctrl.step(t, meas) if fast else ctrl.step_reference(t, meas)
-            if fast:
-                ctrl.applied(tau)
-            else:
-                dq, M, C = ctrl._last
-                ctrl.observer.advance_reference(dq, M, C, tau, ctrl.h)
+            tau = stepper.step(t, meas)
+            stepper.applied(tau)
             plant.step(tau, 1e-3)
             taus.append(tau.copy())
-            thetas.append(ctrl.theta_hat.copy())
-            deltas.append(ctrl.delta_hat.copy())
+            thetas.append(stepper.theta.copy())
+            deltas.append(stepper.observer.delta_hat.copy())
         runs.append((np.array(taus), np.array(thetas), np.array(deltas)))
     for fast_arr, ref_arr in zip(runs[0], runs[1], strict=True):
         # issue 5: the compiled path may not change results beyond 1e-12

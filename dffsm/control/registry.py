@@ -74,7 +74,7 @@ class Entry:
             The class.
         """
         module, _, cls = self.target.partition(":")
-        return getattr(importlib.import_module(module), cls)  # type: ignore[no-any-return]
+        return getattr(importlib.import_module(module), cls)
 
 
 def _family(*entries: Entry) -> Mapping[str, Entry]:

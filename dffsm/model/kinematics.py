@@ -100,7 +100,8 @@ class VirtualManipulator:
         )
         self.bodies = list(range(1, model.njoints))
         self.W = np.stack([self._vectors(f) for f in self.frame_ids])  # (n_ee, n_bodies, 3)
-        self._fk = fk_tables(model)[:5]
+        #: The rotation tables of :func:`fk_tables` (kind, parent, iq, placement, axis).
+        self.fk = fk_tables(model)[:5]
         self.mask = self._identifiable()
         # support[b, j]: velocity j moves body b (j belongs to a joint on b's chain)
         self.support = np.zeros((len(self.bodies), model.nv))
@@ -261,71 +262,7 @@ class VirtualManipulator:
         Returns:
             ``R_b`` for every body, base first (n_bodies x 3 x 3).
         """
-        return body_rotations(q, *self._fk)
-
-    def jacobian_from_data(
-        self,
-        data: pin.Data,
-        T: np.ndarray,
-        theta: np.ndarray,
-        R: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Fast :meth:`jacobian` from the joint placements and Jacobians in ``data``.
-
-        Column j of the world joint Jacobian holds the axis ``a_j`` of velocity j,
-        so ``-sum_b [R_b w_b]x J_omega,b`` has column ``a_j x U_j`` with
-        ``U_j = sum over the bodies j moves of R_b w_b``.
-
-        Args:
-            data: Data after ``computeJointJacobians`` (or ``computeCoriolisMatrix``).
-            T: Velocity map (nv x n).
-            theta: Parameter estimate (``n_params``) [m].
-            R: :meth:`rotations` of ``data``, if already at hand.
-
-        Returns:
-            ``J_hat`` (n_ee * len(pos_rows), n) [m/rad].
-        """
-        if R is None:
-            R = self.rotations(data)
-        W = np.zeros(self.W.shape)
-        W[self.mask] = theta
-        u = (R @ W[..., None])[..., 0]  # (n_ee, n_bodies, 3): R_b w_b
-        U = self.support.T @ u  # (n_ee, nv, 3)
-        # a_j x U_j as one batched matrix product (np.cross is ~10x slower here)
-        cols = (_skews(data.J[3:].T) @ U[..., None])[..., 0]
-        Jfull = cols[:, :, self._pos].transpose(0, 2, 1).reshape(-1, self.model.nv)
-        return np.asarray(Jfull @ T)
-
-    def regressor_transpose_from_data(
-        self,
-        data: pin.Data,
-        v: np.ndarray,
-        z: np.ndarray,
-        R: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Fast ``Y_k(q, omega)' z`` from the joint placements and Jacobians in ``data``.
-
-        Block (e, b) of ``Y_k' z`` is ``R_b' (z_e x omega_b)``, so the regressor
-        itself is never formed.
-
-        Args:
-            data: Data after ``computeJointJacobians`` (or ``computeCoriolisMatrix``).
-            v: Full velocity (nv).
-            z: A task-position-space vector (n_ee * len(pos_rows)) [m].
-            R: :meth:`rotations` of ``data``, if already at hand.
-
-        Returns:
-            ``Y_k' z`` (``n_params``).
-        """
-        if R is None:
-            R = self.rotations(data)
-        n_ee = self.W.shape[0]
-        omega = data.J[3:] @ (self.support * v).T  # (3, n_bodies) world body rates
-        ze = np.zeros((n_ee, 3))
-        ze[:, self._pos] = z.reshape(n_ee, -1)
-        c = _skews(ze) @ omega  # (n_ee, 3, n_bodies): z_e x omega_b
-        out = (R.transpose(0, 2, 1) @ c.transpose(0, 2, 1)[..., None])[..., 0]
-        return np.asarray(out[self.mask])
+        return body_rotations(q, *self.fk)
 
     def relative_positions(self, q: np.ndarray, theta: np.ndarray | None = None) -> np.ndarray:
         """``sum_b R_b w_b^e`` for each end effector: ``p_e - p_G`` [m].

@@ -37,13 +37,14 @@ import pinocchio as pin
 from numba import njit
 
 from ..control.controllers import AdscController, ComputedTorquePD
+from ..control.controllers.adsc import AdscTables, AdscWork, adsc_tick
 from ..control.controllers.base import Controller
+from ..control.controllers.ct_pd import CtPdWork, ct_pd_tick
 from ..control.observers import SlidingModeObserver
+from ..control.observers.smdo import smdo_step
 from ..exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
 from ..kernels import (
     FREE_FLYER_ROOT,
-    cholesky_into,
-    cholesky_solve_into,
     rotations_into,
     se2_chart_rate,
     se2_integrate,
@@ -52,6 +53,8 @@ from ..kernels import (
     task_positions_into,
 )
 from ..measurement import Measurement
+from ..model.elimination import base_elimination_into, reduced_coriolis_into
+from ..model.jhat import frame_jacobian_into, velocity_bodies
 from ..model.kinematics import REVOLUTE_JOINTS, fk_tables
 from ..references import TaskReference
 from .plant import MAX_SPEED, Plant, PlantBase, speed_problem
@@ -70,6 +73,7 @@ __all__ = ["FastLoop", "fused_loop", "unsupported"]
     _HAS_DIST,
     _STEPS,
     _SHARED_R,
+    _LAW,
     # log columns
     _LQ,
     _LV,
@@ -85,7 +89,7 @@ __all__ = ["FastLoop", "fused_loop", "unsupported"]
     _TICK,
     _SUBSTEP,
     _NSCALARS,
-) = range(23)
+) = range(24)
 
 # ---- float regions of F (offset, length at I[_NSCALARS + 2 r]) ------------------
 _FLOAT_REGIONS = (
@@ -103,6 +107,7 @@ _FLOAT_REGIONS = (
     "Cr",  # reduced Coriolis matrix (n x n)
     "tau",  # applied torque (n)
     "theta",  # kinematic estimate (np)
+    "theta0",  # its prior theta_hat(0) (np)
     "ab",  # filter state alpha_bar (n)
     "xi_dot",  # observer state (n)
     "s_hat",  # observer state (n)
@@ -110,9 +115,10 @@ _FLOAT_REGIONS = (
     "acc",  # RK4 stage accelerations (4 x nv)
     "chart",  # RK4 chart velocities (4 x nv)
     "xi",  # RK4 stage offset / step (nv)
-    "gains",  # c_1, c_2, gamma_k, mu_k, gamma_alpha, dls, h [s], dt [s], torque limit [N m]
-    "ct_gains",  # computed torque: k_p [1/s^2], k_d [1/s], k_null [1/s], dls [m^2], h [s]
-    "ogains",  # lambda_1..4, beta_d, c_0 (units as in SmdoGains)
+    "loop",  # the loop's rates and limits, ordered as _LOOP: h [s], dt [s], torque limit [N m]
+    "gains",  # the ADSC's, ordered as controllers.adsc.ADSC_GAINS
+    "ct_gains",  # the computed torque's, ordered as controllers.ct_pd.CT_PD_GAINS
+    "ogains",  # the SMDO's, ordered as observers.smdo.SMDO_GAINS
     "sigma",  # noise std: q [rad], v [rad/s, m/s], x [m]
     "place_nom",  # nominal joint placement rotations (nbod x 9)
     "axis_nom",  # nominal joint axes (nbod x 3)
@@ -144,6 +150,7 @@ _FLOAT_REGIONS = (
     "alpha",  # scratch (n)
     "abdot",  # scratch (n)
     "omega",  # scratch: body angular velocities (nbod x 3)
+    "ytz",  # scratch: Y_k' z_1 (np)
     "rr",  # scratch: the observer's two right-hand sides (n x 2)
     "sol",  # scratch: computed torque's right-hand sides, then solutions (m x (1 + n))
     "ddq",  # scratch: computed torque's joint accelerations (n)
@@ -182,6 +189,7 @@ _INT_REGIONS = (
     _CR,
     _TAU,
     _THETA,
+    _THETA0,
     _AB,
     _XIDOT,
     _SHAT,
@@ -189,6 +197,7 @@ _INT_REGIONS = (
     _ACC,
     _CHART,
     _XI,
+    _LOOP,
     _GAINS,
     _CT_GAINS,
     _OGAINS,
@@ -223,6 +232,7 @@ _INT_REGIONS = (
     _ALPHA,
     _ABDOT,
     _OMEGA,
+    _YTZ,
     _RR,
     _SOL,
     _DDQ,
@@ -251,6 +261,9 @@ _INT_BASE = _NSCALARS + 2 * len(_FLOAT_REGIONS)
 #: translation, end-effector offset) of the true and the nominal robot.
 _TRUE_FK = (_KIND_TRUE, _PARENT_TRUE, _IQ_TRUE, _PLACE_TRUE, _AXIS_TRUE, _OFFSET_TRUE, _EE_OFFSET)
 _NOMINAL_FK = (_KIND_NOM, _PARENT_NOM, _IQ_NOM, _PLACE_NOM, _AXIS_NOM, _OFFSET_NOM, _EE_OFFSET_NOM)
+
+#: The "loop" region by name.
+_H, _DT, _TORQUE_LIMIT = range(3)
 
 #: Status codes of the kernels (0: go on).
 OK, BASE_NOT_PD, DLS_FAILED, TAU_NOT_FINITE, OBSERVER_NOT_PD, V_BAD, PAST_END = range(7)
@@ -380,39 +393,6 @@ def _row(F: np.ndarray, I: np.ndarray, r: int, width: int, i: int) -> np.ndarray
 
 
 # ---- small allocation-free linear algebra ----------------------------------------
-
-
-@njit(inline="always")
-def _times_T(
-    A: np.ndarray, r0: int, rows: int, T: np.ndarray, nb: int, n: int, out: np.ndarray
-) -> None:
-    """``out = A[r0 : r0 + rows] T`` for ``T = [G; I]``: ``A_:m + A_:b G``, row by row.
-
-    ``A`` is a 2-D array (Pinocchio's), ``T`` (nv x n) and ``out`` are flat.
-    The reduction index runs outside the output index: independent sums in the
-    same order as a plain dot product.
-    """
-    for i in range(rows):
-        for j in range(n):
-            out[i * n + j] = A[r0 + i, nb + j]
-        for c in range(nb):
-            f = A[r0 + i, c]
-            for j in range(n):
-                out[i * n + j] += f * T[c * n + j]
-
-
-@njit(inline="always")
-def _times_T_flat(
-    A: np.ndarray, rows: int, T: np.ndarray, nb: int, nv: int, n: int, out: np.ndarray
-) -> None:
-    """:func:`_times_T` for a flat ``A`` (``rows`` rows of ``nv``)."""
-    for i in range(rows):
-        for j in range(n):
-            out[i * n + j] = A[i * nv + nb + j]
-        for c in range(nb):
-            f = A[i * nv + c]
-            for j in range(n):
-                out[i * n + j] += f * T[c * n + j]
 
 
 @njit(inline="always")
@@ -629,69 +609,24 @@ def model_kernel(F: np.ndarray, H: np.ndarray, shape: int) -> int:
     _, _, n, _, nb, _, _, _, _, _ = _sizes(shape)
     T, Mr, L, A = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _L), _f(F, I, _A)
     nu, vm = _f(F, I, _NU), _f(F, I, _VM)
-    for i in range(nb):
-        for j in range(nb):
-            A[i * nb + j] = H[i, j]
-    if not cholesky_into(A, L, nb):
+    if not base_elimination_into(H, vm[nb:], nb, n, T, Mr, nu, A, L):
         return BASE_NOT_PD
-    # the first nb rows of T are G = -H_bb^-1 H_bm
-    for i in range(nb):
-        for j in range(n):
-            T[i * n + j] = H[i, nb + j]
-    cholesky_solve_into(L, T, nb, n)
-    for i in range(nb * n):
-        T[i] = -T[i]
-    _times_T(H, nb, n, T, nb, n, Mr)
-    for i in range(nb):
-        s = 0.0
-        for j in range(n):
-            s += T[i * n + j] * vm[nb + j]
-        nu[i] = s
-    for j in range(n):
-        nu[nb + j] = vm[nb + j]
     return OK
 
 
 @njit(inline="always")
-def _reduced_coriolis(
-    Cf: np.ndarray, T: np.ndarray, CT: np.ndarray, Cr: np.ndarray, nv: int, n: int, nb: int
-) -> None:
-    """``C* = T' C T`` with ``T = [G; I]`` (flat ``Cr``, n x n)."""
-    _times_T(Cf, 0, nv, T, nb, n, CT)
-    for i in range(n):
-        for j in range(n):
-            Cr[i * n + j] = CT[(nb + i) * n + j]
-        for c in range(nb):
-            f = T[c * n + i]
-            for j in range(n):
-                Cr[i * n + j] += f * CT[c * n + j]
-
-
-@njit(inline="always")
-def _dls_gram(J: np.ndarray, G: np.ndarray, m: int, n: int, dls: float) -> None:
-    """``G = J J' + dls I`` for the flat m x n ``J``: the lower triangle, all Cholesky reads."""
-    for i in range(m):
-        for j in range(i + 1):
-            s = 0.0
-            for c in range(n):
-                s += J[i * n + c] * J[j * n + c]
-            G[i * m + j] = s
-        G[i * m + i] += dls
-
-
-@njit(inline="always")
-def _saturate(F: np.ndarray, I: np.ndarray, tau: np.ndarray, total: float, n: int) -> bool:  # noqa: E741
+def _saturate(F: np.ndarray, I: np.ndarray, tau: np.ndarray, n: int) -> bool:  # noqa: E741
     """Clip ``tau`` to the torque limit if there is one; whether the torque is finite.
 
-    ``total`` is the sum of the unclipped torques (a NaN or inf anywhere shows in it).
+    The finiteness test is on the sum: a NaN or inf anywhere shows in it.
     """
     if I[_SATURATE] != 0:
-        lim = _f(F, I, _GAINS)[8]
+        lim = _f(F, I, _LOOP)[_TORQUE_LIMIT]
         for i in range(n):
             tau[i] = min(max(tau[i], -lim), lim)
-        total = 0.0
-        for i in range(n):
-            total += tau[i]
+    total = 0.0
+    for i in range(n):
+        total += tau[i]
     return math.isfinite(total)
 
 
@@ -739,16 +674,12 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
     k = I[_TICK]
     if not 0 <= k < I[_STEPS]:
         return PAST_END
-    g = _f(F, I, _GAINS)
-    c1, c2, gamma_k, mu_k, gamma_alpha, dls, h = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
-    T, Mr, Cr, CT = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _CR), _f(F, I, _CT)
-    vm, xm, qm = _f(F, I, _VM), _f(F, I, _XM), _f(F, I, _QM)
-    theta, ab, d_hat, tau = _f(F, I, _THETA), _f(F, I, _AB), _f(F, I, _DHAT), _f(F, I, _TAU)
-    R = _f(F, I, _R)
-    index = _i(I, _INDEX)
+    h = _f(F, I, _LOOP)[_H]
+    T, Mr, Cr = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _CR)
+    vm, qm, tau = _f(F, I, _VM), _f(F, I, _QM), _f(F, I, _TAU)
+    d_hat, R = _f(F, I, _DHAT), _f(F, I, _R)
     ref = _row(F, I, _REF, 3 * m, k)
-    _reduced_coriolis(Cf, T, CT, Cr, nv, n, nb)
-    # J_hat: column j of end effector e is a_j x U_j, U_j = sum over bodies j moves of R_b w_b
+    reduced_coriolis_into(Cf, T, _f(F, I, _CT), Cr, nv, n, nb)
     if I[_SHARED_R] == 0:  # else the reading left the same rotations in R
         rotations_into(
             qm,
@@ -759,136 +690,29 @@ def control_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) ->
             _f(F, I, _AXIS_NOM),
             R,
         )
-    W = _f(F, I, _W)  # zero but for the slots of the parameters, written here
-    for i in range(npar):
-        W[3 * (index[3 * i] * nbod + index[3 * i + 1]) + index[3 * i + 2]] = theta[i]
-    Jf, Jh = _f(F, I, _JF), _f(F, I, _JH)
-    S = _f(F, I, _S)
-    parent, vbody = _i(I, _PARENT_NOM), _i(I, _VBODY)
-    for e in range(nee):
-        # S_b = sum over b's subtree of R_c w_c; U_j = S of the body velocity j moves
-        for b in range(nbod):
-            wo = 3 * (e * nbod + b)
-            w0, w1, w2 = W[wo], W[wo + 1], W[wo + 2]
-            S[3 * b] = R[9 * b] * w0 + R[9 * b + 1] * w1 + R[9 * b + 2] * w2
-            S[3 * b + 1] = R[9 * b + 3] * w0 + R[9 * b + 4] * w1 + R[9 * b + 5] * w2
-            S[3 * b + 2] = R[9 * b + 6] * w0 + R[9 * b + 7] * w1 + R[9 * b + 8] * w2
-        for b in range(nbod - 1, 0, -1):
-            p = parent[b]
-            S[3 * p] += S[3 * b]
-            S[3 * p + 1] += S[3 * b + 1]
-            S[3 * p + 2] += S[3 * b + 2]
-        for j in range(nv):
-            b = vbody[j]
-            u0, u1, u2 = S[3 * b], S[3 * b + 1], S[3 * b + 2]
-            a0, a1, a2 = Jw[3, j], Jw[4, j], Jw[5, j]
-            Jf[(e * pe) * nv + j] = a1 * u2 - a2 * u1
-            if pe > 1:
-                Jf[(e * pe + 1) * nv + j] = a2 * u0 - a0 * u2
-            if pe > 2:
-                Jf[(e * pe + 2) * nv + j] = a0 * u1 - a1 * u0
-    _times_T_flat(Jf, m, T, nb, nv, n, Jh)
-    # damped least squares: alpha = J' (dls I + J J')^-1 (xd_dot - c_1 z_1)
-    z1, y = _f(F, I, _Z1), _f(F, I, _Y)
-    Gm = _f(F, I, _G)
-    L = _f(F, I, _L)
-    for i in range(m):
-        z1[i] = xm[i] - ref[i]
-        y[i] = ref[m + i] - c1 * z1[i]
-    _dls_gram(Jh, Gm, m, n, dls)
-    if not cholesky_into(Gm, L, m):
+    work = AdscWork(
+        _f(F, I, _W), _f(F, I, _S), _f(F, I, _JF), _f(F, I, _JH), _f(F, I, _G), _f(F, I, _L),
+        _f(F, I, _Y), _f(F, I, _Z1), _f(F, I, _ALPHA), _f(F, I, _ABDOT), _f(F, I, _OMEGA),
+        _f(F, I, _YTZ),
+    )  # fmt: skip
+    tables = AdscTables(_i(I, _INDEX), _i(I, _PARENT_NOM), _i(I, _VBODY))
+    state = (_f(F, I, _THETA), _f(F, I, _THETA0), _f(F, I, _AB))
+    status = adsc_tick(
+        _f(F, I, _GAINS), I[_LAW], h, I[_ADAPT] != 0, I[_STARTED] != 0, _f(F, I, _XM), ref, vm,
+        (T, Mr, Cr, R, Jw), tables, state, d_hat, tau, (nv, n, nb, pe, nbod, nee, npar), work,
+    )  # fmt: skip
+    if status != 0:
         return DLS_FAILED
-    cholesky_solve_into(L, y, m, 1)
-    alpha, abdot = _f(F, I, _ALPHA), _f(F, I, _ABDOT)
-    for j in range(n):
-        s = 0.0
-        for i in range(m):
-            s += Jh[i * n + j] * y[i]
-        alpha[j] = s
-    if I[_STARTED] == 0:
-        for j in range(n):
-            ab[j] = alpha[j]
-        I[_STARTED] = 1
-    for j in range(n):
-        abdot[j] = (alpha[j] - ab[j]) / gamma_alpha
-    total = 0.0
-    for i in range(n):
-        s = 0.0
-        for j in range(n):
-            s += Mr[i * n + j] * abdot[j] + Cr[i * n + j] * ab[j]
-        jz = 0.0
-        for r in range(m):
-            jz += Jh[r * n + i] * z1[r]
-        tau[i] = s - jz - c2 * (vm[nb + i] - ab[i]) - d_hat[i]
-        total += tau[i]
-    if not _saturate(F, I, tau, total, n):
+    I[_STARTED] = 1
+    if not _saturate(F, I, tau, n):
         return TAU_NOT_FINITE
     # the log row holds the estimate used for this torque, before the observer moves it
     _log(F, I, I[_LDHAT], k, d_hat, n)
-    # adaptive law: block (e, b) of Y_k' z_1 is R_b' (z_e x omega_b)
-    if I[_ADAPT] != 0 and gamma_k > 0.0:
-        # omega_b = omega_parent + the axes of b's own velocities times their rates
-        omega = _f(F, I, _OMEGA)
-        omega[:] = 0.0
-        for j in range(nv):
-            b = vbody[j]
-            omega[3 * b] += Jw[3, j] * vm[j]
-            omega[3 * b + 1] += Jw[4, j] * vm[j]
-            omega[3 * b + 2] += Jw[5, j] * vm[j]
-        for b in range(1, nbod):
-            p = parent[b]
-            omega[3 * b] += omega[3 * p]
-            omega[3 * b + 1] += omega[3 * p + 1]
-            omega[3 * b + 2] += omega[3 * p + 2]
-        last_e, last_b = -1, -1
-        cr0 = cr1 = cr2 = 0.0
-        for i in range(npar):
-            e, b, ax = index[3 * i], index[3 * i + 1], index[3 * i + 2]
-            if e != last_e or b != last_b:
-                ze0 = z1[e * pe]
-                ze1 = z1[e * pe + 1] if pe > 1 else 0.0
-                ze2 = z1[e * pe + 2] if pe > 2 else 0.0
-                w0, w1, w2 = omega[3 * b], omega[3 * b + 1], omega[3 * b + 2]
-                cr0 = ze1 * w2 - ze2 * w1
-                cr1 = ze2 * w0 - ze0 * w2
-                cr2 = ze0 * w1 - ze1 * w0
-                last_e, last_b = e, b
-            ytz = R[9 * b + ax] * cr0 + R[9 * b + 3 + ax] * cr1 + R[9 * b + 6 + ax] * cr2
-            theta[i] = theta[i] + h * gamma_k * (ytz - mu_k * theta[i])
-    for j in range(n):
-        ab[j] = ab[j] + h * abdot[j]
-    # the SMDO with the torque actually applied
     if I[_OBSERVER] != 0:
-        og = _f(F, I, _OGAINS)
-        l1, l2, l3, l4, beta_d, c0 = og[0], og[1], og[2], og[3], og[4], og[5]
-        xi_dot, s_hat = _f(F, I, _XIDOT), _f(F, I, _SHAT)
-        rr = _f(F, I, _RR)
-        nrm = 0.0
-        for i in range(n):
-            nrm += vm[nb + i] * vm[nb + i]
-        lam0 = c0 * math.sqrt(nrm)
-        L2 = _f(F, I, _L)
-        if not cholesky_into(Mr, L2, n):
+        obs = (_f(F, I, _XIDOT), _f(F, I, _SHAT), d_hat)
+        og, L, rr = _f(F, I, _OGAINS), _f(F, I, _L), _f(F, I, _RR)
+        if not smdo_step(vm[nb:], Mr, Cr, tau, h, og, obs, L, rr, n):
             return OBSERVER_NOT_PD
-        for i in range(n):
-            cdq = 0.0
-            for j in range(n):
-                cdq += Cr[i * n + j] * vm[nb + j]
-            s_i = vm[nb + i] - xi_dot[i]
-            rr[i * 2 + 0] = tau[i] + lam0 * s_i - cdq
-        for i in range(n):
-            s_err = vm[nb + i] - xi_dot[i] - s_hat[i]
-            sgn = (s_err > 0.0) - (s_err < 0.0)
-            rr[i * 2 + 1] = -lam0 * s_hat[i] + l1 * sgn + d_hat[i]
-        cholesky_solve_into(L2, rr, n, 2)
-        for i in range(n):
-            s_err = vm[nb + i] - xi_dot[i] - s_hat[i]
-            sgn = (s_err > 0.0) - (s_err < 0.0)
-            sigma = l1 * sgn
-            ssig = (sigma > 0.0) - (sigma < 0.0)
-            xi_dot[i] = xi_dot[i] + h * rr[i * 2 + 0]
-            s_hat[i] = s_hat[i] + h * rr[i * 2 + 1]
-            d_hat[i] = d_hat[i] + h * (l2 * s_err + l3 * sigma + (beta_d + l4) * ssig)
     _log_tick(F, I, ref, k, nq, nv, n, m, nb, npar)
     _force(F, I, 2 * k * I[_SUB], nb, n)
     return OK
@@ -918,85 +742,24 @@ def ct_pd_kernel(F: np.ndarray, Cf: np.ndarray, Jw: np.ndarray, shape: int) -> i
     k = I[_TICK]
     if not 0 <= k < I[_STEPS]:
         return PAST_END
-    g = _f(F, I, _CT_GAINS)
-    kp, kd, k_null, dls, h = g[0], g[1], g[2], g[3], g[4]
-    T, Mr, Cr, CT = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _CR), _f(F, I, _CT)
-    vm, xm, qm, tau = _f(F, I, _VM), _f(F, I, _XM), _f(F, I, _QM), _f(F, I, _TAU)
+    T, Mr, Cr = _f(F, I, _T), _f(F, I, _MR), _f(F, I, _CR)
+    vm, qm, tau = _f(F, I, _VM), _f(F, I, _QM), _f(F, I, _TAU)
     ref = _row(F, I, _REF, 3 * m, k)
-    _reduced_coriolis(Cf, T, CT, Cr, nv, n, nb)
+    reduced_coriolis_into(Cf, T, _f(F, I, _CT), Cr, nv, n, nb)
     # the frames' full positions (all three rows), as the lever arms of the shift
     pf = _f(F, I, _PF)
     _task_positions(F, I, qm, 3, pf, True)
-    support = _i(I, _SUPPORT)
-    Jf, Jh = _f(F, I, _JF), _f(F, I, _JH)
-    for e in range(nee):
-        p0, p1, p2 = pf[3 * e], pf[3 * e + 1], pf[3 * e + 2]
-        for j in range(nv):
-            on = support[e * nv + j] != 0
-            w0, w1, w2 = Jw[3, j], Jw[4, j], Jw[5, j]
-            for r in range(pe):
-                if not on:
-                    val = 0.0
-                elif r == 0:
-                    val = Jw[0, j] - (p1 * w2 - p2 * w1)
-                elif r == 1:
-                    val = Jw[1, j] - (p2 * w0 - p0 * w2)
-                else:
-                    val = Jw[2, j] - (p0 * w1 - p1 * w0)
-                Jf[(e * pe + r) * nv + j] = val
-    _times_T_flat(Jf, m, T, nb, nv, n, Jh)
-    # x_ddot_cmd, with J_dot dq the backward difference of J over the last period
-    acc, jp = _f(F, I, _Z1), _f(F, I, _J_PREV)
-    started = I[_STARTED] != 0
-    for i in range(m):
-        jdq = 0.0
-        for c in range(n):
-            jdq += Jh[i * n + c] * vm[nb + c]
-        jdot_dq = 0.0
-        if started:
-            for c in range(n):
-                jdot_dq += (Jh[i * n + c] - jp[i * n + c]) * vm[nb + c]
-            jdot_dq = jdot_dq / h
-        acc[i] = ref[2 * m + i] - kd * (jdq - ref[m + i]) - kp * (xm[i] - ref[i]) - jdot_dq
-    # the object step keeps J here, before its solve can fail
-    for i in range(m * n):
-        jp[i] = Jh[i]
+    Jh = _f(F, I, _JH)
+    frame_jacobian_into(pf, _i(I, _SUPPORT), Jw, T, (nv, n, nb, pe, nee), _f(F, I, _JF), Jh)
+    work = CtPdWork(_f(F, I, _Z1), _f(F, I, _G), _f(F, I, _L), _f(F, I, _SOL), _f(F, I, _DDQ))
+    status = ct_pd_tick(
+        _f(F, I, _CT_GAINS), _f(F, I, _LOOP)[_H], I[_STARTED] != 0, _f(F, I, _XM), ref, vm[nb:],
+        (Jh, Mr, Cr), _f(F, I, _J_PREV), tau, work, (m, n),
+    )  # fmt: skip
     I[_STARTED] = 1
-    # (dls I + J J') [a | B] = [acc | J]
-    Gm, L, sol = _f(F, I, _G), _f(F, I, _L), _f(F, I, _SOL)
-    _dls_gram(Jh, Gm, m, n, dls)
-    for i in range(m):
-        sol[i * (n + 1)] = acc[i]
-        for c in range(n):
-            sol[i * (n + 1) + 1 + c] = Jh[i * n + c]
-    if not cholesky_into(Gm, L, m):
+    if status != 0:
         return DLS_FAILED
-    cholesky_solve_into(L, sol, m, n + 1)
-    # ddq = J' a - k_null (I - J' B) dq; tau = M0* ddq + C0* dq
-    ddq = _f(F, I, _DDQ)
-    for a in range(n):
-        s = 0.0
-        for i in range(m):
-            s += Jh[i * n + a] * sol[i * (n + 1)]
-        ddq[a] = s
-    for a in range(n):
-        s = 0.0
-        for b in range(n):
-            jb = 0.0
-            for i in range(m):
-                jb += Jh[i * n + a] * sol[i * (n + 1) + 1 + b]
-            s += ((1.0 if a == b else 0.0) - jb) * vm[nb + b]
-        ddq[a] = ddq[a] - k_null * s
-    total = 0.0
-    for i in range(n):
-        s1 = 0.0
-        s2 = 0.0
-        for c in range(n):
-            s1 += Mr[i * n + c] * ddq[c]
-            s2 += Cr[i * n + c] * vm[nb + c]
-        tau[i] = s1 + s2
-        total += tau[i]
-    if not _saturate(F, I, tau, total, n):
+    if not _saturate(F, I, tau, n):
         return TAU_NOT_FINITE
     _log_tick(F, I, ref, k, nq, nv, n, m, nb, npar)
     _force(F, I, 2 * k * I[_SUB], nb, n)
@@ -1034,7 +797,7 @@ def stage_kernel(F: np.ndarray, a: np.ndarray, code: int) -> None:
     k, j = I[_TICK], I[_SUBSTEP]
     if not _counters_ok(I, k, j):  # past the log or the disturbance table: touch nothing
         return
-    dt = _f(F, I, _GAINS)[7]
+    dt = _f(F, I, _LOOP)[_DT]
     q, v = _f(F, I, _Q), _f(F, I, _V)
     qs, vs, xi = _f(F, I, _QS), _f(F, I, _VS), _f(F, I, _XI)
     acc = _row(F, I, _ACC, nv, i)
@@ -1074,7 +837,7 @@ def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
     if not _counters_ok(I, k, j):
         return PAST_END
     I[_SUBSTEP] = j + 1
-    dt = _f(F, I, _GAINS)[7]
+    dt = _f(F, I, _LOOP)[_DT]
     q, v, qs, xi = _f(F, I, _Q), _f(F, I, _V), _f(F, I, _QS), _f(F, I, _XI)
     a1, a2, a3 = _row(F, I, _ACC, nv, 0), _row(F, I, _ACC, nv, 1), _row(F, I, _ACC, nv, 2)
     x2, x3, x4 = _row(F, I, _CHART, nv, 1), _row(F, I, _CHART, nv, 2), _row(F, I, _CHART, nv, 3)
@@ -1139,7 +902,9 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         )
     obs = getattr(controller, "observer", None)
     if obs is not None and type(obs) is not SlidingModeObserver:
-        return f"the observer is {type(obs).__name__}"
+        return f"the observer is {type(obs).__name__}, which has no compiled form"
+    if isinstance(controller, AdscController) and controller.law.code is None:
+        return f"the adaptive law {type(controller.law).__name__} has no compiled form"
     for robot in (plant.robot, controller.robot):
         model = robot.model
         if model.joints[1].shortname() not in ("JointModelPlanar", "JointModelFreeFlyer"):
@@ -1207,15 +972,6 @@ def _check_table(plant: Plant, steps: int, period: float) -> None:
             f"the disturbance table has {len(table)} rows at {plant._table_dt:g} s; "
             f"the run needs {rows} at {dt:g} s"
         )
-
-
-def _velocity_bodies(model: pin.Model) -> np.ndarray:
-    """For each velocity index, the body (joint order, root 0) its joint moves."""
-    out = np.zeros(model.nv, dtype=np.int64)
-    for k in range(1, model.njoints):
-        joint = model.joints[k]
-        out[joint.idx_v : joint.idx_v + joint.nv] = k - 1
-    return out
 
 
 def _entry_point(kernel: Any, args: tuple[Any, ...]) -> Callable[..., Any]:
@@ -1378,6 +1134,8 @@ class FastLoop:
         pe = len(robot.pos_rows)
         nee = m // pe
         self.plant, self.controller = plant, controller
+        #: The nominal model and the loop's own Pinocchio data for it.
+        self.nominal = (robot.model, robot.model.createData())
         self.steps, self.h = steps, float(period)
         #: The :func:`shape_code` every kernel call passes.
         self.shape = shape_code(_shape_sizes(plant, controller))
@@ -1414,7 +1172,7 @@ class FastLoop:
         kind_t, parent_t, iq_t, place_t, axis_t, offset_t, ee_body, ee_offset, _ = true_tables
         kind_n, parent_n, iq_n, place_n, axis_n, offset_n = fk_tables(robot.model)
         if adsc is not None:  # the tables the ADSC's own kinematics use
-            kind_n, parent_n, iq_n, place_n, axis_n = adsc.kin._fk
+            kind_n, parent_n, iq_n, place_n, axis_n = adsc.kin.fk
         obs = _smdo(controller)
         scalars = {
             _SUB: plant.substeps,
@@ -1428,6 +1186,7 @@ class FastLoop:
             _STEPS: steps,
             # exact joint readings and the same joint frames: the controller's body
             # rotations are the ones the reading of x has just computed
+            _LAW: adsc.law.code or 0 if adsc is not None else 0,
             _SHARED_R: int(
                 sq == 0
                 and all(
@@ -1450,14 +1209,7 @@ class FastLoop:
             _LASTART: cols["a_start"],
             _LMOM: cols["momentum"],
         }
-        adsc_gains = [0.0] * 6
-        if adsc is not None:
-            ag = adsc.gains
-            adsc_gains = [ag.c_1, ag.c_2, ag.gamma_k, ag.mu_k, ag.gamma_alpha, ag.dls]
-        ct_gains = [0.0] * 5
-        if isinstance(controller, ComputedTorquePD):
-            cg = controller.gains
-            ct_gains = [cg.kp, cg.kd, cg.k_null, cg.dls, controller.h]
+        ct = controller if isinstance(controller, ComputedTorquePD) else None
         T0 = np.zeros((nv, n))
         T0[nb:] = np.eye(n)
         kk = max(nb, m, n)
@@ -1477,6 +1229,7 @@ class FastLoop:
             "Cr": np.zeros((n, n)),
             "tau": np.zeros(n),
             "theta": theta,
+            "theta0": adsc.theta0 if adsc is not None else np.zeros(0),
             "ab": adsc.alpha_bar if adsc is not None else np.zeros(n),
             "xi_dot": obs.xi_dot if obs is not None else np.zeros(n),
             "s_hat": obs.s_hat if obs is not None else np.zeros(n),
@@ -1484,16 +1237,10 @@ class FastLoop:
             "acc": np.zeros((4, nv)),
             "chart": np.zeros((4, nv)),
             "xi": np.zeros(nv),
-            "gains": np.array(
-                [
-                    *adsc_gains,
-                    controller.h,
-                    self.h / plant.substeps,
-                    plant.torque_limit or 0.0,
-                ]
-            ),
-            "ct_gains": np.array(ct_gains),
-            "ogains": obs._gains if obs is not None else np.zeros(6),
+            "loop": np.array([controller.h, self.h / plant.substeps, plant.torque_limit or 0.0]),
+            "gains": adsc.gains_vector() if adsc is not None else np.zeros(0),
+            "ct_gains": ct.gains_vector() if ct is not None else np.zeros(0),
+            "ogains": obs.gains_vector() if obs is not None else np.zeros(0),
             "sigma": np.array([sq, sv, sx]),
             "place_nom": place_n,
             "axis_nom": axis_n,
@@ -1527,6 +1274,7 @@ class FastLoop:
             "alpha": np.zeros(n),
             "abdot": np.zeros(n),
             "omega": np.zeros((nbod, 3)),
+            "ytz": np.zeros(npar),
             "rr": np.zeros((n, 2)),
             "sol": np.zeros((m, n + 1)),
             "ddq": np.zeros(n),
@@ -1546,8 +1294,8 @@ class FastLoop:
             "parent_true": parent_t,
             "iq_true": iq_t,
             "ee_body": ee_body,
-            "index": adsc._index if adsc is not None else np.zeros((0, 3), dtype=np.int64),
-            "vbody": _velocity_bodies(robot.model),
+            "index": adsc.tables.slots if adsc is not None else np.zeros(0, dtype=np.int64),
+            "vbody": velocity_bodies(robot.model),
             "support": _support(robot.model, ee_body),
         }
         self.F, self.I, self._where = b.build()
@@ -1575,19 +1323,20 @@ class FastLoop:
     def load_controller(self) -> None:
         """Copy the controller's and observer's state (after their ``reset``) into the buffer."""
         ctrl = self.controller
+        state = ctrl.state()
         if isinstance(ctrl, ComputedTorquePD):
-            self.I[_STARTED] = int(ctrl._J_prev is not None)
-            if ctrl._J_prev is not None:
-                self.view("j_prev")[:] = ctrl._J_prev.ravel()
+            j_prev = state["j_prev"]
+            self.I[_STARTED] = int(j_prev is not None)
+            if j_prev is not None:
+                self.view("j_prev")[:] = np.ravel(j_prev)
             return
-        self.view("theta")[:] = ctrl.theta
-        self.view("ab")[:] = ctrl.alpha_bar
-        self.I[_STARTED] = int(ctrl._started)
+        self.view("theta")[:] = state["theta"]
+        self.view("ab")[:] = state["alpha_bar"]
+        self.I[_STARTED] = int(state["started"])
         obs = _smdo(ctrl)
         if obs is not None:
-            self.view("xi_dot")[:] = obs.xi_dot
-            self.view("s_hat")[:] = obs.s_hat
-            self.view("d_hat")[:] = obs.delta_hat
+            for name, region in (("xi_dot", "xi_dot"), ("s_hat", "s_hat"), ("delta_hat", "d_hat")):
+                self.view(region)[:] = obs.state()[name]
 
     def warm_up(self) -> None:
         """Compile or load (numba's disk cache) each kernel for the arrays this run passes.
@@ -1604,8 +1353,8 @@ class FastLoop:
         """
         start = time.perf_counter()
         F, I, shape = self.F, self.I, self.shape  # noqa: E741
-        ctrl, plant = self.controller, self.plant
-        nom, nd = ctrl._reduced.model, ctrl._reduced.data
+        plant = self.plant
+        nom, nd = self.nominal
         qm, nu = self.view("qm"), self.view("nu")
         a = pin.aba(plant.model, plant.data, self.view("q"), self.view("v"), self.view("fs"))
         H = pin.crba(nom, nd, qm)
@@ -1672,6 +1421,42 @@ class FastLoop:
         """
         return F[: self.I.size].view(np.int64)
 
+    @property
+    def entries(self) -> dict[str, Callable[..., Any]]:
+        """The compiled entry points the loop calls, by kernel (after :meth:`warm_up`)."""
+        return dict(self._entries)
+
+    def region(self, F: np.ndarray, name: str) -> np.ndarray:
+        """A float region of a buffer laid out like ``self.F`` (e.g. a copy), as a view.
+
+        Args:
+            F: ``self.F`` or a copy of it.
+            name: Region name (see ``_FLOAT_REGIONS``).
+
+        Returns:
+            The 1-D view.
+        """
+        return F[self._where[name]]
+
+    def set_counters(self, F: np.ndarray, tick: int, substep: int) -> None:
+        """Set the tick and substep counters of a buffer laid out like ``self.F``.
+
+        Args:
+            F: ``self.F`` or a copy of it.
+            tick: Tick counter.
+            substep: Substep counter (over the run).
+        """
+        ints = self.int_part(F)
+        ints[_TICK], ints[_SUBSTEP] = tick, substep
+
+    def without_observer(self, F: np.ndarray) -> None:
+        """Switch the observer off in a buffer laid out like ``self.F`` (for timing its share).
+
+        Args:
+            F: A copy of ``self.F``.
+        """
+        self.int_part(F)[_OBSERVER] = 0
+
     def view(self, name: str) -> np.ndarray:
         """A float region of the buffer (a view), e.g. ``"q"``, ``"theta"``.
 
@@ -1693,7 +1478,7 @@ class FastLoop:
             ``(done, status)``: ticks completed and the status code (:data:`OK`
             when the run went through).
         """
-        plant, ctrl = self.plant, self.controller
+        plant = self.plant
         F, I = self.F, self.I  # noqa: E741
         if I[_TICK] != 0 or I[_SUBSTEP] != 0:
             # the tables start at t = 0 (see _check_table): a second run would replay them
@@ -1701,7 +1486,7 @@ class FastLoop:
                 f"this fused loop has run (to tick {I[_TICK]} of {self.steps}); "
                 "build a new one for another run"
             )
-        nom, nd = ctrl._reduced.model, ctrl._reduced.data
+        nom, nd = self.nominal
         tm, td = plant.model, plant.data
         q, v, qm = self.view("q"), self.view("v"), self.view("qm")
         qs, vs, fs, nu = self.view("qs"), self.view("vs"), self.view("fs"), self.view("nu")
@@ -1748,24 +1533,26 @@ class FastLoop:
         plant.t = plant.t + done * self.h
         plant.q = self.view("q").copy()
         plant.v = self.view("v").copy()
-        nb, n, m = ctrl.robot.nb, ctrl.robot.n, ctrl.robot.m
+        started = bool(self.I[_STARTED])
         if isinstance(ctrl, ComputedTorquePD):
-            if self.I[_STARTED]:
-                ctrl._J_prev = self.view("j_prev").reshape(m, n).copy()
+            ctrl.set_state({"j_prev": self.view("j_prev").copy() if started else None})
             return
-        ctrl._last = (
-            self.view("vm")[nb:].copy(),
-            self.view("Mr").reshape(n, n).copy(),
-            self.view("Cr").reshape(n, n).copy(),
+        ctrl.set_state(
+            {
+                "theta": self.view("theta").copy(),
+                "alpha_bar": self.view("ab").copy(),
+                "started": started,
+            }
         )
-        ctrl.theta = self.view("theta").copy()
-        ctrl.alpha_bar = self.view("ab").copy()
-        ctrl._started = bool(self.I[_STARTED])
         obs = _smdo(ctrl)
         if obs is not None:
-            obs.xi_dot = self.view("xi_dot").copy()
-            obs.s_hat = self.view("s_hat").copy()
-            obs.delta_hat = self.view("d_hat").copy()
+            obs.set_state(
+                {
+                    "xi_dot": self.view("xi_dot").copy(),
+                    "s_hat": self.view("s_hat").copy(),
+                    "delta_hat": self.view("d_hat").copy(),
+                }
+            )
 
     def columns(self, done: int) -> dict[str, Any]:
         """The log's fields up to ``done`` ticks, as views of the buffer (no copies).

@@ -17,15 +17,15 @@ import numpy as np
 import pinocchio as pin
 
 from .. import kernels
-from ..control.controllers import AdscController, ComputedTorquePD, Controller
-from ..control.observers import SlidingModeObserver, coriolis_bound
-from ..exceptions import DffsmError, UnsupportedRunError
-from ..kernels import base_elimination
+from ..control.controllers import Controller
+from ..control.factory import make_controller
+from ..exceptions import DffsmError, ShapeError, UnsupportedRunError
+from ..model.elimination import base_elimination_into
 from ..model.reduced import ReducedModel
 from ..model.robot import FreeFloatingRobot, load_robot
 from ..references import TaskReference
 from ..results import Result
-from ..scenario import CONTROLLERS, Scenario, ScenarioError, check_control, expand_scales
+from ..scenario import Scenario, ScenarioError, check_control, expand_scales
 from . import fastloop
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
@@ -194,37 +194,7 @@ def build(
                 f"is {path.dim}-D but the task has {len(robot.pos_rows)} "
                 "coordinates per end effector",
             )
-    period = 1.0 / control.rate
-    name = control.controller
-    if name not in CONTROLLERS:
-        raise ScenarioError(
-            "control.controller", f"{name!r}; choose one of: {', '.join(CONTROLLERS)}"
-        )
-    controller: Controller
-    if name == "ct-pd":
-        controller = ComputedTorquePD(robot, reference, scenario.ct_pd, period)
-    else:
-        estimate = robot.perturbed(
-            length_scale=expand_scales(
-                control.estimate_length_scale, bodies, "control.estimate_length_scale"
-            )
-        )
-        observer = None
-        if name in ("adsc-smdo", "adsc-smdo-fixed"):
-            gains = scenario.observer
-            if gains.c_0 == 0:
-                gains = type(gains)(**{**gains.__dict__, "c_0": coriolis_bound(robot)})
-            observer = SlidingModeObserver(robot.n, gains)
-        controller = AdscController(
-            robot,
-            reference,
-            scenario.adsc,
-            estimate.kinematic_parameters(),
-            period,
-            observer=observer,
-            adapt=name != "adsc-smdo-fixed",
-            name=name,
-        )
+    controller = make_controller(scenario, robot, reference, 1.0 / control.rate)
     q0, v0 = initial_state(robot, scenario, reference)
     return robot, plant, controller, reference, q0, v0
 
@@ -264,7 +234,7 @@ class _Progress:
 def simulate(
     scenario: Scenario,
     *,
-    controller: str | None = None,
+    controller: str | Controller | None = None,
     duration: float | None = None,
     seed: int | None = None,
     progress: bool = False,
@@ -273,7 +243,10 @@ def simulate(
 
     Args:
         scenario: The scenario.
-        controller: Override ``control.controller``.
+        controller: Override ``control.controller``: a registered name, a plug-in
+            spec (``"file.py:Class"``, ``"module:Class"``), or a :class:`Controller`
+            instance made for the scenario's robot (run as it is, reset on the
+            first reading).
         duration: Override ``control.duration`` [s].
         seed: Override ``control.seed``.
         progress: Draw a progress bar on stderr.
@@ -286,7 +259,8 @@ def simulate(
             it carries the result so far.
     """
     changes: dict[str, Any] = {}
-    if controller is not None:
+    instance = controller if isinstance(controller, Controller) else None
+    if instance is None and controller is not None:
         changes["controller"] = controller
     if duration is not None:
         changes["duration"] = duration
@@ -298,6 +272,8 @@ def simulate(
     control = scenario.control
     t_build = time.perf_counter()
     robot, plant, ctrl, reference, q0, v0 = build(scenario)
+    if instance is not None:
+        ctrl = _check_instance(instance, robot)
     h = 1.0 / control.rate
     steps = int(round(control.duration * control.rate))
     plant.reset(q0, v0, 0.0)
@@ -369,6 +345,23 @@ def simulate(
     return result
 
 
+def _check_instance(ctrl: Any, robot: FreeFloatingRobot) -> Controller:
+    """A controller instance passed to :func:`simulate`, checked against the scenario's robot."""
+    if not isinstance(ctrl, Controller):
+        raise DffsmError(
+            f"controller={type(ctrl).__name__!r} is not a dffsm.Controller; subclass it "
+            "(or pass a registered name or 'file.py:Class')"
+        )
+    own = getattr(ctrl, "robot", None)
+    if own is not None and (own.n, own.m) != (robot.n, robot.m):
+        raise ShapeError(
+            "controller.robot (n joints, m task rows)", (robot.n, robot.m), (own.n, own.m)
+        )
+    if not ctrl.name:
+        ctrl.name = type(ctrl).__name__
+    return ctrl
+
+
 class _TrueDisturbance:
     """The true lumped disturbance ``delta = M0* ddq + C0* dq - tau`` at the true state.
 
@@ -385,8 +378,11 @@ class _TrueDisturbance:
         """Allocate the workspace."""
         self.robot = robot
         self.data = robot.model.createData()
-        self.T = np.zeros((robot.nv, robot.n))
-        self.T[robot.nb :] = np.eye(robot.n)
+        nv, n, nb = robot.nv, robot.n, robot.nb
+        T = np.zeros((nv, n))
+        T[nb:] = np.eye(n)
+        self.T, self._flat = T, T.reshape(-1)
+        self._work = (np.zeros(n * n), np.zeros(nv), np.zeros(nb * nb), np.zeros(nb * nb))
 
     def __call__(
         self, q: np.ndarray, v: np.ndarray, ddq: np.ndarray, tau: np.ndarray
@@ -404,7 +400,10 @@ class _TrueDisturbance:
         """
         model, data, T, nb = self.robot.model, self.data, self.T, self.robot.nb
         H = pin.crba(model, data, q)
-        _, nu0, _ = base_elimination(H, nb, v[nb:], T)
+        M, nu0, A, L = self._work
+        base_elimination_into(
+            H, np.ascontiguousarray(v[nb:]), nb, self.robot.n, self._flat, M, nu0, A, L
+        )
         rhs = pin.rnea(model, data, q, nu0, T @ ddq)
         return np.asarray(T.T @ rhs - tau)
 

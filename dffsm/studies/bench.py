@@ -1,4 +1,4 @@
-"""``dffsm bench``: where a control step's time goes, against the plain loop and the floor.
+"""``dffsm bench``: where a control step's time goes, against the object loop and the floor.
 
 Figures printed (and returned as a dict, JSON-ready), all medians over
 several repeats in one process:
@@ -8,10 +8,9 @@ several repeats in one process:
   (``crba``, the base elimination, ``computeCoriolisMatrix``), controller
   (the ADSC kernel without the observer), observer (the SMDO's share of that
   kernel) and plant (four ``aba`` with the RK4 stages and the next reading);
-- the same for the object loop (plant, controller and observer objects with
-  compiled kernels each) and for the reference loop: the NumPy versions of the
-  controller, observer and plant (``step_reference``, ``advance_reference``),
-  written the obvious way;
+- the same for the object loop (plant, controller and observer objects calling
+  the same compiled algorithms one at a time from Python), and the fused
+  loop's speed-up over it;
 - the floor: the bare Pinocchio calls one fused step needs (``crba``,
   ``computeCoriolisMatrix``, four ``aba`` a substep), timed alone, in turn
   with the fused step;
@@ -40,7 +39,7 @@ import pinocchio as pin
 from .. import kernels
 from ..control.controllers import AdscController
 from ..exceptions import DffsmError
-from ..kernels import base_elimination
+from ..model.elimination import base_elimination_into
 from ..scenario import Scenario, load_scenario
 from ..simulation import fastloop
 from ..simulation.fastloop import FastLoop, fused_loop
@@ -80,21 +79,27 @@ def _record(scenario: Scenario, steps: int) -> tuple[Any, list[Any], list[np.nda
     return (robot, plant, ctrl, ref, q0, v0, h), meas, taus
 
 
-def _loop_costs(scenario: Scenario, steps: int, repeat: int, reference: bool) -> dict[str, float]:
-    """Per-step cost of each part of the object or reference loop [us], medians of ``repeat``."""
-    once = _loop_timer(scenario, steps, reference)
+def _loop_costs(scenario: Scenario, steps: int, repeat: int) -> dict[str, float]:
+    """Per-step cost of each part of the object loop [us], medians of ``repeat``."""
+    once = _loop_timer(scenario, steps)
     runs = [once() for _ in range(repeat)]
     return {key: statistics.median(r[key] for r in runs) for key in runs[0]}
 
 
-def _loop_timer(scenario: Scenario, steps: int, reference: bool) -> Callable[[], dict[str, float]]:
-    """A callable timing each part of the object (or reference) loop once [us per step]."""
+def _loop_timer(scenario: Scenario, steps: int) -> Callable[[], dict[str, float]]:
+    """A callable timing each part of the object loop once [us per step].
+
+    The parts are what the objects' public methods do: the controller's step
+    (its own model part timed apart, as the fused loop's is), the observer's
+    advance at the recorded states, the plant's step.
+    """
     (robot, plant, ctrl, _, q0, v0, h), meas, taus = _record(scenario, steps)
-    nb = robot.nb
-    model, data = ctrl._reduced.model, ctrl._reduced.data
-    T = np.zeros((robot.nv, robot.n))
-    T[nb:] = np.eye(robot.n)
-    kin = ctrl.kin
+    nb, n, nv = robot.nb, robot.n, robot.nv
+    model, data = robot.model, robot.model.createData()
+    T, M, nu = np.zeros(nv * n), np.zeros(n * n), np.zeros(nv)
+    T.reshape(nv, n)[nb:] = np.eye(n)
+    A, L = np.zeros(nb * nb), np.zeros(nb * nb)
+    reduced = [robot.reduced_dynamics(m.q, m.v[nb:]) for m in meas]
 
     def cycle(fn: Callable[[int], object]) -> Callable[[], object]:
         state = {"k": 0}
@@ -109,34 +114,25 @@ def _loop_timer(scenario: Scenario, steps: int, reference: bool) -> Callable[[],
     def model_part(k: int) -> object:
         m = meas[k]
         H = pin.crba(model, data, m.q)
-        if reference:
-            T_ref = robot.velocity_map(m.q)
-            nu = T_ref @ m.v[nb:]
-            pin.computeCoriolisMatrix(model, data, m.q, nu)
-            return kin.rotations(data)
-        _, nu, _ = base_elimination(H, nb, m.v[nb:], T)
-        pin.computeCoriolisMatrix(model, data, m.q, nu)
-        return kin.rotations_from_q(m.q)
+        base_elimination_into(H, np.ascontiguousarray(m.v[nb:]), nb, n, T, M, nu, A, L)
+        return pin.computeCoriolisMatrix(model, data, m.q, nu)
 
     def controller_part(k: int) -> object:
         m = meas[k]
-        ctrl._started = True
-        return ctrl.step_reference(m.t, m) if reference else ctrl.step(m.t, m)
+        return ctrl.step(m.t, m)
 
-    obs = ctrl.observer
+    obs = getattr(ctrl, "observer", None)
 
     def observer_part(k: int) -> object:
-        dq, M, C = ctrl._last
         if obs is None:
             return None
-        if reference:
-            return obs.advance_reference(dq, M, C, taus[k], h)
-        return obs.advance(dq, M, C, taus[k], h)
+        red = reduced[k]
+        return obs.advance(meas[k].v[nb:], red.M, red.C, taus[k], h)
 
     def plant_part(k: int) -> object:
         m = meas[k]
         plant.reset(m.q, m.v, m.t)
-        return plant.step_reference(taus[k], h) if reference else plant.step(taus[k], h)
+        return plant.step(taus[k], h)
 
     def once() -> dict[str, float]:
         out = {
@@ -181,7 +177,10 @@ def _fused_costs(
     loop = _fused_loop(scenario, steps)
     F0 = loop.F.copy()
     floor_timer = _floor_timer(scenario, steps)
-    whole, floor, ratios, speedups = [], [], [], []
+    whole: list[float] = []
+    floor: list[float] = []
+    ratios: list[float] = []
+    speedups: list[float] = []
     for _ in range(repeat):
         loop.F[:] = F0
         start = time.perf_counter()
@@ -194,14 +193,12 @@ def _fused_costs(
             step = sum(parts[p] for p in ("model", "controller", "observer", "plant"))
             speedups.append(step * 1e-6 / whole[-1])
     F = loop.F.copy()
-    I = loop.int_part(F)  # noqa: E741
     ctrl, plant = loop.controller, loop.plant
-    nom, nd = ctrl._reduced.model, ctrl._reduced.model.createData()
+    nom, nd = ctrl.robot.model, ctrl.robot.model.createData()
     tm, td = plant.model, plant.model.createData()
-    where = loop._where
-    q, v, qm = F[where["q"]], F[where["v"]], F[where["qm"]]
-    qs, vs, fs, nu = F[where["qs"]], F[where["vs"]], F[where["fs"]], F[where["nu"]]
-    e = loop._entries
+    q, v, qm = loop.region(F, "q"), loop.region(F, "v"), loop.region(F, "qm")
+    qs, vs, fs, nu = (loop.region(F, name) for name in ("qs", "vs", "fs", "nu"))
+    e = loop.entries
     model_k, control_k, finish_k = e["model_kernel"], e["control"], e["finish_kernel"]
     stage_0, stage_1, stage_2 = e["stage_kernel_0"], e["stage_kernel_1"], e["stage_kernel_2"]
     shape = loop.shape
@@ -210,7 +207,7 @@ def _fused_costs(
     k = max(steps - 2, 0)
     sub = plant.substeps
     F_no_obs = F.copy()
-    loop.int_part(F_no_obs)[fastloop._OBSERVER] = 0
+    loop.without_observer(F_no_obs)
     C = pin.computeCoriolisMatrix(nom, nd, qm, nu)
     J = nd.J
 
@@ -225,14 +222,15 @@ def _fused_costs(
         control_k(F, C, J, shape)
 
     q0, v0 = q.copy(), v.copy()
-    I[fastloop._TICK] = loop.int_part(F_no_obs)[fastloop._TICK] = k
+    loop.set_counters(F, k, k * sub)
+    loop.set_counters(F_no_obs, k, k * sub)
 
     def plant_part() -> None:
         # the same state and tick each time (~0.2 us, counted in): the finish kernel
         # advances the counters, and past the last tick the kernels would write
         # beyond the log
         q[:], v[:] = q0, v0
-        I[fastloop._TICK], I[fastloop._SUBSTEP] = k, k * sub
+        loop.set_counters(F, k, k * sub)
         for _ in range(sub):
             stage_0(F, pin.aba(tm, td, q, v, fs), codes[0])
             stage_1(F, pin.aba(tm, td, qs, vs, fs), codes[1])
@@ -250,7 +248,7 @@ def _fused_costs(
     out["floor"] = 1e6 * statistics.median(floor)
     out["ratio_to_floor"] = statistics.median(ratios)
     if speedups:
-        out["speedup_vs_reference"] = statistics.median(speedups)
+        out["speedup_vs_objects"] = statistics.median(speedups)
     return out
 
 
@@ -345,19 +343,18 @@ def run_benchmark(
     """
     kernels.warm_up()
     scenario = load_scenario(scenario_path)
-    ref_once = _loop_timer(scenario, steps, reference=True)
-    ref_runs: list[dict[str, float]] = []
+    objects_once = _loop_timer(scenario, steps)
+    object_runs: list[dict[str, float]] = []
 
-    def reference() -> dict[str, float]:
-        ref_runs.append(ref_once())
-        return ref_runs[-1]
+    def objects_timer() -> dict[str, float]:
+        object_runs.append(objects_once())
+        return object_runs[-1]
 
-    fused = _fused_costs(scenario, steps, repeat, reference)
-    objects = _loop_costs(scenario, steps, repeat, reference=False)
-    ref = {key: statistics.median(r[key] for r in ref_runs) for key in ref_runs[0]}
+    fused = _fused_costs(scenario, steps, repeat, objects_timer)
+    objects = {key: statistics.median(r[key] for r in object_runs) for key in object_runs[0]}
     floor = fused.pop("floor")
     ratio = fused.pop("ratio_to_floor")
-    speedup = fused.pop("speedup_vs_reference")
+    speedup = fused.pop("speedup_vs_objects")
     from ..simulation.runner import simulate
 
     rtfs = []
@@ -367,7 +364,6 @@ def run_benchmark(
     parts = ("model", "controller", "observer", "plant")
     step_fused = fused["whole"]
     step_objects = sum(objects[p] for p in parts)
-    step_ref = sum(ref[p] for p in parts)
     report: dict[str, Any] = {
         "scenario": scenario_path,
         "machine": _machine(),
@@ -376,15 +372,13 @@ def run_benchmark(
         "numba": numba.__version__,
         "fast_us": fused,
         "objects_us": objects,
-        "reference_us": ref,
         "step_fast_us": step_fused,
         "step_objects_us": step_objects,
-        "step_reference_us": step_ref,
         "floor_us": floor,
-        "speedup_vs_reference": speedup,
+        "speedup_vs_objects": speedup,
         "ratio_to_floor": ratio,
         "real_time_factor": statistics.median(rtfs),
-        "targets": {"step_us": 16.5, "real_time_factor": 60.0, "speedup": 10.0, "floor": 1.2},
+        "targets": {"step_us": 16.5, "real_time_factor": 60.0, "floor": 1.2},
     }
     if scaling:
         rows = []
@@ -428,24 +422,23 @@ def format_report(report: dict[str, Any]) -> str:
     Returns:
         A table as text.
     """
-    f, o, r = report["fast_us"], report["objects_us"], report["reference_us"]
+    f, o = report["fast_us"], report["objects_us"]
     target = report["targets"]
     lines = [
         f"scenario {report['scenario']}",
         f"machine  {report['machine']}; pinocchio {report['pinocchio']}, numba {report['numba']}",
-        "cost per control step [us]        fused   objects   reference",
+        "cost per control step [us]        fused   objects",
     ]
     for key in ("model", "controller", "observer", "plant"):
-        lines.append(f"  {key:<30s} {f[key]:7.1f} {o[key]:9.1f} {r[key]:11.1f}")
+        lines.append(f"  {key:<30s} {f[key]:7.1f} {o[key]:9.1f}")
     lines += [
-        f"  {'step':<30s} {report['step_fast_us']:7.1f} {report['step_objects_us']:9.1f} "
-        f"{report['step_reference_us']:11.1f}",
+        f"  {'step':<30s} {report['step_fast_us']:7.1f} {report['step_objects_us']:9.1f}",
         "  (fused: the whole tick measured over a run; others: the parts summed)",
         f"floor (bare Pinocchio calls)      {report['floor_us']:7.1f} us",
         f"ratio to the floor                {report['ratio_to_floor']:7.2f}x   (target "
         f"{target['floor']:g}x; median of the per-repeat ratios, step and floor timed in turn)",
-        f"speed-up over the reference       {report['speedup_vs_reference']:7.2f}x   (target "
-        f"{target['speedup']:g}x; median of the per-repeat ratios, timed in turn)",
+        f"speed-up over the object loop     {report['speedup_vs_objects']:7.2f}x   "
+        "(median of the per-repeat ratios, timed in turn)",
         f"real-time factor (whole scenario) {report['real_time_factor']:7.1f}x   (target "
         f"{target['real_time_factor']:g}x; the loop and the result, start-up excluded)",
     ]

@@ -1,33 +1,54 @@
-"""Adaptive dynamic surface control with the SMDO (paper (15)-(25), corrected).
+"""Adaptive dynamic surface control with the SMDO (paper (15)-(25), docs/math.md section 5).
 
 - ``z_1 = x_e - x_d``;
 - virtual control ``alpha = J#(-c_1 z_1 + x_d_dot)`` with damped least squares
   ``J# = (lambda I + J'J)^-1 J' = J'(lambda I + J J')^-1``, ``J = J_g_hat(q, theta_hat)``;
-- adaptive law ``theta_hat_dot = gamma_k (Y_k' z_1 - mu_k theta_hat)``;
+- adaptive law for ``theta_hat``, by default the paper's
+  ``theta_hat_dot = gamma_k (Y_k' z_1 - mu_k theta_hat)`` (:mod:`dffsm.control.laws`);
 - filter ``gamma_alpha alpha_bar_dot + alpha_bar = alpha``, ``alpha_bar(0) = alpha(0)``;
 - ``z_2 = dq - alpha_bar``;
 - ``tau = M_0 alpha_bar_dot + C_0 alpha_bar - J' z_1 - c_2 z_2 - delta_hat``.
 
-States advance by forward Euler at the control rate.
+States advance by forward Euler at the control rate. The tick is one compiled
+function, :func:`adsc_tick`, that the fused loop and :meth:`AdscController.step`
+both call.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
+from numba import njit
 
 from ...exceptions import DffsmError, InvalidParameterError, check_non_negative
-from ...kernels import adsc_step, base_elimination
+from ...kernels import rotations_into
+from ...linalg import cholesky_into, cholesky_solve_into, dls_gram_into
 from ...measurement import Measurement
+from ...model.elimination import base_elimination_into, reduced_coriolis_into
+from ...model.jhat import jhat_into, regressor_transpose_into, velocity_bodies
 from ...model.robot import FreeFloatingRobot
 from ...references import TaskReference
+from ..laws import AdaptiveLaw, SigmaModification, adaptive_law_into
 from ..observers.base import Observer
 from .base import Controller
 
-__all__ = ["AdscController", "AdscGains"]
+__all__ = [
+    "ADSC_GAINS",
+    "AdscController",
+    "AdscGains",
+    "AdscTables",
+    "AdscWork",
+    "adsc_tick",
+]
+
+#: The ADSC's gain vector, in order; :data:`C_1` ... :data:`DLS` index it.
+ADSC_GAINS = ("c_1", "c_2", "gamma_k", "mu_k", "gamma_alpha", "dls", "bound")
+C_1, C_2, GAMMA_K, MU_K, GAMMA_ALPHA, DLS, BOUND = range(len(ADSC_GAINS))
+#: Status of :func:`adsc_tick`.
+OK, DLS_FAILED = 0, 1
 
 
 @dataclass(frozen=True)
@@ -38,9 +59,13 @@ class AdscGains:
         c_1: Task error gain [1/s].
         c_2: Joint velocity error gain [N m s/rad].
         gamma_k: Adaptation rate of ``theta_hat`` [1/s per (m/s)].
-        mu_k: Leakage (sigma-modification) of the adaptive law [-].
+        mu_k: Leakage of the adaptive law [-].
         gamma_alpha: Time constant of the first-order filter [s].
         dls: Damping ``lambda`` of the least-squares inverse [m^2].
+        adaptive_law: The law of ``theta_hat``: a name of
+            :data:`dffsm.control.registry.ADAPTIVE_LAWS` (``"sigma"``, the paper's,
+            ``"e-modification"``, ``"projection"``) or a plug-in
+            ``"file.py:Class"`` / ``"module:Class"``.
     """
 
     c_1: float = 5.0
@@ -49,6 +74,7 @@ class AdscGains:
     mu_k: float = 0.01
     gamma_alpha: float = 0.1
     dls: float = 1e-3
+    adaptive_law: str = "sigma"
 
     def __post_init__(self) -> None:
         """Reject negative gains and a non-positive filter constant."""
@@ -59,6 +85,143 @@ class AdscGains:
                 self.gamma_alpha,
                 "the filter time constant must be positive (it divides alpha - alpha_bar)",
             )
+
+
+class AdscTables(NamedTuple):
+    """The nominal robot's tables the ADSC reads (int64, flat; see :mod:`dffsm.model.jhat`)."""
+
+    #: (np x 3): end effector, body, axis of each parameter.
+    slots: np.ndarray
+    #: Parent body of each body (-1 for the root).
+    parent: np.ndarray
+    #: The body each velocity moves first (nv).
+    vbody: np.ndarray
+
+
+class AdscWork(NamedTuple):
+    """Scratch of one tick, flat float64 (sizes in :meth:`AdscController.workspace`)."""
+
+    W: np.ndarray
+    S: np.ndarray
+    Jf: np.ndarray
+    Jh: np.ndarray
+    G: np.ndarray
+    L: np.ndarray
+    y: np.ndarray
+    z1: np.ndarray
+    alpha: np.ndarray
+    abdot: np.ndarray
+    omega: np.ndarray
+    ytz: np.ndarray
+
+
+@njit(cache=True, inline="always")
+def adsc_tick(
+    g: np.ndarray,
+    law: int,
+    h: float,
+    adapt: bool,
+    started: bool,
+    x: np.ndarray,
+    ref: np.ndarray,
+    v: np.ndarray,
+    model: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    tables: AdscTables,
+    state: tuple[np.ndarray, np.ndarray, np.ndarray],
+    d_hat: np.ndarray,
+    tau: np.ndarray,
+    sizes: tuple[int, int, int, int, int, int, int],
+    work: AdscWork,
+) -> int:
+    """One ADSC tick: ``J_hat``, the torque, the adaptive law and the filter.
+
+    Args:
+        g: Gains, ordered as :data:`ADSC_GAINS`.
+        law: Code of the built-in adaptive law (:mod:`dffsm.control.laws`).
+        h: Control period [s].
+        adapt: Move ``theta_hat``.
+        started: False on the first tick (the filter then starts at ``alpha``).
+        x: Measured task positions (m) [m].
+        ref: ``x_d``, ``x_d_dot`` (and ``x_d_ddot``) at the tick (>= 2m) [m, m/s].
+        v: Measured full velocity (nv) [m/s, rad/s].
+        model: ``(T, M*, C*, R, Jw)``: velocity map (nv x n), reduced inertia and
+            Coriolis matrices (n x n), body rotations (nbod x 9), all flat, and
+            the world joint Jacobians ``data.J`` (6 x nv).
+        tables: The nominal robot's tables.
+        state: ``(theta_hat, theta_hat(0), alpha_bar)``, updated in place.
+        d_hat: Disturbance estimate (n) [N m].
+        tau: Output torque (n) [N m], before saturation.
+        sizes: ``(nv, n, nb, pe, nbod, nee, np)``.
+        work: Scratch.
+
+    Returns:
+        :data:`OK` or :data:`DLS_FAILED`.
+    """
+    nv, n, nb, pe, nbod, nee, npar = sizes
+    m = pe * nee
+    T, Mr, Cr, R, Jw = model
+    theta, theta0, ab = state
+    jhat_into(R, theta, tables.slots, tables.parent, tables.vbody, Jw, T, sizes, work.W, work.S,
+              work.Jf, work.Jh)  # fmt: skip
+    Jh, z1, y, L = work.Jh, work.z1, work.y, work.L
+    # damped least squares: alpha = J' (dls I + J J')^-1 (xd_dot - c_1 z_1)
+    for i in range(m):
+        z1[i] = x[i] - ref[i]
+        y[i] = ref[m + i] - g[C_1] * z1[i]
+    dls_gram_into(Jh, work.G, m, n, g[DLS])
+    if not cholesky_into(work.G, L, m):
+        return DLS_FAILED
+    cholesky_solve_into(L, y, m, 1)
+    alpha, abdot = work.alpha, work.abdot
+    for j in range(n):
+        s = 0.0
+        for i in range(m):
+            s += Jh[i * n + j] * y[i]
+        alpha[j] = s
+    if not started:
+        for j in range(n):
+            ab[j] = alpha[j]
+    for j in range(n):
+        abdot[j] = (alpha[j] - ab[j]) / g[GAMMA_ALPHA]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += Mr[i * n + j] * abdot[j] + Cr[i * n + j] * ab[j]
+        jz = 0.0
+        for r in range(m):
+            jz += Jh[r * n + i] * z1[r]
+        tau[i] = s - jz - g[C_2] * (v[nb + i] - ab[i]) - d_hat[i]
+    if adapt and g[GAMMA_K] > 0.0:
+        regressor_transpose_into(R, z1, v, tables.slots, tables.parent, tables.vbody, Jw,
+                                 (nv, pe, nbod, npar), work.omega, work.ytz)  # fmt: skip
+        adaptive_law_into(law, theta, theta0, work.ytz, z1, g[GAMMA_K], g[MU_K], g[BOUND], h,
+                          (npar, m))  # fmt: skip
+    for j in range(n):
+        ab[j] = ab[j] + h * abdot[j]
+    return OK
+
+
+@njit(cache=True)
+def _adsc_step(
+    H: np.ndarray,
+    q: np.ndarray,
+    x: np.ndarray,
+    ref: np.ndarray,
+    v: np.ndarray,
+    fk: tuple[np.ndarray, ...],
+    flat: tuple[np.ndarray, ...],
+    sizes: tuple[int, int, int, int, int, int, int],
+) -> bool:
+    """The object loop's model part before ``computeCoriolisMatrix``: base elimination, rotations.
+
+    ``flat`` is ``(T, M*, nu, A, L, R)``; returns False if ``H_bb`` is not positive definite.
+    """
+    n, nb = sizes[1], sizes[2]
+    T, M, nu, A, L, R = flat
+    if not base_elimination_into(H, v[nb:], nb, n, T, M, nu, A, L):
+        return False
+    rotations_into(q, fk[0], fk[1], fk[2], fk[3], fk[4], R)
+    return True
 
 
 class AdscController(Controller):
@@ -73,7 +236,11 @@ class AdscController(Controller):
         observer: Disturbance observer, or None to run without one.
         adapt: Adapt ``theta_hat`` online (False holds it at ``theta0``).
         name: Registry name.
+        law: The adaptive law (default: the paper's sigma-modification).
     """
+
+    uses_observer = True
+    params_table = "adsc"
 
     def __init__(
         self,
@@ -86,11 +253,16 @@ class AdscController(Controller):
         observer: Observer | None = None,
         adapt: bool = True,
         name: str = "adsc-smdo",
+        law: AdaptiveLaw | None = None,
     ) -> None:
         """Set up; call :meth:`reset` before the first step."""
         if robot.task != "position":
             raise InvalidParameterError(
                 "robot.task", robot.task, "the ADSC tracks positions: use task = 'position'"
+            )
+        if robot.pos_rows != tuple(range(len(robot.pos_rows))):
+            raise InvalidParameterError(
+                "robot.pos_rows", robot.pos_rows, "the task rows must be x, y[, z]"
             )
         self.robot = robot
         self.kin = robot.kinematics
@@ -101,28 +273,101 @@ class AdscController(Controller):
         self.observer = observer
         self.adapt = adapt
         self.name = name
+        self.law = law if law is not None else SigmaModification(gains.gamma_k, gains.mu_k, theta0)
         self.theta = self.theta0.copy()
         self.alpha_bar = np.zeros(robot.n)
-        self._reduced = robot._reduced
-        self._eye_m = np.eye(robot.m)
-        self._zeros = np.zeros(robot.n)
-        self._started = False
-        self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._T = np.zeros((robot.nv, robot.n))
-        self._T[robot.nb :] = np.eye(robot.n)
-        self._index = np.ascontiguousarray(np.argwhere(self.kin.mask), dtype=np.int64)
-        self._gains = np.array(
-            [gains.c_1, gains.c_2, gains.gamma_k, gains.mu_k, gains.gamma_alpha, gains.dls]
+        self.started = False
+        nbod = robot.model.njoints - 1
+        m, n, nv, nb = robot.m, robot.n, robot.nv, robot.nb
+        pe = len(robot.pos_rows)
+        #: ``(nv, n, nb, pe, nbod, nee, np)``, the sizes the compiled tick takes.
+        self.sizes = (nv, n, nb, pe, nbod, m // pe, self.theta0.size)
+        self.tables = AdscTables(
+            np.ascontiguousarray(np.argwhere(self.kin.mask), dtype=np.int64).ravel(),
+            np.asarray(self.kin.fk[1], dtype=np.int64),
+            velocity_bodies(robot.model),
         )
-        if self.robot.pos_rows != tuple(range(len(self.robot.pos_rows))):
-            raise InvalidParameterError(
-                "robot.pos_rows", self.robot.pos_rows, "the task rows must be x, y[, z]"
-            )
+        self.work = AdscWork(**{k: np.zeros(s) for k, s in self.workspace().items()})
+        T = np.zeros((nv, n))
+        T[nb:] = np.eye(n)
+        self._T, self._M, self._C = T.ravel(), np.zeros(n * n), np.zeros(n * n)
+        self._nu, self._A, self._R = np.zeros(nv), np.zeros(nb * nb), np.zeros(nbod * 9)
+        self._CT, self._tau = np.zeros(nv * n), np.zeros(n)
+        self._ref = np.zeros(3 * m)
+        # flat tables: the compiled kinematics index them as 1-D
+        self._fk = tuple(np.ascontiguousarray(a).ravel() for a in self.kin.fk)
+        self._model = robot.model
+        self._data = robot.model.createData()
+        self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    @classmethod
+    def from_scenario(
+        cls,
+        scenario: Any,
+        robot: FreeFloatingRobot,
+        reference: TaskReference,
+        period: float,
+        *,
+        name: str = "adsc-smdo",
+        observer: str = "smdo",
+        adapt: bool = True,
+    ) -> AdscController:
+        """The ADSC a scenario describes: ``[adsc]``, the observer and the adaptive law.
+
+        ``theta_hat(0)`` comes from the nominal robot with the geometry of
+        ``control.estimate_length_scale`` (the kinematic uncertainty).
+
+        Args:
+            scenario: The :class:`~dffsm.scenario.Scenario`.
+            robot: The nominal robot.
+            reference: The desired paths.
+            period: Control period [s].
+            name: The registry name.
+            observer: The registry's observer for this name (``"none"``: none).
+            adapt: Move ``theta_hat``.
+
+        Returns:
+            The controller.
+        """
+        from ...scenario import expand_scales
+        from ..factory import make_law, make_observer
+
+        scales = expand_scales(
+            scenario.control.estimate_length_scale,
+            robot.body_names,
+            "control.estimate_length_scale",
+        )
+        theta0 = robot.perturbed(length_scale=scales).kinematic_parameters()
+        obs = make_observer(scenario, robot, reference, period, observer)
+        law = make_law(scenario, theta0)
+        return cls(robot, reference, scenario.adsc, theta0, period, observer=obs, adapt=adapt,
+                   name=name, law=law)  # fmt: skip
+
+    def workspace(self) -> dict[str, int]:
+        """The size of each scratch array of :class:`AdscWork`.
+
+        Returns:
+            Field name -> length.
+        """
+        nv, n, nb, pe, nbod, nee, npar = self.sizes
+        m, k = pe * nee, max(nb, pe * nee, n)
+        return {"W": nee * nbod * 3, "S": nbod * 3, "Jf": m * nv, "Jh": m * n, "G": m * m,
+                "L": k * k, "y": k, "z1": m, "alpha": n, "abdot": n, "omega": nbod * 3,
+                "ytz": npar}  # fmt: skip
+
+    def gains_vector(self) -> np.ndarray:
+        """The gains the compiled tick reads, ordered as :data:`ADSC_GAINS`.
+
+        Returns:
+            The vector.
+        """
+        g = self.gains
+        return np.array([g.c_1, g.c_2, g.gamma_k, g.mu_k, g.gamma_alpha, g.dls, self.law.bound])
 
     def reset(self, measurement: Measurement) -> None:
         """Start: ``theta_hat = theta0``, the filter at ``alpha(0)`` on the first step."""
         self.theta = self.theta0.copy()
-        self._started = False
+        self.started = False
         self._last = None
         if self.observer is not None:
             self.observer.reset(measurement.v[self.robot.nb :])
@@ -138,83 +383,58 @@ class AdscController(Controller):
         return self.theta
 
     def step(self, t: float, measurement: Measurement) -> np.ndarray:
-        """Torques for the next period (see the module docstring).
+        """Torques for the next period (see the module docstring): :func:`adsc_tick`.
 
-        The fast path: Pinocchio for ``H``, ``C`` and the joint placements, the
-        dense algebra in :func:`dffsm.kernels.adsc_step`. Equal to
-        :meth:`step_reference` to round-off.
+        Pinocchio gives ``H``, ``C`` and the joint Jacobians; a law with no
+        compiled form is run here in NumPy on the same ``Y_k' z_1``.
         """
-        nb = self.robot.nb
-        q, v = measurement.q, measurement.v
-        dq = v[nb:]
-        model, data = self._reduced.model, self._reduced.data
-        H = pin.crba(model, data, q)
-        M, nu, ok = base_elimination(H, nb, dq, self._T)
-        if not ok:
+        q, v, sizes = measurement.q, measurement.v, self.sizes
+        H = pin.crba(self._model, self._data, q)
+        flat = (self._T, self._M, self._nu, self._A, self.work.L, self._R)
+        if not _adsc_step(H, q, measurement.x, self._ref, v, self._fk, flat, sizes):
             raise DffsmError(f"the base inertia is not positive definite at t={t:g} s")
-        Cfull = pin.computeCoriolisMatrix(model, data, q, nu)
-        R = self.kin.rotations_from_q(q)
+        Cf = pin.computeCoriolisMatrix(self._model, self._data, q, self._nu)
+        nv, n, nb = sizes[:3]
+        reduced_coriolis_into(Cf, self._T, self._CT, self._C, nv, n, nb)
         xd, xd_dot, _ = self.reference.evaluate(t)
-        delta_hat = self._zeros if self.observer is None else self.observer.estimate
-        tau, theta, alpha_bar, C, ok = adsc_step(
-            Cfull,
-            self._T,
-            M,
-            measurement.x,
-            xd,
-            xd_dot,
-            R,
-            data.J,
-            self.kin.support,
-            self._index,
-            self.theta,
-            self.alpha_bar,
-            self._started,
-            v,
-            len(self.robot.pos_rows),
-            self._gains,
-            self.h,
-            self.adapt,
-            delta_hat,
-        )
-        if not ok:
+        m = xd.size
+        self._ref[:m], self._ref[m : 2 * m] = xd, xd_dot
+        d_hat = np.zeros(n) if self.observer is None else self.observer.estimate
+        code = self.law.code
+        compiled = code is not None
+        before = self.theta.copy()
+        status = adsc_tick(
+            self.gains_vector(), code if code is not None else 0, self.h, self.adapt and compiled,
+            self.started, measurement.x, self._ref, v,
+            (self._T, self._M, self._C, self._R, np.asarray(self._data.J)), self.tables,
+            (self.theta, self.theta0, self.alpha_bar), d_hat, self._tau, sizes, self.work,
+        )  # fmt: skip
+        if status != OK:
             raise DffsmError(f"damped least squares failed at t={t:g} s")
-        self._started = True
-        self.theta, self.alpha_bar = theta, alpha_bar
-        self._last = (dq, M, C)
-        return tau
-
-    def step_reference(self, t: float, measurement: Measurement) -> np.ndarray:
-        """The same tick in plain NumPy, written as the equations read (for tests)."""
-        g, nb = self.gains, self.robot.nb
-        q, v = measurement.q, measurement.v
-        dq = v[nb:]
-        red = self._reduced.compute(q, dq)
-        data = self._reduced.data  # joint placements and Jacobians at q
-        xd, xd_dot, _ = self.reference.evaluate(t)
-        z1 = measurement.x - xd
-        R = self.kin.rotations(data)
-        J = self.kin.jacobian_from_data(data, red.T, self.theta, R)
-        _, y, info = dposv(g.dls * self._eye_m + J @ J.T, xd_dot - g.c_1 * z1)
-        if info != 0:
-            raise DffsmError(f"damped least squares failed at t={t:g} s (dposv info={info})")
-        alpha = J.T @ y
-        if not self._started:
-            self.alpha_bar = alpha.copy()
-            self._started = True
-        alpha_bar_dot = (alpha - self.alpha_bar) / g.gamma_alpha
-        z2 = dq - self.alpha_bar
-        delta_hat = self._zeros if self.observer is None else self.observer.estimate
-        tau = red.M @ alpha_bar_dot + red.C @ self.alpha_bar - J.T @ z1 - g.c_2 * z2 - delta_hat
-        if self.adapt and g.gamma_k > 0:
-            Ytz = self.kin.regressor_transpose_from_data(data, v, z1, R)
-            self.theta = self.theta + self.h * g.gamma_k * (Ytz - g.mu_k * self.theta)
-        self.alpha_bar = self.alpha_bar + self.h * alpha_bar_dot
-        self._last = (dq, red.M, red.C)
-        return np.asarray(tau)
+        if self.adapt and not compiled and self.gains.gamma_k > 0:
+            regressor_transpose_into(
+                self._R, self.work.z1, v, self.tables.slots, self.tables.parent,
+                self.tables.vbody, self._data.J, (nv, sizes[3], sizes[4], sizes[6]),
+                self.work.omega, self.work.ytz,
+            )  # fmt: skip
+            self.theta = np.asarray(self.law.update(before, self.work.ytz, self.work.z1, self.h))
+        self.started = True
+        self._last = (v[nb:].copy(), self._M.reshape(n, n).copy(), self._C.reshape(n, n).copy())
+        return self._tau.copy()
 
     def applied(self, tau: np.ndarray) -> None:
         """Advance the observer with the torque actually applied."""
         if self.observer is not None and self._last is not None:
             dq, M, C = self._last
             self.observer.advance(dq, M, C, tau, self.h)
+
+    def state(self) -> dict[str, Any]:
+        """The controller's state by name (see :meth:`Controller.state`)."""
+        return {"theta": self.theta, "alpha_bar": self.alpha_bar, "started": self.started}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Take a state :meth:`state` gave (see :meth:`Controller.set_state`)."""
+        self.theta = np.array(state["theta"], dtype=float)
+        self.alpha_bar = np.array(state["alpha_bar"], dtype=float)
+        self.started = bool(state["started"])
+

@@ -1,8 +1,18 @@
-"""The interface every controller implements."""
+"""The interface every controller implements, built-in or a user's plug-in.
+
+A plug-in is a subclass of :class:`Controller` in a file of one's own, named
+in a scenario as ``controller = "path/to/file.py:Class"`` (relative to the
+scenario file) or ``"package.module:Class"``. It is made as
+``Class(robot, reference, period, **params)`` with the keys of the
+scenario's ``[controller_params]`` table, then :meth:`~Controller.reset` on
+the first reading and :meth:`~Controller.step` at every tick. See
+``docs/architecture.md`` and ``examples/``.
+"""
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -12,10 +22,22 @@ __all__ = ["Controller"]
 
 
 class Controller(ABC):
-    """Maps measurements to joint torques; it never touches the plant's model."""
+    """Maps measurements to joint torques; it never touches the plant's model.
 
-    #: Registry name (``"adsc-smdo"``, ``"ct-pd"``, ...).
+    Attributes:
+        robot: The controller's nominal :class:`~dffsm.model.robot.FreeFloatingRobot`.
+        h: The control period [s].
+    """
+
+    #: Registry name (``"adsc-smdo"``, ``"ct-pd"``, ...), or the plug-in's spec.
     name: str = ""
+    #: The scenario table whose keys are the constructor's keyword parameters.
+    params_table: ClassVar[str] = "controller_params"
+    #: Whether the controller takes a disturbance observer (``observer=`` keyword).
+    uses_observer: ClassVar[bool] = False
+
+    robot: Any
+    h: float
 
     @abstractmethod
     def reset(self, measurement: Measurement) -> None:
@@ -53,3 +75,18 @@ class Controller(ABC):
     def theta_hat(self) -> np.ndarray | None:
         """Kinematic parameter estimate [m], if any."""
         return None
+
+    def state(self) -> dict[str, Any]:
+        """The internal state by name, for a loop that runs the step elsewhere (compiled).
+
+        Returns:
+            Name -> array (or scalar); empty for a stateless controller.
+        """
+        return {}
+
+    def set_state(self, state: dict[str, Any]) -> None:  # noqa: B027 - optional hook
+        """Take back a state of the form :meth:`state` returns.
+
+        Args:
+            state: Name -> array (or scalar).
+        """

@@ -4,23 +4,38 @@
 ``ddq_cmd = J#(x_ddot_cmd - J_dot dq) - k_n (I - J# J) dq`` (null-space damping
 of the redundant joints), ``tau = M0 ddq_cmd + C0 dq``. ``J`` is the nominal
 generalized Jacobian; ``J_dot dq`` is the backward difference of ``J`` over the
-last period. No observer, no adaptation.
+last period. No observer, no adaptation (docs/math.md section 7). The tick is
+one compiled function, :func:`ct_pd_tick`, that the fused loop and
+:meth:`ComputedTorquePD.step` both call.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
-from scipy.linalg.lapack import dposv
+import pinocchio as pin
+from numba import njit
 
 from ...exceptions import DffsmError, check_non_negative
+from ...kernels import task_positions_into
+from ...linalg import cholesky_into, cholesky_solve_into, dls_gram_into
 from ...measurement import Measurement
+from ...model.elimination import base_elimination_into, reduced_coriolis_into
+from ...model.jhat import frame_jacobian_into
+from ...model.kinematics import fk_tables
 from ...model.robot import FreeFloatingRobot
 from ...references import TaskReference
 from .base import Controller
 
-__all__ = ["ComputedTorqueGains", "ComputedTorquePD"]
+__all__ = ["CT_PD_GAINS", "ComputedTorqueGains", "ComputedTorquePD", "CtPdWork", "ct_pd_tick"]
+
+#: The gain vector, in order; :data:`KP` ... :data:`DLS` index it.
+CT_PD_GAINS = ("kp", "kd", "k_null", "dls")
+KP, KD, K_NULL, DLS = range(len(CT_PD_GAINS))
+#: Status of :func:`ct_pd_tick`.
+OK, DLS_FAILED = 0, 1
 
 
 @dataclass(frozen=True)
@@ -44,6 +59,118 @@ class ComputedTorqueGains:
         check_non_negative(self, "ct_pd", ("kp", "kd", "k_null", "dls"), "computed-torque gains")
 
 
+class CtPdWork(NamedTuple):
+    """Scratch of one tick, flat float64."""
+
+    acc: np.ndarray
+    G: np.ndarray
+    L: np.ndarray
+    sol: np.ndarray
+    ddq: np.ndarray
+
+
+@njit(cache=True, inline="always")
+def ct_pd_tick(
+    g: np.ndarray,
+    h: float,
+    started: bool,
+    x: np.ndarray,
+    ref: np.ndarray,
+    dq: np.ndarray,
+    model: tuple[np.ndarray, np.ndarray, np.ndarray],
+    j_prev: np.ndarray,
+    tau: np.ndarray,
+    work: CtPdWork,
+    sizes: tuple[int, int],
+) -> int:
+    """One computed-torque tick (the module docstring's equations).
+
+    Args:
+        g: Gains, ordered as :data:`CT_PD_GAINS`.
+        h: Control period [s].
+        started: False on the first tick (no ``J_dot dq`` yet).
+        x: Measured task positions (m) [m].
+        ref: ``x_d``, ``x_d_dot``, ``x_d_ddot`` at the tick (3m) [m, m/s, m/s^2].
+        dq: Measured joint rates (n) [rad/s].
+        model: ``(J, M*, C*)``, flat: the nominal generalized Jacobian (m x n),
+            the reduced inertia and Coriolis matrices (n x n).
+        j_prev: The last tick's ``J`` (m x n), replaced by this tick's.
+        tau: Output torque (n) [N m], before saturation.
+        work: Scratch.
+        sizes: ``(m, n)``: task rows and joints.
+
+    Returns:
+        :data:`OK` or :data:`DLS_FAILED`.
+    """
+    Jh, Mr, Cr = model
+    m, n = sizes
+    acc = work.acc
+    for i in range(m):
+        jdq = 0.0
+        for c in range(n):
+            jdq += Jh[i * n + c] * dq[c]
+        jdot_dq = 0.0
+        if started:
+            for c in range(n):
+                jdot_dq += (Jh[i * n + c] - j_prev[i * n + c]) * dq[c]
+            jdot_dq = jdot_dq / h
+        acc[i] = ref[2 * m + i] - g[KD] * (jdq - ref[m + i]) - g[KP] * (x[i] - ref[i]) - jdot_dq
+    # J is kept before the solve can fail
+    for i in range(m * n):
+        j_prev[i] = Jh[i]
+    # (dls I + J J') [a | B] = [acc | J]
+    Gm, L, sol = work.G, work.L, work.sol
+    dls_gram_into(Jh, Gm, m, n, g[DLS])
+    for i in range(m):
+        sol[i * (n + 1)] = acc[i]
+        for c in range(n):
+            sol[i * (n + 1) + 1 + c] = Jh[i * n + c]
+    if not cholesky_into(Gm, L, m):
+        return DLS_FAILED
+    cholesky_solve_into(L, sol, m, n + 1)
+    # ddq = J' a - k_null (I - J' B) dq; tau = M0* ddq + C0* dq
+    ddq = work.ddq
+    for a in range(n):
+        s = 0.0
+        for i in range(m):
+            s += Jh[i * n + a] * sol[i * (n + 1)]
+        ddq[a] = s
+    for a in range(n):
+        s = 0.0
+        for b in range(n):
+            jb = 0.0
+            for i in range(m):
+                jb += Jh[i * n + a] * sol[i * (n + 1) + 1 + b]
+            s += ((1.0 if a == b else 0.0) - jb) * dq[b]
+        ddq[a] = ddq[a] - g[K_NULL] * s
+    for i in range(n):
+        s1 = 0.0
+        s2 = 0.0
+        for c in range(n):
+            s1 += Mr[i * n + c] * ddq[c]
+            s2 += Cr[i * n + c] * dq[c]
+        tau[i] = s1 + s2
+    return OK
+
+
+@njit(cache=True)
+def _model_step(
+    H: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    fk: tuple[np.ndarray, ...],
+    ee: tuple[np.ndarray, np.ndarray],
+    flat: tuple[np.ndarray, ...],
+    nb: int,
+) -> bool:
+    """Base elimination and the frames' positions (``flat = (T, M*, nu, A, L, R, P, pf)``)."""  # noqa: D401
+    T, M, nu, A, L, R, P, pf = flat
+    if not base_elimination_into(H, dq, nb, dq.shape[0], T, M, nu, A, L):
+        return False
+    task_positions_into(q, fk[0], fk[1], fk[2], fk[3], fk[4], fk[5], ee[0], ee[1], 3, R, P, pf)
+    return True
+
+
 class ComputedTorquePD(Controller):
     """Task-space computed torque + PD.
 
@@ -55,6 +182,7 @@ class ComputedTorquePD(Controller):
     """
 
     name = "ct-pd"
+    params_table = "ct_pd"
 
     def __init__(
         self,
@@ -68,32 +196,108 @@ class ComputedTorquePD(Controller):
         self.reference = reference
         self.gains = gains
         self.h = float(period)
-        self._reduced = robot._reduced
-        self._J_prev: np.ndarray | None = None
-        self._eye_m = np.eye(robot.m)
-        self._eye_n = np.eye(robot.n)
+        self.j_prev: np.ndarray | None = None
+        model = robot.model
+        nv, n, nb, m = robot.nv, robot.n, robot.nb, robot.m
+        nbod, pe = model.njoints - 1, len(robot.pos_rows)
+        nee = m // pe
+        self.sizes = (nv, n, nb, pe, nee)
+        #: The nominal forward-kinematics tables, the end effectors' bodies and offsets.
+        self.fk = tuple(np.ascontiguousarray(a).ravel() for a in fk_tables(model))
+        frames = [model.frames[f] for f in robot.frame_ids]
+        self.ee_body = np.array([f.parentJoint - 1 for f in frames], dtype=np.int64)
+        self.ee_offset = np.array([f.placement.translation for f in frames]).ravel()
+        support = np.zeros((nee, nv), dtype=np.int64)
+        for e, frame in enumerate(frames):
+            for k in model.supports[frame.parentJoint]:
+                if k > 0:
+                    joint = model.joints[k]
+                    support[e, joint.idx_v : joint.idx_v + joint.nv] = 1
+        #: (nee x nv) flat: 1 where a velocity moves the end effector's body.
+        self.support = support.ravel()
+        k = max(nb, m, n)
+        self.work = CtPdWork(np.zeros(m), np.zeros(m * m), np.zeros(k * k),
+                             np.zeros(m * (n + 1)), np.zeros(n))  # fmt: skip
+        T = np.zeros((nv, n))
+        T[nb:] = np.eye(n)
+        self._flat = (T.ravel(), np.zeros(n * n), np.zeros(nv), np.zeros(nb * nb),
+                      np.zeros(k * k), np.zeros(nbod * 9), np.zeros(nbod * 3),
+                      np.zeros(nee * 3))  # fmt: skip
+        self._C, self._CT = np.zeros(n * n), np.zeros(nv * n)
+        self._Jf, self._J = np.zeros(m * nv), np.zeros(m * n)
+        self._jp, self._tau, self._ref = np.zeros(m * n), np.zeros(n), np.zeros(3 * m)
+        self._model, self._data = robot.model, robot.model.createData()
+
+    @classmethod
+    def from_scenario(
+        cls,
+        scenario: Any,
+        robot: FreeFloatingRobot,
+        reference: TaskReference,
+        period: float,
+        *,
+        name: str = "ct-pd",
+    ) -> ComputedTorquePD:
+        """The baseline a scenario describes (``[ct_pd]``).
+
+        Args:
+            scenario: The :class:`~dffsm.scenario.Scenario`.
+            robot: The nominal robot.
+            reference: The desired paths.
+            period: Control period [s].
+            name: The registry name.
+
+        Returns:
+            The controller.
+        """
+        ctrl = cls(robot, reference, scenario.ct_pd, period)
+        ctrl.name = name
+        return ctrl
+
+    def gains_vector(self) -> np.ndarray:
+        """The gains :func:`ct_pd_tick` reads, ordered as :data:`CT_PD_GAINS`.
+
+        Returns:
+            The vector.
+        """
+        return np.array([getattr(self.gains, name) for name in CT_PD_GAINS])
 
     def reset(self, measurement: Measurement) -> None:
         """Forget the previous Jacobian."""
-        self._J_prev = None
+        self.j_prev = None
 
     def step(self, t: float, measurement: Measurement) -> np.ndarray:
-        """Torques for the next period (see the module docstring)."""
-        g, nb = self.gains, self.robot.nb
-        dq = measurement.v[nb:]
-        red = self._reduced.compute(measurement.q, dq)
-        J = red.J
+        """Torques for the next period (see the module docstring): :func:`ct_pd_tick`."""
+        nv, n, nb, pe, nee = self.sizes
+        q, dq = measurement.q, np.ascontiguousarray(measurement.v[nb:])
+        H = pin.crba(self._model, self._data, q)
+        T, M, nu = self._flat[:3]
+        ee = (self.ee_body, self.ee_offset)
+        if not _model_step(H, q, dq, self.fk, ee, self._flat, nb):
+            raise DffsmError(f"the base inertia is not positive definite at t={t:g} s")
+        Cf = pin.computeCoriolisMatrix(self._model, self._data, q, nu)
+        reduced_coriolis_into(Cf, T, self._CT, self._C, nv, n, nb)
+        frame_jacobian_into(self._flat[7], self.support, self._data.J, T, self.sizes,
+                            self._Jf, self._J)  # fmt: skip
         xd, xd_dot, xd_ddot = self.reference.evaluate(t)
-        Jdot_dq = (
-            np.zeros(self.robot.m) if self._J_prev is None else (J - self._J_prev) @ dq / self.h
-        )
-        self._J_prev = J
-        acc = xd_ddot - g.kd * (J @ dq - xd_dot) - g.kp * (measurement.x - xd) - Jdot_dq
-        A = g.dls * self._eye_m + J @ J.T
-        _, sol, info = dposv(A, np.column_stack([acc, J]))
-        if info != 0:
-            raise DffsmError(f"damped least squares failed at t={t:g} s (dposv info={info})")
-        ddq = J.T @ sol[:, 0]
-        null = self._eye_n - J.T @ sol[:, 1:]
-        ddq = ddq - g.k_null * (null @ dq)
-        return np.asarray(red.M @ ddq + red.C @ dq)
+        m = xd.size
+        self._ref[:m], self._ref[m : 2 * m], self._ref[2 * m :] = xd, xd_dot, xd_ddot
+        started = self.j_prev is not None
+        if started:
+            self._jp[:] = self.j_prev
+        status = ct_pd_tick(self.gains_vector(), self.h, started, measurement.x, self._ref, dq,
+                            (self._J, M, self._C), self._jp, self._tau, self.work,
+                            (m, n))  # fmt: skip
+        self.j_prev = self._jp.copy()
+        if status != OK:
+            raise DffsmError(f"damped least squares failed at t={t:g} s")
+        return self._tau.copy()
+
+    def state(self) -> dict[str, Any]:
+        """The controller's state by name (see :meth:`Controller.state`)."""
+        return {"j_prev": self.j_prev}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Take a state :meth:`state` gave (see :meth:`Controller.set_state`)."""
+        j = state["j_prev"]
+        self.j_prev = None if j is None else np.array(j, dtype=float).ravel()

@@ -1,8 +1,15 @@
-"""The interface every disturbance observer implements."""
+"""The interface every disturbance observer implements, built-in or a user's plug-in.
+
+A plug-in is a subclass of :class:`Observer` named in a scenario as
+``[control] observer = "path/to/file.py:Class"`` (or ``"package.module:Class"``),
+made as ``Class(robot, reference, period, **params)`` with the keys of the
+scenario's ``[observer_params]`` table.
+"""
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -11,6 +18,9 @@ __all__ = ["Observer"]
 
 class Observer(ABC):
     """Estimates ``delta`` in ``M0* ddq + C0* dq = tau + delta`` from joint rates."""
+
+    #: The scenario table whose keys are the constructor's keyword parameters.
+    params_table: ClassVar[str] = "observer_params"
 
     @abstractmethod
     def reset(self, dq: np.ndarray) -> None:
@@ -37,4 +47,19 @@ class Observer(ABC):
             C0: Nominal reduced Coriolis matrix at the tick (n x n).
             tau: Torque applied over the period (n) [N m].
             h: Period [s].
+        """
+
+    def state(self) -> dict[str, Any]:
+        """The internal state by name, for a loop that runs the step elsewhere (compiled).
+
+        Returns:
+            Name -> array; empty if there is none to hand over.
+        """
+        return {}
+
+    def set_state(self, state: dict[str, Any]) -> None:  # noqa: B027 - optional hook
+        """Take back a state of the form :meth:`state` returns.
+
+        Args:
+            state: Name -> array.
         """

@@ -13,16 +13,85 @@ Integrated with forward Euler at the control rate.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from scipy.linalg.lapack import dposv
+from numba import njit
 
 from ...exceptions import DffsmError, check_non_negative
-from ...kernels import smdo_advance
+from ...linalg import cholesky_into, cholesky_solve_into
 from .base import Observer
 
-__all__ = ["SlidingModeObserver", "SmdoGains", "coriolis_bound"]
+__all__ = ["SMDO_GAINS", "SlidingModeObserver", "SmdoGains", "coriolis_bound", "smdo_step"]
+
+#: The observer's gain vector, in order; :data:`LAMBDA_1` ... :data:`C_0` index it.
+SMDO_GAINS = ("lambda_1", "lambda_2", "lambda_3", "lambda_4", "beta_d", "c_0")
+LAMBDA_1, LAMBDA_2, LAMBDA_3, LAMBDA_4, BETA_D, C_0 = range(len(SMDO_GAINS))
+
+
+@njit(cache=True, inline="always")
+def smdo_step(
+    dq: np.ndarray,
+    M: np.ndarray,
+    C: np.ndarray,
+    tau: np.ndarray,
+    h: float,
+    g: np.ndarray,
+    state: tuple[np.ndarray, np.ndarray, np.ndarray],
+    L: np.ndarray,
+    rr: np.ndarray,
+    n: int,
+) -> bool:
+    """One forward-Euler step of the observer, in place (the module docstring's equations).
+
+    Args:
+        dq: Joint rates (n) [rad/s].
+        M: Nominal reduced inertia, flat (n x n).
+        C: Nominal reduced Coriolis matrix, flat (n x n).
+        tau: Torque applied over the period (n) [N m].
+        h: Period [s].
+        g: Gains, ordered as :data:`SMDO_GAINS`.
+        state: ``(xi_dot, s_hat, delta_hat)``, updated.
+        L: Scratch (>= n * n).
+        rr: Scratch (2n): the two right-hand sides ``M0 xi_ddot``, ``M0 s_hat_dot``.
+        n: Number of joints.
+
+    Returns:
+        False if ``M`` is not positive definite (the state is then unchanged).
+    """
+    xi_dot, s_hat, d_hat = state
+    l1 = g[LAMBDA_1]
+    nrm = 0.0
+    for i in range(n):
+        nrm += dq[i] * dq[i]
+    lam0 = g[C_0] * math.sqrt(nrm)
+    if not cholesky_into(M, L, n):
+        return False
+    for i in range(n):
+        cdq = 0.0
+        for j in range(n):
+            cdq += C[i * n + j] * dq[j]
+        s_i = dq[i] - xi_dot[i]
+        rr[i * 2 + 0] = tau[i] + lam0 * s_i - cdq
+    for i in range(n):
+        s_err = dq[i] - xi_dot[i] - s_hat[i]
+        sgn = (s_err > 0.0) - (s_err < 0.0)
+        rr[i * 2 + 1] = -lam0 * s_hat[i] + l1 * sgn + d_hat[i]
+    cholesky_solve_into(L, rr, n, 2)
+    for i in range(n):
+        s_err = dq[i] - xi_dot[i] - s_hat[i]
+        sgn = (s_err > 0.0) - (s_err < 0.0)
+        sigma = l1 * sgn
+        ssig = (sigma > 0.0) - (sigma < 0.0)
+        xi_dot[i] = xi_dot[i] + h * rr[i * 2 + 0]
+        s_hat[i] = s_hat[i] + h * rr[i * 2 + 1]
+        d_hat[i] = d_hat[i] + h * (
+            g[LAMBDA_2] * s_err + g[LAMBDA_3] * sigma + (g[BETA_D] + g[LAMBDA_4]) * ssig
+        )
+    return True
 
 
 @dataclass(frozen=True)
@@ -59,6 +128,8 @@ class SlidingModeObserver(Observer):
         gains: The gains (with ``c_0`` resolved).
     """
 
+    params_table = "observer"
+
     def __init__(self, n: int, gains: SmdoGains) -> None:
         """Allocate the state."""
         self.n = n
@@ -66,17 +137,32 @@ class SlidingModeObserver(Observer):
         self.xi_dot = np.zeros(n)
         self.s_hat = np.zeros(n)
         self.delta_hat = np.zeros(n)
-        self._rhs = np.zeros((n, 2))
-        self._gains = np.array(
-            [
-                gains.lambda_1,
-                gains.lambda_2,
-                gains.lambda_3,
-                gains.lambda_4,
-                gains.beta_d,
-                gains.c_0,
-            ]
-        )
+        self._L = np.zeros(n * n)
+        self._rr = np.zeros(2 * n)
+
+    @classmethod
+    def from_scenario(cls, scenario: Any, robot: Any) -> SlidingModeObserver:
+        """The observer a scenario's ``[observer]`` gains describe (``c_0 = 0``: from the model).
+
+        Args:
+            scenario: The :class:`~dffsm.scenario.Scenario`.
+            robot: The nominal robot.
+
+        Returns:
+            The observer.
+        """
+        gains = scenario.observer
+        if gains.c_0 == 0:
+            gains = dataclasses.replace(gains, c_0=coriolis_bound(robot))
+        return cls(robot.n, gains)
+
+    def gains_vector(self) -> np.ndarray:
+        """The gains :func:`smdo_step` reads, ordered as :data:`SMDO_GAINS`.
+
+        Returns:
+            The vector.
+        """
+        return np.array([getattr(self.gains, name) for name in SMDO_GAINS])
 
     def reset(self, dq: np.ndarray) -> None:
         """Start with ``s = 0``, ``s_hat = 0``, ``delta_hat = 0``.
@@ -96,36 +182,26 @@ class SlidingModeObserver(Observer):
     def advance(
         self, dq: np.ndarray, M0: np.ndarray, C0: np.ndarray, tau: np.ndarray, h: float
     ) -> None:
-        """One forward-Euler step of the observer (see :meth:`Observer.advance`).
+        """One forward-Euler step of the observer: :func:`smdo_step` (see :meth:`Observer.advance`).
 
-        Runs :func:`dffsm.kernels.smdo_advance`; equal to :meth:`advance_reference`.
+        Raises:
+            DffsmError: If ``M0`` is not positive definite.
         """
-        self.xi_dot, self.s_hat, self.delta_hat, ok = smdo_advance(
-            dq, M0, C0, tau, h, self.xi_dot, self.s_hat, self.delta_hat, self._gains
-        )
-        if not ok:
+        state = (self.xi_dot, self.s_hat, self.delta_hat)
+        M, C = np.ascontiguousarray(M0).ravel(), np.ascontiguousarray(C0).ravel()
+        dq = np.ascontiguousarray(dq, dtype=float)
+        tau = np.ascontiguousarray(tau, dtype=float)
+        if not smdo_step(dq, M, C, tau, h, self.gains_vector(), state, self._L, self._rr, self.n):
             raise DffsmError("M0 is not positive definite in the observer")
 
-    def advance_reference(
-        self, dq: np.ndarray, M0: np.ndarray, C0: np.ndarray, tau: np.ndarray, h: float
-    ) -> None:
-        """The same step in plain NumPy, written as the equations read (for tests)."""
-        g = self.gains
-        s = dq - self.xi_dot
-        s_err = s - self.s_hat
-        sgn = np.sign(s_err)
-        lam0 = g.c_0 * float(np.sqrt(dq @ dq))
-        rhs = self._rhs
-        rhs[:, 0] = tau + lam0 * s - C0 @ dq
-        rhs[:, 1] = -lam0 * self.s_hat + g.lambda_1 * sgn + self.delta_hat
-        _, sol, info = dposv(M0, rhs)
-        if info != 0:
-            raise DffsmError(f"M0 is not positive definite in the observer (dposv info={info})")
-        sigma = g.lambda_1 * sgn
-        ddelta = g.lambda_2 * s_err + g.lambda_3 * sigma + (g.beta_d + g.lambda_4) * np.sign(sigma)
-        self.xi_dot = self.xi_dot + h * sol[:, 0]
-        self.s_hat = self.s_hat + h * sol[:, 1]
-        self.delta_hat = self.delta_hat + h * ddelta
+    def state(self) -> dict[str, Any]:
+        """The observer's state by name (see :meth:`Observer.state`)."""
+        return {"xi_dot": self.xi_dot, "s_hat": self.s_hat, "delta_hat": self.delta_hat}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Take a state :meth:`state` gave (see :meth:`Observer.set_state`)."""
+        for name in ("xi_dot", "s_hat", "delta_hat"):
+            setattr(self, name, np.array(state[name], dtype=float))
 
 
 def coriolis_bound(robot: object, samples: int = 200, seed: int = 0) -> float:

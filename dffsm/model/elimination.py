@@ -1,0 +1,144 @@
+"""Base elimination at zero momentum, compiled (docs/math.md section 2).
+
+``v_b = G dq`` with ``G = -H_bb^-1 H_bm``, ``nu = T dq`` with ``T = [G; I]``,
+``M* = T' H T = H_m: T`` (the base rows of ``H T`` vanish) and
+``C* = T' C(q, T dq) T``. Written once, allocation-free over flat arrays:
+the fused loop calls these on regions of its buffer, the object loop's
+controllers and :class:`~dffsm.model.reduced.ReducedModel` on arrays of their own.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..linalg import cholesky_into, cholesky_solve_into
+
+__all__ = ["base_elimination_into", "reduced_coriolis_into", "times_T_into"]
+
+
+@njit(cache=True, inline="always")
+def times_T_into(
+    A: np.ndarray, r0: int, rows: int, T: np.ndarray, nb: int, n: int, out: np.ndarray
+) -> None:
+    """``out = A[r0 : r0 + rows] T`` for ``T = [G; I]``: ``A_:m + A_:b G``, row by row.
+
+    The reduction index runs outside the output index: independent sums in the
+    same order as a plain dot product.
+
+    Args:
+        A: A 2-D array (Pinocchio's) with ``nb + n`` columns.
+        r0: First row of ``A`` used.
+        rows: Number of rows.
+        T: Velocity map, flat (nv x n).
+        nb: Base velocity dimension.
+        n: Arm joints.
+        out: Output, flat (rows x n).
+    """
+    for i in range(rows):
+        for j in range(n):
+            out[i * n + j] = A[r0 + i, nb + j]
+        for c in range(nb):
+            f = A[r0 + i, c]
+            for j in range(n):
+                out[i * n + j] += f * T[c * n + j]
+
+
+@njit(cache=True, inline="always")
+def times_T_flat_into(
+    A: np.ndarray, rows: int, T: np.ndarray, nb: int, nv: int, n: int, out: np.ndarray
+) -> None:
+    """:func:`times_T_into` for a flat ``A`` (``rows`` rows of ``nv``).
+
+    Args:
+        A: Flat (rows x nv).
+        rows: Rows of ``A``.
+        T: Velocity map, flat (nv x n).
+        nb: Base velocity dimension.
+        nv: Columns of ``A``.
+        n: Arm joints.
+        out: Output, flat (rows x n).
+    """
+    for i in range(rows):
+        for j in range(n):
+            out[i * n + j] = A[i * nv + nb + j]
+        for c in range(nb):
+            f = A[i * nv + c]
+            for j in range(n):
+                out[i * n + j] += f * T[c * n + j]
+
+
+@njit(cache=True, inline="always")
+def base_elimination_into(
+    H: np.ndarray,
+    dq: np.ndarray,
+    nb: int,
+    n: int,
+    T: np.ndarray,
+    M: np.ndarray,
+    nu: np.ndarray,
+    A: np.ndarray,
+    L: np.ndarray,
+) -> bool:
+    """``T``, ``M* = H_m: T`` and ``nu = T dq`` from the joint-space inertia.
+
+    Args:
+        H: Joint-space inertia (``crba``), 2-D (nv x nv).
+        dq: Arm joint rates (n) [rad/s].
+        nb: Base velocity dimension.
+        n: Arm joints.
+        T: Velocity map, flat (nv x n); its lower block must hold the identity.
+        M: Output ``M*``, flat (n x n).
+        nu: Output zero-momentum velocity (nv).
+        A: Scratch (nb * nb).
+        L: Scratch (>= nb * nb).
+
+    Returns:
+        False if ``H_bb`` is not positive definite (nothing else is then valid).
+    """
+    for i in range(nb):
+        for j in range(nb):
+            A[i * nb + j] = H[i, j]
+    if not cholesky_into(A, L, nb):
+        return False
+    # the first nb rows of T are G = -H_bb^-1 H_bm
+    for i in range(nb):
+        for j in range(n):
+            T[i * n + j] = H[i, nb + j]
+    cholesky_solve_into(L, T, nb, n)
+    for i in range(nb * n):
+        T[i] = -T[i]
+    times_T_into(H, nb, n, T, nb, n, M)
+    for i in range(nb):
+        s = 0.0
+        for j in range(n):
+            s += T[i * n + j] * dq[j]
+        nu[i] = s
+    for j in range(n):
+        nu[nb + j] = dq[j]
+    return True
+
+
+@njit(cache=True, inline="always")
+def reduced_coriolis_into(
+    Cf: np.ndarray, T: np.ndarray, CT: np.ndarray, C: np.ndarray, nv: int, n: int, nb: int
+) -> None:
+    """``C* = T' C T`` with ``T = [G; I]``.
+
+    Args:
+        Cf: Full Coriolis matrix at ``(q, T dq)`` (``computeCoriolisMatrix``), 2-D.
+        T: Velocity map, flat (nv x n).
+        CT: Scratch, flat (nv x n).
+        C: Output ``C*``, flat (n x n).
+        nv: Velocity dimension.
+        n: Arm joints.
+        nb: Base velocity dimension.
+    """
+    times_T_into(Cf, 0, nv, T, nb, n, CT)
+    for i in range(n):
+        for j in range(n):
+            C[i * n + j] = CT[(nb + i) * n + j]
+        for c in range(nb):
+            f = T[c * n + i]
+            for j in range(n):
+                C[i * n + j] += f * CT[c * n + j]

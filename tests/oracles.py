@@ -1,0 +1,94 @@
+"""Plain NumPy textbook versions of the compiled algorithms: the tests' oracles.
+
+Written as the equations read (docs/math.md sections 4 and 5), independent of
+the compiled functions in the package, which must give the same numbers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg.lapack import dposv
+
+
+class AdscOracle:
+    """The ADSC tick with the paper's sigma-modification law, in NumPy."""
+
+    def __init__(self, ctrl):
+        self.robot, self.gains, self.h = ctrl.robot, ctrl.gains, ctrl.h
+        self.reference = ctrl.reference
+        self.theta = ctrl.theta0.copy()
+        self.alpha_bar = None
+        self.observer = None if ctrl.observer is None else SmdoOracle(ctrl.observer.gains)
+
+    def step(self, t, meas):
+        g, robot = self.gains, self.robot
+        nb = robot.nb
+        q, v = meas.q, meas.v
+        dq = v[nb:]
+        red = robot.reduced_dynamics(q, dq)
+        kin = robot.kinematics
+        xd, xd_dot, _ = self.reference.evaluate(t)
+        z1 = meas.x - xd
+        J = kin.jacobian(q, red.T, self.theta)
+        _, y, info = dposv(g.dls * np.eye(robot.m) + J @ J.T, xd_dot - g.c_1 * z1)
+        assert info == 0
+        alpha = J.T @ y
+        if self.alpha_bar is None:
+            self.alpha_bar = alpha.copy()
+        alpha_bar_dot = (alpha - self.alpha_bar) / g.gamma_alpha
+        z2 = dq - self.alpha_bar
+        delta_hat = np.zeros(robot.n) if self.observer is None else self.observer.delta_hat
+        tau = red.M @ alpha_bar_dot + red.C @ self.alpha_bar - J.T @ z1 - g.c_2 * z2 - delta_hat
+        if g.gamma_k > 0:
+            Ytz = kin.regressor(q, v).T @ z1
+            self.theta = self.theta + self.h * g.gamma_k * (Ytz - g.mu_k * self.theta)
+        self.alpha_bar = self.alpha_bar + self.h * alpha_bar_dot
+        self._last = (dq, red.M, red.C)
+        return tau
+
+    def applied(self, tau):
+        if self.observer is not None:
+            self.observer.advance(*self._last, tau, self.h)
+
+
+class SmdoOracle:
+    """The sliding-mode observer's forward-Euler step, in NumPy."""
+
+    def __init__(self, gains):
+        self.gains = gains
+        self.xi_dot = self.s_hat = self.delta_hat = None
+
+    def reset(self, dq):
+        self.xi_dot = np.array(dq, dtype=float)
+        self.s_hat = np.zeros(len(dq))
+        self.delta_hat = np.zeros(len(dq))
+
+    def advance(self, dq, M0, C0, tau, h):
+        g = self.gains
+        s = dq - self.xi_dot
+        s_err = s - self.s_hat
+        sgn = np.sign(s_err)
+        lam0 = g.c_0 * float(np.sqrt(dq @ dq))
+        rhs = np.column_stack(
+            [tau + lam0 * s - C0 @ dq, -lam0 * self.s_hat + g.lambda_1 * sgn + self.delta_hat]
+        )
+        _, sol, info = dposv(M0, rhs)
+        assert info == 0
+        sigma = g.lambda_1 * sgn
+        ddelta = g.lambda_2 * s_err + g.lambda_3 * sigma + (g.beta_d + g.lambda_4) * np.sign(sigma)
+        self.xi_dot = self.xi_dot + h * sol[:, 0]
+        self.s_hat = self.s_hat + h * sol[:, 1]
+        self.delta_hat = self.delta_hat + h * ddelta
+
+
+def frame_jacobians(robot, q):
+    """The nominal generalized Jacobian from Pinocchio's frame Jacobians (LOCAL_WORLD_ALIGNED)."""
+    data = robot.model.createData()
+    pin.computeJointJacobians(robot.model, data, q)
+    pin.framesForwardKinematics(robot.model, data, q)
+    rows = [
+        pin.getFrameJacobian(robot.model, data, f, pin.LOCAL_WORLD_ALIGNED)[list(robot.pos_rows)]
+        for f in robot.frame_ids
+    ]
+    return np.concatenate(rows)
