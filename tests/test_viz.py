@@ -24,9 +24,9 @@ import pinocchio as pin
 import pytest
 
 import dffsm
-from dffsm.playback import viz
 from dffsm.cli import main
 from dffsm.exceptions import InvalidParameterError
+from dffsm.playback import viz
 from dffsm.results import Result, ResultError
 
 CHROMIUM = Path("/usr/bin/chromium")
