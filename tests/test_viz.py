@@ -254,6 +254,23 @@ def test_missing_meshcat_gives_an_install_hint(monkeypatch: pytest.MonkeyPatch) 
         viz._meshcat()
 
 
+def test_server_arguments_are_parsed_not_evaluated() -> None:
+    assert viz._serve_args(["None", "4242"]) == (None, 4242)
+    assert viz._serve_args(["7000", "4242"]) == (7000, 4242)
+    for bad in (
+        ["__import__('os').getpid()", "1"],
+        ["7000", "os.getpid()"],
+        ["7000"],
+        ["70000", "1"],
+        ["0", "1"],
+        ["1_000", "1"],
+        [" 7000", "1"],
+        ["None", "0"],
+    ):
+        with pytest.raises(ValueError):
+            viz._serve_args(bad)
+
+
 # ----------------------------------------------------------------------------- bad input
 def test_folder_without_result_is_reported(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert main(["view", str(tmp_path)]) == 2

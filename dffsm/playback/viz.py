@@ -32,6 +32,7 @@ import gzip
 import html
 import math
 import os
+import re
 import select
 import signal
 import socket
@@ -1288,6 +1289,47 @@ def _check_port_free(port: int) -> None:
             raise PortInUseError(port) from exc
 
 
+# The child's command line carries data only (the port and the parent's pid):
+# _serve_args parses it, nothing from it is ever evaluated as code.
+_SERVE_CODE = "import sys; from dffsm.playback.viz import _serve_main; _serve_main(sys.argv[1:])"
+_DECIMAL = re.compile(r"[0-9]{1,10}")
+
+
+def _serve_argv(port: int | None, parent: int) -> list[str]:
+    """The server's arguments, as :func:`_serve_args` reads them."""
+    return ["None" if port is None else str(int(port)), str(int(parent))]
+
+
+def _serve_args(argv: Sequence[str]) -> tuple[int | None, int]:
+    """Parse the server's command line: a port (or ``None``) and the parent's process id.
+
+    Args:
+        argv: The two arguments (decimal digits, or ``None`` for the port).
+
+    Returns:
+        The port (None: the first free one) and the parent's process id.
+
+    Raises:
+        ValueError: If the arguments are not that.
+    """
+    if len(argv) != 2:
+        raise ValueError(f"expected a port and a parent process id, got {list(argv)!r}")
+    port_text, parent_text = argv
+    port: int | None = None
+    if port_text != "None":
+        if not _DECIMAL.fullmatch(port_text) or not 0 < int(port_text) < 65536:
+            raise ValueError(f"the port must be None or in 1..65535, got {port_text!r}")
+        port = int(port_text)
+    if not _DECIMAL.fullmatch(parent_text) or int(parent_text) == 0:
+        raise ValueError(f"the parent must be a process id, got {parent_text!r}")
+    return port, int(parent_text)
+
+
+def _serve_main(argv: Sequence[str]) -> None:
+    """Child-process entry point: parse the arguments, then :func:`_serve`."""
+    _serve(*_serve_args(argv))
+
+
 def _serve(port: int | None, parent: int) -> None:
     """Run meshcat's server on loopback with the dffsm page (child-process entry point).
 
@@ -1378,9 +1420,8 @@ class LiveViewer:
         self._closed = False
         self._socket: Any = None
         self._stderr: IO[bytes] = tempfile.TemporaryFile()
-        code = "import sys; from dffsm.playback.viz import _serve; _serve(*map(eval, sys.argv[1:]))"
         self.process = subprocess.Popen(
-            [sys.executable, "-u", "-c", code, repr(port), repr(os.getpid())],
+            [sys.executable, "-u", "-c", _SERVE_CODE, *_serve_argv(port, os.getpid())],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.PIPE,
             stderr=self._stderr,
