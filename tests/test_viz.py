@@ -254,6 +254,15 @@ def test_missing_meshcat_gives_an_install_hint(monkeypatch: pytest.MonkeyPatch) 
         viz._meshcat()
 
 
+def test_page_template_escapes_the_title_and_fills_every_placeholder() -> None:
+    text = viz._page('<b>"a" & $css ${x}</b>', "<script>V</script>", viz.EMBEDDED_BOOT, "<p></p>")
+    # substituted text is not expanded again: the title keeps its $ as typed
+    assert "<title>&lt;b&gt;&quot;a&quot; &amp; $css ${x}&lt;/b&gt;</title>" in text
+    assert "<script>V</script>" in text and "<p></p>" in text
+    assert "#meshcat-pane" in text and "window.dffsm" in text and "DecompressionStream" in text
+    assert text.count("$") == 4  # the title's, twice (title and heading): no placeholder left
+
+
 def test_server_arguments_are_parsed_not_evaluated() -> None:
     assert viz._serve_args(["None", "4242"]) == (None, 4242)
     assert viz._serve_args(["7000", "4242"]) == (7000, 4242)

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import atexit
 import base64
+import functools
 import gzip
 import html
 import math
@@ -46,7 +47,9 @@ import uuid
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from importlib.resources import files
 from pathlib import Path
+from string import Template
 from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
@@ -961,228 +964,57 @@ def build_scene(
 
 
 # ----------------------------------------------------------------------------- page
-_CSS = """
-html, body { margin: 0; height: 100%; background: #05060a; overflow: hidden; }
-#meshcat-pane { width: 100vw; height: 100vh; overflow: hidden; }
-#dffsm-hud {
-  position: absolute; left: 12px; top: 10px; padding: 8px 12px; max-width: 46vw;
-  background: rgba(8, 10, 16, 0.72); border: 1px solid rgba(255, 255, 255, 0.08);
-  border-radius: 6px; color: #e8eaf0; pointer-events: none;
-  font: 13px/1.45 system-ui, -apple-system, "Segoe UI", sans-serif;
-}
-#dffsm-title { font-weight: 600; }
-#dffsm-time { font: 600 20px/1.3 ui-monospace, "DejaVu Sans Mono", monospace; }
-.dffsm-small { color: #9aa3b5; font-size: 11px; }
-#dffsm-error { color: #ff6b6b; white-space: pre-wrap; }
-.dffsm-key { display: inline-block; width: 14px; height: 3px; margin: 0 6px 3px 0;
-             vertical-align: middle; }
-"""
+# The page (assets/page.html) is a string.Template; its $name placeholders are
+# filled by _page only, each with a value of a known kind: $title plain text,
+# HTML-escaped here; $css, $hud_js, $boot_js the package's own asset files,
+# inlined in <style> / <script>; $viewer_script, $payload HTML elements built by
+# the callers. Substituted text is not scanned for placeholders again.
+#: The asset files, in ``dffsm/playback/assets/`` (package data, shipped in the wheel).
+PAGE_TEMPLATE = "page.html"
+STYLESHEET = "viewer.css"
+HUD_SCRIPT = "hud.js"
+EMBEDDED_BOOT = "boot_embedded.js"
+LIVE_BOOT = "boot_live.js"
 
-_HUD_JS = r"""
-(function () {
-  "use strict";
-  var MARK = "@@dffsm-blob:";
-  var pane = document.getElementById("meshcat-pane");
-  var viewer = new MeshCat.Viewer(pane);
-  window.viewer = viewer;
-  var blobs = [];
-  var handle = viewer.handle_command.bind(viewer);
-  viewer.handle_command = function (cmd) {
-    var o = cmd && cmd.object && cmd.object.object;
-    if (o && typeof o.data === "string" && o.data.indexOf(MARK) === 0) {
-      o.data = blobs[Number(o.data.slice(MARK.length))];
-    }
-    handle(cmd);
-    if (o && o.type === "_meshfile_object") { fixMaterials(cmd.path); }
-  };
-  // meshcat merges the meshes of a mesh file into one geometry with one group per
-  // mesh, but keeps a mesh with several materials as a nested array, which three.js
-  // skips (parts of the UR5 links vanish): keep the first material of each such mesh.
-  function fixMaterials(path) {
-    var parts = path.split("/").filter(function (s) { return s.length > 0; });
-    var node = viewer.scene_tree.find(parts.concat(["<object>"])).object;
-    node.traverse(function (obj) {
-      if (Array.isArray(obj.material)) {
-        obj.material = obj.material.map(function (m) { return Array.isArray(m) ? m[0] : m; });
-      }
-      // near-black parts would vanish against the dark background: lift them to dark grey
-      [].concat(obj.material || []).forEach(function (m) {
-        if (m && m.color && m.color.r + m.color.g + m.color.b < 0.45) {
-          m.color.setRGB(0.2, 0.21, 0.23);
-        }
-      });
-    });
-  }
-  var el = function (id) { return document.getElementById(id); };
-  var state = { info: null, traces: [], scanned: -1e9, legend: false, aimed: false };
-  function fail(message) {
-    el("dffsm-error").textContent = String(message);
-    window.dffsm.error = String(message);
-  }
-  function scan(now) {
-    state.scanned = now;
-    var traces = [];
-    viewer.scene.traverse(function (obj) {
-      var u = obj.userData || {};
-      if (u.dffsm_info) { state.info = u.dffsm_info; }
-      if (u.dffsm_trace && obj.geometry) { traces.push(obj); }
-    });
-    state.traces = traces;
-  }
-  function count(times, t) {  // number of trace points with time <= t
-    var lo = 0, hi = times.length;
-    while (lo < hi) {
-      var mid = (lo + hi) >> 1;
-      if (times[mid] <= t + 1e-6) { lo = mid + 1; } else { hi = mid; }
-    }
-    return Math.max(lo, 1);
-  }
-  function clipTime() { return viewer.animator ? (viewer.animator.time || 0) : 0; }
-  function legend(info) {
-    var box = el("dffsm-legend");
-    box.textContent = "";
-    (info.legend || []).forEach(function (item) {
-      var row = document.createElement("div");
-      var key = document.createElement("span");
-      key.className = "dffsm-key";
-      key.style.background = item.colour;
-      row.appendChild(key);
-      row.appendChild(document.createTextNode(item.label));
-      box.appendChild(row);
-    });
-    el("dffsm-title").textContent = info.title || "";
-    document.title = info.title || document.title;
-    if (info.diverged) { el("dffsm-error").textContent = "diverged: " + info.diverged; }
-    if (info.com_drift_m !== undefined) {
-      el("dffsm-com").textContent = "CoM drift over the run: " +
-        info.com_drift_m.toExponential(1) + " m";
-    }
-    state.legend = true;
-  }
-  function tick(now) {
-    requestAnimationFrame(tick);
-    if (!state.info || now - state.scanned > 1000) { scan(now); }
-    if (state.info && state.info.camera_target && !state.aimed && viewer.controls) {
-      var c = state.info.camera_target;  // meshcat (z up) -> three.js world (y up)
-      viewer.controls.target.set(c[0], c[2], -c[1]);
-      viewer.controls.update();
-      viewer.set_dirty();
-      state.aimed = true;
-    }
-    var t = clipTime();
-    var dirty = false;
-    state.traces.forEach(function (obj) {
-      var n = count(obj.userData.dffsm_trace.times, t);
-      if (obj.geometry.drawRange.count !== n) { obj.geometry.setDrawRange(0, n); dirty = true; }
-    });
-    if (dirty) { viewer.set_dirty(); }
-    var info = state.info;
-    if (info) {
-      if (!state.legend) { legend(info); }
-      var ts = info.t0 + t * info.speed;
-      el("dffsm-time").textContent = "t = " + ts.toFixed(2) + " s / " + info.t1.toFixed(2) + " s";
-      el("dffsm-note").textContent = (info.speed !== 1 ? "speed x" + info.speed + " \u00b7 " : "") +
-        "space: play/pause \u00b7 scrub: Open Controls \u203a Animations";
-    }
-  }
-  window.dffsm = {
-    viewer: viewer, ready: false, error: null,
-    clipTime: clipTime,
-    simTime: function () {
-      return state.info ? state.info.t0 + clipTime() * state.info.speed : NaN;
-    },
-    seek: function (clipSeconds) {  // through meshcat's own time control
-      viewer.animator.pause();
-      if (viewer.animator.time_scrubber) { viewer.animator.time_scrubber.setValue(clipSeconds); }
-      else { viewer.animator.seek(clipSeconds); viewer.animator.time = clipSeconds; }
-    },
-    load: function (bytes) {
-      var view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
-      var off = 0, text = new TextDecoder("utf-8");
-      function u32() { var v = view.getUint32(off, true); off += 4; return v; }
-      var nb = u32();
-      for (var i = 0; i < nb; i++) {
-        var n = u32();
-        blobs.push(text.decode(bytes.subarray(off, off + n)));
-        off += n;
-      }
-      var nc = u32();
-      for (var k = 0; k < nc; k++) {
-        var m = u32();
-        viewer.handle_command_bytearray(bytes.slice(off, off + m));
-        off += m;
-      }
-      window.dffsm.ready = true;
-      document.body.setAttribute("data-dffsm-ready", "1");
-    },
-    fail: fail
-  };
-  window.addEventListener("error", function (e) { fail(e.message); });
-  document.addEventListener("keydown", function (e) {
-    if (e.code !== "Space" || !viewer.animator) { return; }
-    e.preventDefault();
-    if (viewer.animator.playing) { viewer.animator.pause(); } else { viewer.animator.play(); }
-  });
-  requestAnimationFrame(tick);
-})();
-"""
 
-_EMBEDDED_BOOT_JS = r"""
-(async function () {
-  "use strict";
-  try {
-    var el = document.getElementById("dffsm-payload");
-    var raw = atob(el.textContent.trim());
-    var bytes = new Uint8Array(raw.length);
-    for (var i = 0; i < raw.length; i++) { bytes[i] = raw.charCodeAt(i); }
-    if (el.getAttribute("data-encoding") === "gzip") {
-      if (typeof DecompressionStream === "undefined") {
-        dffsm.fail("This browser cannot decompress the scene (no DecompressionStream); " +
-                   "open the file in a current Chrome, Firefox or Safari.");
-        return;
-      }
-      var stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
-      bytes = new Uint8Array(await new Response(stream).arrayBuffer());
-    }
-    dffsm.load(bytes);
-  } catch (e) {
-    dffsm.fail("could not load the scene: " + e);
-  }
-})();
-"""
+@functools.cache
+def _asset(name: str) -> str:
+    """The text of an asset file (read once per process)."""
+    return (files("dffsm.playback") / "assets" / name).read_text(encoding="utf-8")
 
-_LIVE_BOOT_JS = r"""
-try { viewer.connect(); } catch (e) { dffsm.fail("not connected to the meshcat server: " + e); }
-window.dffsm.ready = true;
-"""
+
+def _inline(name: str, end_tag: str) -> str:
+    """An asset to inline in an element, which its text must not close early."""
+    text = _asset(name)
+    if end_tag in text.lower():
+        raise ViewerError(f"the asset {name} contains {end_tag!r} and cannot be inlined")
+    return text
 
 
 def _page(title: str, viewer_script: str, boot: str, payload: str = "") -> str:
-    return f"""<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<meta name="viewport" content="width=device-width, initial-scale=1">
-<title>{html.escape(title)}</title>
-<style>{_CSS}</style>
-</head>
-<body>
-<div id="meshcat-pane"></div>
-<div id="dffsm-hud">
-<div id="dffsm-title">{html.escape(title)}</div>
-<div id="dffsm-time">t = &ndash; s</div>
-<div id="dffsm-legend"></div>
-<div id="dffsm-com" class="dffsm-small"></div>
-<div id="dffsm-note" class="dffsm-small"></div>
-<div id="dffsm-error"></div>
-</div>
-{viewer_script}
-<script>{_HUD_JS}</script>
-{payload}
-<script>{boot}</script>
-</body>
-</html>
-"""
+    """The page, from the template.
+
+    Args:
+        title: Page title (plain text).
+        viewer_script: The ``<script>`` element(s) that define ``MeshCat``.
+        boot: Asset name of the script that loads the scene (:data:`EMBEDDED_BOOT`
+            or :data:`LIVE_BOOT`).
+        payload: HTML placed before the boot script (the embedded scene), or "".
+
+    Returns:
+        The HTML text.
+
+    Raises:
+        ViewerError: If an asset would close its element early.
+    """
+    return Template(_asset(PAGE_TEMPLATE)).substitute(
+        title=html.escape(title),
+        css=_inline(STYLESHEET, "</style"),
+        hud_js=_inline(HUD_SCRIPT, "</script"),
+        viewer_script=viewer_script,
+        payload=payload,
+        boot_js=_inline(boot, "</script"),
+    )
 
 
 def _viewer_js() -> str:
@@ -1236,7 +1068,7 @@ def scene_html(scene: Scene) -> str:
         + base64.b64encode(data).decode("ascii")
         + "</script>"
     )
-    return _page(scene.title, f"<script>{_viewer_js()}</script>", _EMBEDDED_BOOT_JS, payload)
+    return _page(scene.title, f"<script>{_viewer_js()}</script>", EMBEDDED_BOOT, payload)
 
 
 def to_html(
@@ -1344,7 +1176,7 @@ def _serve(port: int | None, parent: int) -> None:
     import tornado.web
     from meshcat.servers import zmqserver as zs
 
-    page = _page("dffsm viewer", '<script src="main.min.js"></script>', _LIVE_BOOT_JS)
+    page = _page("dffsm viewer", '<script src="main.min.js"></script>', LIVE_BOOT)
 
     class PageHandler(tornado.web.RequestHandler):
         def get(self) -> None:
