@@ -255,7 +255,9 @@ def test_missing_meshcat_gives_an_install_hint(monkeypatch: pytest.MonkeyPatch) 
 
 
 def test_page_template_escapes_the_title_and_fills_every_placeholder() -> None:
-    text = viz._page('<b>"a" & $css ${x}</b>', "<script>V</script>", viz.EMBEDDED_BOOT, "<p></p>")
+    from dffsm.playback import page
+
+    text = page._page('<b>"a" & $css ${x}</b>', "<script>V</script>", page.EMBEDDED_BOOT, "<p></p>")
     # substituted text is not expanded again: the title keeps its $ as typed
     assert "<title>&lt;b&gt;&quot;a&quot; &amp; $css ${x}&lt;/b&gt;</title>" in text
     assert "<script>V</script>" in text and "<p></p>" in text
@@ -264,8 +266,10 @@ def test_page_template_escapes_the_title_and_fills_every_placeholder() -> None:
 
 
 def test_server_arguments_are_parsed_not_evaluated() -> None:
-    assert viz._serve_args(["None", "4242"]) == (None, 4242)
-    assert viz._serve_args(["7000", "4242"]) == (7000, 4242)
+    from dffsm.playback.live import _serve_args
+
+    assert _serve_args(["None", "4242"]) == (None, 4242)
+    assert _serve_args(["7000", "4242"]) == (7000, 4242)
     for bad in (
         ["__import__('os').getpid()", "1"],
         ["7000", "os.getpid()"],
@@ -277,7 +281,7 @@ def test_server_arguments_are_parsed_not_evaluated() -> None:
         ["None", "0"],
     ):
         with pytest.raises(ValueError):
-            viz._serve_args(bad)
+            _serve_args(bad)
 
 
 # ----------------------------------------------------------------------------- bad input

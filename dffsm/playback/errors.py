@@ -1,0 +1,40 @@
+"""What the 3-D playback raises: the viewer cannot run, its port is taken, the robot differs."""
+
+from __future__ import annotations
+
+from ..exceptions import DffsmError
+
+__all__ = ["PortInUseError", "RobotMismatchError", "ViewerError"]
+
+
+class ViewerError(DffsmError):
+    """The viewer cannot run: meshcat missing, or its server failed or stopped."""
+
+
+class PortInUseError(ViewerError):
+    """The web port asked for is taken.
+
+    Attributes:
+        port: The port number.
+    """
+
+    def __init__(self, port: int) -> None:
+        """Build the message from the port."""
+        super().__init__(
+            f"port {port} on 127.0.0.1 is already in use (another viewer or web server?); "
+            "pick another one with --port, or leave --port out to take a free one"
+        )
+        self.port = port
+
+
+class RobotMismatchError(DffsmError):
+    """A result whose arrays do not fit the robot it names (or the one given).
+
+    Attributes:
+        robot: The robot's source.
+    """
+
+    def __init__(self, robot: str, why: str) -> None:
+        """Build the message from the robot and the mismatch."""
+        super().__init__(f"result is from another robot: {why} (robot {robot})")
+        self.robot = robot

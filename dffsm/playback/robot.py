@@ -1,0 +1,169 @@
+"""The robot behind a result: rebuilt from its scenario, checked, and its visuals for meshcat."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..exceptions import DffsmError
+from ..results import Result, ResultError
+from .backend import _pinocchio_visualizer_class
+from .errors import RobotMismatchError
+
+if TYPE_CHECKING:
+    from ..model.robot import FreeFloatingRobot
+
+__all__ = ["check_result_robot", "robot_for_result", "robot_visualizer"]
+
+
+def _resolve(base: Path, path: str) -> str:
+    candidate = base / path
+    return str(candidate) if candidate.exists() else path
+
+
+def robot_for_result(result: Result) -> FreeFloatingRobot:
+    """Rebuild the robot that produced a result, as the plant saw it.
+
+    The robot comes from ``result.info["scenario"]["robot"]`` (its path resolved
+    against the scenario file's folder, as :func:`dffsm.simulate` does); the
+    plant's mass, inertia and length scales are applied, so that the centre of
+    mass and the end-effector positions are the plant's.
+
+    Args:
+        result: A result written by ``dffsm run`` or :func:`dffsm.simulate`.
+
+    Returns:
+        The robot (position task).
+
+    Raises:
+        ResultError: If the result does not say which robot it is from, or the
+            robot cannot be loaded.
+        RobotMismatchError: If the result's arrays do not fit that robot.
+    """
+    from ..model.robot import load_robot
+    from ..scenario import expand_scales
+
+    scenario = result.info.get("scenario")
+    rc = scenario.get("robot") if isinstance(scenario, Mapping) else None
+    if not isinstance(rc, Mapping) or "path" not in rc:
+        raise ResultError(
+            "the result does not say which robot it is from (info['scenario']['robot'] is "
+            "missing); write it with `dffsm run`",
+            "<result>",
+        )
+    assert isinstance(scenario, Mapping)
+    source = str(scenario.get("source") or "")
+    base = Path(source).parent if source else Path(".")
+    path = _resolve(base, str(rc["path"]))
+    xacro_args = dict(rc.get("xacro_args") or {})
+    try:
+        robot = load_robot(
+            path,
+            root=rc.get("root"),
+            end_effectors=tuple(rc.get("end_effectors") or ("a_ee", "b_ee")),
+            task="position",
+            xacro_args=xacro_args or None,
+        )
+    except DffsmError as exc:
+        raise ResultError(f"cannot rebuild the robot of this result ({path}): {exc}", path) from exc
+    plant = scenario.get("plant") if isinstance(scenario.get("plant"), Mapping) else {}
+    assert isinstance(plant, Mapping)
+    scales = {
+        key: expand_scales(plant.get(key, 1.0), robot.body_names, f"plant.{key}")
+        for key in ("mass_scale", "inertia_scale", "length_scale")
+    }
+    if any(isinstance(v, Mapping) or float(v) != 1.0 for v in scales.values()):
+        robot = robot.perturbed(**scales)
+    check_result_robot(result, robot)
+    return robot
+
+
+def check_result_robot(result: Result, robot: FreeFloatingRobot) -> None:
+    """Check that a result's arrays come from ``robot``.
+
+    Compares the configuration width with ``nq``, the end-effector names, the
+    task width and the end-effector positions at the first tick (1 mm).
+
+    Args:
+        result: The result.
+        robot: The robot.
+
+    Raises:
+        RobotMismatchError: On any mismatch.
+    """
+    name = robot.source
+    nq = result.q.shape[1] if result.q.ndim == 2 else -1
+    if nq != robot.nq:
+        raise RobotMismatchError(
+            name, f"its configurations have {nq} coordinates, the robot has nq = {robot.nq}"
+        )
+    ees = tuple(result.info.get("end_effectors") or robot.end_effectors)
+    if ees != tuple(robot.end_effectors):
+        raise RobotMismatchError(
+            name,
+            f"its end effectors are {', '.join(ees)}, the robot's {', '.join(robot.end_effectors)}",
+        )
+    if result.x.ndim != 2 or result.x.shape[1] != robot.m:
+        raise RobotMismatchError(
+            name, f"its task has {result.x.shape[1:]} rows, the robot's position task {robot.m}"
+        )
+    if len(result.t) and np.all(np.isfinite(result.q[0])):
+        gap = float(np.abs(robot.task_position(result.q[0]) - result.x[0]).max())
+        if not gap <= 1e-3:
+            raise RobotMismatchError(
+                name,
+                f"its end-effector positions at t = {result.t[0]:g} s are {gap * 1e3:.1f} mm "
+                "away from the robot's forward kinematics",
+            )
+
+
+def _package_dirs(robot: FreeFloatingRobot) -> list[str]:
+    from ..model.description import example_robot_data_dir
+
+    dirs = []
+    try:
+        dirs.append(str(example_robot_data_dir().parent))
+    except DffsmError:
+        pass
+    src = Path(robot.source)
+    if src.is_file():
+        dirs += [str(src.parent), str(src.parent.parent)]
+    return dirs
+
+
+def robot_visualizer(robot: FreeFloatingRobot, viewer: Any, root: str = "robot") -> Any:
+    """Load a robot's URDF visual geometry into a meshcat viewer through Pinocchio.
+
+    Boxes, cylinders, spheres and meshes (``package://`` URIs resolve against
+    example-robot-data's share folder and the robot file's folder) become
+    nodes ``<root>/visuals/<geometry name>`` under the viewer.
+
+    Args:
+        robot: The robot.
+        viewer: A ``meshcat.Visualizer``.
+        root: Root node name of the robot in the viewer.
+
+    Returns:
+        The ``pinocchio.visualize.MeshcatVisualizer`` (its ``display(q)`` places
+        the geometry at a configuration).
+
+    Raises:
+        ViewerError: If meshcat is not installed.
+        DffsmError: If the visual geometry cannot be read.
+    """
+    import pinocchio as pin
+
+    visualizer_class = _pinocchio_visualizer_class()
+    try:
+        visual = pin.buildGeomFromUrdfString(
+            robot.model, robot.urdf, pin.GeometryType.VISUAL, package_dirs=_package_dirs(robot)
+        )
+    except (RuntimeError, ValueError) as exc:
+        raise DffsmError(f"cannot read the visual geometry of {robot.source}: {exc}") from exc
+    viz = visualizer_class(robot.model, None, visual)
+    viz.initViewer(viewer=viewer)
+    viz.loadViewerModel(rootNodeName=root)
+    return viz
