@@ -254,6 +254,36 @@ def test_missing_meshcat_gives_an_install_hint(monkeypatch: pytest.MonkeyPatch) 
         viz._meshcat()
 
 
+def test_page_template_escapes_the_title_and_fills_every_placeholder() -> None:
+    from dffsm.playback import page
+
+    text = page._page('<b>"a" & $css ${x}</b>', "<script>V</script>", page.EMBEDDED_BOOT, "<p></p>")
+    # substituted text is not expanded again: the title keeps its $ as typed
+    assert "<title>&lt;b&gt;&quot;a&quot; &amp; $css ${x}&lt;/b&gt;</title>" in text
+    assert "<script>V</script>" in text and "<p></p>" in text
+    assert "#meshcat-pane" in text and "window.dffsm" in text and "DecompressionStream" in text
+    assert text.count("$") == 4  # the title's, twice (title and heading): no placeholder left
+
+
+def test_server_arguments_are_parsed_not_evaluated() -> None:
+    from dffsm.playback.live import _serve_args
+
+    assert _serve_args(["None", "4242"]) == (None, 4242)
+    assert _serve_args(["7000", "4242"]) == (7000, 4242)
+    for bad in (
+        ["__import__('os').getpid()", "1"],
+        ["7000", "os.getpid()"],
+        ["7000"],
+        ["70000", "1"],
+        ["0", "1"],
+        ["1_000", "1"],
+        [" 7000", "1"],
+        ["None", "0"],
+    ):
+        with pytest.raises(ValueError):
+            _serve_args(bad)
+
+
 # ----------------------------------------------------------------------------- bad input
 def test_folder_without_result_is_reported(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert main(["view", str(tmp_path)]) == 2
