@@ -1,0 +1,96 @@
+"""A sweep's figures: the error distribution per controller, as box/violin plots and CDFs."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .metrics import arm_names
+from .report import controllers_of, error_label
+
+__all__ = ["error_plots"]
+
+Record = Mapping[str, Any]
+
+
+def error_plots(out: Path, records: Sequence[Record]) -> None:
+    """Write ``errors_box.png`` and ``errors_cdf.png`` (nothing without a run's metrics).
+
+    Args:
+        out: The sweep folder.
+        records: The runs' records.
+    """
+    # playback.plots owns the Agg set-up and the atomic PNG writer; not public there yet
+    from ..playback.plots import _pyplot, _save
+
+    plt = _pyplot()
+    arms = next((a for a in (arm_names(r["metrics"]) for r in records) if a), [])
+    if not arms:
+        return
+    controllers = controllers_of(records)
+    label = error_label(records)
+    labels = []
+    data: dict[str, list[np.ndarray]] = {a: [] for a in arms}
+    for c in controllers:
+        rs = [r for r in records if r["controller"] == c]
+        ok = [r for r in rs if r["status"] == "ok"]
+        bad = len(rs) - len(ok)
+        labels.append(f"{c}\n({len(ok)} ok" + (f", {bad} failed)" if bad else ")"))
+        for a in arms:
+            data[a].append(np.array([1e3 * r["metrics"][f"rms_{a}_m"] for r in ok]))
+    _save(_box(plt, arms, data, labels, label), out / "errors_box.png")
+    runs = [sum(r["controller"] == c for r in records) for c in controllers]
+    _save(_cdf(plt, arms, data, controllers, runs, label), out / "errors_cdf.png")
+
+
+def _box(
+    plt: Any, arms: list[str], data: dict[str, list[np.ndarray]], labels: list[str], label: str
+) -> Any:
+    fig, axes = plt.subplots(1, len(arms), figsize=(4.5 * len(arms) + 1, 4.2), squeeze=False)
+    for ax, a in zip(axes[0], arms, strict=True):
+        present = [i for i, d in enumerate(data[a]) if len(d)]
+        spread = [i for i in present if len(data[a][i]) > 1 and np.ptp(data[a][i]) > 0]
+        if spread:  # a kernel density needs two distinct values
+            ax.violinplot([data[a][i] for i in spread], positions=spread, showextrema=False)
+        if present:
+            ax.boxplot([data[a][i] for i in present], positions=present, widths=0.25)
+        ax.set_xticks(range(len(labels)), labels, fontsize="small")
+        ax.set_yscale("log")
+        ax.set_ylabel(f"{label} [mm]", fontsize="small")
+        ax.set_title(f"arm {a}")
+        ax.grid(True, which="both", axis="y", alpha=0.4)
+    fig.suptitle("tracking error over the sweep, by controller")
+    fig.tight_layout()
+    return fig
+
+
+def _cdf(
+    plt: Any,
+    arms: list[str],
+    data: dict[str, list[np.ndarray]],
+    controllers: list[str],
+    runs: list[int],
+    label: str,
+) -> Any:
+    fig, axes = plt.subplots(1, len(arms), figsize=(4.5 * len(arms) + 1, 4.2), squeeze=False)
+    for ax, a in zip(axes[0], arms, strict=True):
+        for k, c in enumerate(controllers):
+            values = np.sort(data[a][k])
+            if not runs[k] or not len(values):
+                continue
+            # failed runs count as an infinite error: the curve tops out below 1
+            frac = np.arange(1, len(values) + 1) / runs[k]
+            ax.step(values, frac, where="post", color=f"C{k}", label=c)
+        ax.set_xscale("log")
+        ax.set_ylim(0, 1.02)
+        ax.set_xlabel(f"{label} [mm]", fontsize="small")
+        ax.set_ylabel("fraction of runs")
+        ax.set_title(f"arm {a}")
+        ax.grid(True, which="both", alpha=0.4)
+        ax.legend(fontsize="small", loc="lower right")
+    fig.suptitle("cumulative distribution of the tracking error")
+    fig.tight_layout()
+    return fig

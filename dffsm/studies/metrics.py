@@ -1,0 +1,78 @@
+"""The metrics of one run, as the sweep's table, its report and the tuner's cost read them."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .controllers import has_observer
+
+__all__ = ["RANK_METRIC", "TIMING_COLUMNS", "arm_names", "mean_arm_rms", "run_metrics"]
+
+#: Columns that differ between otherwise identical runs (wall-clock times, where it ran).
+TIMING_COLUMNS = ("wall_time_s", "run_time_s")
+#: The metric the worst runs are ranked by: the worse arm's RMS error [m].
+RANK_METRIC = "rms_m"
+
+
+def run_metrics(result: Any, controller: str) -> dict[str, float]:
+    """The sweep's metrics of one run.
+
+    Args:
+        result: A :class:`~dffsm.results.Result` (possibly partial, after a divergence).
+        controller: The controller's name (the observer error is NaN without an observer).
+
+    Returns:
+        ``rms_<ee>_m`` and ``max_<ee>_m`` (tracking error after the transient, per
+        arm), ``rms_m`` (the worse arm's RMS), ``max_tau_Nm``, ``rms_tau_Nm``
+        (RMS of ``||tau||`` after the transient), ``observer_error_Nm`` (mean
+        ``||delta - delta_hat||`` after the transient), ``max_momentum``,
+        ``wall_time_s`` (the control loop) and ``simulated_s``.
+    """
+    s = result.summary()
+    out: dict[str, float] = {}
+    for ee, e in s["tracking_error_m"].items():
+        out[f"rms_{ee}_m"] = e["rms_after_transient"]
+        out[f"max_{ee}_m"] = e["max_after_transient"]
+    out[RANK_METRIC] = max(e["rms_after_transient"] for e in s["tracking_error_m"].values())
+    transient = float(result.info.get("transient", 0.0))
+    after = result.t >= transient
+    if not after.any():
+        after = np.ones_like(result.t, dtype=bool)
+    out["max_tau_Nm"] = s["max_abs_tau_Nm"]
+    out["rms_tau_Nm"] = float(np.sqrt(np.mean(np.sum(np.square(result.tau[after]), axis=1))))
+    out["observer_error_Nm"] = (
+        s["observer_error_Nm"]["mean_after_transient"] if has_observer(controller) else float("nan")
+    )
+    out["max_momentum"] = s["max_abs_momentum"]
+    out["wall_time_s"] = s["wall_time_s"]
+    out["simulated_s"] = s["simulated_time_s"]
+    return out
+
+
+def arm_names(metrics: Mapping[str, Any]) -> list[str]:
+    """The end effectors in a run's metrics (the ``<ee>`` of ``rms_<ee>_m``).
+
+    Args:
+        metrics: The metrics (:func:`run_metrics`).
+
+    Returns:
+        The names, in the metrics' order.
+    """
+    return [
+        k[4:-2] for k in metrics if k.startswith("rms_") and k.endswith("_m") and k != RANK_METRIC
+    ]
+
+
+def mean_arm_rms(metrics: Mapping[str, Any]) -> float:
+    """The RMS tracking error after the transient, averaged over the arms [m].
+
+    Args:
+        metrics: The metrics (:func:`run_metrics`).
+
+    Returns:
+        The mean (NaN without arms).
+    """
+    return float(np.mean([metrics[f"rms_{a}_m"] for a in arm_names(metrics)]))

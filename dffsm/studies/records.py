@@ -1,0 +1,194 @@
+"""A sweep folder's log of runs: one JSON record per finished run, and ``sweep.json``.
+
+A record is written atomically as its run finishes, so an interrupted sweep
+loses only the runs under way; ``sweep.json`` holds the sweep's fingerprint
+(a resumed sweep must be the same sweep) and the timing of each invocation.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..results import write_atomic
+from .errors import SweepError
+from .runs import RunTask
+from .scenario_files import export_record
+from .spec import SweepSpec
+
+__all__ = [
+    "done_runs",
+    "export_run",
+    "folder_state",
+    "load_records",
+    "read_json",
+    "write_json",
+    "write_record",
+]
+
+
+def _runs_dir(out: Path) -> Path:
+    return out / "runs"
+
+
+def read_json(path: Path) -> dict[str, Any] | None:
+    """A JSON object from a file.
+
+    Args:
+        path: The file.
+
+    Returns:
+        The object, or None if the file is missing, unreadable or not an object.
+    """
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def write_json(path: Path, data: Any) -> None:
+    """Write JSON atomically (NumPy scalars and paths as plain values).
+
+    Args:
+        path: The file.
+        data: The object.
+    """
+    text = json.dumps(data, indent=1, default=_json_default) + "\n"
+    write_atomic(path, lambda fh: fh.write(text))
+
+
+def _json_default(obj: object) -> object:
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
+
+
+def folder_state(spec: SweepSpec, out: Path, resume: bool) -> dict[str, Any]:
+    """Check an output folder against the sweep, and make the state to write to ``sweep.json``.
+
+    Args:
+        spec: The sweep.
+        out: The output folder (it may not exist yet).
+        resume: Whether the folder's records are to be kept and completed.
+
+    Returns:
+        The state, with the earlier invocations when resuming.
+
+    Raises:
+        SweepError: If the folder holds another sweep, or runs without ``resume``,
+            or runs but no ``sweep.json``.
+    """
+    finger = spec.fingerprint()
+    state_path = out / "sweep.json"
+    state = read_json(state_path) if state_path.exists() else None
+    runs = list(_runs_dir(out).glob("*.json")) if _runs_dir(out).is_dir() else []
+    if state is not None and resume:
+        old = state.get("fingerprint", {})
+        if old.get("hash") != finger["hash"]:
+            changed = [k for k in finger if k != "hash" and old.get(k) != finger[k]]
+            raise SweepError(
+                str(out),
+                "holds another sweep; it differs in: "
+                + (", ".join(changed) or "its fingerprint")
+                + " (only samples may change on --resume)",
+                value=changed,
+            )
+    elif runs and not resume:
+        raise SweepError(
+            str(out),
+            f"already holds {len(runs)} run records; pass --resume to finish that sweep "
+            "or choose another --out",
+            value=len(runs),
+        )
+    elif runs and state is None:
+        raise SweepError(str(out), "holds run records but no sweep.json: not a sweep folder")
+    invocations = list(state.get("invocations", [])) if state and resume else []
+    return {
+        "format": 1,
+        "source": spec.source,
+        "samples": spec.samples,
+        "worst": spec.worst,
+        "fingerprint": finger,
+        "invocations": invocations,
+    }
+
+
+def done_runs(out: Path) -> set[str]:
+    """The ids of the runs that have a record (creating the folder of records).
+
+    Args:
+        out: The sweep folder.
+
+    Returns:
+        The run ids.
+    """
+    runs_dir = _runs_dir(out)
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    return {p.stem for p in runs_dir.glob("*.json")}
+
+
+def write_record(out: Path, rec: dict[str, Any]) -> None:
+    """Write one run's record (atomically: a record on disk is a finished run).
+
+    Args:
+        out: The sweep folder.
+        rec: The record (:func:`~dffsm.studies.runs.execute`).
+    """
+    write_json(_runs_dir(out) / f"{rec['run_id']}.json", rec)
+
+
+def load_records(out: Path, tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
+    """The records of the sweep's tasks that exist, in task order.
+
+    Args:
+        out: The sweep folder.
+        tasks: The sweep's runs.
+
+    Returns:
+        The records.
+    """
+    runs_dir = _runs_dir(out)
+    records = []
+    for task in tasks:
+        rec = read_json(runs_dir / f"{task.run_id}.json")
+        if rec is not None:
+            records.append(rec)
+    return records
+
+
+def export_run(out: str | Path, run_id: str, path: str | Path) -> Path:
+    """Write the resolved scenario of any run of a sweep, to replay it with ``dffsm run``.
+
+    Args:
+        out: The sweep folder.
+        run_id: The run (``"00017-adsc"``, as in ``sweep.csv``).
+        path: The TOML file to write.
+
+    Returns:
+        The path written.
+
+    Raises:
+        SweepError: If the folder has no such run.
+    """
+    out = Path(out)
+    rec = read_json(_runs_dir(out) / f"{run_id}.json")
+    if rec is None:
+        known = sorted(p.stem for p in _runs_dir(out).glob("*.json"))
+        raise SweepError(
+            str(out),
+            f"has no run {run_id!r}; runs: "
+            + (", ".join(known[:6]) + (", ..." if len(known) > 6 else "") or "(none)"),
+            value=run_id,
+        )
+    header = (
+        f"Run {rec['run_id']} of the sweep in {out} (sample {rec['sample']}, seed {rec['seed']}, "
+        f"{rec['status']})."
+    )
+    return export_record(rec, Path(path), header)

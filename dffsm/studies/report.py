@@ -1,0 +1,139 @@
+"""A sweep's ``summary.md``: statistics per controller, the worst runs and the failed ones."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .metrics import RANK_METRIC
+from .spec import SweepSpec
+
+__all__ = ["controllers_of", "error_label", "summary_markdown", "worst_runs"]
+
+Record = Mapping[str, Any]
+
+
+def controllers_of(records: Sequence[Record]) -> list[str]:
+    """The controllers of the records, in order of first appearance.
+
+    Args:
+        records: Run records.
+
+    Returns:
+        The names.
+    """
+    return list(dict.fromkeys(r["controller"] for r in records))
+
+
+def worst_runs(records: Sequence[Record], n: int) -> dict[str, list[Record]]:
+    """The worst ``n`` runs of each controller.
+
+    Divergences come first (the earliest first), then the rest by :data:`RANK_METRIC`;
+    runs that raised have no result and are left out.
+
+    Args:
+        records: Run records.
+        n: Runs per controller.
+
+    Returns:
+        Controller -> its worst runs, worst first.
+    """
+    return {
+        c: _ranked([r for r in records if r["controller"] == c])[:n]
+        for c in controllers_of(records)
+    }
+
+
+def _ranked(records: Sequence[Record]) -> list[Record]:
+    def key(rec: Record) -> tuple[int, float]:
+        if rec["status"] == "diverged":
+            return (0, float(rec["diverged_at_s"] or 0.0))
+        value = rec["metrics"].get(RANK_METRIC, float("nan"))
+        return (1, -value if math.isfinite(value) else 0.0)
+
+    return sorted((r for r in records if r["status"] != "error"), key=key)
+
+
+def error_label(records: Sequence[Record]) -> str:
+    """What the error metric is: after the transient, or the whole run for short runs.
+
+    Args:
+        records: Run records.
+
+    Returns:
+        A label for tables and axes.
+    """
+    short = all(
+        r["metrics"].get("simulated_s", 0.0) <= r["scenario"]["control"]["transient"]
+        for r in records
+        if r["metrics"]
+    )
+    return "RMS tracking error " + (
+        "(runs within the transient: whole run)" if short else "after the transient"
+    )
+
+
+def summary_markdown(
+    spec: SweepSpec, records: Sequence[Record], worst: Mapping[str, Sequence[Record]]
+) -> str:
+    """The text of ``summary.md``.
+
+    Args:
+        spec: The sweep.
+        records: Its runs' records.
+        worst: Controller -> its worst runs (:func:`worst_runs`).
+
+    Returns:
+        Markdown.
+    """
+    lines = [
+        f"# Sweep {spec.source or ''}",
+        "",
+        f"{len(records)} runs of {spec.samples} samples (seed {spec.seed}) on "
+        f"{spec.base.source or spec.base.name}; errors: {error_label(records)}, the worse arm.",
+        "",
+        "| controller | runs | ok | diverged | failed | median [mm] | p90 [mm] | max [mm] "
+        "| median max tau [N m] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    lines += [_controller_row(c, records) for c in controllers_of(records)]
+    lines += ["", "## Worst runs", "", "Replay one with `dffsm run worst/RUN.toml --out OUT`.", ""]
+    lines += ["| run | sample | seed | status | rms [mm] | scenario |", "|---|---|---|---|---|---|"]
+    for c in controllers_of(records):
+        for rec in worst.get(c, ()):
+            value = rec["metrics"].get(RANK_METRIC)
+            rms = f"{1e3 * value:.4g}" if value is not None else "-"
+            lines.append(
+                f"| {rec['run_id']} | {rec['sample']} | {rec['seed']} | {rec['status']} | {rms} "
+                f"| worst/{rec['run_id']}.toml |"
+            )
+    failed = [r for r in records if r["status"] == "error"]
+    if failed:
+        lines += ["", "## Failed runs", ""]
+        lines += [f"- {r['run_id']} (seed {r['seed']}): {r['error']}" for r in failed]
+    return "\n".join(lines) + "\n"
+
+
+def _controller_row(controller: str, records: Sequence[Record]) -> str:
+    rs = [r for r in records if r["controller"] == controller]
+    ok = [r for r in rs if r["status"] == "ok"]
+    err = np.array([r["metrics"][RANK_METRIC] for r in ok]) * 1e3
+    tau = np.array([r["metrics"]["max_tau_Nm"] for r in ok])
+    n_div = sum(r["status"] == "diverged" for r in rs)
+    n_err = sum(r["status"] == "error" for r in rs)
+    stats = (
+        [
+            f"{np.median(err):.4g}",
+            f"{np.percentile(err, 90):.4g}",
+            f"{err.max():.4g}",
+            f"{np.median(tau):.4g}",
+        ]
+        if len(ok)
+        else ["-"] * 4
+    )
+    return (
+        f"| {controller} | {len(rs)} | {len(ok)} | {n_div} | {n_err} | " + " | ".join(stats) + " |"
+    )
