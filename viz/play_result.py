@@ -15,8 +15,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from dffsm.results import load_result
 from dffsm.playback.viz import LiveViewer, build_scene, scene_html
+from dffsm.results import load_result
 
 
 def main() -> None:

@@ -49,6 +49,7 @@ __all__ = ["run_benchmark", "format_report"]
 
 
 def _median_us(fn: Callable[[], object], number: int, repeat: int) -> float:
+    fn()  # the first call may compile or load a kernel: not a step's cost
     runs = []
     for _ in range(repeat):
         start = time.perf_counter()
