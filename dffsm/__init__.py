@@ -8,6 +8,8 @@ gives the base-eliminated model that the controllers and observers use.
 from __future__ import annotations
 
 from . import _compat
+from .control import Controller, Observer
+from .control.compiled import CompiledController, CompiledForm
 from .exceptions import (
     DffsmError,
     InertiaError,
@@ -36,11 +38,15 @@ __all__ = [
     "BUILTIN_ROBOTS",
     "ArmMount",
     "Body",
+    "CompiledController",
+    "CompiledForm",
+    "Controller",
     "DffsmError",
     "FreeFloatingRobot",
     "InertiaError",
     "InvalidOptionError",
     "InvalidParameterError",
+    "Observer",
     "ReducedDynamics",
     "Result",
     "ResultError",

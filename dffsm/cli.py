@@ -14,6 +14,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .control import registry
 from .exceptions import DffsmError
 
 if TYPE_CHECKING:
@@ -190,18 +191,20 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
+    from .control import registry
     from .playback.plots import compare_errors, comparison_table
     from .results import Result, write_atomic
-    from .scenario import CONTROLLERS, load_scenario
+    from .scenario import load_scenario
     from .simulation.runner import SimulationDiverged, simulate
 
     scenario = load_scenario(args.scenario)
     names = [c for c in args.controllers.split(",") if c]
     for name in names:
-        if name not in CONTROLLERS:
+        if name not in registry.CONTROLLERS and not registry.is_plugin_spec(name):
             from .exceptions import InvalidOptionError
 
-            raise InvalidOptionError("controller", name, list(CONTROLLERS))
+            valid = [*registry.names("controller"), "path/to/file.py:Class"]
+            raise InvalidOptionError("controller", name, valid)
     out = _output_folder(args.out)
     results: dict[str, Result] = {}
     for name in names:
@@ -334,7 +337,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help="scenario TOML file (see sims/)")
     run.add_argument("--out", required=True, help="output folder")
     run.add_argument("--duration", type=float, default=None, help="override [s]")
-    run.add_argument("--controller", default=None, help="override: adsc-smdo, adsc, ct-pd, ...")
+    run.add_argument(
+        "--controller",
+        default=None,
+        help="override control.controller: "
+        + ", ".join(registry.names("controller"))
+        + ", or a plug-in path/to/file.py:Class (relative to the scenario) or module:Class",
+    )
     run.add_argument("--seed", type=int, default=None)
     run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -345,7 +354,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     cmp = sub.add_parser("compare", help="run a scenario under several controllers")
     cmp.add_argument("scenario")
-    cmp.add_argument("--controllers", default="adsc-smdo,adsc,ct-pd")
+    cmp.add_argument(
+        "--controllers",
+        default="adsc-smdo,adsc,ct-pd",
+        help="comma-separated: " + ", ".join(registry.names("controller")) + ", or plug-in specs",
+    )
     cmp.add_argument("--out", required=True)
     cmp.add_argument("--duration", type=float, default=None)
     cmp.add_argument("--seed", type=int, default=None)
@@ -382,7 +395,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     mj.set_defaults(func=_export_mjcf)
 
-    bench = sub.add_parser("bench", help="cost per control step, reference loop and floor")
+    bench = sub.add_parser("bench", help="cost per control step: fused and object loops, floor")
     bench.add_argument("--scenario", default="sims/paper.toml")
     bench.add_argument("--steps", type=int, default=2000, help="control ticks per measurement")
     bench.add_argument("--repeat", type=int, default=5, help="repeats (medians are reported)")

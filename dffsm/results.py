@@ -68,7 +68,7 @@ class Result:
         info: Metadata: ``robot``, ``end_effectors``, ``ee_dim`` (task rows per
             end effector), ``joint_names``, ``controller``, ``seed``,
             ``transient`` [s], ``scenario`` (fully resolved), ``loop``
-            (``"fast"`` for :mod:`dffsm.simulation.fastloop`, else ``"objects: <why>"``),
+            (``"fast"`` for :mod:`dffsm.simulation.fused`, else ``"objects: <why>"``),
             ``loop_s`` [s] (the control loop alone), ``wall_time`` [s] (the
             loop and putting the result together), ``startup_s`` [s] (model
             building and kernel loading, before both), ``kernels_s`` [s] (the

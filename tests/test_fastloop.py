@@ -15,7 +15,9 @@ from dffsm.exceptions import DffsmError, InvalidParameterError, ShapeError, Unsu
 from dffsm.kernels import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from dffsm.model.robot import load_robot
 from dffsm.scenario import load_scenario
-from dffsm.simulation import SimulationDiverged, build, fastloop, simulate
+from dffsm.simulation import SimulationDiverged, build, simulate
+from dffsm.simulation import fused as fastloop
+from dffsm.simulation.fused import coverage, layout
 
 SIMS = Path(__file__).resolve().parent.parent / "sims"
 PAPER = load_scenario(SIMS / "paper.toml")
@@ -23,9 +25,7 @@ FIELDS = ("q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat", "mom
 
 
 def object_loop(monkeypatch: pytest.MonkeyPatch, scenario, **kw):
-    with monkeypatch.context() as m:
-        m.setattr(fastloop, "unsupported", lambda plant, ctrl: "forced by the test")
-        return simulate(scenario, **kw)
+    return simulate(scenario, loop="objects", **kw)
 
 
 def plant_with(**fields):
@@ -62,15 +62,17 @@ CASES = {
 def test_fast_loop_matches_object_loop(name, monkeypatch):
     """300 ticks of the fused loop equal the object loop to 1e-12 of each field's size.
 
-    The computed torque's object step does its small products through NumPy
-    (BLAS sums in another order) and solves ``dls I + J J'`` (dls = 1e-3), which
-    scales that round-off up; there the two agree to 1e-11.
+    Both call the same compiled algorithms; what differs is the glue (the
+    object plant's RK4 and noisy readings through Pinocchio), which rounds
+    differently. The computed torque's ``J_dot dq`` is a backward difference
+    over one period, which scales such round-off in ``J`` by ``1/h``; there the
+    two agree to 1e-11.
     """
     scenario = CASES[name]
     fast = simulate(scenario, duration=0.3)
     assert fast.info["loop"] == "fast"
     ref = object_loop(monkeypatch, scenario, duration=0.3)
-    assert ref.info["loop"].startswith("objects")
+    assert ref.info["loop"] == "objects: asked for (loop='objects')"
     assert_same_run(fast, ref, rtol=1e-11 if name.startswith("ct-pd") else 1e-12)
 
 
@@ -122,9 +124,10 @@ def test_fast_loop_leaves_the_objects_in_the_final_state():
     assert (done, status) == (steps, fastloop.OK)
     assert plant.t == pytest.approx(steps * h)
     assert np.array_equal(plant.q, loop.view("q"))
-    assert np.array_equal(ctrl.theta, loop.view("theta"))
+    npar = ctrl.theta0.size
+    assert np.array_equal(ctrl.theta, loop.view("c_state")[:npar])
     assert ctrl.observer is not None
-    assert np.array_equal(ctrl.observer.delta_hat, loop.view("d_hat"))
+    assert np.array_equal(ctrl.observer.delta_hat, loop.view("o_state")[: robot.n])
 
 
 @pytest.mark.parametrize("geometry", ["paper", "free-flyer UR5"])
@@ -140,12 +143,12 @@ def test_computed_torque_jacobian_is_pinocchios(geometry):
         q = pin.randomConfiguration(model, -3 * np.ones(model.nq), 3 * np.ones(model.nq))
         v = rng.standard_normal(model.nv)
         loop.view("qm")[:], loop.view("vm")[:] = q, v
-        loop.I[fastloop._TICK] = 0
-        loop._entries["model_kernel"](loop.F, pin.crba(nom, nd, q), loop.shape)
+        loop.set_counters(loop.F, 0, 0)
+        loop.entries["model_kernel"](loop.F, pin.crba(nom, nd, q), loop.shape)
         C = pin.computeCoriolisMatrix(nom, nd, q, loop.view("nu"))
-        assert loop._entries["control"](loop.F, C, nd.J, loop.shape) == fastloop.OK
+        assert loop.entries["control"](loop.F, C, nd.J, loop.shape) == fastloop.OK
         expected = ctrl.robot.reduced_dynamics(q, v[ctrl.robot.nb :]).J
-        J = loop.view("Jh").reshape(expected.shape)
+        J = loop.view("J").reshape(expected.shape)
         assert np.abs(expected).max() > 0.1  # a real Jacobian, not zeros
         np.testing.assert_allclose(J, expected, rtol=0, atol=1e-13)
 
@@ -158,15 +161,18 @@ def test_other_runs_take_the_object_loop_and_say_why():
 
 
 class _TweakedAdsc(AdscController):
-    """A subclass may override what the kernels would silently skip: the objects run it."""
+    """A subclass that changes the step but not its compiled form: the objects run it."""
 
     name = "tweaked"
+
+    def step(self, t, measurement):
+        return 0.5 * super().step(t, measurement)
 
 
 def test_fast_loop_refuses_what_it_does_not_cover():
     robot, plant, ctrl, *_ = build(PAPER)
     ctrl.__class__ = _TweakedAdsc
-    reason = "not an ADSC or the computed-torque baseline"
+    reason = "overrides its step but not its compiled form"
     assert reason in (fastloop.unsupported(plant, ctrl) or "")
     with pytest.raises(UnsupportedRunError, match=f"does not cover this run: .*{reason}") as err:
         fastloop.FastLoop(plant, ctrl, np.zeros((1, 12)), 1, 1e-3)
@@ -311,7 +317,7 @@ def test_compiled_momentum_and_positions_match_pinocchio(geometry):
         v = rng.standard_normal(model.nv)
         loop.view("q")[:] = q
         loop.view("v")[:] = v
-        loop._entries["measure_kernel"](loop.F, loop.I, 0, loop.shape)
+        loop.entries["measure_kernel"](loop.F, loop.I, 0, loop.shape)
         expected = pin.crba(model, data, q)[: plant.nb] @ v
         assert np.abs(expected).max() > 0.1
         np.testing.assert_allclose(loop.view("mom"), expected, rtol=0, atol=1e-12)
@@ -356,10 +362,18 @@ def test_unsupported_names_structural_mismatches_and_subclasses():
     assert fastloop.unsupported(plant, ctrl) is None
 
     class Tweaked(type(ctrl)):  # type: ignore[misc]
-        pass
+        def step(self, t, measurement):
+            return super().step(t, measurement)
 
     ctrl.__class__ = Tweaked
-    assert "Tweaked" in (fastloop.unsupported(plant, ctrl) or "")
+    assert "Tweaked overrides its step" in (fastloop.unsupported(plant, ctrl) or "")
+
+    class Recompiled(Tweaked):
+        def compiled(self):
+            return super().compiled()
+
+    ctrl.__class__ = Recompiled  # a compiled form defined with the step: fused again
+    assert fastloop.unsupported(plant, ctrl) is None
 
 
 def _rotated_root(robot):
@@ -410,15 +424,15 @@ def test_fast_loop_stops_on_a_non_finite_torque_like_the_object_loop(controller)
 
 def test_shape_code_round_trips_and_refuses_what_does_not_fit():
     rng = np.random.default_rng(3)
-    names = [name for name, _ in fastloop._SHAPE_FIELDS]
+    names = [name for name, _ in layout.SHAPE_FIELDS]
     for _ in range(200):
-        sizes = {name: int(rng.integers(0, 1 << bits)) for name, bits in fastloop._SHAPE_FIELDS}
+        sizes = {name: int(rng.integers(0, 1 << bits)) for name, bits in layout.SHAPE_FIELDS}
         code = fastloop.shape_code(sizes)
         for stage in range(3):
             staged = fastloop.stage_code(code, stage)
             assert 0 <= staged < 1 << 63  # an int64 literal
-            assert fastloop._sizes.py_func(staged) == tuple(sizes[name] for name in names)
-            assert (staged >> fastloop._STAGE_SHIFT) & 3 == stage
+            assert layout.sizes_of.py_func(staged) == tuple(sizes[name] for name in names)
+            assert (staged >> layout.STAGE_SHIFT) & 3 == stage
     sizes["np"] = 1024
     with pytest.raises(UnsupportedRunError, match="np = 1024 does not fit the 10-bit"):
         fastloop.shape_code(sizes)
@@ -436,21 +450,20 @@ def test_kernels_write_nothing_past_the_last_tick(controller):
     loop.controller.reset(loop.measure_first())
     loop.load_controller()
     assert loop.run() == (3, fastloop.OK)
-    assert (loop.I[fastloop._TICK], loop.I[fastloop._SUBSTEP]) == (3, 6)
+    assert loop.counters == (3, 6)
     nom, nd = loop.nominal
     C = pin.computeCoriolisMatrix(nom, nd, loop.view("qm"), loop.view("nu"))
     a = pin.aba(plant.model, plant.data, loop.view("q"), loop.view("v"), loop.view("fs"))
     for tick, substep in ((3, 6), (2, 10**9), (2, 3)):
-        loop.I[fastloop._TICK], loop.I[fastloop._SUBSTEP] = tick, substep
+        loop.set_counters(loop.F, tick, substep)
         before = loop.F.view(np.int64).copy()  # bit patterns: the int part is not floats
+        entries = loop.entries
         if tick == 3:
-            assert loop._entries["control"](loop.F, C, nd.J, loop.shape) == fastloop.PAST_END
+            assert entries["control"](loop.F, C, nd.J, loop.shape) == fastloop.PAST_END
         for stage in range(3):
-            loop._entries[f"stage_kernel_{stage}"](
-                loop.F, a, fastloop.stage_code(loop.shape, stage)
-            )
-        assert loop._entries["finish_kernel"](loop.F, a, loop.shape) == fastloop.PAST_END
-        loop._entries["measure_kernel"](loop.F, loop.I, 3, loop.shape)
+            entries[f"stage_kernel_{stage}"](loop.F, a, fastloop.stage_code(loop.shape, stage))
+        assert entries["finish_kernel"](loop.F, a, loop.shape) == fastloop.PAST_END
+        entries["measure_kernel"](loop.F, loop.I, 3, loop.shape)
         assert np.array_equal(loop.F.view(np.int64), before), (tick, substep)
     with pytest.raises(DffsmError, match="ran past its 3 ticks"):
         loop.problem(fastloop.PAST_END, 3)
@@ -465,7 +478,8 @@ def test_computed_torque_state_goes_back_and_forth():
     ctrl = loop.controller
     ctrl.reset(loop.measure_first())
     loop.load_controller()
-    assert loop.I[fastloop._STARTED] == 0
+    mn = ctrl.robot.m * ctrl.robot.n
+    assert loop.view("c_state")[mn] == 0.0  # not started
     assert loop.run() == (20, fastloop.OK)
     nb = ctrl.robot.nb
     expected = ctrl.robot.reduced_dynamics(loop.view("qm"), loop.view("vm")[nb:]).J
@@ -474,16 +488,17 @@ def test_computed_torque_state_goes_back_and_forth():
     plant, other = _loop_for(PAPER.with_control(controller="ct-pd"), steps=5)
     other.controller.j_prev = ctrl.j_prev
     other.load_controller()
-    assert other.I[fastloop._STARTED] == 1
-    assert np.array_equal(other.view("j_prev"), ctrl.j_prev.ravel())
+    assert other.view("c_state")[mn] == 1.0
+    assert np.array_equal(other.view("c_state")[:mn], ctrl.j_prev.ravel())
 
 
 @pytest.mark.parametrize(
     "status, match",
     [
         (fastloop.BASE_NOT_PD, "base inertia is not positive definite at t=0.003 s"),
-        (fastloop.DLS_FAILED, "damped least squares failed at t=0.003 s"),
-        (fastloop.OBSERVER_NOT_PD, "M0 is not positive definite in the observer"),
+        (fastloop.CONTROLLER_FAILED + 1, "AdscController: damped least squares failed at t=0.003"),
+        (fastloop.OBSERVER_FAILED + 1, "SlidingModeObserver: M0 is not positive definite"),
+        (fastloop.CONTROLLER_FAILED + 7, "AdscController: its compiled step returned 7"),
         (99, "unknown status 99"),
     ],
 )
@@ -504,29 +519,30 @@ def test_entry_points_are_looked_up_for_the_arrays_passed():
     loop.load_controller()
     nom, nd = loop.nominal
     F0 = loop.F.copy()
-    F0[loop._where["vm"]] = np.random.default_rng(5).standard_normal(loop.controller.robot.nv)
-    loop._entries["model_kernel"](F0, pin.crba(nom, nd, F0[loop._where["qm"]]), loop.shape)
-    C = pin.computeCoriolisMatrix(nom, nd, F0[loop._where["qm"]], F0[loop._where["nu"]])
+    loop.region(F0, "vm")[:] = np.random.default_rng(5).standard_normal(loop.controller.robot.nv)
+    loop.entries["model_kernel"](F0, pin.crba(nom, nd, loop.region(F0, "qm")), loop.shape)
+    C = pin.computeCoriolisMatrix(nom, nd, loop.region(F0, "qm"), loop.region(F0, "nu"))
     assert not np.allclose(C, C.T)
+    kernel = loop._control_kernel
     entries, outputs = [], []
     for arr in (C, np.asfortranarray(C)):
         F = F0.copy()
         args = (F, arr, nd.J, loop.shape)
-        entries.append(fastloop._entry_point(fastloop.control_kernel, args))
+        entries.append(coverage.entry_point(kernel, args))
         assert entries[-1](*args) == fastloop.OK
-        outputs.append(F[loop._where["Cr"]].copy())
+        outputs.append(loop.region(F, "Cr").copy())
     assert entries[0] is not entries[1]
     assert np.array_equal(outputs[0], outputs[1])
     # the run's lookup is redone only when the kinds of Pinocchio's arrays change
-    kept = loop._entries
+    kept = loop.entries
     loop.warm_up()
-    assert loop._entries is kept
+    assert loop.entries == kept
     loop._kinds = ("another kind",)
     loop.warm_up()
-    assert loop._entries is not kept
+    assert all(loop.entries[key] is kept[key] for key in kept)  # the same kinds: the same points
     # the hazard the lookup avoids: the C-order entry point reads the F-order copy transposed
     F = F0.copy()
     entries[0](F, np.asfortranarray(C), nd.J, loop.shape)
-    assert not np.allclose(F[loop._where["Cr"]], outputs[0])
-    T = F0[loop._where["T"]].reshape(loop.controller.robot.nv, -1)
+    assert not np.allclose(loop.region(F, "Cr"), outputs[0])
+    T = loop.region(F0, "T").reshape(loop.controller.robot.nv, -1)
     np.testing.assert_allclose(outputs[0].reshape(T.shape[1], -1), T.T @ C @ T, atol=1e-12)

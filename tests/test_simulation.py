@@ -217,17 +217,15 @@ def test_paper_scenario_conserves_momentum_for_60_s():
     assert np.abs(r.momentum).max() < 1e-9
 
 
-@pytest.mark.parametrize("loop", ["fast", "objects"])
-def test_same_seed_gives_identical_runs(loop, monkeypatch):
-    if loop == "objects":  # the fused loop declines, so simulate runs the objects
-        monkeypatch.setattr(dffsm.simulation.fastloop, "unsupported", lambda plant, ctrl: "forced")
+@pytest.mark.parametrize("loop", ["fused", "objects"])
+def test_same_seed_gives_identical_runs(loop):
     noisy = PAPER.replace(
         plant=dataclasses.replace(PAPER.plant, noise_q=1e-5, noise_v=1e-4, noise_x=1e-5)
     )
-    a = simulate(noisy, duration=0.5, seed=3)
-    assert a.info["loop"].startswith(loop)
-    b = simulate(noisy, duration=0.5, seed=3)
-    c = simulate(noisy, duration=0.5, seed=4)
+    a = simulate(noisy, duration=0.5, seed=3, loop=loop)
+    assert a.info["loop"].startswith("fast" if loop == "fused" else "objects")
+    b = simulate(noisy, duration=0.5, seed=3, loop=loop)
+    c = simulate(noisy, duration=0.5, seed=4, loop=loop)
     for name in SCHEMA:
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert not np.array_equal(a.tau, c.tau)

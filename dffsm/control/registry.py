@@ -211,7 +211,12 @@ def _load_file(kind: str, spec: str, path: Path) -> Any:
     path = path.resolve()
     if not path.is_file():
         raise PluginError(kind, spec, f"file {path} does not exist")
-    digest = hashlib.sha1(str(path).encode()).hexdigest()[:12]
+    try:
+        text = path.read_bytes()
+    except OSError as exc:
+        raise PluginError(kind, spec, f"cannot read {path}: {exc}") from exc
+    # the content in the key: a file edited between two runs in one session is read anew
+    digest = hashlib.sha1(str(path).encode() + b"\0" + text).hexdigest()[:12]
     key = f"dffsm_plugin_{digest}_{path.stem}"
     if key in sys.modules:
         return sys.modules[key]

@@ -26,7 +26,13 @@ from numba import njit
 
 from .elimination import times_T_flat_into
 
-__all__ = ["frame_jacobian_into", "jhat_into", "regressor_transpose_into", "velocity_bodies"]
+__all__ = [
+    "frame_jacobian_into",
+    "jhat_into",
+    "regressor_transpose_into",
+    "support_table",
+    "velocity_bodies",
+]
 
 
 @njit(cache=True, inline="always")
@@ -197,4 +203,23 @@ def velocity_bodies(model: pin.Model) -> np.ndarray:
     for k in range(1, model.njoints):
         joint = model.joints[k]
         out[joint.idx_v : joint.idx_v + joint.nv] = k - 1
+    return out
+
+
+def support_table(model: pin.Model, ee_body: np.ndarray) -> np.ndarray:
+    """The ``support`` table: 1 where a velocity moves an end effector's body.
+
+    Args:
+        model: The Pinocchio model.
+        ee_body: The body (joint order, root 0) that carries each end effector.
+
+    Returns:
+        int64 (nee x nv).
+    """
+    out = np.zeros((len(ee_body), model.nv), dtype=np.int64)
+    for e, b in enumerate(ee_body):
+        for j in model.supports[int(b) + 1]:
+            if j > 0:
+                joint = model.joints[j]
+                out[e, joint.idx_v : joint.idx_v + joint.nv] = 1
     return out

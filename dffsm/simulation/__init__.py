@@ -3,7 +3,7 @@
 - :mod:`~dffsm.simulation.plant`: the Pinocchio plant (``aba``, Lie-group RK4);
 - :mod:`~dffsm.simulation.mujoco_plant`: the same plant in MuJoCo, for validation;
 - :mod:`~dffsm.simulation.runner`: :func:`simulate`, the object loop;
-- :mod:`~dffsm.simulation.fastloop`: the fused loop (compiled kernels between Pinocchio calls).
+- :mod:`~dffsm.simulation.fused`: the fused loop (compiled kernels between Pinocchio calls).
 """
 
 from .runner import SimulationDiverged, build, initial_state, simulate

@@ -19,18 +19,21 @@ import pinocchio as pin
 from .. import kernels
 from ..control.controllers import Controller
 from ..control.factory import make_controller
-from ..exceptions import DffsmError, ShapeError, UnsupportedRunError
+from ..exceptions import DffsmError, InvalidOptionError, ShapeError, UnsupportedRunError
 from ..model.elimination import base_elimination_into
 from ..model.reduced import ReducedModel
 from ..model.robot import FreeFloatingRobot, load_robot
 from ..references import TaskReference
 from ..results import Result
 from ..scenario import Scenario, ScenarioError, check_control, expand_scales
-from . import fastloop
+from . import fused
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
 
-__all__ = ["SimulationDiverged", "build", "initial_state", "simulate"]
+__all__ = ["LOOPS", "SimulationDiverged", "build", "initial_state", "simulate"]
+
+#: The loops :func:`simulate` can run.
+LOOPS = ("auto", "fused", "objects")
 
 
 class SimulationDiverged(DffsmError):
@@ -238,6 +241,7 @@ def simulate(
     duration: float | None = None,
     seed: int | None = None,
     progress: bool = False,
+    loop: str = "auto",
 ) -> Result:
     """Run a scenario in closed loop.
 
@@ -250,6 +254,9 @@ def simulate(
         duration: Override ``control.duration`` [s].
         seed: Override ``control.seed``.
         progress: Draw a progress bar on stderr.
+        loop: ``"auto"`` (the fused loop where it covers the run, else the object
+            loop), ``"fused"`` (refuse a run it does not cover) or ``"objects"``
+            (the object loop, the reference, e.g. to compare the two).
 
     Returns:
         The result, sampled at every control tick.
@@ -257,7 +264,16 @@ def simulate(
     Raises:
         SimulationDiverged: If the state or torque stops being finite or bounded;
             it carries the result so far.
+        InvalidOptionError: If ``loop`` is not one of the three.
+        UnsupportedRunError: With ``loop="fused"``, if the fused loop does not cover the run.
     """
+    if loop not in LOOPS:
+        raise InvalidOptionError("loop", loop, LOOPS)
+    if controller is not None and not isinstance(controller, (str, Controller)):
+        raise DffsmError(
+            f"controller={type(controller).__name__!r} is not a dffsm.Controller; pass an "
+            "instance of a subclass, a registered name or 'path/to/file.py:Class'"
+        )
     changes: dict[str, Any] = {}
     instance = controller if isinstance(controller, Controller) else None
     if instance is None and controller is not None:
@@ -310,12 +326,17 @@ def simulate(
     t_kernels = time.perf_counter()
     kernels.warm_up()
     kernels_s = time.perf_counter() - t_kernels
-    fast: fastloop.FastLoop | None = None
+    fast: fused.FastLoop | None = None
+    why_not = "asked for (loop='objects')"
     try:
-        fast = fastloop.fused_loop(plant, ctrl, reference, steps, h)
-        kernels_s += fast.kernels_s
+        if loop != "objects":
+            fast = fused.fused_loop(plant, ctrl, reference, steps, h)
+            kernels_s += fast.kernels_s
     except UnsupportedRunError as err:
+        if loop == "fused":
+            raise
         why_not = err.reason
+    if fast is None:
         reference.tabulate(times)  # the object loop reads it tick by tick
     # loading them from numba's disk cache takes well under a second; more is a compile
     info["kernels_s"] = kernels_s

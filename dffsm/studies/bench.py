@@ -3,7 +3,7 @@
 Figures printed (and returned as a dict, JSON-ready), all medians over
 several repeats in one process:
 
-- the cost per control step of the fused loop (:mod:`dffsm.simulation.fastloop`, what
+- the cost per control step of the fused loop (:mod:`dffsm.simulation.fused`, what
   ``dffsm run`` uses), measured whole over a run of ticks and split into model
   (``crba``, the base elimination, ``computeCoriolisMatrix``), controller
   (the ADSC kernel without the observer), observer (the SMDO's share of that
@@ -41,8 +41,8 @@ from ..control.controllers import AdscController
 from ..exceptions import DffsmError
 from ..model.elimination import base_elimination_into
 from ..scenario import Scenario, load_scenario
-from ..simulation import fastloop
-from ..simulation.fastloop import FastLoop, fused_loop
+from ..simulation import fused
+from ..simulation.fused import FastLoop, fused_loop
 from ..simulation.runner import build
 
 __all__ = ["run_benchmark", "format_report"]
@@ -203,7 +203,7 @@ def _fused_costs(
     model_k, control_k, finish_k = e["model_kernel"], e["control"], e["finish_kernel"]
     stage_0, stage_1, stage_2 = e["stage_kernel_0"], e["stage_kernel_1"], e["stage_kernel_2"]
     shape = loop.shape
-    codes = [fastloop.stage_code(shape, i) for i in range(3)]
+    codes = [fused.stage_code(shape, i) for i in range(3)]
     # not the last tick: there the finish kernel skips the next reading
     k = max(steps - 2, 0)
     sub = plant.substeps

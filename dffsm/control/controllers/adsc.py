@@ -23,7 +23,12 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
-from ...exceptions import DffsmError, InvalidParameterError, check_non_negative
+from ...exceptions import (
+    DffsmError,
+    InvalidParameterError,
+    UnsupportedRunError,
+    check_non_negative,
+)
 from ...kernels import rotations_into
 from ...linalg import cholesky_into, cholesky_solve_into, dls_gram_into
 from ...measurement import Measurement
@@ -31,6 +36,7 @@ from ...model.elimination import base_elimination_into, reduced_coriolis_into
 from ...model.jhat import jhat_into, regressor_transpose_into, velocity_bodies
 from ...model.robot import FreeFloatingRobot
 from ...references import TaskReference
+from ..compiled import CompiledForm, Tick
 from ..laws import AdaptiveLaw, SigmaModification, adaptive_law_into
 from ..observers.base import Observer
 from .base import Controller
@@ -199,6 +205,54 @@ def adsc_tick(
     for j in range(n):
         ab[j] = ab[j] + h * abdot[j]
     return OK
+
+
+@njit(cache=True, inline="always")
+def adsc_compiled_step(
+    tick: Tick,
+    gains: np.ndarray,
+    tables: np.ndarray,
+    state: np.ndarray,
+    work: np.ndarray,
+    tau: np.ndarray,
+) -> int:
+    """The ADSC's compiled step (:mod:`dffsm.control.compiled`): :func:`adsc_tick` on flat data.
+
+    ``tables`` is ``[law, adapt, slots (3 np), parent (nbod), vbody (nv)]``,
+    ``state`` ``[theta_hat (np), theta_hat(0) (np), alpha_bar (n), started]``,
+    ``work`` the fields of :class:`AdscWork` end to end.
+
+    Returns:
+        0, or :data:`DLS_FAILED`.
+    """
+    _, nv, n, m, nb, nbod, nee, pe, npar = tick.sizes
+    k = max(nb, m, n)
+    o = 2 + 3 * npar
+    t = AdscTables(tables[2:o], tables[o : o + nbod], tables[o + nbod : o + nbod + nv])
+    # AdscWork's fields end to end: W, S, Jf, Jh, G, L, y, z1, alpha, abdot, omega, ytz
+    o1 = nee * nbod * 3
+    o2 = o1 + nbod * 3
+    o3 = o2 + m * nv
+    o4 = o3 + m * n
+    o5 = o4 + m * m
+    o6 = o5 + k * k
+    o7 = o6 + k
+    o8 = o7 + m
+    o9 = o8 + n
+    o10 = o9 + n
+    o11 = o10 + nbod * 3
+    w = AdscWork(work[:o1], work[o1:o2], work[o2:o3], work[o3:o4], work[o4:o5], work[o5:o6],
+                 work[o6:o7], work[o7:o8], work[o8:o9], work[o9:o10], work[o10:o11],
+                 work[o11 : o11 + npar])  # fmt: skip
+    st = (state[:npar], state[npar : 2 * npar], state[2 * npar : 2 * npar + n])
+    status = adsc_tick(
+        gains, tables[0], tick.h, tables[1] != 0, state[2 * npar + n] != 0.0, tick.x, tick.ref,
+        tick.v, (tick.T, tick.M, tick.C, tick.R, tick.Jw), t, st, tick.delta_hat, tau,
+        (nv, n, nb, pe, nbod, nee, npar), w,
+    )  # fmt: skip
+    if status == OK:
+        state[2 * npar + n] = 1.0
+    return status
 
 
 @njit(cache=True)
@@ -437,4 +491,38 @@ class AdscController(Controller):
         self.theta = np.array(state["theta"], dtype=float)
         self.alpha_bar = np.array(state["alpha_bar"], dtype=float)
         self.started = bool(state["started"])
+
+    def compiled(self) -> CompiledForm | None:
+        """:func:`adsc_compiled_step`, unless the adaptive law has no compiled form.
+
+        Returns:
+            The form.
+
+        Raises:
+            UnsupportedRunError: If the adaptive law has no compiled form.
+        """
+        if self.law.code is None:
+            raise UnsupportedRunError(
+                f"the adaptive law {type(self.law).__name__} has no compiled form"
+            )
+        t = self.tables
+        law = np.array([self.law.code, int(self.adapt)], dtype=np.int64)
+        npar = self.theta0.size
+        return CompiledForm(
+            step=adsc_compiled_step,
+            gains=self.gains_vector(),
+            tables=np.concatenate([law, t.slots, t.parent, t.vbody]),
+            state=np.concatenate([self.theta, self.theta0, self.alpha_bar, [float(self.started)]]),
+            work=sum(self.workspace().values()),
+            needs=("R",),
+            outputs={"theta_hat": slice(0, npar)},
+            failures={DLS_FAILED: "damped least squares failed"},
+        )
+
+    def set_compiled_state(self, state: np.ndarray) -> None:
+        """Take back ``theta_hat``, ``alpha_bar`` and the start flag (see :meth:`compiled`)."""
+        npar, n = self.theta0.size, self.robot.n
+        self.theta = np.array(state[:npar])
+        self.alpha_bar = np.array(state[2 * npar : 2 * npar + n])
+        self.started = bool(state[2 * npar + n] != 0.0)
 

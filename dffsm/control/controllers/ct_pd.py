@@ -23,10 +23,11 @@ from ...kernels import task_positions_into
 from ...linalg import cholesky_into, cholesky_solve_into, dls_gram_into
 from ...measurement import Measurement
 from ...model.elimination import base_elimination_into, reduced_coriolis_into
-from ...model.jhat import frame_jacobian_into
+from ...model.jhat import frame_jacobian_into, support_table
 from ...model.kinematics import fk_tables
 from ...model.robot import FreeFloatingRobot
 from ...references import TaskReference
+from ..compiled import CompiledForm, Tick
 from .base import Controller
 
 __all__ = ["CT_PD_GAINS", "ComputedTorqueGains", "ComputedTorquePD", "CtPdWork", "ct_pd_tick"]
@@ -153,6 +154,35 @@ def ct_pd_tick(
     return OK
 
 
+@njit(cache=True, inline="always")
+def ct_pd_compiled_step(
+    tick: Tick,
+    gains: np.ndarray,
+    tables: np.ndarray,
+    state: np.ndarray,
+    work: np.ndarray,
+    tau: np.ndarray,
+) -> int:
+    """The baseline's compiled step (:mod:`dffsm.control.compiled`): :func:`ct_pd_tick`.
+
+    ``state`` is ``[J_prev (m x n), started]``, ``work`` the fields of
+    :class:`CtPdWork` end to end; the step needs the nominal ``J``.
+
+    Returns:
+        0, or :data:`DLS_FAILED`.
+    """
+    _, _, n, m, nb, _, _, _, _ = tick.sizes
+    k = max(nb, m, n)
+    a, b, c, d = m, m + m * m, m + m * m + k * k, m + m * m + k * k + m * (n + 1)
+    w = CtPdWork(work[:a], work[a:b], work[b:c], work[c:d], work[d : d + n])
+    started = state[m * n] != 0.0
+    status = ct_pd_tick(gains, tick.h, started, tick.x, tick.ref, tick.v[nb:],
+                        (tick.J, tick.M, tick.C), state[: m * n], tau, w, (m, n))  # fmt: skip
+    # J_prev is kept before the solve can fail: the start flag goes with it
+    state[m * n] = 1.0
+    return status
+
+
 @njit(cache=True)
 def _model_step(
     H: np.ndarray,
@@ -207,14 +237,8 @@ class ComputedTorquePD(Controller):
         frames = [model.frames[f] for f in robot.frame_ids]
         self.ee_body = np.array([f.parentJoint - 1 for f in frames], dtype=np.int64)
         self.ee_offset = np.array([f.placement.translation for f in frames]).ravel()
-        support = np.zeros((nee, nv), dtype=np.int64)
-        for e, frame in enumerate(frames):
-            for k in model.supports[frame.parentJoint]:
-                if k > 0:
-                    joint = model.joints[k]
-                    support[e, joint.idx_v : joint.idx_v + joint.nv] = 1
         #: (nee x nv) flat: 1 where a velocity moves the end effector's body.
-        self.support = support.ravel()
+        self.support = support_table(model, self.ee_body).ravel()
         k = max(nb, m, n)
         self.work = CtPdWork(np.zeros(m), np.zeros(m * m), np.zeros(k * k),
                              np.zeros(m * (n + 1)), np.zeros(n))  # fmt: skip
@@ -301,3 +325,27 @@ class ComputedTorquePD(Controller):
         """Take a state :meth:`state` gave (see :meth:`Controller.set_state`)."""
         j = state["j_prev"]
         self.j_prev = None if j is None else np.array(j, dtype=float).ravel()
+
+    def compiled(self) -> CompiledForm:
+        """:func:`ct_pd_compiled_step` on the nominal ``J`` the loop computes.
+
+        Returns:
+            The form.
+        """
+        m, n = self.robot.m, self.robot.n
+        k = max(self.robot.nb, m, n)
+        started = self.j_prev is not None
+        j_prev = self.j_prev if self.j_prev is not None else np.zeros(m * n)
+        return CompiledForm(
+            step=ct_pd_compiled_step,
+            gains=self.gains_vector(),
+            state=np.concatenate([np.ravel(j_prev), [float(started)]]),
+            work=m + m * m + k * k + m * (n + 1) + n,
+            needs=("J",),
+            failures={DLS_FAILED: "damped least squares failed"},
+        )
+
+    def set_compiled_state(self, state: np.ndarray) -> None:
+        """Take back ``J_prev`` (see :meth:`compiled`)."""
+        mn = self.robot.m * self.robot.n
+        self.j_prev = np.array(state[:mn]) if state[mn] != 0.0 else None

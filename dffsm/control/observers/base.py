@@ -9,9 +9,12 @@ scenario's ``[observer_params]`` table.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..compiled import CompiledForm
 
 __all__ = ["Observer"]
 
@@ -62,4 +65,27 @@ class Observer(ABC):
 
         Args:
             state: Name -> array.
+        """
+
+    def compiled(self) -> CompiledForm | None:
+        """The compiled form of the step for this run, or None (the object loop runs it).
+
+        Define it, with :meth:`set_compiled_state`, to run on the fused loop; the
+        signature of the step and the data it gets are in :mod:`dffsm.control.compiled`.
+        A subclass that overrides the step but not this is run on the object loop.
+
+        Returns:
+            The form, or None.
+
+        Raises:
+            UnsupportedRunError: To say why there is none for this run (the reason
+                goes to ``summary.json``'s ``loop``).
+        """
+        return None
+
+    def set_compiled_state(self, state: np.ndarray) -> None:  # noqa: B027 - optional hook
+        """Take back the state vector of :meth:`compiled` after a fused run.
+
+        Args:
+            state: The compiled step's state at the end of the run.
         """

@@ -23,6 +23,7 @@ from numba import njit
 
 from ...exceptions import DffsmError, check_non_negative
 from ...linalg import cholesky_into, cholesky_solve_into
+from ..compiled import CompiledForm, Tick
 from .base import Observer
 
 __all__ = ["SMDO_GAINS", "SlidingModeObserver", "SmdoGains", "coriolis_bound", "smdo_step"]
@@ -92,6 +93,30 @@ def smdo_step(
             g[LAMBDA_2] * s_err + g[LAMBDA_3] * sigma + (g[BETA_D] + g[LAMBDA_4]) * ssig
         )
     return True
+
+
+@njit(cache=True, inline="always")
+def smdo_compiled_step(
+    tick: Tick,
+    gains: np.ndarray,
+    tables: np.ndarray,
+    state: np.ndarray,
+    work: np.ndarray,
+    tau: np.ndarray,
+) -> int:
+    """The observer's compiled step (:mod:`dffsm.control.compiled`): :func:`smdo_step`.
+
+    ``state`` is ``[delta_hat, xi_dot, s_hat]`` (n each), ``work`` the
+    Cholesky factor (n x n) and the two right-hand sides (2n).
+
+    Returns:
+        0, or 1 if ``M0`` is not positive definite.
+    """
+    n, nb = tick.sizes[2], tick.sizes[4]
+    st = (state[n : 2 * n], state[2 * n : 3 * n], state[:n])
+    ok = smdo_step(tick.v[nb:], tick.M, tick.C, tau, tick.h, gains, st, work[: n * n],
+                   work[n * n : n * n + 2 * n], n)  # fmt: skip
+    return 0 if ok else 1
 
 
 @dataclass(frozen=True)
@@ -202,6 +227,28 @@ class SlidingModeObserver(Observer):
         """Take a state :meth:`state` gave (see :meth:`Observer.set_state`)."""
         for name in ("xi_dot", "s_hat", "delta_hat"):
             setattr(self, name, np.array(state[name], dtype=float))
+
+    def compiled(self) -> CompiledForm:
+        """:func:`smdo_compiled_step`.
+
+        Returns:
+            The form.
+        """
+        n = self.n
+        return CompiledForm(
+            step=smdo_compiled_step,
+            gains=self.gains_vector(),
+            state=np.concatenate([self.delta_hat, self.xi_dot, self.s_hat]),
+            work=n * n + 2 * n,
+            failures={1: "M0 is not positive definite in the observer"},
+        )
+
+    def set_compiled_state(self, state: np.ndarray) -> None:
+        """Take back ``delta_hat``, ``xi_dot`` and ``s_hat`` (see :meth:`compiled`)."""
+        n = self.n
+        self.delta_hat = np.array(state[:n])
+        self.xi_dot = np.array(state[n : 2 * n])
+        self.s_hat = np.array(state[2 * n : 3 * n])
 
 
 def coriolis_bound(robot: object, samples: int = 200, seed: int = 0) -> float:

@@ -1,0 +1,297 @@
+"""Controllers, observers and adaptive laws as plug-ins, and the registry that names them."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dffsm
+from dffsm.control import registry
+from dffsm.control.compiled import CompiledForm
+from dffsm.control.registry import PluginError
+from dffsm.exceptions import DffsmError, UnknownNameError
+from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
+from dffsm.simulation import build, simulate
+from dffsm.toml_files import read_toml
+
+ROOT = Path(__file__).resolve().parent.parent
+SIMS, EXAMPLES = ROOT / "sims", ROOT / "examples"
+PAPER = load_scenario(SIMS / "paper.toml")
+UR5 = load_scenario(SIMS / "spatial_ur5.toml")
+
+
+def _max_error_after(result, t0):
+    """Largest end-effector distance to its target after ``t0`` [m]."""
+    keep = result.t >= t0
+    p = result.info["ee_dim"]
+    err = (result.x - result.x_des)[keep].reshape(int(keep.sum()), -1, p)
+    return float(np.linalg.norm(err, axis=2).max())
+
+
+# ---- the examples: a user's controller in a file of its own, in both forms ----------
+
+
+@pytest.fixture(scope="module")
+def example_runs():
+    return {
+        name: simulate(load_scenario(EXAMPLES / f"{name}.toml"), duration=3.0)
+        for name in ("task_pd", "task_pd_compiled")
+    }
+
+
+def test_example_controllers_track_from_their_scenario_files(example_runs):
+    numpy_run, compiled_run = example_runs["task_pd"], example_runs["task_pd_compiled"]
+    assert numpy_run.info["loop"].startswith("objects: the controller TaskPD has no compiled form")
+    assert compiled_run.info["loop"] == "fast"
+    for run in (numpy_run, compiled_run):
+        start = _max_error_after(run, 0.0)
+        assert start > 0.04  # the paper's 5 cm start offset
+        assert _max_error_after(run, 2.5) < 0.05 * start  # and converged
+    # the same law in two forms: the same torques up to the order of the sums
+    np.testing.assert_allclose(compiled_run.tau, numpy_run.tau, rtol=0, atol=1e-8)
+
+
+def test_compiled_plugin_runs_the_same_step_on_the_object_loop():
+    scenario = load_scenario(EXAMPLES / "task_pd_compiled.toml")
+    fused = simulate(scenario, duration=0.3)
+    objects = simulate(scenario, duration=0.3, loop="objects")
+    assert objects.info["loop"].startswith("objects")
+    np.testing.assert_allclose(objects.tau, fused.tau, rtol=0, atol=1e-12)
+
+
+def test_simulate_takes_a_controller_instance():
+    import sys
+
+    sys.path.insert(0, str(EXAMPLES))
+    try:
+        from task_pd import TaskPD
+    finally:
+        sys.path.remove(str(EXAMPLES))
+    scenario = load_scenario(EXAMPLES / "task_pd.toml")
+    robot, _, _, reference, _, _ = build(scenario)
+    stiff = simulate(scenario, controller=TaskPD(robot, reference, 1e-3, kp=64.0, kd=16.0),
+                     duration=1.0)  # fmt: skip
+    soft = simulate(scenario, duration=1.0)
+    assert stiff.info["controller"] == "TaskPD"
+    assert _max_error_after(stiff, 0.8) < _max_error_after(soft, 0.8)
+    with pytest.raises(DffsmError, match="is not a dffsm.Controller"):
+        simulate(scenario, controller=object(), duration=0.1)  # type: ignore[arg-type]
+
+
+def test_a_plugin_scenario_resolves_its_file_from_the_scenario_folder(tmp_path):
+    for name in ("task_pd.py", "task_pd.toml"):
+        shutil.copy(EXAMPLES / name, tmp_path / name)
+    result = simulate(load_scenario(tmp_path / "task_pd.toml"), duration=0.05)
+    assert result.info["controller"] == "task_pd.py:TaskPD"
+
+
+# ---- the registry: every member runs, on a planar and a free-flyer robot -------------
+
+MEMBERS = [
+    *[("controller", name, {}) for name in registry.names("controller")],
+    *[("observer", name, {"controller": "adsc"}) for name in registry.names("observer")],
+    *[
+        ("adaptive law", name, {"controller": "adsc-smdo"})
+        for name in registry.names("adaptive law")
+    ],
+]
+
+
+@pytest.mark.parametrize("base", [PAPER, UR5], ids=["paper", "dual-ur5"])
+@pytest.mark.parametrize("kind, name, control", MEMBERS, ids=[f"{k}:{n}" for k, n, _ in MEMBERS])
+def test_every_registered_member_runs(base, kind, name, control):
+    scenario = base.with_control(**control)
+    if kind == "controller":
+        scenario = scenario.with_control(controller=name)
+    elif kind == "observer":
+        scenario = scenario.with_control(observer=name)
+    else:
+        adsc = dataclasses.replace(scenario.adsc, adaptive_law=name, gamma_k=0.5)
+        scenario = scenario.replace(adsc=adsc)
+    result = simulate(scenario, duration=0.5)
+    assert result.info["loop"] == "fast"
+    assert np.isfinite(result.tau).all() and np.abs(result.tau).max() > 0
+    assert _max_error_after(result, 0.4) < 0.2
+
+
+# ---- the adaptive laws -----------------------------------------------------------------
+
+
+def _law_run(name, params=None, gamma_k=5.0):
+    adsc = dataclasses.replace(PAPER.adsc, adaptive_law=name, gamma_k=gamma_k)
+    scenario = PAPER.replace(adsc=adsc, adaptive_law_params=params or {})
+    robot, *_ = build(scenario)
+    return simulate(scenario, duration=2.0), scenario
+
+
+def test_projection_keeps_theta_hat_in_its_box():
+    result, scenario = _law_run("projection", {"bound": 2e-3})
+    theta = result.theta_hat
+    drift = np.abs(theta - theta[0]).max(axis=0)
+    assert drift.max() == pytest.approx(2e-3, rel=0, abs=1e-15)  # it reaches the box
+    assert np.all(drift <= 2e-3 + 1e-15)
+    free, _ = _law_run("projection", {"bound": 10.0})
+    assert np.abs(free.theta_hat - free.theta_hat[0]).max() > 2e-3  # and would leave it
+
+
+def test_e_modification_leaks_toward_the_prior_not_zero():
+    sigma, _ = _law_run("sigma", gamma_k=5.0)
+    emod, _ = _law_run("e-modification", gamma_k=5.0)
+    prior = emod.theta_hat[0]
+    # the paper's leakage pulls every component toward zero; e-mod's toward theta_hat(0)
+    assert np.linalg.norm(emod.theta_hat[-1] - prior) < np.linalg.norm(sigma.theta_hat[-1] - prior)
+
+
+def test_laws_differ_only_in_the_leakage():
+    """With zero leakage the three laws are the same gradient step (the box far away)."""
+    runs = []
+    for name, params in (("sigma", {}), ("e-modification", {}), ("projection", {"bound": 1e3})):
+        adsc = dataclasses.replace(PAPER.adsc, adaptive_law=name, gamma_k=2.0, mu_k=0.0)
+        runs.append(simulate(PAPER.replace(adsc=adsc, adaptive_law_params=params), duration=0.5))
+    for run in runs[1:]:
+        np.testing.assert_array_equal(run.theta_hat, runs[0].theta_hat)
+
+
+def test_a_numpy_adaptive_law_runs_on_the_object_loop(tmp_path):
+    (tmp_path / "law.py").write_text(
+        "import numpy as np\n"
+        "from dffsm.control.laws import AdaptiveLaw\n\n"
+        "class Frozen(AdaptiveLaw):\n"
+        "    def __init__(self, gamma_k, mu_k, theta0, scale=1.0):\n"
+        "        super().__init__(gamma_k, mu_k, theta0)\n"
+        "        self.scale = scale\n\n"
+        "    def update(self, theta, ytz, z1, h):\n"
+        "        return theta + self.scale * h * self.gamma_k * ytz\n"
+    )
+    data = read_toml(SIMS / "paper.toml")
+    data["adsc"]["adaptive_law"] = "law.py:Frozen"
+    data["adsc"]["gamma_k"] = 2.0
+    data["adaptive_law_params"] = {"scale": 0.0}
+    scenario = scenario_from_dict(data, str(tmp_path / "s.toml"))
+    result = simulate(scenario, duration=0.2)
+    assert "adaptive law Frozen has no compiled form" in result.info["loop"]
+    np.testing.assert_array_equal(
+        result.theta_hat, np.broadcast_to(result.theta_hat[0], result.theta_hat.shape)
+    )
+
+
+# ---- bad plug-ins: each a DffsmError that names the problem and the choices -------------
+
+
+def _scenario_with(tmp_path, controller, source="", params=None, **tables):
+    if source:
+        (tmp_path / "mine.py").write_text(source)
+    data = read_toml(SIMS / "paper.toml")
+    data["control"]["controller"] = controller
+    if params is not None:
+        data["controller_params"] = params
+    data.update(tables)
+    return scenario_from_dict(data, str(tmp_path / "s.toml"))
+
+
+GOOD = (
+    "import numpy as np\nimport dffsm\n\n"
+    "class Mine(dffsm.Controller):\n"
+    "    def __init__(self, robot, reference, period, gain):\n"
+    "        self.robot, self.h, self.gain = robot, period, gain\n"
+    "    def reset(self, measurement):\n        pass\n"
+    "    def step(self, t, measurement):\n        return np.zeros(self.robot.n)\n"
+)
+
+
+@pytest.mark.parametrize(
+    "controller, source, params, match",
+    [
+        ("missing.py:Mine", "", None, r"file .*missing.py does not exist"),
+        ("mine.py:Other", GOOD, None, r"no class 'Other' in mine.py; classes there: Mine"),
+        ("no_such_module_here:Mine", "", None, "cannot import module 'no_such_module_here'"),
+        ("mine.py:Mine", "class Mine:\n    pass\n", None, "subclass dffsm.Controller"),
+        (
+            "mine.py:Mine",
+            "import dffsm\nclass Mine(dffsm.Controller):\n    pass\n",
+            None,
+            "does not define reset, step",
+        ),
+        ("mine.py:Mine", GOOD, {"gain": 1.0, "gian": 2.0}, r"gian.*Mine takes: gain"),
+        ("mine.py:Mine", GOOD, {}, r"missing a required argument: 'gain'.*takes: gain"),
+        (
+            "mine.py:Mine",
+            "raise RuntimeError('boom')\n",
+            None,
+            "importing .*mine.py failed: RuntimeError: boom",
+        ),
+    ],
+)
+def test_bad_plugins_say_what_to_fix(tmp_path, controller, source, params, match):
+    scenario = _scenario_with(tmp_path, controller, source, params)
+    with pytest.raises(PluginError, match=match) as err:
+        simulate(scenario, duration=0.01)
+    assert err.value.kind == "controller" and err.value.spec == controller
+
+
+def test_a_compiled_step_of_the_wrong_signature_is_refused(tmp_path):
+    source = (
+        "from numba import njit\nfrom dffsm.control.compiled import CompiledController, "
+        "CompiledForm\n\n@njit\ndef step(tick, tau):\n    return 0\n\n"
+        "class Mine(CompiledController):\n"
+        "    def compiled(self):\n        return CompiledForm(step=step)\n"
+    )
+    scenario = _scenario_with(tmp_path, "mine.py:Mine", source, {})
+    with pytest.raises(DffsmError, match=r"step\(tick, tau\); the signature is step\(tick, gains"):
+        simulate(scenario, duration=0.01)
+    plain = source.replace("@njit\n", "")
+    scenario = _scenario_with(tmp_path, "mine.py:Mine", plain, {})
+    with pytest.raises(DffsmError, match="not a numba function: decorate it with @numba.njit"):
+        simulate(scenario, duration=0.01)
+    with pytest.raises(DffsmError, match="unknown; choose among"):
+        CompiledForm(step=None, needs=("X",))
+
+
+@pytest.mark.parametrize(
+    "where, value, kind",
+    [
+        ("control.controller", "adsc-smo", "controller"),
+        ("control.observer", "kalman", "observer"),
+        ("adsc.adaptive_law", "leaky", "adaptive_law"),
+    ],
+)
+def test_unknown_names_list_the_registered_ones(where, value, kind):
+    data = read_toml(SIMS / "paper.toml")
+    table, key = where.split(".")
+    data[table][key] = value
+    with pytest.raises(ScenarioError, match=rf"{where}: {kind}='{value}' is not supported") as err:
+        scenario_from_dict(data)
+    family = registry.FAMILIES[kind.replace("_", " ")]
+    assert all(name in str(err.value) for name in family)
+    assert "path/to/file.py:Class" in str(err.value)
+
+
+def test_registry_resolve_refuses_unknown_names_and_bad_specs():
+    with pytest.raises(UnknownNameError, match="no controller named 'pid'"):
+        registry.resolve("controller", "pid")
+    with pytest.raises(PluginError, match="write 'path/to/file.py:Class'"):
+        registry.resolve("controller", "file.py:")
+    cls, options = registry.resolve("controller", "adsc")
+    assert cls is dffsm.control.AdscController and options["observer"] == "none"
+
+
+def test_a_controller_without_an_observer_refuses_one(tmp_path):
+    scenario = _scenario_with(tmp_path, "mine.py:Mine", GOOD, {"gain": 1.0})
+    scenario = scenario.with_control(observer="smdo")
+    with pytest.raises(PluginError, match="takes no observer; remove \\[control\\] observer"):
+        simulate(scenario, duration=0.01)
+
+
+def test_registry_names_feed_the_cli_help(capsys):
+    from dffsm.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = re.sub(r"-\s+", "-", capsys.readouterr().out)  # argparse wraps at hyphens
+    for name in registry.names("controller"):
+        assert name in text
