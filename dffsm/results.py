@@ -31,8 +31,12 @@ SCHEMA: dict[str, tuple[str, str, str]] = {
     "x": ("(N, m)", "m", "actual end-effector task positions (plant)"),
     "x_des": ("(N, m)", "m", "desired end-effector task positions"),
     "delta": ("(N, n)", "N m", "true lumped disturbance M0* ddq + C0* dq - tau (DESIGN 3)"),
-    "delta_hat": ("(N, n)", "N m", "observer estimate of delta (zero without observer)"),
-    "theta_hat": ("(N, p)", "m", "kinematic parameter estimate theta_k_hat"),
+    "delta_hat": (
+        "(N, n)",
+        "N m",
+        "observer estimate of delta (zeros, and not in info['outputs'], without an observer)",
+    ),
+    "theta_hat": ("(N, p)", "m", "kinematic parameter estimate theta_k_hat (p = 0 without one)"),
     "momentum": ("(N, nb)", "kg m/s | kg m^2/s", "plant momentum conjugate to the base"),
 }
 
@@ -98,6 +102,14 @@ class Result:
         """Task rows per end effector (2 planar, 3 spatial)."""
         return int(self.info.get("ee_dim", self.x.shape[1] // self.n_ee))
 
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """What the controller estimated: ``"delta_hat"`` (an observer), ``"theta_hat"``.
+
+        Results written before this was recorded count as having both.
+        """
+        return tuple(self.info.get("outputs", ("delta_hat", "theta_hat")))
+
     def error_norms(self) -> np.ndarray:
         """``||z_1||`` per end effector over time (N, n_ee) [m]."""
         err = (self.x - self.x_des).reshape(len(self.t), self.n_ee, self.ee_dim)
@@ -148,6 +160,7 @@ class Result:
             "loop_s": float(self.info.get("loop_s", float("nan"))),
             "steps": len(self.t),
         }
+        out["outputs"] = list(self.outputs)
         for key in ("controller", "loop", "seed", "robot", "diverged", "versions", "scenario"):
             if key in self.info:
                 out[key] = self.info[key]

@@ -295,3 +295,38 @@ def test_registry_names_feed_the_cli_help(capsys):
     text = re.sub(r"-\s+", "-", capsys.readouterr().out)  # argparse wraps at hyphens
     for name in registry.names("controller"):
         assert name in text
+
+
+def test_outputs_follow_what_the_controller_estimates(tmp_path):
+    """A run says what it estimated; figures and sweep metrics show only that."""
+    from dffsm.playback.plots import save_all
+    from dffsm.studies.metrics import run_metrics
+
+    with_obs = simulate(PAPER, duration=0.05)
+    without = simulate(PAPER.with_control(controller="ct-pd"), duration=0.05)
+    assert with_obs.outputs == ("delta_hat", "theta_hat")
+    assert without.outputs == () and without.theta_hat.shape == (len(without.t), 0)
+    assert np.isfinite(run_metrics(with_obs)["observer_error_Nm"])
+    assert np.isnan(run_metrics(without)["observer_error_Nm"])
+    names = [p.name for p in save_all(without, tmp_path / "ct")]
+    assert "observer.png" not in names and "tracking.png" in names
+    assert "observer.png" in [p.name for p in save_all(with_obs, tmp_path / "adsc")]
+    saved = tmp_path / "saved"
+    without.save(saved)
+    assert dffsm.load_result(saved).outputs == ()
+
+
+def test_a_plugin_that_fails_says_so(tmp_path):
+    raising = GOOD.replace("self.robot, self.h, self.gain = robot, period, gain",
+                           "raise ValueError('gain must be positive')")  # fmt: skip
+    scenario = _scenario_with(tmp_path, "mine.py:Mine", raising, {"gain": -1.0})
+    with pytest.raises(PluginError, match=r"Mine\(\.\.\., \*\*\[controller_params\]\) failed: "
+                       "ValueError: gain must be positive"):  # fmt: skip
+        simulate(scenario, duration=0.01)
+    wrong = GOOD.replace("return np.zeros(self.robot.n)", "return np.zeros(2)")
+    scenario = _scenario_with(tmp_path / "w", "mine.py:Mine", "", {"gain": 1.0})
+    (tmp_path / "w").mkdir(exist_ok=True)
+    (tmp_path / "w" / "mine.py").write_text(wrong)
+    with pytest.raises(dffsm.ShapeError, match=r"Mine.step\(t=0 s\) torque has shape \(2,\), "
+                       r"expected \(6,\)"):  # fmt: skip
+        simulate(scenario, duration=0.01)

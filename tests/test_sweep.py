@@ -135,7 +135,7 @@ def test_dask_cluster_gives_the_local_table(tmp_path: Path) -> None:
     worst = sorted((tmp_path / "local" / "worst").glob("*-ct-pd.toml"))
     assert len(worst) == 2
     record = json.loads((tmp_path / "local" / "runs" / f"{worst[0].stem}.json").read_text())
-    replay = run_metrics(simulate(load_scenario(worst[0])), "ct-pd")
+    replay = run_metrics(simulate(load_scenario(worst[0])))
     assert replay["rms_m"] == record["metrics"]["rms_m"]
 
 

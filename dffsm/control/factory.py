@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..exceptions import DffsmError
 from . import registry
 from .controllers.base import Controller
 from .laws import AdaptiveLaw
@@ -90,7 +91,14 @@ def _instantiate(kind: str, spec: str, cls: type, args: tuple[Any, ...], params:
                 f"{exc}; [{table}] gives {sorted(params) or 'nothing'}, "
                 f"{cls.__name__} takes: {', '.join(accepted) or 'no parameters'}",
             ) from exc
-    return cls(*args, **params)
+    try:
+        return cls(*args, **params)
+    except DffsmError:
+        raise
+    except Exception as exc:  # the user's constructor: say whose and with what
+        raise PluginError(
+            kind, spec, f"{cls.__name__}(..., **[{table}]) failed: {type(exc).__name__}: {exc}"
+        ) from exc
 
 
 def make_observer(

@@ -263,7 +263,7 @@ def observer(result: Result, path: str | Path) -> Path:
 
 
 def save_all(result: Result, folder: str | Path) -> list[Path]:
-    """Write ``tracking.png``, ``torques.png``, ``errors.png`` and ``observer.png``.
+    """Write ``tracking.png``, ``torques.png``, ``errors.png``; ``observer.png`` with an observer.
 
     Args:
         result: The run.
@@ -274,12 +274,14 @@ def save_all(result: Result, folder: str | Path) -> list[Path]:
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    return [
+    written = [
         tracking(result, folder / "tracking.png"),
         torques(result, folder / "torques.png"),
         errors(result, folder / "errors.png"),
-        observer(result, folder / "observer.png"),
     ]
+    if "delta_hat" in result.outputs:
+        written.append(observer(result, folder / "observer.png"))
+    return written
 
 
 def compare_errors(results: Mapping[str, Result], path: str | Path) -> Path:

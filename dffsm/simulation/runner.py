@@ -314,6 +314,12 @@ def simulate(
         "ee_dim": len(robot.pos_rows),
         "joint_names": list(robot.joint_names),
         "controller": ctrl.name,
+        # what the controller estimates, so results, sweeps and plots show only those
+        "outputs": [
+            name
+            for name, present in (("delta_hat", ctrl.delta_hat is not None), ("theta_hat", p > 0))
+            if present
+        ],
         "seed": control.seed,
         "transient": control.transient,
         "control_period": h,
@@ -498,7 +504,10 @@ def _object_loop(
         delta_hat = ctrl.delta_hat
         if delta_hat is not None:
             log_dhat[k] = delta_hat
-        tau = plant.saturate(ctrl.step(t, meas))
+        raw = np.asarray(ctrl.step(t, meas), dtype=float)
+        if raw.shape != (robot.n,):
+            raise ShapeError(f"{type(ctrl).__name__}.step(t={t:g} s) torque", (robot.n,), raw.shape)
+        tau = plant.saturate(raw)
         if not math.isfinite(float(tau.sum())):
             problem = ("tau", "is not finite")
             break

@@ -1,10 +1,9 @@
-"""What the studies know about controllers, in one place.
+"""What the studies know about controllers: all of it read from the registry.
 
-The names come from :mod:`dffsm.control.registry`. Two facts the registry does
-not (yet) state are kept here, next to each other, until it does: which gain
-tables of a scenario a controller reads (:func:`gain_tables`, for the tuner)
-and whether it runs a disturbance observer (:func:`has_observer`, for the
-observer-error metric).
+The names come from :mod:`dffsm.control.registry`; which scenario tables hold
+a controller's gains (:func:`gain_tables`, for the tuner) comes from its class
+(``params_table``) and its registry entry's observer. Whether a run has an
+observer estimate is decided from the run itself (``Result.outputs``).
 """
 
 from __future__ import annotations
@@ -14,17 +13,10 @@ from collections.abc import Sequence
 from ..control import registry
 from .errors import SweepError
 
-__all__ = ["GAIN_TABLES", "check_controllers", "controller_names", "gain_tables", "has_observer"]
+__all__ = ["GAIN_TABLES", "check_controllers", "controller_names", "gain_tables"]
 
-#: Controller name -> the scenario tables of gains it reads.
-_TABLES_OF = {
-    "adsc-smdo": ("adsc", "observer"),
-    "adsc": ("adsc",),
-    "adsc-smdo-fixed": ("adsc", "observer"),
-    "ct-pd": ("ct_pd",),
-}
-#: Every gain table, in the order the messages list them.
-GAIN_TABLES = tuple(dict.fromkeys(t for tables in _TABLES_OF.values() for t in tables))
+#: The tables a plug-in's parameters live in.
+_PLUGIN_TABLES = ("controller_params", "observer_params")
 
 
 def controller_names() -> tuple[str, ...]:
@@ -37,7 +29,7 @@ def controller_names() -> tuple[str, ...]:
 
 
 def check_controllers(names: Sequence[object], where: str) -> None:
-    """Fail on the first name that is not a registered controller.
+    """Fail on the first name that is neither registered nor a plug-in spec.
 
     Args:
         names: The names to check.
@@ -48,10 +40,11 @@ def check_controllers(names: Sequence[object], where: str) -> None:
     """
     valid = controller_names()
     for name in names:
-        if name not in valid:
+        if name not in valid and not (isinstance(name, str) and registry.is_plugin_spec(name)):
             raise SweepError(
                 where,
-                f"{name!r} is not a controller; choose among: {', '.join(valid)}",
+                f"{name!r} is not a controller; choose among: {', '.join(valid)}, "
+                "or a plug-in 'path/to/file.py:Class'",
                 value=name,
                 valid=valid,
             )
@@ -61,26 +54,21 @@ def gain_tables(controller: str) -> tuple[str, ...]:
     """The scenario tables of gains a controller reads.
 
     Args:
-        controller: A registered controller name.
+        controller: A registered controller name, or a plug-in spec.
 
     Returns:
         Table names (``("adsc", "observer")``).
     """
-    return _TABLES_OF[controller]
+    if controller not in registry.CONTROLLERS:
+        return _PLUGIN_TABLES
+    cls, options = registry.resolve("controller", controller)
+    tables = [str(getattr(cls, "params_table", "controller_params"))]
+    observer = options.get("observer", "none")
+    if observer != "none":
+        obs = registry.resolve("observer", observer)[0]
+        tables.append(str(getattr(obs, "params_table", "observer_params")))
+    return tuple(tables)
 
 
-def has_observer(controller: str) -> bool:
-    """Whether a controller runs a disturbance observer (so ``delta_hat`` is an estimate).
-
-    Decided from the registry entry's ``observer`` option, not from the result:
-    a run without an observer has an all-zero ``delta_hat``, and so may a run with
-    one. The registry's owner may replace this with a field of the entry.
-
-    Args:
-        controller: A controller name (an unregistered one has no observer).
-
-    Returns:
-        True when the observer error is a meaningful metric.
-    """
-    entry = registry.CONTROLLERS.get(controller)
-    return entry is not None and entry.options.get("observer", "none") != "none"
+#: Every gain table of the built-ins, in registry order.
+GAIN_TABLES = tuple(dict.fromkeys(t for name in controller_names() for t in gain_tables(name)))

@@ -7,8 +7,6 @@ from typing import Any
 
 import numpy as np
 
-from .controllers import has_observer
-
 __all__ = ["RANK_METRIC", "TIMING_COLUMNS", "arm_names", "mean_arm_rms", "run_metrics"]
 
 #: Columns that differ between otherwise identical runs (wall-clock times, where it ran).
@@ -17,18 +15,18 @@ TIMING_COLUMNS = ("wall_time_s", "run_time_s")
 RANK_METRIC = "rms_m"
 
 
-def run_metrics(result: Any, controller: str) -> dict[str, float]:
+def run_metrics(result: Any) -> dict[str, float]:
     """The sweep's metrics of one run.
 
     Args:
         result: A :class:`~dffsm.results.Result` (possibly partial, after a divergence).
-        controller: The controller's name (the observer error is NaN without an observer).
 
     Returns:
         ``rms_<ee>_m`` and ``max_<ee>_m`` (tracking error after the transient, per
         arm), ``rms_m`` (the worse arm's RMS), ``max_tau_Nm``, ``rms_tau_Nm``
         (RMS of ``||tau||`` after the transient), ``observer_error_Nm`` (mean
-        ``||delta - delta_hat||`` after the transient), ``max_momentum``,
+        ``||delta - delta_hat||`` after the transient; NaN for a run without an
+        observer estimate), ``max_momentum``,
         ``wall_time_s`` (the control loop) and ``simulated_s``.
     """
     s = result.summary()
@@ -43,8 +41,10 @@ def run_metrics(result: Any, controller: str) -> dict[str, float]:
         after = np.ones_like(result.t, dtype=bool)
     out["max_tau_Nm"] = s["max_abs_tau_Nm"]
     out["rms_tau_Nm"] = float(np.sqrt(np.mean(np.sum(np.square(result.tau[after]), axis=1))))
+    # an error of an estimate there is; NaN marks runs without an observer
+    observed = "delta_hat" in result.outputs
     out["observer_error_Nm"] = (
-        s["observer_error_Nm"]["mean_after_transient"] if has_observer(controller) else float("nan")
+        s["observer_error_Nm"]["mean_after_transient"] if observed else float("nan")
     )
     out["max_momentum"] = s["max_abs_momentum"]
     out["wall_time_s"] = s["wall_time_s"]

@@ -70,7 +70,7 @@ def execute(task: RunTask) -> dict[str, Any]:
     metrics: dict[str, float] = {}
     if result is not None and len(result.t):
         try:
-            metrics = run_metrics(result, task.controller)
+            metrics = run_metrics(result)
         except Exception as exc:  # noqa: BLE001
             status, error = "error", f"metrics: {type(exc).__name__}: {exc}"
     return {
