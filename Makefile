@@ -25,7 +25,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_model.py
-	$(BIN)/dffsm bench --json out/bench.json
+	$(BIN)/dffsm bench --json out/bench.json --plugin examples/task_pd_compiled.toml
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

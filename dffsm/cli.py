@@ -254,7 +254,11 @@ def _bench(args: argparse.Namespace) -> int:
     from .studies.bench import format_report, run_benchmark
 
     report = run_benchmark(
-        args.scenario, steps=args.steps, repeat=args.repeat, scaling=not args.no_scaling
+        args.scenario,
+        steps=args.steps,
+        repeat=args.repeat,
+        scaling=not args.no_scaling,
+        plugin=args.plugin,
     )
     print(format_report(report))
     if args.json:
@@ -401,6 +405,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeat", type=int, default=5, help="repeats (medians are reported)")
     bench.add_argument("--no-scaling", action="store_true", help="skip the 3/6/9-link robots")
     bench.add_argument("--json", metavar="FILE", default=None, help="also write the figures")
+    bench.add_argument(
+        "--plugin",
+        metavar="SCENARIO",
+        default=None,
+        help="also time this scenario's compiled plug-in controller against the built-in ct-pd "
+        "(e.g. examples/task_pd_compiled.toml)",
+    )
     bench.set_defaults(func=_bench)
 
     sweep = sub.add_parser("sweep", help="Monte Carlo robustness study (local or Dask)")

@@ -30,7 +30,7 @@ SCHEMA: dict[str, tuple[str, str, str]] = {
     "tau": ("(N, n)", "N m", "joint torques applied over [t, t + h) (after saturation)"),
     "x": ("(N, m)", "m", "actual end-effector task positions (plant)"),
     "x_des": ("(N, m)", "m", "desired end-effector task positions"),
-    "delta": ("(N, n)", "N m", "true lumped disturbance M0* ddq + C0* dq - tau (DESIGN 3)"),
+    "delta": ("(N, n)", "N m", "true lumped disturbance M0* ddq + C0* dq - tau (docs/math.md 8.4)"),
     "delta_hat": (
         "(N, n)",
         "N m",

@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!--
-  Dual-arm free-floating space manipulator of the paper (DESIGN.md section 4).
+  Dual-arm free-floating space manipulator of the paper (docs/math.md section 9).
 
   The base link is the URDF root; the floating root joint (planar or free-flyer)
   is added by the loader, not here. Each arm is a serial chain of revolute joints

@@ -43,7 +43,12 @@ def test_bench_command_writes_json(tmp_path):
         "--no-scaling",
         "--json",
         str(out),
+        "--plugin",
+        str(SIMS.parent / "examples" / "task_pd_compiled.toml"),
     ]
     assert main(argv) == 0
     report = json.loads(out.read_text())
     assert report["step_fast_us"] > 0 and "scaling" not in report
+    plugin = report["plugin"]
+    assert plugin["plugin"] == "task_pd_compiled.py:TaskPDCompiled" and plugin["builtin"] == "ct-pd"
+    assert plugin["plugin_us"] > 0 and plugin["ratio"] > 0

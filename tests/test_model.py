@@ -1,4 +1,4 @@
-"""Reduced dynamics against the full Pinocchio model: the properties DESIGN section 1 lists."""
+"""Reduced dynamics against the full Pinocchio model: the properties of docs/math.md section 2."""
 
 from __future__ import annotations
 
@@ -177,7 +177,7 @@ def test_wrong_theta_changes_j_hat(paper):
 
 
 def test_uniform_mass_scaling_leaves_kinematics_unchanged(paper):
-    """DESIGN section 2: a uniform mass scale leaves w_b and G alone."""
+    """docs/math.md section 3.3: a uniform mass scale leaves w_b and G alone."""
     heavy = paper.perturbed(mass_scale=1.3, inertia_scale=1.3)
     q, _ = random_state(paper, 4)
     np.testing.assert_allclose(heavy.kinematic_parameters(), paper.kinematic_parameters())

@@ -9,7 +9,7 @@ that depend on the geometry and the mass ratios. Hence
 
 linear in ``theta_k = (w_b^e)``. Components whose regressor column is
 identically zero (the z components on a planar robot) are not identifiable
-and are left out of ``theta_k``. See DESIGN.md section 2.
+and are left out of ``theta_k``. See docs/math.md section 3.
 """
 
 from __future__ import annotations

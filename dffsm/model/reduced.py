@@ -2,7 +2,7 @@
 
 With the momentum conjugate to the base at zero, ``H_bb v_b + H_bm dq = 0``, so
 the full velocity is ``nu = T dq`` with ``T = [G; I]``, ``G = -H_bb^-1 H_bm``.
-The reduced model (DESIGN.md section 1) is
+The reduced model (docs/math.md section 2) is
 
 - ``M* = T' H T = H_mm - H_bm' H_bb^-1 H_bm``,
 - ``C* = T' C(q, T dq) T``,

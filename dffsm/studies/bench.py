@@ -42,7 +42,8 @@ from ..exceptions import DffsmError
 from ..model.elimination import base_elimination_into
 from ..scenario import Scenario, load_scenario
 from ..simulation import fused
-from ..simulation.fused import FastLoop, fused_loop
+from ..simulation.fused import FastLoop, compose, fused_loop
+from ..simulation.fused.coverage import entry_point
 from ..simulation.runner import build
 
 __all__ = ["run_benchmark", "format_report"]
@@ -209,6 +210,9 @@ def _fused_costs(
     sub = plant.substeps
     F_no_obs = F.copy()
     loop.without_observer(F_no_obs)
+    # the controller alone: its step composed into a kernel without the observer's
+    form = loop.forms[0]
+    alone = compose.control_kernel(form.step, None, form.needs)
     C = pin.computeCoriolisMatrix(nom, nd, qm, nu)
     J = nd.J
 
@@ -216,8 +220,10 @@ def _fused_costs(
         model_k(F, pin.crba(nom, nd, qm), shape)
         pin.computeCoriolisMatrix(nom, nd, qm, nu)
 
+    control_alone = entry_point(alone, (F_no_obs, C, J, shape))
+
     def controller_part() -> None:
-        control_k(F_no_obs, C, J, shape)
+        control_alone(F_no_obs, C, J, shape)
 
     def with_observer() -> None:
         control_k(F, C, J, shape)
@@ -324,12 +330,53 @@ def _scaling_scenario(base: Scenario, links: int, root: str) -> Scenario:
     )
 
 
+def _whole_step_us(scenario: Scenario, steps: int) -> float:
+    """One fused run of ``steps`` ticks of any controller with a compiled form [us a tick]."""
+    robot, plant, ctrl, ref, q0, v0 = build(scenario)
+    h = 1.0 / scenario.control.rate
+    plant.tabulate_disturbance(h, steps)
+    plant.reset(q0, v0)
+    loop = fused_loop(plant, ctrl, ref, steps, h)
+    start = time.perf_counter()
+    done, _ = loop.run()
+    return 1e6 * (time.perf_counter() - start) / max(done, 1)
+
+
+def plugin_costs(
+    plugin_path: str, builtin: Scenario, steps: int, repeat: int
+) -> dict[str, float | str]:
+    """A compiled plug-in's fused step against a built-in's, timed in turn [us].
+
+    Args:
+        plugin_path: A scenario whose controller is a compiled plug-in.
+        builtin: The scenario of the built-in to compare with (``ct-pd`` does the
+            same arithmetic as ``examples/task_pd_compiled.py``, plus ``J_dot dq``).
+        steps: Ticks per run.
+        repeat: Runs of each; the ratio is the median of per-repeat ratios.
+
+    Returns:
+        ``plugin_us``, ``builtin_us`` (medians), ``ratio`` and the names.
+    """
+    plugin = load_scenario(plugin_path)
+    _whole_step_us(plugin, 10)  # compile or load both first
+    _whole_step_us(builtin, 10)
+    pairs = [(_whole_step_us(plugin, steps), _whole_step_us(builtin, steps)) for _ in range(repeat)]
+    return {
+        "plugin": plugin.control.controller,
+        "builtin": builtin.control.controller,
+        "plugin_us": statistics.median(p for p, _ in pairs),
+        "builtin_us": statistics.median(b for _, b in pairs),
+        "ratio": statistics.median(p / b for p, b in pairs),
+    }
+
+
 def run_benchmark(
     scenario_path: str = "sims/paper.toml",
     *,
     steps: int = 2000,
     repeat: int = 5,
     scaling: bool = True,
+    plugin: str | None = None,
 ) -> dict[str, Any]:
     """Measure the closed loop; see the module docstring for the figures.
 
@@ -338,6 +385,8 @@ def run_benchmark(
         steps: Control ticks per measurement.
         repeat: Repeats; medians are reported.
         scaling: Also measure 3, 6 and 9 links per arm, planar and spatial.
+        plugin: A scenario whose controller is a compiled plug-in, to time against
+            the built-in ``ct-pd`` on ``scenario_path`` (:func:`plugin_costs`).
 
     Returns:
         The figures [us per control step unless named otherwise].
@@ -381,6 +430,9 @@ def run_benchmark(
         "real_time_factor": statistics.median(rtfs),
         "targets": {"step_us": 16.5, "real_time_factor": 60.0, "floor": 1.2},
     }
+    if plugin is not None:
+        builtin = scenario.with_control(controller="ct-pd")
+        report["plugin"] = plugin_costs(plugin, builtin, steps, repeat)
     if scaling:
         rows = []
         for root in ("planar", "free-flyer"):
@@ -443,6 +495,12 @@ def format_report(report: dict[str, Any]) -> str:
         f"real-time factor (whole scenario) {report['real_time_factor']:7.1f}x   (target "
         f"{target['real_time_factor']:g}x; the loop and the result, start-up excluded)",
     ]
+    if "plugin" in report:
+        pl = report["plugin"]
+        lines.append(
+            f"compiled plug-in {pl['plugin']}: {pl['plugin_us']:.1f} us a fused step, "
+            f"{pl['ratio']:.3f}x the built-in {pl['builtin']} ({pl['builtin_us']:.1f} us)"
+        )
     if "scaling" in report:
         lines.append("scaling, fused    links/arm   step [us]   floor [us]   ratio")
         for row in report["scaling"]:

@@ -1,4 +1,4 @@
-"""Sliding-mode disturbance observer (paper (6)-(7), corrected as in DESIGN.md section 3).
+"""Sliding-mode disturbance observer (paper (6)-(7), corrected: docs/math.md section 4).
 
 Auxiliary system ``M0 xi_ddot + C0 dq = tau + lambda_0 s`` with ``s = dq - xi_dot``,
 so that ``M0 s_dot = -lambda_0 s + delta``. Then, with ``s~ = s - s_hat``:
