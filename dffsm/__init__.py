@@ -7,7 +7,8 @@ gives the base-eliminated model that the controllers and observers use.
 
 from __future__ import annotations
 
-from . import _compat
+# _cache first: it points numba's disk cache at a folder per version of the sources
+from . import _cache, _compat  # noqa: F401 - _cache configures numba when imported
 from .control import Controller, Observer
 from .control.compiled import CompiledController, CompiledForm
 from .exceptions import (

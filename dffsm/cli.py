@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from .control import registry
 from .exceptions import DffsmError
@@ -320,6 +320,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"dffsm {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+    _add_model_commands(sub)
+    _add_run_commands(sub)
+    _add_study_commands(sub)
+    return parser
+
+
+def _add_model_commands(sub: Any) -> None:
+    """``info`` and ``export-mjcf``: robots."""
     info = sub.add_parser("info", help="describe a robot and check its reduced model")
     info.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
     info.add_argument("--root", choices=("planar", "free-flyer"), default=None)
@@ -337,6 +345,23 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--json", action="store_true", help="print a JSON report")
     info.set_defaults(func=_info)
 
+    mj = sub.add_parser("export-mjcf", help="write a robot as MJCF (for MuJoCo)")
+    mj.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
+    mj.add_argument("-o", "--output", required=True, help="the MJCF file to write")
+    mj.add_argument("--root", choices=("planar", "free-flyer"), default=None)
+    mj.add_argument("--end-effectors", default="a_ee,b_ee", help="comma-separated frames")
+    mj.add_argument(
+        "--arg",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="xacro argument (repeatable)",
+    )
+    mj.set_defaults(func=_export_mjcf)
+
+
+def _add_run_commands(sub: Any) -> None:
+    """``run``, ``compare``, ``view`` and ``export``: runs and their results."""
     run = sub.add_parser("run", help="simulate a scenario in closed loop and write the results")
     run.add_argument("scenario", help="scenario TOML file (see sims/)")
     run.add_argument("--out", required=True, help="output folder")
@@ -385,20 +410,9 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--loop", action="store_true", help="repeat forever")
     export.set_defaults(func=_export)
 
-    mj = sub.add_parser("export-mjcf", help="write a robot as MJCF (for MuJoCo)")
-    mj.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
-    mj.add_argument("-o", "--output", required=True, help="the MJCF file to write")
-    mj.add_argument("--root", choices=("planar", "free-flyer"), default=None)
-    mj.add_argument("--end-effectors", default="a_ee,b_ee", help="comma-separated frames")
-    mj.add_argument(
-        "--arg",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="xacro argument (repeatable)",
-    )
-    mj.set_defaults(func=_export_mjcf)
 
+def _add_study_commands(sub: Any) -> None:
+    """``bench``, ``sweep`` and ``tune``: studies over many runs."""
     bench = sub.add_parser("bench", help="cost per control step: fused and object loops, floor")
     bench.add_argument("--scenario", default="sims/paper.toml")
     bench.add_argument("--steps", type=int, default=2000, help="control ticks per measurement")
@@ -451,7 +465,6 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--controller", default=None)
     tune.add_argument("--quiet", action="store_true")
     tune.set_defaults(func=_tune)
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,11 +1,10 @@
-"""Compiled kernels for the per-tick dense algebra of the controller and the observer.
+"""Compiled numerics both loops share: forward kinematics, SE(2)/SE(3) integration, RK4.
 
-At 1 kHz the control step is dozens of operations on 3x3 to 9x9 arrays, where
-NumPy's per-call overhead (about 1 us) dominates. These numba kernels do that
-algebra in one call each; the Pinocchio calls stay outside. Each kernel has a
-plain NumPy reference it is tested against (``AdscController.step_reference``,
-``SlidingModeObserver.advance_reference``). Compiled code is cached on disk, so
-the compile cost (a few seconds) is paid once per installation, not per run.
+At 1 kHz a tick is dozens of operations on 3x3 to 9x9 arrays, where NumPy's
+per-call overhead (about 1 us) dominates; these numba functions do them
+without allocating. The fused loop inlines them into its kernels, the object
+loop's plant and kinematics call them directly; the tests check them against
+Pinocchio (``integrate``, ``dIntegrate``, forward kinematics).
 """
 
 from __future__ import annotations
@@ -15,22 +14,17 @@ import math
 import numpy as np
 from numba import njit
 
-from .linalg import cholesky_into, cholesky_solve_into
-
 __all__ = [
-    "adsc_step",
-    "base_elimination",
     "body_rotations",
     "chart_rate",
     "end_effector_positions",
-    "rk4_combine",
-    "rk4_stage",
+    "rk4_combine_into",
+    "rk4_stage_into",
     "rotations_into",
     "se2_chart_rate",
     "se2_integrate",
     "se3_chart_rate",
     "se3_integrate",
-    "smdo_advance",
     "task_positions_into",
     "warm_up",
 ]
@@ -56,205 +50,6 @@ def _bernoulli_over_factorial(count: int) -> np.ndarray:
 
 #: ``B_k / k!`` (``B_1 = +1/2``), a compile-time constant of :func:`se3_chart_rate`.
 _BERNOULLI_OVER_FACTORIAL = _bernoulli_over_factorial(41)
-
-
-@njit(cache=True)
-def _cholesky_solve(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Solve ``A X = B`` for symmetric positive-definite ``A`` (small, dense)."""
-    n, nc = A.shape[0], B.shape[1]
-    L = np.zeros(n * n)
-    if not cholesky_into(np.ascontiguousarray(A).reshape(n * n), L, n):
-        return np.zeros_like(B), False
-    X = np.ascontiguousarray(B).copy()
-    cholesky_solve_into(L, X.reshape(n * nc), n, nc)
-    return X, True
-
-
-@njit(cache=True)
-def base_elimination(
-    H: np.ndarray, nb: int, dq: np.ndarray, T: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Zero-momentum map: fill ``T[:nb] = -H_bb^-1 H_bm``; return ``M* = H_m: T`` and ``T dq``.
-
-    Args:
-        H: Full joint-space inertia (nv x nv).
-        nb: Base velocity dimension.
-        dq: Arm joint rates (n).
-        T: Velocity map (nv x n) whose lower block is the identity; updated in place.
-
-    Returns:
-        ``(M*, nu, ok)``; ``ok`` is False if ``H_bb`` is not positive definite.
-    """
-    X, ok = _cholesky_solve(np.ascontiguousarray(H[:nb, :nb]), np.ascontiguousarray(H[:nb, nb:]))
-    T[:nb] = -X
-    M = np.ascontiguousarray(H[nb:]) @ T
-    return M, T @ dq, ok
-
-
-@njit(cache=True)
-def adsc_step(
-    Cfull: np.ndarray,
-    T: np.ndarray,
-    M: np.ndarray,
-    x: np.ndarray,
-    xd: np.ndarray,
-    xd_dot: np.ndarray,
-    R: np.ndarray,
-    jac: np.ndarray,
-    support: np.ndarray,
-    index: np.ndarray,
-    theta: np.ndarray,
-    alpha_bar: np.ndarray,
-    started: bool,
-    v: np.ndarray,
-    p_e: int,
-    gains: np.ndarray,
-    h: float,
-    adapt: bool,
-    delta_hat: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
-    """One ADSC tick (see :mod:`dffsm.control.controllers.adsc` for the equations).
-
-    Args:
-        Cfull: Full Coriolis matrix at ``(q, T dq)`` (nv x nv).
-        T: Velocity map (nv x n).
-        M: Reduced inertia (n x n).
-        x: Measured task positions (m) [m].
-        xd: Desired positions (m) [m].
-        xd_dot: Desired velocities (m) [m/s].
-        R: Body rotations (n_bodies x 3 x 3).
-        jac: World joint Jacobian ``data.J`` (6 x nv); rows 3-5 hold the joint axes.
-        support: ``support[b, j] = 1`` where velocity j moves body b.
-        index: (n_params x 3) end effector, body, axis of each parameter.
-        theta: Parameter estimate [m].
-        alpha_bar: Filter state [rad/s].
-        started: False on the first tick (the filter starts at alpha).
-        v: Measured full velocity (nv).
-        p_e: Task rows per end effector (leading axes x, y[, z]).
-        gains: ``(c_1, c_2, gamma_k, mu_k, gamma_alpha, dls)``.
-        h: Control period [s].
-        adapt: Update theta.
-        delta_hat: Disturbance estimate (n) [N m].
-
-    Returns:
-        ``(tau, theta_next, alpha_bar_next, C*, ok)``.
-    """
-    c1, c2, gamma_k, mu_k, gamma_alpha, dls = (
-        gains[0],
-        gains[1],
-        gains[2],
-        gains[3],
-        gains[4],
-        gains[5],
-    )
-    nv, n = T.shape
-    nb = nv - n
-    m = x.shape[0]
-    n_ee = m // p_e
-    nbod = R.shape[0]
-    dq = v[nb:]
-    axes = np.ascontiguousarray(jac[3:])
-    C = T.T @ (Cfull @ T)
-    W = np.zeros((n_ee, nbod, 3))
-    for i in range(index.shape[0]):
-        W[index[i, 0], index[i, 1], index[i, 2]] = theta[i]
-    # J_hat column j: a_j x U_j, U_j = sum over the bodies j moves of R_b w_b
-    Jf = np.zeros((m, nv))
-    for e in range(n_ee):
-        U = np.zeros((nv, 3))
-        for b in range(nbod):
-            u = R[b] @ W[e, b]
-            for j in range(nv):
-                if support[b, j] != 0.0:
-                    U[j] += u
-        for j in range(nv):
-            a0, a1, a2 = axes[0, j], axes[1, j], axes[2, j]
-            col = (
-                a1 * U[j, 2] - a2 * U[j, 1],
-                a2 * U[j, 0] - a0 * U[j, 2],
-                a0 * U[j, 1] - a1 * U[j, 0],
-            )
-            for r in range(p_e):
-                Jf[e * p_e + r, j] = col[r]
-    J = Jf @ T
-    z1 = x - xd
-    G = J @ J.T
-    for i in range(m):
-        G[i, i] += dls
-    y, ok = _cholesky_solve(G, (xd_dot - c1 * z1).reshape(m, 1))
-    Jt = np.ascontiguousarray(J.T)
-    alpha = Jt @ np.ascontiguousarray(y[:, 0])
-    ab = alpha.copy() if not started else alpha_bar
-    ab_dot = (alpha - ab) / gamma_alpha
-    z2 = dq - ab
-    tau = M @ ab_dot + C @ ab - Jt @ z1 - c2 * z2 - delta_hat
-    theta_next = theta
-    if adapt and gamma_k > 0.0:
-        # block (e, b) of Y_k' z_1 is R_b' (z_e x omega_b)
-        omega = np.zeros((nbod, 3))
-        for b in range(nbod):
-            for j in range(nv):
-                if support[b, j] != 0.0:
-                    omega[b] += axes[:, j] * v[j]
-        Ytz = np.zeros(theta.shape[0])
-        for i in range(index.shape[0]):
-            e, b, k = index[i, 0], index[i, 1], index[i, 2]
-            ze = np.zeros(3)
-            ze[:p_e] = z1[e * p_e : (e + 1) * p_e]
-            w = omega[b]
-            c = np.array(
-                (
-                    ze[1] * w[2] - ze[2] * w[1],
-                    ze[2] * w[0] - ze[0] * w[2],
-                    ze[0] * w[1] - ze[1] * w[0],
-                )
-            )
-            Ytz[i] = R[b, 0, k] * c[0] + R[b, 1, k] * c[1] + R[b, 2, k] * c[2]
-        theta_next = theta + h * gamma_k * (Ytz - mu_k * theta)
-    return tau, theta_next, ab + h * ab_dot, C, ok
-
-
-@njit(cache=True)
-def smdo_advance(
-    dq: np.ndarray,
-    M: np.ndarray,
-    C: np.ndarray,
-    tau: np.ndarray,
-    h: float,
-    xi_dot: np.ndarray,
-    s_hat: np.ndarray,
-    delta_hat: np.ndarray,
-    gains: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """One forward-Euler step of the SMDO (see :mod:`dffsm.control.observers.smdo`).
-
-    Args:
-        dq: Joint rates (n) [rad/s].
-        M: Nominal reduced inertia (n x n).
-        C: Nominal reduced Coriolis matrix (n x n).
-        tau: Applied torque (n) [N m].
-        h: Period [s].
-        xi_dot: Auxiliary velocity state.
-        s_hat: Sliding-variable estimate.
-        delta_hat: Disturbance estimate [N m].
-        gains: ``(lambda_1, lambda_2, lambda_3, lambda_4, beta_d, c_0)``.
-
-    Returns:
-        ``(xi_dot, s_hat, delta_hat, ok)`` after the step.
-    """
-    l1, l2, l3, l4, beta_d, c0 = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
-    n = dq.shape[0]
-    s = dq - xi_dot
-    s_err = s - s_hat
-    sgn = np.sign(s_err)
-    lam0 = c0 * np.sqrt(np.dot(dq, dq))
-    rhs = np.empty((n, 2))
-    rhs[:, 0] = tau + lam0 * s - C @ dq
-    rhs[:, 1] = -lam0 * s_hat + l1 * sgn + delta_hat
-    sol, ok = _cholesky_solve(M, rhs)
-    sigma = l1 * sgn
-    ddelta = l2 * s_err + l3 * sigma + (beta_d + l4) * np.sign(sigma)
-    return xi_dot + h * sol[:, 0], s_hat + h * sol[:, 1], delta_hat + h * ddelta, ok
 
 
 @njit(cache=True)
@@ -738,77 +533,69 @@ def end_effector_positions(
     return x
 
 
-@njit(cache=True)
-def rk4_stage(
-    c: float, x: np.ndarray, v: np.ndarray, a: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Chart offset and velocity of the next RK4 stage: ``(c x, v + c a)``."""
-    return c * x, v + c * a
+@njit(cache=True, inline="always")
+def rk4_stage_into(
+    c: float, x: np.ndarray, v: np.ndarray, a: np.ndarray, xi: np.ndarray, vs: np.ndarray, nv: int
+) -> None:
+    """The next RK4 stage's chart offset ``xi = c x`` and velocity ``vs = v + c a``.
+
+    Args:
+        c: Half a step, then a step [s].
+        x: The last stage's chart velocity (``v`` at the first stage).
+        v: The velocity at the step's start.
+        a: The last stage's acceleration.
+        xi: Output chart offset.
+        vs: Output stage velocity.
+        nv: Velocity dimension.
+    """
+    for r in range(nv):
+        xi[r] = c * x[r]
+        vs[r] = v[r] + c * a[r]
 
 
-@njit(cache=True)
-def rk4_combine(
+@njit(cache=True, inline="always")
+def rk4_combine_into(
     dt: float,
-    x1: np.ndarray,
-    x2: np.ndarray,
-    x3: np.ndarray,
-    x4: np.ndarray,
+    x: tuple[np.ndarray, np.ndarray, np.ndarray],
     v: np.ndarray,
-    a1: np.ndarray,
-    a2: np.ndarray,
-    a3: np.ndarray,
-    a4: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """RK4 weights: chart step ``dt/6 (x1 + 2 x2 + 2 x3 + x4)`` and the new velocity."""
+    acc: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    xi: np.ndarray,
+    nv: int,
+) -> None:
+    """RK4's weights: the chart step ``xi = dt/6 (v + 2 x2 + 2 x3 + x4)``, ``v`` moved in place.
+
+    Args:
+        dt: Step [s].
+        x: The chart velocities of stages 2, 3, 4 (stage 1's is ``v``).
+        v: The velocity at the step's start, replaced by the new one.
+        acc: The four stages' accelerations.
+        xi: Output chart step.
+        nv: Velocity dimension.
+    """
+    x2, x3, x4 = x
+    a1, a2, a3, a4 = acc
     w = dt / 6.0
-    return w * (x1 + 2.0 * x2 + 2.0 * x3 + x4), v + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    for r in range(nv):
+        xi[r] = w * (v[r] + 2.0 * x2[r] + 2.0 * x3[r] + x4[r])
+        v[r] = v[r] + w * (a1[r] + 2.0 * a2[r] + 2.0 * a3[r] + a4[r])
 
 
 def warm_up() -> None:
-    """Load every kernel (from numba's on-disk cache, or compile it) before a timed run.
+    """Load the object loop's kernels (from numba's on-disk cache, or compile them) before a run.
 
     Loading a cached kernel takes ~0.1 s on its first call in a process; without
     this, that cost lands inside the first control ticks of a run.
     """
-    n, nb, nbod = 2, 3, 3
-    nv = n + nb
-    H = np.eye(nv)
-    T = np.zeros((nv, n))
-    T[nb:] = np.eye(n)
-    v = np.zeros(nv)
-    dq = np.zeros(n)
-    M, nu, _ = base_elimination(H, nb, dq, T)
-    R = body_rotations(
-        np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+    nbod = 3
+    q = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    tables = (
         np.array([PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED], dtype=np.int64),
         np.array([-1, 0, 1], dtype=np.int64),
         np.array([0, 4, 5], dtype=np.int64),
         np.tile(np.eye(3), (nbod, 1, 1)),
         np.tile(np.array([0.0, 0.0, 1.0]), (nbod, 1)),
     )
-    x = np.zeros(2)
-    adsc_step(
-        H,
-        T,
-        M,
-        x,
-        x,
-        x,
-        R,
-        np.asfortranarray(np.zeros((6, nv))),  # Pinocchio's data.J is column-major
-        np.ones((nbod, nv)),
-        np.zeros((1, 3), dtype=np.int64),
-        np.zeros(1),
-        dq,
-        False,
-        v,
-        2,
-        np.array([1.0, 1.0, 1.0, 0.0, 1.0, 1e-3]),
-        1e-3,
-        True,
-        dq,
-    )
-    smdo_advance(dq, M, M, dq, 1e-3, dq, dq, dq, np.ones(6))
-    chart_rate(H, v, nb)
-    xi, v2 = rk4_stage(0.5, v, v, v)
-    rk4_combine(1e-3, v, v, v, v, v, v, v, v, v)
+    body_rotations(q, *tables)
+    v, out = np.zeros(5), np.zeros(5)
+    se2_integrate(np.array([0.0, 0.0, 1.0, 0.0]), v[:3], out[:4])
+    se2_chart_rate(v[:3], v[:3], out[:3])

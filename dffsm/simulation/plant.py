@@ -18,8 +18,8 @@ import pinocchio as pin
 from ..exceptions import InvalidParameterError, UnsupportedJointError
 from ..kernels import (
     end_effector_positions,
-    rk4_combine,
-    rk4_stage,
+    rk4_combine_into,
+    rk4_stage_into,
     se2_chart_rate,
     se2_integrate,
     se3_chart_rate,
@@ -149,6 +149,11 @@ class PlantBase:
         times = np.arange(2 * steps * self.substeps + 1) * (0.5 * dt)
         self._table = np.asarray(self.disturbance.evaluate_many(times))
         self._table_dt = dt
+
+    @property
+    def disturbance_table(self) -> tuple[np.ndarray, float] | None:
+        """The table of :meth:`tabulate_disturbance` and its time step [N m, s], or None."""
+        return None if self._table is None else (self._table, self._table_dt)
 
     def table_covers(self, dt: float, j: int, substeps: int) -> bool:
         """Whether the disturbance table holds every stage time of ``substeps`` steps from ``j``.
@@ -320,20 +325,25 @@ class Plant(PlantBase):
                 return np.asarray(pin.aba(model, data, qs, vs, full))
             return self.accel(qs, vs, tau, ts)
 
+        nv = self.robot.nv
         for _ in range(self.substeps):
             a1 = accel(q, v, 2 * j, t)
             if a_start is None:
                 a_start = a1
-            xi, v2 = rk4_stage(half, v, v, a1)
-            x2 = self._chart_rate(q, xi, v2)
-            a2 = accel(self._integrate(q, xi), v2, 2 * j + 1, t + half)
-            xi, v3 = rk4_stage(half, x2, v, a2)
-            x3 = self._chart_rate(q, xi, v3)
-            a3 = accel(self._integrate(q, xi), v3, 2 * j + 1, t + half)
-            xi, v4 = rk4_stage(dt, x3, v, a3)
-            x4 = self._chart_rate(q, xi, v4)
-            a4 = accel(self._integrate(q, xi), v4, 2 * j + 2, t + dt)
-            step, v = rk4_combine(dt, v, x2, x3, x4, v, a1, a2, a3, a4)
+            xi, vs = np.empty(nv), np.empty(nv)
+            rk4_stage_into(half, v, v, a1, xi, vs, nv)
+            x2 = self._chart_rate(q, xi, vs)
+            a2 = accel(self._integrate(q, xi), vs, 2 * j + 1, t + half)
+            xi, vs = np.empty(nv), np.empty(nv)
+            rk4_stage_into(half, x2, v, a2, xi, vs, nv)
+            x3 = self._chart_rate(q, xi, vs)
+            a3 = accel(self._integrate(q, xi), vs, 2 * j + 1, t + half)
+            xi, vs = np.empty(nv), np.empty(nv)
+            rk4_stage_into(dt, x3, v, a3, xi, vs, nv)
+            x4 = self._chart_rate(q, xi, vs)
+            a4 = accel(self._integrate(q, xi), vs, 2 * j + 2, t + dt)
+            step, v = np.empty(nv), np.array(v)  # v moves in place: the caller keeps the old
+            rk4_combine_into(dt, (x2, x3, x4), v, (a1, a2, a3, a4), step, nv)
             q = self._integrate(q, step)
             t = t + dt
             j += 1
@@ -357,6 +367,14 @@ class Plant(PlantBase):
 
             self.q, self.v = rk4_step(self.model, self.q, self.v, accel, dt)
             self.t = t + dt
+
+    @property
+    def ee_tables(self) -> tuple[Any, ...] | None:
+        """The compiled end-effector tables (forward kinematics, bodies, offsets), or None.
+
+        None unless the task is end-effector positions on a revolute tree.
+        """
+        return self._ee_tables
 
     def task_positions(self) -> np.ndarray:
         """True task coordinates at the current state (m) [m, rad]."""

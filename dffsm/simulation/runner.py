@@ -293,40 +293,8 @@ def simulate(
     h = 1.0 / control.rate
     steps = int(round(control.duration * control.rate))
     plant.reset(q0, v0, 0.0)
-    nb, n, m = robot.nb, robot.n, robot.m
-    theta0 = ctrl.theta_hat
-    p = 0 if theta0 is None else theta0.size
-    log = {
-        "t": np.zeros(steps),
-        "q": np.zeros((steps, robot.nq)),
-        "v": np.zeros((steps, robot.nv)),
-        "tau": np.zeros((steps, n)),
-        "x": np.zeros((steps, m)),
-        "x_des": np.zeros((steps, m)),
-        "delta": np.zeros((steps, n)),
-        "delta_hat": np.zeros((steps, n)),
-        "theta_hat": np.zeros((steps, p)),
-        "momentum": np.zeros((steps, nb)),
-    }
-    info: dict[str, Any] = {
-        "robot": robot.source,
-        "end_effectors": list(robot.end_effectors),
-        "ee_dim": len(robot.pos_rows),
-        "joint_names": list(robot.joint_names),
-        "controller": ctrl.name,
-        # what the controller estimates, so results, sweeps and plots show only those
-        "outputs": [
-            name
-            for name, present in (("delta_hat", ctrl.delta_hat is not None), ("theta_hat", p > 0))
-            if present
-        ],
-        "seed": control.seed,
-        "transient": control.transient,
-        "control_period": h,
-        "versions": _versions(),
-        "scenario": scenario.to_dict(),
-    }
-
+    log = _empty_log(robot, ctrl, steps)
+    info = _run_info(robot, ctrl, scenario, h, log["theta_hat"].shape[1])
     times = np.arange(steps) * h
     plant.tabulate_disturbance(h, steps)
     t_kernels = time.perf_counter()
@@ -370,6 +338,50 @@ def simulate(
         info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
         raise SimulationDiverged(t_bad, problem[0], problem[1], result)
     return result
+
+
+def _empty_log(robot: FreeFloatingRobot, ctrl: Controller, steps: int) -> dict[str, np.ndarray]:
+    """The run's arrays, one row a tick, named as :class:`Result`'s fields."""
+    nb, n, m = robot.nb, robot.n, robot.m
+    theta0 = ctrl.theta_hat
+    p = 0 if theta0 is None else theta0.size
+    return {
+        "t": np.zeros(steps),
+        "q": np.zeros((steps, robot.nq)),
+        "v": np.zeros((steps, robot.nv)),
+        "tau": np.zeros((steps, n)),
+        "x": np.zeros((steps, m)),
+        "x_des": np.zeros((steps, m)),
+        "delta": np.zeros((steps, n)),
+        "delta_hat": np.zeros((steps, n)),
+        "theta_hat": np.zeros((steps, p)),
+        "momentum": np.zeros((steps, nb)),
+    }
+
+
+def _run_info(
+    robot: FreeFloatingRobot, ctrl: Controller, scenario: Scenario, h: float, p: int
+) -> dict[str, Any]:
+    """What ``summary.json`` says of the run's set-up."""
+    control = scenario.control
+    return {
+        "robot": robot.source,
+        "end_effectors": list(robot.end_effectors),
+        "ee_dim": len(robot.pos_rows),
+        "joint_names": list(robot.joint_names),
+        "controller": ctrl.name,
+        # what the controller estimates, so results, sweeps and plots show only those
+        "outputs": [
+            name
+            for name, present in (("delta_hat", ctrl.delta_hat is not None), ("theta_hat", p > 0))
+            if present
+        ],
+        "seed": control.seed,
+        "transient": control.transient,
+        "control_period": h,
+        "versions": _versions(),
+        "scenario": scenario.to_dict(),
+    }
 
 
 def _check_instance(ctrl: Any, robot: FreeFloatingRobot) -> Controller:

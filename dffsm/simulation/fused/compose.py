@@ -11,8 +11,7 @@ The file's name is a digest of everything the compiled code depends on: the
 template, the sources of the dffsm package and of the modules that define the
 steps. An edit to any of them gives a new file, so a stale compiled kernel is
 never reused (numba itself only watches the file a function is defined in).
-Files go to ``$DFFSM_CACHE_DIR``, else ``$XDG_CACHE_HOME/dffsm``, else
-``~/.cache/dffsm`` (a temporary folder if none is writable).
+Files go to ``fused/`` in dffsm's cache folder (:func:`dffsm._cache.cache_root`).
 """
 
 from __future__ import annotations
@@ -22,11 +21,10 @@ import importlib.util
 import inspect
 import os
 import sys
-import tempfile
-from functools import cache
 from pathlib import Path
 from typing import Any
 
+from ..._cache import cache_root, package_digest
 from ...exceptions import DffsmError
 
 __all__ = ["cache_dir", "control_kernel"]
@@ -87,32 +85,16 @@ def cache_dir() -> Path:
 
     Returns:
         A writable folder.
+
+    Raises:
+        DffsmError: If there is none.
     """
-    env = os.environ.get("DFFSM_CACHE_DIR")
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    candidates = [Path(env)] if env else []
-    candidates.append((Path(xdg) if xdg else Path.home() / ".cache") / "dffsm")
-    candidates.append(Path(tempfile.gettempdir()) / f"dffsm-{os.getuid()}")
-    for root in candidates:
-        folder = root / "fused"
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError:
-            continue
-        if os.access(folder, os.W_OK):
-            return folder
-    raise DffsmError(f"no writable folder for the compiled kernels among {candidates}")
-
-
-@cache
-def _package_digest() -> str:
-    """A digest of every Python source of the dffsm package (computed once a process)."""
-    root = Path(__file__).resolve().parents[2]
-    h = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        h.update(str(path.relative_to(root)).encode())
-        h.update(path.read_bytes())
-    return h.hexdigest()
+    try:
+        folder = cache_root() / "fused"
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DffsmError(f"no writable folder for the compiled kernels: {exc}") from exc
+    return folder
 
 
 def _source_of(step: Any) -> bytes:
@@ -153,7 +135,7 @@ def control_kernel(controller_step: Any, observer_step: Any | None, needs: tuple
         observer_call="" if observer_step is None else _OBSERVER_CALL,
     )
     h = hashlib.sha256(text.encode())
-    h.update(_package_digest().encode())
+    h.update(package_digest().encode())
     for step in (controller_step, observer_step):
         if step is not None:
             h.update(_source_of(step))

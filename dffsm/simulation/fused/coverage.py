@@ -101,7 +101,7 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         != [robot.model.frames[i].parentJoint for i in robot.frame_ids]
     ):
         return "the true and nominal robots differ in structure (tree, end effectors or task)"
-    if plant._ee_tables is None:
+    if plant.ee_tables is None:
         return "the plant's task is not an end-effector position task on revolute joints"
     sizes = shape_sizes(plant, robot, theta_width(controller.compiled()))
     for name, bits in f.SHAPE_FIELDS:
@@ -146,13 +146,13 @@ def check_table(plant: Plant, steps: int, period: float) -> None:
         raise UnsupportedRunError(f"the plant's clock starts at {plant.t:g} s, not 0")
     if plant.disturbance is None:
         return
-    table, dt = plant._table, period / plant.substeps
+    tabulated, dt = plant.disturbance_table, period / plant.substeps
     rows = 2 * steps * plant.substeps + 1
-    if table is None:
+    if tabulated is None:
         raise UnsupportedRunError("the disturbance is not tabulated (Plant.tabulate_disturbance)")
     if not plant.table_covers(dt, 0, steps * plant.substeps):
         raise UnsupportedRunError(
-            f"the disturbance table has {len(table)} rows at {plant._table_dt:g} s; "
+            f"the disturbance table has {len(tabulated[0])} rows at {tabulated[1]:g} s; "
             f"the run needs {rows} at {dt:g} s"
         )
 

@@ -20,6 +20,8 @@ from numba import njit
 from ...control.compiled import Tick, TickSizes
 from ...kernels import (
     FREE_FLYER_ROOT,
+    rk4_combine_into,
+    rk4_stage_into,
     rotations_into,
     se2_chart_rate,
     se2_integrate,
@@ -403,8 +405,7 @@ def stage_kernel(F: np.ndarray, a: np.ndarray, code: int) -> None:
     c = 0.5 * dt if i < 2 else dt
     for r in range(nv):
         acc[r] = a[r]
-        xi[r] = c * (v[r] if i == 0 else prev[r])
-        vs[r] = v[r] + c * a[r]
+    rk4_stage_into(c, v if i == 0 else prev, v, a, xi, vs, nv)
     if i == 0 and j == k * I[SUB]:
         log(F, I, I[LASTART], k, a, nv)
     _chart(root, xi, vs, row(F, I, F_CHART, nv, i + 1))
@@ -439,10 +440,7 @@ def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
     q, v, qs, xi = region(F, I, F_Q), region(F, I, F_V), region(F, I, F_QS), region(F, I, F_XI)
     a1, a2, a3 = row(F, I, F_ACC, nv, 0), row(F, I, F_ACC, nv, 1), row(F, I, F_ACC, nv, 2)
     x2, x3, x4 = row(F, I, F_CHART, nv, 1), row(F, I, F_CHART, nv, 2), row(F, I, F_CHART, nv, 3)
-    w = dt / 6.0
-    for r in range(nv):
-        xi[r] = w * (v[r] + 2.0 * x2[r] + 2.0 * x3[r] + x4[r])
-        v[r] = v[r] + w * (a1[r] + 2.0 * a2[r] + 2.0 * a3[r] + a[r])
+    rk4_combine_into(dt, (x2, x3, x4), v, (a1, a2, a3, a), xi, nv)
     _integrate(root, q, xi, qs)
     for r in range(nq):
         q[r] = qs[r]

@@ -170,7 +170,7 @@ class FastLoop:
         steps = self.steps
         sq, sv, sx = plant.noise
         width = (nv if sq > 0 else 0) + (nv if sv > 0 else 0) + (m if sx > 0 else 0)
-        true_tables = plant._ee_tables
+        true_tables = plant.ee_tables
         if true_tables is None:  # unsupported() has said so already; this narrows the type
             raise UnsupportedRunError("the plant has no compiled end-effector tables")
         kind_t, parent_t, iq_t, place_t, axis_t, offset_t, ee_body, ee_offset, _ = true_tables
@@ -187,7 +187,7 @@ class FastLoop:
             f.SATURATE: int(plant.torque_limit is not None),
             f.EXACT_QV: int(sq == 0 and sv == 0),
             f.NOISE_W: width,
-            f.HAS_DIST: int(plant._table is not None),
+            f.HAS_DIST: int(plant.disturbance_table is not None),
             f.STEPS: steps,
             # exact joint readings and the same joint frames: the controller's body
             # rotations are the ones the reading of x has just computed
@@ -197,7 +197,8 @@ class FastLoop:
         }
         oform = oform or CompiledForm(step=None)
         b = f.Buffers(scalars)
-        dist = plant._table if plant._table is not None else np.zeros((1, n))
+        tabulated = plant.disturbance_table
+        dist = tabulated[0] if tabulated is not None else np.zeros((1, n))
         b.floats = {
             "q": plant.q, "v": plant.v, "qm": np.zeros(nq), "vm": np.zeros(nv), "xm": np.zeros(m),
             "qs": np.zeros(nq), "vs": np.zeros(nv), "fs": np.zeros(nv), "nu": np.zeros(nv),
