@@ -330,3 +330,17 @@ def test_a_plugin_that_fails_says_so(tmp_path):
     with pytest.raises(dffsm.ShapeError, match=r"Mine.step\(t=0 s\) torque has shape \(2,\), "
                        r"expected \(6,\)"):  # fmt: skip
         simulate(scenario, duration=0.01)
+
+
+@pytest.mark.parametrize(
+    "where, match",
+    [
+        ("./sub", "is not a file"),
+        ("x" * 300 + ".py", "File name too long"),
+        ("nope.py", "does not exist"),
+    ],
+)
+def test_plugin_paths_that_cannot_be_read(tmp_path, where, match):
+    (tmp_path / "sub").mkdir()
+    with pytest.raises(PluginError, match=match):
+        registry.resolve("controller", f"{where}:Mine", tmp_path)

@@ -208,13 +208,15 @@ def resolve(kind: str, spec: str, base: Path | None = None) -> tuple[type, Mappi
 
 def _load_file(kind: str, spec: str, path: Path) -> Any:
     """Import a plug-in's Python file as a module of its own (named after its path)."""
-    path = path.resolve()
-    if not path.is_file():
-        raise PluginError(kind, spec, f"file {path} does not exist")
     try:
+        path = path.resolve()
+        if not path.exists():
+            raise PluginError(kind, spec, f"file {path} does not exist")
+        if not path.is_file():
+            raise PluginError(kind, spec, f"{path} is not a file")
         text = path.read_bytes()
-    except OSError as exc:
-        raise PluginError(kind, spec, f"cannot read {path}: {exc}") from exc
+    except OSError as exc:  # a name too long, no permission, ...
+        raise PluginError(kind, spec, f"cannot read {path}: {exc.strerror or exc}") from exc
     # the content in the key: a file edited between two runs in one session is read anew
     digest = hashlib.sha1(str(path).encode() + b"\0" + text).hexdigest()[:12]
     key = f"dffsm_plugin_{digest}_{path.stem}"
