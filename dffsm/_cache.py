@@ -63,7 +63,7 @@ def cache_root() -> Path:
 
 def configure_numba() -> None:
     """Send numba's disk cache to ``cache_root()/numba/<digest>`` unless the user chose one."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
+    if os.environ.get("NUMBA_CACHE_DIR") and not os.environ.get("DFFSM_NUMBA_CACHE_SET"):
         return
     import numba
 
@@ -72,6 +72,9 @@ def configure_numba() -> None:
     except OSError:
         return  # numba falls back to its own places (__pycache__, then a user folder)
     numba.config.CACHE_DIR = str(folder)  # type: ignore[attr-defined]
+    # in the environment too: numba rereads its config from it, and worker processes inherit it
+    os.environ["NUMBA_CACHE_DIR"] = str(folder)
+    os.environ["DFFSM_NUMBA_CACHE_SET"] = "1"  # ours, not the user's: a child may redo it
 
 
 configure_numba()

@@ -52,15 +52,20 @@ class _Alias(importlib.abc.Loader):
         self.new = new
 
     def create_module(self, spec: Any) -> ModuleType:
+        """The module at its new path (the import system then sets its ``__spec__``)."""
         warnings.warn(
             f"{spec.name} has moved to {self.new}; import it from there",
             DeprecationWarning,
             stacklevel=2,
         )
-        return importlib.import_module(self.new)
+        module = importlib.import_module(self.new)
+        self._real_spec = module.__spec__
+        return module
 
     def exec_module(self, module: ModuleType) -> None:
-        """Nothing to run: the module ran under its new name."""
+        """Nothing to run (the module ran under its new name); give it back its own spec."""
+        module.__spec__ = self._real_spec
+        module.__loader__ = getattr(self._real_spec, "loader", None)
 
 
 class _Finder(importlib.abc.MetaPathFinder):

@@ -1,10 +1,9 @@
 """Compiled numerics both loops share: forward kinematics, SE(2)/SE(3) integration, RK4.
 
-At 1 kHz a tick is dozens of operations on 3x3 to 9x9 arrays, where NumPy's
-per-call overhead (about 1 us) dominates; these numba functions do them
-without allocating. The fused loop inlines them into its kernels, the object
-loop's plant and kinematics call them directly; the tests check them against
-Pinocchio (``integrate``, ``dIntegrate``, forward kinematics).
+A tick is dozens of operations on 3x3 to 9x9 arrays, where NumPy's per-call
+overhead (~1 us) dominates; these numba functions allocate nothing. The fused
+loop inlines them, the object loop's plant and kinematics call them; the tests
+check them against Pinocchio.
 """
 
 from __future__ import annotations

@@ -92,3 +92,58 @@ def frame_jacobians(robot, q):
         for f in robot.frame_ids
     ]
     return np.concatenate(rows)
+
+
+def chart_velocity(model, q0, xi, v):
+    """``dexp_xi^-1 v`` through ``pin.dIntegrate`` (the oracle's own)."""
+    D = pin.dIntegrate(model, q0, xi, pin.ArgumentPosition.ARG1)
+    return np.linalg.solve(D, v)
+
+
+def rk4_step(model, q, v, accel, h):
+    """One Lie-group RK4 step of ``(q, v)`` under ``v_dot = accel(q, v)``.
+
+    Args:
+        model: The Pinocchio model (for ``integrate`` and ``dIntegrate``).
+        q: Configuration (nq).
+        v: Velocity (nv), in Pinocchio's joint-local convention.
+        accel: Acceleration function (nv) of ``(q, v)``.
+        h: Step [s].
+
+    Returns:
+        ``(q, v)`` after the step.
+    """
+    a1 = accel(q, v)
+    x1 = v
+    xi = 0.5 * h * x1
+    v2 = v + 0.5 * h * a1
+    q2 = pin.integrate(model, q, xi)
+    x2 = chart_velocity(model, q, xi, v2)
+    a2 = accel(q2, v2)
+    xi = 0.5 * h * x2
+    v3 = v + 0.5 * h * a2
+    q3 = pin.integrate(model, q, xi)
+    x3 = chart_velocity(model, q, xi, v3)
+    a3 = accel(q3, v3)
+    xi = h * x3
+    v4 = v + h * a3
+    q4 = pin.integrate(model, q, xi)
+    x4 = chart_velocity(model, q, xi, v4)
+    a4 = accel(q4, v4)
+    q_next = pin.integrate(model, q, (h / 6.0) * (x1 + 2.0 * x2 + 2.0 * x3 + x4))
+    v_next = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    return np.asarray(q_next), v_next
+
+
+def plant_step(plant, tau, h):
+    """One control period of a plant through :func:`rk4_step`, the disturbance evaluated."""
+    dt = h / plant.substeps
+    for _ in range(plant.substeps):
+        t = plant.t
+        times = iter((t, t + 0.5 * dt, t + 0.5 * dt, t + dt))
+
+        def accel(q, v, times=times):
+            return plant.accel(q, v, tau, next(times))
+
+        plant.q, plant.v = rk4_step(plant.model, plant.q, plant.v, accel, dt)
+        plant.t = t + dt

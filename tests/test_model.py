@@ -8,9 +8,9 @@ import pytest
 from conftest import random_state
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from oracles import rk4_step
 
 from dffsm.model.jhat import jhat_into, regressor_transpose_into, velocity_bodies
-from dffsm.simulation.integrators import rk4_step
 
 SEEDS = st.integers(0, 2**31 - 1)
 PROPERTY = settings(max_examples=15, deadline=None)

@@ -344,3 +344,120 @@ def test_plugin_paths_that_cannot_be_read(tmp_path, where, match):
     (tmp_path / "sub").mkdir()
     with pytest.raises(PluginError, match=match):
         registry.resolve("controller", f"{where}:Mine", tmp_path)
+
+
+COMPILED = (
+    "import numpy as np\nfrom numba import njit\n"
+    "from dffsm.control.compiled import CompiledController, CompiledForm\n\n"
+    "@njit(inline='always')\n"
+    "def step(tick, gains, tables, state, work, tau):\n"
+    "    for i in range(tau.shape[0]):\n"
+    "        tau[i] = -gains[0] * tick.v[tick.sizes.nb + i]\n"
+    "    state[0] += tick.h * tick.sizes.npar\n"
+    "    return RESULT\n\n"
+    "class Damper(CompiledController):\n"
+    "    def __init__(self, robot, reference, period, gain=1.0):\n"
+    "        super().__init__(robot, reference, period)\n"
+    "        self.gain = gain\n\n"
+    "    def compiled(self):\n"
+    "        return CompiledForm(step=step, gains=[self.gain], state=np.zeros(2),\n"
+    "                            outputs={'theta_hat': slice(0, 2)}, failures={7: 'seven'})\n"
+)
+
+
+def test_a_compiled_plugin_logs_its_outputs_alike_on_both_loops(tmp_path):
+    scenario = _scenario_with(tmp_path, "mine.py:Damper", COMPILED.replace("RESULT", "0"), {})
+    fused = simulate(scenario, duration=0.05)
+    objects = simulate(scenario, duration=0.05, loop="objects")
+    assert fused.info["loop"] == "fast" and objects.info["loop"].startswith("objects")
+    for run in (fused, objects):
+        assert run.outputs == ("theta_hat",)
+        # npar (2) reaches the step alike on both loops: theta_hat[0] grows by 2 h a tick
+        np.testing.assert_allclose(run.theta_hat[-1, 0], 2 * 1e-3 * len(run.t), rtol=1e-12)
+    np.testing.assert_array_equal(fused.theta_hat, objects.theta_hat)
+    np.testing.assert_allclose(fused.tau, objects.tau, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "result, loop, match",
+    [
+        ("7", "auto", "Damper: seven at t=0 s"),
+        ("7", "objects", "Damper: seven at t=0 s"),
+        ("5000", "auto", r"returned 999 \(or a code beyond 1..999\)"),
+        ("None", "auto", "compiled step of Damper does not compile"),
+        ("None", "objects", "compiled step of Damper does not compile|returned None"),
+    ],
+)
+def test_a_compiled_step_that_fails_or_returns_no_code(tmp_path, result, loop, match):
+    source = COMPILED.replace("RESULT", result)
+    scenario = _scenario_with(tmp_path, "mine.py:Damper", source, {})
+    with pytest.raises(DffsmError, match=match):
+        simulate(scenario, duration=0.05, loop=loop)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"work": 2.5}, "give the scratch size"),
+        ({"work": -1}, "give the scratch size"),
+        ({"needs": "J"}, "give a tuple such as"),
+        ({"outputs": {"theta_hat": slice(0, 9)}}, "within the state's 2 entries"),
+        ({"outputs": {"theta_hat": slice(0, 2, 2)}}, "within the state's 2 entries"),
+    ],
+)
+def test_compiled_forms_are_checked(kwargs, match):
+    with pytest.raises(DffsmError, match=match):
+        CompiledForm(step=None, state=np.zeros(2), **kwargs)
+
+
+def test_a_law_that_overrides_a_builtin_update_runs_as_written(tmp_path):
+    (tmp_path / "law.py").write_text(
+        "from dffsm.control.laws import SigmaModification\n\n"
+        "class Still(SigmaModification):\n"
+        "    def update(self, theta, ytz, z1, h):\n"
+        "        return theta\n"
+    )
+    data = read_toml(SIMS / "paper.toml")
+    data["adsc"].update(adaptive_law="law.py:Still", gamma_k=5.0)
+    result = simulate(scenario_from_dict(data, str(tmp_path / "s.toml")), duration=0.1)
+    assert "adaptive law Still has no compiled form" in result.info["loop"]
+    assert np.array_equal(result.theta_hat[-1], result.theta_hat[0])  # the override ran
+
+
+def test_builtins_refuse_plugin_parameter_tables(tmp_path):
+    data = read_toml(SIMS / "paper.toml")
+    data["controller_params"] = {"c_1": 3.0}
+    with pytest.raises(PluginError, match=r"built-in, whose gains are in \[adsc\]"):
+        simulate(scenario_from_dict(data, str(tmp_path / "s.toml")), duration=0.01)
+    data.pop("controller_params")
+    data["observer_params"] = {"lambda_1": 3.0}
+    with pytest.raises(PluginError, match=r"built-in, whose gains are in \[observer\]"):
+        simulate(scenario_from_dict(data, str(tmp_path / "s.toml")), duration=0.01)
+
+
+def test_a_module_plugin_that_fails_on_import(tmp_path, monkeypatch):
+    (tmp_path / "broken_plugin_mod.py").write_text("raise KeyError('boom')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with pytest.raises(PluginError, match="importing module 'broken_plugin_mod' failed: KeyError"):
+        registry.resolve("controller", "broken_plugin_mod:Mine")
+
+
+def test_a_sweep_runs_a_plugin_named_by_its_file(tmp_path):
+    """Plug-in specs are run ids and worst-case scenario files that still find the plug-in."""
+    from dffsm.studies.sweep import load_sweep, run_sweep
+
+    for name in ("task_pd_compiled.py", "task_pd_compiled.toml"):
+        shutil.copy(EXAMPLES / name, tmp_path / name)
+    (tmp_path / "sweep.toml").write_text(
+        '[sweep]\nbase = "task_pd_compiled.toml"\nsamples = 2\nseed = 0\nworst = 1\n'
+        'controllers = ["task_pd_compiled.py:TaskPDCompiled", "ct-pd"]\n\n'
+        '[parameters.control.duration]\ndist = "choice"\nvalues = [0.2]\n'
+    )
+    report = run_sweep(load_sweep(tmp_path / "sweep.toml"), tmp_path / "out", workers=1,
+                       quiet=True, plots=False)  # fmt: skip
+    assert report is not None
+    worst = sorted((tmp_path / "out" / "worst").glob("*TaskPDCompiled*.toml"))
+    assert worst, sorted(p.name for p in (tmp_path / "out").rglob("*"))
+    replay = load_scenario(worst[0])
+    assert replay.control.controller.startswith(str(tmp_path))  # absolute: found from anywhere
+    assert simulate(replay, duration=0.05).info["loop"] == "fast"

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from oracles import AdscOracle
+from oracles import AdscOracle, plant_step
 
 import dffsm
 from dffsm.cli import main
@@ -200,7 +200,7 @@ def test_fast_plant_step_matches_reference_integrator(paper):
     for k in range(50):
         tau = np.sin(k * 1e-3 + np.arange(paper.n))
         a.step(tau, 1e-3)
-        b.step_reference(tau, 1e-3)
+        plant_step(b, tau, 1e-3)
     np.testing.assert_allclose(a.q, b.q, atol=1e-12)
     np.testing.assert_allclose(a.v, b.v, atol=1e-12)
 
@@ -458,7 +458,7 @@ def test_tabulated_plant_step_matches_direct_evaluation(paper):
     for k in range(100):
         tau = np.sin(k * 1e-3 + np.arange(paper.n))
         a.step(tau, 1e-3)
-        b.step_reference(tau, 1e-3)
+        plant_step(b, tau, 1e-3)
     np.testing.assert_allclose(a.q, b.q, atol=1e-12)
     np.testing.assert_allclose(a.v, b.v, atol=1e-12)
 

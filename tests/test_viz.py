@@ -251,13 +251,14 @@ def test_html_is_self_contained_small_and_written_atomically(
 def test_missing_meshcat_gives_an_install_hint(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "meshcat", None)
     with pytest.raises(viz.ViewerError, match="pip install"):
-        viz._meshcat()
+        viz.meshcat_module()
 
 
 def test_page_template_escapes_the_title_and_fills_every_placeholder() -> None:
     from dffsm.playback import page
 
-    text = page._page('<b>"a" & $css ${x}</b>', "<script>V</script>", page.EMBEDDED_BOOT, "<p></p>")
+    title, script = '<b>"a" & $css ${x}</b>', "<script>V</script>"
+    text = page.render_page(title, script, page.EMBEDDED_BOOT, "<p></p>")
     # substituted text is not expanded again: the title keeps its $ as typed
     assert "<title>&lt;b&gt;&quot;a&quot; &amp; $css ${x}&lt;/b&gt;</title>" in text
     assert "<script>V</script>" in text and "<p></p>" in text

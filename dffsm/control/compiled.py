@@ -1,12 +1,13 @@
 """The compiled form of a controller or an observer: what runs it on the fused loop.
 
-A controller (or observer) class that sets :attr:`~dffsm.control.Controller.compiled_step`
-to a numba function of the signature below runs on the fused loop, at the
-speed of the built-ins: the loop compiles that function into its control
-kernel, between Pinocchio's calls, with no Python in between. The built-in
-ADSC, computed torque and SMDO are written this way; ``examples/`` has a
-user's controller in both forms. A class without it runs on the object loop
-(``summary.json``: ``loop = "objects: ..."``).
+A controller (or observer) class whose :meth:`~dffsm.control.Controller.compiled`
+returns a :class:`CompiledForm` -- a numba step of the signature below and its
+data -- runs on the fused loop, at the speed of the built-ins: the loop
+compiles that step into its control kernel, between Pinocchio's calls, with
+no Python in between. The built-in ADSC, computed torque and SMDO are written
+this way; :class:`CompiledController` runs the same step on the object loop,
+and ``examples/`` has a user's controller in both forms. A class without a
+compiled form runs on the object loop (``summary.json``: ``loop = "objects: ..."``).
 
 The step, ``@numba.njit`` (``inline="always"`` lets the loop's sizes reach
 it as constants)::
@@ -18,14 +19,18 @@ it as constants)::
 - ``tables``: int64, the form's :attr:`CompiledForm.tables`;
 - ``state``: float64, starts as :attr:`CompiledForm.state` and persists
   from tick to tick; given back to the object by ``set_compiled_state``;
-- ``work``: float64 scratch of :attr:`CompiledForm.work` entries, zero at the start;
-- ``tau``: float64 (n), the controller's output torque [N m] (for an observer:
-  the torque applied over the period, after saturation);
-- returns 0, or a positive code that stops the run with
+- ``work``: float64 scratch of :attr:`CompiledForm.work` entries, zero at the
+  start of a run and kept from tick to tick (not reset);
+- ``tau``: float64 (n), the controller's output torque [N m]: write every entry
+  (on entry it holds the last tick's torque); for an observer, the torque
+  applied over the period, after saturation;
+- returns 0, or a code from 1 to 999 that stops the run with
   :attr:`CompiledForm.failures` ``[code]`` as the message.
 
 An observer's state starts with its estimate: ``state[:n]`` is ``delta_hat``
 [N m], which the controller reads at the next tick as ``tick.delta_hat``.
+The step must stay within its ``work`` and ``state``: numba does not check
+bounds, and writing past them overwrites other parts of the loop's buffer.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
+from numba.core.errors import NumbaError
 
 from ..exceptions import DffsmError
 from .controllers.base import Controller
@@ -49,6 +55,8 @@ __all__ = [
     "TickBuilder",
     "TickSizes",
     "check_step",
+    "compile_error_summary",
+    "theta_width",
 ]
 
 #: What a step may ask the loop to compute before it runs (:attr:`CompiledForm.needs`).
@@ -141,13 +149,38 @@ class CompiledForm:
     failures: Mapping[int, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        """Normalise the arrays (contiguous float64 / int64, at least one entry)."""
+        """Normalise the arrays (contiguous float64 / int64, at least one entry), check the rest.
+
+        Raises:
+            DffsmError: For a work size that is not a count, ``needs`` that are not
+                of :data:`NEEDS`, or an output that is not a slice of the state.
+        """
         self.gains = _vector(self.gains, np.float64)
         self.tables = _vector(self.tables, np.int64)
         self.state = _vector(self.state, np.float64)
+        work = self.work
+        if not isinstance(work, (int, np.integer)) or isinstance(work, bool) or work < 0:
+            raise DffsmError(f"CompiledForm.work={work!r}: give the scratch size, an int >= 0")
+        self.work = int(work)
+        if isinstance(self.needs, str) or not all(isinstance(n, str) for n in self.needs):
+            raise DffsmError(f"CompiledForm.needs={self.needs!r}: give a tuple such as ('J',)")
         unknown = [n for n in self.needs if n not in NEEDS]
         if unknown:
             raise DffsmError(f"compiled needs {unknown} are unknown; choose among {list(NEEDS)}")
+        outputs = {}
+        for name, sl in self.outputs.items():
+            size = self.state.size
+            if not (
+                isinstance(sl, slice)
+                and sl.step in (None, 1)
+                and 0 <= (sl.start or 0) <= (size if sl.stop is None else sl.stop) <= size
+            ):
+                raise DffsmError(
+                    f"CompiledForm.outputs[{name!r}]={sl!r}: give slice(start, stop) within the "
+                    f"state's {size} entries"
+                )
+            outputs[name] = slice(sl.start or 0, size if sl.stop is None else sl.stop)
+        self.outputs = outputs
 
 
 def _vector(a: Any, dtype: type) -> np.ndarray:
@@ -171,7 +204,7 @@ def check_step(owner: str, step: Any) -> None:
     py_func = getattr(step, "py_func", None)
     if py_func is None:
         raise DffsmError(
-            f"{owner}.compiled_step is {type(step).__name__}, not a numba function: "
+            f"{owner}.compiled().step is {type(step).__name__}, not a numba function: "
             f"decorate it with @numba.njit; the signature is {wanted}"
         )
     params = [
@@ -181,7 +214,7 @@ def check_step(owner: str, step: Any) -> None:
     ]
     if len(params) != 6:
         got = f"{py_func.__name__}({', '.join(p.name for p in params)})"
-        raise DffsmError(f"{owner}.compiled_step is {got}; the signature is {wanted}")
+        raise DffsmError(f"{owner}.compiled().step is {got}; the signature is {wanted}")
 
 
 class TickBuilder:
@@ -196,9 +229,12 @@ class TickBuilder:
         reference: The desired paths (:class:`~dffsm.references.TaskReference`).
         period: Control period [s].
         needs: What the step needs (:data:`NEEDS`).
+        npar: Entries of the controller's logged ``theta_hat`` (``tick.sizes.npar``).
     """
 
-    def __init__(self, robot: Any, reference: Any, period: float, needs: tuple[str, ...]) -> None:
+    def __init__(
+        self, robot: Any, reference: Any, period: float, needs: tuple[str, ...], npar: int = 0
+    ) -> None:
         """Allocate the arrays of one tick."""
         from ..model.jhat import support_table
         from ..model.kinematics import fk_tables
@@ -207,7 +243,7 @@ class TickBuilder:
         model = robot.model
         nq, nv, n, m, nb = robot.nq, robot.nv, robot.n, robot.m, robot.nb
         pe, nbod = len(robot.pos_rows), model.njoints - 1
-        self.sizes = TickSizes(nq, nv, n, m, nb, nbod, m // pe, pe, 0)
+        self.sizes = TickSizes(nq, nv, n, m, nb, nbod, m // pe, pe, int(npar))
         self.data = model.createData()
         self.fk = tuple(np.ascontiguousarray(a).ravel() for a in fk_tables(model))
         frames = [model.frames[i] for i in robot.frame_ids]
@@ -300,7 +336,7 @@ class CompiledController(Controller):
         """Start from :meth:`compiled`'s initial state."""
         form = self.compiled()
         check_step(type(self).__name__, form.step)
-        builder = TickBuilder(self.robot, self.reference, self.h, form.needs)
+        builder = TickBuilder(self.robot, self.reference, self.h, form.needs, theta_width(form))
         self._run = (form, builder, form.state.copy(), np.zeros(max(form.work, 1)))
         self._tau = np.zeros(self.robot.n)
         self._k = 0
@@ -322,9 +358,20 @@ class CompiledController(Controller):
         obs = getattr(self, "observer", None)
         d_hat = obs.estimate if obs is not None else np.zeros(self.robot.n)
         tick = builder.build(self._k, t, measurement, d_hat)
-        status = int(form.step(tick, form.gains, form.tables, state, work, self._tau))
+        try:
+            status = form.step(tick, form.gains, form.tables, state, work, self._tau)
+        except NumbaError as exc:
+            raise DffsmError(
+                f"the compiled step of {type(self).__name__} does not compile: "
+                f"{compile_error_summary(exc)}"
+            ) from exc
+        if not isinstance(status, (int, np.integer)) or isinstance(status, bool):
+            raise DffsmError(
+                f"{type(self).__name__}'s compiled step returned {status!r}; it must return an "
+                "int: 0, or a code of CompiledForm.failures"
+            )
         if status != 0:
-            why = form.failures.get(status, f"its compiled step returned {status}")
+            why = form.failures.get(int(status), f"its compiled step returned {status}")
             raise DffsmError(f"{type(self).__name__}: {why} at t={t:g} s")
         self._k += 1
         self._last = (tick.v[self.robot.nb :].copy(), tick.M.reshape(self.robot.n, -1).copy(),
@@ -338,11 +385,51 @@ class CompiledController(Controller):
             obs.advance(*self._last, tau, self.h)
 
     @property
-    def compiled_state(self) -> np.ndarray | None:
-        """The step's state now (None before :meth:`reset`)."""
-        return None if self._run is None else self._run[2]
+    def theta_hat(self) -> np.ndarray | None:
+        """The state's ``theta_hat`` slice, if the form logs one (``CompiledForm.outputs``)."""
+        form, state = (self._run[0], self._run[2]) if self._run is not None else (None, None)
+        if form is None or state is None:
+            form = self.compiled()
+            state = form.state
+        if "theta_hat" not in form.outputs:
+            return None
+        return np.array(state[form.outputs["theta_hat"]])
+
+    @property
+    def delta_hat(self) -> np.ndarray | None:
+        """The estimate of the observer the controller keeps as ``self.observer``, if any."""
+        obs = getattr(self, "observer", None)
+        return None if obs is None else obs.estimate
 
     def set_compiled_state(self, state: np.ndarray) -> None:
         """Take back the state after a fused run (see :meth:`Controller.set_compiled_state`)."""
         if self._run is not None:
             self._run[2][:] = state
+
+
+def theta_width(form: CompiledForm | None) -> int:
+    """Entries of a form's logged ``theta_hat`` (0 if it logs none).
+
+    Args:
+        form: The form.
+
+    Returns:
+        The width.
+    """
+    if form is None or "theta_hat" not in form.outputs:
+        return 0
+    return len(range(*form.outputs["theta_hat"].indices(form.state.size)))
+
+
+def compile_error_summary(exc: BaseException) -> str:
+    """The gist of a numba compile error: its first lines, without numba's help text.
+
+    Args:
+        exc: The error.
+
+    Returns:
+        One or a few lines.
+    """
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    keep = [ln for ln in lines if not ln.startswith(("During:", "File ", "^", "<source"))]
+    return " ".join(keep[:3])[:400]

@@ -101,6 +101,18 @@ def _instantiate(kind: str, spec: str, cls: type, args: tuple[Any, ...], params:
         ) from exc
 
 
+def _refuse_plugin_table(kind: str, spec: str, cls: type, params: Mapping[str, Any]) -> None:
+    """A built-in reads its own gains table: a plug-in's parameters given to it are a mistake."""
+    if params:
+        table = getattr(cls, "params_table", "?")
+        raise PluginError(
+            kind,
+            spec,
+            f"is a built-in, whose gains are in [{table}]; [{kind}_params] holds a plug-in's "
+            "keyword parameters",
+        )
+
+
 def make_observer(
     scenario: Scenario,
     robot: FreeFloatingRobot,
@@ -129,6 +141,7 @@ def make_observer(
     cls, _ = _load("observer", spec, scenario_folder(scenario))
     make = getattr(cls, "from_scenario", None)
     if make is not None and spec in registry.OBSERVERS:
+        _refuse_plugin_table("observer", spec, cls, scenario.observer_params)
         return make(scenario, robot)
     obs = _instantiate("observer", spec, cls, (robot, reference, period), scenario.observer_params)
     return obs
@@ -174,6 +187,7 @@ def make_controller(
     spec = scenario.control.controller
     cls, options = _load("controller", spec, scenario_folder(scenario))
     if spec in registry.CONTROLLERS:
+        _refuse_plugin_table("controller", spec, cls, scenario.controller_params)
         ctrl = cls.from_scenario(scenario, robot, reference, period, name=spec, **options)  # type: ignore[attr-defined]
     else:
         params = dict(scenario.controller_params)

@@ -90,9 +90,10 @@ def adaptive_law_into(
 class AdaptiveLaw(ABC):
     """How ``theta_hat`` moves, given the regressor term ``Y_k' z_1`` of each tick.
 
-    A law is made as ``Class(gamma_k=..., mu_k=..., theta0=..., **params)``:
-    the ADSC's rate and leakage gains (``[adsc]``), the prior, and the
-    scenario's ``[adaptive_law_params]``.
+    A law is made as ``Class(gamma_k, mu_k, theta0, **params)``: the ADSC's
+    rate and leakage gains (``[adsc]``), the prior, and the scenario's
+    ``[adaptive_law_params]`` as keywords. The compiled built-ins read the
+    gains and the prior the ADSC holds, which are the same numbers.
 
     Args:
         gamma_k: Adaptation rate [1/s per (m/s)].
@@ -125,6 +126,17 @@ class AdaptiveLaw(ABC):
         Returns:
             The next estimate (np) [m].
         """
+
+    @property
+    def compiled_code(self) -> int | None:
+        """The code of the compiled law the loops may run instead of :meth:`update`, or None.
+
+        None for a law in NumPy, and for a subclass of a built-in that overrides
+        ``update``: the compiled law would silently skip the override.
+        """
+        if self.code is None or type(self).update is not _Compiled.update:
+            return None
+        return self.code
 
     def describe(self) -> dict[str, Any]:
         """The law's settings for ``summary.json``.

@@ -197,6 +197,9 @@ def resolve(kind: str, spec: str, base: Path | None = None) -> tuple[type, Mappi
             module = importlib.import_module(where)
         except ImportError as exc:
             raise PluginError(kind, spec, f"cannot import module {where!r}: {exc}") from exc
+        except Exception as exc:  # the module's own code failed on import
+            why = f"{type(exc).__name__}: {exc}"
+            raise PluginError(kind, spec, f"importing module {where!r} failed: {why}") from exc
     cls = getattr(module, name, None)
     if not isinstance(cls, type):
         found = sorted(k for k, v in vars(module).items() if isinstance(v, type) and k[0] != "_")
@@ -219,7 +222,8 @@ def _load_file(kind: str, spec: str, path: Path) -> Any:
         raise PluginError(kind, spec, f"cannot read {path}: {exc.strerror or exc}") from exc
     # the content in the key: a file edited between two runs in one session is read anew
     digest = hashlib.sha1(str(path).encode() + b"\0" + text).hexdigest()[:12]
-    key = f"dffsm_plugin_{digest}_{path.stem}"
+    stem = "".join(c if c.isalnum() or c == "_" else "_" for c in path.stem)
+    key = f"dffsm_plugin_{digest}_{stem}"
     if key in sys.modules:
         return sys.modules[key]
     module_spec = importlib.util.spec_from_file_location(key, path)

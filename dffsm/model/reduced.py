@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
 
 from ..exceptions import DffsmError
+from .elimination import base_elimination_into, reduced_coriolis_into
 
 __all__ = ["ReducedDynamics", "ReducedModel"]
 
@@ -97,26 +97,23 @@ class ReducedModel:
         self._T0 = np.zeros((model.nv, self.n))
         self._T0[nb:] = np.eye(self.n)
 
-    def base_map(self, H: np.ndarray) -> np.ndarray:
-        """Solve ``H_bb X = H_bm`` by Cholesky; ``G = -X``.
-
-        Args:
-            H: Full joint-space inertia (nv x nv).
-
-        Returns:
-            X (nb x n).
+    def _eliminate(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``crba`` and :func:`~dffsm.model.elimination.base_elimination_into`: ``(T, M*, nu)``.
 
         Raises:
             DffsmError: If ``H_bb`` is not positive definite.
         """
-        nb = self.nb
-        _, X, info = dposv(H[:nb, :nb], H[:nb, nb:])
-        if info != 0:
+        nb, n, nv = self.nb, self.n, self.model.nv
+        H = pin.crba(self.model, self.data, q)
+        T, M, nu = self._T0.copy(), np.empty(n * n), np.empty(nv)
+        A, L = np.empty(nb * nb), np.empty(nb * nb)
+        dq = np.ascontiguousarray(dq, dtype=float)
+        if not base_elimination_into(H, dq, nb, n, T.reshape(-1), M, nu, A, L):
             raise DffsmError(
-                f"the base inertia H_bb is not positive definite (LAPACK dposv info={info}); "
+                "the base inertia H_bb is not positive definite; "
                 "check the base link's mass and inertia"
             )
-        return np.asarray(X)
+        return T, M.reshape(n, n), nu
 
     def velocity_map(self, q: np.ndarray) -> np.ndarray:
         """``T(q)`` alone (nv x n).
@@ -126,14 +123,17 @@ class ReducedModel:
 
         Returns:
             The velocity map.
+
+        Raises:
+            DffsmError: If ``H_bb`` is not positive definite.
         """
-        H = pin.crba(self.model, self.data, q)
-        T = self._T0.copy()
-        T[: self.nb] = -self.base_map(H)
-        return T
+        return self._eliminate(q, np.zeros(self.n))[0]
 
     def compute(self, q: np.ndarray, dq: np.ndarray) -> ReducedDynamics:
         """Reduced dynamics at ``(q, dq)``; inputs are not checked here.
+
+        The base elimination and ``C* = T' C T`` are the compiled functions both
+        simulation loops call (:mod:`dffsm.model.elimination`).
 
         Args:
             q: Full configuration (nq).
@@ -141,16 +141,15 @@ class ReducedModel:
 
         Returns:
             The reduced model.
+
+        Raises:
+            DffsmError: If ``H_bb`` is not positive definite.
         """
-        model, data, nb = self.model, self.data, self.nb
-        H = pin.crba(model, data, q)
-        T = self._T0.copy()
-        T[:nb] = -self.base_map(H)
-        # T'HT = H_m: T, because the base rows H_b: T vanish at zero momentum
-        M = H[nb:] @ T
-        nu = T @ dq
+        model, data, nb, n = self.model, self.data, self.nb, self.n
+        T, M, nu = self._eliminate(q, dq)
         Cfull = pin.computeCoriolisMatrix(model, data, q, nu)
-        C = T.T @ (Cfull @ T)
+        C, CT = np.empty(n * n), np.empty(model.nv * n)
+        reduced_coriolis_into(Cfull, T.reshape(-1), CT, C, model.nv, n, nb)
         rows = self._row_index
         Je = np.concatenate(
             [
@@ -160,7 +159,7 @@ class ReducedModel:
         )
         J = Je @ T
         x = self.task_coordinates()
-        return ReducedDynamics(M=M, C=C, J=J, x=x, T=T, nu=nu)
+        return ReducedDynamics(M=M, C=C.reshape(n, n), J=J, x=x, T=T, nu=nu)
 
     def task_coordinates(self) -> np.ndarray:
         """Task coordinates from the joint placements already in ``data``.

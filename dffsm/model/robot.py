@@ -1,10 +1,9 @@
 """A free-floating robot: a URDF tree on a floating root joint, loaded in Pinocchio.
 
-:func:`load_robot` reads a URDF or xacro file (or a shipped robot by name),
-adds the root joint (planar or free-flyer), sets gravity to zero and checks
-the end-effector frames and the inertias. :class:`FreeFloatingRobot` gives the
-reduced dynamics, the zero-momentum velocity, the kinematic parameters and
-perturbed copies.
+:func:`load_robot` reads a URDF or xacro file (or a shipped robot by name), adds
+the root joint, sets gravity to zero and checks the frames and inertias.
+:class:`FreeFloatingRobot` gives the reduced dynamics, the zero-momentum
+velocity, the kinematic parameters and perturbed copies.
 
 Conventions:
     * Full configuration ``q`` is Pinocchio's (planar root: x, y, cos, sin;

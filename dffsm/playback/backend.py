@@ -1,6 +1,6 @@
 """meshcat, imported on use, and the stand-ins that record what it would be sent.
 
-meshcat is an optional dependency (``dffsm[viz]``): :func:`_meshcat` imports it
+meshcat is an optional dependency (``dffsm[viz]``): :func:`meshcat_module` imports it
 or raises :class:`~dffsm.playback.errors.ViewerError` with an install hint.
 """
 
@@ -17,7 +17,7 @@ from .errors import ViewerError
 _INSTALL_HINT = "pip install 'dffsm[viz]' (or: pip install meshcat)"
 
 
-def _meshcat() -> Any:
+def meshcat_module() -> Any:
     """Import meshcat (and its geometry module), or say how to install it."""
     try:
         with warnings.catch_warnings():  # meshcat's server module imports a deprecated zmq API
@@ -32,20 +32,22 @@ def _meshcat() -> Any:
     return meshcat
 
 
-def _pinocchio_visualizer_class() -> Any:
-    _meshcat()
+def pinocchio_visualizer_class() -> Any:
+    """Pinocchio's ``MeshcatVisualizer`` class (meshcat imported on use, with its install hint)."""
+    meshcat_module()
     from pinocchio.visualize import MeshcatVisualizer
 
     return MeshcatVisualizer
 
 
-def _packb(obj: Any) -> bytes:
+def packb(obj: Any) -> bytes:
+    """``obj`` packed as msgpack, as meshcat's viewer reads it."""
     import umsgpack
 
     return bytes(umsgpack.packb(obj))
 
 
-def _f32(a: np.ndarray) -> Any:
+def f32(a: np.ndarray) -> Any:
     """A float32 array as msgpack-lite's Float32Array extension (meshcat's encoding)."""
     import umsgpack
 

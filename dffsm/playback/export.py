@@ -16,9 +16,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..results import Result, write_atomic
-from .backend import _packb
+from .backend import packb
 from .frames import EXPORT_FPS
-from .page import EMBEDDED_BOOT, _page, _viewer_js
+from .page import EMBEDDED_BOOT, render_page, viewer_js
 from .scene import Scene, build_scene
 
 if TYPE_CHECKING:
@@ -44,7 +44,7 @@ def _payload(commands: Sequence[Mapping[str, Any]]) -> bytes:
         ):
             k = blobs.setdefault(inner["data"], len(blobs))
             cmd = {**cmd, "object": {**obj, "object": {**inner, "data": f"{_BLOB_MARK}{k}"}}}  # type: ignore[dict-item]
-        packed.append(_packb(dict(cmd)))
+        packed.append(packb(dict(cmd)))
     out = [struct.pack("<I", len(blobs))]
     for text in blobs:
         data = text.encode("utf-8")
@@ -73,7 +73,7 @@ def scene_html(scene: Scene) -> str:
         + base64.b64encode(data).decode("ascii")
         + "</script>"
     )
-    return _page(scene.title, f"<script>{_viewer_js()}</script>", EMBEDDED_BOOT, payload)
+    return render_page(scene.title, f"<script>{viewer_js()}</script>", EMBEDDED_BOOT, payload)
 
 
 def to_html(

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .backend import _f32
+from .backend import f32
 
 _AXIS_COLOURS = (0xFF4D4D, 0x4DFF6A, 0x4D8DFF)
 
@@ -52,7 +52,7 @@ def _points_geometry(points: np.ndarray) -> dict[str, Any]:
                 "position": {
                     "itemSize": 3,
                     "type": "Float32Array",
-                    "array": _f32(np.asarray(points, dtype=float).reshape(-1, 3)),
+                    "array": f32(np.asarray(points, dtype=float).reshape(-1, 3)),
                     "normalized": False,
                 }
             }
@@ -206,8 +206,8 @@ def _split_pose(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _track_pair(times: np.ndarray, pos: np.ndarray, quat: np.ndarray) -> list[dict[str, Any]]:
     return [
-        {"name": ".position", "type": "vector3", "times": _f32(times), "values": _f32(pos)},
-        {"name": ".quaternion", "type": "quaternion", "times": _f32(times), "values": _f32(quat)},
+        {"name": ".position", "type": "vector3", "times": f32(times), "values": f32(pos)},
+        {"name": ".quaternion", "type": "quaternion", "times": f32(times), "values": f32(quat)},
     ]
 
 

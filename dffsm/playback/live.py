@@ -25,10 +25,10 @@ from typing import IO, TYPE_CHECKING, Any
 
 from ..exceptions import InvalidParameterError
 from ..results import Result
-from .backend import _meshcat, _packb
+from .backend import meshcat_module, packb
 from .errors import PortInUseError, ViewerError
 from .frames import LIVE_FPS
-from .page import LIVE_BOOT, _page
+from .page import LIVE_BOOT, render_page
 from .scene import Scene, build_scene
 
 if TYPE_CHECKING:
@@ -102,7 +102,7 @@ def _serve(port: int | None, parent: int) -> None:
     import tornado.web
     from meshcat.servers import zmqserver as zs
 
-    page = _page("dffsm viewer", '<script src="main.min.js"></script>', LIVE_BOOT)
+    page = render_page("dffsm viewer", '<script src="main.min.js"></script>', LIVE_BOOT)
 
     class PageHandler(tornado.web.RequestHandler):
         def get(self) -> None:
@@ -169,7 +169,7 @@ class LiveViewer:
             ViewerError: If meshcat is missing or the server does not start.
             PortInUseError: If ``port`` is taken.
         """
-        _meshcat()
+        meshcat_module()
         import zmq
 
         if port is not None:
@@ -257,7 +257,7 @@ class LiveViewer:
         """
         for cmd in commands:
             reply = self._request(
-                [str(cmd["type"]).encode(), str(cmd.get("path", "")).encode(), _packb(dict(cmd))]
+                [str(cmd["type"]).encode(), str(cmd.get("path", "")).encode(), packb(dict(cmd))]
             )
             if reply != b"ok":
                 raise ViewerError(f"the meshcat server refused {cmd['type']}: {reply!r}")

@@ -1,7 +1,7 @@
 """The HTML page that shows a scene: the template, stylesheet and scripts in ``assets/``.
 
 The page (``assets/page.html``) is a :class:`string.Template`; its ``$name``
-placeholders are filled by :func:`_page` only, each with a value of a known
+placeholders are filled by :func:`render_page` only, each with a value of a known
 kind:
 
 * ``$title``: plain text, HTML-escaped here;
@@ -22,7 +22,7 @@ from importlib.resources import files
 from pathlib import Path
 from string import Template
 
-from .backend import _meshcat
+from .backend import meshcat_module
 from .errors import ViewerError
 
 #: The asset files, in ``dffsm/playback/assets/`` (package data, shipped in the wheel).
@@ -47,7 +47,7 @@ def _inline(name: str, end_tag: str) -> str:
     return text
 
 
-def _page(title: str, viewer_script: str, boot: str, payload: str = "") -> str:
+def render_page(title: str, viewer_script: str, boot: str, payload: str = "") -> str:
     """The page, from the template.
 
     Args:
@@ -73,9 +73,9 @@ def _page(title: str, viewer_script: str, boot: str, payload: str = "") -> str:
     )
 
 
-def _viewer_js() -> str:
+def viewer_js() -> str:
     """The viewer script of meshcat (three.js and MeshCat.Viewer), safe to inline."""
-    mc = _meshcat()
+    mc = meshcat_module()
     path = Path(mc.__file__).parent / "viewer" / "dist" / "main.min.js"
     if not path.is_file():
         raise ViewerError(f"meshcat's viewer script is missing: {path}; reinstall meshcat")

@@ -38,7 +38,7 @@ _LOG_FLOOR = 1e-12
 _AXES = ("x", "y", "z")
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
     """Import ``matplotlib.pyplot`` with the non-interactive Agg backend.
 
     Returns:
@@ -90,7 +90,7 @@ def _mark_transient(ax: Any, transient: float | None) -> None:
         ax.axvline(transient, color="0.4", linestyle=":", linewidth=1.2, label="transient")
 
 
-def _save(fig: Any, path: str | Path, title: str | None = None) -> Path:
+def save_figure(fig: Any, path: str | Path, title: str | None = None) -> Path:
     """Title and lay out ``fig``, write it as a PNG at ``path`` atomically, and close it.
 
     Args:
@@ -104,7 +104,7 @@ def _save(fig: Any, path: str | Path, title: str | None = None) -> Path:
     if title is not None:
         fig.suptitle(title)
     fig.tight_layout()
-    plt = _pyplot()
+    plt = pyplot()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
@@ -128,7 +128,7 @@ def tracking(result: Result, path: str | Path) -> Path:
     Returns:
         The path written.
     """
-    plt = _pyplot()
+    plt = pyplot()
     names = _names(result)
     n_ee, dim = result.n_ee, result.ee_dim
     n_coord = min(dim, len(_AXES))
@@ -163,7 +163,7 @@ def tracking(result: Result, path: str | Path) -> Path:
             ax.legend(fontsize="x-small", ncol=2)
         if k == n_coord - 1:
             ax.set_xlabel("t [s]")
-    return _save(fig, path, _title(result, "end-effector tracking"))
+    return save_figure(fig, path, _title(result, "end-effector tracking"))
 
 
 def torques(result: Result, path: str | Path) -> Path:
@@ -176,7 +176,7 @@ def torques(result: Result, path: str | Path) -> Path:
     Returns:
         The path written.
     """
-    plt = _pyplot()
+    plt = pyplot()
     names = _names(result)
     joints = _joint_names(result)
     groups = _joint_groups(result)
@@ -191,7 +191,7 @@ def torques(result: Result, path: str | Path) -> Path:
         if len(group):
             ax.legend(fontsize="small", loc="upper right")
     axes[-1].set_xlabel("t [s]")
-    return _save(fig, path, _title(result, "joint torques"))
+    return save_figure(fig, path, _title(result, "joint torques"))
 
 
 def errors(result: Result, path: str | Path) -> Path:
@@ -204,7 +204,7 @@ def errors(result: Result, path: str | Path) -> Path:
     Returns:
         The path written.
     """
-    plt = _pyplot()
+    plt = pyplot()
     e = np.maximum(result.error_norms(), _LOG_FLOOR)
     fig, ax = plt.subplots(figsize=(9, 4))
     for i, name in enumerate(_names(result)[: e.shape[1]]):
@@ -215,7 +215,7 @@ def errors(result: Result, path: str | Path) -> Path:
     ax.grid(True, which="both", alpha=0.4)
     ax.legend(fontsize="small")
     ax.set_title(_title(result, "tracking error"))
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def observer(result: Result, path: str | Path) -> Path:
@@ -231,7 +231,7 @@ def observer(result: Result, path: str | Path) -> Path:
     Returns:
         The path written.
     """
-    plt = _pyplot()
+    plt = pyplot()
     names = _names(result)
     joints = _joint_names(result)
     groups = _joint_groups(result)
@@ -259,7 +259,7 @@ def observer(result: Result, path: str | Path) -> Path:
     ax_norm.set_xlabel("t [s]")
     ax_norm.set_ylabel("||delta - delta_hat|| [N m]")
     ax_norm.grid(True, alpha=0.4)
-    return _save(fig, path, _title(result, "disturbance observer"))
+    return save_figure(fig, path, _title(result, "disturbance observer"))
 
 
 def save_all(result: Result, folder: str | Path) -> list[Path]:
@@ -299,7 +299,7 @@ def compare_errors(results: Mapping[str, Result], path: str | Path) -> Path:
     """
     if not results:
         raise DffsmError("compare_errors needs at least one result")
-    plt = _pyplot()
+    plt = pyplot()
     first = next(iter(results.values()))
     names = _names(first)
     n_ee = first.n_ee
@@ -317,7 +317,7 @@ def compare_errors(results: Mapping[str, Result], path: str | Path) -> Path:
         ax.grid(True, which="both", alpha=0.4)
         ax.legend(fontsize="small")
     axes[-1].set_xlabel("t [s]")
-    return _save(fig, path, "tracking error by controller")
+    return save_figure(fig, path, "tracking error by controller")
 
 
 def comparison_table(results: Mapping[str, Result]) -> tuple[str, str]:

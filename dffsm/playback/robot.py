@@ -10,7 +10,7 @@ import numpy as np
 
 from ..exceptions import DffsmError
 from ..results import Result, ResultError
-from .backend import _pinocchio_visualizer_class
+from .backend import pinocchio_visualizer_class
 from .errors import RobotMismatchError
 
 if TYPE_CHECKING:
@@ -156,7 +156,7 @@ def robot_visualizer(robot: FreeFloatingRobot, viewer: Any, root: str = "robot")
     """
     import pinocchio as pin
 
-    visualizer_class = _pinocchio_visualizer_class()
+    visualizer_class = pinocchio_visualizer_class()
     try:
         visual = pin.buildGeomFromUrdfString(
             robot.model, robot.urdf, pin.GeometryType.VISUAL, package_dirs=_package_dirs(robot)

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..results import Result, ResultError
-from .backend import _meshcat, _PoseCapture, _Recorder
+from .backend import _PoseCapture, _Recorder, meshcat_module
 from .frames import EXPORT_FPS, _check_rates, frame_indices
 from .geometry import (
     _crosshair,
@@ -475,7 +475,7 @@ def build_scene(
         RobotMismatchError: If the result is from another robot.
         InvalidParameterError: If ``fps`` or ``speed`` is out of range.
     """
-    mc = _meshcat()
+    mc = meshcat_module()
     _check_rates(fps, speed)
     if robot is None:
         robot = robot_for_result(result)

@@ -34,7 +34,7 @@ with :mod:`~dffsm.playback.page` and the page's assets in
 from __future__ import annotations
 
 # `X as X`: re-exported private names (the tests and the server's child process use them)
-from .backend import _meshcat as _meshcat
+from .backend import meshcat_module as meshcat_module
 from .errors import PortInUseError, RobotMismatchError, ViewerError
 from .export import scene_html, to_html
 from .frames import EXPORT_FPS, LIVE_FPS, frame_indices

@@ -9,7 +9,6 @@ only when every arm joint is a plain 1-DoF joint (its block is the identity).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -29,7 +28,7 @@ from ..measurement import Measurement
 from ..model.kinematics import fk_tables
 from ..model.robot import FreeFloatingRobot
 from ..references import Disturbance
-from .integrators import chart_velocity, rk4_step
+from .integrators import chart_velocity
 
 __all__ = ["MAX_SPEED", "Plant", "PlantBase", "speed_problem"]
 
@@ -349,24 +348,6 @@ class Plant(PlantBase):
             j += 1
         self.q, self.v, self.t = q, v, (j * dt if use_table else t)
         return a_start if a_start is not None else np.zeros(self.robot.nv)
-
-    def step_reference(self, tau: np.ndarray, h: float) -> None:
-        """The same step through the plain :func:`~dffsm.simulation.integrators.rk4_step` (tests).
-
-        Args:
-            tau: Applied arm torques (n) [N m].
-            h: Control period [s].
-        """
-        dt = h / self.substeps
-        for _ in range(self.substeps):
-            t = self.t
-            times = iter((t, t + 0.5 * dt, t + 0.5 * dt, t + dt))
-
-            def accel(q: np.ndarray, v: np.ndarray, times: Iterator[float] = times) -> np.ndarray:
-                return self.accel(q, v, tau, next(times))
-
-            self.q, self.v = rk4_step(self.model, self.q, self.v, accel, dt)
-            self.t = t + dt
 
     @property
     def ee_tables(self) -> tuple[Any, ...] | None:

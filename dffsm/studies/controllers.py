@@ -8,12 +8,19 @@ observer estimate is decided from the run itself (``Result.outputs``).
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
 
 from ..control import registry
 from .errors import SweepError
 
-__all__ = ["GAIN_TABLES", "check_controllers", "controller_names", "gain_tables"]
+__all__ = [
+    "GAIN_TABLES",
+    "check_controllers",
+    "controller_names",
+    "gain_tables",
+    "run_label",
+]
 
 #: The tables a plug-in's parameters live in.
 _PLUGIN_TABLES = ("controller_params", "observer_params")
@@ -48,6 +55,25 @@ def check_controllers(names: Sequence[object], where: str) -> None:
                 value=name,
                 valid=valid,
             )
+
+
+def run_label(controller: str) -> str:
+    """A controller's name as it can stand in a file name (a run id, a folder).
+
+    A registered name is itself; a plug-in spec (``"plugins/mine.py:Mine"``)
+    becomes its class and a short digest of the spec (``"Mine-3f2a9c"``).
+
+    Args:
+        controller: A registered name or a plug-in spec.
+
+    Returns:
+        The label.
+    """
+    if not registry.is_plugin_spec(controller):
+        return controller
+    cls = controller.rpartition(":")[2]
+    safe = "".join(c if c.isalnum() or c in "_-" else "_" for c in cls) or "plugin"
+    return f"{safe}-{hashlib.sha1(controller.encode()).hexdigest()[:6]}"
 
 
 def gain_tables(controller: str) -> tuple[str, ...]:

@@ -24,9 +24,9 @@ def error_plots(out: Path, records: Sequence[Record]) -> None:
         records: The runs' records.
     """
     # playback.plots owns the Agg set-up and the atomic PNG writer; not public there yet
-    from ..playback.plots import _pyplot, _save
+    from ..playback.plots import pyplot, save_figure
 
-    plt = _pyplot()
+    plt = pyplot()
     arms = next((a for a in (arm_names(r["metrics"]) for r in records) if a), [])
     if not arms:
         return
@@ -41,9 +41,9 @@ def error_plots(out: Path, records: Sequence[Record]) -> None:
         labels.append(f"{c}\n({len(ok)} ok" + (f", {bad} failed)" if bad else ")"))
         for a in arms:
             data[a].append(np.array([1e3 * r["metrics"][f"rms_{a}_m"] for r in ok]))
-    _save(_box(plt, arms, data, labels, label), out / "errors_box.png")
+    save_figure(_box(plt, arms, data, labels, label), out / "errors_box.png")
     runs = [sum(r["controller"] == c for r in records) for c in controllers]
-    _save(_cdf(plt, arms, data, controllers, runs, label), out / "errors_cdf.png")
+    save_figure(_cdf(plt, arms, data, controllers, runs, label), out / "errors_cdf.png")
 
 
 def _box(

@@ -44,12 +44,28 @@ def write_scenario(
     robot = tables.get("robot")
     if isinstance(robot, dict) and "path" in robot:
         robot["path"] = robot_path({"robot": robot}, source)
+    _absolute_plugins(tables, source)
     comment = "".join(f"# {line}\n" for line in header.splitlines())
     text = comment + tomli_w.dumps(tables)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(path, lambda fh: fh.write(text))
     return path
+
+
+def _absolute_plugins(tables: dict[str, Any], source: str) -> None:
+    """Plug-in files named relative to ``source``'s folder, made absolute (in place)."""
+    if not source:
+        return
+    base = Path(source).parent
+    keys = (("control", "controller"), ("control", "observer"), ("adsc", "adaptive_law"))
+    for table, key in keys:
+        spec = tables.get(table, {}).get(key)
+        if not isinstance(spec, str) or ":" not in spec:
+            continue
+        where, _, cls = spec.rpartition(":")
+        if (where.endswith(".py") or "/" in where) and not Path(where).is_absolute():
+            tables[table][key] = f"{(base / where).resolve()}:{cls}"
 
 
 def robot_path(scenario: Scenario | Mapping[str, Any], source: str = "") -> str:

@@ -62,7 +62,7 @@ import numpy as np
 
 from ..scenario import Scenario, ScenarioError, load_scenario, scenario_from_dict
 from ..toml_files import TomlError, read_toml
-from .controllers import check_controllers
+from .controllers import check_controllers, run_label
 from .errors import SweepError
 from .parameters import Parameter, parse_parameters
 from .runs import RunTask
@@ -223,7 +223,7 @@ class SweepSpec:
                 name = str(data["control"]["controller"])
                 out.append(
                     RunTask(
-                        run_id=f"{i:05d}-{name}",
+                        run_id=f"{i:05d}-{run_label(name)}",
                         sample=i,
                         controller=name,
                         seed=int(data["control"]["seed"]),

@@ -454,7 +454,7 @@ class AdscController(Controller):
         m = xd.size
         self._ref[:m], self._ref[m : 2 * m] = xd, xd_dot
         d_hat = np.zeros(n) if self.observer is None else self.observer.estimate
-        code = self.law.code
+        code = self.law.compiled_code
         compiled = code is not None
         before = self.theta.copy()
         status = adsc_tick(
@@ -482,16 +482,6 @@ class AdscController(Controller):
             dq, M, C = self._last
             self.observer.advance(dq, M, C, tau, self.h)
 
-    def state(self) -> dict[str, Any]:
-        """The controller's state by name (see :meth:`Controller.state`)."""
-        return {"theta": self.theta, "alpha_bar": self.alpha_bar, "started": self.started}
-
-    def set_state(self, state: dict[str, Any]) -> None:
-        """Take a state :meth:`state` gave (see :meth:`Controller.set_state`)."""
-        self.theta = np.array(state["theta"], dtype=float)
-        self.alpha_bar = np.array(state["alpha_bar"], dtype=float)
-        self.started = bool(state["started"])
-
     def compiled(self) -> CompiledForm | None:
         """:func:`adsc_compiled_step`, unless the adaptive law has no compiled form.
 
@@ -501,12 +491,12 @@ class AdscController(Controller):
         Raises:
             UnsupportedRunError: If the adaptive law has no compiled form.
         """
-        if self.law.code is None:
+        if self.law.compiled_code is None:
             raise UnsupportedRunError(
                 f"the adaptive law {type(self.law).__name__} has no compiled form"
             )
         t = self.tables
-        law = np.array([self.law.code, int(self.adapt)], dtype=np.int64)
+        law = np.array([self.law.compiled_code, int(self.adapt)], dtype=np.int64)
         npar = self.theta0.size
         return CompiledForm(
             step=adsc_compiled_step,

@@ -12,19 +12,17 @@ the first reading and :meth:`~Controller.step` at every tick. See
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ...measurement import Measurement
-
-if TYPE_CHECKING:
-    from ..compiled import CompiledForm
+from ..hooks import CompiledHooks
 
 __all__ = ["Controller"]
 
 
-class Controller(ABC):
+class Controller(CompiledHooks, ABC):
     """Maps measurements to joint torques; it never touches the plant's model.
 
     Attributes:
@@ -78,41 +76,3 @@ class Controller(ABC):
     def theta_hat(self) -> np.ndarray | None:
         """Kinematic parameter estimate [m], if any."""
         return None
-
-    def state(self) -> dict[str, Any]:
-        """The internal state by name, for a loop that runs the step elsewhere (compiled).
-
-        Returns:
-            Name -> array (or scalar); empty for a stateless controller.
-        """
-        return {}
-
-    def set_state(self, state: dict[str, Any]) -> None:  # noqa: B027 - optional hook
-        """Take back a state of the form :meth:`state` returns.
-
-        Args:
-            state: Name -> array (or scalar).
-        """
-
-    def compiled(self) -> CompiledForm | None:
-        """The compiled form of the step for this run, or None (the object loop runs it).
-
-        Define it, with :meth:`set_compiled_state`, to run on the fused loop; the
-        signature of the step and the data it gets are in :mod:`dffsm.control.compiled`.
-        A subclass that overrides the step but not this is run on the object loop.
-
-        Returns:
-            The form, or None.
-
-        Raises:
-            UnsupportedRunError: To say why there is none for this run (the reason
-                goes to ``summary.json``'s ``loop``).
-        """
-        return None
-
-    def set_compiled_state(self, state: np.ndarray) -> None:  # noqa: B027 - optional hook
-        """Take back the state vector of :meth:`compiled` after a fused run.
-
-        Args:
-            state: The compiled step's state at the end of the run.
-        """

@@ -317,15 +317,6 @@ class ComputedTorquePD(Controller):
             raise DffsmError(f"damped least squares failed at t={t:g} s")
         return self._tau.copy()
 
-    def state(self) -> dict[str, Any]:
-        """The controller's state by name (see :meth:`Controller.state`)."""
-        return {"j_prev": self.j_prev}
-
-    def set_state(self, state: dict[str, Any]) -> None:
-        """Take a state :meth:`state` gave (see :meth:`Controller.set_state`)."""
-        j = state["j_prev"]
-        self.j_prev = None if j is None else np.array(j, dtype=float).ravel()
-
     def compiled(self) -> CompiledForm:
         """:func:`ct_pd_compiled_step` on the nominal ``J`` the loop computes.
 

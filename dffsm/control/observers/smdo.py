@@ -219,15 +219,6 @@ class SlidingModeObserver(Observer):
         if not smdo_step(dq, M, C, tau, h, self.gains_vector(), state, self._L, self._rr, self.n):
             raise DffsmError("M0 is not positive definite in the observer")
 
-    def state(self) -> dict[str, Any]:
-        """The observer's state by name (see :meth:`Observer.state`)."""
-        return {"xi_dot": self.xi_dot, "s_hat": self.s_hat, "delta_hat": self.delta_hat}
-
-    def set_state(self, state: dict[str, Any]) -> None:
-        """Take a state :meth:`state` gave (see :meth:`Observer.set_state`)."""
-        for name in ("xi_dot", "s_hat", "delta_hat"):
-            setattr(self, name, np.array(state[name], dtype=float))
-
     def compiled(self) -> CompiledForm:
         """:func:`smdo_compiled_step`.
 

@@ -59,7 +59,7 @@ def control_kernel(F, Cf, Jw, shape):
         tau,
     )
     if status != 0:
-        return k.CONTROLLER_FAILED + status
+        return k.CONTROLLER_FAILED + min(max(status, 1), 999)
     status = k.after_control(F, I, shape)
     if status != 0:
         return status
@@ -76,7 +76,7 @@ _OBSERVER_CALL = """    status = observer_step(
         tau,
     )
     if status != 0:
-        return k.OBSERVER_FAILED + status
+        return k.OBSERVER_FAILED + min(max(status, 1), 999)
 """
 
 
@@ -98,12 +98,35 @@ def cache_dir() -> Path:
 
 
 def _source_of(step: Any) -> bytes:
-    """The source text of the module that defines a step (its digest is part of the name)."""
+    """The sources a step's compiled code depends on: its module's, and its callees' modules'.
+
+    A step defined where there is no file (a notebook, ``python -c``) counts by
+    its own source text.
+    """
     func = getattr(step, "py_func", step)
+    files = {_file_of(func)}
+    for value in getattr(func, "__globals__", {}).values():
+        callee = getattr(value, "py_func", None)  # a numba function the step may call
+        if callee is not None:
+            files.add(_file_of(callee))
+    out = b""
+    for name in sorted(f for f in files if f):
+        try:
+            out += Path(name).read_bytes()
+        except OSError:
+            out += name.encode()
     try:
-        return Path(inspect.getfile(func)).read_bytes()
+        out += inspect.getsource(func).encode()
     except (OSError, TypeError):
-        return repr(func).encode()
+        out += func.__qualname__.encode()
+    return out
+
+
+def _file_of(func: Any) -> str:
+    try:
+        return inspect.getfile(func)
+    except TypeError:
+        return ""
 
 
 def _name_of(step: Any) -> str:
@@ -143,10 +166,16 @@ def control_kernel(controller_step: Any, observer_step: Any | None, needs: tuple
     name = f"dffsm_fused_{h.hexdigest()[:20]}"
     path = cache_dir() / f"{name}.py"
     if not path.exists():
-        # written once and never touched again: numba's cache keys on the file's stamp
+        # written once and never touched again: numba's cache keys on the file's stamp;
+        # a second process that races here finds the file made and leaves it alone
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            pass
+        finally:
+            tmp.unlink()
     spec = importlib.util.spec_from_file_location(name, path)
     if spec is None or spec.loader is None:
         raise DffsmError(f"cannot load the generated kernel {path}")

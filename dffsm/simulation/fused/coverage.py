@@ -15,8 +15,9 @@ from typing import Any
 import numba
 import numpy as np
 
-from ...control.compiled import CompiledForm
+from ...control.compiled import theta_width
 from ...control.controllers.base import Controller
+from ...control.hooks import CompiledHooks
 from ...control.observers.base import Observer
 from ...exceptions import UnsupportedRunError
 from ...model.kinematics import REVOLUTE_JOINTS
@@ -28,7 +29,6 @@ __all__ = [
     "check_table",
     "entry_point",
     "shape_sizes",
-    "theta_width",
     "unsupported",
 ]
 
@@ -44,7 +44,7 @@ def _form_problem(obj: Controller | Observer, what: str) -> str | None:
     step_owner, form_owner = _defined_in(cls, "step" if what == "controller" else "advance"), (
         _defined_in(cls, "compiled")
     )
-    if form_owner in (Controller, Observer):
+    if form_owner in (Controller, Observer, CompiledHooks):
         return f"the {what} {cls.__name__} has no compiled form (see dffsm.control.compiled)"
     if not issubclass(form_owner, step_owner):
         # a subclass changed the step but not its compiled form: the objects run it
@@ -108,14 +108,6 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         if sizes[name] >= 1 << bits:
             return f"{name} = {sizes[name]} is beyond the fused loop's {bits}-bit shape field"
     return None
-
-
-def theta_width(form: CompiledForm | None) -> int:
-    """Entries of the controller's logged ``theta_hat``."""
-    if form is None or "theta_hat" not in form.outputs:
-        return 0
-    s = form.outputs["theta_hat"]
-    return len(range(*s.indices(form.state.size)))
 
 
 def shape_sizes(plant: PlantBase, robot: Any, npar: int) -> dict[str, int]:

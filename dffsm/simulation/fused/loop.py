@@ -10,10 +10,11 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numba
 import numpy as np
 import pinocchio as pin
 
-from ...control.compiled import CompiledForm, check_step
+from ...control.compiled import CompiledForm, check_step, compile_error_summary, theta_width
 from ...control.controllers.base import Controller
 from ...control.observers.base import Observer
 from ...exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
@@ -30,7 +31,6 @@ from .coverage import (
     check_table,
     entry_point,
     shape_sizes,
-    theta_width,
     unsupported,
 )
 
@@ -263,14 +263,27 @@ class FastLoop:
         )
 
     def load_controller(self) -> None:
-        """Copy the controller's and observer's state (after their ``reset``) into the buffer."""
-        form = self.controller.compiled()
-        if form is not None:
-            self.view("c_state")[: form.state.size] = form.state
-        if self.observer is not None:
-            oform = self.observer.compiled()
-            if oform is not None:
-                self.view("o_state")[: oform.state.size] = oform.state
+        """Copy the controller's and observer's forms (after their ``reset``) into the buffer.
+
+        Raises:
+            DffsmError: If a form's step or sizes changed since the loop was laid out.
+        """
+        owners = (self.controller, self.observer)
+        for owner, old, prefix in zip(owners, self.forms, ("c", "o"), strict=True):
+            if owner is None or old is None:
+                continue
+            new = owner.compiled()
+            if new is None or new.step is not old.step or new.work != old.work or any(
+                a.size != b.size for a, b in zip((new.gains, new.tables, new.state),
+                                                  (old.gains, old.tables, old.state), strict=True)
+            ):  # fmt: skip
+                raise DffsmError(
+                    f"{type(owner).__name__}.compiled() changed its step or sizes after reset(); "
+                    "a run needs the same layout throughout"
+                )
+            self.view(f"{prefix}_gains")[: new.gains.size] = new.gains
+            self.view(f"{prefix}_state")[: new.state.size] = new.state
+            self.region_int(f"{prefix}_tables")[: new.tables.size] = new.tables
 
     def warm_up(self) -> None:
         """Compile or load (numba's disk cache) each kernel for the arrays this run passes.
@@ -306,7 +319,15 @@ class FastLoop:
             ),
             ("finish_kernel", k.finish_kernel, (F, a, shape)),
         ]
-        self._entries = {name: entry_point(kernel, args) for name, kernel, args in calls}
+        try:
+            self._entries = {name: entry_point(kernel, args) for name, kernel, args in calls}
+        except numba.core.errors.NumbaError as exc:
+            # the built-in kernels compile; what does not is a compiled step of one's own
+            names = [type(o).__name__ for o in (self.controller, self.observer) if o is not None]
+            raise DffsmError(
+                f"the compiled step of {' or '.join(names)} does not compile: "
+                f"{compile_error_summary(exc)}"
+            ) from exc
         self._kinds = kinds
         self.kernels_s = time.perf_counter() - start
 
@@ -340,9 +361,10 @@ class FastLoop:
             (k.OBSERVER_FAILED, oform, self.observer),
             (k.CONTROLLER_FAILED, form, self.controller),
         ):
-            if owner is not None and status > base:
+            if owner is not None and base < status < base + 1000:
                 code = status - base
-                why = owner.failures.get(code, f"its compiled step returned {code}")
+                beyond = " (or a code beyond 1..999)" if code == 999 else ""
+                why = owner.failures.get(code, f"its compiled step returned {code}{beyond}")
                 raise DffsmError(f"{type(which).__name__}: {why} at t={t:g} s")
         raise DffsmError(f"the fused loop stopped with unknown status {status} at t={t:g} s")
 
@@ -378,6 +400,19 @@ class FastLoop:
             The 1-D view.
         """
         return F[self._where[name]]
+
+    def region_int(self, name: str) -> np.ndarray:
+        """An int region of the buffer (a view), e.g. ``"c_tables"``.
+
+        Args:
+            name: Region name (see :data:`~dffsm.simulation.fused.layout.INT_REGIONS`).
+
+        Returns:
+            The 1-D int64 view.
+        """
+        r = f.INT_REGIONS.index(name)
+        o, size = self.I[f.INT_BASE + 2 * r], self.I[f.INT_BASE + 2 * r + 1]
+        return self.I[o : o + size]
 
     def set_counters(self, F: np.ndarray, tick: int, substep: int) -> None:
         """Set the tick and substep counters of a buffer laid out like ``self.F``.
