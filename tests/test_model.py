@@ -263,3 +263,29 @@ def test_compiled_body_rotations_match_pinocchio(robot, seed):
     data = robot.model.createData()
     pin.forwardKinematics(robot.model, data, q)
     np.testing.assert_allclose(kin.rotations_from_q(q), kin.rotations(data), atol=1e-14)
+
+
+@PROPERTY
+@given(seed=SEEDS)
+def test_compiled_base_elimination_matches_the_model(robot, seed):
+    """The loops' compiled T, M*, nu and C* equal the model API's (LAPACK) reduced dynamics."""
+    from dffsm.model.elimination import base_elimination_into, reduced_coriolis_into
+
+    q, dq = random_state(robot, seed)
+    red = robot.reduced_dynamics(q, dq)
+    nv, n, nb = robot.nv, robot.n, robot.nb
+    model, data = robot.model, robot.model.createData()
+    T = np.zeros((nv, n))
+    T[nb:] = np.eye(n)
+    M, nu, A, L = np.zeros(n * n), np.zeros(nv), np.zeros(nb * nb), np.zeros(nb * nb)
+    assert base_elimination_into(pin.crba(model, data, q), dq, nb, n, T.reshape(-1), M, nu, A, L)
+    C, CT = np.zeros(n * n), np.zeros(nv * n)
+    Cf = pin.computeCoriolisMatrix(model, data, q, nu)
+    reduced_coriolis_into(Cf, T.reshape(-1), CT, C, nv, n, nb)
+    scale = max(1.0, float(np.abs(red.M).max()))
+    np.testing.assert_allclose(T, red.T, atol=1e-12)
+    np.testing.assert_allclose(M.reshape(n, n), red.M, atol=1e-12 * scale)
+    np.testing.assert_allclose(nu, red.nu, atol=1e-12 * max(1.0, float(np.abs(red.nu).max())))
+    np.testing.assert_allclose(
+        C.reshape(n, n), red.C, atol=1e-11 * max(1.0, float(np.abs(red.C).max()))
+    )

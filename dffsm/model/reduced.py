@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dposv
 
 from ..exceptions import DffsmError
-from .elimination import base_elimination_into, reduced_coriolis_into
 
 __all__ = ["ReducedDynamics", "ReducedModel"]
 
@@ -97,23 +97,26 @@ class ReducedModel:
         self._T0 = np.zeros((model.nv, self.n))
         self._T0[nb:] = np.eye(self.n)
 
-    def _eliminate(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, ...]:
-        """``crba`` and :func:`~dffsm.model.elimination.base_elimination_into`: ``(T, M*, nu)``.
+    def base_map(self, H: np.ndarray) -> np.ndarray:
+        """Solve ``H_bb X = H_bm`` by Cholesky; ``G = -X``.
+
+        Args:
+            H: Full joint-space inertia (nv x nv).
+
+        Returns:
+            X (nb x n).
 
         Raises:
             DffsmError: If ``H_bb`` is not positive definite.
         """
-        nb, n, nv = self.nb, self.n, self.model.nv
-        H = pin.crba(self.model, self.data, q)
-        T, M, nu = self._T0.copy(), np.empty(n * n), np.empty(nv)
-        A, L = np.empty(nb * nb), np.empty(nb * nb)
-        dq = np.ascontiguousarray(dq, dtype=float)
-        if not base_elimination_into(H, dq, nb, n, T.reshape(-1), M, nu, A, L):
+        nb = self.nb
+        _, X, info = dposv(H[:nb, :nb], H[:nb, nb:])
+        if info != 0:
             raise DffsmError(
-                "the base inertia H_bb is not positive definite; "
+                f"the base inertia H_bb is not positive definite (LAPACK dposv info={info}); "
                 "check the base link's mass and inertia"
             )
-        return T, M.reshape(n, n), nu
+        return np.asarray(X)
 
     def velocity_map(self, q: np.ndarray) -> np.ndarray:
         """``T(q)`` alone (nv x n).
@@ -123,17 +126,20 @@ class ReducedModel:
 
         Returns:
             The velocity map.
-
-        Raises:
-            DffsmError: If ``H_bb`` is not positive definite.
         """
-        return self._eliminate(q, np.zeros(self.n))[0]
+        H = pin.crba(self.model, self.data, q)
+        T = self._T0.copy()
+        T[: self.nb] = -self.base_map(H)
+        return T
 
     def compute(self, q: np.ndarray, dq: np.ndarray) -> ReducedDynamics:
         """Reduced dynamics at ``(q, dq)``; inputs are not checked here.
 
-        The base elimination and ``C* = T' C T`` are the compiled functions both
-        simulation loops call (:mod:`dffsm.model.elimination`).
+        The model API's own path (LAPACK, NumPy products), which the tests hold
+        the compiled base elimination of the loops against. It also samples the
+        observer's ``c_0``: moving it onto the compiled functions changes
+        ``c_0`` by one ulp, which the observer amplifies to 3e-12 N m over the
+        60 s paper run, beyond what a refactoring may change.
 
         Args:
             q: Full configuration (nq).
@@ -141,15 +147,16 @@ class ReducedModel:
 
         Returns:
             The reduced model.
-
-        Raises:
-            DffsmError: If ``H_bb`` is not positive definite.
         """
-        model, data, nb, n = self.model, self.data, self.nb, self.n
-        T, M, nu = self._eliminate(q, dq)
+        model, data, nb = self.model, self.data, self.nb
+        H = pin.crba(model, data, q)
+        T = self._T0.copy()
+        T[:nb] = -self.base_map(H)
+        # T'HT = H_m: T, because the base rows H_b: T vanish at zero momentum
+        M = H[nb:] @ T
+        nu = T @ dq
         Cfull = pin.computeCoriolisMatrix(model, data, q, nu)
-        C, CT = np.empty(n * n), np.empty(model.nv * n)
-        reduced_coriolis_into(Cfull, T.reshape(-1), CT, C, model.nv, n, nb)
+        C = T.T @ (Cfull @ T)
         rows = self._row_index
         Je = np.concatenate(
             [
@@ -159,7 +166,7 @@ class ReducedModel:
         )
         J = Je @ T
         x = self.task_coordinates()
-        return ReducedDynamics(M=M, C=C.reshape(n, n), J=J, x=x, T=T, nu=nu)
+        return ReducedDynamics(M=M, C=C, J=J, x=x, T=T, nu=nu)
 
     def task_coordinates(self) -> np.ndarray:
         """Task coordinates from the joint placements already in ``data``.
