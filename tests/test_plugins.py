@@ -307,7 +307,7 @@ def test_outputs_follow_what_the_controller_estimates(tmp_path):
     assert with_obs.outputs == ("delta_hat", "theta_hat")
     assert without.outputs == () and without.theta_hat.shape == (len(without.t), 0)
     assert np.isfinite(run_metrics(with_obs)["observer_error_Nm"])
-    assert np.isnan(run_metrics(without)["observer_error_Nm"])
+    assert "observer_error_Nm" not in run_metrics(without)  # no column of NaNs
     names = [p.name for p in save_all(without, tmp_path / "ct")]
     assert "observer.png" not in names and "tracking.png" in names
     assert "observer.png" in [p.name for p in save_all(with_obs, tmp_path / "adsc")]

@@ -25,7 +25,7 @@ def run_metrics(result: Any) -> dict[str, float]:
         ``rms_<ee>_m`` and ``max_<ee>_m`` (tracking error after the transient, per
         arm), ``rms_m`` (the worse arm's RMS), ``max_tau_Nm``, ``rms_tau_Nm``
         (RMS of ``||tau||`` after the transient), ``observer_error_Nm`` (mean
-        ``||delta - delta_hat||`` after the transient; NaN for a run without an
+        ``||delta - delta_hat||`` after the transient; only for a run with an
         observer estimate), ``max_momentum``,
         ``wall_time_s`` (the control loop) and ``simulated_s``.
     """
@@ -41,11 +41,10 @@ def run_metrics(result: Any) -> dict[str, float]:
         after = np.ones_like(result.t, dtype=bool)
     out["max_tau_Nm"] = s["max_abs_tau_Nm"]
     out["rms_tau_Nm"] = float(np.sqrt(np.mean(np.sum(np.square(result.tau[after]), axis=1))))
-    # an error of an estimate there is; NaN marks runs without an observer
-    observed = "delta_hat" in result.outputs
-    out["observer_error_Nm"] = (
-        s["observer_error_Nm"]["mean_after_transient"] if observed else float("nan")
-    )
+    # the error of an estimate there is: a run without an observer has no such column
+    # (an empty cell in a table that mixes controllers, not a NaN)
+    if "delta_hat" in result.outputs:
+        out["observer_error_Nm"] = s["observer_error_Nm"]["mean_after_transient"]
     out["max_momentum"] = s["max_abs_momentum"]
     out["wall_time_s"] = s["wall_time_s"]
     out["simulated_s"] = s["simulated_time_s"]
