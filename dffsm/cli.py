@@ -249,6 +249,23 @@ def _export_mjcf(args: argparse.Namespace) -> int:
     )
 
 
+def _list(args: argparse.Namespace) -> int:
+    families = {
+        kind: {name: entry.summary for name, entry in family.items()}
+        for kind, family in registry.FAMILIES.items()
+    }
+    if args.json:
+        print(json.dumps(families, indent=2))
+        return 0
+    for kind, family in families.items():
+        print(f"{kind}s:")
+        for name, summary in family.items():
+            print(f"  {name:<16s} {summary}")
+    print("or a plug-in of one's own: \"path/to/file.py:Class\" (relative to the scenario) or")
+    print('"package.module:Class"; see docs/architecture.md')
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from .results import write_atomic
     from .studies.bench import format_report, run_benchmark
@@ -327,7 +344,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_model_commands(sub: Any) -> None:
-    """``info`` and ``export-mjcf``: robots."""
+    """``info``, ``export-mjcf`` and ``list``: robots and the registry."""
+    names = sub.add_parser(
+        "list", help="the registered controllers, observers and adaptive laws, with a line each"
+    )
+    names.add_argument("--json", action="store_true", help="print them as JSON")
+    names.set_defaults(func=_list)
     info = sub.add_parser("info", help="describe a robot and check its reduced model")
     info.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
     info.add_argument("--root", choices=("planar", "free-flyer"), default=None)

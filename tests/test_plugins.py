@@ -461,3 +461,20 @@ def test_a_sweep_runs_a_plugin_named_by_its_file(tmp_path):
     replay = load_scenario(worst[0])
     assert replay.control.controller.startswith(str(tmp_path))  # absolute: found from anywhere
     assert simulate(replay, duration=0.05).info["loop"] == "fast"
+
+
+def test_the_list_command_prints_every_registered_name(capsys):
+    import json
+
+    from dffsm.cli import main
+
+    assert main(["list"]) == 0
+    text = capsys.readouterr().out
+    for family in registry.FAMILIES.values():
+        for name, entry in family.items():
+            assert name in text and entry.summary in text
+    assert main(["list", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data) == set(registry.FAMILIES) and set(data["controller"]) == set(
+        registry.names("controller")
+    )
