@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
-import pinocchio as pin
 from numba import njit
 
 from ...exceptions import (
@@ -29,14 +28,12 @@ from ...exceptions import (
     UnsupportedRunError,
     check_non_negative,
 )
-from ...kernels import rotations_into
 from ...linalg import cholesky_into, cholesky_solve_into, dls_gram_into
 from ...measurement import Measurement
-from ...model.elimination import base_elimination_into, reduced_coriolis_into
 from ...model.jhat import jhat_into, regressor_transpose_into, velocity_bodies
 from ...model.robot import FreeFloatingRobot
 from ...references import TaskReference
-from ..compiled import CompiledForm, Tick
+from ..compiled import CompiledForm, Tick, TickBuilder
 from ..laws import AdaptiveLaw, SigmaModification, adaptive_law_into
 from ..observers.base import Observer
 from .base import Controller
@@ -255,29 +252,6 @@ def adsc_compiled_step(
     return status
 
 
-@njit(cache=True)
-def _adsc_step(
-    H: np.ndarray,
-    q: np.ndarray,
-    x: np.ndarray,
-    ref: np.ndarray,
-    v: np.ndarray,
-    fk: tuple[np.ndarray, ...],
-    flat: tuple[np.ndarray, ...],
-    sizes: tuple[int, int, int, int, int, int, int],
-) -> bool:
-    """The object loop's model part before ``computeCoriolisMatrix``: base elimination, rotations.
-
-    ``flat`` is ``(T, M*, nu, A, L, R)``; returns False if ``H_bb`` is not positive definite.
-    """
-    n, nb = sizes[1], sizes[2]
-    T, M, nu, A, L, R = flat
-    if not base_elimination_into(H, v[nb:], nb, n, T, M, nu, A, L):
-        return False
-    rotations_into(q, fk[0], fk[1], fk[2], fk[3], fk[4], R)
-    return True
-
-
 class AdscController(Controller):
     """ADSC on the nominal reduced model, with or without an observer and adaptation.
 
@@ -342,16 +316,9 @@ class AdscController(Controller):
             velocity_bodies(robot.model),
         )
         self.work = AdscWork(**{k: np.zeros(s) for k, s in self.workspace().items()})
-        T = np.zeros((nv, n))
-        T[nb:] = np.eye(n)
-        self._T, self._M, self._C = T.ravel(), np.zeros(n * n), np.zeros(n * n)
-        self._nu, self._A, self._R = np.zeros(nv), np.zeros(nb * nb), np.zeros(nbod * 9)
-        self._CT, self._tau = np.zeros(nv * n), np.zeros(n)
-        self._ref = np.zeros(3 * m)
-        # flat tables: the compiled kinematics index them as 1-D
-        self._fk = tuple(np.ascontiguousarray(a).ravel() for a in self.kin.fk)
-        self._model = robot.model
-        self._data = robot.model.createData()
+        #: Builds each tick's readings and nominal model, as the fused loop does.
+        self.ticks = TickBuilder(robot, reference, period, ("R",), self.theta0.size)
+        self._tau = np.zeros(n)
         self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @classmethod
@@ -439,41 +406,34 @@ class AdscController(Controller):
     def step(self, t: float, measurement: Measurement) -> np.ndarray:
         """Torques for the next period (see the module docstring): :func:`adsc_tick`.
 
-        Pinocchio gives ``H``, ``C`` and the joint Jacobians; a law with no
-        compiled form is run here in NumPy on the same ``Y_k' z_1``.
+        The tick's model comes from :class:`~dffsm.control.compiled.TickBuilder`, as
+        the fused loop builds it; a law with no compiled form is run here in
+        NumPy on the same ``Y_k' z_1``.
         """
-        q, v, sizes = measurement.q, measurement.v, self.sizes
-        H = pin.crba(self._model, self._data, q)
-        flat = (self._T, self._M, self._nu, self._A, self.work.L, self._R)
-        if not _adsc_step(H, q, measurement.x, self._ref, v, self._fk, flat, sizes):
-            raise DffsmError(f"the base inertia is not positive definite at t={t:g} s")
-        Cf = pin.computeCoriolisMatrix(self._model, self._data, q, self._nu)
+        sizes = self.sizes
         nv, n, nb = sizes[:3]
-        reduced_coriolis_into(Cf, self._T, self._CT, self._C, nv, n, nb)
-        xd, xd_dot, _ = self.reference.evaluate(t)
-        m = xd.size
-        self._ref[:m], self._ref[m : 2 * m] = xd, xd_dot
         d_hat = np.zeros(n) if self.observer is None else self.observer.estimate
+        tick = self.ticks.build(0, t, measurement, d_hat)
         code = self.law.compiled_code
         compiled = code is not None
         before = self.theta.copy()
         status = adsc_tick(
             self.gains_vector(), code if code is not None else 0, self.h, self.adapt and compiled,
-            self.started, measurement.x, self._ref, v,
-            (self._T, self._M, self._C, self._R, np.asarray(self._data.J)), self.tables,
-            (self.theta, self.theta0, self.alpha_bar), d_hat, self._tau, sizes, self.work,
+            self.started, tick.x, tick.ref, tick.v, (tick.T, tick.M, tick.C, tick.R, tick.Jw),
+            self.tables, (self.theta, self.theta0, self.alpha_bar), tick.delta_hat, self._tau,
+            sizes, self.work,
         )  # fmt: skip
         if status != OK:
             raise DffsmError(f"damped least squares failed at t={t:g} s")
         if self.adapt and not compiled and self.gains.gamma_k > 0:
             regressor_transpose_into(
-                self._R, self.work.z1, v, self.tables.slots, self.tables.parent,
-                self.tables.vbody, self._data.J, (nv, sizes[3], sizes[4], sizes[6]),
+                tick.R, self.work.z1, tick.v, self.tables.slots, self.tables.parent,
+                self.tables.vbody, tick.Jw, (nv, sizes[3], sizes[4], sizes[6]),
                 self.work.omega, self.work.ytz,
             )  # fmt: skip
             self.theta = np.asarray(self.law.update(before, self.work.ytz, self.work.z1, self.h))
         self.started = True
-        self._last = (v[nb:].copy(), self._M.reshape(n, n).copy(), self._C.reshape(n, n).copy())
+        self._last = (tick.v[nb:].copy(), tick.M.reshape(n, n).copy(), tick.C.reshape(n, n).copy())
         return self._tau.copy()
 
     def applied(self, tau: np.ndarray) -> None:

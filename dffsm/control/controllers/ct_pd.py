@@ -15,19 +15,14 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
-import pinocchio as pin
 from numba import njit
 
 from ...exceptions import DffsmError, check_non_negative
-from ...kernels import task_positions_into
 from ...linalg import cholesky_into, cholesky_solve_into, dls_gram_into
 from ...measurement import Measurement
-from ...model.elimination import base_elimination_into, reduced_coriolis_into
-from ...model.jhat import frame_jacobian_into, support_table
-from ...model.kinematics import fk_tables
 from ...model.robot import FreeFloatingRobot
 from ...references import TaskReference
-from ..compiled import CompiledForm, Tick
+from ..compiled import CompiledForm, Tick, TickBuilder
 from .base import Controller
 
 __all__ = ["CT_PD_GAINS", "ComputedTorqueGains", "ComputedTorquePD", "CtPdWork", "ct_pd_tick"]
@@ -183,24 +178,6 @@ def ct_pd_compiled_step(
     return status
 
 
-@njit(cache=True)
-def _model_step(
-    H: np.ndarray,
-    q: np.ndarray,
-    dq: np.ndarray,
-    fk: tuple[np.ndarray, ...],
-    ee: tuple[np.ndarray, np.ndarray],
-    flat: tuple[np.ndarray, ...],
-    nb: int,
-) -> bool:
-    """Base elimination and the frames' positions (``flat = (T, M*, nu, A, L, R, P, pf)``)."""  # noqa: D401
-    T, M, nu, A, L, R, P, pf = flat
-    if not base_elimination_into(H, dq, nb, dq.shape[0], T, M, nu, A, L):
-        return False
-    task_positions_into(q, fk[0], fk[1], fk[2], fk[3], fk[4], fk[5], ee[0], ee[1], 3, R, P, pf)
-    return True
-
-
 class ComputedTorquePD(Controller):
     """Task-space computed torque + PD.
 
@@ -227,30 +204,13 @@ class ComputedTorquePD(Controller):
         self.gains = gains
         self.h = float(period)
         self.j_prev: np.ndarray | None = None
-        model = robot.model
-        nv, n, nb, m = robot.nv, robot.n, robot.nb, robot.m
-        nbod, pe = model.njoints - 1, len(robot.pos_rows)
-        nee = m // pe
-        self.sizes = (nv, n, nb, pe, nee)
-        #: The nominal forward-kinematics tables, the end effectors' bodies and offsets.
-        self.fk = tuple(np.ascontiguousarray(a).ravel() for a in fk_tables(model))
-        frames = [model.frames[f] for f in robot.frame_ids]
-        self.ee_body = np.array([f.parentJoint - 1 for f in frames], dtype=np.int64)
-        self.ee_offset = np.array([f.placement.translation for f in frames]).ravel()
-        #: (nee x nv) flat: 1 where a velocity moves the end effector's body.
-        self.support = support_table(model, self.ee_body).ravel()
+        nb, m, n = robot.nb, robot.m, robot.n
+        #: Builds each tick's readings and nominal model (with ``J``), as the fused loop does.
+        self.ticks = TickBuilder(robot, reference, period, ("J",))
         k = max(nb, m, n)
         self.work = CtPdWork(np.zeros(m), np.zeros(m * m), np.zeros(k * k),
                              np.zeros(m * (n + 1)), np.zeros(n))  # fmt: skip
-        T = np.zeros((nv, n))
-        T[nb:] = np.eye(n)
-        self._flat = (T.ravel(), np.zeros(n * n), np.zeros(nv), np.zeros(nb * nb),
-                      np.zeros(k * k), np.zeros(nbod * 9), np.zeros(nbod * 3),
-                      np.zeros(nee * 3))  # fmt: skip
-        self._C, self._CT = np.zeros(n * n), np.zeros(nv * n)
-        self._Jf, self._J = np.zeros(m * nv), np.zeros(m * n)
-        self._jp, self._tau, self._ref = np.zeros(m * n), np.zeros(n), np.zeros(3 * m)
-        self._model, self._data = robot.model, robot.model.createData()
+        self._jp, self._tau = np.zeros(m * n), np.zeros(n)
 
     @classmethod
     def from_scenario(
@@ -292,25 +252,13 @@ class ComputedTorquePD(Controller):
 
     def step(self, t: float, measurement: Measurement) -> np.ndarray:
         """Torques for the next period (see the module docstring): :func:`ct_pd_tick`."""
-        nv, n, nb, pe, nee = self.sizes
-        q, dq = measurement.q, np.ascontiguousarray(measurement.v[nb:])
-        H = pin.crba(self._model, self._data, q)
-        T, M, nu = self._flat[:3]
-        ee = (self.ee_body, self.ee_offset)
-        if not _model_step(H, q, dq, self.fk, ee, self._flat, nb):
-            raise DffsmError(f"the base inertia is not positive definite at t={t:g} s")
-        Cf = pin.computeCoriolisMatrix(self._model, self._data, q, nu)
-        reduced_coriolis_into(Cf, T, self._CT, self._C, nv, n, nb)
-        frame_jacobian_into(self._flat[7], self.support, self._data.J, T, self.sizes,
-                            self._Jf, self._J)  # fmt: skip
-        xd, xd_dot, xd_ddot = self.reference.evaluate(t)
-        m = xd.size
-        self._ref[:m], self._ref[m : 2 * m], self._ref[2 * m :] = xd, xd_dot, xd_ddot
+        m, n, nb = self.robot.m, self.robot.n, self.robot.nb
+        tick = self.ticks.build(0, t, measurement, np.zeros(n))
         started = self.j_prev is not None
         if started:
             self._jp[:] = self.j_prev
-        status = ct_pd_tick(self.gains_vector(), self.h, started, measurement.x, self._ref, dq,
-                            (self._J, M, self._C), self._jp, self._tau, self.work,
+        status = ct_pd_tick(self.gains_vector(), self.h, started, tick.x, tick.ref, tick.v[nb:],
+                            (tick.J, tick.M, tick.C), self._jp, self._tau, self.work,
                             (m, n))  # fmt: skip
         self.j_prev = self._jp.copy()
         if status != OK:
