@@ -13,8 +13,9 @@ else:  # pragma: no cover
 
 __all__ = ["TomlError", "read_toml"]
 
-#: What a file that is not valid TOML raises.
-TomlError = tomllib.TOMLDecodeError
+
+class TomlError(ValueError):
+    """A file that is not valid TOML: not UTF-8, nested too deep, or bad syntax."""
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
@@ -28,6 +29,20 @@ def read_toml(path: str | Path) -> dict[str, Any]:
 
     Raises:
         OSError: If it cannot be read.
-        TomlError: If it is not valid TOML.
+        TomlError: If it is not UTF-8 (as TOML requires), nests too deep for the
+            parser, or is not valid TOML.
     """
-    return tomllib.loads(Path(path).read_text())
+    raw = Path(path).read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise TomlError(
+            f"not UTF-8 (byte 0x{raw[exc.start]:02x} at offset {exc.start}); "
+            "TOML files are UTF-8: re-save it as UTF-8"
+        ) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise TomlError(str(exc)) from None
+    except RecursionError:
+        raise TomlError("nested too deep (arrays or tables inside each other)") from None

@@ -7,6 +7,7 @@ Nothing here knows about dynamics; it turns files into checked URDF text that
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -79,7 +80,7 @@ def declared_xacro_args(path: Path) -> list[str]:
     Returns:
         The declared argument names, in file order.
     """
-    root = _parse_xml(path.read_text(), str(path))
+    root = _parse_xml(_read_text(path), str(path))
     return [el.get("name", "") for el in root.iter(f"{{{_XACRO_NS}}}arg")]
 
 
@@ -102,7 +103,13 @@ def read_description(path: str | Path, xacro_args: Mapping[str, object] | None =
     """
     path = Path(path)
     name = path.name.lower()
-    if not path.is_file():
+    try:
+        exists = path.is_file()
+    except OSError as exc:  # a name too long for the file system, ...
+        raise RobotDescriptionError(
+            f"robot description {path}: {exc.strerror or exc}", str(path)
+        ) from exc
+    if not exists:
         raise RobotDescriptionError(f"robot description {path} does not exist", str(path))
     if name.endswith(".xacro"):
         text = _expand_xacro(path, xacro_args or {})
@@ -113,7 +120,7 @@ def read_description(path: str | Path, xacro_args: Mapping[str, object] | None =
                 "pass a .xacro file or drop xacro_args",
                 str(path),
             )
-        text = path.read_text()
+        text = _read_text(path)
     else:
         raise RobotDescriptionError(
             f"{path} is not a robot description: expected a file ending in "
@@ -129,7 +136,7 @@ def _expand_xacro(path: Path, args: Mapping[str, object]) -> str:
     for key in args:
         if key not in valid:
             raise XacroArgumentError(str(path), key, valid)
-    subargs = {k: _xacro_value(v) for k, v in args.items()}
+    subargs = {k: _xacro_value(path, k, v) for k, v in args.items()}
     try:
         from xacrodoc import XacroDoc
     except ImportError as exc:  # pragma: no cover - a declared dependency
@@ -143,14 +150,72 @@ def _expand_xacro(path: Path, args: Mapping[str, object]) -> str:
         raise RobotDescriptionError(f"xacro failed on {path}: {exc}", str(path)) from exc
 
 
-def _xacro_value(value: object) -> str:
-    if isinstance(value, str):
-        return value
+#: What a xacro argument may hold: numbers, lists of them, plain words and paths. xacro
+#: pastes arguments into Python expressions (the shipped robot does, inside quotes), so
+#: quotes, brackets, parentheses, ``$`` and the like would let a scenario run code.
+_SAFE_XACRO_VALUE = re.compile(r"[A-Za-z0-9_.+\-/: \t]*")
+
+
+def _xacro_value(path: Path, key: str, value: object) -> str:
+    """The string xacro gets for one argument, refused unless it is plain data."""
     if isinstance(value, (list, tuple, np.ndarray)):
-        return " ".join(repr(float(v)) for v in value)
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
+        items = list(value)
+        if not all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool)
+                   for v in items):  # fmt: skip
+            raise RobotDescriptionError(
+                f"xacro argument {key}={value!r}: a list must hold numbers only", str(path)
+            )
+        text = " ".join(repr(float(v)) for v in items)
+    elif isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, (int, float)):
+        text = repr(float(value)) if isinstance(value, float) else str(value)
+    elif isinstance(value, str):
+        text = value
+    else:
+        raise RobotDescriptionError(
+            f"xacro argument {key}={value!r}: give a number, a list of numbers or a string",
+            str(path),
+        )
+    if not _SAFE_XACRO_VALUE.fullmatch(text) or "__" in text:
+        raise RobotDescriptionError(
+            f"xacro argument {key}={text!r}: only numbers, lists of numbers, plain words and "
+            "paths are accepted (no quotes, brackets, parentheses or $): xacro evaluates its "
+            "arguments as Python",
+            str(path),
+        )
+    bad = [t for t in text.split() if _is_float(t) and not math.isfinite(float(t))]
+    if bad:
+        raise RobotDescriptionError(
+            f"xacro argument {key}={text!r}: {bad[0]} is not a finite number", str(path)
+        )
+    return text
+
+
+def _is_float(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _read_text(path: Path) -> str:
+    """A description file's text, refused with the offending byte unless it is UTF-8."""
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise RobotDescriptionError(
+            f"cannot read {path}: {exc.strerror or exc}", str(path)
+        ) from exc
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise RobotDescriptionError(
+            f"{path} is not UTF-8 (byte 0x{raw[exc.start]:02x} at offset {exc.start}); "
+            "re-save it as UTF-8",
+            str(path),
+        ) from None
 
 
 def _parse_xml(text: str, source: str) -> ET.Element:

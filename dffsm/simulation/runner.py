@@ -55,7 +55,10 @@ class SimulationDiverged(DffsmError):
 
 def _resolve(base: Path, path: str) -> str:
     candidate = base / path
-    return str(candidate) if candidate.exists() else path
+    try:
+        return str(candidate) if candidate.exists() else path
+    except OSError:  # a name too long, ...: load_robot says so about the path as given
+        return path
 
 
 def initial_state(

@@ -178,9 +178,10 @@ def export_run(out: str | Path, run_id: str, path: str | Path) -> Path:
         SweepError: If the folder has no such run.
     """
     out = Path(out)
-    rec = read_json(_runs_dir(out) / f"{run_id}.json")
+    known = sorted(p.stem for p in _runs_dir(out).glob("*.json"))
+    # only an id the sweep lists: a path in it must not reach outside the folder
+    rec = read_json(_runs_dir(out) / f"{run_id}.json") if run_id in known else None
     if rec is None:
-        known = sorted(p.stem for p in _runs_dir(out).glob("*.json"))
         raise SweepError(
             str(out),
             f"has no run {run_id!r}; runs: "
