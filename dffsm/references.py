@@ -116,8 +116,10 @@ class CirclePath(Path):
         return len(self.center)
 
     def __post_init__(self) -> None:
-        """Cache the centre and axes as arrays (evaluated every control tick)."""
+        """Check the sizes, cache the centre and axes as arrays (evaluated every tick)."""
         d = self.dim
+        if d not in (2, 3):
+            raise ValueError(f"center has {d} coordinates; give 2 (planar) or 3 (spatial) [m]")
         u = _vec(self.u) if self.u is not None else np.eye(d)[0]
         v = _vec(self.v) if self.v is not None else np.eye(d)[1]
         if u.shape != (d,) or v.shape != (d,):
@@ -168,6 +170,18 @@ class SinusoidPath(Path):
     def dim(self) -> int:  # type: ignore[override]
         """Dimension of the centre."""
         return len(self.center)
+
+    def __post_init__(self) -> None:
+        """Every axis needs its amplitude and rate (and phase, if phases are given)."""
+        d = self.dim
+        if d not in (2, 3):
+            raise ValueError(f"center has {d} coordinates; give 2 (planar) or 3 (spatial) [m]")
+        for name in ("amplitude", "omega") + (("phase",) if self.phase else ()):
+            if len(getattr(self, name)) != d:
+                raise ValueError(
+                    f"{name} has {len(getattr(self, name))} values; give one per axis of the "
+                    f"center ({d})"
+                )
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """See :meth:`Path.evaluate`."""

@@ -400,6 +400,11 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         raise ScenarioError(
             "plant.substeps", f"{plant.substeps!r} must be an integer >= 1 (RK4 steps per period)"
         )
+    check_rk4_step(control, plant)
+    if len(initial.base_rpy) != 3:
+        raise ScenarioError(
+            "initial.base_rpy", f"{list(initial.base_rpy)} must be 3 angles: roll, pitch, yaw [rad]"
+        )
     for name in ("torque_limit", "noise_q", "noise_v", "noise_x"):
         if getattr(plant, name) < 0:
             raise ScenarioError(f"plant.{name}", f"{getattr(plant, name)!r} must be >= 0")
@@ -409,10 +414,12 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
             f"{plant.engine!r} is not a simulation engine; choose one of: " + ", ".join(ENGINES),
         )
     raw_paths = data.get("paths")
-    if not raw_paths:
-        raise ScenarioError("paths", "give one [[paths]] table per end effector")
+    if not raw_paths or not isinstance(raw_paths, list):
+        raise ScenarioError("paths", f"{raw_paths!r}: give one [[paths]] table per end effector")
     paths = []
     for i, table in enumerate(raw_paths):
+        if not isinstance(table, Mapping):
+            raise ScenarioError(f"paths[{i}]", f"{table!r} is not a table: write [[paths]] ...")
         table = dict(table)
         kind = table.pop("type", None)
         if not isinstance(kind, str) or kind not in PATHS:
@@ -425,7 +432,12 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         raise ScenarioError(
             "paths", f"{len(paths)} paths for {len(robot.end_effectors)} end effectors"
         )
-    disturbance = dict(data.get("disturbance", {"type": "none"}))
+    raw_disturbance = data.get("disturbance", {"type": "none"})
+    if not isinstance(raw_disturbance, Mapping):
+        raise ScenarioError(
+            "disturbance", f"{raw_disturbance!r} is not a table: write [disturbance] type = ..."
+        )
+    disturbance = dict(raw_disturbance)
     kind = disturbance.get("type", "none")
     if not isinstance(kind, str) or kind not in DISTURBANCES:
         raise ScenarioError(
@@ -471,6 +483,31 @@ def check_control(control: ControlConfig) -> None:
     seed = control.seed
     if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
         raise ScenarioError("control.seed", f"{seed!r} must be an integer >= 0")
+
+
+#: The plant's RK4 step, 1 / (control.rate x plant.substeps), must lie within these [s]: a
+#: coarser step does not resolve the arms' dynamics, a finer one is only round-off and time.
+RK4_STEP_RANGE = (1e-6, 1e-2)
+
+
+def check_rk4_step(control: ControlConfig, plant: PlantConfig) -> None:
+    """The plant's integration step must be one that means something.
+
+    Args:
+        control: The run settings.
+        plant: The plant settings.
+
+    Raises:
+        ScenarioError: Naming the step and the range.
+    """
+    dt = 1.0 / (control.rate * plant.substeps)
+    low, high = RK4_STEP_RANGE
+    if not low <= dt <= high:
+        raise ScenarioError(
+            "plant.substeps",
+            f"the RK4 step 1 / (control.rate x plant.substeps) = {dt:.3g} s is outside "
+            f"[{low:g}, {high:g}] s: {'raise' if dt > high else 'lower'} the rate or the substeps",
+        )
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -111,3 +111,41 @@ def test_a_scenario_robot_path_too_long(tmp_path):
     scenario = dffsm.scenario.scenario_from_dict(data, str(tmp_path / "s.toml"))
     with pytest.raises(dffsm.RobotDescriptionError, match="File name too long"):
         simulate(scenario, duration=0.01)
+
+
+def _with(edit):
+    data = read_toml(SIMS / "paper.toml")
+    edit(data)
+    return dffsm.scenario.scenario_from_dict(data, "<test>")
+
+
+@pytest.mark.parametrize(
+    "edit, match",
+    [
+        (lambda d: d["paths"][0].update(center=[2.2]), "center has 1 coordinates; give 2"),
+        (lambda d: d["paths"][0].update(center=[]), "center has 0 coordinates; give 2"),
+        (lambda d: d.update(paths="circle"), r"paths: 'circle': give one \[\[paths\]\] table"),
+        (lambda d: d.update(paths=12345), r"paths: 12345: give one \[\[paths\]\] table"),
+        (lambda d: d.update(paths=[False]), r"paths\[0\]: False is not a table"),
+        (lambda d: d.update(disturbance=1.0), r"disturbance: 1.0 is not a table"),
+        (lambda d: d.update(disturbance="sinusoid"), r"disturbance: 'sinusoid' is not a table"),
+        (
+            lambda d: d["paths"].__setitem__(
+                0, {"type": "sinusoid", "center": [0.1, 2.2], "amplitude": [], "omega": []}
+            ),
+            "amplitude has 0 values; give one per axis of the center",
+        ),
+        (lambda d: d["initial"].update(base_rpy=[0.0] * 6), "base_rpy: .* must be 3 angles"),
+        (lambda d: d["control"].update(rate=3.0), r"RK4 step .* = 0.333 s is outside"),
+        (lambda d: d["plant"].update(substeps=2**31 - 1), r"RK4 step .* is outside .*lower"),
+    ],
+)
+def test_wrong_shapes_and_types_name_the_key(edit, match):
+    with pytest.raises(ScenarioError, match=match):
+        _with(edit)
+
+
+def test_a_run_that_would_not_fit_in_memory_is_refused_before_it_starts():
+    scenario = load_scenario(SIMS / "paper.toml")
+    with pytest.raises(dffsm.InvalidParameterError, match=r"ticks need about .* GB in memory"):
+        simulate(scenario, duration=1e9)

@@ -7,6 +7,7 @@ the perturbed robot and torques only.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from importlib import metadata
@@ -19,13 +20,19 @@ import pinocchio as pin
 from .. import kernels
 from ..control.controllers import Controller
 from ..control.factory import make_controller
-from ..exceptions import DffsmError, InvalidOptionError, ShapeError, UnsupportedRunError
+from ..exceptions import (
+    DffsmError,
+    InvalidOptionError,
+    InvalidParameterError,
+    ShapeError,
+    UnsupportedRunError,
+)
 from ..model.elimination import base_elimination_into
 from ..model.reduced import ReducedModel
 from ..model.robot import FreeFloatingRobot, load_robot
 from ..references import TaskReference
 from ..results import Result
-from ..scenario import Scenario, ScenarioError, check_control, expand_scales
+from ..scenario import Scenario, ScenarioError, check_control, check_rk4_step, expand_scales
 from . import fused
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
@@ -288,6 +295,7 @@ def simulate(
     if changes:
         scenario = scenario.with_control(**changes)
     check_control(scenario.control)
+    check_rk4_step(scenario.control, scenario.plant)
     control = scenario.control
     t_build = time.perf_counter()
     robot, plant, ctrl, reference, q0, v0 = build(scenario)
@@ -295,6 +303,7 @@ def simulate(
         ctrl = _check_instance(instance, robot)
     h = 1.0 / control.rate
     steps = int(round(control.duration * control.rate))
+    _check_memory(robot, plant, steps)
     plant.reset(q0, v0, 0.0)
     log = _empty_log(robot, ctrl, steps)
     info = _run_info(robot, ctrl, scenario, h, log["theta_hat"].shape[1])
@@ -341,6 +350,29 @@ def simulate(
         info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
         raise SimulationDiverged(t_bad, problem[0], problem[1], result)
     return result
+
+
+def _check_memory(robot: FreeFloatingRobot, plant: PlantBase, steps: int) -> None:
+    """Refuse a run whose arrays would not fit in the memory there is, before allocating them.
+
+    Raises:
+        InvalidParameterError: With the figure and the limit.
+    """
+    nq, nv, n, m, nb = robot.nq, robot.nv, robot.n, robot.m, robot.nb
+    # the log (and the fused loop's copy of it), the disturbance table, the noise draws
+    per_tick = 2 * (nq + 2 * nv + 3 * n + 2 * m + nb + 64) + 2 * plant.substeps * n + 2 * nv + m
+    need = 8.0 * per_tick * steps
+    try:
+        free = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # no sysconf: no check
+        return
+    if need > 0.8 * free:
+        raise InvalidParameterError(
+            "control.duration",
+            steps,
+            f"{steps} ticks need about {need / 1e9:.1f} GB in memory, more than the "
+            f"{0.8 * free / 1e9:.1f} GB there is to spare; shorten the run or lower the rate",
+        )
 
 
 def _empty_log(robot: FreeFloatingRobot, ctrl: Controller, steps: int) -> dict[str, np.ndarray]:
