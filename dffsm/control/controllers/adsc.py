@@ -318,6 +318,7 @@ class AdscController(Controller):
         self.work = AdscWork(**{k: np.zeros(s) for k, s in self.workspace().items()})
         #: Builds each tick's readings and nominal model, as the fused loop does.
         self.ticks = TickBuilder(robot, reference, period, ("R",), self.theta0.size)
+        self._g = self.gains_vector()
         self._tau = np.zeros(n)
         self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
@@ -390,6 +391,7 @@ class AdscController(Controller):
         self.theta = self.theta0.copy()
         self.started = False
         self._last = None
+        self._g = self.gains_vector()  # once a run, not a vector a tick
         if self.observer is not None:
             self.observer.reset(measurement.v[self.robot.nb :])
 
@@ -418,7 +420,7 @@ class AdscController(Controller):
         compiled = code is not None
         before = self.theta.copy()
         status = adsc_tick(
-            self.gains_vector(), code if code is not None else 0, self.h, self.adapt and compiled,
+            self._g, code if code is not None else 0, self.h, self.adapt and compiled,
             self.started, tick.x, tick.ref, tick.v, (tick.T, tick.M, tick.C, tick.R, tick.Jw),
             self.tables, (self.theta, self.theta0, self.alpha_bar), tick.delta_hat, self._tau,
             sizes, self.work,

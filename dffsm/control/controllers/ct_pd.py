@@ -211,6 +211,7 @@ class ComputedTorquePD(Controller):
         self.work = CtPdWork(np.zeros(m), np.zeros(m * m), np.zeros(k * k),
                              np.zeros(m * (n + 1)), np.zeros(n))  # fmt: skip
         self._jp, self._tau = np.zeros(m * n), np.zeros(n)
+        self._g = self.gains_vector()
 
     @classmethod
     def from_scenario(
@@ -249,6 +250,7 @@ class ComputedTorquePD(Controller):
     def reset(self, measurement: Measurement) -> None:
         """Forget the previous Jacobian."""
         self.j_prev = None
+        self._g = self.gains_vector()  # once a run, not a vector a tick
 
     def step(self, t: float, measurement: Measurement) -> np.ndarray:
         """Torques for the next period (see the module docstring): :func:`ct_pd_tick`."""
@@ -257,7 +259,7 @@ class ComputedTorquePD(Controller):
         started = self.j_prev is not None
         if started:
             self._jp[:] = self.j_prev
-        status = ct_pd_tick(self.gains_vector(), self.h, started, tick.x, tick.ref, tick.v[nb:],
+        status = ct_pd_tick(self._g, self.h, started, tick.x, tick.ref, tick.v[nb:],
                             (tick.J, tick.M, tick.C), self._jp, self._tau, self.work,
                             (m, n))  # fmt: skip
         self.j_prev = self._jp.copy()

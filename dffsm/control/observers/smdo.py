@@ -164,6 +164,7 @@ class SlidingModeObserver(Observer):
         self.delta_hat = np.zeros(n)
         self._L = np.zeros(n * n)
         self._rr = np.zeros(2 * n)
+        self._g = self.gains_vector()
 
     @classmethod
     def from_scenario(cls, scenario: Any, robot: Any) -> SlidingModeObserver:
@@ -198,6 +199,7 @@ class SlidingModeObserver(Observer):
         self.xi_dot = np.array(dq, dtype=float)
         self.s_hat = np.zeros(self.n)
         self.delta_hat = np.zeros(self.n)
+        self._g = self.gains_vector()  # once a run, not a vector a tick
 
     @property
     def estimate(self) -> np.ndarray:
@@ -216,7 +218,7 @@ class SlidingModeObserver(Observer):
         M, C = np.ascontiguousarray(M0).ravel(), np.ascontiguousarray(C0).ravel()
         dq = np.ascontiguousarray(dq, dtype=float)
         tau = np.ascontiguousarray(tau, dtype=float)
-        if not smdo_step(dq, M, C, tau, h, self.gains_vector(), state, self._L, self._rr, self.n):
+        if not smdo_step(dq, M, C, tau, h, self._g, state, self._L, self._rr, self.n):
             raise DffsmError("M0 is not positive definite in the observer")
 
     def compiled(self) -> CompiledForm:
