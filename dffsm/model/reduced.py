@@ -10,6 +10,13 @@ The reduced model (docs/math.md section 2) is
 
 and ``M* ddq + C* dq = tau`` holds exactly along the full dynamics.
 
+With a nonzero centroidal momentum ``h`` (world axes, about the system CoM,
+linear part first; planar ``(p_x, p_y, L_z)``) the full velocity gains a base
+offset ``s``, ``nu = T dq + s`` with ``A_b s_b = h`` (``A`` the centroidal
+map), the task velocity a drift ``J_e s`` and the reduced equation the term
+``T' (b(q, nu) - b(q, T dq))`` (docs/math.md section 10); ``T``, ``M*``,
+``C*`` and ``J_g`` do not change.
+
 :meth:`ReducedModel.compute` is the hot path; it makes the fewest Pinocchio
 calls that give every quantity (``crba``; ``computeCoriolisMatrix``, which also
 leaves the joint placements and Jacobians in ``data``) and does the small dense
@@ -27,7 +34,11 @@ from scipy.linalg.lapack import dposv
 
 from ..exceptions import DffsmError
 
-__all__ = ["ReducedDynamics", "ReducedModel"]
+__all__ = ["CENTROIDAL_ROWS", "ReducedDynamics", "ReducedModel"]
+
+#: Rows of Pinocchio's 6-row centroidal momentum (linear, then angular) that a
+#: root's base velocity moves: planar ``(p_x, p_y, L_z)``, free-flyer all six.
+CENTROIDAL_ROWS = {3: (0, 1, 5), 6: (0, 1, 2, 3, 4, 5)}
 
 
 @dataclass
@@ -43,8 +54,16 @@ class ReducedDynamics:
         x: Task coordinates (m): positions [m]; orientation rows (pose task) hold
             the yaw [rad] (planar) or the rotation vector ``log3(R)`` [rad] (spatial).
         T: Velocity map (nv x n): full velocity ``nu = T dq`` at zero momentum.
-        nu: The full zero-momentum velocity ``T dq`` (base rates in the base frame,
-            as Pinocchio's root joint defines them) [m/s, rad/s].
+        nu: The full velocity with arm rates ``dq`` whose centroidal momentum is
+            the one asked for: ``T dq`` at zero momentum, ``T dq + s`` otherwise
+            (base rates in the base frame, as Pinocchio's root joint defines
+            them) [m/s, rad/s].
+        drift: Task velocity at ``dq = 0`` (m), ``J_e s``: the task velocity is
+            ``J @ dq + drift`` [m/s, rad/s]; zeros at zero momentum.
+        momentum_bias: The momentum's terms of the reduced equation (n),
+            ``T' (b(q, nu) - b(q, T dq))`` with ``b = rnea(q, nu, 0)``, so that
+            ``M ddq + C dq + momentum_bias = tau`` along the full dynamics [N m];
+            zeros at zero momentum.
     """
 
     M: np.ndarray
@@ -53,6 +72,8 @@ class ReducedDynamics:
     x: np.ndarray
     T: np.ndarray
     nu: np.ndarray
+    drift: np.ndarray
+    momentum_bias: np.ndarray
 
 
 class ReducedModel:
@@ -132,8 +153,10 @@ class ReducedModel:
         T[: self.nb] = -self.base_map(H)
         return T
 
-    def compute(self, q: np.ndarray, dq: np.ndarray) -> ReducedDynamics:
-        """Reduced dynamics at ``(q, dq)``; inputs are not checked here.
+    def compute(
+        self, q: np.ndarray, dq: np.ndarray, momentum: np.ndarray | None = None
+    ) -> ReducedDynamics:
+        """Reduced dynamics at ``(q, dq)`` and centroidal momentum; inputs are not checked here.
 
         The model API's own path (LAPACK, NumPy products), which the tests hold
         the compiled base elimination of the loops against. It also samples the
@@ -144,6 +167,9 @@ class ReducedModel:
         Args:
             q: Full configuration (nq).
             dq: Arm joint rates (n) [rad/s].
+            momentum: World-frame centroidal momentum (nb; :data:`CENTROIDAL_ROWS`)
+                [kg m/s, kg m^2/s]; None or zeros: zero momentum, and the
+                zero-momentum result bit for bit.
 
         Returns:
             The reduced model.
@@ -166,7 +192,53 @@ class ReducedModel:
         )
         J = Je @ T
         x = self.task_coordinates()
-        return ReducedDynamics(M=M, C=C, J=J, x=x, T=T, nu=nu)
+        red = ReducedDynamics(
+            M=M, C=C, J=J, x=x, T=T, nu=nu, drift=np.zeros(len(x)), momentum_bias=np.zeros(self.n)
+        )
+        if momentum is not None and np.any(momentum):
+            # after the Jacobians and placements are read: these calls overwrite data
+            s = self.momentum_offset(q, momentum)
+            b1 = pin.rnea(model, data, q, nu + s, np.zeros(model.nv))
+            b0 = pin.rnea(model, data, q, nu, np.zeros(model.nv))
+            red.nu = nu + s
+            red.drift = Je @ s
+            red.momentum_bias = T.T @ (b1 - b0)
+        return red
+
+    def momentum_offset(self, q: np.ndarray, momentum: np.ndarray) -> np.ndarray:
+        """The full velocity at rest arms carrying a centroidal momentum, ``s`` (nv).
+
+        ``A_b s_b = h`` with ``A_b`` the base columns of the centroidal map at
+        the root's rows (:data:`CENTROIDAL_ROWS`); arm rows zero. Because the
+        zero-momentum map has ``A_b G + A_m = 0``, ``T dq + s`` carries ``h``.
+
+        Args:
+            q: Full configuration (nq).
+            momentum: World-frame centroidal momentum (nb) [kg m/s, kg m^2/s].
+
+        Returns:
+            ``s``: base rates in the base frame [m/s, rad/s], then zeros.
+        """
+        nb = self.nb
+        Ag = pin.computeCentroidalMap(self.model, self.data, q)
+        rows = list(CENTROIDAL_ROWS[nb])
+        s = np.zeros(self.model.nv)
+        s[:nb] = np.linalg.solve(Ag[rows, :nb], np.asarray(momentum, dtype=float))
+        return s
+
+    def centroidal_momentum(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """World-frame centroidal momentum of a full state, in the root's layout (nb).
+
+        Args:
+            q: Full configuration (nq).
+            v: Full velocity (nv).
+
+        Returns:
+            Linear [kg m/s] then angular about the CoM [kg m^2/s], world axes;
+            planar ``(p_x, p_y, L_z)``.
+        """
+        hg = pin.computeCentroidalMomentum(self.model, self.data, q, v).vector
+        return np.asarray(hg[list(CENTROIDAL_ROWS[self.nb])])
 
     def task_coordinates(self) -> np.ndarray:
         """Task coordinates from the joint placements already in ``data``.

@@ -224,20 +224,55 @@ class FreeFloatingRobot:
         return arr
 
     # ------------------------------------------------------------------ dynamics
-    def reduced_dynamics(self, q: np.ndarray, dq: np.ndarray) -> ReducedDynamics:
-        """Reduced inertia, Coriolis matrix, generalized Jacobian and task at zero momentum.
+    def reduced_dynamics(
+        self, q: np.ndarray, dq: np.ndarray, momentum: np.ndarray | None = None
+    ) -> ReducedDynamics:
+        """Reduced inertia, Coriolis matrix, generalized Jacobian and task, at a momentum.
 
         Args:
             q: Full configuration (nq).
             dq: Arm joint rates (n) [rad/s].
+            momentum: World-frame centroidal momentum ``h`` (Pinocchio's
+                ``computeCentroidalMomentum``: about the system CoM, world axes,
+                linear first): planar ``[p_x, p_y, L_z]``, free-flyer
+                ``[p_x, p_y, p_z, L_x, L_y, L_z]`` [kg m/s, kg m^2/s]. None or
+                zeros: zero momentum (the result is then the zero-momentum one,
+                bit for bit). ``M``, ``C``, ``J`` do not depend on it.
 
         Returns:
-            The :class:`~dffsm.model.ReducedDynamics`.
+            The :class:`~dffsm.model.ReducedDynamics`, with ``nu``, ``drift`` and
+            ``momentum_bias`` at that momentum.
 
         Raises:
-            ShapeError: If ``q`` or ``dq`` has the wrong shape.
+            ShapeError: If ``q``, ``dq`` or ``momentum`` has the wrong shape.
+            InvalidParameterError: If ``momentum`` is not finite.
         """
-        return self._reduced.compute(self._check_q(q), self._check_vec("dq", dq, self.n))
+        q, dq = self._check_q(q), self._check_vec("dq", dq, self.n)
+        if momentum is not None:
+            momentum = self._check_vec(f"momentum {self.momentum_layout}", momentum, self.nb)
+            if not np.isfinite(momentum).all():
+                raise InvalidParameterError("momentum", momentum.tolist(), "must be finite")
+        return self._reduced.compute(q, dq, momentum)
+
+    @property
+    def momentum_layout(self) -> str:
+        """The centroidal momentum's entries for this root, with units."""
+        if self.nb == 3:
+            return "[p_x, p_y, L_z] (kg m/s, kg m^2/s; world axes, about the CoM)"
+        return "[p_x, p_y, p_z, L_x, L_y, L_z] (kg m/s, kg m^2/s; world axes, about the CoM)"
+
+    def centroidal_momentum(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """World-frame momentum about the system CoM of a full state (nb; :attr:`momentum_layout`).
+
+        Args:
+            q: Full configuration (nq).
+            v: Full velocity (nv).
+
+        Returns:
+            Linear [kg m/s] then angular [kg m^2/s] momentum, the root's rows.
+        """
+        v = self._check_vec("v", v, self.nv)
+        return self._reduced.centroidal_momentum(self._check_q(q), v)
 
     def velocity_map(self, q: np.ndarray) -> np.ndarray:
         """``T(q)`` (nv x n): full velocity ``nu = T dq`` at zero momentum.
