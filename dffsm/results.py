@@ -37,7 +37,12 @@ SCHEMA: dict[str, tuple[str, str, str]] = {
         "observer estimate of delta (zeros, and not in info['outputs'], without an observer)",
     ),
     "theta_hat": ("(N, p)", "m", "kinematic parameter estimate theta_k_hat (p = 0 without one)"),
-    "momentum": ("(N, nb)", "kg m/s | kg m^2/s", "plant momentum conjugate to the base"),
+    "momentum": (
+        "(N, nb)",
+        "kg m/s | kg m^2/s",
+        "plant centroidal momentum: world axes, angular part about the system CoM, linear first; "
+        "planar [p_x, p_y, L_z] (constant; docs/math.md 10.1)",
+    ),
 }
 
 
@@ -68,7 +73,8 @@ class Result:
         delta: True lumped disturbance (N, n) [N m].
         delta_hat: Observer estimate (N, n) [N m].
         theta_hat: Kinematic parameter estimate (N, p) [m].
-        momentum: Plant base-conjugate momentum (N, nb) [kg m/s, kg m^2/s].
+        momentum: Plant centroidal momentum, world axes, about the system CoM (N, nb)
+            [kg m/s, kg m^2/s].
         info: Metadata: ``robot``, ``end_effectors``, ``ee_dim`` (task rows per
             end effector), ``joint_names``, ``controller``, ``seed``,
             ``transient`` [s], ``scenario`` (fully resolved), ``loop``
@@ -152,6 +158,7 @@ class Result:
                 "delta_norm_mean": float(np.linalg.norm(self.delta, axis=1).mean()),
             },
             "max_abs_momentum": float(np.abs(self.momentum).max()),
+            **self._motion_summary(),
             "simulated_time_s": simulated,
             "wall_time_s": wall,
             "startup_s": float(self.info.get("startup_s", float("nan"))),
@@ -165,6 +172,38 @@ class Result:
             if key in self.info:
                 out[key] = self.info[key]
         return out
+
+    def _motion_summary(self) -> dict[str, Any]:
+        """The momentum (its start and how constant it stayed) and the base drift."""
+        h = self.momentum
+        h0 = h[0]
+        change = float(np.abs(h - h0).max())
+        size = float(np.linalg.norm(h0))
+        planar = h.shape[1] == 3
+        p = self.q[:, :2] if planar else self.q[:, :3]
+        if planar:
+            yaw = np.unwrap(np.arctan2(self.q[:, 3], self.q[:, 2]))
+            turn = np.abs(yaw - yaw[0])
+        else:  # angle of R_0' R(t) from the quaternions (x, y, z, w)
+            dots = np.abs(self.q[:, 3:7] @ self.q[0, 3:7])
+            turn = 2.0 * np.arccos(np.clip(dots, 0.0, 1.0))
+        moved = np.linalg.norm(p - p[0], axis=1)
+        return {
+            "momentum": {
+                "frame": "world axes, angular part about the system CoM",
+                "layout": "[p_x, p_y, L_z]" if planar else "[p_x, p_y, p_z, L_x, L_y, L_z]",
+                "unit": "kg m/s | kg m^2/s",
+                "initial": h0.tolist(),
+                "max_change": change,
+                "max_change_rel": change / size if size > 0 else None,
+            },
+            "base_drift": {
+                "position_final_m": float(moved[-1]),
+                "position_max_m": float(moved.max()),
+                "attitude_final_rad": float(turn[-1]),
+                "attitude_max_rad": float(turn.max()),
+            },
+        }
 
     def save(self, folder: str | Path) -> list[Path]:
         """Write ``result.npz`` and ``summary.json`` into ``folder`` atomically.

@@ -32,8 +32,10 @@ __all__ = [
     "PlantConfig",
     "RobotConfig",
     "Scenario",
+    "MOTION_LAYOUTS",
     "ScenarioError",
     "check_control",
+    "check_initial_motion",
     "load_scenario",
     "scenario_from_dict",
 ]
@@ -127,7 +129,11 @@ class PlantConfig:
 
 @dataclass(frozen=True)
 class InitialConfig:
-    """The start: base pose, at rest, each end effector offset from its path's start.
+    """The start: base pose, each end effector offset from its path's start, and the motion.
+
+    The arms start at rest relative to the base. By default the base does too
+    (zero momentum); ``momentum`` or ``base_velocity`` (not both) set the base
+    moving (:data:`MOTION_LAYOUTS`).
 
     Attributes:
         base_position: Base position in the inertial frame [m] (2 planar, 3 spatial).
@@ -136,6 +142,12 @@ class InitialConfig:
         joint_guess: Initial guess of the arm joint angles for the IK [rad]
             (selects the branch, e.g. elbow-out).
         offsets: Offset of each end effector from its path's start point [m].
+        momentum: World-frame centroidal momentum of the start, about the system
+            CoM, linear first: planar ``[p_x, p_y, L_z]``, free-flyer
+            ``[p_x, p_y, p_z, L_x, L_y, L_z]`` [kg m/s, kg m^2/s]; empty: zero.
+        base_velocity: Base twist of the start in the base frame (Pinocchio's root
+            velocity): planar ``[v_x, v_y, omega_z]``, free-flyer
+            ``[v_x, v_y, v_z, omega_x, omega_y, omega_z]`` [m/s, rad/s]; empty: at rest.
     """
 
     base_position: tuple[float, ...] = (0.0, 0.5)
@@ -143,6 +155,62 @@ class InitialConfig:
     base_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     joint_guess: tuple[float, ...] = ()
     offsets: tuple[tuple[float, ...], ...] = ()
+    momentum: tuple[float, ...] = ()
+    base_velocity: tuple[float, ...] = ()
+
+
+#: ``[initial]`` motion key -> root -> its layout, for messages.
+MOTION_LAYOUTS = {
+    "momentum": {
+        "planar": "3 entries [p_x, p_y, L_z] (kg m/s, kg m^2/s; world axes, about the system CoM)",
+        "free-flyer": "6 entries [p_x, p_y, p_z, L_x, L_y, L_z] (kg m/s, kg m^2/s; world axes, "
+        "about the system CoM)",
+    },
+    "base_velocity": {
+        "planar": "3 entries [v_x, v_y, omega_z] (m/s, rad/s; base frame)",
+        "free-flyer": "6 entries [v_x, v_y, v_z, omega_x, omega_y, omega_z] (m/s, rad/s; "
+        "base frame)",
+    },
+}
+
+
+def check_initial_motion(table: Any, root: str | None) -> None:
+    """Refuse an ``[initial]`` momentum or base velocity of the wrong layout.
+
+    Args:
+        table: The ``[initial]`` table as given (or an :class:`InitialConfig`).
+        root: ``"planar"``, ``"free-flyer"``, or None (the robot's own, not known
+            yet: the length is then checked when the robot is loaded).
+
+    Raises:
+        ScenarioError: For both keys at once, a value that is not a list of
+            finite numbers, or one of the wrong length for the root; the message
+            names the key and the layout expected.
+    """
+    if isinstance(table, InitialConfig):
+        table = {k: getattr(table, k) for k in MOTION_LAYOUTS if getattr(table, k)}
+    if not isinstance(table, Mapping):
+        return
+    given = [k for k in MOTION_LAYOUTS if k in table and table[k] not in ((), [])]
+    if len(given) == 2:
+        raise ScenarioError(
+            "initial",
+            "momentum and base_velocity are both given; give one (the other follows from it)",
+        )
+    for key in given:
+        value, layouts = table[key], MOTION_LAYOUTS[key]
+        expected = layouts[root] if root in layouts else " or ".join(
+            f"{r}: {text}" for r, text in layouts.items()
+        )
+        if not isinstance(value, (list, tuple)) or not all(_is_number(x) for x in value):
+            raise ScenarioError(
+                f"initial.{key}", f"{value!r} must be a list of finite numbers, {expected}"
+            )
+        if root in layouts and len(value) != (3 if root == "planar" else 6):
+            raise ScenarioError(
+                f"initial.{key}",
+                f"{list(value)} has {len(value)} entries; a {root} root takes {expected}",
+            )
 
 
 @dataclass(frozen=True)
@@ -381,6 +449,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
             raise ScenarioError(key, f"unknown table; valid tables: {', '.join(TOP_LEVEL)}")
     robot = _build(RobotConfig, data.get("robot", {}), "robot")
     plant = _build(PlantConfig, data.get("plant", {}), "plant")
+    check_initial_motion(data.get("initial", {}), robot.root)
     initial = _build(InitialConfig, data.get("initial", {}), "initial")
     control = _build(ControlConfig, data.get("control", {}), "control")
     adsc = _build(AdscGains, data.get("adsc", {}), "adsc")

@@ -306,10 +306,10 @@ GEOMETRIES = {
 
 @pytest.mark.parametrize("geometry", list(GEOMETRIES))
 def test_compiled_momentum_and_positions_match_pinocchio(geometry):
-    """At states with momentum (not the run's zero), the reading's p and x equal crba's and FK's."""
+    """At states with momentum (not the run's zero), the reading's h and x equal Pinocchio's."""
     scenario = GEOMETRIES[geometry]
     plant, loop = _loop_for(scenario)
-    model, data = plant.model, plant.model.createData()
+    model = plant.model
     rng = np.random.default_rng(11)
     loop.warm_up()
     for _ in range(10):
@@ -318,7 +318,7 @@ def test_compiled_momentum_and_positions_match_pinocchio(geometry):
         loop.view("q")[:] = q
         loop.view("v")[:] = v
         loop.entries["measure_kernel"](loop.F, loop.I, 0, loop.shape)
-        expected = pin.crba(model, data, q)[: plant.nb] @ v
+        expected = plant.robot.centroidal_momentum(q, v)
         assert np.abs(expected).max() > 0.1
         np.testing.assert_allclose(loop.view("mom"), expected, rtol=0, atol=1e-12)
         np.testing.assert_allclose(loop.view("xm"), plant.robot.task_position(q), atol=1e-13)

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
+import tomllib
 from conftest import random_state
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dffsm import simulate
 from dffsm.exceptions import InvalidParameterError, ShapeError
 from dffsm.model.reduced import CENTROIDAL_ROWS
+from dffsm.scenario import ScenarioError, scenario_from_dict
 
 SEEDS = st.integers(0, 2**31 - 1)
 PROPERTY = settings(max_examples=10, deadline=None)
@@ -96,3 +101,67 @@ def test_momentum_of_the_wrong_length_or_not_finite(paper):
         paper.reduced_dynamics(q, dq, momentum=np.ones(6))
     with pytest.raises(InvalidParameterError, match="finite"):
         paper.reduced_dynamics(q, dq, momentum=np.array([0.0, np.nan, 1.0]))
+
+
+# ---------------------------------------------------------------- the scenario and the plant
+PAPER_TOML = Path(__file__).resolve().parents[1] / "sims" / "paper.toml"
+
+
+def paper_with(**initial):
+    data = tomllib.loads(PAPER_TOML.read_text())
+    data["initial"].update(initial)
+    return scenario_from_dict(data, str(PAPER_TOML))
+
+
+@pytest.mark.parametrize(
+    ("initial", "match"),
+    [
+        (
+            {"momentum": [1.0, 2.0]},
+            r"initial\.momentum.*2 entries; a planar root takes 3 entries "
+            r"\[p_x, p_y, L_z\]",
+        ),
+        ({"momentum": [1.0, float("nan"), 0.0]}, r"initial\.momentum.*finite.*\[p_x, p_y, L_z\]"),
+        ({"base_velocity": [0.1] * 6}, r"initial\.base_velocity.*\[v_x, v_y, omega_z\]"),
+        ({"base_velocity": "fast"}, r"initial\.base_velocity.*list of finite numbers"),
+        ({"momentum": [1.0, 0, 0], "base_velocity": [0.1, 0, 0]}, r"initial: .*not both|one"),
+    ],
+)
+def test_bad_initial_motion_is_refused_with_the_layout(initial, match):
+    with pytest.raises(ScenarioError, match=match):
+        paper_with(**initial)
+
+
+def test_free_flyer_layout_is_named_when_the_root_is_known():
+    data = tomllib.loads(PAPER_TOML.read_text())
+    data["robot"]["root"] = "free-flyer"
+    data["initial"]["momentum"] = [1.0, 2.0, 3.0]
+    with pytest.raises(
+        ScenarioError, match=r"free-flyer root takes 6 entries \[p_x, p_y, p_z, L_x"
+    ):
+        scenario_from_dict(data, str(PAPER_TOML))
+
+
+@pytest.mark.parametrize("loop", ["fused", "objects"])
+def test_the_plant_starts_with_the_momentum_and_keeps_it(loop):
+    h = (3.0, -2.0, 4.0)
+    result = simulate(paper_with(momentum=list(h)), duration=0.3, loop=loop)
+    # the plant's own momentum, as Pinocchio computes it at the logged states
+    np.testing.assert_allclose(result.momentum[0], h, rtol=1e-12)
+    assert np.abs(result.momentum - result.momentum[0]).max() <= 1e-9 * np.linalg.norm(h)
+    summary = result.summary()
+    assert summary["momentum"]["initial"] == pytest.approx(list(h), rel=1e-12)
+    assert summary["momentum"]["max_change_rel"] <= 1e-9
+    # the base drifts: p / m_tot moves the CoM, and the base with it
+    assert summary["base_drift"]["position_final_m"] > 1e-3
+    assert summary["base_drift"]["attitude_final_rad"] > 1e-3
+
+
+def test_a_base_velocity_start_reports_its_momentum():
+    result = simulate(paper_with(base_velocity=[0.01, 0.0, 0.002]), duration=0.05)
+    np.testing.assert_array_equal(result.v[0, :3], [0.01, 0.0, 0.002])
+    assert np.abs(result.momentum[0]).max() > 0.1
+    assert (
+        np.abs(result.momentum - result.momentum[0]).max()
+        <= 1e-9 * np.abs(result.momentum[0]).max()
+    )

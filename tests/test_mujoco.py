@@ -158,7 +158,9 @@ def test_accelerations_match_aba(name):
         base = base[[0, 1, 5]] if robot.root == "planar" else base
         worst_v = max(worst_v, float(np.abs(base - v[: robot.nb]).max()))
         worst_x = max(worst_x, float(np.abs(plant.task_positions() - robot.task_position(q)).max()))
-        worst_p = max(worst_p, float(np.abs(plant.momentum() - robot.base_momentum(q, v)).max()))
+        worst_p = max(
+            worst_p, float(np.abs(plant.momentum() - robot.centroidal_momentum(q, v)).max())
+        )
     print(
         f"\n{name}: max |a_mj - a_pin| / max(1, |a_pin|) = {worst:.2e}, base twist {worst_v:.1e}, "
         f"task positions {worst_x:.1e} m, momentum {worst_p:.1e}"
@@ -312,7 +314,7 @@ def test_paper_scenario_same_tracking_error_on_both_engines(paper_runs):
 def test_momentum_drift_of_both_plants(paper_runs):
     scenario, _, runs = paper_runs
     drift_pin = float(np.abs(runs["pinocchio"].momentum).max())
-    # the logged momentum is H_b: v on the plant's state; recompute the MuJoCo run's
+    # the logged momentum is the MuJoCo plant's own; recompute the MuJoCo run's
     # from MuJoCo's own subtree momenta along its trajectory
     plant = build(scenario.replace(plant=dataclasses.replace(scenario.plant, engine="mujoco")))[1]
     res = runs["mujoco"]
@@ -324,7 +326,7 @@ def test_momentum_drift_of_both_plants(paper_runs):
     drift_mj_own = float(np.abs(np.array(own)).max())
     print(
         f"\nmomentum drift over {HORIZON:g} s (started at zero): pinocchio {drift_pin:.1e}, "
-        f"mujoco {drift_mj_logged:.1e} (H_b: v) / {drift_mj_own:.1e} (mj_subtreeVel) "
+        f"mujoco {drift_mj_logged:.1e} (logged) / {drift_mj_own:.1e} (mj_subtreeVel) "
         "[kg m/s | kg m^2/s]"
     )
     assert drift_pin < 1e-9 and drift_mj_logged < 1e-9 and drift_mj_own < 1e-9

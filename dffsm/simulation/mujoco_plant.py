@@ -34,8 +34,8 @@ Conventions (MuJoCo -> Pinocchio):
 
 Momentum (:meth:`MujocoPlant.momentum`): from MuJoCo's ``mj_subtreeVel``
 (linear momentum ``m c_dot`` and angular momentum about the system CoM, world
-frame), moved to the base origin and rotated into the base frame: the same
-base-conjugate quantity as ``H_b: v`` in :meth:`dffsm.simulation.plant.Plant.momentum`.
+frame): the same world-frame centroidal momentum as Pinocchio's in
+:meth:`dffsm.simulation.plant.Plant.momentum`.
 """
 
 from __future__ import annotations
@@ -482,21 +482,17 @@ class MujocoPlant(PlantBase):
         return np.concatenate(parts)
 
     def momentum(self) -> np.ndarray:
-        """Momentum conjugate to the base at the current state, from ``mj_subtreeVel`` (nb).
+        """World-frame centroidal momentum at the current state, from ``mj_subtreeVel`` (nb).
 
         Returns:
-            Planar ``(p_x, p_y)`` [kg m/s] and ``L_z`` [kg m^2/s]; free-flyer
-            linear [kg m/s] then angular [kg m^2/s]; base frame, angular
-            momentum about the base origin (as ``H_b: v``).
+            Linear [kg m/s] then angular momentum about the system CoM
+            [kg m^2/s], world axes; planar ``(p_x, p_y, L_z)``.
         """
         self._sync()
         d, b = self.mj_data, self._root_body
         self._mj.mj_subtreeVel(self.mj_model, d)
         p = self._mass * np.asarray(d.subtree_linvel[b])
-        lever = np.asarray(d.subtree_com[b]) - np.asarray(d.xpos[b])
-        L = np.asarray(d.subtree_angmom[b]) + np.cross(lever, p)
-        R = np.asarray(d.xmat[b]).reshape(3, 3)
-        p_b, L_b = R.T @ p, R.T @ L
+        L = np.asarray(d.subtree_angmom[b])
         if self._planar:
-            return np.array([p_b[0], p_b[1], L_b[2]])
-        return np.concatenate([p_b, L_b])
+            return np.array([p[0], p[1], L[2]])
+        return np.concatenate([p, L])

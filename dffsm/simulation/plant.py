@@ -197,7 +197,12 @@ class PlantBase:
         raise NotImplementedError
 
     def momentum(self) -> np.ndarray:
-        """Momentum conjugate to the base at the current state (nb)."""
+        """World-frame centroidal momentum at the current state (nb), constant over a run.
+
+        Returns:
+            Linear [kg m/s] then angular momentum about the system CoM
+            [kg m^2/s], world axes; planar ``(p_x, p_y, L_z)`` (docs/math.md 10.1).
+        """
         raise NotImplementedError
 
     def measure(self) -> Measurement:
@@ -381,6 +386,5 @@ class Plant(PlantBase):
         return (*tables, ee_body, ee_offset, len(robot.pos_rows))
 
     def momentum(self) -> np.ndarray:
-        """Momentum conjugate to the base at the current state (nb)."""
-        H = pin.crba(self.model, self.data, self.q)
-        return np.asarray(H[: self.nb] @ self.v)
+        """World-frame centroidal momentum at the current state (nb), by Pinocchio."""
+        return self.robot.centroidal_momentum(self.q, self.v)

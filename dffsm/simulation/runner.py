@@ -32,7 +32,14 @@ from ..model.reduced import ReducedModel
 from ..model.robot import FreeFloatingRobot, load_robot
 from ..references import TaskReference
 from ..results import Result
-from ..scenario import Scenario, ScenarioError, check_control, check_rk4_step, expand_scales
+from ..scenario import (
+    Scenario,
+    ScenarioError,
+    check_control,
+    check_initial_motion,
+    check_rk4_step,
+    expand_scales,
+)
 from . import fused
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
@@ -155,6 +162,37 @@ def initial_state(
     return q, np.zeros(robot.nv)
 
 
+def initial_velocity(
+    plant_robot: FreeFloatingRobot, scenario: Scenario, q0: np.ndarray
+) -> np.ndarray:
+    """The plant's start velocity: arms at rest, the base as ``[initial]`` sets it.
+
+    ``initial.momentum`` is the true plant's world-frame centroidal momentum
+    (docs/math.md section 10.1), so the base twist carrying it comes from the
+    plant's own (perturbed) model; ``initial.base_velocity`` is the base twist itself.
+
+    Args:
+        plant_robot: The true (plant) robot.
+        scenario: The scenario.
+        q0: The start configuration.
+
+    Returns:
+        ``v0`` (nv) [m/s, rad/s]; zeros when neither key is given.
+
+    Raises:
+        ScenarioError: If either key has the wrong length for the robot's root.
+    """
+    init = scenario.initial
+    check_initial_motion(init, plant_robot.root)
+    v0 = np.zeros(plant_robot.nv)
+    if init.momentum:
+        h = np.asarray(init.momentum, dtype=float)
+        v0 = plant_robot.reduced_dynamics(q0, np.zeros(plant_robot.n), momentum=h).nu
+    elif init.base_velocity:
+        v0[: plant_robot.nb] = init.base_velocity
+    return v0
+
+
 def build(
     scenario: Scenario,
 ) -> tuple[FreeFloatingRobot, PlantBase, Controller, TaskReference, np.ndarray, np.ndarray]:
@@ -208,7 +246,8 @@ def build(
                 "coordinates per end effector",
             )
     controller = make_controller(scenario, robot, reference, 1.0 / control.rate)
-    q0, v0 = initial_state(robot, scenario, reference)
+    q0, _ = initial_state(robot, scenario, reference)
+    v0 = initial_velocity(true_robot, scenario, q0)
     return robot, plant, controller, reference, q0, v0
 
 
@@ -541,7 +580,6 @@ def _object_loop(
     log_t, log_q, log_v, log_tau = log["t"], log["q"], log["v"], log["tau"]
     log_x, log_xd, log_delta, log_dhat = log["x"], log["x_des"], log["delta"], log["delta_hat"]
     log_theta, log_mom = log["theta_hat"], log["momentum"]
-    true_model, true_data = plant.model, plant.data
     oracle = _TrueDisturbance(robot)
     exact_x = plant.noise[2] == 0
     for k in range(len(times)):
@@ -568,7 +606,7 @@ def _object_loop(
         log_xd[k] = reference.evaluate(t)[0]
         if p:
             log_theta[k] = ctrl.theta_hat
-        log_mom[k] = pin.crba(true_model, true_data, q)[:nb] @ v
+        log_mom[k] = plant.momentum()
         a = plant.step(tau, h)
         log_delta[k] = oracle(q, v, a[nb:], tau)
         done = k + 1

@@ -167,12 +167,12 @@ def _task_positions(
 
 @njit(cache=True, error_model="numpy")
 def _momentum(F: np.ndarray, I: np.ndarray, v: np.ndarray, nbod: int, nb: int) -> None:  # noqa: E741
-    """Momentum conjugate to the base (``H_b: v``) from the rotations and origins in R, P.
+    """World-frame centroidal momentum from the rotations and origins in R, P.
 
-    The bodies' spatial momenta summed in the world frame, moved to the base
-    origin and expressed in the base frame (where Pinocchio's root velocity
-    lives), then projected on the root's motion: ``(p_x, p_y, L_z)`` planar.
-    Called right after :func:`_task_positions` at the same configuration.
+    The bodies' spatial momenta summed in the world frame, the angular part
+    moved to the system CoM (docs/math.md 10.1), then the root's rows:
+    ``(p_x, p_y, L_z)`` planar. Called right after :func:`_task_positions` at
+    the same configuration.
     """
     parent = iregion(I, I_PARENT_TRUE)
     R = region(F, I, F_R)
@@ -213,6 +213,7 @@ def _momentum(F: np.ndarray, I: np.ndarray, v: np.ndarray, nbod: int, nb: int) -
             )
             om[3 * b + r] = om[3 * p + r] + a * qd
     L0 = L1 = L2 = K0 = K1 = K2 = 0.0
+    mtot = g0 = g1 = g2 = 0.0
     for b in range(nbod):
         # lever c = R_b com_b; CoM velocity v_o + omega x c
         c0 = R[9 * b] * com[3 * b] + R[9 * b + 1] * com[3 * b + 1] + R[9 * b + 2] * com[3 * b + 2]
@@ -242,24 +243,22 @@ def _momentum(F: np.ndarray, I: np.ndarray, v: np.ndarray, nbod: int, nb: int) -
         i1 = inertia[9 * b + 3] * b0 + inertia[9 * b + 4] * b1 + inertia[9 * b + 5] * b2
         i2 = inertia[9 * b + 6] * b0 + inertia[9 * b + 7] * b1 + inertia[9 * b + 8] * b2
         x0, x1, x2 = P[3 * b] + c0, P[3 * b + 1] + c1, P[3 * b + 2] + c2
+        mtot += mb
+        g0 += mb * x0
+        g1 += mb * x1
+        g2 += mb * x2
         K0 += R[9 * b] * i0 + R[9 * b + 1] * i1 + R[9 * b + 2] * i2 + mb * (x1 * u2 - x2 * u1)
         K1 += R[9 * b + 3] * i0 + R[9 * b + 4] * i1 + R[9 * b + 5] * i2 + mb * (x2 * u0 - x0 * u2)
         K2 += R[9 * b + 6] * i0 + R[9 * b + 7] * i1 + R[9 * b + 8] * i2 + mb * (x0 * u1 - x1 * u0)
-    # angular momentum about the base origin, then both parts in the base frame
-    p0, p1, p2 = P[3 * 0], P[3 * 0 + 1], P[3 * 0 + 2]
-    K0 -= p1 * L2 - p2 * L1
-    K1 -= p2 * L0 - p0 * L2
-    K2 -= p0 * L1 - p1 * L0
-    Lb0 = R[9 * 0] * L0 + R[9 * 0 + 3] * L1 + R[9 * 0 + 6] * L2
-    Lb1 = R[9 * 0 + 1] * L0 + R[9 * 0 + 4] * L1 + R[9 * 0 + 7] * L2
-    Lb2 = R[9 * 0 + 2] * L0 + R[9 * 0 + 5] * L1 + R[9 * 0 + 8] * L2
-    Kb0 = R[9 * 0] * K0 + R[9 * 0 + 3] * K1 + R[9 * 0 + 6] * K2
-    Kb1 = R[9 * 0 + 1] * K0 + R[9 * 0 + 4] * K1 + R[9 * 0 + 7] * K2
-    Kb2 = R[9 * 0 + 2] * K0 + R[9 * 0 + 5] * K1 + R[9 * 0 + 8] * K2
+    # angular momentum about the system CoM: K_G = K_O - p_G x L
+    g0, g1, g2 = g0 / mtot, g1 / mtot, g2 / mtot
+    K0 -= g1 * L2 - g2 * L1
+    K1 -= g2 * L0 - g0 * L2
+    K2 -= g0 * L1 - g1 * L0
     if nb == 3:
-        out[0], out[1], out[2] = Lb0, Lb1, Kb2
+        out[0], out[1], out[2] = L0, L1, K2
     else:
-        out[0], out[1], out[2], out[3], out[4], out[5] = Lb0, Lb1, Lb2, Kb0, Kb1, Kb2
+        out[0], out[1], out[2], out[3], out[4], out[5] = L0, L1, L2, K0, K1, K2
 
 
 @njit(inline="always")
