@@ -13,7 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dffsm import simulate
+from dffsm.control.compiled import TickBuilder
 from dffsm.exceptions import InvalidParameterError, ShapeError
+from dffsm.model.elimination import base_elimination_into, momentum_drift_into
 from dffsm.model.reduced import CENTROIDAL_ROWS
 from dffsm.scenario import ScenarioError, scenario_from_dict
 
@@ -165,3 +167,26 @@ def test_a_base_velocity_start_reports_its_momentum():
         np.abs(result.momentum - result.momentum[0]).max()
         <= 1e-9 * np.abs(result.momentum[0]).max()
     )
+
+
+# ---------------------------------------------------------------- the momentum-aware controllers
+@PROPERTY
+@given(seed=SEEDS)
+def test_compiled_drift_estimate_matches_the_model(position_robot, seed):
+    """From readings alone (q, the full velocity, x) the loops' drift is the model's J_e s."""
+    robot = position_robot
+    q, dq, h = state_and_momentum(robot, seed)
+    red = robot.reduced_dynamics(q, dq, momentum=h)
+    builder = TickBuilder(robot, None, 1e-3, ("J",))
+    data = builder.data
+    H = pin.crba(robot.model, data, q)
+    T, M, nu0 = np.zeros(robot.nv * robot.n), np.zeros(robot.n**2), np.zeros(robot.nv)
+    T.reshape(robot.nv, robot.n)[robot.nb :] = np.eye(robot.n)
+    assert base_elimination_into(H, dq, robot.nb, robot.n, T, M, nu0, np.zeros(36), np.zeros(36))
+    pin.computeCoriolisMatrix(robot.model, data, q, nu0)
+    s, drift = np.zeros(robot.nb), np.zeros(robot.m)
+    pe = len(robot.pos_rows)
+    sizes = (robot.nb, robot.n, pe, robot.m // pe)
+    momentum_drift_into(red.nu, T, data.J, red.x, sizes, s, drift)
+    np.testing.assert_allclose(s, red.nu[: robot.nb] - nu0[: robot.nb], atol=1e-12)
+    np.testing.assert_allclose(drift, red.drift, rtol=0, atol=1e-11 * (1 + np.abs(red.drift).max()))

@@ -103,6 +103,18 @@ CONTROLLERS = _family(
         "dffsm.control.controllers.ct_pd:ComputedTorquePD",
         "task-space computed torque + PD on the nominal model",
     ),
+    Entry(
+        "adsc-smdo-momentum",
+        _ADSC,
+        "the paper's ADSC + SMDO feeding the momentum's task drift forward (docs/math.md 10.5)",
+        {"observer": "smdo", "adapt": True, "momentum_feedforward": True},
+    ),
+    Entry(
+        "ct-pd-momentum",
+        "dffsm.control.controllers.ct_pd:ComputedTorquePD",
+        "computed torque + PD with the momentum's task drift in its velocity estimate",
+        {"momentum_feedforward": True},
+    ),
 )
 
 #: Disturbance observers by name (``"none"``: run without one).

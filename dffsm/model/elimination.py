@@ -5,6 +5,9 @@
 ``C* = T' C(q, T dq) T``. Written once, allocation-free over flat arrays:
 the fused loop calls these on regions of its buffer, the object loop's
 controllers and :class:`~dffsm.model.reduced.ReducedModel` on arrays of their own.
+
+:func:`momentum_drift_into` is the momentum-aware controllers' estimate of the
+task drift ``J_e s`` (docs/math.md section 10.5).
 """
 
 from __future__ import annotations
@@ -14,7 +17,12 @@ from numba import njit
 
 from ..linalg import cholesky_into, cholesky_solve_into
 
-__all__ = ["base_elimination_into", "reduced_coriolis_into", "times_T_into"]
+__all__ = [
+    "base_elimination_into",
+    "momentum_drift_into",
+    "reduced_coriolis_into",
+    "times_T_into",
+]
 
 
 @njit(cache=True, inline="always")
@@ -142,3 +150,53 @@ def reduced_coriolis_into(
             f = T[c * n + i]
             for j in range(n):
                 C[i * n + j] += f * CT[c * n + j]
+
+
+@njit(cache=True, inline="always")
+def momentum_drift_into(
+    v: np.ndarray,
+    T: np.ndarray,
+    Jw: np.ndarray,
+    x: np.ndarray,
+    sizes: tuple[int, int, int, int],
+    s: np.ndarray,
+    drift: np.ndarray,
+) -> None:
+    """The task drift of a measured velocity off the zero-momentum map (docs/math.md 10.5).
+
+    ``s_b = v_b - G dq`` is the base twist the momentum adds (the readings'
+    measure of it), and ``drift = J_e s``: only the base columns of the frame
+    Jacobian enter, each the world joint Jacobian's ``v_O + omega x p`` at the
+    end effector's position ``p``. A planar base turns about ``z`` only, so the
+    missing ``z`` of a planar task position does not enter.
+
+    Args:
+        v: Measured full velocity (nv) [m/s, rad/s].
+        T: Velocity map, flat (nv x n).
+        Jw: World joint Jacobians ``data.J`` at the measured configuration, 2-D (6 x nv).
+        x: Measured task positions (nee * pe) [m].
+        sizes: ``(nb, n, pe, nee)``.
+        s: Output base offset ``s_b`` (nb) [m/s, rad/s].
+        drift: Output drift (nee * pe) [m/s].
+    """
+    nb, n, pe, nee = sizes
+    for c in range(nb):
+        acc = 0.0
+        for j in range(n):
+            acc += T[c * n + j] * v[nb + j]
+        s[c] = v[c] - acc
+    for e in range(nee):
+        p0, p1 = x[e * pe], x[e * pe + 1]
+        p2 = x[e * pe + 2] if pe == 3 else 0.0
+        for r in range(pe):
+            acc = 0.0
+            for c in range(nb):
+                w0, w1, w2 = Jw[3, c], Jw[4, c], Jw[5, c]
+                if r == 0:
+                    cross = w1 * p2 - w2 * p1
+                elif r == 1:
+                    cross = w2 * p0 - w0 * p2
+                else:
+                    cross = w0 * p1 - w1 * p0
+                acc += (Jw[r, c] + cross) * s[c]
+            drift[e * pe + r] = acc

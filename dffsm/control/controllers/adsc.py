@@ -3,6 +3,8 @@
 - ``z_1 = x_e - x_d``;
 - virtual control ``alpha = J#(-c_1 z_1 + x_d_dot)`` with damped least squares
   ``J# = (lambda I + J'J)^-1 J' = J'(lambda I + J J')^-1``, ``J = J_g_hat(q, theta_hat)``;
+  with ``momentum_feedforward``, ``alpha = J#(-c_1 z_1 + x_d_dot - drift_hat)``, the
+  drift of the momentum measured from the readings (docs/math.md 10.5);
 - adaptive law for ``theta_hat``, by default the paper's
   ``theta_hat_dot = gamma_k (Y_k' z_1 - mu_k theta_hat)`` (:mod:`dffsm.control.laws`);
 - filter ``gamma_alpha alpha_bar_dot + alpha_bar = alpha``, ``alpha_bar(0) = alpha(0)``;
@@ -30,6 +32,7 @@ from ...exceptions import (
 )
 from ...linalg import cholesky_into, cholesky_solve_into, dls_gram_into
 from ...measurement import Measurement
+from ...model.elimination import momentum_drift_into
 from ...model.jhat import jhat_into, regressor_transpose_into, velocity_bodies
 from ...model.robot import FreeFloatingRobot
 from ...references import TaskReference
@@ -48,8 +51,9 @@ __all__ = [
 ]
 
 #: The ADSC's gain vector, in order; :data:`C_1` ... :data:`DLS` index it.
-ADSC_GAINS = ("c_1", "c_2", "gamma_k", "mu_k", "gamma_alpha", "dls", "bound")
-C_1, C_2, GAMMA_K, MU_K, GAMMA_ALPHA, DLS, BOUND = range(len(ADSC_GAINS))
+ADSC_GAINS = ("c_1", "c_2", "gamma_k", "mu_k", "gamma_alpha", "dls", "bound",
+              "momentum_feedforward")  # fmt: skip
+C_1, C_2, GAMMA_K, MU_K, GAMMA_ALPHA, DLS, BOUND, FEEDFORWARD = range(len(ADSC_GAINS))
 #: Status of :func:`adsc_tick`.
 OK, DLS_FAILED = 0, 1
 
@@ -69,6 +73,8 @@ class AdscGains:
             :data:`dffsm.control.registry.ADAPTIVE_LAWS` (``"sigma"``, the paper's,
             ``"e-modification"``, ``"projection"``) or a plug-in
             ``"file.py:Class"`` / ``"module:Class"``.
+        momentum_feedforward: Feed the task drift of a nonzero momentum forward in
+            ``alpha`` (docs/math.md 10.5); false: the paper's momentum-unaware form.
     """
 
     c_1: float = 5.0
@@ -78,6 +84,7 @@ class AdscGains:
     gamma_alpha: float = 0.1
     dls: float = 1e-3
     adaptive_law: str = "sigma"
+    momentum_feedforward: bool = False
 
     def __post_init__(self) -> None:
         """Reject negative gains and a non-positive filter constant."""
@@ -116,6 +123,8 @@ class AdscWork(NamedTuple):
     abdot: np.ndarray
     omega: np.ndarray
     ytz: np.ndarray
+    s: np.ndarray
+    drift: np.ndarray
 
 
 @njit(cache=True, inline="always")
@@ -171,6 +180,10 @@ def adsc_tick(
     for i in range(m):
         z1[i] = x[i] - ref[i]
         y[i] = ref[m + i] - g[C_1] * z1[i]
+    if g[FEEDFORWARD] != 0.0:
+        momentum_drift_into(v, T, Jw, x, (nb, n, pe, nee), work.s, work.drift)
+        for i in range(m):
+            y[i] -= work.drift[i]
     dls_gram_into(Jh, work.G, m, n, g[DLS])
     if not cholesky_into(work.G, L, m):
         return DLS_FAILED
@@ -226,7 +239,7 @@ def adsc_compiled_step(
     k = max(nb, m, n)
     o = 2 + 3 * npar
     t = AdscTables(tables[2:o], tables[o : o + nbod], tables[o + nbod : o + nbod + nv])
-    # AdscWork's fields end to end: W, S, Jf, Jh, G, L, y, z1, alpha, abdot, omega, ytz
+    # AdscWork's fields end to end: W, S, Jf, Jh, G, L, y, z1, alpha, abdot, omega, ytz, s, drift
     o1 = nee * nbod * 3
     o2 = o1 + nbod * 3
     o3 = o2 + m * nv
@@ -238,9 +251,11 @@ def adsc_compiled_step(
     o9 = o8 + n
     o10 = o9 + n
     o11 = o10 + nbod * 3
+    o12 = o11 + npar
+    o13 = o12 + nb
     w = AdscWork(work[:o1], work[o1:o2], work[o2:o3], work[o3:o4], work[o4:o5], work[o5:o6],
                  work[o6:o7], work[o7:o8], work[o8:o9], work[o9:o10], work[o10:o11],
-                 work[o11 : o11 + npar])  # fmt: skip
+                 work[o11:o12], work[o12:o13], work[o13 : o13 + m])  # fmt: skip
     st = (state[:npar], state[npar : 2 * npar], state[2 * npar : 2 * npar + n])
     status = adsc_tick(
         gains, tables[0], tick.h, tables[1] != 0, state[2 * npar + n] != 0.0, tick.x, tick.ref,
@@ -333,6 +348,7 @@ class AdscController(Controller):
         name: str = "adsc-smdo",
         observer: str = "smdo",
         adapt: bool = True,
+        momentum_feedforward: bool | None = None,
     ) -> AdscController:
         """The ADSC a scenario describes: ``[adsc]``, the observer and the adaptive law.
 
@@ -347,10 +363,14 @@ class AdscController(Controller):
             name: The registry name.
             observer: The registry's observer for this name (``"none"``: none).
             adapt: Move ``theta_hat``.
+            momentum_feedforward: Override ``[adsc] momentum_feedforward`` (the
+                registry's momentum-aware name sets it).
 
         Returns:
             The controller.
         """
+        import dataclasses
+
         from ...scenario import expand_scales
         from ..factory import make_law, make_observer
 
@@ -362,7 +382,10 @@ class AdscController(Controller):
         theta0 = robot.perturbed(length_scale=scales).kinematic_parameters()
         obs = make_observer(scenario, robot, reference, period, observer)
         law = make_law(scenario, theta0)
-        return cls(robot, reference, scenario.adsc, theta0, period, observer=obs, adapt=adapt,
+        gains = scenario.adsc
+        if momentum_feedforward is not None:
+            gains = dataclasses.replace(gains, momentum_feedforward=momentum_feedforward)
+        return cls(robot, reference, gains, theta0, period, observer=obs, adapt=adapt,
                    name=name, law=law)  # fmt: skip
 
     def workspace(self) -> dict[str, int]:
@@ -375,7 +398,7 @@ class AdscController(Controller):
         m, k = pe * nee, max(nb, pe * nee, n)
         return {"W": nee * nbod * 3, "S": nbod * 3, "Jf": m * nv, "Jh": m * n, "G": m * m,
                 "L": k * k, "y": k, "z1": m, "alpha": n, "abdot": n, "omega": nbod * 3,
-                "ytz": npar}  # fmt: skip
+                "ytz": npar, "s": nb, "drift": m}  # fmt: skip
 
     def gains_vector(self) -> np.ndarray:
         """The gains the compiled tick reads, ordered as :data:`ADSC_GAINS`.
@@ -384,7 +407,8 @@ class AdscController(Controller):
             The vector.
         """
         g = self.gains
-        return np.array([g.c_1, g.c_2, g.gamma_k, g.mu_k, g.gamma_alpha, g.dls, self.law.bound])
+        return np.array([g.c_1, g.c_2, g.gamma_k, g.mu_k, g.gamma_alpha, g.dls, self.law.bound,
+                         float(g.momentum_feedforward)])  # fmt: skip
 
     def reset(self, measurement: Measurement) -> None:
         """Start: ``theta_hat = theta0``, the filter at ``alpha(0)`` on the first step."""

@@ -4,7 +4,9 @@
 ``ddq_cmd = J#(x_ddot_cmd - J_dot dq) - k_n (I - J# J) dq`` (null-space damping
 of the redundant joints), ``tau = M0 ddq_cmd + C0 dq``. ``J`` is the nominal
 generalized Jacobian; ``J_dot dq`` is the backward difference of ``J`` over the
-last period. No observer, no adaptation (docs/math.md section 7). The tick is
+last period; with ``momentum_feedforward`` the task velocity is
+``J dq + drift_hat``, the drift of the momentum measured from the readings
+(docs/math.md 10.5). No observer, no adaptation (docs/math.md section 7). The tick is
 one compiled function, :func:`ct_pd_tick`, that the fused loop and
 :meth:`ComputedTorquePD.step` both call.
 """
@@ -20,6 +22,7 @@ from numba import njit
 from ...exceptions import DffsmError, check_non_negative
 from ...linalg import cholesky_into, cholesky_solve_into, dls_gram_into
 from ...measurement import Measurement
+from ...model.elimination import momentum_drift_into
 from ...model.robot import FreeFloatingRobot
 from ...references import TaskReference
 from ..compiled import CompiledForm, Tick, TickBuilder
@@ -28,8 +31,8 @@ from .base import Controller
 __all__ = ["CT_PD_GAINS", "ComputedTorqueGains", "ComputedTorquePD", "CtPdWork", "ct_pd_tick"]
 
 #: The gain vector, in order; :data:`KP` ... :data:`DLS` index it.
-CT_PD_GAINS = ("kp", "kd", "k_null", "dls")
-KP, KD, K_NULL, DLS = range(len(CT_PD_GAINS))
+CT_PD_GAINS = ("kp", "kd", "k_null", "dls", "momentum_feedforward")
+KP, KD, K_NULL, DLS, FEEDFORWARD = range(len(CT_PD_GAINS))
 #: Status of :func:`ct_pd_tick`.
 OK, DLS_FAILED = 0, 1
 
@@ -43,12 +46,15 @@ class ComputedTorqueGains:
         kd: Task damping [1/s].
         k_null: Null-space joint damping [1/s].
         dls: Damping of the least-squares inverse [m^2].
+        momentum_feedforward: Add the task drift of a nonzero momentum to the
+            task velocity estimate (docs/math.md 10.5); false: momentum-unaware.
     """
 
     kp: float = 25.0
     kd: float = 10.0
     k_null: float = 2.0
     dls: float = 1e-3
+    momentum_feedforward: bool = False
 
     def __post_init__(self) -> None:
         """Reject negative gains."""
@@ -63,6 +69,8 @@ class CtPdWork(NamedTuple):
     L: np.ndarray
     sol: np.ndarray
     ddq: np.ndarray
+    s: np.ndarray
+    drift: np.ndarray
 
 
 @njit(cache=True, inline="always")
@@ -72,12 +80,12 @@ def ct_pd_tick(
     started: bool,
     x: np.ndarray,
     ref: np.ndarray,
-    dq: np.ndarray,
-    model: tuple[np.ndarray, np.ndarray, np.ndarray],
+    v: np.ndarray,
+    model: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     j_prev: np.ndarray,
     tau: np.ndarray,
     work: CtPdWork,
-    sizes: tuple[int, int],
+    sizes: tuple[int, int, int, int],
 ) -> int:
     """One computed-torque tick (the module docstring's equations).
 
@@ -87,24 +95,32 @@ def ct_pd_tick(
         started: False on the first tick (no ``J_dot dq`` yet).
         x: Measured task positions (m) [m].
         ref: ``x_d``, ``x_d_dot``, ``x_d_ddot`` at the tick (3m) [m, m/s, m/s^2].
-        dq: Measured joint rates (n) [rad/s].
-        model: ``(J, M*, C*)``, flat: the nominal generalized Jacobian (m x n),
-            the reduced inertia and Coriolis matrices (n x n).
+        v: Measured full velocity (nv) [m/s, rad/s]: base twist, then ``dq``.
+        model: ``(J, M*, C*, T, Jw)``: the nominal generalized Jacobian (m x n),
+            the reduced inertia and Coriolis matrices (n x n), the velocity map
+            (nv x n), all flat, and the world joint Jacobians ``data.J`` (6 x nv).
         j_prev: The last tick's ``J`` (m x n), replaced by this tick's.
         tau: Output torque (n) [N m], before saturation.
         work: Scratch.
-        sizes: ``(m, n)``: task rows and joints.
+        sizes: ``(m, n, nb, pe)``: task rows, joints, base velocity size, rows
+            per end effector.
 
     Returns:
         :data:`OK` or :data:`DLS_FAILED`.
     """
-    Jh, Mr, Cr = model
-    m, n = sizes
+    Jh, Mr, Cr, T, Jw = model
+    m, n, nb, pe = sizes
+    dq = v[nb:]
     acc = work.acc
+    feedforward = g[FEEDFORWARD] != 0.0
+    if feedforward:
+        momentum_drift_into(v, T, Jw, x, (nb, n, pe, m // pe), work.s, work.drift)
     for i in range(m):
         jdq = 0.0
         for c in range(n):
             jdq += Jh[i * n + c] * dq[c]
+        if feedforward:
+            jdq += work.drift[i]
         jdot_dq = 0.0
         if started:
             for c in range(n):
@@ -166,13 +182,16 @@ def ct_pd_compiled_step(
     Returns:
         0, or :data:`DLS_FAILED`.
     """
-    _, _, n, m, nb, _, _, _, _ = tick.sizes
+    _, _, n, m, nb, _, _, pe, _ = tick.sizes
     k = max(nb, m, n)
     a, b, c, d = m, m + m * m, m + m * m + k * k, m + m * m + k * k + m * (n + 1)
-    w = CtPdWork(work[:a], work[a:b], work[b:c], work[c:d], work[d : d + n])
+    e = d + n
+    w = CtPdWork(work[:a], work[a:b], work[b:c], work[c:d], work[d:e], work[e : e + nb],
+                 work[e + nb : e + nb + m])  # fmt: skip
     started = state[m * n] != 0.0
-    status = ct_pd_tick(gains, tick.h, started, tick.x, tick.ref, tick.v[nb:],
-                        (tick.J, tick.M, tick.C), state[: m * n], tau, w, (m, n))  # fmt: skip
+    status = ct_pd_tick(gains, tick.h, started, tick.x, tick.ref, tick.v,
+                        (tick.J, tick.M, tick.C, tick.T, tick.Jw), state[: m * n], tau, w,
+                        (m, n, nb, pe))  # fmt: skip
     # J_prev is kept before the solve can fail: the start flag goes with it
     state[m * n] = 1.0
     return status
@@ -209,7 +228,8 @@ class ComputedTorquePD(Controller):
         self.ticks = TickBuilder(robot, reference, period, ("J",))
         k = max(nb, m, n)
         self.work = CtPdWork(np.zeros(m), np.zeros(m * m), np.zeros(k * k),
-                             np.zeros(m * (n + 1)), np.zeros(n))  # fmt: skip
+                             np.zeros(m * (n + 1)), np.zeros(n), np.zeros(nb),
+                             np.zeros(m))  # fmt: skip
         self._jp, self._tau = np.zeros(m * n), np.zeros(n)
         self._g = self.gains_vector()
 
@@ -222,6 +242,7 @@ class ComputedTorquePD(Controller):
         period: float,
         *,
         name: str = "ct-pd",
+        momentum_feedforward: bool | None = None,
     ) -> ComputedTorquePD:
         """The baseline a scenario describes (``[ct_pd]``).
 
@@ -231,11 +252,18 @@ class ComputedTorquePD(Controller):
             reference: The desired paths.
             period: Control period [s].
             name: The registry name.
+            momentum_feedforward: Override ``[ct_pd] momentum_feedforward`` (the
+                registry's momentum-aware name sets it).
 
         Returns:
             The controller.
         """
-        ctrl = cls(robot, reference, scenario.ct_pd, period)
+        import dataclasses
+
+        gains = scenario.ct_pd
+        if momentum_feedforward is not None:
+            gains = dataclasses.replace(gains, momentum_feedforward=momentum_feedforward)
+        ctrl = cls(robot, reference, gains, period)
         ctrl.name = name
         return ctrl
 
@@ -245,7 +273,7 @@ class ComputedTorquePD(Controller):
         Returns:
             The vector.
         """
-        return np.array([getattr(self.gains, name) for name in CT_PD_GAINS])
+        return np.array([float(getattr(self.gains, name)) for name in CT_PD_GAINS])
 
     def reset(self, measurement: Measurement) -> None:
         """Forget the previous Jacobian."""
@@ -259,9 +287,9 @@ class ComputedTorquePD(Controller):
         started = self.j_prev is not None
         if started:
             self._jp[:] = self.j_prev
-        status = ct_pd_tick(self._g, self.h, started, tick.x, tick.ref, tick.v[nb:],
-                            (tick.J, tick.M, tick.C), self._jp, self._tau, self.work,
-                            (m, n))  # fmt: skip
+        status = ct_pd_tick(self._g, self.h, started, tick.x, tick.ref, tick.v,
+                            (tick.J, tick.M, tick.C, tick.T, tick.Jw), self._jp, self._tau,
+                            self.work, (m, n, nb, len(self.robot.pos_rows)))  # fmt: skip
         self.j_prev = self._jp.copy()
         if status != OK:
             raise DffsmError(f"damped least squares failed at t={t:g} s")
@@ -281,7 +309,7 @@ class ComputedTorquePD(Controller):
             step=ct_pd_compiled_step,
             gains=self.gains_vector(),
             state=np.concatenate([np.ravel(j_prev), [float(started)]]),
-            work=m + m * m + k * k + m * (n + 1) + n,
+            work=m + m * m + k * k + m * (n + 1) + n + self.robot.nb + m,
             needs=("J",),
             failures={DLS_FAILED: "damped least squares failed"},
         )
