@@ -32,6 +32,10 @@ def plant_with(**fields):
     return PAPER.replace(plant=dataclasses.replace(PAPER.plant, **fields))
 
 
+def with_momentum(scenario, h):
+    return scenario.replace(initial=dataclasses.replace(scenario.initial, momentum=h))
+
+
 CASES = {
     "paper adsc-smdo": PAPER,
     "adsc (no observer)": PAPER.with_control(controller="adsc"),
@@ -55,6 +59,13 @@ CASES = {
     "ct-pd, free-flyer UR5": load_scenario(SIMS / "spatial_ur5.toml").with_control(
         controller="ct-pd"
     ),
+    "momentum, adsc-smdo": with_momentum(PAPER, (2.0, -1.0, 3.0)),
+    "momentum, adsc-smdo-momentum": with_momentum(PAPER, (2.0, -1.0, 3.0)).with_control(
+        controller="adsc-smdo-momentum"
+    ),
+    "ct-pd-momentum, momentum, free-flyer UR5": with_momentum(
+        load_scenario(SIMS / "spatial_ur5.toml"), (1.0, -0.5, 0.3, 0.2, -0.4, 0.6)
+    ).with_control(controller="ct-pd-momentum"),
 }
 
 
@@ -74,18 +85,19 @@ def test_fast_loop_matches_object_loop(name, monkeypatch):
     ref = object_loop(monkeypatch, scenario, duration=0.3)
     assert ref.info["loop"] == "objects: asked for (loop='objects')"
     assert_same_run(fast, ref, rtol=1e-11 if name.startswith("ct-pd") else 1e-12)
+    if name.startswith("momentum") or "momentum," in name:
+        assert np.abs(ref.momentum).max() > 0.1
 
 
 def assert_same_run(fast, ref, rtol=1e-12):
-    """Every field to ``rtol`` of its own size; the momentum (zero to round-off in these runs,
-    checked at states with momentum below) only to stay at round-off in both."""
+    """Every field to ``rtol`` of its own size; a zero momentum only to stay at round-off."""
     for field in FIELDS:
         a, b = getattr(fast, field), getattr(ref, field)
         assert a.shape == b.shape, field
         if not b.size:
             continue
         err = float(np.abs(a - b).max())
-        if field == "momentum":
+        if field == "momentum" and np.abs(b).max() < 1e-11:
             assert max(np.abs(a).max(), np.abs(b).max()) < 1e-11, field
             continue
         scale = float(np.abs(b).max())

@@ -18,6 +18,9 @@ from dffsm.exceptions import InvalidParameterError, ShapeError
 from dffsm.model.elimination import base_elimination_into, momentum_drift_into
 from dffsm.model.reduced import CENTROIDAL_ROWS
 from dffsm.scenario import ScenarioError, scenario_from_dict
+from dffsm.simulation import SimulationDiverged
+from dffsm.studies import report
+from dffsm.studies.report import one_swept_parameter
 
 SEEDS = st.integers(0, 2**31 - 1)
 PROPERTY = settings(max_examples=10, deadline=None)
@@ -190,3 +193,39 @@ def test_compiled_drift_estimate_matches_the_model(position_robot, seed):
     momentum_drift_into(red.nu, T, data.J, red.x, sizes, s, drift)
     np.testing.assert_allclose(s, red.nu[: robot.nb] - nu0[: robot.nb], atol=1e-12)
     np.testing.assert_allclose(drift, red.drift, rtol=0, atol=1e-11 * (1 + np.abs(red.drift).max()))
+
+
+def test_feedforward_removes_most_of_the_momentum_error():
+    """ct-pd's drift-induced error (the gravity-like steady error) shrinks with the feedforward."""
+    scenario = paper_with(momentum=[0.0, 0.0, 0.3], offsets=[[0.0, 0.0], [0.0, 0.0]])
+    scenario = scenario.with_control(transient=2.0)
+    errors = {}
+    for name in ("ct-pd", "ct-pd-momentum"):
+        result = simulate(scenario, controller=name, duration=4.0)
+        errors[name] = max(result.error_norms()[result.t >= 2.0].max(axis=0))
+    assert errors["ct-pd-momentum"] < 0.6 * errors["ct-pd"], errors
+
+
+def test_paths_out_of_reach_stop_the_run_with_the_time_and_quantity():
+    scenario = paper_with(momentum=[0.0, -10.0, 0.0])  # the base drifts at 6 cm/s
+    match = r"at t = .* s: x_des of [ab]_ee .* beyond the arm's reach"
+    with pytest.raises(SimulationDiverged, match=match) as info:
+        simulate(scenario, duration=10.0)
+    err = info.value
+    assert err.quantity == "x_des" and 0.0 < err.time < 10.0
+    assert len(err.result.t) == round(err.time * 1e3) > 0  # the result up to then is kept
+
+
+def test_a_sweep_of_one_parameter_tabulates_it():
+    records = [
+        {"controller": c, "values": {"initial.momentum.2": v}, "status": s, "diverged_at_s": at,
+         "metrics": {"rms_m": e, "simulated_s": 60.0}, "scenario": {"control": {"transient": 20.0}}}
+        for c, v, s, at, e in [
+            ("a", 0.0, "ok", None, 1e-3), ("a", 0.5, "diverged", 31.25, 2e-2),
+            ("b", 0.0, "ok", None, 2e-3), ("b", 0.5, "ok", None, 3e-3),
+        ]
+    ]  # fmt: skip
+    assert one_swept_parameter(records) == ("initial.momentum.2", [0.0, 0.5])
+    lines = report._by_parameter(records)
+    assert "| 0 | 1 | 2 |" in lines
+    assert "| 0.5 | stopped at 31.2 s | 3 |" in lines

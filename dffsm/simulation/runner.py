@@ -43,6 +43,7 @@ from ..scenario import (
 from . import fused
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
+from .reach import reach_problem
 
 __all__ = ["LOOPS", "SimulationDiverged", "build", "initial_state", "simulate"]
 
@@ -383,6 +384,11 @@ def simulate(
         info["loop_s"] = time.perf_counter() - start
     bar.close()
     info["wall_time"] = time.perf_counter() - start
+    if problem is None and (scenario.initial.momentum or scenario.initial.base_velocity):
+        # a drifting base can carry the paths out of reach: the run cannot track past that
+        found = reach_problem(plant.robot, log["q"][:done], log["x_des"][:done])
+        if found is not None:
+            done, problem = found[0], ("x_des", found[1])
     result = Result(**{key: val[:done] for key, val in log.items()}, info=info)
     if problem is not None:
         t_bad = done * h

@@ -1,4 +1,8 @@
-"""A sweep's figures: the error distribution per controller, as box/violin plots and CDFs."""
+"""A sweep's figures: the error distribution per controller, as box/violin plots and CDFs.
+
+A sweep of one numeric parameter also gets the error against that parameter
+(``errors_vs_<parameter>.png``), one line per controller.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .metrics import arm_names
-from .report import controllers_of, error_label
+from .report import controllers_of, error_label, one_swept_parameter
 
 __all__ = ["error_plots"]
 
@@ -44,6 +48,40 @@ def error_plots(out: Path, records: Sequence[Record]) -> None:
     save_figure(_box(plt, arms, data, labels, label), out / "errors_box.png")
     runs = [sum(r["controller"] == c for r in records) for c in controllers]
     save_figure(_cdf(plt, arms, data, controllers, runs, label), out / "errors_cdf.png")
+    swept = one_swept_parameter(records)
+    if swept is not None:
+        fig = _against(plt, records, swept[0], controllers, label)
+        save_figure(fig, out / f"errors_vs_{swept[0]}.png")
+
+
+def _against(
+    plt: Any, records: Sequence[Record], name: str, controllers: list[str], label: str
+) -> Any:
+    """The worse arm's error against the swept parameter, a line per controller.
+
+    A run that stopped early (diverged, or its paths out of reach) is a cross
+    at its error up to then.
+    """
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for k, c in enumerate(controllers):
+        rs = sorted((r for r in records if r["controller"] == c), key=lambda r: r["values"][name])
+        for ok, style in ((True, "o-"), (False, "x")):
+            pts = [
+                (r["values"][name], 1e3 * r["metrics"]["rms_m"])
+                for r in rs
+                if (r["status"] == "ok") == ok and r["metrics"]
+            ]
+            if pts:
+                xs, ys = zip(*pts, strict=True)
+                tag = c if ok else f"{c}: stopped early"
+                ax.plot(xs, ys, style, color=f"C{k}", label=tag, markersize=6 if ok else 9)
+    ax.set_yscale("log")
+    ax.set_xlabel(name)
+    ax.set_ylabel(f"{label}, worse arm [mm]", fontsize="small")
+    ax.grid(True, which="both", alpha=0.4)
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    return fig
 
 
 def _box(

@@ -11,7 +11,13 @@ import numpy as np
 from .metrics import RANK_METRIC
 from .spec import SweepSpec
 
-__all__ = ["controllers_of", "error_label", "summary_markdown", "worst_runs"]
+__all__ = [
+    "controllers_of",
+    "error_label",
+    "one_swept_parameter",
+    "summary_markdown",
+    "worst_runs",
+]
 
 Record = Mapping[str, Any]
 
@@ -100,6 +106,7 @@ def summary_markdown(
         "|---|---|---|---|---|---|---|---|---|",
     ]
     lines += [_controller_row(c, records) for c in controllers_of(records)]
+    lines += _by_parameter(records)
     lines += ["", "## Worst runs", "", "Replay one with `dffsm run worst/RUN.toml --out OUT`.", ""]
     lines += ["| run | sample | seed | status | rms [mm] | scenario |", "|---|---|---|---|---|---|"]
     for c in controllers_of(records):
@@ -115,6 +122,62 @@ def summary_markdown(
         lines += ["", "## Failed runs", ""]
         lines += [f"- {r['run_id']} (seed {r['seed']}): {r['error']}" for r in failed]
     return "\n".join(lines) + "\n"
+
+
+def one_swept_parameter(records: Sequence[Record]) -> tuple[str, list[float]] | None:
+    """The sweep's parameter and its values, if it varies exactly one number over a few values.
+
+    Args:
+        records: Run records.
+
+    Returns:
+        ``(name, sorted distinct values)``, or None.
+    """
+    names = {name for r in records for name in r.get("values", {})}
+    if len(names) != 1:
+        return None
+    name = names.pop()
+    values = {r["values"].get(name) for r in records}
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return None
+    return (name, sorted(float(v) for v in values)) if len(values) <= 20 else None
+
+
+def _by_parameter(records: Sequence[Record]) -> list[str]:
+    """Error against the one swept parameter: a row per value, a column per controller."""
+    swept = one_swept_parameter(records)
+    if swept is None:
+        return []
+    name, values = swept
+    controllers = controllers_of(records)
+    lines = [
+        "",
+        f"## By {name}",
+        "",
+        f"{error_label(records)} of the worse arm [mm]; a run that stopped early gives its time.",
+        "",
+        f"| {name} | " + " | ".join(controllers) + " |",
+        "|---|" + "---|" * len(controllers),
+    ]
+    for value in values:
+        cells = []
+        for c in controllers:
+            rs = [r for r in records if r["controller"] == c and r["values"][name] == value]
+            cells.append(_cell(rs))
+        lines.append(f"| {value:g} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _cell(rs: Sequence[Record]) -> str:
+    if not rs:
+        return "-"
+    ok = [r for r in rs if r["status"] == "ok"]
+    if len(ok) < len(rs):
+        bad = next(r for r in rs if r["status"] != "ok")
+        at = bad.get("diverged_at_s")
+        return f"stopped at {at:.1f} s" if at is not None else "failed"
+    err = np.array([r["metrics"][RANK_METRIC] for r in ok]) * 1e3
+    return f"{np.median(err):.3g}"
 
 
 def _controller_row(controller: str, records: Sequence[Record]) -> str:
