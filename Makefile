@@ -30,7 +30,9 @@ bench: $(STAMP)
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
 
-# The README's figures and comparison tables (60 s runs under three controllers).
+# The README's figures and comparison tables (60 s runs under three controllers), and the
+# momentum study (error against L_z, four controllers).
 figures: $(STAMP)
 	$(BIN)/dffsm compare sims/paper.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-paper --quiet
 	$(BIN)/dffsm compare sims/paper_tuned.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-tuned --quiet
+	$(BIN)/dffsm sweep sims/sweep_momentum.toml --out out/sweep-momentum --quiet

@@ -1,0 +1,136 @@
+"""The start of a run: the configuration (IK onto the offset path starts) and the velocity.
+
+The arms start at rest relative to the base; the base at rest (zero momentum)
+or moving as ``[initial] momentum`` or ``base_velocity`` says (docs/math.md
+section 10).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..model.reduced import ReducedModel
+from ..model.robot import FreeFloatingRobot
+from ..references import TaskReference
+from ..scenario import Scenario, ScenarioError, check_initial_motion
+
+__all__ = ["initial_state", "initial_velocity"]
+
+
+def initial_state(
+    robot: FreeFloatingRobot, scenario: Scenario, reference: TaskReference
+) -> tuple[np.ndarray, np.ndarray]:
+    """Configuration at rest with each end effector at its offset path start (IK).
+
+    The base pose is the scenario's; the arm joints come from damped Newton
+    steps from ``initial.joint_guess`` on the nominal model.
+
+    Args:
+        robot: Nominal robot.
+        scenario: The scenario.
+        reference: The paths.
+
+    Returns:
+        ``(q0, v0)`` with ``v0 = 0`` (zero momentum).
+
+    Raises:
+        ScenarioError: If the start is not reachable.
+    """
+    init = scenario.initial
+    nb, n = robot.nb, robot.n
+    q = robot.neutral()
+    pos = np.asarray(init.base_position, dtype=float)
+    if robot.root == "planar":
+        if pos.shape != (2,):
+            raise ScenarioError("initial.base_position", "a planar base takes [x, y] [m]")
+        q[:2] = pos
+        q[2], q[3] = np.cos(init.base_yaw), np.sin(init.base_yaw)
+    else:
+        if pos.shape != (3,):
+            raise ScenarioError("initial.base_position", "a free-flyer base takes [x, y, z] [m]")
+        q[:3] = pos
+        quat = pin.Quaternion(pin.rpy.rpyToMatrix(*init.base_rpy))
+        q[3:7] = quat.coeffs()
+    if init.joint_guess:
+        if len(init.joint_guess) != n:
+            raise ScenarioError(
+                "initial.joint_guess", f"has {len(init.joint_guess)} angles, the robot {n} joints"
+            )
+        q[robot.nq - n :] = init.joint_guess
+    x0 = reference.evaluate(0.0)[0]
+    target = x0.copy()
+    p = len(robot.pos_rows)
+    if init.offsets:
+        if len(init.offsets) != len(robot.end_effectors) or any(len(o) != p for o in init.offsets):
+            raise ScenarioError(
+                "initial.offsets", f"give {len(robot.end_effectors)} offsets of {p} coordinates"
+            )
+        target += np.concatenate([np.asarray(o, dtype=float) for o in init.offsets])
+    if target.shape != (robot.m,):
+        raise ScenarioError(
+            "paths", f"the paths give {target.size} coordinates, the task {robot.m}"
+        )
+    red = ReducedModel(robot.model, nb, robot.frame_ids, robot.task_rows, "none")
+    err = np.inf
+    for _ in range(500):
+        pin.computeJointJacobians(robot.model, red.data, q)
+        pin.framesForwardKinematics(robot.model, red.data, q)
+        x = red.task_coordinates()
+        err_vec = target - x
+        err = float(np.linalg.norm(err_vec))
+        if err < 1e-12:
+            break
+        Je = np.concatenate(
+            [
+                pin.getFrameJacobian(robot.model, red.data, f, pin.LOCAL_WORLD_ALIGNED)[
+                    list(robot.task_rows)
+                ]
+                for f in robot.frame_ids
+            ]
+        )[:, nb:]
+        step = Je.T @ np.linalg.solve(Je @ Je.T + 1e-6 * np.eye(robot.m), err_vec)
+        norm = np.linalg.norm(step)
+        if norm > 0.2:
+            step *= 0.2 / norm
+        v = np.concatenate([np.zeros(nb), step])
+        q = pin.integrate(robot.model, q, v)
+    if err > 1e-8:
+        raise ScenarioError(
+            "initial",
+            f"unreachable start: the IK from initial.joint_guess ends {err:.3g} m from the "
+            f"targets {np.round(target, 4).tolist()} m (path starts plus offsets) with the base "
+            f"at {pos.tolist()} m; move the paths or the base, or change joint_guess",
+        )
+    return q, np.zeros(robot.nv)
+
+
+def initial_velocity(
+    plant_robot: FreeFloatingRobot, scenario: Scenario, q0: np.ndarray
+) -> np.ndarray:
+    """The plant's start velocity: arms at rest, the base as ``[initial]`` sets it.
+
+    ``initial.momentum`` is the true plant's world-frame centroidal momentum
+    (docs/math.md section 10.1), so the base twist carrying it comes from the
+    plant's own (perturbed) model; ``initial.base_velocity`` is the base twist itself.
+
+    Args:
+        plant_robot: The true (plant) robot.
+        scenario: The scenario.
+        q0: The start configuration.
+
+    Returns:
+        ``v0`` (nv) [m/s, rad/s]; zeros when neither key is given.
+
+    Raises:
+        ScenarioError: If either key has the wrong length for the robot's root.
+    """
+    init = scenario.initial
+    check_initial_motion(init, plant_robot.root)
+    v0 = np.zeros(plant_robot.nv)
+    if init.momentum:
+        h = np.asarray(init.momentum, dtype=float)
+        v0 = plant_robot.reduced_dynamics(q0, np.zeros(plant_robot.n), momentum=h).nu
+    elif init.base_velocity:
+        v0[: plant_robot.nb] = init.base_velocity
+    return v0
