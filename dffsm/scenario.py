@@ -192,21 +192,26 @@ def check_initial_motion(table: Any, root: str | None) -> None:
     if not isinstance(table, Mapping):
         return
     given = [k for k in MOTION_LAYOUTS if k in table and table[k] not in ((), [])]
+
+    def layout(key: str) -> str:
+        layouts = MOTION_LAYOUTS[key]
+        if root in layouts:
+            return layouts[root]
+        return " or ".join(f"{r}: {text}" for r, text in layouts.items())
+
     if len(given) == 2:
         raise ScenarioError(
             "initial",
-            "momentum and base_velocity are both given; give one (the other follows from it)",
+            "momentum and base_velocity are both given; give one (the other follows from it): "
+            f"momentum, {layout('momentum')}; or base_velocity, {layout('base_velocity')}",
         )
     for key in given:
-        value, layouts = table[key], MOTION_LAYOUTS[key]
-        expected = layouts[root] if root in layouts else " or ".join(
-            f"{r}: {text}" for r, text in layouts.items()
-        )
+        value, expected = table[key], layout(key)
         if not isinstance(value, (list, tuple)) or not all(_is_number(x) for x in value):
             raise ScenarioError(
                 f"initial.{key}", f"{value!r} must be a list of finite numbers, {expected}"
             )
-        if root in layouts and len(value) != (3 if root == "planar" else 6):
+        if root in MOTION_LAYOUTS[key] and len(value) != (3 if root == "planar" else 6):
             raise ScenarioError(
                 f"initial.{key}",
                 f"{list(value)} has {len(value)} entries; a {root} root takes {expected}",

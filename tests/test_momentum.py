@@ -129,7 +129,11 @@ def paper_with(**initial):
         ({"momentum": [1.0, float("nan"), 0.0]}, r"initial\.momentum.*finite.*\[p_x, p_y, L_z\]"),
         ({"base_velocity": [0.1] * 6}, r"initial\.base_velocity.*\[v_x, v_y, omega_z\]"),
         ({"base_velocity": "fast"}, r"initial\.base_velocity.*list of finite numbers"),
-        ({"momentum": [1.0, 0, 0], "base_velocity": [0.1, 0, 0]}, r"initial: .*not both|one"),
+        (
+            {"momentum": [1.0, 0, 0], "base_velocity": [0.1, 0, 0]},
+            r"initial: momentum and base_velocity are both given.*\[p_x, p_y, L_z\]"
+            r".*\[v_x, v_y, omega_z\]",
+        ),
     ],
 )
 def test_bad_initial_motion_is_refused_with_the_layout(initial, match):
