@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ from dffsm.control.compiled import TickBuilder
 from dffsm.exceptions import InvalidParameterError, ShapeError
 from dffsm.model.elimination import base_elimination_into, momentum_drift_into
 from dffsm.model.reduced import CENTROIDAL_ROWS
-from dffsm.scenario import ScenarioError, scenario_from_dict
+from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
 from dffsm.simulation import SimulationDiverged
 from dffsm.studies import report
 from dffsm.studies.report import one_swept_parameter
@@ -233,3 +234,14 @@ def test_a_sweep_of_one_parameter_tabulates_it():
     lines = report._by_parameter(records)
     assert "| 0 | 1 | 2 |" in lines
     assert "| 0.5 | stopped at 31.2 s | 3 |" in lines
+
+
+def test_a_free_flyer_plant_keeps_its_six_momenta():
+    base = load_scenario(PAPER_TOML.parent / "spatial_ur5.toml")
+    h = (1.0, -0.5, 0.3, 0.2, -0.4, 0.6)
+    scenario = base.replace(initial=dataclasses.replace(base.initial, momentum=h))
+    result = simulate(scenario, duration=0.2)
+    np.testing.assert_allclose(result.momentum[0], h, rtol=1e-12, atol=1e-13)
+    assert np.abs(result.momentum - result.momentum[0]).max() <= 1e-9 * np.linalg.norm(h)
+    drift = result.summary()["base_drift"]
+    assert drift["position_final_m"] > 1e-4 and drift["attitude_final_rad"] > 1e-4
