@@ -37,47 +37,85 @@ def _xacro_pairs(items: Sequence[str]) -> dict[str, str]:
     return out
 
 
-def _load(args: argparse.Namespace) -> FreeFloatingRobot:
+def _locks(items: Sequence[str]) -> dict[str, float] | list[str]:
+    """``--lock NAME`` (at 0) or ``--lock NAME=VALUE`` [rad or m], repeatable."""
+    pairs = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            pairs[name] = float(value) if sep else 0.0
+        except ValueError:
+            raise DffsmError(f"--lock takes NAME or NAME=VALUE, got {item!r}") from None
+    return pairs
+
+
+def _load(args: argparse.Namespace) -> tuple[FreeFloatingRobot, str]:
+    """The robot of ``info``/``export-mjcf``, and how its end effectors were chosen."""
+    from .exceptions import EndEffectorError
     from .model.robot import load_robot
 
-    return load_robot(
-        args.robot,
-        root=args.root,
-        task=args.task,
-        end_effectors=tuple(s for s in args.end_effectors.split(",") if s),
-        xacro_args=_xacro_pairs(args.arg) or None,
-    )
+    given = tuple(s for s in args.end_effectors.split(",") if s) or None
+    kwargs = {
+        "root": args.root,
+        "task": getattr(args, "task", "position"),
+        "xacro_args": _xacro_pairs(args.arg) or None,
+        "locked_joints": _locks(args.lock),
+    }
+    try:
+        return load_robot(args.robot, end_effectors=given, **kwargs), ""
+    except EndEffectorError as exc:
+        if exc.given or exc.suggestion is None:
+            raise
+        # no names and no a_ee/b_ee, but one leaf per arm: those are the tools
+        robot = load_robot(args.robot, end_effectors=exc.suggestion, **kwargs)
+        return robot, " (not given: the leaf frame of each arm; --end-effectors to choose)"
+
+
+def _root_note(args: argparse.Namespace) -> str:
+    from .model.robot import BUILTIN_ROBOTS
+
+    if args.root is not None:
+        return "as given"
+    if str(args.robot) in BUILTIN_ROBOTS and not Path(args.robot).is_file():
+        return "the shipped robot's own"
+    return "the default for a file: every arm joint turns about the base's z"
 
 
 def _info(args: argparse.Namespace) -> int:
     from .model.checks import self_check
+    from .model.onboard import tool_frame_candidates
 
-    robot = _load(args)
+    robot, ee_note = _load(args)
     check = self_check(robot, samples=args.samples, seed=args.seed)
+    theta_note = _theta_note(robot)
     if args.json:
         report = {
             "source": robot.source,
             "root": robot.root,
+            "root_chosen": _root_note(args),
             "task": robot.task,
             "dof": {"base": robot.nb, "arms": robot.n, "task": robot.m},
             "joints": list(robot.joint_names),
             "bodies": [{"name": b.name, "joint": b.joint, "mass_kg": b.mass} for b in robot.bodies],
             "end_effectors": list(robot.end_effectors),
+            "tool_frames": tool_frame_candidates(robot.model),
             "total_mass_kg": robot.total_mass,
             "self_check": asdict(check),
         }
         print(json.dumps(report, indent=2))
         return 0
     print(f"robot        {robot.source}")
-    print(f"root joint   {robot.root} ({robot.nb} base DoF), task {robot.task} ({robot.m} rows)")
+    print(f"root joint   {robot.root} ({robot.nb} base DoF; {_root_note(args)})")
+    print(f"task         {robot.task} ({robot.m} rows)")
     print(f"arm joints   {robot.n}: {', '.join(robot.joint_names)}")
-    print(f"end effectors {', '.join(robot.end_effectors)}")
+    if args.lock:
+        print(f"locked       {', '.join(args.lock)}")
+    print(f"end effectors {', '.join(robot.end_effectors)}{ee_note}")
     print("bodies")
     for b in robot.bodies:
         print(f"  {b.name:<28s} {b.mass:10.4f} kg   (joint {b.joint})")
     print(f"total mass   {robot.total_mass:.4f} kg")
-    n_theta = "n/a" if check.regressor != check.regressor else robot.kinematic_parameters().size
-    print(f"kinematic parameters theta_k: {n_theta}")
+    print(f"kinematic parameters theta_k: {theta_note}")
     print(f"self-checks on {check.samples} random states (seed {args.seed}), worst residual:")
     rows = [
         ("M symmetry (relative)", check.symmetry, ""),
@@ -90,8 +128,19 @@ def _info(args: argparse.Namespace) -> int:
         ("J_hat(theta_k) - J", check.j_hat, ""),
     ]
     for label, value, unit in rows:
-        print(f"  {label:<34s} {value:10.3e} {unit}")
+        shown = f"{value:10.3e} {unit}" if value == value else "       n/a (no theta_k, above)"
+        print(f"  {label:<34s} {shown}")
     return 0
+
+
+def _theta_note(robot: FreeFloatingRobot) -> str:
+    """The size of ``theta_k``, or why there is none."""
+    from .exceptions import UnsupportedJointError
+
+    try:
+        return str(robot.kinematic_parameters().size)
+    except UnsupportedJointError as exc:
+        return f"n/a: {exc}"
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -240,13 +289,10 @@ def _compare(args: argparse.Namespace) -> int:
 def _export_mjcf(args: argparse.Namespace) -> int:
     from .model.mjcf import export_mjcf_command
 
-    return export_mjcf_command(
-        args.robot,
-        args.output,
-        args.root,
-        _xacro_pairs(args.arg),
-        end_effectors=tuple(s for s in args.end_effectors.split(",") if s),
-    )
+    robot, ee_note = _load(args)
+    if ee_note:
+        print(f"end effectors {', '.join(robot.end_effectors)}{ee_note}")
+    return export_mjcf_command(robot, args.output)
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -354,7 +400,18 @@ def _add_model_commands(sub: Any) -> None:
     info.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
     info.add_argument("--root", choices=("planar", "free-flyer"), default=None)
     info.add_argument("--task", choices=("position", "pose"), default="position")
-    info.add_argument("--end-effectors", default="a_ee,b_ee", help="comma-separated frames")
+    info.add_argument(
+        "--end-effectors",
+        default="",
+        help="comma-separated frames (default a_ee,b_ee, else the leaf frame of each arm)",
+    )
+    info.add_argument(
+        "--lock",
+        action="append",
+        default=[],
+        metavar="JOINT[=VALUE]",
+        help="freeze an arm joint at 0 or VALUE [rad or m] (repeatable), e.g. gripper fingers",
+    )
     info.add_argument(
         "--arg",
         action="append",
@@ -371,7 +428,18 @@ def _add_model_commands(sub: Any) -> None:
     mj.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
     mj.add_argument("-o", "--output", required=True, help="the MJCF file to write")
     mj.add_argument("--root", choices=("planar", "free-flyer"), default=None)
-    mj.add_argument("--end-effectors", default="a_ee,b_ee", help="comma-separated frames")
+    mj.add_argument(
+        "--end-effectors",
+        default="",
+        help="comma-separated frames (default a_ee,b_ee, else the leaf frame of each arm)",
+    )
+    mj.add_argument(
+        "--lock",
+        action="append",
+        default=[],
+        metavar="JOINT[=VALUE]",
+        help="freeze an arm joint at 0 or VALUE [rad or m] (repeatable), e.g. gripper fingers",
+    )
     mj.add_argument(
         "--arg",
         action="append",

@@ -8,10 +8,12 @@ attributes, so a program can react to them without parsing the message.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 __all__ = [
     "DffsmError",
+    "DffsmWarning",
+    "EndEffectorError",
     "InertiaError",
     "InvalidOptionError",
     "InvalidParameterError",
@@ -108,6 +110,49 @@ class UnknownNameError(DffsmError, LookupError):
     def __str__(self) -> str:
         """Plain message (LookupError would quote it)."""
         return str(self.args[0])
+
+
+class EndEffectorError(UnknownNameError):
+    """An end-effector frame the robot does not have; offers each arm's tool frames.
+
+    Attributes:
+        source: The robot file.
+        candidates: First joint of each arm -> its leaf frames (the likely tools).
+        given: Whether the names were given (else ``a_ee, b_ee`` were assumed).
+        suggestion: The one leaf per arm, when every arm has exactly one, else None.
+    """
+
+    def __init__(
+        self,
+        source: str,
+        name: str,
+        candidates: Mapping[str, Sequence[str]],
+        available: Sequence[str],
+        *,
+        given: bool,
+    ) -> None:
+        """Build the message from the candidates rather than from every frame."""
+        super().__init__("frame", name, available)
+        self.source = source
+        self.candidates = {arm: tuple(frames) for arm, frames in candidates.items()}
+        self.given = given
+        unique = [frames[0] for frames in self.candidates.values() if len(frames) == 1]
+        ok = len(unique) == len(self.candidates) >= 2
+        self.suggestion: tuple[str, ...] | None = tuple(unique) if ok else None
+        arms = "; ".join(
+            f"arm from {arm}: {', '.join(frames)}" for arm, frames in self.candidates.items()
+        )
+        what = f"no frame named {name!r}" if given else f"no end effectors given and no {name!r}"
+        hint = f" (e.g. {','.join(self.suggestion)})" if self.suggestion else ""
+        self.args = (
+            f"{what} in {source}; candidate tool frames (the leaf frames of each arm): "
+            f"{arms or '(none)'}; name them with [robot] end_effectors = [...] or "
+            f"--end-effectors A,B{hint}",
+        )
+
+
+class DffsmWarning(UserWarning):
+    """Something a run can go on with but a user should know (e.g. a joint past its limit)."""
 
 
 class InvalidOptionError(DffsmError, ValueError):

@@ -24,6 +24,12 @@ from ..kernels import FREE_FLYER_ROOT, PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED
 
 __all__ = ["REVOLUTE_JOINTS", "VirtualManipulator", "fk_tables", "skew"]
 
+#: How to get rid of a joint the kinematic parameters cannot take.
+LOCK_HINT = (
+    "; lock the others (e.g. gripper fingers) with [robot] locked_joints = [...] "
+    "(load_robot(..., locked_joints=[...]), dffsm info --lock NAME)"
+)
+
 # Levi-Civita symbol, to build stacks of cross-product matrices in one einsum
 _EPS = np.zeros((3, 3, 3))
 _EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
@@ -87,7 +93,8 @@ class VirtualManipulator:
         ]
         if bad:
             raise UnsupportedJointError(
-                bad, "the virtual-manipulator parameters need revolute arm joints"
+                bad,
+                "the virtual-manipulator parameters need revolute arm joints" + LOCK_HINT,
             )
         self.model = model
         self.data = model.createData()
@@ -300,7 +307,9 @@ def fk_tables(model: pin.Model) -> tuple[np.ndarray, ...]:
         if model.joints[k].shortname() not in REVOLUTE_JOINTS
     ]
     if bad:
-        raise UnsupportedJointError(bad, "the compiled kinematics need revolute arm joints")
+        raise UnsupportedJointError(
+            bad, "the compiled kinematics need revolute arm joints" + LOCK_HINT
+        )
     nbod = model.njoints - 1
     kind = np.zeros(nbod, dtype=np.int64)
     parent = np.zeros(nbod, dtype=np.int64)

@@ -367,12 +367,12 @@ def _urdf_name(urdf: str) -> str | None:
 
 
 def export_mjcf_command(
-    robot: str,
+    robot: str | FreeFloatingRobot,
     output: str,
-    root: str | None,
-    xacro_args: Mapping[str, object] | None,
+    root: str | None = None,
+    xacro_args: Mapping[str, object] | None = None,
     *,
-    end_effectors: Sequence[str] = ("a_ee", "b_ee"),
+    end_effectors: Sequence[str] | None = None,
 ) -> int:
     """``dffsm export-mjcf ROBOT -o FILE [--root ROOT]``: write a robot's MJCF.
 
@@ -381,7 +381,8 @@ def export_mjcf_command(
     compiles the file to check it, printing its ``nq``/``nv``.
 
     Args:
-        robot: A URDF/xacro file or a shipped robot name (``paper``, ``dual-ur5``).
+        robot: A URDF/xacro file or a shipped robot name (``paper``, ``dual-ur5``),
+            or a loaded robot (the next three arguments are then unused).
         output: The ``.xml`` file to write (parent folders are created).
         root: ``"planar"`` or ``"free-flyer"``, or None for the robot's default.
         xacro_args: xacro argument values (empty or None for none).
@@ -395,8 +396,15 @@ def export_mjcf_command(
             unsupported joint, or :class:`MjcfError` if MuJoCo rejects the model
             or the file cannot be written).
     """
-    loaded = load_robot(
-        robot, root=root, end_effectors=end_effectors, xacro_args=dict(xacro_args or {}) or None
+    loaded = (
+        robot
+        if isinstance(robot, FreeFloatingRobot)
+        else load_robot(
+            robot,
+            root=root,
+            end_effectors=end_effectors,
+            xacro_args=dict(xacro_args or {}) or None,
+        )
     )
     text = to_mjcf(loaded)
     check = ""

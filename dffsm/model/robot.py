@@ -28,24 +28,17 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import (
-    DffsmError,
     InvalidOptionError,
     InvalidParameterError,
     RobotDescriptionError,
     ShapeError,
     UnknownNameError,
 )
-from .description import (
-    ArmMount,
-    check_description,
-    check_inertia,
-    compose_robot,
-    example_robot_data_dir,
-    read_description,
-    robots_dir,
-)
+from .description import check_description, check_inertia, read_description, robots_dir
 from .kinematics import VirtualManipulator
+from .onboard import check_planar_root, lock_joints, resolve_end_effectors
 from .reduced import ReducedDynamics, ReducedModel
+from .shipped import dual_ur5_urdf
 
 __all__ = [
     "BUILTIN_ROBOTS",
@@ -486,18 +479,23 @@ def robot_from_urdf(
     urdf: str,
     *,
     root: str = "planar",
-    end_effectors: Sequence[str] = ("a_ee", "b_ee"),
+    end_effectors: Sequence[str] | None = None,
     task: str = "position",
     source: str = "<string>",
+    locked_joints: Sequence[str] | Mapping[str, float] = (),
 ) -> FreeFloatingRobot:
     """Build a robot from URDF text.
 
     Args:
         urdf: URDF XML; its root link becomes the base.
-        root: ``"planar"`` (x, y, yaw) or ``"free-flyer"`` (6 DoF) root joint.
-        end_effectors: Frame names of the end effectors (two or more).
+        root: ``"planar"`` (x, y, yaw) or ``"free-flyer"`` (6 DoF) root joint; a
+            planar root is refused on a robot whose arm joints leave the base's xy plane.
+        end_effectors: Frame names of the end effectors (two or more); None:
+            ``a_ee, b_ee``.
         task: ``"position"`` or ``"pose"``.
         source: Where the text came from, for messages.
+        locked_joints: Arm joints to freeze (Pinocchio's ``buildReducedModel``):
+            names, locked at the neutral configuration (0), or names -> values [rad or m].
 
     Returns:
         The robot.
@@ -513,6 +511,10 @@ def robot_from_urdf(
         model = pin.buildModelFromXML(urdf, joint)
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with C++ text
         raise RobotDescriptionError(f"Pinocchio could not build {source}: {exc}", source) from exc
+    model = lock_joints(model, locked_joints, source)
+    if root == "planar":
+        check_planar_root(model, source)
+    end_effectors = resolve_end_effectors(model, end_effectors, source)
     return FreeFloatingRobot(
         model, root=root, task=task, end_effectors=end_effectors, urdf=urdf, source=source
     )
@@ -522,9 +524,10 @@ def load_robot(
     path: str | Path,
     *,
     root: str | None = None,
-    end_effectors: Sequence[str] = ("a_ee", "b_ee"),
+    end_effectors: Sequence[str] | None = None,
     task: str = "position",
     xacro_args: Mapping[str, object] | None = None,
+    locked_joints: Sequence[str] | Mapping[str, float] = (),
 ) -> FreeFloatingRobot:
     """Load a free-floating robot from a URDF or xacro file, or a shipped robot by name.
 
@@ -533,10 +536,14 @@ def load_robot(
             (``"paper"``: the paper's planar dual-arm robot; ``"dual-ur5"``: two
             UR5 arms from example-robot-data on a 1 m box).
         root: ``"planar"`` or ``"free-flyer"``; by default the shipped robot's
-            own, ``"planar"`` for files.
-        end_effectors: End-effector frame names, two or more, in task order.
+            own, ``"planar"`` for files. A planar root is refused on a robot whose
+            arm joints do not all turn about axes parallel to the base's z.
+        end_effectors: End-effector frame names, two or more, in task order;
+            None: ``a_ee, b_ee`` (the error then lists each arm's leaf frames).
         task: ``"position"`` or ``"pose"``.
         xacro_args: xacro argument values (``.xacro`` files and ``"paper"``).
+        locked_joints: Arm joints to freeze, e.g. a Panda's fingers: names
+            (locked at the neutral configuration, 0) or names -> values [rad or m].
 
     Returns:
         The robot.
@@ -545,7 +552,10 @@ def load_robot(
         RobotDescriptionError: The file is missing, not URDF/xacro, or invalid.
         XacroArgumentError: A xacro argument the file does not declare.
         InertiaError: A non-positive mass or a non-positive-definite inertia.
-        UnknownNameError: An end-effector frame that does not exist (lists the frames).
+        EndEffectorError: An end-effector frame that does not exist (lists each
+            arm's candidate tool frames).
+        UnsupportedJointError: A planar root on a spatial robot.
+        UnknownNameError: A locked joint that is not an arm joint.
         InvalidOptionError: An unsupported root or task.
         InvalidParameterError: Fewer than two end effectors.
     """
@@ -561,7 +571,12 @@ def load_robot(
                     "dual-ur5 is composed in Python and takes no xacro arguments", key
                 )
             return robot_from_urdf(
-                urdf, root=root, end_effectors=end_effectors, task=task, source="dual-ur5"
+                urdf,
+                root=root,
+                end_effectors=end_effectors,
+                task=task,
+                source="dual-ur5",
+                locked_joints=locked_joints,
             )
     elif Path(key).suffix == "" and not Path(key).is_file():
         raise RobotDescriptionError(
@@ -573,28 +588,10 @@ def load_robot(
     _root_joint(root)  # reject a bad root before reading any file
     urdf = read_description(path, xacro_args)
     return robot_from_urdf(
-        urdf, root=root, end_effectors=end_effectors, task=task, source=str(path)
+        urdf,
+        root=root,
+        end_effectors=end_effectors,
+        task=task,
+        source=str(path),
+        locked_joints=locked_joints,
     )
-
-
-def dual_ur5_urdf() -> str:
-    """URDF of two UR5 arms on a 1 m cube base of 100 kg, arms pointing along +y.
-
-    Returns:
-        URDF text; end effectors ``a_ee`` and ``b_ee`` at the arms' ``tool0``.
-    """
-    ur5 = example_robot_data_dir() / "robots/ur_description/urdf/ur5_robot.urdf"
-    if not ur5.is_file():
-        raise DffsmError(f"the UR5 description is missing from example-robot-data: {ur5}")
-    arms = [
-        ArmMount(
-            ur5,
-            prefix=f"{side}_",
-            tip="tool0",
-            ee=f"{side}_ee",
-            xyz=(x, 0.5, 0.0),
-            rpy=(-np.pi / 2, 0.0, 0.0),
-        )
-        for side, x in (("a", 0.3), ("b", -0.3))
-    ]
-    return compose_robot(arms, name="dual_ur5", base_size=(1.0, 1.0, 1.0), base_mass=100.0)
