@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -557,6 +558,26 @@ def _add_study_commands(sub: Any) -> None:
     tune.set_defaults(func=_tune)
 
 
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """Print dffsm's own warnings as one line on stderr (others as Python prints them)."""
+    from .exceptions import DffsmWarning
+
+    if issubclass(category, DffsmWarning):
+        print(f"dffsm: warning: {message}", file=sys.stderr)
+    else:
+        _show_warning(message, category, filename, lineno, file, line)
+
+
+_show_warning = warnings.showwarning
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``dffsm`` command.
 
@@ -567,11 +588,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         Exit status: 0 on success, 2 on bad input.
     """
     args = build_parser().parse_args(argv)
-    try:
-        return int(args.func(args))
-    except DffsmError as exc:
-        print(f"dffsm: error: {exc}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings():  # restores the hook for a caller of main()
+        warnings.showwarning = _one_line_warning
+        try:
+            return int(args.func(args))
+        except DffsmError as exc:
+            print(f"dffsm: error: {exc}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

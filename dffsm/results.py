@@ -77,7 +77,11 @@ class Result:
             loop and putting the result together), ``startup_s`` [s] (model
             building and kernel loading, before both), ``kernels_s`` [s] (the
             part of it spent loading, or on a first run compiling, the
-            kernels), and ``diverged`` (a message, when the run stopped early).
+            kernels), ``diverged`` (a message, when the run stopped early) and
+            ``robot_file`` (``path``: the robot file, absolute; ``sha256``: the hash
+            of its URDF text, xacro expanded).
+        folder: The folder it was read from (:func:`load_result`; empty for a new
+            run): a re-load finds a robot file copied along with the result there.
     """
 
     t: np.ndarray
@@ -91,6 +95,7 @@ class Result:
     theta_hat: np.ndarray
     momentum: np.ndarray
     info: dict[str, Any] = field(default_factory=dict)
+    folder: str = ""
 
     @property
     def n_ee(self) -> int:
@@ -161,7 +166,8 @@ class Result:
             "steps": len(self.t),
         }
         out["outputs"] = list(self.outputs)
-        for key in ("controller", "loop", "seed", "robot", "diverged", "versions", "scenario"):
+        keys = ("controller", "loop", "seed", "robot", "robot_file", "diverged", "versions")
+        for key in (*keys, "scenario"):
             if key in self.info:
                 out[key] = self.info[key]
         return out
@@ -246,7 +252,7 @@ def load_result(folder: str | Path) -> Result:
             info = json.loads(str(data["info"])) if "info" in data else {}
     except (OSError, ValueError) as exc:
         raise ResultError(f"{npz} is not a readable result: {exc}", str(npz)) from exc
-    return Result(**arrays, info=info)
+    return Result(**arrays, info=info, folder=str(npz.parent.resolve()))
 
 
 def _rms(a: np.ndarray) -> float:

@@ -73,6 +73,10 @@ class ScenarioError(DffsmError):
 
 
 Scale = float | Mapping[str, float]
+#: ``[robot] locked_joints``: joint names (locked at 0) or a table of names to values.
+LockedJoints = tuple[str, ...] | Mapping[str, float]
+#: ``[plant] torque_limit``: one number, one per arm joint, or ``"urdf"``.
+TorqueLimit = float | tuple[float, ...] | str
 
 
 @dataclass(frozen=True)
@@ -81,15 +85,22 @@ class RobotConfig:
 
     Attributes:
         path: URDF/xacro file (relative to the scenario file) or a shipped name.
-        root: ``"planar"`` or ``"free-flyer"`` (default: the robot's own).
+        root: ``"planar"`` or ``"free-flyer"`` (default: the robot's own, planar for
+            a file); planar is refused on a robot whose arm joints leave the base's plane.
         end_effectors: End-effector frames, in task order.
         xacro_args: xacro arguments.
+        locked_joints: Arm joints to freeze (e.g. gripper fingers): a list of names,
+            locked at 0, or a table of names to values [rad or m].
+        task: ``"position"`` only: the pose task is model-only (``load_robot(task="pose")``),
+            scenarios track position paths.
     """
 
     path: str = "paper"
     root: str | None = None
     end_effectors: tuple[str, ...] = ("a_ee", "b_ee")
     xacro_args: Mapping[str, Any] = field(default_factory=dict)
+    locked_joints: LockedJoints = ()
+    task: str = "position"
 
 
 @dataclass(frozen=True)
@@ -104,7 +115,9 @@ class PlantConfig:
         inertia_scale: Rotational inertia factors.
         length_scale: Geometry factors.
         substeps: RK4 steps per control period.
-        torque_limit: Saturation [N m]; 0 for none.
+        torque_limit: Saturation [N m]: one number for every joint, a list with one per
+            arm joint (0: that joint unlimited), or ``"urdf"`` for the URDF's effort
+            limits; 0 for none.
         noise_q: Joint-angle noise std [rad].
         noise_v: Rate noise std [rad/s].
         noise_x: End-effector position noise std [m].
@@ -118,7 +131,7 @@ class PlantConfig:
     inertia_scale: Scale = 1.0
     length_scale: Scale = 1.0
     substeps: int = 1
-    torque_limit: float = 0.0
+    torque_limit: TorqueLimit = 0.0
     noise_q: float = 0.0
     noise_v: float = 0.0
     noise_x: float = 0.0
@@ -294,6 +307,18 @@ def _check_type(annotation: str, value: Any) -> str | None:
         if isinstance(value, Mapping) and all(_is_number(v) for v in value.values()):
             return None
         return "must be a number or a table of body names (or patterns) to numbers"
+    if annotation.startswith("LockedJoints"):
+        if isinstance(value, (list, tuple)) and all(isinstance(x, str) for x in value):
+            return None
+        if isinstance(value, Mapping) and all(_is_number(v) for v in value.values()):
+            return None
+        return "must be a list of joint names or a table of joint names to values"
+    if annotation.startswith("TorqueLimit"):
+        if value == "urdf" or (_is_number(value) and value >= 0):
+            return None
+        if isinstance(value, (list, tuple)) and all(_is_number(x) and x >= 0 for x in value):
+            return None
+        return 'must be a number >= 0 [N m], a list of them (one per arm joint) or "urdf"'
     if annotation.startswith("tuple[tuple"):
         ok = isinstance(value, (list, tuple)) and all(
             isinstance(row, (list, tuple)) and all(_is_number(x) for x in row) for row in value
@@ -405,7 +430,13 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         raise ScenarioError(
             "initial.base_rpy", f"{list(initial.base_rpy)} must be 3 angles: roll, pitch, yaw [rad]"
         )
-    for name in ("torque_limit", "noise_q", "noise_v", "noise_x"):
+    if robot.task != "position":
+        raise ScenarioError(
+            "robot.task",
+            f"{robot.task!r}: scenarios track position paths only; the pose task is model-only "
+            '(load_robot(..., task="pose") for its reduced model and Jacobians): use "position"',
+        )
+    for name in ("noise_q", "noise_v", "noise_x"):
         if getattr(plant, name) < 0:
             raise ScenarioError(f"plant.{name}", f"{getattr(plant, name)!r} must be >= 0")
     if plant.engine not in ENGINES:

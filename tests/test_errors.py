@@ -11,13 +11,15 @@ from dffsm.model.description import read_description, robots_dir
 XACRO = robots_dir() / "dffsm.urdf.xacro"
 
 
-def test_missing_end_effector_lists_frames():
+def test_missing_end_effector_lists_the_tool_frames():
+    # the message offers each arm's leaf frame, not every frame of the file
     with pytest.raises(dffsm.UnknownNameError) as err:
         dffsm.load_robot("paper", end_effectors=("a_ee", "c_ee"))
     msg = str(err.value)
-    assert "'c_ee'" in msg and "a_ee" in msg and "b_ee" in msg and "a_link2" in msg
+    assert "'c_ee'" in msg and "arm from a_joint1: a_ee" in msg and "arm from b_joint1: b_ee" in msg
+    assert "a_link2" not in msg
     assert err.value.name == "c_ee"
-    assert "b_ee" in err.value.available
+    assert "b_ee" in err.value.available and "a_link2" in err.value.available
 
 
 def test_fewer_than_two_end_effectors():

@@ -15,13 +15,17 @@ Pinocchio model rather than from the file's names:
 
 from __future__ import annotations
 
+import hashlib
+import warnings
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from ..exceptions import (
+    DffsmWarning,
     EndEffectorError,
     InvalidParameterError,
     UnknownNameError,
@@ -39,8 +43,10 @@ __all__ = [
     "out_of_plane_joints",
     "position_limits",
     "resolve_end_effectors",
+    "robot_file_record",
     "tool_frame_candidates",
     "torque_limits",
+    "warn_start_limits",
 ]
 
 #: The end-effector frames assumed when none are named (the shipped robots' names).
@@ -209,7 +215,7 @@ def _arm_slice(robot: FreeFloatingRobot) -> slice:
 
 
 def torque_limits(
-    value: float | Sequence[float] | str, robot: FreeFloatingRobot
+    value: float | Sequence[float] | str, robot: FreeFloatingRobot, where: str = "torque_limit"
 ) -> np.ndarray | None:
     """The per-joint torque limits a scenario's ``torque_limit`` asks for.
 
@@ -217,6 +223,7 @@ def torque_limits(
         value: 0 (none), one number for every joint, one per arm joint (0: that
             joint unlimited), or ``"urdf"`` for the URDF's ``effort`` limits [N m].
         robot: The robot.
+        where: The key, for messages.
 
     Returns:
         The limits (n) [N m], ``inf`` where a joint has none; None when no joint has one.
@@ -228,13 +235,13 @@ def torque_limits(
     if isinstance(value, str):
         if value != "urdf":
             raise InvalidParameterError(
-                "torque_limit", value, 'a number, a list of numbers or "urdf"'
+                where, value, 'a number, a list of numbers or "urdf"'
             )
         eff = np.asarray(robot.model.effortLimit, dtype=float)[_arm_slice(robot)]
         missing = [n for n, e in zip(robot.joint_names, eff, strict=True) if not 0 < e < _NO_LIMIT]
         if missing:
             raise InvalidParameterError(
-                "torque_limit",
+                where,
                 value,
                 f"joints {', '.join(missing)} have no effort limit in {robot.source}; "
                 "give the limits as a list [N m]",
@@ -245,12 +252,12 @@ def torque_limits(
         lim = np.full(robot.n, float(lim))
     if lim.shape != (robot.n,):
         raise InvalidParameterError(
-            "torque_limit",
+            where,
             list(value) if not np.isscalar(value) else value,  # type: ignore[arg-type]
             f"{lim.size} limits for {robot.n} arm joints ({', '.join(robot.joint_names)})",
         )
     if np.any(lim < 0) or not np.all(np.isfinite(lim)):
-        raise InvalidParameterError("torque_limit", lim.tolist(), "limits must be >= 0 [N m]")
+        raise InvalidParameterError(where, lim.tolist(), "limits must be >= 0 [N m]")
     if not np.any(lim > 0):
         return None
     return np.where(lim > 0, lim, np.inf)
@@ -296,3 +303,36 @@ def joint_limit_violations(
         for name, i, lo, hi in position_limits(robot)
         if not lo <= q[i] <= hi
     ]
+
+
+def warn_start_limits(robot: FreeFloatingRobot, q: np.ndarray) -> None:
+    """Warn (:class:`~dffsm.exceptions.DffsmWarning`) when a start leaves the URDF's joint limits.
+
+    Args:
+        robot: The robot.
+        q: The start configuration (nq).
+    """
+    bad = joint_limit_violations(robot, q)
+    if bad:
+        listed = "; ".join(f"{n} = {v:.4g} not in [{lo:.4g}, {hi:.4g}]" for n, v, lo, hi in bad)
+        warnings.warn(
+            f"the start leaves the URDF's joint limits [rad or m]: {listed} "
+            "(dffsm does not enforce them; change initial.joint_guess or the paths)",
+            DffsmWarning,
+            stacklevel=3,
+        )
+
+
+def robot_file_record(robot: FreeFloatingRobot) -> dict[str, Any]:
+    """Where a run's robot came from, so a result can find and check it again.
+
+    Args:
+        robot: The robot.
+
+    Returns:
+        ``path``: the file, absolute (a shipped robot's name as it is); ``sha256``:
+        the hash of the URDF text the model was built from (xacro expanded).
+    """
+    source = Path(robot.source)
+    path = str(source.resolve()) if source.is_file() else robot.source
+    return {"path": path, "sha256": hashlib.sha256(robot.urdf.encode()).hexdigest()}

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..exceptions import DffsmError
+from ..exceptions import DffsmError, DffsmWarning
 from ..results import Result, ResultError
 from .backend import pinocchio_visualizer_class
 from .errors import RobotMismatchError
@@ -19,16 +20,54 @@ if TYPE_CHECKING:
 __all__ = ["check_result_robot", "robot_for_result", "robot_visualizer"]
 
 
-def _resolve(base: Path, path: str) -> str:
-    candidate = base / path
-    return str(candidate) if candidate.exists() else path
+def _robot_file(result: Result, written: str, source: str) -> str:
+    """The robot file of a result, wherever it is read from.
+
+    In order: the absolute path the run recorded; the path as written, against
+    the scenario's folder; against the result's folder (a robot file copied
+    along with the result); else as written (a shipped robot's name).
+    """
+    record = result.info.get("robot_file")
+    candidates = []
+    if isinstance(record, Mapping) and record.get("path"):
+        candidates.append(Path(str(record["path"])))
+    if source and not source.startswith("<"):
+        candidates.append(Path(source).parent / written)
+    if result.folder:
+        candidates += [Path(result.folder) / written, Path(result.folder) / Path(written).name]
+    for candidate in candidates:
+        try:
+            if candidate.is_file():
+                return str(candidate)
+        except OSError:  # a name too long: try the next
+            continue
+    return written
+
+
+def _check_hash(result: Result, robot: FreeFloatingRobot) -> None:
+    """Warn when the robot file changed since the run (its URDF text hashes otherwise)."""
+    from ..model.onboard import robot_file_record
+
+    record = result.info.get("robot_file")
+    if not isinstance(record, Mapping) or "sha256" not in record:
+        return
+    now = robot_file_record(robot)["sha256"]
+    if now != record["sha256"]:
+        warnings.warn(
+            f"{robot.source} has changed since the run (sha256 {now[:12]}..., the run's "
+            f"{str(record['sha256'])[:12]}...); the playback uses the file as it is now",
+            DffsmWarning,
+            stacklevel=3,
+        )
 
 
 def robot_for_result(result: Result) -> FreeFloatingRobot:
     """Rebuild the robot that produced a result, as the plant saw it.
 
-    The robot comes from ``result.info["scenario"]["robot"]`` (its path resolved
-    against the scenario file's folder, as :func:`dffsm.simulate` does); the
+    The robot comes from ``result.info["scenario"]["robot"]``: the file the run
+    recorded (``info["robot_file"]``), else its path resolved against the
+    scenario file's folder (as :func:`dffsm.simulate` does), else against the
+    result's folder; a warning says when the file changed since the run. The
     plant's mass, inertia and length scales are applied, so that the centre of
     mass and the end-effector positions are the plant's.
 
@@ -55,9 +94,7 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
             "<result>",
         )
     assert isinstance(scenario, Mapping)
-    source = str(scenario.get("source") or "")
-    base = Path(source).parent if source else Path(".")
-    path = _resolve(base, str(rc["path"]))
+    path = _robot_file(result, str(rc["path"]), str(scenario.get("source") or ""))
     xacro_args = dict(rc.get("xacro_args") or {})
     try:
         robot = load_robot(
@@ -66,9 +103,11 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
             end_effectors=tuple(rc.get("end_effectors") or ("a_ee", "b_ee")),
             task="position",
             xacro_args=xacro_args or None,
+            locked_joints=_locked(rc.get("locked_joints")),
         )
     except DffsmError as exc:
         raise ResultError(f"cannot rebuild the robot of this result ({path}): {exc}", path) from exc
+    _check_hash(result, robot)
     plant = scenario.get("plant") if isinstance(scenario.get("plant"), Mapping) else {}
     assert isinstance(plant, Mapping)
     scales = {
@@ -79,6 +118,13 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
         robot = robot.perturbed(**scales)
     check_result_robot(result, robot)
     return robot
+
+
+def _locked(value: Any) -> Any:
+    """``locked_joints`` as summary.json keeps it: a list of names or a table."""
+    if isinstance(value, Mapping):
+        return dict(value)
+    return tuple(value or ())
 
 
 def check_result_robot(result: Result, robot: FreeFloatingRobot) -> None:

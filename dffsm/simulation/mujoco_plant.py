@@ -101,7 +101,8 @@ class MujocoPlant(PlantBase):
             it is exported with :func:`dffsm.model.mjcf.to_mjcf` and compiled.
         disturbance: Joint torque disturbance ``d(t)``, or None.
         substeps: RK4 steps per control period.
-        torque_limit: Symmetric saturation of the commanded torques [N m], or None.
+        torque_limit: Symmetric saturation of the commanded torques [N m]: one number, one
+            per joint, or None.
         noise_q: Std of the joint-angle measurement noise [rad].
         noise_v: Std of the joint-rate and base-twist measurement noise [rad/s, m/s].
         noise_x: Std of the end-effector position noise [m].

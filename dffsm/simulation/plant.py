@@ -66,7 +66,8 @@ class PlantBase:
         robot: The *true* robot (typically a perturbed copy of the nominal one).
         disturbance: Joint torque disturbance ``d(t)``, or None.
         substeps: RK4 steps per control period.
-        torque_limit: Symmetric saturation of the commanded torques [N m], or None.
+        torque_limit: Symmetric saturation of the commanded torques [N m]: one number, one
+            per joint (``inf``: that joint unlimited), or None.
         noise_q: Std of the joint-angle measurement noise [rad].
         noise_v: Std of the joint-rate and base-twist measurement noise [rad/s, m/s].
         noise_x: Std of the end-effector position noise [m].
@@ -83,7 +84,7 @@ class PlantBase:
         disturbance: Disturbance | None = None,
         *,
         substeps: int = 1,
-        torque_limit: float | None = None,
+        torque_limit: float | np.ndarray | None = None,
         noise_q: float = 0.0,
         noise_v: float = 0.0,
         noise_x: float = 0.0,

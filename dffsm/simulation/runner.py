@@ -28,6 +28,7 @@ from ..exceptions import (
     UnsupportedRunError,
 )
 from ..model.elimination import base_elimination_into
+from ..model.onboard import robot_file_record, torque_limits, warn_start_limits
 from ..model.reduced import ReducedModel
 from ..model.robot import FreeFloatingRobot, load_robot
 from ..references import TaskReference
@@ -177,8 +178,9 @@ def build(
         _resolve(base, rc.path),
         root=rc.root,
         end_effectors=rc.end_effectors,
-        task="position",
+        task=rc.task,
         xacro_args=dict(rc.xacro_args) or None,
+        locked_joints=rc.locked_joints,
     )
     bodies = robot.body_names
     pc = scenario.plant
@@ -193,7 +195,7 @@ def build(
         true_robot,
         scenario.disturbance_model(robot.n),
         substeps=pc.substeps,
-        torque_limit=pc.torque_limit or None,
+        torque_limit=torque_limits(pc.torque_limit, robot, "plant.torque_limit"),
         noise_q=pc.noise_q,
         noise_v=pc.noise_v,
         noise_x=pc.noise_x,
@@ -209,6 +211,7 @@ def build(
             )
     controller = make_controller(scenario, robot, reference, 1.0 / control.rate)
     q0, v0 = initial_state(robot, scenario, reference)
+    warn_start_limits(robot, q0)
     return robot, plant, controller, reference, q0, v0
 
 
@@ -344,7 +347,8 @@ def simulate(
         info["loop_s"] = time.perf_counter() - start
     bar.close()
     info["wall_time"] = time.perf_counter() - start
-    result = Result(**{key: val[:done] for key, val in log.items()}, info=info)
+    arrays: dict[str, Any] = {key: val[:done] for key, val in log.items()}
+    result = Result(**arrays, info=info)
     if problem is not None:
         t_bad = done * h
         info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
@@ -415,6 +419,7 @@ def _run_info(
         "transient": control.transient,
         "control_period": h,
         "versions": _versions(),
+        "robot_file": robot_file_record(robot),
         "scenario": scenario.to_dict(),
     }
 

@@ -352,14 +352,14 @@ def model_kernel(F: np.ndarray, H: np.ndarray, shape: int) -> int:
 
 @njit(inline="always")
 def _saturate(F: np.ndarray, I: np.ndarray, tau: np.ndarray, n: int) -> bool:  # noqa: E741
-    """Clip ``tau`` to the torque limit if there is one; whether the torque is finite.
+    """Clip ``tau`` to the joints' torque limits if there are; whether the torque is finite.
 
     The finiteness test is on the sum: a NaN or inf anywhere shows in it.
     """
     if I[SATURATE] != 0:
-        lim = region(F, I, F_LOOP)[TORQUE_LIMIT]
+        lim = region(F, I, F_LOOP)
         for i in range(n):
-            tau[i] = min(max(tau[i], -lim), lim)
+            tau[i] = min(max(tau[i], -lim[TORQUE_LIMIT + i]), lim[TORQUE_LIMIT + i])
     total = 0.0
     for i in range(n):
         total += tau[i]

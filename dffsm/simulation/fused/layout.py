@@ -99,7 +99,7 @@ FLOAT_REGIONS = (
     "noise",  # standard normal draws of every tick (steps x width)
     "log",  # the log, field-major: a (steps x width) block per field, in column order
 )
-#: The "loop" region: control period, RK4 step, torque limit.
+#: The "loop" region: control period, RK4 step, then the torque limit of each joint.
 LOOP_FIELDS = ("h", "dt", "torque_limit")
 H, DT, TORQUE_LIMIT = range(len(LOOP_FIELDS))
 

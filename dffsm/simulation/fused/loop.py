@@ -196,6 +196,7 @@ class FastLoop:
             **{getattr(f, "L" + key): col for key, col in self._log_scalars().items()},
         }
         oform = oform or CompiledForm(step=None)
+        limit = 0.0 if plant.torque_limit is None else plant.torque_limit
         b = f.Buffers(scalars)
         tabulated = plant.disturbance_table
         dist = tabulated[0] if tabulated is not None else np.zeros((1, n))
@@ -205,8 +206,9 @@ class FastLoop:
             "T": np.vstack([np.zeros((nb, n)), np.eye(n)]), "Mr": np.zeros(n * n),
             "Cr": np.zeros(n * n), "tau": np.zeros(n), "d_zero": np.zeros(n),
             "acc": np.zeros(4 * nv), "chart": np.zeros(4 * nv), "xi": np.zeros(nv),
-            "loop": np.array([self.h, self.h / plant.substeps,
-                              plant.torque_limit or 0.0]),
+            # the torque limit is per joint: loop = [h, dt, limit_1 .. limit_n]
+            "loop": np.concatenate([[self.h, self.h / plant.substeps],
+                                    np.broadcast_to(limit, n)]),
             "sigma": np.array([sq, sv, sx]),
             "place_nom": place_n, "axis_nom": axis_n, "offset_nom": offset_n,
             "ee_offset_nom": np.array(
