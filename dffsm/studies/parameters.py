@@ -182,6 +182,7 @@ def robot_bodies(scenario: Scenario) -> tuple[str, ...]:
         end_effectors=rc.end_effectors,
         task="position",
         xacro_args=dict(rc.xacro_args) or None,
+        locked_joints=rc.locked_joints,
     ).body_names
 
 
