@@ -1,6 +1,6 @@
 """Command-line interface of dffsm.
 
-Subcommands: ``info``, ``run``, ``compare``, ``view``, ``export``, ``export-mjcf``,
+Subcommands: ``info``, ``check``, ``run``, ``compare``, ``view``, ``export``, ``export-mjcf``,
 ``bench``, ``sweep`` and ``tune``.
 """
 
@@ -287,6 +287,18 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario
+    from .simulation.check import check_scenario, format_check
+
+    scenario = load_scenario(args.scenario)
+    if args.duration is not None:
+        scenario = scenario.with_control(duration=args.duration)
+    report = check_scenario(scenario, samples=args.samples)
+    print(format_check(report))
+    return 1 if report.problems else 0
+
+
 def _export_mjcf(args: argparse.Namespace) -> int:
     from .model.mjcf import export_mjcf_command
 
@@ -471,6 +483,18 @@ def _add_run_commands(sub: Any) -> None:
         "--html", metavar="FILE", default=None, help="also write a self-contained HTML animation"
     )
     run.set_defaults(func=_run)
+
+    check = sub.add_parser(
+        "check",
+        help="before a run: start points, reach, conditioning and joint limits along the paths "
+        "(exit 1 if a problem is found)",
+    )
+    check.add_argument("scenario", help="scenario TOML file (see sims/)")
+    check.add_argument("--duration", type=float, default=None, help="override [s]")
+    check.add_argument(
+        "--samples", type=int, default=0, help="path samples (default 20 per second, 200-4000)"
+    )
+    check.set_defaults(func=_check)
 
     cmp = sub.add_parser("compare", help="run a scenario under several controllers")
     cmp.add_argument("scenario")

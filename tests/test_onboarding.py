@@ -236,3 +236,35 @@ def test_result_rebuilds_its_robot_from_anywhere(tmp_path, monkeypatch):
     (moved / "robot.urdf").write_text(text.replace("<robot ", "<!-- edited -->\n<robot ", 1))
     with pytest.warns(DffsmWarning, match="has changed since the run"):
         robot_for_result(dffsm.load_result(moved))
+
+
+# ---------------------------------------------------------------- dffsm check
+def test_check_the_paper_scenario(capsys):
+    assert main(["check", str(ROOT / "sims/paper.toml"), "--duration", "20"]) == 0
+    out = capsys.readouterr().out
+    assert "start IK     from initial.joint_guess" in out and "no problems found" in out
+    assert "min margin [m]" in out and "min sigma [m/rad]" in out and "offset [mm]" in out
+
+
+def test_arm_reach_is_the_sum_of_the_link_lengths():
+    from dffsm.simulation.check import _arm_chains
+
+    reaches = [reach for _, reach in _arm_chains(get_robot("variant"))]
+    assert reaches == pytest.approx([0.3 + 0.5 + 0.4 + 0.35, 0.6 + 0.9], abs=1e-12)
+
+
+def test_check_names_the_ik_branch_and_where_a_path_leaves_the_reach():
+    from dffsm.simulation.check import check_scenario
+
+    data = _paper_tables(**{"control.duration": 20.0})
+    del data["initial"]["joint_guess"]
+    report = check_scenario(scenario_from_dict(data), samples=200)
+    assert report.ik_branch.startswith("no initial.joint_guess")
+    assert "signs per arm" in report.ik_branch
+    assert report.problems == [] and report.unreachable_t is None
+    # arm a's path runs straight up at 5 cm/s: 0.37 m of margin at the start
+    data["paths"][0] = {"type": "line", "start": [0.1, 2.3], "velocity": [0.0, 0.05]}
+    report = check_scenario(scenario_from_dict(data), samples=200)
+    assert report.unreachable_t is not None and 5.0 < report.unreachable_t < 12.0
+    assert any("cannot be followed" in p for p in report.problems)
+    assert any(p.startswith("a_ee comes within") for p in report.problems)

@@ -11,7 +11,6 @@ import os
 import sys
 import time
 from importlib import metadata
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -29,14 +28,14 @@ from ..exceptions import (
 )
 from ..model.elimination import base_elimination_into
 from ..model.onboard import robot_file_record, torque_limits, warn_start_limits
-from ..model.reduced import ReducedModel
-from ..model.robot import FreeFloatingRobot, load_robot
+from ..model.robot import FreeFloatingRobot
 from ..references import TaskReference
 from ..results import Result
-from ..scenario import Scenario, ScenarioError, check_control, check_rk4_step, expand_scales
+from ..scenario import Scenario, check_control, check_rk4_step, expand_scales
 from . import fused
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
+from .start import initial_state, scenario_reference, scenario_robot
 
 __all__ = ["LOOPS", "SimulationDiverged", "build", "initial_state", "simulate"]
 
@@ -61,101 +60,6 @@ class SimulationDiverged(DffsmError):
         self.result = result
 
 
-def _resolve(base: Path, path: str) -> str:
-    candidate = base / path
-    try:
-        return str(candidate) if candidate.exists() else path
-    except OSError:  # a name too long, ...: load_robot says so about the path as given
-        return path
-
-
-def initial_state(
-    robot: FreeFloatingRobot, scenario: Scenario, reference: TaskReference
-) -> tuple[np.ndarray, np.ndarray]:
-    """Configuration at rest with each end effector at its offset path start (IK).
-
-    The base pose is the scenario's; the arm joints come from damped Newton
-    steps from ``initial.joint_guess`` on the nominal model.
-
-    Args:
-        robot: Nominal robot.
-        scenario: The scenario.
-        reference: The paths.
-
-    Returns:
-        ``(q0, v0)`` with ``v0 = 0`` (zero momentum).
-
-    Raises:
-        ScenarioError: If the start is not reachable.
-    """
-    init = scenario.initial
-    nb, n = robot.nb, robot.n
-    q = robot.neutral()
-    pos = np.asarray(init.base_position, dtype=float)
-    if robot.root == "planar":
-        if pos.shape != (2,):
-            raise ScenarioError("initial.base_position", "a planar base takes [x, y] [m]")
-        q[:2] = pos
-        q[2], q[3] = np.cos(init.base_yaw), np.sin(init.base_yaw)
-    else:
-        if pos.shape != (3,):
-            raise ScenarioError("initial.base_position", "a free-flyer base takes [x, y, z] [m]")
-        q[:3] = pos
-        quat = pin.Quaternion(pin.rpy.rpyToMatrix(*init.base_rpy))
-        q[3:7] = quat.coeffs()
-    if init.joint_guess:
-        if len(init.joint_guess) != n:
-            raise ScenarioError(
-                "initial.joint_guess", f"has {len(init.joint_guess)} angles, the robot {n} joints"
-            )
-        q[robot.nq - n :] = init.joint_guess
-    x0 = reference.evaluate(0.0)[0]
-    target = x0.copy()
-    p = len(robot.pos_rows)
-    if init.offsets:
-        if len(init.offsets) != len(robot.end_effectors) or any(len(o) != p for o in init.offsets):
-            raise ScenarioError(
-                "initial.offsets", f"give {len(robot.end_effectors)} offsets of {p} coordinates"
-            )
-        target += np.concatenate([np.asarray(o, dtype=float) for o in init.offsets])
-    if target.shape != (robot.m,):
-        raise ScenarioError(
-            "paths", f"the paths give {target.size} coordinates, the task {robot.m}"
-        )
-    red = ReducedModel(robot.model, nb, robot.frame_ids, robot.task_rows, "none")
-    err = np.inf
-    for _ in range(500):
-        pin.computeJointJacobians(robot.model, red.data, q)
-        pin.framesForwardKinematics(robot.model, red.data, q)
-        x = red.task_coordinates()
-        err_vec = target - x
-        err = float(np.linalg.norm(err_vec))
-        if err < 1e-12:
-            break
-        Je = np.concatenate(
-            [
-                pin.getFrameJacobian(robot.model, red.data, f, pin.LOCAL_WORLD_ALIGNED)[
-                    list(robot.task_rows)
-                ]
-                for f in robot.frame_ids
-            ]
-        )[:, nb:]
-        step = Je.T @ np.linalg.solve(Je @ Je.T + 1e-6 * np.eye(robot.m), err_vec)
-        norm = np.linalg.norm(step)
-        if norm > 0.2:
-            step *= 0.2 / norm
-        v = np.concatenate([np.zeros(nb), step])
-        q = pin.integrate(robot.model, q, v)
-    if err > 1e-8:
-        raise ScenarioError(
-            "initial",
-            f"unreachable start: the IK from initial.joint_guess ends {err:.3g} m from the "
-            f"targets {np.round(target, 4).tolist()} m (path starts plus offsets) with the base "
-            f"at {pos.tolist()} m; move the paths or the base, or change joint_guess",
-        )
-    return q, np.zeros(robot.nv)
-
-
 def build(
     scenario: Scenario,
 ) -> tuple[FreeFloatingRobot, PlantBase, Controller, TaskReference, np.ndarray, np.ndarray]:
@@ -172,16 +76,7 @@ def build(
     Raises:
         DffsmError: A subclass naming what is wrong.
     """
-    base = Path(scenario.source).parent if scenario.source else Path(".")
-    rc = scenario.robot
-    robot = load_robot(
-        _resolve(base, rc.path),
-        root=rc.root,
-        end_effectors=rc.end_effectors,
-        task=rc.task,
-        xacro_args=dict(rc.xacro_args) or None,
-        locked_joints=rc.locked_joints,
-    )
+    robot = scenario_robot(scenario)
     bodies = robot.body_names
     pc = scenario.plant
     true_robot = robot.perturbed(
@@ -201,14 +96,7 @@ def build(
         noise_x=pc.noise_x,
         seed=control.seed,
     )
-    reference = TaskReference(scenario.paths)
-    for i, path in enumerate(scenario.paths):
-        if path.dim != len(robot.pos_rows):
-            raise ScenarioError(
-                f"paths[{i}]",
-                f"is {path.dim}-D but the task has {len(robot.pos_rows)} "
-                "coordinates per end effector",
-            )
+    reference = scenario_reference(scenario, robot)
     controller = make_controller(scenario, robot, reference, 1.0 / control.rate)
     q0, v0 = initial_state(robot, scenario, reference)
     warn_start_limits(robot, q0)

@@ -1,0 +1,320 @@
+"""``dffsm check SCENARIO``: whether a scenario's paths suit its robot, before a run.
+
+The start comes from the same IK a run uses; then the arms follow each whole
+path kinematically, at zero momentum, as a perfect tracking controller would:
+at every sample, Newton steps on the generalized Jacobian move the joints,
+and the base follows through the velocity map ``T(q)``. Along the way it
+records how far each end effector is from its arm's reach (the sum of the
+arm's link lengths from its first joint), the Jacobian's conditioning and the
+joints' distance to the URDF's limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from ..model.onboard import position_limits
+from ..model.robot import FreeFloatingRobot
+from ..scenario import Scenario
+from .start import initial_state, scenario_reference, scenario_robot
+
+__all__ = ["ArmCheck", "CheckReport", "JointMargin", "check_scenario", "format_check"]
+
+#: Below this distance to the arm's reach [m] a path counts as grazing the boundary.
+REACH_WARNING_M = 0.01
+#: Above this condition number of an end effector's Jacobian rows, near a singularity.
+CONDITION_WARNING = 1e3
+#: A path point counts as followed when the end effectors are this close [m].
+FOLLOW_TOL_M = 1e-6
+
+
+@dataclass
+class ArmCheck:
+    """One end effector along its path.
+
+    Attributes:
+        end_effector: The frame.
+        start: Its start point [m].
+        path_start: Its path's start point [m].
+        reach: The arm's reach from its first joint (sum of link lengths) [m].
+        min_margin: Smallest ``reach - |p_ee - p_first joint|`` along the path [m].
+        min_margin_t: When [s].
+        max_condition: Largest condition number of its Jacobian rows.
+        min_sigma: Smallest singular value of its Jacobian rows [m/rad].
+        max_condition_t: When the condition number peaks [s].
+    """
+
+    end_effector: str
+    start: list[float]
+    path_start: list[float]
+    reach: float
+    min_margin: float = np.inf
+    min_margin_t: float = 0.0
+    max_condition: float = 0.0
+    min_sigma: float = np.inf
+    max_condition_t: float = 0.0
+
+
+@dataclass
+class JointMargin:
+    """One arm joint with URDF limits, along the paths.
+
+    Attributes:
+        joint: The joint.
+        lower: Its lower limit [rad or m].
+        upper: Its upper limit [rad or m].
+        start: Its start value [rad or m].
+        min_margin: Smallest distance to a limit (negative: outside) [rad or m].
+        min_margin_t: When [s].
+    """
+
+    joint: str
+    lower: float
+    upper: float
+    start: float
+    min_margin: float = np.inf
+    min_margin_t: float = 0.0
+
+
+@dataclass
+class CheckReport:
+    """What ``dffsm check`` found.
+
+    Attributes:
+        robot: The robot.
+        q0: The start configuration.
+        samples: Path samples followed.
+        duration: The run length checked [s].
+        arms: One check per end effector.
+        joints: The joints with URDF limits.
+        ik_branch: How the start's IK branch was chosen.
+        unreachable_t: The first time the paths could not be followed [s] (None: all).
+        unreachable_err: The end effectors' distance from the paths then [m].
+        problems: One line per problem (empty: the scenario looks runnable).
+    """
+
+    robot: FreeFloatingRobot
+    q0: np.ndarray
+    samples: int
+    duration: float
+    arms: list[ArmCheck]
+    joints: list[JointMargin]
+    ik_branch: str
+    unreachable_t: float | None = None
+    unreachable_err: float = 0.0
+    problems: list[str] = field(default_factory=list)
+
+
+def _arm_chains(robot: FreeFloatingRobot) -> list[tuple[int, float]]:
+    """Per end effector: its arm's first joint and the arm's reach [m] (sum of link lengths)."""
+    model = robot.model
+    out = []
+    for fid in robot.frame_ids:
+        frame = model.frames[fid]
+        chain = [frame.parentJoint]
+        while model.parents[chain[-1]] > 1:
+            chain.append(model.parents[chain[-1]])
+        # the distances between successive joint origins are the rigid links' lengths
+        reach = float(np.linalg.norm(frame.placement.translation))
+        links = (np.linalg.norm(model.jointPlacements[j].translation) for j in chain[:-1])
+        reach += float(sum(links))
+        out.append((chain[-1], reach))
+    return out
+
+
+def _branch_note(robot: FreeFloatingRobot, scenario: Scenario, q0: np.ndarray) -> str:
+    if scenario.initial.joint_guess:
+        return "from initial.joint_guess"
+    model = robot.model
+    groups: dict[int, str] = {}
+    for k in range(2, model.njoints):
+        first = k
+        while model.parents[first] > 1:
+            first = model.parents[first]
+        groups[first] = groups.get(first, "") + ("+" if q0[model.joints[k].idx_q] >= 0 else "-")
+    angles = ", ".join(f"{a:.3f}" for a in q0[robot.nq - robot.n :])
+    return (
+        "no initial.joint_guess: the IK started from every joint at 0 and picked the branch "
+        f"[{angles}] rad (signs per arm: {' '.join(groups.values())}); give "
+        "initial.joint_guess (e.g. with the elbows' signs flipped) to choose another"
+    )
+
+
+def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
+    """Follow a scenario's paths kinematically and measure the margins.
+
+    Args:
+        scenario: The scenario.
+        samples: Path samples over ``control.duration`` (0: 20 per second, 200 to 4000).
+
+    Returns:
+        The report.
+
+    Raises:
+        DffsmError: What a run would raise before its loop (robot, paths, start).
+    """
+    robot = scenario_robot(scenario)
+    reference = scenario_reference(scenario, robot)
+    q, _ = initial_state(robot, scenario, reference)
+    duration = scenario.control.duration
+    samples = samples or int(np.clip(20 * duration, 200, 4000))
+    p = len(robot.pos_rows)
+    x0, xd0 = robot.task_position(q), reference.evaluate(0.0)[0]
+    chains = _arm_chains(robot)
+    arms = [
+        ArmCheck(ee, x0[e * p : (e + 1) * p].tolist(), xd0[e * p : (e + 1) * p].tolist(), reach)
+        for e, (ee, (_, reach)) in enumerate(zip(robot.end_effectors, chains, strict=True))
+    ]
+    limits = position_limits(robot)
+    joints = [JointMargin(name, lo, hi, float(q[i])) for name, i, lo, hi in limits]
+    report = CheckReport(
+        robot, q.copy(), samples, duration, arms, joints, _branch_note(robot, scenario, q)
+    )
+    data = robot.model.createData()
+    zero = np.zeros(robot.n)
+    for t in np.linspace(0.0, duration, samples):
+        target = reference.evaluate(float(t))[0]
+        closest = np.inf
+        for _ in range(50):
+            J = robot.reduced_dynamics(q, zero).J
+            err = target - robot.task_position(q)
+            closest = min(closest, float(np.linalg.norm(err)))
+            if closest < FOLLOW_TOL_M:
+                break
+            dq = J.T @ np.linalg.solve(J @ J.T + 1e-9 * np.eye(robot.m), err)
+            dq *= min(1.0, 0.2 / max(float(np.linalg.norm(dq)), 1e-300))  # as the start's IK
+            q = pin.integrate(robot.model, q, robot.velocity_map(q) @ dq)
+        else:
+            report.unreachable_t = float(t)
+            report.unreachable_err = closest
+            break
+        _measure(report, chains, data, q, J, float(t))
+    _problems(report)
+    return report
+
+
+def _measure(
+    report: CheckReport,
+    chains: list[tuple[int, float]],
+    data: pin.Data,
+    q: np.ndarray,
+    J: np.ndarray,
+    t: float,
+) -> None:
+    robot = report.robot
+    pin.framesForwardKinematics(robot.model, data, q)
+    p = len(robot.pos_rows)
+    for e, (arm, (first, _)) in enumerate(zip(report.arms, chains, strict=True)):
+        dist = np.linalg.norm(
+            data.oMf[robot.frame_ids[e]].translation - data.oMi[first].translation
+        )
+        margin = arm.reach - float(dist)
+        if margin < arm.min_margin:
+            arm.min_margin, arm.min_margin_t = margin, t
+        sigma = np.linalg.svd(J[e * p : (e + 1) * p], compute_uv=False)
+        cond = float(sigma[0] / sigma[-1]) if sigma[-1] > 0 else np.inf
+        arm.min_sigma = min(arm.min_sigma, float(sigma[-1]))
+        if cond > arm.max_condition:
+            arm.max_condition, arm.max_condition_t = cond, t
+    limits = position_limits(robot)
+    for joint, (_, i, lo, hi) in zip(report.joints, limits, strict=True):
+        margin = float(min(q[i] - lo, hi - q[i]))
+        if margin < joint.min_margin:
+            joint.min_margin, joint.min_margin_t = margin, t
+
+
+def _problems(report: CheckReport) -> None:
+    out = report.problems
+    if report.unreachable_t is not None:
+        out.append(
+            f"the paths cannot be followed from t = {report.unreachable_t:.3f} s (the end "
+            f"effectors get no closer than {1e3 * report.unreachable_err:.3g} mm): out of reach "
+            "or a singularity"
+        )
+    for arm in report.arms:
+        if arm.min_margin < REACH_WARNING_M:
+            out.append(
+                f"{arm.end_effector} comes within {1e3 * arm.min_margin:.1f} mm of its arm's "
+                f"reach at t = {arm.min_margin_t:.2f} s"
+            )
+        if arm.max_condition > CONDITION_WARNING:
+            out.append(
+                f"{arm.end_effector}'s Jacobian is ill-conditioned (cond {arm.max_condition:.3g}) "
+                f"at t = {arm.max_condition_t:.2f} s: near a singularity"
+            )
+    for joint in report.joints:
+        if joint.min_margin < 0:
+            out.append(
+                f"{joint.joint} leaves its URDF limits [{joint.lower:.4g}, {joint.upper:.4g}] "
+                f"at t = {joint.min_margin_t:.2f} s (by {-joint.min_margin:.4g})"
+            )
+
+
+def format_check(report: CheckReport) -> str:
+    """The report as readable tables with units.
+
+    Args:
+        report: From :func:`check_scenario`.
+
+    Returns:
+        The text.
+    """
+    robot = report.robot
+    followed = (
+        f"all {report.samples} samples"
+        if report.unreachable_t is None
+        else f"up to t = {report.unreachable_t:.3f} s"
+    )
+    lines = [
+        f"robot        {robot.source} ({robot.root} root, {robot.n} arm joints)",
+        f"start IK     {report.ik_branch}",
+        f"paths        followed kinematically over {report.duration:g} s: {followed}",
+    ]
+    w = max(len(_vec(v)) for a in report.arms for v in (a.start, a.path_start)) + 2
+    lines += [
+        "",
+        f"{'end effector':<14s} {'start [m]':>{w}s} {'path start [m]':>{w}s} {'offset [mm]':>11s}",
+    ]
+    for arm in report.arms:
+        offset = 1e3 * float(np.linalg.norm(np.subtract(arm.start, arm.path_start)))
+        lines.append(
+            f"{arm.end_effector:<14s} {_vec(arm.start):>{w}s} {_vec(arm.path_start):>{w}s} "
+            f"{offset:11.2f}"
+        )
+    lines += [
+        "",
+        f"{'end effector':<14s} {'reach [m]':>9s} {'min margin [m]':>14s} {'at [s]':>7s} "
+        f"{'max cond':>9s} {'at [s]':>7s} {'min sigma [m/rad]':>17s}",
+    ]
+    for arm in report.arms:
+        lines.append(
+            f"{arm.end_effector:<14s} {arm.reach:9.4f} {arm.min_margin:14.4f} "
+            f"{arm.min_margin_t:7.2f} {arm.max_condition:9.3g} {arm.max_condition_t:7.2f} "
+            f"{arm.min_sigma:17.4g}"
+        )
+    lines.append("")
+    if report.joints:
+        lines.append(
+            f"{'joint':<24s} {'lower':>9s} {'upper':>9s} {'start':>9s} "
+            f"{'min margin':>10s} {'at [s]':>7s}   [rad or m]"
+        )
+        for j in report.joints:
+            lines.append(
+                f"{j.joint:<24s} {j.lower:9.4f} {j.upper:9.4f} {j.start:9.4f} "
+                f"{j.min_margin:10.4f} {j.min_margin_t:7.2f}"
+            )
+    else:
+        lines.append("joint limits: the URDF gives none for the arm joints")
+    lines.append("")
+    if report.problems:
+        lines += ["problems:", *(f"  - {p}" for p in report.problems)]
+    else:
+        lines.append("no problems found")
+    return "\n".join(lines)
+
+
+def _vec(v: list[float]) -> str:
+    return "(" + ", ".join(f"{x:.4f}" for x in v) + ")"
