@@ -234,9 +234,7 @@ def torque_limits(
     """
     if isinstance(value, str):
         if value != "urdf":
-            raise InvalidParameterError(
-                where, value, 'a number, a list of numbers or "urdf"'
-            )
+            raise InvalidParameterError(where, value, 'a number, a list of numbers or "urdf"')
         eff = np.asarray(robot.model.effortLimit, dtype=float)[_arm_slice(robot)]
         missing = [n for n, e in zip(robot.joint_names, eff, strict=True) if not 0 < e < _NO_LIMIT]
         if missing:
