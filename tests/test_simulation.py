@@ -500,7 +500,7 @@ def test_plant_clock_stays_on_the_tabulated_grid(paper):
     "table, key, value, match",
     [
         ("control", "transient", "x", "control.transient: 'x' must be a finite number"),
-        ("plant", "torque_limit", "x", "plant.torque_limit: 'x' must be a finite number"),
+        ("plant", "torque_limit", "x", "plant.torque_limit: 'x' must be a number >= 0 \\[N m\\]"),
         ("disturbance", "type", ["sinusoid"], "is not a disturbance"),
         ("initial", "base_position", "ab", "initial.base_position: 'ab' must be a list of numbers"),
         ("initial", "joint_guess", ["a"] * 6, "must be a list of numbers"),
