@@ -72,19 +72,9 @@ def _load(args: argparse.Namespace) -> tuple[FreeFloatingRobot, str]:
         return robot, " (not given: the leaf frame of each arm; --end-effectors to choose)"
 
 
-def _root_note(args: argparse.Namespace) -> str:
-    from .model.robot import BUILTIN_ROBOTS
-
-    if args.root is not None:
-        return "as given"
-    if str(args.robot) in BUILTIN_ROBOTS and not Path(args.robot).is_file():
-        return "the shipped robot's own"
-    return "the default for a file: every arm joint turns about the base's z"
-
-
 def _info(args: argparse.Namespace) -> int:
     from .model.checks import self_check
-    from .model.onboard import tool_frame_candidates
+    from .model.onboard import root_note, tool_frame_candidates
 
     robot, ee_note = _load(args)
     check = self_check(robot, samples=args.samples, seed=args.seed)
@@ -93,7 +83,7 @@ def _info(args: argparse.Namespace) -> int:
         report = {
             "source": robot.source,
             "root": robot.root,
-            "root_chosen": _root_note(args),
+            "root_chosen": root_note(args.root, str(args.robot)),
             "task": robot.task,
             "dof": {"base": robot.nb, "arms": robot.n, "task": robot.m},
             "joints": list(robot.joint_names),
@@ -106,7 +96,8 @@ def _info(args: argparse.Namespace) -> int:
         print(json.dumps(report, indent=2))
         return 0
     print(f"robot        {robot.source}")
-    print(f"root joint   {robot.root} ({robot.nb} base DoF; {_root_note(args)})")
+    chosen = root_note(args.root, str(args.robot))
+    print(f"root joint   {robot.root} ({robot.nb} base DoF; {chosen})")
     print(f"task         {robot.task} ({robot.m} rows)")
     print(f"arm joints   {robot.n}: {', '.join(robot.joint_names)}")
     if args.lock:
@@ -410,57 +401,36 @@ def _add_model_commands(sub: Any) -> None:
     names.add_argument("--json", action="store_true", help="print them as JSON")
     names.set_defaults(func=_list)
     info = sub.add_parser("info", help="describe a robot and check its reduced model")
-    info.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
-    info.add_argument("--root", choices=("planar", "free-flyer"), default=None)
+    _robot_arguments(info)
     info.add_argument("--task", choices=("position", "pose"), default="position")
-    info.add_argument(
-        "--end-effectors",
-        default="",
-        help="comma-separated frames (default a_ee,b_ee, else the leaf frame of each arm)",
-    )
-    info.add_argument(
-        "--lock",
-        action="append",
-        default=[],
-        metavar="JOINT[=VALUE]",
-        help="freeze an arm joint at 0 or VALUE [rad or m] (repeatable), e.g. gripper fingers",
-    )
-    info.add_argument(
-        "--arg",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="xacro argument (repeatable)",
-    )
     info.add_argument("--samples", type=int, default=20, help="random states for the checks")
     info.add_argument("--seed", type=int, default=0)
     info.add_argument("--json", action="store_true", help="print a JSON report")
     info.set_defaults(func=_info)
 
     mj = sub.add_parser("export-mjcf", help="write a robot as MJCF (for MuJoCo)")
-    mj.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
+    _robot_arguments(mj)
     mj.add_argument("-o", "--output", required=True, help="the MJCF file to write")
-    mj.add_argument("--root", choices=("planar", "free-flyer"), default=None)
-    mj.add_argument(
+    mj.set_defaults(func=_export_mjcf)
+
+
+def _robot_arguments(parser: Any) -> None:
+    """The robot and how to load it, as ``info`` and ``export-mjcf`` take them."""
+    parser.add_argument("robot", help="URDF/xacro file, or a shipped robot: paper, dual-ur5")
+    parser.add_argument("--root", choices=("planar", "free-flyer"), default=None)
+    parser.add_argument(
         "--end-effectors",
         default="",
         help="comma-separated frames (default a_ee,b_ee, else the leaf frame of each arm)",
     )
-    mj.add_argument(
+    repeat: dict[str, Any] = {"action": "append", "default": []}
+    parser.add_argument(
         "--lock",
-        action="append",
-        default=[],
         metavar="JOINT[=VALUE]",
         help="freeze an arm joint at 0 or VALUE [rad or m] (repeatable), e.g. gripper fingers",
+        **repeat,
     )
-    mj.add_argument(
-        "--arg",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="xacro argument (repeatable)",
-    )
-    mj.set_defaults(func=_export_mjcf)
+    parser.add_argument("--arg", metavar="NAME=VALUE", help="xacro argument (repeatable)", **repeat)
 
 
 def _add_run_commands(sub: Any) -> None:

@@ -44,6 +44,7 @@ __all__ = [
     "position_limits",
     "resolve_end_effectors",
     "robot_file_record",
+    "root_note",
     "tool_frame_candidates",
     "torque_limits",
     "warn_start_limits",
@@ -107,6 +108,25 @@ def check_planar_root(model: pin.Model, source: str) -> None:
             'to the base\'s z, so a planar root cannot carry it; set root = "free-flyer" '
             "([robot] root in a scenario, --root free-flyer on the command line)",
         )
+
+
+def root_note(root: str | None, path: str) -> str:
+    """How a robot's root was chosen, for ``dffsm info`` and ``dffsm check``.
+
+    Args:
+        root: The root asked for (None: the default).
+        path: The robot as given (a file or a shipped robot's name).
+
+    Returns:
+        A few words.
+    """
+    from .robot import BUILTIN_ROBOTS
+
+    if root is not None:
+        return "as given"
+    if path in BUILTIN_ROBOTS and not Path(path).is_file():
+        return "the shipped robot's own"
+    return "the default for a file: every arm joint turns about the base's z"
 
 
 def tool_frame_candidates(model: pin.Model) -> dict[str, tuple[str, ...]]:

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ..model.onboard import position_limits
+from ..model.onboard import position_limits, root_note
 from ..model.robot import FreeFloatingRobot
 from ..scenario import Scenario
 from .start import initial_state, scenario_reference, scenario_robot
@@ -91,6 +91,7 @@ class CheckReport:
         arms: One check per end effector.
         joints: The joints with URDF limits.
         ik_branch: How the start's IK branch was chosen.
+        root_note: How the root was chosen.
         unreachable_t: The first time the paths could not be followed [s] (None: all).
         unreachable_err: The end effectors' distance from the paths then [m].
         problems: One line per problem (empty: the scenario looks runnable).
@@ -103,6 +104,7 @@ class CheckReport:
     arms: list[ArmCheck]
     joints: list[JointMargin]
     ik_branch: str
+    root_note: str = ""
     unreachable_t: float | None = None
     unreachable_err: float = 0.0
     problems: list[str] = field(default_factory=list)
@@ -171,7 +173,14 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
     limits = position_limits(robot)
     joints = [JointMargin(name, lo, hi, float(q[i])) for name, i, lo, hi in limits]
     report = CheckReport(
-        robot, q.copy(), samples, duration, arms, joints, _branch_note(robot, scenario, q)
+        robot,
+        q.copy(),
+        samples,
+        duration,
+        arms,
+        joints,
+        _branch_note(robot, scenario, q),
+        root_note(scenario.robot.root, scenario.robot.path),
     )
     data = robot.model.createData()
     zero = np.zeros(robot.n)
@@ -269,7 +278,8 @@ def format_check(report: CheckReport) -> str:
         else f"up to t = {report.unreachable_t:.3f} s"
     )
     lines = [
-        f"robot        {robot.source} ({robot.root} root, {robot.n} arm joints)",
+        f"robot        {robot.source} ({robot.n} arm joints)",
+        f"root joint   {robot.root} ({report.root_note})",
         f"start IK     {report.ik_branch}",
         f"paths        followed kinematically over {report.duration:g} s: {followed}",
     ]
