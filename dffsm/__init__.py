@@ -7,10 +7,12 @@ gives the base-eliminated model that the controllers and observers use.
 
 from __future__ import annotations
 
-# _cache first: it points numba's disk cache at a folder per version of the sources
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+# _cache first: it points numba's disk cache at a folder per version of the sources (it
+# sets the environment only, so numba itself is imported by the first module that needs it)
 from . import _cache, _compat  # noqa: F401 - _cache configures numba when imported
-from .control import Controller, Observer
-from .control.compiled import CompiledController, CompiledForm
 from .exceptions import (
     DffsmError,
     InertiaError,
@@ -23,12 +25,63 @@ from .exceptions import (
     UnsupportedRunError,
     XacroArgumentError,
 )
-from .model.description import ArmMount, compose_robot, example_robot_data_dir
-from .model.reduced import ReducedDynamics
-from .model.robot import BUILTIN_ROBOTS, Body, FreeFloatingRobot, load_robot, robot_from_urdf
-from .results import Result, ResultError, load_result
-from .scenario import Scenario, ScenarioError, load_scenario
-from .simulation.runner import SimulationDiverged, simulate
+
+if TYPE_CHECKING:
+    from .control import Controller, Observer
+    from .control.compiled import CompiledController, CompiledForm
+    from .model.description import ArmMount, compose_robot, example_robot_data_dir
+    from .model.reduced import ReducedDynamics
+    from .model.robot import BUILTIN_ROBOTS, Body, FreeFloatingRobot, load_robot, robot_from_urdf
+    from .playback import viz
+    from .results import Result, ResultError, load_result
+    from .scenario import Scenario, ScenarioError, load_scenario
+    from .simulation.runner import SimulationDiverged, simulate
+
+# Public name -> the module that defines it, imported on first use: `import dffsm` stays
+# cheap (no numba, scipy or Pinocchio), and a command pays only for what it touches.
+_LAZY = {
+    "Controller": ".control",
+    "Observer": ".control",
+    "CompiledController": ".control.compiled",
+    "CompiledForm": ".control.compiled",
+    "ArmMount": ".model.description",
+    "compose_robot": ".model.description",
+    "example_robot_data_dir": ".model.description",
+    "ReducedDynamics": ".model.reduced",
+    "BUILTIN_ROBOTS": ".model.robot",
+    "Body": ".model.robot",
+    "FreeFloatingRobot": ".model.robot",
+    "load_robot": ".model.robot",
+    "robot_from_urdf": ".model.robot",
+    "Result": ".results",
+    "ResultError": ".results",
+    "load_result": ".results",
+    "Scenario": ".scenario",
+    "ScenarioError": ".scenario",
+    "load_scenario": ".scenario",
+    "SimulationDiverged": ".simulation.runner",
+    "simulate": ".simulation.runner",
+}
+#: Attribute -> module, for modules reachable as attributes (``dffsm.viz.show(result)``).
+_LAZY_MODULES = {"viz": ".playback.viz"}
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name's module on first use (PEP 562)."""
+    if name in _LAZY:
+        value = getattr(import_module(_LAZY[name], __name__), name)
+    elif name in _LAZY_MODULES:
+        value = import_module(_LAZY_MODULES[name], __name__)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    """The module's names, the lazy ones included."""
+    return sorted({*globals(), *_LAZY, *_LAZY_MODULES})
+
 
 # the module paths before the subpackage layout, as aliases that warn once
 _compat.install()
@@ -68,4 +121,5 @@ __all__ = [
     "load_scenario",
     "robot_from_urdf",
     "simulate",
+    "viz",
 ]

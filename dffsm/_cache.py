@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 import tempfile
 from functools import cache
 from pathlib import Path
@@ -62,19 +63,22 @@ def cache_root() -> Path:
 
 
 def configure_numba() -> None:
-    """Send numba's disk cache to ``cache_root()/numba/<digest>`` unless the user chose one."""
+    """Send numba's disk cache to ``cache_root()/numba/<digest>`` unless the user chose one.
+
+    The setting goes through the environment, which numba reads when it is imported
+    (and worker processes inherit), so this does not import numba itself (a third of a
+    second): a command that never compiles never pays for it.
+    """
     if os.environ.get("NUMBA_CACHE_DIR") and not os.environ.get("DFFSM_NUMBA_CACHE_SET"):
         return
-    import numba
-
     try:
         folder = cache_root() / "numba" / package_digest()[:16]
     except OSError:
         return  # numba falls back to its own places (__pycache__, then a user folder)
-    numba.config.CACHE_DIR = str(folder)  # type: ignore[attr-defined]
-    # in the environment too: numba rereads its config from it, and worker processes inherit it
     os.environ["NUMBA_CACHE_DIR"] = str(folder)
     os.environ["DFFSM_NUMBA_CACHE_SET"] = "1"  # ours, not the user's: a child may redo it
-
+    numba = sys.modules.get("numba")
+    if numba is not None:  # imported before dffsm: its config is already read
+        numba.config.CACHE_DIR = str(folder)
 
 configure_numba()

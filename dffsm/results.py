@@ -182,7 +182,9 @@ class Result:
         npz = folder / "result.npz"
 
         def write_npz(fh: Any) -> None:
-            np.savez_compressed(fh, **arrays)
+            # stored, not deflated: float logs shrink by a fifth only, and zlib took 1.6 s of
+            # a 60 s run's 2.7 s (np.savez: 0.1 s); np.load reads both
+            np.savez(fh, **arrays)
 
         # the summary first: if it cannot be made, neither file is touched
         text = json.dumps(self.summary(), indent=2, default=_json_default) + "\n"

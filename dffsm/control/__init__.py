@@ -2,17 +2,37 @@
 
 Each family has an interface (:class:`Controller`, :class:`Observer`) and
 built-in members, one module each, under :mod:`~dffsm.control.controllers`
-and :mod:`~dffsm.control.observers`.
+and :mod:`~dffsm.control.observers`. The names below are imported on first
+use, so that :mod:`dffsm.control.registry` (the command line's help) does not
+pull in numba.
 """
 
-from .controllers import (
-    AdscController,
-    AdscGains,
-    ComputedTorqueGains,
-    ComputedTorquePD,
-    Controller,
-)
-from .observers import Observer, SlidingModeObserver, SmdoGains, coriolis_bound
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .controllers import (
+        AdscController,
+        AdscGains,
+        ComputedTorqueGains,
+        ComputedTorquePD,
+        Controller,
+    )
+    from .observers import Observer, SlidingModeObserver, SmdoGains, coriolis_bound
+
+_LAZY = {
+    "AdscController": ".controllers",
+    "AdscGains": ".controllers",
+    "ComputedTorqueGains": ".controllers",
+    "ComputedTorquePD": ".controllers",
+    "Controller": ".controllers",
+    "Observer": ".observers",
+    "SlidingModeObserver": ".observers",
+    "SmdoGains": ".observers",
+    "coriolis_bound": ".observers",
+}
 
 __all__ = [
     "AdscController",
@@ -25,3 +45,12 @@ __all__ = [
     "SmdoGains",
     "coriolis_bound",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name's module on first use (PEP 562)."""
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(_LAZY[name], __name__), name)
+    globals()[name] = value
+    return value

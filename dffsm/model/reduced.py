@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
 
 from ..exceptions import DffsmError
 
@@ -109,6 +108,9 @@ class ReducedModel:
         Raises:
             DffsmError: If ``H_bb`` is not positive definite.
         """
+        # scipy.linalg costs 0.15 s to import: only the object loop and the model calls need it
+        from scipy.linalg.lapack import dposv
+
         nb = self.nb
         _, X, info = dposv(H[:nb, :nb], H[:nb, nb:])
         if info != 0:
