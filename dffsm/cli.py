@@ -1,14 +1,16 @@
 """Command-line interface of dffsm.
 
-Subcommands: ``info``, ``run``, ``compare``, ``view``, ``export``, ``export-mjcf``,
-``bench``, ``sweep`` and ``tune``.
+Subcommands: ``info``, ``list``, ``run``, ``compare``, ``plot``, ``view``, ``export``,
+``export-mjcf``, ``bench``, ``sweep`` and ``tune``. Each imports only what it uses.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import time
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -22,6 +24,9 @@ if TYPE_CHECKING:
     from .results import Result as _Result
 
 __all__ = ["main"]
+
+#: perf_counter() when this module was imported and when main() began (for --timings).
+_CLOCK = {"imported": time.perf_counter(), "main": time.perf_counter()}
 
 #: Kernel warm-up beyond this [s] was a compile (loading them from numba's cache takes <1 s).
 COMPILE_NOTICE_S = 3.0
@@ -95,12 +100,38 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .playback.plots import save_all
+    fmt, dpi = _figure_options(args)
+    # the figure process first, before numba and Pinocchio are imported: it forks cheaply
+    # and imports matplotlib on the other core while this one builds the model and runs
+    worker = None if args.no_plots else _figure_worker()
+    try:
+        return _run_with(args, worker, fmt, dpi)
+    finally:
+        if worker is not None:
+            worker.close()
+
+
+def _figure_worker() -> Any:
+    from .playback.worker import FigureWorkers
+
+    return FigureWorkers()
+
+
+def _figure_options(args: argparse.Namespace) -> tuple[str, float]:
+    from .playback.figkit import check_dpi, check_format
+
+    return check_format(args.format), check_dpi(args.dpi)
+
+
+def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> int:
     from .scenario import load_scenario
     from .simulation.runner import SimulationDiverged, simulate
 
     scenario = load_scenario(args.scenario)
     out = _output_folder(args.out)
+    if worker is not None:
+        worker.prepare(scenario.to_dict())
+    clock = {"start": time.perf_counter()}
     try:
         result = simulate(
             scenario,
@@ -112,9 +143,7 @@ def _run(args: argparse.Namespace) -> int:
     except SimulationDiverged as exc:
         # keep what there is: the arrays up to the blow-up and their plots
         if len(exc.result.t):
-            written = exc.result.save(out)
-            if not args.no_plots:
-                written += save_all(exc.result, out)
+            written = _write_run(exc.result, out, worker, fmt, dpi, clock)
             if args.html:
                 try:
                     written.append(_write_html(exc.result, args.html))
@@ -122,21 +151,42 @@ def _run(args: argparse.Namespace) -> int:
                     print(f"no HTML animation of the partial result: {html_exc}", file=sys.stderr)
             print(f"partial result written to {out}: {', '.join(p.name for p in written)}")
         raise
-    written = result.save(out)
-    if not args.no_plots:
-        written += save_all(result, out)
+    clock["simulated"] = time.perf_counter()
+    written = _write_run(result, out, worker, fmt, dpi, clock)
     if args.html:
         written.append(_write_html(result, args.html))
     summary = result.summary()
+    _print_summary(summary)
+    print(f"wrote {', '.join(p.name for p in written)} to {out}")
+    if args.timings:
+        print(_timings(summary, clock, worker))
+    return 0
+
+
+def _write_run(
+    result: _Result, out: Path, worker: Any, fmt: str, dpi: float, clock: dict[str, float]
+) -> list[Path]:
+    """Write the result while the figure process draws it; wait for both."""
+    if worker is not None:
+        worker.submit(result, out, fmt, dpi)
+    written = result.save(out)
+    clock["saved"] = time.perf_counter()
+    if worker is not None:
+        written += worker.wait()
+    clock["figures"] = time.perf_counter()
+    return written
+
+
+def _print_summary(summary: dict[str, Any]) -> None:
     short = summary["simulated_time_s"] <= summary["transient_s"]
     for ee, err in summary["tracking_error_m"].items():
         after = (
-            "(the run is shorter than the transient)"
+            " (the run is shorter than the transient)"
             if short
-            else f"after {summary['transient_s']:g} s {1e3 * err['rms_after_transient']:.3f} mm "
+            else f", after {summary['transient_s']:g} s {1e3 * err['rms_after_transient']:.3f} mm "
             f"(max {1e3 * err['max_after_transient']:.3f} mm)"
         )
-        print(f"{ee}: RMS error {1e3 * err['rms']:.3f} mm, {after}")
+        print(f"{ee}: RMS error {1e3 * err['rms']:.3f} mm{after}")
     print(
         f"max |tau| {summary['max_abs_tau_Nm']:.4g} N m, max |momentum| "
         f"{summary['max_abs_momentum']:.3g}, real-time factor {summary['real_time_factor']:.2f}x "
@@ -147,8 +197,41 @@ def _run(args: argparse.Namespace) -> int:
             f"compiled the kernels in {summary['kernels_s']:.1f} s (the first run of this "
             "robot shape, or of a new install; cached on disk for the next runs)"
         )
-    print(f"wrote {', '.join(p.name for p in written)} to {out}")
-    return 0
+
+
+def _process_age() -> float:
+    """Seconds since this process started (from /proc on Linux; else since dffsm.cli loaded)."""
+    try:
+        ticks = os.sysconf("SC_CLK_TCK")
+        with open("/proc/self/stat") as fh:
+            started = int(fh.read().rsplit(")", 1)[1].split()[19]) / ticks
+        with open("/proc/uptime") as fh:
+            return float(fh.read().split()[0]) - started
+    except (OSError, ValueError, IndexError):
+        return time.perf_counter() - _CLOCK["imported"]
+
+
+def _timings(summary: dict[str, Any], clock: dict[str, float], worker: Any) -> str:
+    """Where the run's wall time went [s], as ``dffsm run --timings`` prints it."""
+    total, now = _process_age(), time.perf_counter()
+    loop, startup = summary["loop_s"], summary["startup_s"]
+    simulate_s = clock["simulated"] - clock["start"]
+    rows = [
+        ("interpreter and imports", total - (now - _CLOCK["main"])),
+        ("scenario, figure process", clock["start"] - _CLOCK["main"]),
+        ("model and kernels", startup),
+        ("control loop (loop_s)", loop),
+        ("rest of simulate", simulate_s - startup - loop),
+        ("result.npz and summary.json", clock["saved"] - clock["simulated"]),
+        ("waiting for the figures", clock["figures"] - clock["saved"]),
+        ("printing", now - clock["figures"]),
+    ]
+    lines = ["timings [s]:"]
+    lines += [f"  {label:<30s} {value:7.3f}" for label, value in rows]
+    if worker is not None:
+        lines.append(f"  {'(figures, drawn in parallel)':<30s} {worker.draw_s:7.3f}")
+    lines.append(f"  {'total, before exit':<30s} {total:7.3f}  ({total / loop:.2f}x loop_s)")
+    return "\n".join(lines)
 
 
 def _output_folder(path: str) -> Path:
@@ -173,6 +256,26 @@ def _view(args: argparse.Namespace) -> int:
 
     result = load_result(args.dir)
     show(result, speed=args.speed, loop=args.loop, fps=args.fps, port=args.port, block=True)
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from .playback.plots import figure_names, save_all
+    from .results import load_result
+
+    fmt, dpi = _figure_options(args)
+    result = load_result(args.dir)
+    only = [s for s in args.only.split(",") if s] or None
+    if only is not None:
+        from .exceptions import InvalidOptionError
+
+        has = figure_names(result)
+        for name in only:
+            if name not in has:
+                raise InvalidOptionError("figure", name, has)
+    out = _output_folder(args.out or args.dir)
+    written = save_all(result, out, fmt=fmt, dpi=dpi, only=only)
+    print(f"wrote {', '.join(p.name for p in written)} to {out}")
     return 0
 
 
@@ -231,9 +334,12 @@ def _compare(args: argparse.Namespace) -> int:
     markdown, csv_text = comparison_table(results)
     write_atomic(out / "comparison.md", lambda fh: fh.write(markdown))
     write_atomic(out / "comparison.csv", lambda fh: fh.write(csv_text))
-    compare_errors(results, out / "errors.png")
+    fmt, dpi = _figure_options(args)
+    figure = compare_errors(results, out / f"errors.{fmt}", dpi)
     print(markdown)
-    print(f"wrote comparison.md, comparison.csv, errors.png and one folder per controller to {out}")
+    print(
+        f"wrote comparison.md, comparison.csv, {figure.name} and one folder per controller to {out}"
+    )
     return 0
 
 
@@ -261,7 +367,7 @@ def _list(args: argparse.Namespace) -> int:
         print(f"{kind}s:")
         for name, summary in family.items():
             print(f"  {name:<16s} {summary}")
-    print("or a plug-in of one's own: \"path/to/file.py:Class\" (relative to the scenario) or")
+    print('or a plug-in of one\'s own: "path/to/file.py:Class" (relative to the scenario) or')
     print('"package.module:Class"; see docs/architecture.md')
     return 0
 
@@ -382,8 +488,20 @@ def _add_model_commands(sub: Any) -> None:
     mj.set_defaults(func=_export_mjcf)
 
 
+def _add_figure_options(parser: argparse.ArgumentParser) -> None:
+    """``--format`` and ``--dpi``, for the commands that draw figures."""
+    from .playback.figkit import DPI, FORMATS
+
+    parser.add_argument(
+        "--format", default="png", choices=FORMATS, help="figure file format (default png)"
+    )
+    parser.add_argument(
+        "--dpi", type=float, default=DPI, help=f"PNG resolution [dots per inch] (default {DPI})"
+    )
+
+
 def _add_run_commands(sub: Any) -> None:
-    """``run``, ``compare``, ``view`` and ``export``: runs and their results."""
+    """``run``, ``compare``, ``plot``, ``view`` and ``export``: runs and their results."""
     run = sub.add_parser("run", help="simulate a scenario in closed loop and write the results")
     run.add_argument("scenario", help="scenario TOML file (see sims/)")
     run.add_argument("--out", required=True, help="output folder")
@@ -396,8 +514,12 @@ def _add_run_commands(sub: Any) -> None:
         + ", or a plug-in path/to/file.py:Class (relative to the scenario) or module:Class",
     )
     run.add_argument("--seed", type=int, default=None)
-    run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    run.add_argument("--no-plots", action="store_true", help="skip the figures")
+    _add_figure_options(run)
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--timings", action="store_true", help="print where the wall time went (import to exit)"
+    )
     run.add_argument(
         "--html", metavar="FILE", default=None, help="also write a self-contained HTML animation"
     )
@@ -414,7 +536,17 @@ def _add_run_commands(sub: Any) -> None:
     cmp.add_argument("--duration", type=float, default=None)
     cmp.add_argument("--seed", type=int, default=None)
     cmp.add_argument("--quiet", action="store_true")
+    _add_figure_options(cmp)
     cmp.set_defaults(func=_compare)
+
+    plot = sub.add_parser("plot", help="redraw every figure of a saved result (no rerun)")
+    plot.add_argument("dir", help="results folder (from dffsm run)")
+    plot.add_argument("--out", default=None, help="where the figures go (default: the folder)")
+    plot.add_argument(
+        "--only", default="", help="comma-separated figures to draw (default: all it has)"
+    )
+    _add_figure_options(plot)
+    plot.set_defaults(func=_plot)
 
     view = sub.add_parser("view", help="play a result in meshcat (a local server; Ctrl-C stops)")
     view.add_argument("dir", help="results folder (from dffsm run)")
@@ -498,6 +630,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns:
         Exit status: 0 on success, 2 on bad input.
     """
+    _CLOCK["main"] = time.perf_counter()
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))

@@ -49,9 +49,13 @@ def synthetic_result(
         "control_period": float(t[1] - t[0]),
         "wall_time": 0.5,
     }
+    q = np.zeros((N, n + 4))  # planar root: x, y, cos yaw, sin yaw, then the joints
+    yaw = 0.1 * np.sin(t)
+    q[:, 0], q[:, 2], q[:, 3] = 0.01 * t, np.cos(yaw), np.sin(yaw)
+    q[:, 4:] = np.sin(np.outer(t, np.arange(1, n + 1)))
     return Result(
         t=t,
-        q=np.zeros((N, n + 3)),
+        q=q,
         v=np.zeros((N, n + 3)),
         tau=tau,
         x=x,
@@ -72,10 +76,14 @@ def assert_image(path: Path) -> None:
     assert float(np.var(img[..., :3])) > 1e-3, f"{path.name} looks blank"
 
 
-def test_save_all_writes_four_images(tmp_path: Path) -> None:
+FIGURES = ["tracking", "torques", "errors", "observer", "base", "momentum", "joints"]
+
+
+def test_save_all_writes_every_figure(tmp_path: Path) -> None:
     folder = tmp_path / "figs"
     paths = plots.save_all(synthetic_result(), folder)
-    assert [p.name for p in paths] == ["tracking.png", "torques.png", "errors.png", "observer.png"]
+    # no jhat_error: the synthetic result names no robot to compute J from
+    assert [p.name for p in paths] == [f"{name}.png" for name in FIGURES]
     for p in paths:
         assert p.parent == folder
         assert_image(p)

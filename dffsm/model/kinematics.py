@@ -22,7 +22,7 @@ import pinocchio as pin
 from ..exceptions import ShapeError, UnsupportedJointError
 from ..kernels import FREE_FLYER_ROOT, PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED, body_rotations
 
-__all__ = ["REVOLUTE_JOINTS", "VirtualManipulator", "fk_tables", "skew"]
+__all__ = ["REVOLUTE_JOINTS", "VirtualManipulator", "arm_joints", "fk_tables", "skew"]
 
 # Levi-Civita symbol, to build stacks of cross-product matrices in one einsum
 _EPS = np.zeros((3, 3, 3))
@@ -324,3 +324,39 @@ def fk_tables(model: pin.Model) -> tuple[np.ndarray, ...]:
         else:
             axis[b_idx] = joint.extract().axis
     return kind, parent, idx_q, placement, axis, offset
+
+
+def arm_joints(model: pin.Model, frame_ids: Sequence[int], nb: int) -> list[list[int]]:
+    """The arm joints of each end effector, from the kinematic tree.
+
+    A joint belongs to the first end effector whose chain (the joints from the
+    root to the frame's parent joint) contains it; joints on no end effector's
+    chain (a wrist camera's, say) make one last group, if there are any.
+
+    Args:
+        model: The Pinocchio model (joint 1 the floating root).
+        frame_ids: The end-effector frames.
+        nb: Base velocity dimension (the root joint's ``nv``).
+
+    Returns:
+        Lists of indices into ``dq`` (0 is the first arm velocity), in ``dq`` order.
+    """
+    seen: set[int] = set()
+    groups: list[list[int]] = []
+
+    def velocities(joints: Sequence[int]) -> list[int]:
+        out: list[int] = []
+        for k in sorted(joints):
+            first = model.joints[k].idx_v - nb
+            out += range(first, first + model.joints[k].nv)
+        return out
+
+    for frame in frame_ids:
+        chain = [int(k) for k in model.supports[model.frames[frame].parentJoint] if k > 1]
+        mine = [k for k in chain if k not in seen]
+        seen.update(mine)
+        groups.append(velocities(mine))
+    rest = [k for k in range(2, model.njoints) if k not in seen]
+    if rest:
+        groups.append(velocities(rest))
+    return groups

@@ -28,6 +28,7 @@ from ..results import Result
 from .backend import meshcat_module, packb
 from .errors import PortInUseError, ViewerError
 from .frames import LIVE_FPS
+from .notebook import iframe, in_notebook
 from .page import LIVE_BOOT, render_page
 from .scene import Scene, build_scene
 
@@ -298,6 +299,10 @@ class LiveViewer:
             self.process.stdout.close()
         self._stderr.close()
 
+    def _repr_html_(self) -> str:
+        """The viewer's page in an ``<iframe>`` (Jupyter's rich display)."""
+        return iframe(src=self.url)
+
     def __enter__(self) -> LiveViewer:
         """Return self."""
         return self
@@ -314,7 +319,7 @@ def show(
     loop: bool = False,
     fps: float = LIVE_FPS,
     port: int | None = None,
-    block: bool = True,
+    block: bool | None = None,
     robot: FreeFloatingRobot | None = None,
     log: Callable[[str], None] | None = None,
 ) -> LiveViewer:
@@ -327,7 +332,9 @@ def show(
         fps: Display rate [frames/s].
         port: Web port on 127.0.0.1 (None: the first free one from 7000).
         block: Serve until Ctrl-C (then stop the server); else return at once
-            with the viewer running (close it when done).
+            with the viewer running (close it when done; in a notebook it
+            displays as the viewer's page). Default: block, except in a
+            Jupyter kernel, where a blocking call would hang the cell.
         robot: The robot (default: rebuilt from the result's scenario).
         log: Where the URL and hints go (default: standard output, flushed).
 
@@ -341,6 +348,8 @@ def show(
     """
     if log is None:
         log = _say
+    if block is None:
+        block = not in_notebook()
     scene = build_scene(result, fps=fps, speed=speed, loop=loop, robot=robot)
     viewer = LiveViewer(port)
     try:

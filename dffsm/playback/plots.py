@@ -1,10 +1,12 @@
-"""Figures and tables of simulation results (PNG files, markdown and CSV text).
+"""Figures and tables of simulation results (PNG, PDF or SVG files; markdown and CSV text).
 
-matplotlib is an optional dependency (``pip install 'dffsm[plots]'``); it is
-imported only when a figure is drawn, with the non-interactive ``Agg``
-backend. Every figure function writes one PNG atomically (through a temporary
-file in the destination folder, renamed into place), closes its figure and
-returns the path written.
+Each figure function draws one figure from a :class:`~dffsm.results.Result`
+and writes it at the path given, in the format its suffix names (``.png``,
+``.pdf``, ``.svg``), atomically; :func:`save_all` writes every figure a result
+has. Long series are drawn through their min/max envelope
+(:func:`~dffsm.playback.figkit.envelope`). The figures of the robot's motion
+(base pose, momentum, joint angles, the kinematic estimate's error) are in
+:mod:`~dffsm.playback.motion`.
 """
 
 from __future__ import annotations
@@ -14,107 +16,45 @@ import io
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from ..exceptions import DffsmError
-from ..results import Result, write_atomic
+from ..results import Result
+from . import motion
+from .figkit import (
+    DPI,
+    LOG_FLOOR,
+    check_format,
+    envelope,
+    group_label,
+    joint_groups,
+    joint_names,
+    mark_transient,
+    names,
+    pyplot,
+    save_figure,
+    title,
+)
 
 __all__ = [
+    "DPI",
     "compare_errors",
     "comparison_table",
     "errors",
+    "figure_names",
     "observer",
+    "pyplot",
     "save_all",
+    "save_figure",
     "torques",
     "tracking",
 ]
 
-#: Resolution of every PNG [dots per inch].
-DPI = 120
-#: Floor of error curves on a log axis [m] (an exact zero has no logarithm).
-_LOG_FLOOR = 1e-12
 _AXES = ("x", "y", "z")
 
 
-def pyplot() -> Any:
-    """Import ``matplotlib.pyplot`` with the non-interactive Agg backend.
-
-    Returns:
-        The ``matplotlib.pyplot`` module.
-
-    Raises:
-        DffsmError: If matplotlib is not installed.
-    """
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError as exc:
-        raise DffsmError(
-            "plots need matplotlib: pip install matplotlib (or pip install 'dffsm[plots]')"
-        ) from exc
-    return plt
-
-
-def _names(result: Result) -> list[str]:
-    """End-effector names, ``ee0``, ``ee1``, ... when the info has none."""
-    names = list(result.info.get("end_effectors", ()))
-    return names or [f"ee{i}" for i in range(result.n_ee)]
-
-
-def _joint_groups(result: Result) -> list[np.ndarray]:
-    """Joint indices per arm: the n joints split evenly between the end effectors."""
-    n = result.tau.shape[1]
-    return [np.asarray(g) for g in np.array_split(np.arange(n), result.n_ee)]
-
-
-def _joint_names(result: Result) -> list[str]:
-    """Joint names from the info, or ``q0``, ``q1``, ... when it has none (or too few)."""
-    n = result.tau.shape[1]
-    names = [str(s) for s in result.info.get("joint_names", ())]
-    return names if len(names) == n else [f"q{j}" for j in range(n)]
-
-
-def _transient(result: Result) -> float | None:
-    """The transient duration [s], or None when the info has none."""
-    value = result.info.get("transient")
-    return None if value is None else float(value)
-
-
-def _mark_transient(ax: Any, transient: float | None) -> None:
-    """Draw the end of the transient as a vertical dotted line."""
-    if transient is not None and transient > 0:
-        ax.axvline(transient, color="0.4", linestyle=":", linewidth=1.2, label="transient")
-
-
-def save_figure(fig: Any, path: str | Path, title: str | None = None) -> Path:
-    """Title and lay out ``fig``, write it as a PNG at ``path`` atomically, and close it.
-
-    Args:
-        fig: The matplotlib figure.
-        path: Destination file (its folder is created if missing).
-        title: The figure's title above its panels, if any.
-
-    Returns:
-        The path written.
-    """
-    if title is not None:
-        fig.suptitle(title)
-    fig.tight_layout()
-    plt = pyplot()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        write_atomic(path, lambda fh: fig.savefig(fh, format="png", dpi=DPI), binary=True)
-    finally:
-        plt.close(fig)
-    return path
-
-
-def tracking(result: Result, path: str | Path) -> Path:
+def tracking(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     """Plot desired (dashed) against actual (solid) end-effector paths.
 
     The left panel shows the paths in the x-y plane (for spatial tasks, the
@@ -123,23 +63,26 @@ def tracking(result: Result, path: str | Path) -> Path:
 
     Args:
         result: The run.
-        path: PNG file to write.
+        path: File to write (``.png``, ``.pdf`` or ``.svg``).
+        dpi: Resolution of a PNG [dots per inch].
 
     Returns:
         The path written.
     """
     plt = pyplot()
-    names = _names(result)
+    ees = names(result)
     n_ee, dim = result.n_ee, result.ee_dim
     n_coord = min(dim, len(_AXES))
     fig = plt.figure(figsize=(11, 2.4 * max(n_coord, 2) + 0.6))
     gs = fig.add_gridspec(n_coord, 2, width_ratios=(1.1, 1.0))
     ax_plane = fig.add_subplot(gs[:, 0])
     t = result.t
-    for i, name in enumerate(names[:n_ee]):
+    # a path is smooth: every k-th point draws it (the envelope would zig-zag in 2-D)
+    every = max(1, len(t) // 4000)
+    for i, name in enumerate(ees[:n_ee]):
         color = f"C{i}"
         rows = slice(i * dim, i * dim + 2)
-        xd, xa = result.x_des[:, rows], result.x[:, rows]
+        xd, xa = result.x_des[::every, rows], result.x[::every, rows]
         ax_plane.plot(xd[:, 0], xd[:, 1], "--", color=color, label=f"{name} desired")
         ax_plane.plot(xa[:, 0], xa[:, 1], "-", color=color, alpha=0.85, label=f"{name} actual")
         ax_plane.plot(xa[:1, 0], xa[:1, 1], "o", color=color, markersize=4)
@@ -151,11 +94,13 @@ def tracking(result: Result, path: str | Path) -> Path:
     ax_plane.legend(fontsize="small")
     for k in range(n_coord):
         ax = fig.add_subplot(gs[k, 1])
-        for i, name in enumerate(names[:n_ee]):
+        for i, name in enumerate(ees[:n_ee]):
             color = f"C{i}"
             col = i * dim + k
-            ax.plot(t, result.x_des[:, col], "--", color=color, label=f"{name} desired")
-            ax.plot(t, result.x[:, col], "-", color=color, alpha=0.85, label=f"{name} actual")
+            ax.plot(*envelope(t, result.x_des[:, col]), "--", color=color, label=f"{name} desired")
+            ax.plot(
+                *envelope(t, result.x[:, col]), "-", color=color, alpha=0.85, label=f"{name} actual"
+            )
         ax.set_ylabel(f"{_AXES[k]} [m]")
         ax.grid(True, alpha=0.4)
         if k == 0:
@@ -163,62 +108,49 @@ def tracking(result: Result, path: str | Path) -> Path:
             ax.legend(fontsize="x-small", ncol=2)
         if k == n_coord - 1:
             ax.set_xlabel("t [s]")
-    return save_figure(fig, path, _title(result, "end-effector tracking"))
+    return save_figure(fig, path, title(result, "end-effector tracking"), dpi)
 
 
-def torques(result: Result, path: str | Path) -> Path:
-    """Plot the joint torques over time, one subplot per arm.
+def torques(result: Result, path: str | Path, dpi: float = DPI) -> Path:
+    """Plot the joint torques over time, one subplot per arm (from the kinematic tree).
 
     Args:
         result: The run.
-        path: PNG file to write.
+        path: File to write (``.png``, ``.pdf`` or ``.svg``).
+        dpi: Resolution of a PNG [dots per inch].
 
     Returns:
         The path written.
     """
-    plt = pyplot()
-    names = _names(result)
-    joints = _joint_names(result)
-    groups = _joint_groups(result)
-    fig, axes = plt.subplots(len(groups), 1, figsize=(9, 2.8 * len(groups) + 0.4), sharex=True)
-    axes = np.atleast_1d(axes)
-    for i, (ax, group) in enumerate(zip(axes, groups, strict=True)):
-        for j in group:
-            ax.plot(result.t, result.tau[:, j], label=joints[j])
-        ax.set_ylabel("tau [N m]")
-        ax.set_title(f"arm {names[i] if i < len(names) else i}")
-        ax.grid(True, alpha=0.4)
-        if len(group):
-            ax.legend(fontsize="small", loc="upper right")
-    axes[-1].set_xlabel("t [s]")
-    return save_figure(fig, path, _title(result, "joint torques"))
+    return motion.per_arm(result, result.tau, "tau [N m]", "joint torques", path, dpi)
 
 
-def errors(result: Result, path: str | Path) -> Path:
+def errors(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     """Plot the tracking error norm ``||z_1||`` per arm over time on a log axis.
 
     Args:
         result: The run.
-        path: PNG file to write.
+        path: File to write (``.png``, ``.pdf`` or ``.svg``).
+        dpi: Resolution of a PNG [dots per inch].
 
     Returns:
         The path written.
     """
     plt = pyplot()
-    e = np.maximum(result.error_norms(), _LOG_FLOOR)
+    e = np.maximum(result.error_norms(), LOG_FLOOR)
     fig, ax = plt.subplots(figsize=(9, 4))
-    for i, name in enumerate(_names(result)[: e.shape[1]]):
-        ax.semilogy(result.t, e[:, i], color=f"C{i}", label=name)
-    _mark_transient(ax, _transient(result))
+    for i, name in enumerate(names(result)[: e.shape[1]]):
+        ax.semilogy(*envelope(result.t, e[:, i]), color=f"C{i}", label=name)
+    mark_transient(ax, result)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("||z_1|| [m]")
     ax.grid(True, which="both", alpha=0.4)
     ax.legend(fontsize="small")
-    ax.set_title(_title(result, "tracking error"))
-    return save_figure(fig, path)
+    ax.set_title(title(result, "tracking error"))
+    return save_figure(fig, path, dpi=dpi)
 
 
-def observer(result: Result, path: str | Path) -> Path:
+def observer(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     """Plot the disturbance against its observer estimate, joint by joint.
 
     One row of small subplots per arm (one subplot per joint), and a last
@@ -226,15 +158,15 @@ def observer(result: Result, path: str | Path) -> Path:
 
     Args:
         result: The run.
-        path: PNG file to write.
+        path: File to write (``.png``, ``.pdf`` or ``.svg``).
+        dpi: Resolution of a PNG [dots per inch].
 
     Returns:
         The path written.
     """
     plt = pyplot()
-    names = _names(result)
-    joints = _joint_names(result)
-    groups = _joint_groups(result)
+    joints = joint_names(result)
+    groups = joint_groups(result)
     ncols = max((len(g) for g in groups), default=1) or 1
     fig = plt.figure(figsize=(max(3.0 * ncols, 8.0), 2.3 * (len(groups) + 1) + 0.6))
     gs = fig.add_gridspec(len(groups) + 1, ncols)
@@ -242,10 +174,9 @@ def observer(result: Result, path: str | Path) -> Path:
     for i, group in enumerate(groups):
         for c, j in enumerate(group):
             ax = fig.add_subplot(gs[i, c])
-            ax.plot(t, result.delta[:, j], "-", color="C0", label="delta")
-            ax.plot(t, result.delta_hat[:, j], "--", color="C3", label="delta_hat")
-            arm = names[i] if i < len(names) else str(i)
-            ax.set_title(f"{arm}: {joints[j]}", fontsize="small")
+            ax.plot(*envelope(t, result.delta[:, j]), "-", color="C0", label="delta")
+            ax.plot(*envelope(t, result.delta_hat[:, j]), "--", color="C3", label="delta_hat")
+            ax.set_title(f"{group_label(result, i)}: {joints[j]}", fontsize="small")
             ax.tick_params(labelsize="x-small")
             ax.grid(True, alpha=0.4)
             if c == 0:
@@ -254,42 +185,88 @@ def observer(result: Result, path: str | Path) -> Path:
                 ax.legend(fontsize="x-small")
     ax_norm = fig.add_subplot(gs[-1, :])
     dd = np.linalg.norm(result.delta - result.delta_hat, axis=1)
-    ax_norm.plot(t, dd, color="k")
-    _mark_transient(ax_norm, _transient(result))
+    ax_norm.plot(*envelope(t, dd), color="k")
+    mark_transient(ax_norm, result)
     ax_norm.set_xlabel("t [s]")
     ax_norm.set_ylabel("||delta - delta_hat|| [N m]")
     ax_norm.grid(True, alpha=0.4)
-    return save_figure(fig, path, _title(result, "disturbance observer"))
+    return save_figure(fig, path, title(result, "disturbance observer"), dpi)
 
 
-def save_all(result: Result, folder: str | Path) -> list[Path]:
-    """Write ``tracking.png``, ``torques.png``, ``errors.png``; ``observer.png`` with an observer.
+def figure_names(result: Result) -> list[str]:
+    """The figures :func:`save_all` draws for a result, by file stem.
+
+    ``tracking``, ``torques``, ``errors``; ``observer`` with an observer;
+    ``base``, ``momentum``; ``joints`` unless an arm joint is continuous (no
+    one angle column); ``jhat_error`` when the controller
+    estimates ``theta_k`` and the result names its robot (the error is
+    computed from the model, see :func:`~dffsm.playback.motion.jhat_error`).
+
+    Args:
+        result: The run.
+
+    Returns:
+        The stems, in drawing order.
+    """
+    out = ["tracking", "torques", "errors"]
+    if "delta_hat" in result.outputs:
+        out.append("observer")
+    out += ["base", "momentum"]
+    if motion.has_joint_angles(result):
+        out.append("joints")
+    if motion.has_jhat_error(result):
+        out.append("jhat_error")
+    return out
+
+
+_DRAW = {
+    "tracking": tracking,
+    "torques": torques,
+    "errors": errors,
+    "observer": observer,
+    "base": motion.base_pose,
+    "momentum": motion.momentum,
+    "joints": motion.joint_angles,
+    "jhat_error": motion.jhat_error,
+}
+
+
+def save_all(
+    result: Result,
+    folder: str | Path,
+    fmt: str = "png",
+    dpi: float = DPI,
+    only: Sequence[str] | None = None,
+) -> list[Path]:
+    """Write every figure of :func:`figure_names` into ``folder``, as ``<name>.<fmt>``.
 
     Args:
         result: The run.
         folder: Output folder (created if missing).
+        fmt: ``"png"``, ``"pdf"`` or ``"svg"``.
+        dpi: Resolution of PNGs [dots per inch].
+        only: Draw just these of the figures (default: all).
 
     Returns:
         The files written, in that order.
+
+    Raises:
+        InvalidOptionError: If ``fmt`` is not a supported format.
     """
+    fmt = check_format(fmt)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    written = [
-        tracking(result, folder / "tracking.png"),
-        torques(result, folder / "torques.png"),
-        errors(result, folder / "errors.png"),
-    ]
-    if "delta_hat" in result.outputs:
-        written.append(observer(result, folder / "observer.png"))
-    return written
+    stems = [s for s in figure_names(result) if only is None or s in only]
+    return [_DRAW[stem](result, folder / f"{stem}.{fmt}", dpi) for stem in stems]
 
 
-def compare_errors(results: Mapping[str, Result], path: str | Path) -> Path:
+def compare_errors(results: Mapping[str, Result], path: str | Path, dpi: float = DPI) -> Path:
     """Overlay the tracking error curves of several controllers on one scenario.
 
     Args:
         results: Controller label -> its run (all with the same end effectors).
-        path: PNG file to write.
+        path: File to write (``.png``, ``.pdf`` or ``.svg``).
+        dpi: Resolution of a PNG [dots per inch].
 
     Returns:
         The path written.
@@ -301,23 +278,23 @@ def compare_errors(results: Mapping[str, Result], path: str | Path) -> Path:
         raise DffsmError("compare_errors needs at least one result")
     plt = pyplot()
     first = next(iter(results.values()))
-    names = _names(first)
+    ees = names(first)
     n_ee = first.n_ee
     fig, axes = plt.subplots(n_ee, 1, figsize=(9, 3.0 * n_ee + 0.4), sharex=True)
     axes = np.atleast_1d(axes)
     for k, (label, res) in enumerate(results.items()):
-        e = np.maximum(res.error_norms(), _LOG_FLOOR)
+        e = np.maximum(res.error_norms(), LOG_FLOOR)
         for i, ax in enumerate(axes):
             if i < e.shape[1]:
-                ax.semilogy(res.t, e[:, i], color=f"C{k}", label=label)
+                ax.semilogy(*envelope(res.t, e[:, i]), color=f"C{k}", label=label)
     for i, ax in enumerate(axes):
-        _mark_transient(ax, _transient(first))
+        mark_transient(ax, first)
         ax.set_ylabel("||z_1|| [m]")
-        ax.set_title(f"arm {names[i] if i < len(names) else i}")
+        ax.set_title(f"arm {ees[i] if i < len(ees) else i}")
         ax.grid(True, which="both", alpha=0.4)
         ax.legend(fontsize="small")
     axes[-1].set_xlabel("t [s]")
-    return save_figure(fig, path, "tracking error by controller")
+    return save_figure(fig, path, "tracking error by controller", dpi)
 
 
 def comparison_table(results: Mapping[str, Result]) -> tuple[str, str]:
@@ -386,9 +363,3 @@ def _csv(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     writer.writerow(header)
     writer.writerows(rows)
     return buf.getvalue()
-
-
-def _title(result: Result, what: str) -> str:
-    """A figure title naming the controller when the info has one."""
-    controller = result.info.get("controller")
-    return f"{what} ({controller})" if controller else what

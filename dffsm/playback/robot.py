@@ -16,7 +16,13 @@ from .errors import RobotMismatchError
 if TYPE_CHECKING:
     from ..model.robot import FreeFloatingRobot
 
-__all__ = ["check_result_robot", "robot_for_result", "robot_visualizer"]
+__all__ = [
+    "check_result_robot",
+    "nominal_robot",
+    "plant_robot",
+    "robot_for_result",
+    "robot_visualizer",
+]
 
 
 def _resolve(base: Path, path: str) -> str:
@@ -24,8 +30,8 @@ def _resolve(base: Path, path: str) -> str:
     return str(candidate) if candidate.exists() else path
 
 
-def robot_for_result(result: Result) -> FreeFloatingRobot:
-    """Rebuild the robot that produced a result, as the plant saw it.
+def robot_for_result(result: Result, plant: bool = True) -> FreeFloatingRobot:
+    """Rebuild the robot that produced a result, as the plant (or the controller) saw it.
 
     The robot comes from ``result.info["scenario"]["robot"]`` (its path resolved
     against the scenario file's folder, as :func:`dffsm.simulate` does); the
@@ -34,6 +40,8 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
 
     Args:
         result: A result written by ``dffsm run`` or :func:`dffsm.simulate`.
+        plant: Apply the plant's scales (the default); else the nominal robot,
+            the controller's model, unchecked against the arrays.
 
     Returns:
         The robot (position task).
@@ -43,10 +51,24 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
             robot cannot be loaded.
         RobotMismatchError: If the result's arrays do not fit that robot.
     """
-    from ..model.robot import load_robot
-    from ..scenario import expand_scales
+    robot = nominal_robot(result.info.get("scenario"))
+    return plant_robot(result, robot) if plant else robot
 
-    scenario = result.info.get("scenario")
+
+def nominal_robot(scenario: object) -> FreeFloatingRobot:
+    """The nominal robot of a resolved scenario (a result's ``info["scenario"]``).
+
+    Args:
+        scenario: The scenario as a result stores it.
+
+    Returns:
+        The robot (position task), without the plant's scales.
+
+    Raises:
+        ResultError: If the scenario does not name a robot, or it cannot be loaded.
+    """
+    from ..model.robot import load_robot
+
     rc = scenario.get("robot") if isinstance(scenario, Mapping) else None
     if not isinstance(rc, Mapping) or "path" not in rc:
         raise ResultError(
@@ -60,7 +82,7 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
     path = _resolve(base, str(rc["path"]))
     xacro_args = dict(rc.get("xacro_args") or {})
     try:
-        robot = load_robot(
+        return load_robot(
             path,
             root=rc.get("root"),
             end_effectors=tuple(rc.get("end_effectors") or ("a_ee", "b_ee")),
@@ -69,10 +91,30 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
         )
     except DffsmError as exc:
         raise ResultError(f"cannot rebuild the robot of this result ({path}): {exc}", path) from exc
-    plant = scenario.get("plant") if isinstance(scenario.get("plant"), Mapping) else {}
-    assert isinstance(plant, Mapping)
+
+
+def plant_robot(result: Result, nominal: FreeFloatingRobot) -> FreeFloatingRobot:
+    """The plant of a result: its nominal robot with the scenario's plant scales applied.
+
+    Args:
+        result: The result.
+        nominal: Its nominal robot (:func:`robot_for_result` with ``plant=False``).
+
+    Returns:
+        The plant robot, checked against the result's arrays.
+
+    Raises:
+        RobotMismatchError: If the result's arrays do not fit it.
+    """
+    from ..scenario import expand_scales
+
+    scenario = result.info.get("scenario")
+    assert isinstance(scenario, Mapping)
+    robot = nominal
+    pc = scenario.get("plant") if isinstance(scenario.get("plant"), Mapping) else {}
+    assert isinstance(pc, Mapping)
     scales = {
-        key: expand_scales(plant.get(key, 1.0), robot.body_names, f"plant.{key}")
+        key: expand_scales(pc.get(key, 1.0), robot.body_names, f"plant.{key}")
         for key in ("mass_scale", "inertia_scale", "length_scale")
     }
     if any(isinstance(v, Mapping) or float(v) != 1.0 for v in scales.values()):

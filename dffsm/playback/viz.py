@@ -10,11 +10,14 @@ the run becomes one meshcat animation, decimated to a display frame rate
 moving desired points, the base frame (a triad) and the system centre of mass
 with a cross-hair at its start: at zero momentum it must stay put.
 
-Two ways to look at it:
+Three ways to look at it:
 
 * :func:`show` (``dffsm view DIR``) starts a meshcat server on loopback in a
   child process (:class:`LiveViewer`), prints its URL and serves the animation
   with meshcat's play / pause / scrub controls until Ctrl-C.
+* :func:`inline` gives the same animation for a notebook cell, displayed
+  inline (no server); in a Jupyter kernel :func:`show` does not block and its
+  viewer displays as the server's page.
 * :func:`to_html` (``dffsm export DIR --html FILE``) writes one self-contained
   HTML file that plays offline: meshcat's viewer script and the scene
   (gzip-compressed, identical meshes stored once) are embedded, nothing is
@@ -40,12 +43,14 @@ from .export import scene_html, to_html
 from .frames import EXPORT_FPS, LIVE_FPS, frame_indices
 from .live import LiveViewer, show
 from .live import _serve as _serve
+from .notebook import InlineAnimation, inline
 from .robot import check_result_robot, robot_for_result, robot_visualizer
 from .scene import Scene, build_scene
 
 __all__ = [
     "EXPORT_FPS",
     "LIVE_FPS",
+    "InlineAnimation",
     "LiveViewer",
     "PortInUseError",
     "RobotMismatchError",
@@ -54,6 +59,7 @@ __all__ = [
     "build_scene",
     "check_result_robot",
     "frame_indices",
+    "inline",
     "robot_for_result",
     "robot_visualizer",
     "scene_html",

@@ -28,6 +28,7 @@ from ..exceptions import (
     UnsupportedRunError,
 )
 from ..model.elimination import base_elimination_into
+from ..model.kinematics import arm_joints
 from ..model.reduced import ReducedModel
 from ..model.robot import FreeFloatingRobot, load_robot
 from ..references import TaskReference
@@ -404,6 +405,8 @@ def _run_info(
         "end_effectors": list(robot.end_effectors),
         "ee_dim": len(robot.pos_rows),
         "joint_names": list(robot.joint_names),
+        # the figures group the joints per arm from the tree, not by splitting them evenly
+        "arm_joints": arm_joints(robot.model, robot.frame_ids, robot.nb),
         "controller": ctrl.name,
         # what the controller estimates, so results, sweeps and plots show only those
         "outputs": [

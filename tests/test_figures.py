@@ -1,0 +1,306 @@
+"""Figures for a paper: joints per arm from the tree, file formats, the motion figures,
+``||J_hat - J||`` against the model, ``dffsm plot``, the figure processes, lazy imports."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+pytest.importorskip("matplotlib")
+
+from conftest import get_robot  # noqa: E402
+from test_plots import assert_image, synthetic_result  # noqa: E402
+
+import dffsm  # noqa: E402
+from dffsm.cli import main  # noqa: E402
+from dffsm.exceptions import InvalidOptionError, InvalidParameterError  # noqa: E402
+from dffsm.model.kinematics import arm_joints  # noqa: E402
+from dffsm.playback import figkit, motion, plots, worker  # noqa: E402
+from dffsm.results import load_result  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _link(name: str, length: float) -> str:
+    return f"""
+  <link name="{name}">
+    <inertial><origin xyz="{length / 2} 0 0"/><mass value="1.0"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  </link>"""
+
+
+def _joint(name: str, parent: str, child: str, x: float, y: float = 0.0) -> str:
+    return f"""
+  <joint name="{name}" type="revolute">
+    <parent link="{parent}"/><child link="{child}"/>
+    <origin xyz="{x} {y} 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="5"/>
+  </joint>"""
+
+
+def uneven_urdf() -> str:
+    """Arm `l` of 4 links, arm `r` of 2, and a camera joint on the base (on no arm)."""
+    parts = [_link("base", 0.0)]
+    parent = "base"
+    for k, length in enumerate((0.3, 0.5, 0.4, 0.35)):
+        parts += [
+            _link(f"l{k}", length),
+            _joint(f"l_joint{k}", parent, f"l{k}", 0.5 if k == 0 else 0.3),
+        ]
+        parent = f"l{k}"
+    parts.append(
+        f'<link name="left_tool"/><joint name="l_tool" type="fixed"><parent link="{parent}"/>'
+        '<child link="left_tool"/><origin xyz="0.35 0 0"/></joint>'
+    )
+    parts += [_link("cam", 0.1), _joint("cam_joint", "base", "cam", 0.0, 0.4)]
+    parent = "base"
+    for k, length in enumerate((0.6, 0.9)):
+        parts += [
+            _link(f"r{k}", length),
+            _joint(f"r_joint{k}", parent, f"r{k}", -0.5 if k == 0 else 0.6),
+        ]
+        parent = f"r{k}"
+    parts.append(
+        f'<link name="right_tool"/><joint name="r_tool" type="fixed"><parent link="{parent}"/>'
+        '<child link="right_tool"/><origin xyz="0.9 0 0"/></joint>'
+    )
+    return '<robot name="uneven">' + "".join(parts) + "</robot>"
+
+
+def test_arm_joints_follow_the_tree() -> None:
+    robot = dffsm.robot_from_urdf(uneven_urdf(), end_effectors=("left_tool", "right_tool"))
+    groups = arm_joints(robot.model, robot.frame_ids, robot.nb)
+    names = robot.joint_names
+    assert [[names[j] for j in g] for g in groups] == [
+        [f"l_joint{k}" for k in range(4)],
+        ["r_joint0", "r_joint1"],
+        ["cam_joint"],  # on neither arm's chain: a group of its own
+    ]
+    variant = get_robot("variant")  # the paper xacro with 4 and 2 links
+    assert arm_joints(variant.model, variant.frame_ids, variant.nb) == [[0, 1, 2, 3], [4, 5]]
+
+
+def _captured(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
+    """Keep the figures instead of writing them."""
+    figures: list[Any] = []
+
+    def keep(fig: Any, path: Any, title: Any = None, dpi: Any = None) -> Path:
+        figures.append(fig)
+        return Path(path)
+
+    monkeypatch.setattr(motion, "save_figure", keep)
+    return figures
+
+
+def test_torques_are_grouped_per_arm_from_the_info(monkeypatch: pytest.MonkeyPatch) -> None:
+    res = synthetic_result(n=6)
+    res.info["joint_names"] = ["a1", "a2", "a3", "a4", "b1", "b2"]
+    res.info["arm_joints"] = [[0, 1, 2, 3], [4, 5]]
+    figures = _captured(monkeypatch)
+    plots.torques(res, "unused.png")
+    axes = figures[0].axes
+    assert [ax.get_title() for ax in axes] == ["arm a_ee", "arm b_ee"]
+    assert [ax.get_legend_handles_labels()[1] for ax in axes] == [
+        ["a1", "a2", "a3", "a4"],
+        ["b1", "b2"],
+    ]
+    # each line is that joint's torque (through the envelope: its extremes are kept)
+    line = axes[1].get_lines()[0]
+    assert np.max(line.get_ydata()) == pytest.approx(res.tau[:, 4].max())
+    # a record that does not cover the joints (another robot's) is not trusted
+    res.info["arm_joints"] = [[0, 1], [2]]
+    assert [list(g) for g in figkit.joint_groups(res)] == [[0, 1, 2], [3, 4, 5]]
+
+
+@pytest.mark.parametrize(
+    ("suffix", "magic"), [(".pdf", b"%PDF"), (".svg", b"<?xml"), (".png", b"\x89PNG")]
+)
+def test_the_suffix_is_the_format(tmp_path: Path, suffix: str, magic: bytes) -> None:
+    path = plots.errors(synthetic_result(), tmp_path / f"e{suffix}")
+    assert path.read_bytes().startswith(magic)
+    if suffix == ".svg":
+        assert b"<svg" in path.read_bytes()[:2000]
+
+
+def test_bad_format_and_dpi_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(InvalidOptionError, match="'png', 'pdf', 'svg'") as info:
+        plots.errors(synthetic_result(), tmp_path / "e.jpg")
+    assert info.value.value == ".jpg"
+    with pytest.raises(InvalidParameterError, match="dpi"):
+        plots.errors(synthetic_result(), tmp_path / "e.png", dpi=0)
+    with pytest.raises(InvalidOptionError):
+        plots.save_all(synthetic_result(), tmp_path, fmt="gif")
+    assert not list(tmp_path.iterdir())
+
+
+def test_dpi_sets_the_pixels(tmp_path: Path) -> None:
+    from matplotlib.image import imread
+
+    low = imread(plots.errors(synthetic_result(), tmp_path / "low.png", dpi=50))
+    high = imread(plots.errors(synthetic_result(), tmp_path / "high.png", dpi=100))
+    assert high.shape[1] == pytest.approx(2 * low.shape[1], abs=2)
+
+
+def test_envelope_keeps_each_slice_extremes() -> None:
+    rng = np.random.default_rng(3)
+    n, buckets = 100_003, 500
+    t = np.arange(n) * 1e-3
+    y = np.cumsum(rng.standard_normal(n)) + 5 * (rng.random(n) < 1e-4)  # a few spikes
+    te, ye = figkit.envelope(t, y, buckets)
+    assert len(te) <= 2 * buckets + n // buckets + 2
+    assert np.all(np.diff(te) > 0) and te[0] == t[0] and te[-1] == t[-1]
+    k = n // buckets
+    for b in range(0, buckets, 37):
+        inside = (te >= t[b * k]) & (te <= t[(b + 1) * k - 1])
+        assert ye[inside].max() == y[b * k : (b + 1) * k].max()
+        assert ye[inside].min() == y[b * k : (b + 1) * k].min()
+    short = np.arange(10.0)
+    assert figkit.envelope(short, short, buckets)[1] is short
+
+
+def test_motion_figures_of_a_free_flyer(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    res = synthetic_result(ee_dim=3, n=6)
+    N = len(res.t)
+    yaw = 0.3 * res.t
+    q = np.zeros((N, 7 + 6))
+    q[:, 2] = 0.5
+    q[:, 5], q[:, 6] = np.sin(yaw / 2), np.cos(yaw / 2)  # a turn about z
+    res.q, res.v, res.momentum = q, np.zeros((N, 12)), np.zeros((N, 6))
+    figures = _captured(monkeypatch)
+    motion.base_pose(res, "unused.png")
+    position, orientation = figures[0].axes
+    assert orientation.get_legend_handles_labels()[1] == ["roll", "pitch", "yaw"]
+    yaw_line = orientation.get_lines()[2]
+    assert np.allclose(yaw_line.get_ydata(), np.interp(yaw_line.get_xdata(), res.t, yaw))
+    motion.momentum(res, "unused.png")
+    assert [ax.get_legend_handles_labels()[1] for ax in figures[1].axes] == [
+        ["p_x", "p_y", "p_z"],
+        ["L_x", "L_y", "L_z"],
+    ]
+    monkeypatch.undo()
+    for path in plots.save_all(res, tmp_path):
+        assert_image(path)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 50 ms paper run, written by `dffsm run` (figures from the two figure processes)."""
+    out = tmp_path_factory.mktemp("run")
+    status = main(
+        [
+            "run",
+            str(ROOT / "sims" / "paper.toml"),
+            "--out",
+            str(out),
+            "--duration",
+            "0.05",
+            "--quiet",
+            "--timings",
+        ]
+    )
+    assert status == 0
+    return out
+
+
+def test_run_draws_every_figure(short_run: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    result = load_result(short_run)
+    names = plots.figure_names(result)
+    assert names[-1] == "jhat_error"
+    for name in names:
+        assert_image(short_run / f"{name}.png")
+    assert result.info["arm_joints"] == [[0, 1, 2], [3, 4, 5]]
+
+
+def test_jhat_error_against_the_model(short_run: Path) -> None:
+    result = load_result(short_run)
+    nominal = motion.prepare(result.info["scenario"])
+    t, err = motion.jhat_error_series(result, samples=7)
+    assert len(t) == 7 and np.all(err >= 0)
+    # by hand at one tick: the controller's J_hat at the logged estimate, the plant's J
+    from dffsm.playback.robot import plant_robot
+
+    plant = plant_robot(result, nominal)
+    k = len(result.t) - 1
+    J = plant.reduced_dynamics(result.q[k], np.zeros(plant.n)).J
+    expected = np.linalg.norm(nominal.J_hat(result.q[k], result.theta_hat[k]) - J)
+    assert err[-1] == pytest.approx(expected, rel=1e-12)
+    # at the plant's own parameters the estimate is exact (the scales are uniform)
+    result.theta_hat = np.tile(plant.kinematic_parameters(), (len(result.t), 1))
+    assert motion.jhat_error_series(result, samples=5)[1].max() < 1e-9
+
+
+def test_plot_redraws_a_saved_result(
+    short_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert (
+        main(
+            [
+                "plot",
+                str(short_run),
+                "--out",
+                str(tmp_path),
+                "--format",
+                "svg",
+                "--only",
+                "base,torques",
+            ]
+        )
+        == 0
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["base.svg", "torques.svg"]
+    assert "wrote torques.svg, base.svg" in capsys.readouterr().out
+    assert main(["plot", str(short_run), "--only", "nonsense"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "'nonsense'" in err and "'jhat_error'" in err
+    assert main(["plot", str(tmp_path)]) == 2  # no result there
+    assert "result.npz is missing" in capsys.readouterr().err
+
+
+def test_figures_are_shared_between_the_processes() -> None:
+    stems = [
+        "tracking",
+        "torques",
+        "errors",
+        "observer",
+        "base",
+        "momentum",
+        "joints",
+        "jhat_error",
+    ]
+    a, b = worker.share(stems, 2)
+    assert sorted(a + b) == sorted(stems)
+    assert "jhat_error" in b and "observer" in a
+    assert worker.share(stems, 1) == [sorted(stems, key=lambda s: -worker._COST.get(s, 1.0))]
+
+
+def test_a_failing_figure_process_is_a_clean_error(tmp_path: Path) -> None:
+    res = synthetic_result()
+    res.info["arm_joints"] = "not a list"  # harmless: ignored
+    with worker.FigureWorkers(2) as workers:
+        workers.submit(res, tmp_path / "ok", "png", 60)
+        assert [p.stem for p in workers.wait()] == plots.figure_names(res)
+        res.info["scenario"] = {"robot": {"path": "no/such.urdf"}}
+        res.info["outputs"] = ["theta_hat"]
+        workers.submit(res, tmp_path / "bad", "png", 60)
+        with pytest.raises(dffsm.DffsmError, match="no/such.urdf"):
+            workers.wait()
+
+
+def test_imports_are_lazy() -> None:
+    code = (
+        "import sys, dffsm, dffsm.cli\n"
+        "heavy = ('numba', 'scipy.linalg', 'matplotlib', 'pinocchio')\n"
+        "print([m for m in heavy if m in sys.modules])\n"
+        "print(dffsm.viz.__name__, dffsm.simulate.__module__, 'numba' in sys.modules)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
+    ).stdout.splitlines()
+    assert out == ["[]", "dffsm.playback.viz dffsm.simulation.runner True"]
+    with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
+        dffsm.nonsense  # noqa: B018
