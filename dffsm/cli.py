@@ -166,12 +166,11 @@ def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> in
 def _write_run(
     result: _Result, out: Path, worker: Any, fmt: str, dpi: float, clock: dict[str, float]
 ) -> list[Path]:
-    """Write the result while the figure process draws it; wait for both."""
-    if worker is not None:
-        worker.submit(result, out, fmt, dpi)
+    """Write the result, then have the figure processes draw it, and wait for them."""
     written = result.save(out)
     clock["saved"] = time.perf_counter()
     if worker is not None:
+        worker.submit(result, out, fmt, dpi)
         written += worker.wait()
     clock["figures"] = time.perf_counter()
     return written
@@ -395,7 +394,11 @@ def _sweep(args: argparse.Namespace) -> int:
     from .studies.sweep import export_run, run_sweep_command
 
     if args.replay:
-        path = export_run(args.out, args.replay, args.replay_to or f"{args.replay}.toml")
+        # beside the sweep's own files by default, not in whatever folder the shell is in
+        target = Path(args.replay_to or Path(args.out) / "replays" / f"{args.replay}.toml")
+        if args.replay_to is None and Path(args.out).is_dir():
+            target.parent.mkdir(exist_ok=True)
+        path = export_run(args.out, args.replay, target)
         print(f"wrote {path}; replay it with: dffsm run {path} --out out/{args.replay}")
         return 0
     return run_sweep_command(
@@ -599,7 +602,9 @@ def _add_study_commands(sub: Any) -> None:
         default=None,
         help="write one run's scenario file (for dffsm run) instead of sweeping",
     )
-    sweep.add_argument("--replay-to", metavar="FILE", default=None)
+    sweep.add_argument(
+        "--replay-to", metavar="FILE", default=None, help="default: OUT/replays/RUN_ID.toml"
+    )
     sweep.add_argument("--quiet", action="store_true")
     sweep.set_defaults(func=_sweep)
 
@@ -628,15 +633,38 @@ def main(argv: Sequence[str] | None = None) -> int:
         argv: Arguments (default ``sys.argv[1:]``).
 
     Returns:
-        Exit status: 0 on success, 2 on bad input.
+        Exit status: 0 on success, 2 on bad input. Called as the program
+        (``argv`` None), ``run`` and ``plot`` end the process at once instead
+        of returning (:func:`_end_process`).
     """
     _CLOCK["main"] = time.perf_counter()
     args = build_parser().parse_args(argv)
     try:
-        return int(args.func(args))
+        status = int(args.func(args))
     except DffsmError as exc:
         print(f"dffsm: error: {exc}", file=sys.stderr)
         return 2
+    if argv is None and args.command in _ENDS_AT_ONCE:
+        _end_process(status)
+    return status
+
+
+#: Commands whose process ends as soon as they have written and printed everything.
+_ENDS_AT_ONCE = ("run", "plot")
+
+
+def _end_process(status: int) -> None:
+    """End the process now: its files are closed, its output is flushed.
+
+    The interpreter's teardown of numba, LLVM and Pinocchio takes a quarter to
+    half a second, and does nothing a finished ``run`` or ``plot`` needs.
+    """
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except OSError:
+        return  # a closed pipe: let the interpreter report it as usual
+    os._exit(status)
 
 
 if __name__ == "__main__":  # pragma: no cover

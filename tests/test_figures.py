@@ -282,10 +282,12 @@ def test_a_failing_figure_process_is_a_clean_error(tmp_path: Path) -> None:
     res = synthetic_result()
     res.info["arm_joints"] = "not a list"  # harmless: ignored
     with worker.FigureWorkers(2) as workers:
+        res.save(tmp_path / "ok")
         workers.submit(res, tmp_path / "ok", "png", 60)
         assert [p.stem for p in workers.wait()] == plots.figure_names(res)
         res.info["scenario"] = {"robot": {"path": "no/such.urdf"}}
         res.info["outputs"] = ["theta_hat"]
+        res.save(tmp_path / "bad")
         workers.submit(res, tmp_path / "bad", "png", 60)
         with pytest.raises(dffsm.DffsmError, match="no/such.urdf"):
             workers.wait()

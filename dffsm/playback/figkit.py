@@ -1,9 +1,10 @@
 """What every figure shares: matplotlib on demand, file formats, decimated series, labels.
 
-matplotlib is imported only when a figure is drawn, with the non-interactive
-``Agg`` backend. A figure is written atomically (through a temporary file in
-the destination folder, renamed into place) in the format its suffix names
-(:data:`FORMATS`), and closed.
+matplotlib is imported only when a figure is drawn; the figures are
+:class:`matplotlib.figure.Figure` objects of their own (:func:`new_figure`),
+outside pyplot, so no backend is switched and none stays open. A figure is
+written atomically (through a temporary file in the destination folder,
+renamed into place) in the format its suffix names (:data:`FORMATS`).
 
 A run logs every control tick (60 000 points for the paper's 60 s), far more
 than a figure has pixels across. :func:`envelope` keeps, in each of
@@ -35,6 +36,7 @@ __all__ = [
     "joint_names",
     "mark_transient",
     "names",
+    "new_figure",
     "pyplot",
     "save_figure",
     "title",
@@ -68,6 +70,28 @@ def pyplot() -> Any:
     except ImportError as exc:
         raise DffsmError("figures need matplotlib: pip install matplotlib") from exc
     return plt
+
+
+def new_figure(**kwargs: Any) -> Any:
+    """A matplotlib figure of its own, outside pyplot's registry.
+
+    No backend is chosen and none is switched (a notebook's inline backend
+    stays as it is); saving draws it with Agg, or as PDF or SVG.
+
+    Args:
+        **kwargs: For :class:`matplotlib.figure.Figure` (``figsize`` [in], ...).
+
+    Returns:
+        The figure.
+
+    Raises:
+        DffsmError: If matplotlib is not installed.
+    """
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as exc:
+        raise DffsmError("figures need matplotlib: pip install matplotlib") from exc
+    return Figure(**kwargs)
 
 
 def check_format(fmt: str) -> str:
@@ -121,7 +145,6 @@ def save_figure(fig: Any, path: str | Path, title: str | None = None, dpi: float
     Raises:
         InvalidOptionError: If the suffix is not a supported format.
     """
-    plt = pyplot()
     path = Path(path)
     try:
         fmt = check_format(path.suffix or "(none)")
@@ -132,7 +155,8 @@ def save_figure(fig: Any, path: str | Path, title: str | None = None, dpi: float
         path.parent.mkdir(parents=True, exist_ok=True)
         write_atomic(path, lambda fh: fig.savefig(fh, format=fmt, dpi=dpi), binary=True)
     finally:
-        plt.close(fig)
+        if getattr(fig.canvas, "manager", None) is not None:  # one of pyplot's: let go of it
+            pyplot().close(fig)
     return path
 
 

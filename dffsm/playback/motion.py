@@ -29,7 +29,7 @@ from .figkit import (
     joint_groups,
     joint_names,
     mark_transient,
-    pyplot,
+    new_figure,
     save_figure,
     title,
 )
@@ -78,10 +78,10 @@ def per_arm(
     Returns:
         The path written.
     """
-    plt = pyplot()
     joints = joint_names(result)
     groups = joint_groups(result)
-    fig, axes = plt.subplots(len(groups), 1, figsize=(9, 2.8 * len(groups) + 0.4), sharex=True)
+    fig = new_figure(figsize=(9, 2.8 * len(groups) + 0.4))
+    axes = fig.subplots(len(groups), 1, sharex=True)
     axes = np.atleast_1d(axes)
     for i, (ax, group) in enumerate(zip(axes, groups, strict=True)):
         for j in group:
@@ -143,7 +143,6 @@ def base_pose(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     Returns:
         The path written.
     """
-    plt = pyplot()
     nb, _ = _base_dims(result)
     q, t = result.q, result.t
     axes_p: tuple[str, ...]
@@ -155,7 +154,8 @@ def base_pose(result: Result, path: str | Path, dpi: float = DPI) -> Path:
         position, axes_p = q[:, :3], ("x", "y", "z")
         angles, axes_a = _rpy(q[:, 3:7]), ("roll", "pitch", "yaw")
     angles = np.unwrap(angles, axis=0)
-    fig, (ax_p, ax_a) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig = new_figure(figsize=(9, 6))
+    (ax_p, ax_a) = fig.subplots(2, 1, sharex=True)
     for k, name in enumerate(axes_p):
         ax_p.plot(*envelope(t, position[:, k]), color=f"C{k}", label=name)
     for k, name in enumerate(axes_a):
@@ -182,14 +182,14 @@ def momentum(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     Returns:
         The path written.
     """
-    plt = pyplot()
     nb = result.momentum.shape[1]
     t, mom = result.t, result.momentum
     # planar: (p_x, p_y, L_z); free-flyer: (p_x, p_y, p_z, L_x, L_y, L_z)
     n_lin = 2 if nb == 3 else 3
     labels = ("x", "y", "z")
     angular = ("z",) if nb == 3 else labels
-    fig, (ax_l, ax_a) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig = new_figure(figsize=(9, 6))
+    (ax_l, ax_a) = fig.subplots(2, 1, sharex=True)
     for k in range(n_lin):
         ax_l.plot(*envelope(t, mom[:, k]), color=f"C{k}", label=f"p_{labels[k]}")
     for k, name in enumerate(angular):
@@ -302,8 +302,8 @@ def jhat_error(result: Result, path: str | Path, dpi: float = DPI, **robots: Any
         ResultError: If the result does not say which robot it is from.
     """
     t, err = jhat_error_series(result, **robots)
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig = new_figure(figsize=(9, 4))
+    ax = fig.subplots()
     ax.plot(t, err, color="k")
     mark_transient(ax, result)
     ax.set_xlabel("t [s]")

@@ -32,6 +32,7 @@ from .figkit import (
     joint_names,
     mark_transient,
     names,
+    new_figure,
     pyplot,
     save_figure,
     title,
@@ -69,11 +70,10 @@ def tracking(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     Returns:
         The path written.
     """
-    plt = pyplot()
     ees = names(result)
     n_ee, dim = result.n_ee, result.ee_dim
     n_coord = min(dim, len(_AXES))
-    fig = plt.figure(figsize=(11, 2.4 * max(n_coord, 2) + 0.6))
+    fig = new_figure(figsize=(11, 2.4 * max(n_coord, 2) + 0.6))
     gs = fig.add_gridspec(n_coord, 2, width_ratios=(1.1, 1.0))
     ax_plane = fig.add_subplot(gs[:, 0])
     t = result.t
@@ -136,9 +136,9 @@ def errors(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     Returns:
         The path written.
     """
-    plt = pyplot()
     e = np.maximum(result.error_norms(), LOG_FLOOR)
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig = new_figure(figsize=(9, 4))
+    ax = fig.subplots()
     for i, name in enumerate(names(result)[: e.shape[1]]):
         ax.semilogy(*envelope(result.t, e[:, i]), color=f"C{i}", label=name)
     mark_transient(ax, result)
@@ -164,11 +164,10 @@ def observer(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     Returns:
         The path written.
     """
-    plt = pyplot()
     joints = joint_names(result)
     groups = joint_groups(result)
     ncols = max((len(g) for g in groups), default=1) or 1
-    fig = plt.figure(figsize=(max(3.0 * ncols, 8.0), 2.3 * (len(groups) + 1) + 0.6))
+    fig = new_figure(figsize=(max(3.0 * ncols, 8.0), 2.3 * (len(groups) + 1) + 0.6))
     gs = fig.add_gridspec(len(groups) + 1, ncols)
     t = result.t
     for i, group in enumerate(groups):
@@ -276,11 +275,11 @@ def compare_errors(results: Mapping[str, Result], path: str | Path, dpi: float =
     """
     if not results:
         raise DffsmError("compare_errors needs at least one result")
-    plt = pyplot()
     first = next(iter(results.values()))
     ees = names(first)
     n_ee = first.n_ee
-    fig, axes = plt.subplots(n_ee, 1, figsize=(9, 3.0 * n_ee + 0.4), sharex=True)
+    fig = new_figure(figsize=(9, 3.0 * n_ee + 0.4))
+    axes = fig.subplots(n_ee, 1, sharex=True)
     axes = np.atleast_1d(axes)
     for k, (label, res) in enumerate(results.items()):
         e = np.maximum(res.error_norms(), LOG_FLOOR)

@@ -3,8 +3,8 @@
 ``dffsm run`` starts :class:`FigureWorkers` before it builds the model: two
 children import matplotlib (half a second) and build the robot for the
 ``jhat_error`` figure while the parent builds the model and runs the loop on
-the other core; then they share the figures out and draw them, one per core,
-while the parent writes ``result.npz``. The children are forked before the
+the other core; then, once the parent has written ``result.npz``, they read
+it back, share the figures out and draw them, one per core. The children are forked before the
 parent imports numba or Pinocchio (no threads to copy), and exit when the
 parent closes their pipe or is gone.
 """
@@ -24,17 +24,26 @@ from ..results import Result
 __all__ = ["FigureWorkers", "share"]
 
 
-#: Relative drawing cost of the figures (the ones not named cost 1), to share them out.
-_COST = {"observer": 3.0, "jhat_error": 2.5, "tracking": 2.0}
+#: Relative drawing cost of the figures (the ones not named cost 1), to share them out:
+#: CPU seconds of the paper run's figures over 0.2 s (observer 0.7 s, tracking 0.33 s).
+_COST = {"observer": 3.5, "tracking": 1.6}
 
 
-def _work(conn: Any) -> None:
-    """A child: import pyplot, then serve ``prepare`` and ``draw`` jobs until the pipe closes."""
+def _work(conn: Any, inherited: Sequence[Any]) -> None:
+    """A child: import pyplot, then serve ``prepare`` and ``draw`` jobs until the pipe closes.
+
+    ``inherited`` are the parent's ends of the pipes, copied by the fork: closed
+    here, or the child would hold its own pipe open and never see the parent close it.
+    """
+    for end in inherited:
+        end.close()
     try:
-        from . import motion
-        from .plots import pyplot, save_all
+        from matplotlib.backends import backend_agg  # noqa: F401 - imported ahead, for saving
 
-        pyplot()
+        from ..results import load_result
+        from . import motion
+        from .plots import save_all
+
         while True:
             try:
                 job = conn.recv()
@@ -46,10 +55,10 @@ def _work(conn: Any) -> None:
                 except (DffsmError, OSError):
                     pass  # drawing the figure says why
                 continue
-            _, result, folder, fmt, dpi, stems = job
+            _, folder, fmt, dpi, stems = job
             start = time.perf_counter()
             try:
-                written = save_all(result, folder, fmt=fmt, dpi=dpi, only=stems)
+                written = save_all(load_result(folder), folder, fmt=fmt, dpi=dpi, only=stems)
             except (DffsmError, OSError) as exc:
                 conn.send(("error", f"{type(exc).__name__}: {exc}", 0.0))
             else:
@@ -101,7 +110,8 @@ class FigureWorkers:
         self._processes: list[Any] = []
         for _ in range(max(1, workers)):
             conn, child = ctx.Pipe()
-            process = ctx.Process(target=_work, args=(child,), daemon=True)
+            inherited = [*self._conns, conn] if method == "fork" else []
+            process = ctx.Process(target=_work, args=(child, inherited), daemon=True)
             process.start()
             child.close()
             self._conns.append(conn)
@@ -119,11 +129,14 @@ class FigureWorkers:
         self._conns[-1].send(("prepare", dict(scenario)))
 
     def submit(self, result: Result, folder: str | Path, fmt: str, dpi: float) -> None:
-        """Hand the children a result to draw; :meth:`wait` collects the files.
+        """Hand the children a saved result to draw; :meth:`wait` collects the files.
+
+        The children read it back from ``result.npz`` (stored, in the page
+        cache: faster than pickling it down two pipes).
 
         Args:
-            result: The run.
-            folder: Where the figures go.
+            result: The run, already saved in ``folder`` (:meth:`~dffsm.results.Result.save`).
+            folder: Where it is, and where the figures go.
             fmt: ``"png"``, ``"pdf"`` or ``"svg"``.
             dpi: Resolution of PNGs [dots per inch].
         """
@@ -132,7 +145,7 @@ class FigureWorkers:
         self._order = figure_names(result)
         for k, stems in enumerate(share(self._order, len(self._conns))):
             if stems:
-                self._conns[k].send(("draw", result, Path(folder), fmt, dpi, stems))
+                self._conns[k].send(("draw", Path(folder), fmt, dpi, stems))
                 self._pending.append(k)
 
     def wait(self) -> list[Path]:
