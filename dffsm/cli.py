@@ -143,7 +143,11 @@ def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> in
     except SimulationDiverged as exc:
         # keep what there is: the arrays up to the blow-up and their plots
         if len(exc.result.t):
-            written = _write_run(exc.result, out, worker, fmt, dpi, clock)
+            try:
+                written = _write_run(exc.result, out, worker, fmt, dpi, clock)
+            except DffsmError as fig_exc:  # the divergence is the news, not the figures
+                written = [out / "result.npz", out / "summary.json"]
+                print(f"no figures of the partial result: {fig_exc}", file=sys.stderr)
             if args.html:
                 try:
                     written.append(_write_html(exc.result, args.html))

@@ -52,14 +52,14 @@ def _work(conn: Any, inherited: Sequence[Any]) -> None:
             if job[0] == "prepare":
                 try:
                     motion.prepare(job[1])
-                except (DffsmError, OSError):
-                    pass  # drawing the figure says why
+                except Exception:  # any: drawing jhat_error meets it again and reports it
+                    continue
                 continue
             _, folder, fmt, dpi, stems = job
             start = time.perf_counter()
             try:
                 written = save_all(load_result(folder), folder, fmt=fmt, dpi=dpi, only=stems)
-            except (DffsmError, OSError) as exc:
+            except Exception as exc:  # any: the parent reports it (a dead child says nothing)
                 conn.send(("error", f"{type(exc).__name__}: {exc}", 0.0))
             else:
                 conn.send(("ok", [str(p) for p in written], time.perf_counter() - start))
