@@ -17,23 +17,29 @@ from .errors import RobotMismatchError
 if TYPE_CHECKING:
     from ..model.robot import FreeFloatingRobot
 
-__all__ = ["check_result_robot", "robot_for_result", "robot_visualizer"]
+__all__ = [
+    "check_result_robot",
+    "nominal_robot",
+    "plant_robot",
+    "robot_for_result",
+    "robot_visualizer",
+]
 
 
-def _robot_file(result: Result, written: str, source: str) -> str:
+def _robot_file(result: Result | None, written: str, source: str) -> str:
     """The robot file of a result, wherever it is read from.
 
     In order: the absolute path the run recorded; the path as written, against
     the scenario's folder; against the result's folder (a robot file copied
     along with the result); else as written (a shipped robot's name).
     """
-    record = result.info.get("robot_file")
+    record = result.info.get("robot_file") if result is not None else None
     candidates = []
     if isinstance(record, Mapping) and record.get("path"):
         candidates.append(Path(str(record["path"])))
     if source and not source.startswith("<"):
         candidates.append(Path(source).parent / written)
-    if result.folder:
+    if result is not None and result.folder:
         candidates += [Path(result.folder) / written, Path(result.folder) / Path(written).name]
     for candidate in candidates:
         try:
@@ -61,8 +67,8 @@ def _check_hash(result: Result, robot: FreeFloatingRobot) -> None:
         )
 
 
-def robot_for_result(result: Result) -> FreeFloatingRobot:
-    """Rebuild the robot that produced a result, as the plant saw it.
+def robot_for_result(result: Result, plant: bool = True) -> FreeFloatingRobot:
+    """Rebuild the robot that produced a result, as the plant (or the controller) saw it.
 
     The robot comes from ``result.info["scenario"]["robot"]``: the file the run
     recorded (``info["robot_file"]``), else its path resolved against the
@@ -73,6 +79,8 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
 
     Args:
         result: A result written by ``dffsm run`` or :func:`dffsm.simulate`.
+        plant: Apply the plant's scales (the default); else the nominal robot,
+            the controller's model, unchecked against the arrays.
 
     Returns:
         The robot (position task).
@@ -82,10 +90,26 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
             robot cannot be loaded.
         RobotMismatchError: If the result's arrays do not fit that robot.
     """
-    from ..model.robot import load_robot
-    from ..scenario import expand_scales
+    robot = nominal_robot(result.info.get("scenario"), result)
+    return plant_robot(result, robot) if plant else robot
 
-    scenario = result.info.get("scenario")
+
+def nominal_robot(scenario: object, result: Result | None = None) -> FreeFloatingRobot:
+    """The nominal robot of a resolved scenario (a result's ``info["scenario"]``).
+
+    Args:
+        scenario: The scenario as a result stores it.
+        result: The result it comes from, if any: its recorded robot file and
+            its folder are tried first, and a changed file is warned about.
+
+    Returns:
+        The robot (position task), without the plant's scales.
+
+    Raises:
+        ResultError: If the scenario does not name a robot, or it cannot be loaded.
+    """
+    from ..model.robot import load_robot
+
     rc = scenario.get("robot") if isinstance(scenario, Mapping) else None
     if not isinstance(rc, Mapping) or "path" not in rc:
         raise ResultError(
@@ -107,11 +131,33 @@ def robot_for_result(result: Result) -> FreeFloatingRobot:
         )
     except DffsmError as exc:
         raise ResultError(f"cannot rebuild the robot of this result ({path}): {exc}", path) from exc
-    _check_hash(result, robot)
-    plant = scenario.get("plant") if isinstance(scenario.get("plant"), Mapping) else {}
-    assert isinstance(plant, Mapping)
+    if result is not None:
+        _check_hash(result, robot)
+    return robot
+
+
+def plant_robot(result: Result, nominal: FreeFloatingRobot) -> FreeFloatingRobot:
+    """The plant of a result: its nominal robot with the scenario's plant scales applied.
+
+    Args:
+        result: The result.
+        nominal: Its nominal robot (:func:`robot_for_result` with ``plant=False``).
+
+    Returns:
+        The plant robot, checked against the result's arrays.
+
+    Raises:
+        RobotMismatchError: If the result's arrays do not fit it.
+    """
+    from ..scenario import expand_scales
+
+    scenario = result.info.get("scenario")
+    assert isinstance(scenario, Mapping)
+    robot = nominal
+    pc = scenario.get("plant") if isinstance(scenario.get("plant"), Mapping) else {}
+    assert isinstance(pc, Mapping)
     scales = {
-        key: expand_scales(plant.get(key, 1.0), robot.body_names, f"plant.{key}")
+        key: expand_scales(pc.get(key, 1.0), robot.body_names, f"plant.{key}")
         for key in ("mass_scale", "inertia_scale", "length_scale")
     }
     if any(isinstance(v, Mapping) or float(v) != 1.0 for v in scales.values()):
