@@ -11,7 +11,6 @@ import os
 import sys
 import time
 from importlib import metadata
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -28,15 +27,17 @@ from ..exceptions import (
     UnsupportedRunError,
 )
 from ..model.elimination import base_elimination_into
-from ..model.robot import FreeFloatingRobot, load_robot
+from ..model.kinematics import arm_joints
+from ..model.onboard import robot_file_record, torque_limits, warn_start_limits
+from ..model.robot import FreeFloatingRobot
 from ..references import TaskReference
 from ..results import Result
-from ..scenario import Scenario, ScenarioError, check_control, check_rk4_step, expand_scales
+from ..scenario import Scenario, check_control, check_rk4_step, expand_scales
 from . import fused
-from .initial import initial_state, initial_velocity
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
 from .reach import reach_problem
+from .start import initial_state, initial_velocity, scenario_reference, scenario_robot
 
 __all__ = ["LOOPS", "SimulationDiverged", "build", "initial_state", "simulate"]
 
@@ -61,14 +62,6 @@ class SimulationDiverged(DffsmError):
         self.result = result
 
 
-def _resolve(base: Path, path: str) -> str:
-    candidate = base / path
-    try:
-        return str(candidate) if candidate.exists() else path
-    except OSError:  # a name too long, ...: load_robot says so about the path as given
-        return path
-
-
 def build(
     scenario: Scenario,
 ) -> tuple[FreeFloatingRobot, PlantBase, Controller, TaskReference, np.ndarray, np.ndarray]:
@@ -85,15 +78,7 @@ def build(
     Raises:
         DffsmError: A subclass naming what is wrong.
     """
-    base = Path(scenario.source).parent if scenario.source else Path(".")
-    rc = scenario.robot
-    robot = load_robot(
-        _resolve(base, rc.path),
-        root=rc.root,
-        end_effectors=rc.end_effectors,
-        task="position",
-        xacro_args=dict(rc.xacro_args) or None,
-    )
+    robot = scenario_robot(scenario)
     bodies = robot.body_names
     pc = scenario.plant
     true_robot = robot.perturbed(
@@ -107,22 +92,16 @@ def build(
         true_robot,
         scenario.disturbance_model(robot.n),
         substeps=pc.substeps,
-        torque_limit=pc.torque_limit or None,
+        torque_limit=torque_limits(pc.torque_limit, robot, "plant.torque_limit"),
         noise_q=pc.noise_q,
         noise_v=pc.noise_v,
         noise_x=pc.noise_x,
         seed=control.seed,
     )
-    reference = TaskReference(scenario.paths)
-    for i, path in enumerate(scenario.paths):
-        if path.dim != len(robot.pos_rows):
-            raise ScenarioError(
-                f"paths[{i}]",
-                f"is {path.dim}-D but the task has {len(robot.pos_rows)} "
-                "coordinates per end effector",
-            )
+    reference = scenario_reference(scenario, robot)
     controller = make_controller(scenario, robot, reference, 1.0 / control.rate)
     q0, _ = initial_state(robot, scenario, reference)
+    warn_start_limits(robot, q0)
     v0 = initial_velocity(true_robot, scenario, q0)
     return robot, plant, controller, reference, q0, v0
 
@@ -264,7 +243,8 @@ def simulate(
         found = reach_problem(plant.robot, log["q"][:done], log["x_des"][:done])
         if found is not None:
             done, problem = found[0], ("x_des", found[1])
-    result = Result(**{key: val[:done] for key, val in log.items()}, info=info)
+    arrays: dict[str, Any] = {key: val[:done] for key, val in log.items()}
+    result = Result(**arrays, info=info)
     if problem is not None:
         t_bad = done * h
         info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
@@ -324,6 +304,8 @@ def _run_info(
         "end_effectors": list(robot.end_effectors),
         "ee_dim": len(robot.pos_rows),
         "joint_names": list(robot.joint_names),
+        # the figures group the joints per arm from the tree, not by splitting them evenly
+        "arm_joints": arm_joints(robot.model, robot.frame_ids, robot.nb),
         "controller": ctrl.name,
         # what the controller estimates, so results, sweeps and plots show only those
         "outputs": [
@@ -335,6 +317,7 @@ def _run_info(
         "transient": control.transient,
         "control_period": h,
         "versions": _versions(),
+        "robot_file": robot_file_record(robot),
         "scenario": scenario.to_dict(),
     }
 

@@ -76,7 +76,7 @@ FLOAT_REGIONS = (
     "mass_true",  # true body masses (nbod) [kg]
     "com_true",  # true body CoMs in their frames (nbod x 3) [m]
     "inertia_true",  # true rotational inertias about the CoMs, body frames (nbod x 9)
-    "mom",  # momentum conjugate to the base at the plant state (nb)
+    "mom",  # world-frame centroidal momentum at the plant state (nb)
     "om_t",  # scratch: true body angular velocities, world (nbod x 3)
     "vo_t",  # scratch: true body-origin velocities, world (nbod x 3)
     "R",  # body rotations (nbod x 9): the reading's, then the nominal ones if asked
@@ -99,7 +99,7 @@ FLOAT_REGIONS = (
     "noise",  # standard normal draws of every tick (steps x width)
     "log",  # the log, field-major: a (steps x width) block per field, in column order
 )
-#: The "loop" region: control period, RK4 step, torque limit.
+#: The "loop" region: control period, RK4 step, then the torque limit of each joint.
 LOOP_FIELDS = ("h", "dt", "torque_limit")
 H, DT, TORQUE_LIMIT = range(len(LOOP_FIELDS))
 

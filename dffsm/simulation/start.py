@@ -1,21 +1,34 @@
-"""The start of a run: the configuration (IK onto the offset path starts) and the velocity.
+"""The start of a run: a scenario's nominal robot, its checked paths and the initial state.
 
 The arms start at rest relative to the base; the base at rest (zero momentum)
 or moving as ``[initial] momentum`` or ``base_velocity`` says (docs/math.md
-section 10).
+section 10), :func:`initial_velocity`.
+
+Shared by :func:`~dffsm.simulation.runner.build` and ``dffsm check``
+(:mod:`dffsm.simulation.check`), so both see the same robot and the same start.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from ..model.reduced import ReducedModel
-from ..model.robot import FreeFloatingRobot
+from ..model.robot import FreeFloatingRobot, load_robot
 from ..references import TaskReference
 from ..scenario import Scenario, ScenarioError, check_initial_motion
 
-__all__ = ["initial_state", "initial_velocity"]
+__all__ = ["initial_state", "initial_velocity", "scenario_reference", "scenario_robot"]
+
+
+def _resolve(base: Path, path: str) -> str:
+    candidate = base / path
+    try:
+        return str(candidate) if candidate.exists() else path
+    except OSError:  # a name too long, ...: load_robot says so about the path as given
+        return path
 
 
 def initial_state(
@@ -134,3 +147,50 @@ def initial_velocity(
     elif init.base_velocity:
         v0[: plant_robot.nb] = init.base_velocity
     return v0
+
+
+def scenario_robot(scenario: Scenario) -> FreeFloatingRobot:
+    """The nominal robot of a scenario (its path relative to the scenario's folder).
+
+    Args:
+        scenario: The scenario.
+
+    Returns:
+        The robot.
+
+    Raises:
+        DffsmError: A subclass naming what is wrong with the robot.
+    """
+    base = Path(scenario.source).parent if scenario.source else Path(".")
+    rc = scenario.robot
+    return load_robot(
+        _resolve(base, rc.path),
+        root=rc.root,
+        end_effectors=rc.end_effectors,
+        task=rc.task,
+        xacro_args=dict(rc.xacro_args) or None,
+        locked_joints=rc.locked_joints,
+    )
+
+
+def scenario_reference(scenario: Scenario, robot: FreeFloatingRobot) -> TaskReference:
+    """The scenario's paths, checked against the robot's task.
+
+    Args:
+        scenario: The scenario.
+        robot: Its nominal robot.
+
+    Returns:
+        The reference.
+
+    Raises:
+        ScenarioError: A path of the wrong dimension (with the root to choose).
+    """
+    for i, path in enumerate(scenario.paths):
+        if path.dim != len(robot.pos_rows):
+            raise ScenarioError(
+                f"paths[{i}]",
+                f"is {path.dim}-D but the task has {len(robot.pos_rows)} coordinates per end "
+                f"effector (root {robot.root!r})",
+            )
+    return TaskReference(scenario.paths)
