@@ -10,12 +10,18 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
+from dffsm.control.laws import COMPOSITE
+
 
 class AdscOracle:
-    """The ADSC tick with the paper's sigma-modification law, in NumPy."""
+    """The ADSC tick with the paper's sigma-modification law (or the composite law), in NumPy."""
 
     def __init__(self, ctrl):
         self.robot, self.gains, self.h = ctrl.robot, ctrl.gains, ctrl.h
+        self.law, self.theta0 = ctrl.law, ctrl.theta0.copy()
+        self.x0 = self.Phi0 = None
+        self.Gamma = np.zeros((ctrl.theta0.size, ctrl.theta0.size))
+        self.gsum = np.zeros(ctrl.theta0.size)
         self.reference = ctrl.reference
         self.theta = ctrl.theta0.copy()
         self.alpha_bar = None
@@ -40,12 +46,40 @@ class AdscOracle:
         z2 = dq - self.alpha_bar
         delta_hat = np.zeros(robot.n) if self.observer is None else self.observer.delta_hat
         tau = red.M @ alpha_bar_dot + red.C @ self.alpha_bar - J.T @ z1 - g.c_2 * z2 - delta_hat
-        if g.gamma_k > 0:
+        if self.law.code == COMPOSITE:
+            self._composite(kin, q, v, z1, meas.x)
+        elif g.gamma_k > 0:
             Ytz = kin.regressor(q, v).T @ z1
             self.theta = self.theta + self.h * g.gamma_k * (Ytz - g.mu_k * self.theta)
         self.alpha_bar = self.alpha_bar + self.h * alpha_bar_dot
         self._last = (dq, red.M, red.C)
         return tau
+
+    def _phi(self, kin, q):
+        """``Phi(q)``: ``x_e - p_G = Phi(q) theta`` (docs/math.md section 6 (d))."""
+        R = kin.rotations_from_q(q)
+        slots = np.argwhere(kin.mask)
+        pe = len(self.robot.pos_rows)
+        Phi = np.zeros((self.robot.m, len(slots)))
+        for i, (e, b, ax) in enumerate(slots):
+            Phi[e * pe : (e + 1) * pe, i] = R[b][:pe, ax]
+        return Phi
+
+    def _composite(self, kin, q, v, z1, x):
+        """The composite law: toward the regularised least-squares fit of the displacements."""
+        g, law = self.gains, self.law
+        Phi = self._phi(kin, q)
+        if self.x0 is None:
+            self.x0, self.Phi0 = x.copy(), Phi
+        dPhi = Phi - self.Phi0
+        self.Gamma += self.h * dPhi.T @ dPhi
+        self.gsum += self.h * dPhi.T @ (x - self.x0)
+        n = self.theta.size
+        target = np.linalg.solve(
+            law.prior * np.eye(n) + self.Gamma, law.prior * self.theta0 + self.gsum
+        )
+        Ytz = kin.regressor(q, v).T @ z1
+        self.theta = self.theta + self.h * (g.gamma_k * Ytz + law.gamma_p * (target - self.theta))
 
     def applied(self, tau):
         if self.observer is not None:

@@ -157,6 +157,35 @@ def test_laws_differ_only_in_the_leakage():
         np.testing.assert_array_equal(run.theta_hat, runs[0].theta_hat)
 
 
+def test_composite_law_moves_theta_hat_toward_the_true_kinematics():
+    """Its prediction error is zero at the true parameters: the start transient cannot push."""
+    robot = dffsm.load_robot("paper")
+    truth = robot.kinematic_parameters()  # the plant's: uniform mass scaling keeps them
+    result, _ = _law_run("composite", {"gamma_p": 5.0, "prior": 1e-6}, gamma_k=0.0)
+    dist = np.linalg.norm(result.theta_hat - truth, axis=1)
+    assert dist.max() <= dist[0] + 1e-12
+    assert dist[-1] < 0.75 * dist[0]  # measured: 0.071 -> 0.048 in 2 s
+    sigma, _ = _law_run("sigma", gamma_k=5.0)  # z_1 alone drives it the other way (0.17)
+    assert np.linalg.norm(sigma.theta_hat[-1] - truth) > 1.5 * dist[0]
+
+
+@pytest.mark.parametrize(
+    "params, match",
+    [
+        ({"gamma_p": 0.0}, "adaptive_law_params.gamma_p"),
+        ({"gamma_p": 5e3}, "adaptive_law_params.gamma_p.*<= 1000"),
+        ({"prior": -1.0}, "adaptive_law_params.prior"),
+        ({"prior": True}, "adaptive_law_params.prior"),
+    ],
+)
+def test_composite_law_refuses_bad_parameters(params, match):
+    from dffsm.control.laws import CompositeLaw
+    from dffsm.exceptions import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match=match):
+        CompositeLaw(0.01, 0.01, np.zeros(4), **params)
+
+
 def test_a_numpy_adaptive_law_runs_on_the_object_loop(tmp_path):
     (tmp_path / "law.py").write_text(
         "import numpy as np\n"

@@ -132,6 +132,12 @@ ADAPTIVE_LAWS = _family(
         "dffsm.control.laws:BoxProjection",
         "gamma_k Y_k' z_1, projected onto a box of half-width `bound` [m] around theta_hat(0)",
     ),
+    Entry(
+        "composite",
+        "dffsm.control.laws:CompositeLaw",
+        "gamma_k Y_k' z_1 + gamma_p (Phi~' eps - mu_k (theta_hat - theta_hat(0))): learns from "
+        "the error of the predicted end-effector displacement, leakage toward the prior",
+    ),
 )
 
 #: Each family by the word the messages use for it.

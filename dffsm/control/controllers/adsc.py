@@ -34,7 +34,14 @@ from ...model.jhat import jhat_into, regressor_transpose_into, velocity_bodies
 from ...model.robot import FreeFloatingRobot
 from ...references import TaskReference
 from ..compiled import CompiledForm, Tick, TickBuilder
-from ..laws import AdaptiveLaw, SigmaModification, adaptive_law_into
+from ..laws import (
+    COMPOSITE,
+    AdaptiveLaw,
+    SigmaModification,
+    adaptive_law_into,
+    composite_memo_size,
+    least_squares_target_into,
+)
 from ..observers.base import Observer
 from .base import Controller
 
@@ -48,10 +55,10 @@ __all__ = [
 ]
 
 #: The ADSC's gain vector, in order; :data:`C_1` ... :data:`DLS` index it.
-ADSC_GAINS = ("c_1", "c_2", "gamma_k", "mu_k", "gamma_alpha", "dls", "bound")
-C_1, C_2, GAMMA_K, MU_K, GAMMA_ALPHA, DLS, BOUND = range(len(ADSC_GAINS))
+ADSC_GAINS = ("c_1", "c_2", "gamma_k", "mu_k", "gamma_alpha", "dls", "bound", "gamma_p", "prior")
+C_1, C_2, GAMMA_K, MU_K, GAMMA_ALPHA, DLS, BOUND, GAMMA_P, PRIOR = range(len(ADSC_GAINS))
 #: Status of :func:`adsc_tick`.
-OK, DLS_FAILED = 0, 1
+OK, DLS_FAILED, LS_FAILED = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -116,6 +123,8 @@ class AdscWork(NamedTuple):
     abdot: np.ndarray
     omega: np.ndarray
     ytz: np.ndarray
+    Lp: np.ndarray
+    pg: np.ndarray
 
 
 @njit(cache=True, inline="always")
@@ -130,7 +139,7 @@ def adsc_tick(
     v: np.ndarray,
     model: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     tables: AdscTables,
-    state: tuple[np.ndarray, np.ndarray, np.ndarray],
+    state: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     d_hat: np.ndarray,
     tau: np.ndarray,
     sizes: tuple[int, int, int, int, int, int, int],
@@ -151,19 +160,20 @@ def adsc_tick(
             Coriolis matrices (n x n), body rotations (nbod x 9), all flat, and
             the world joint Jacobians ``data.J`` (6 x nv).
         tables: The nominal robot's tables.
-        state: ``(theta_hat, theta_hat(0), alpha_bar)``, updated in place.
+        state: ``(theta_hat, theta_hat(0), alpha_bar, memo)``, updated in place;
+            ``memo`` is the composite law's (:func:`~dffsm.control.laws.composite_memo_size`).
         d_hat: Disturbance estimate (n) [N m].
         tau: Output torque (n) [N m], before saturation.
         sizes: ``(nv, n, nb, pe, nbod, nee, np)``.
         work: Scratch.
 
     Returns:
-        :data:`OK` or :data:`DLS_FAILED`.
+        :data:`OK`, :data:`DLS_FAILED` or :data:`LS_FAILED`.
     """
     nv, n, nb, pe, nbod, nee, npar = sizes
     m = pe * nee
     T, Mr, Cr, R, Jw = model
-    theta, theta0, ab = state
+    theta, theta0, ab, memo = state
     jhat_into(R, theta, tables.slots, tables.parent, tables.vbody, Jw, T, sizes, work.W, work.S,
               work.Jf, work.Jh)  # fmt: skip
     Jh, z1, y, L = work.Jh, work.z1, work.y, work.L
@@ -194,11 +204,16 @@ def adsc_tick(
         for r in range(m):
             jz += Jh[r * n + i] * z1[r]
         tau[i] = s - jz - g[C_2] * (v[nb + i] - ab[i]) - d_hat[i]
-    if adapt and g[GAMMA_K] > 0.0:
+    if adapt and (g[GAMMA_K] > 0.0 or g[GAMMA_P] > 0.0):
         regressor_transpose_into(R, z1, v, tables.slots, tables.parent, tables.vbody, Jw,
                                  (nv, pe, nbod, npar), work.omega, work.ytz)  # fmt: skip
-        adaptive_law_into(law, theta, theta0, work.ytz, z1, g[GAMMA_K], g[MU_K], g[BOUND], h,
-                          (npar, m))  # fmt: skip
+        if law == COMPOSITE and not least_squares_target_into(
+            x, R, theta0, tables.slots, started, memo, g[PRIOR], h, (npar, m, pe, nbod),
+            work.Lp, work.pg,
+        ):  # fmt: skip
+            return LS_FAILED
+        adaptive_law_into(law, theta, theta0, work.ytz, work.pg, z1,
+                          (g[GAMMA_K], g[MU_K], g[BOUND], g[GAMMA_P]), h, (npar, m))  # fmt: skip
     for j in range(n):
         ab[j] = ab[j] + h * abdot[j]
     return OK
@@ -216,7 +231,7 @@ def adsc_compiled_step(
     """The ADSC's compiled step (:mod:`dffsm.control.compiled`): :func:`adsc_tick` on flat data.
 
     ``tables`` is ``[law, adapt, slots (3 np), parent (nbod), vbody (nv)]``,
-    ``state`` ``[theta_hat (np), theta_hat(0) (np), alpha_bar (n), started]``,
+    ``state`` ``[theta_hat (np), theta_hat(0) (np), alpha_bar (n), started, memo]``,
     ``work`` the fields of :class:`AdscWork` end to end.
 
     Returns:
@@ -226,7 +241,7 @@ def adsc_compiled_step(
     k = max(nb, m, n)
     o = 2 + 3 * npar
     t = AdscTables(tables[2:o], tables[o : o + nbod], tables[o + nbod : o + nbod + nv])
-    # AdscWork's fields end to end: W, S, Jf, Jh, G, L, y, z1, alpha, abdot, omega, ytz
+    # AdscWork's fields end to end: W, S, Jf, Jh, G, L, y, z1, alpha, abdot, omega, ytz, Lp, pg
     o1 = nee * nbod * 3
     o2 = o1 + nbod * 3
     o3 = o2 + m * nv
@@ -238,10 +253,14 @@ def adsc_compiled_step(
     o9 = o8 + n
     o10 = o9 + n
     o11 = o10 + nbod * 3
+    o12 = o11 + npar
+    o13 = o12 + npar * npar
     w = AdscWork(work[:o1], work[o1:o2], work[o2:o3], work[o3:o4], work[o4:o5], work[o5:o6],
                  work[o6:o7], work[o7:o8], work[o8:o9], work[o9:o10], work[o10:o11],
-                 work[o11 : o11 + npar])  # fmt: skip
-    st = (state[:npar], state[npar : 2 * npar], state[2 * npar : 2 * npar + n])
+                 work[o11:o12], work[o12:o13], work[o13 : o13 + npar])  # fmt: skip
+    s0 = 2 * npar + n + 1
+    st = (state[:npar], state[npar : 2 * npar], state[2 * npar : s0 - 1],
+          state[s0 : s0 + composite_memo_size(npar, m, nbod)])  # fmt: skip
     status = adsc_tick(
         gains, tables[0], tick.h, tables[1] != 0, state[2 * npar + n] != 0.0, tick.x, tick.ref,
         tick.v, (tick.T, tick.M, tick.C, tick.R, tick.Jw), t, st, tick.delta_hat, tau,
@@ -307,6 +326,7 @@ class AdscController(Controller):
         self.started = False
         nbod = robot.model.njoints - 1
         m, n, nv, nb = robot.m, robot.n, robot.nv, robot.nb
+        self.memo = np.zeros(composite_memo_size(self.theta0.size, m, nbod))
         pe = len(robot.pos_rows)
         #: ``(nv, n, nb, pe, nbod, nee, np)``, the sizes the compiled tick takes.
         self.sizes = (nv, n, nb, pe, nbod, m // pe, self.theta0.size)
@@ -375,7 +395,7 @@ class AdscController(Controller):
         m, k = pe * nee, max(nb, pe * nee, n)
         return {"W": nee * nbod * 3, "S": nbod * 3, "Jf": m * nv, "Jh": m * n, "G": m * m,
                 "L": k * k, "y": k, "z1": m, "alpha": n, "abdot": n, "omega": nbod * 3,
-                "ytz": npar}  # fmt: skip
+                "ytz": npar, "Lp": npar * npar, "pg": npar}  # fmt: skip
 
     def gains_vector(self) -> np.ndarray:
         """The gains the compiled tick reads, ordered as :data:`ADSC_GAINS`.
@@ -383,13 +403,15 @@ class AdscController(Controller):
         Returns:
             The vector.
         """
-        g = self.gains
-        return np.array([g.c_1, g.c_2, g.gamma_k, g.mu_k, g.gamma_alpha, g.dls, self.law.bound])
+        g, law = self.gains, self.law
+        adsc = [g.c_1, g.c_2, g.gamma_k, g.mu_k, g.gamma_alpha, g.dls]
+        return np.array([*adsc, law.bound, law.gamma_p, law.prior])
 
     def reset(self, measurement: Measurement) -> None:
         """Start: ``theta_hat = theta0``, the filter at ``alpha(0)`` on the first step."""
         self.theta = self.theta0.copy()
         self.started = False
+        self.memo[:] = 0.0  # the composite law's sums start from nothing
         self._last = None
         self._g = self.gains_vector()  # once a run, not a vector a tick
         if self.observer is not None:
@@ -422,11 +444,13 @@ class AdscController(Controller):
         status = adsc_tick(
             self._g, code if code is not None else 0, self.h, self.adapt and compiled,
             self.started, tick.x, tick.ref, tick.v, (tick.T, tick.M, tick.C, tick.R, tick.Jw),
-            self.tables, (self.theta, self.theta0, self.alpha_bar), tick.delta_hat, self._tau,
+            self.tables, (self.theta, self.theta0, self.alpha_bar, self.memo), tick.delta_hat,
+            self._tau,
             sizes, self.work,
         )  # fmt: skip
         if status != OK:
-            raise DffsmError(f"damped least squares failed at t={t:g} s")
+            what = "damped least squares" if status == DLS_FAILED else "the law's least squares"
+            raise DffsmError(f"{what} failed at t={t:g} s")
         if self.adapt and not compiled and self.gains.gamma_k > 0:
             regressor_transpose_into(
                 tick.R, self.work.z1, tick.v, self.tables.slots, self.tables.parent,
@@ -464,11 +488,16 @@ class AdscController(Controller):
             step=adsc_compiled_step,
             gains=self.gains_vector(),
             tables=np.concatenate([law, t.slots, t.parent, t.vbody]),
-            state=np.concatenate([self.theta, self.theta0, self.alpha_bar, [float(self.started)]]),
+            state=np.concatenate(
+                [self.theta, self.theta0, self.alpha_bar, [float(self.started)], self.memo]
+            ),
             work=sum(self.workspace().values()),
             needs=("R",),
             outputs={"theta_hat": slice(0, npar)},
-            failures={DLS_FAILED: "damped least squares failed"},
+            failures={
+                DLS_FAILED: "damped least squares failed",
+                LS_FAILED: "the composite law's least squares failed",
+            },
         )
 
     def set_compiled_state(self, state: np.ndarray) -> None:
@@ -477,4 +506,4 @@ class AdscController(Controller):
         self.theta = np.array(state[:npar])
         self.alpha_bar = np.array(state[2 * npar : 2 * npar + n])
         self.started = bool(state[2 * npar + n] != 0.0)
-
+        self.memo = np.array(state[2 * npar + n + 1 : 2 * npar + n + 1 + self.memo.size])
