@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 from dataclasses import asdict
@@ -321,6 +322,10 @@ def _tune(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         controller=args.controller,
         quiet=args.quiet,
+        metric=args.metric,
+        max_torque=args.max_torque,
+        torque_weight=args.torque_weight,
+        span=args.span,
     )
 
 
@@ -485,6 +490,16 @@ def _add_study_commands(sub: Any) -> None:
     tune.add_argument("--workers", type=int, default=None)
     tune.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT")
     tune.add_argument("--controller", default=None)
+    tune.add_argument(
+        "--metric", default="rms", help="error in the cost: rms (mean arm) or max (worse arm)"
+    )
+    tune.add_argument(
+        "--max-torque", type=float, default=math.inf, help="a run above this |tau| fails [N m]"
+    )
+    tune.add_argument(
+        "--torque-weight", type=float, default=1e-3, help="weight of RMS |tau| [m per N m]"
+    )
+    tune.add_argument("--span", type=float, default=10.0, help="default bounds g0/span..g0*span")
     tune.add_argument("--quiet", action="store_true")
     tune.set_defaults(func=_tune)
 

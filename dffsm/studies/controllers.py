@@ -83,7 +83,7 @@ def gain_tables(controller: str) -> tuple[str, ...]:
         controller: A registered controller name, or a plug-in spec.
 
     Returns:
-        Table names (``("adsc", "observer")``).
+        Table names (``("adsc", "observer", "adaptive_law_params")``).
     """
     if controller not in registry.CONTROLLERS:
         return _PLUGIN_TABLES
@@ -93,6 +93,8 @@ def gain_tables(controller: str) -> tuple[str, ...]:
     if observer != "none":
         obs = registry.resolve("observer", observer)[0]
         tables.append(str(getattr(obs, "params_table", "observer_params")))
+    if getattr(cls, "params_table", "") == "adsc" and options.get("adapt", True):
+        tables.append("adaptive_law_params")  # the law's own gains (gamma_p, prior, bound)
     return tuple(tables)
 
 

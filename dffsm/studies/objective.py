@@ -3,11 +3,16 @@
 The cost of gains ``g`` is, over ``K`` plants drawn once (the same plants for
 every candidate, so the cost is a deterministic function of the gains)::
 
-    J(g) = 1/K sum_k [ mean over arms of RMS ||z_1|| after the transient   [m]
+    J(g) = 1/K sum_k [ e_k                                                 [m]
                        + w * RMS ||tau|| after the transient               [N m] ]
 
 with ``w = torque_weight`` [m per N m] (default :data:`TORQUE_WEIGHT`: 1 mm per
-N m). A run that diverges or fails costs :data:`FAILED_COST` instead.
+N m) and the error ``e_k`` of the ``metric`` (:data:`METRICS`): ``"rms"`` the
+mean over arms of the RMS ``||z_1||`` after the transient, ``"max"`` the worse
+arm's max ``||z_1||`` after the transient. A run that diverges or fails, or
+whose max ``|tau|`` exceeds ``max_torque`` [N m], costs :data:`FAILED_COST`
+instead (a torque bound as a constraint; a scenario's ``torque_limit``
+saturates the torque, and so meets a bound at or above it by construction).
 """
 
 from __future__ import annotations
@@ -29,16 +34,18 @@ from ..toml_files import TomlError, read_toml
 from .errors import TuneError
 from .executors import Executor
 from .gains import TunedParameter
-from .metrics import mean_arm_rms
+from .metrics import arm_names, mean_arm_rms
 from .runs import RunTask
 from .spec import SweepSpec, load_sweep, sweep_from_dict
 
-__all__ = ["FAILED_COST", "TORQUE_WEIGHT", "Objective", "plant_spec", "run_cost"]
+__all__ = ["FAILED_COST", "METRICS", "TORQUE_WEIGHT", "Objective", "plant_spec", "run_cost"]
 
 #: Default weight of the RMS torque in the cost [m per N m].
 TORQUE_WEIGHT = 1e-3
 #: Cost of a run that diverges or fails [m].
 FAILED_COST = 10.0
+#: The error measures a cost can use (see the module docstring).
+METRICS = ("rms", "max")
 
 
 def plant_spec(path: str | Path, plants: int = 3, spread: float = 0.2, seed: int = 0) -> SweepSpec:
@@ -87,20 +94,43 @@ def plant_spec(path: str | Path, plants: int = 3, spread: float = 0.2, seed: int
     )
 
 
-def run_cost(record: Mapping[str, Any], torque_weight: float) -> tuple[float, bool]:
+def run_error(metrics: Mapping[str, Any], metric: str = "rms") -> float:
+    """A run's tracking error as the cost's ``metric`` measures it [m].
+
+    Args:
+        metrics: The run's metrics (:func:`~dffsm.studies.metrics.run_metrics`).
+        metric: ``"rms"`` (mean over arms of the RMS after the transient) or
+            ``"max"`` (the worse arm's max after the transient).
+
+    Returns:
+        The error [m].
+    """
+    if metric == "max":
+        return max(float(metrics[f"max_{a}_m"]) for a in arm_names(metrics))
+    return mean_arm_rms(metrics)
+
+
+def run_cost(
+    record: Mapping[str, Any],
+    torque_weight: float,
+    metric: str = "rms",
+    max_torque: float = math.inf,
+) -> tuple[float, bool]:
     """One run's share of the cost.
 
     Args:
         record: The run's record (:func:`dffsm.studies.runs.execute`).
         torque_weight: ``w`` [m per N m].
+        metric: The error measure (:data:`METRICS`).
+        max_torque: Bound on the run's max ``|tau|`` [N m]; a run above it fails.
 
     Returns:
         ``(cost, failed)``.
     """
     m = record["metrics"]
-    if record["status"] != "ok" or not m:
+    if record["status"] != "ok" or not m or not float(m["max_tau_Nm"]) <= max_torque:
         return FAILED_COST, True
-    value = mean_arm_rms(m) + torque_weight * float(m["rms_tau_Nm"])
+    value = run_error(m, metric) + torque_weight * float(m["rms_tau_Nm"])
     if not math.isfinite(value):
         return FAILED_COST, True
     return value, False
@@ -121,6 +151,8 @@ class Objective:
         log_path: CSV file of the evaluations, rewritten after each generation.
         quiet: No line per generation.
         budget: Most cost evaluations.
+        metric: The error measure (:data:`METRICS`).
+        max_torque: Bound on each run's max ``|tau|`` [N m].
     """
 
     def __init__(
@@ -133,9 +165,13 @@ class Objective:
         log_path: Path | None,
         quiet: bool,
         budget: int,
+        metric: str = "rms",
+        max_torque: float = math.inf,
     ) -> None:
         """Draw the plants' scenarios, once for every candidate."""
         self.params = list(params)
+        self.metric = metric
+        self.max_torque = max_torque
         self.budget = budget
         self.executor = executor
         self.torque_weight = torque_weight
@@ -243,7 +279,7 @@ class Objective:
         self, n: int, gains: Mapping[str, float], runs: Sequence[Mapping[str, Any]]
     ) -> dict[str, Any]:
         """The log's row of one evaluation, its cost included."""
-        shares = [run_cost(r, self.torque_weight) for r in runs]
+        shares = [run_cost(r, self.torque_weight, self.metric, self.max_torque) for r in runs]
         ok = [r for r, (_, bad) in zip(runs, shares, strict=True) if not bad]
         errors = [r["error"] for r in runs if r["error"]]
         nan = float("nan")
@@ -253,6 +289,8 @@ class Objective:
             **gains,
             "cost": float(np.mean([c for c, _ in shares])),
             "rms_m": float(np.mean([mean_arm_rms(r["metrics"]) for r in ok])) if ok else nan,
+            "max_m": (float(np.mean([run_error(r["metrics"], "max") for r in ok])) if ok else nan),
+            "max_tau_Nm": (float(max(r["metrics"]["max_tau_Nm"] for r in ok)) if ok else nan),
             "rms_tau_Nm": (float(np.mean([r["metrics"]["rms_tau_Nm"] for r in ok])) if ok else nan),
             "failed": len(runs) - len(ok),
             "run_time_s": float(sum(r["run_time_s"] for r in runs)),

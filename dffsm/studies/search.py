@@ -25,7 +25,7 @@ from .controllers import controller_names
 from .errors import TuneError
 from .executors import Executor
 from .gains import TunedParameter, resolve_parameters
-from .objective import TORQUE_WEIGHT, Objective, plant_spec
+from .objective import METRICS, TORQUE_WEIGHT, Objective, plant_spec
 from .scenario_files import write_scenario
 from .spec import SweepSpec
 
@@ -107,6 +107,8 @@ def tune(
     seed: int = 0,
     log_path: str | Path | None = None,
     quiet: bool = False,
+    metric: str = "rms",
+    max_torque: float = math.inf,
 ) -> TuneResult:
     """Minimise the cost (see :mod:`~dffsm.studies.objective`) with differential evolution.
 
@@ -120,12 +122,14 @@ def tune(
         seed: Seed of the optimiser.
         log_path: CSV file of the evaluations, rewritten after each generation.
         quiet: No line per generation.
+        metric: The error measure of the cost (:data:`~dffsm.studies.objective.METRICS`).
+        max_torque: Bound on each run's max ``|tau|`` [N m] (a run above it fails).
 
     Returns:
         The result.
 
     Raises:
-        TuneError: On a bad budget or weight.
+        TuneError: On a bad budget, weight, metric or torque bound.
     """
     from scipy.optimize import differential_evolution
 
@@ -137,6 +141,7 @@ def tune(
         )
     if not (math.isfinite(torque_weight) and torque_weight >= 0):
         raise TuneError("torque_weight", f"{torque_weight!r} must be >= 0", value=torque_weight)
+    _check_objective(metric, max_torque)
     controller = _controller(spec, controller)
     lo, hi, init = _initial_population(params, budget, seed)
     size = len(init)
@@ -149,6 +154,8 @@ def tune(
         None if log_path is None else Path(log_path),
         quiet,
         budget,
+        metric,
+        max_torque,
     )
     t0 = time.perf_counter()
     differential_evolution(
@@ -173,6 +180,30 @@ def tune(
     )
 
 
+def _check_objective(metric: str, max_torque: float) -> None:
+    """Refuse an unknown metric or a torque bound that is not positive."""
+    if metric not in METRICS:
+        raise TuneError(
+            "--metric", f"{metric!r}; choose one of: {', '.join(METRICS)}", value=metric,
+            valid=METRICS,
+        )  # fmt: skip
+    if not (isinstance(max_torque, (int, float)) and max_torque > 0):
+        raise TuneError("--max-torque", f"{max_torque!r} must be > 0 [N m]", value=max_torque)
+
+
+def _command_line(
+    scenario: str | Path, params: str | Sequence[str], options: Mapping[str, Any]
+) -> str:
+    """The ``dffsm tune`` command that repeats a tuning (options that are None left out)."""
+    joined = params if isinstance(params, str) else ",".join(params)
+    words = ["dffsm tune", str(scenario), f"--params {joined}"]
+    for key, value in options.items():
+        if value is not None:
+            text = f"{value:g}" if isinstance(value, float) else str(value)
+            words.append(f"--{key.replace('_', '-')} {text}")
+    return " ".join(words)
+
+
 def tune_command(
     scenario: str | Path,
     params: str | Sequence[str],
@@ -190,6 +221,8 @@ def tune_command(
     span: float = 10.0,
     log: str | Path | None = None,
     quiet: bool = False,
+    metric: str = "rms",
+    max_torque: float = math.inf,
 ) -> int:
     """``dffsm tune SCENARIO --params lambda_1,c_1,... --budget N --out FILE``.
 
@@ -213,6 +246,8 @@ def tune_command(
         span: Default bounds ``[g0 / span, g0 * span]``.
         log: The evaluations' CSV file.
         quiet: No line per generation.
+        metric: The error measure of the cost (``"rms"``, ``"max"``).
+        max_torque: Bound on each run's max ``|tau|`` [N m].
 
     Returns:
         0.
@@ -221,6 +256,7 @@ def tune_command(
         TuneError: On a bad request.
         SweepError: On a bad sweep file or executor option.
     """
+    _check_objective(metric, max_torque)
     spec = plant_spec(scenario, plants, spread, seed)
     if duration is not None:
         spec = spec.with_overrides(duration=duration)
@@ -246,16 +282,32 @@ def tune_command(
             seed=seed,
             log_path=log_path,
             quiet=quiet,
+            metric=metric,
+            max_torque=max_torque,
         )
     best = _best_scenario(base, controller, tuned, result)
+    error = {
+        "rms": "mean-arm RMS error after the transient",
+        "max": "worse arm's max error after the transient",
+    }[metric]
+    command = _command_line(
+        scenario,
+        params,
+        {"budget": budget, "out": out, "plants": plants, "spread": spread,
+         "duration": duration, "seed": seed, "controller": controller,
+         "torque_weight": torque_weight, "span": span, "metric": metric,
+         "max_torque": None if max_torque == math.inf else float(max_torque)},
+    )  # fmt: skip
     header = (
         f"Tuned by dffsm tune ({spec.base.source}): {', '.join(p.name for p in tuned)} of "
         f"{controller}.\n"
-        f"Cost J = mean over {spec.samples} plants (seed {seed}) of mean-arm RMS error after "
-        f"the transient [m] + {torque_weight:g} x RMS ||tau|| [N m]"
+        f"Cost J = mean over {spec.samples} plants (seed {seed}) of {error} [m] + "
+        f"{torque_weight:g} x RMS ||tau|| [N m]"
         + (f", {duration:g} s runs" if duration is not None else "")
+        + ("" if max_torque == math.inf else f"; a run with max |tau| > {max_torque:g} N m fails")
         + f".\nJ = {result.best_cost:.6g} (scenario's gains: {result.initial_cost:.6g}) after "
-        f"{result.evaluations} evaluations; log: {log_path.name}"
+        f"{result.evaluations} evaluations; log: {log_path.name}\n"
+        f"Command: {command}"
     )
     write_scenario(best, out, header, spec.base.source)
     _print_result(result, out, log_path)
