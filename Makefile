@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench figures clean
+.PHONY: demo test lint bench figures adaptation sweep-tuned clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -34,3 +34,12 @@ clean:
 figures: $(STAMP)
 	$(BIN)/dffsm compare sims/paper.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-paper --quiet
 	$(BIN)/dffsm compare sims/paper_tuned.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-tuned --quiet
+
+# theta_hat and ||J_hat - J|| over the tuned run, with the adaptation and without (issue 14).
+adaptation: $(STAMP)
+	$(BIN)/python -m dffsm.studies.adaptation sims/paper_tuned.toml --out out/adaptation
+
+# The README's robustness table (200 plants each; one worker: ~20-30 min apiece on 2 cores).
+sweep-tuned: $(STAMP)
+	$(BIN)/dffsm sweep sims/sweep_paper_tuned.toml --out out/sweep-tuned --quiet
+	$(BIN)/dffsm sweep sims/sweep_paper.toml --out out/sweep-paper --quiet

@@ -130,26 +130,40 @@ def test_adaptation_reduces_jacobian_error_from_a_wrong_estimate():
     assert adapted[1] < adapted[2]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="with the paper's 5 cm start offset, the transient's z_1 and z_2 push theta_hat "
-    "along directions the 4-row task cannot see (28 parameters): J_hat drifts away from J "
-    "(error 0.09 -> 0.10 at gamma_k = 0.5, -> 0.58 at 5) while z_1 shrinks",
-)
+def learned_kinematics(duration):
+    """The tuned scenario (composite law) with its adaptation: ``||J_hat - J||`` along the run."""
+    from dffsm.studies.adaptation import jacobian_error
+
+    result = simulate(TUNED, duration=duration)
+    _, err = jacobian_error(TUNED, result, every=50)
+    return result, err
+
+
+def test_composite_law_learns_the_kinematics_through_the_start_transient():
+    """The fast variant of the 60 s test below: the first 10 s."""
+    _, err = learned_kinematics(10.0)
+    assert err.max() <= 1.05 * err[0]
+    assert err[-1] <= 0.7 * err[0]
+
+
+@pytest.mark.slow
 def test_adaptation_through_the_start_transient_reduces_jacobian_error():
-    fast = PAPER.replace(adsc=dataclasses.replace(PAPER.adsc, gamma_k=20.0, mu_k=0.0))
-    r = simulate(fast, duration=10.0)
-    robot = dffsm.load_robot("paper")
+    """Issue 14 in the tuned scenario (the paper's start, plant and kinematic error).
 
-    def jac_err(k):
-        q = r.q[k]
-        return np.linalg.norm(
-            robot.J_hat(q, r.theta_hat[k]) - robot.reduced_dynamics(q, r.v[k, 3:]).J
-        )
-
-    early = np.mean([jac_err(k) for k in range(0, 200, 20)])
-    late = np.mean([jac_err(k) for k in range(9000, 10000, 100)])
-    assert late < 0.7 * early
+    ``||J_hat - J||`` at the current configuration never exceeds its start by more
+    than 5 %, is at least 30 % lower at 60 s, and the tracking error is no worse
+    than with the adaptation off.
+    """
+    assert TUNED.adsc.adaptive_law == "composite"
+    adapted, err = learned_kinematics(60.0)
+    assert err.max() <= 1.05 * err[0]
+    assert err[-1] <= 0.7 * err[0]
+    fixed = simulate(TUNED, controller="adsc-smdo-fixed")
+    on = adapted.summary()["tracking_error_m"]
+    off = fixed.summary()["tracking_error_m"]
+    for arm in on:
+        assert on[arm]["max_after_transient"] <= off[arm]["max_after_transient"]
+        assert on[arm]["rms_after_transient"] <= off[arm]["rms_after_transient"]
 
 
 def smooth_plant(robot, substeps=1):
@@ -422,8 +436,11 @@ def test_compiled_control_step_matches_numpy_oracle(scenario_file):
             deltas.append(stepper.observer.delta_hat.copy())
         runs.append((np.array(taus), np.array(thetas), np.array(deltas)))
     for fast_arr, ref_arr in zip(runs[0], runs[1], strict=True):
-        # issue 5: the compiled path may not change results beyond 1e-12
-        np.testing.assert_allclose(fast_arr, ref_arr, rtol=0, atol=1e-12)
+        # issue 5: the compiled path may not change results beyond 1e-12 (relative to the
+        # quantity's scale: the tuned gains command ~100 N m before saturation, and the
+        # composite law's early least squares amplify rounding by its conditioning)
+        scale = max(1.0, float(np.abs(ref_arr).max()))
+        np.testing.assert_allclose(fast_arr, ref_arr, rtol=0, atol=1e-12 * scale)
     assert np.abs(runs[0][2]).max() > 0  # the observer did move
 
 

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import RANK_METRIC
+from .metrics import RANK_METRIC, arm_names
 from .spec import SweepSpec
 
 __all__ = ["controllers_of", "error_label", "summary_markdown", "worst_runs"]
@@ -93,11 +93,12 @@ def summary_markdown(
         f"# Sweep {spec.source or ''}",
         "",
         f"{len(records)} runs of {spec.samples} samples (seed {spec.seed}) on "
-        f"{spec.base.source or spec.base.name}; errors: {error_label(records)}, the worse arm.",
+        f"{spec.base.source or spec.base.name}; errors: {error_label(records)}, the worse arm "
+        "(p95 of max: 95th percentile of the worse arm's max error after the transient).",
         "",
         "| controller | runs | ok | diverged | failed | median [mm] | p90 [mm] | max [mm] "
-        "| median max tau [N m] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| p95 of max [mm] | median max tau [N m] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     lines += [_controller_row(c, records) for c in controllers_of(records)]
     lines += ["", "## Worst runs", "", "Replay one with `dffsm run worst/RUN.toml --out OUT`.", ""]
@@ -121,6 +122,8 @@ def _controller_row(controller: str, records: Sequence[Record]) -> str:
     rs = [r for r in records if r["controller"] == controller]
     ok = [r for r in rs if r["status"] == "ok"]
     err = np.array([r["metrics"][RANK_METRIC] for r in ok]) * 1e3
+    # the worse arm's max error (after the transient), the tuned set's acceptance measure
+    peak = np.array([max(r["metrics"][f"max_{a}_m"] for a in arm_names(r["metrics"])) for r in ok])
     tau = np.array([r["metrics"]["max_tau_Nm"] for r in ok])
     n_div = sum(r["status"] == "diverged" for r in rs)
     n_err = sum(r["status"] == "error" for r in rs)
@@ -129,10 +132,11 @@ def _controller_row(controller: str, records: Sequence[Record]) -> str:
             f"{np.median(err):.4g}",
             f"{np.percentile(err, 90):.4g}",
             f"{err.max():.4g}",
+            f"{1e3 * np.percentile(peak, 95):.4g}",
             f"{np.median(tau):.4g}",
         ]
         if len(ok)
-        else ["-"] * 4
+        else ["-"] * 5
     )
     return (
         f"| {controller} | {len(rs)} | {len(ok)} | {n_div} | {n_err} | " + " | ".join(stats) + " |"
