@@ -33,7 +33,7 @@ clean:
 # The README's figures and comparison tables (60 s runs under three controllers).
 figures: $(STAMP)
 	$(BIN)/dffsm compare sims/paper.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-paper --quiet
-	$(BIN)/dffsm compare sims/paper_tuned.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-tuned --quiet
+	$(BIN)/dffsm compare sims/paper_tuned.toml --controllers adsc-smdo,adsc-smdo-fixed,adsc,ct-pd --out out/compare-tuned --quiet
 
 # theta_hat and ||J_hat - J|| over the tuned run, with the adaptation and without (issue 14).
 adaptation: $(STAMP)
