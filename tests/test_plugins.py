@@ -186,6 +186,17 @@ def test_composite_law_refuses_bad_parameters(params, match):
         CompositeLaw(0.01, 0.01, np.zeros(4), **params)
 
 
+def test_composite_update_alone_is_the_tracking_term():
+    """Without the tick's positions there is nothing to fit: no pull, no leakage."""
+    from dffsm.control.laws import CompositeLaw, SigmaModification
+
+    rng = np.random.default_rng(3)
+    theta, ytz, z1 = rng.normal(size=6), rng.normal(size=6), rng.normal(size=2)
+    composite = CompositeLaw(2.0, 0.5, theta, gamma_p=50.0).update(theta, ytz, z1, 1e-3)
+    plain = SigmaModification(2.0, 0.0, theta).update(theta, ytz, z1, 1e-3)
+    np.testing.assert_array_equal(composite, plain)
+
+
 def test_a_numpy_adaptive_law_runs_on_the_object_loop(tmp_path):
     (tmp_path / "law.py").write_text(
         "import numpy as np\n"

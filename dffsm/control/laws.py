@@ -278,8 +278,9 @@ class _Compiled(AdaptiveLaw):
     def update(self, theta: np.ndarray, ytz: np.ndarray, z1: np.ndarray, h: float) -> np.ndarray:
         """One step of the compiled law (see :meth:`AdaptiveLaw.update`)."""
         out = np.array(theta, dtype=float)
+        # no positions here: the composite law's target is the estimate itself (no pull)
         adaptive_law_into(
-            self._code, out, self.theta0, ytz, np.zeros(out.size), z1,
+            self._code, out, self.theta0, ytz, out.copy(), z1,
             (self.gamma_k, self.mu_k, self.bound, self.gamma_p), h, (out.size, z1.size),
         )  # fmt: skip
         return out
