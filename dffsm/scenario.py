@@ -488,6 +488,14 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     _check_spec("control.controller", "controller", control.controller)
     _check_spec("control.observer", "observer", control.observer, ("", "none"))
     _check_spec("adsc.adaptive_law", "adaptive law", adsc.adaptive_law)
+    moving = any(float(x) != 0.0 for x in (*initial.momentum, *initial.base_velocity))
+    if adsc.adaptive_law == "composite" and moving:
+        # its prediction error assumes a fixed centre of mass (docs/math.md 6 (d))
+        raise ScenarioError(
+            "adsc.adaptive_law",
+            "the composite law assumes zero momentum, but [initial] sets a momentum or base "
+            "velocity; use sigma, e-modification or projection, or start at rest",
+        )
     params = {}
     for key in _PARAM_TABLES:
         table = data.get(key, {})
