@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import traceback
+import warnings
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -336,6 +338,13 @@ def build_parser() -> argparse.ArgumentParser:
         prog="dffsm", description="Dual-arm free-floating space manipulators."
     )
     parser.add_argument("--version", action="version", version=f"dffsm {__version__}")
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="on an error, print its traceback and the detail (library output, warnings) "
+        "behind the one-line message",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     _add_model_commands(sub)
     _add_run_commands(sub)
@@ -499,11 +508,40 @@ def main(argv: Sequence[str] | None = None) -> int:
         Exit status: 0 on success, 2 on bad input.
     """
     args = build_parser().parse_args(argv)
-    try:
-        return int(args.func(args))
-    except DffsmError as exc:
-        print(f"dffsm: error: {exc}", file=sys.stderr)
-        return 2
+    # warnings wait for the outcome: a run that ends in a clean error prints one line
+    with warnings.catch_warnings(record=True) as caught:
+        try:
+            status = int(args.func(args))
+        except DffsmError as exc:
+            _report(exc, caught, verbose=args.verbose)
+            return 2
+        except BaseException:
+            _replay(caught)
+            raise
+    _replay(caught)
+    return status
+
+
+def _replay(caught: Sequence[warnings.WarningMessage]) -> None:
+    for w in caught:
+        warnings.showwarning(w.message, w.category, w.filename, w.lineno, w.file, w.line)
+
+
+def _report(exc: DffsmError, caught: Sequence[warnings.WarningMessage], *, verbose: bool) -> None:
+    """One line for the error; with ``--verbose`` also its traceback and what it kept quiet."""
+    first, *rest = str(exc).splitlines() or [type(exc).__name__]
+    more = bool(rest or exc.detail or caught)
+    if not verbose:
+        hint = " (dffsm --verbose shows more)" if more else ""
+        print(f"dffsm: error: {first}{hint}", file=sys.stderr)
+        return
+    print(f"dffsm: error: {first}", file=sys.stderr)
+    sys.stderr.write("".join(traceback.format_exception(exc)))
+    for line in rest:
+        print(line, file=sys.stderr)
+    if exc.detail:
+        print(f"detail:\n{exc.detail.rstrip()}", file=sys.stderr)
+    _replay(caught)
 
 
 if __name__ == "__main__":  # pragma: no cover

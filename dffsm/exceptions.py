@@ -26,7 +26,14 @@ __all__ = [
 
 
 class DffsmError(Exception):
-    """Root of every error raised by dffsm on bad input or a failed run."""
+    """Root of every error raised by dffsm on bad input or a failed run.
+
+    Attributes:
+        detail: Longer text behind the one-line message (a library's own output, the
+            full text of the error it wraps); ``dffsm --verbose`` prints it.
+    """
+
+    detail: str = ""
 
 
 class RobotDescriptionError(DffsmError):

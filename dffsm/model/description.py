@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -16,11 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import InertiaError, RobotDescriptionError, XacroArgumentError
+from .._stderr import capture_stderr
+from ..exceptions import RobotDescriptionError, XacroArgumentError
+from .validation import check_description
 
 __all__ = [
     "ArmMount",
     "compose_robot",
+    "dual_ur5_urdf",
     "example_robot_data_dir",
     "read_description",
     "robots_dir",
@@ -143,11 +147,23 @@ def _expand_xacro(path: Path, args: Mapping[str, object]) -> str:
         raise RobotDescriptionError(
             "xacro needs xacrodoc: pip install xacrodoc", str(path)
         ) from exc
-    try:
-        doc = XacroDoc.from_file(str(path), subargs=subargs, resolve_packages=False)
-        return str(doc.to_urdf_string())
-    except Exception as exc:  # xacro raises many unrelated types
-        raise RobotDescriptionError(f"xacro failed on {path}: {exc}", str(path)) from exc
+    with capture_stderr() as printed:
+        try:
+            doc = XacroDoc.from_file(str(path), subargs=subargs, resolve_packages=False)
+            text = str(doc.to_urdf_string())
+        except Exception as exc:  # xacro raises many unrelated types
+            failure: Exception | None = exc
+        else:
+            failure = None
+    if failure is None:
+        if printed.text:  # xacro's warnings on a file that did expand: pass them on
+            sys.stderr.write(printed.text)
+        return text
+    # xacro's message goes on with the chain of expressions it was evaluating, a line each
+    first = (str(failure).strip().splitlines() or [type(failure).__name__])[0].strip()
+    error = RobotDescriptionError(f"xacro failed on {path}: {first}", str(path))
+    error.detail = f"{printed.text}{failure}"
+    raise error from failure
 
 
 #: What a xacro argument may hold: numbers, lists of them, plain words and paths. xacro
@@ -223,84 +239,6 @@ def _parse_xml(text: str, source: str) -> ET.Element:
         return ET.fromstring(text)
     except ET.ParseError as exc:
         raise RobotDescriptionError(f"{source} is not well-formed XML: {exc}", source) from exc
-
-
-def check_description(text: str, source: str = "<string>") -> ET.Element:
-    """Check URDF text: a ``<robot>`` root, links with physical inertial data.
-
-    Args:
-        text: URDF XML.
-        source: Where it came from, for messages.
-
-    Returns:
-        The parsed root element.
-
-    Raises:
-        RobotDescriptionError: If the root element is not ``<robot>`` or it has no links.
-        InertiaError: If a link has a negative mass, or a mass with a rotational
-            inertia that is not positive definite or breaks the triangle inequality.
-    """
-    root = _parse_xml(text, source)
-    if root.tag != "robot":
-        raise RobotDescriptionError(
-            f"{source} is not URDF: its root element is <{root.tag}>, expected <robot>", source
-        )
-    links = root.findall("link")
-    if not links:
-        raise RobotDescriptionError(f"{source} has no <link> elements", source)
-    for link in links:
-        inertial = link.find("inertial")
-        if inertial is None:
-            continue
-        mass_el = inertial.find("mass")
-        mass = float(mass_el.get("value", "0")) if mass_el is not None else 0.0
-        inertia = _inertia_matrix(inertial.find("inertia"))
-        eig = np.linalg.eigvalsh(inertia)
-        body = link.get("name", "?")
-        if mass < 0 or not math.isfinite(mass):
-            raise InertiaError(source, body, mass, eig, "the mass is negative")
-        if mass == 0:
-            if np.any(np.abs(eig) > 0):
-                raise InertiaError(source, body, mass, eig, "zero mass with a non-zero inertia")
-            continue  # a massless frame link
-        check_inertia(source, body, mass, inertia)
-    return root
-
-
-def check_inertia(source: str, body: str, mass: float, inertia: np.ndarray) -> None:
-    """Check one body's mass and rotational inertia about its CoM.
-
-    Args:
-        source: Where the body comes from, for the message.
-        body: Body name.
-        mass: Mass [kg].
-        inertia: 3x3 rotational inertia about the CoM [kg m^2].
-
-    Raises:
-        InertiaError: If the mass is not positive or the inertia is not positive
-            definite or breaks the triangle inequality.
-    """
-    eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
-    if not mass > 0:
-        raise InertiaError(source, body, mass, eig, "the mass is not positive")
-    if not np.all(eig > 0):
-        raise InertiaError(source, body, mass, eig, "the inertia is not positive definite")
-    tol = 1e-9 * float(eig.max())
-    if eig[0] + eig[1] < eig[2] - tol:
-        raise InertiaError(source, body, mass, eig, "the inertia breaks the triangle inequality")
-
-
-def _inertia_matrix(el: ET.Element | None) -> np.ndarray:
-    if el is None:
-        return np.zeros((3, 3))
-    g = {k: float(el.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-    return np.array(
-        [
-            [g["ixx"], g["ixy"], g["ixz"]],
-            [g["ixy"], g["iyy"], g["iyz"]],
-            [g["ixz"], g["iyz"], g["izz"]],
-        ]
-    )
 
 
 @dataclass(frozen=True)
@@ -431,3 +369,28 @@ def compose_robot(
 
 def _vec(v: Sequence[float]) -> str:
     return " ".join(repr(float(x)) for x in v)
+
+
+def dual_ur5_urdf() -> str:
+    """URDF of two UR5 arms on a 1 m cube base of 100 kg, arms pointing along +y.
+
+    Returns:
+        URDF text; end effectors ``a_ee`` and ``b_ee`` at the arms' ``tool0``.
+    """
+    ur5 = example_robot_data_dir() / "robots/ur_description/urdf/ur5_robot.urdf"
+    if not ur5.is_file():
+        raise RobotDescriptionError(
+            f"the UR5 description is missing from example-robot-data: {ur5}", str(ur5)
+        )
+    arms = [
+        ArmMount(
+            ur5,
+            prefix=f"{side}_",
+            tip="tool0",
+            ee=f"{side}_ee",
+            xyz=(x, 0.5, 0.0),
+            rpy=(-np.pi / 2, 0.0, 0.0),
+        )
+        for side, x in (("a", 0.3), ("b", -0.3))
+    ]
+    return compose_robot(arms, name="dual_ur5", base_size=(1.0, 1.0, 1.0), base_mass=100.0)

@@ -20,6 +20,7 @@ Conventions:
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,8 +28,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .._stderr import capture_stderr
 from ..exceptions import (
-    DffsmError,
     InvalidOptionError,
     InvalidParameterError,
     RobotDescriptionError,
@@ -36,16 +37,13 @@ from ..exceptions import (
     UnknownNameError,
 )
 from .description import (
-    ArmMount,
-    check_description,
-    check_inertia,
-    compose_robot,
-    example_robot_data_dir,
+    dual_ur5_urdf,
     read_description,
     robots_dir,
 )
 from .kinematics import VirtualManipulator
 from .reduced import ReducedDynamics, ReducedModel
+from .validation import check_description, check_inertia, check_mass_matrix
 
 __all__ = [
     "BUILTIN_ROBOTS",
@@ -153,6 +151,7 @@ class FreeFloatingRobot:
         self.bodies = tuple(self._bodies())
         for body in self.bodies:
             check_inertia(source, body.name, body.mass, np.array(body.inertia))
+        check_mass_matrix(model, source)
 
     # ------------------------------------------------------------------ description
     def _bodies(self) -> list[Body]:
@@ -509,10 +508,21 @@ def robot_from_urdf(
     if task not in TASKS:
         raise InvalidOptionError("task", task, TASKS)
     check_description(urdf, source)
-    try:
-        model = pin.buildModelFromXML(urdf, joint)
-    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with C++ text
-        raise RobotDescriptionError(f"Pinocchio could not build {source}: {exc}", source) from exc
+    with capture_stderr() as urdfdom:  # its complaints go to fd 2, not into the exception
+        try:
+            model = pin.buildModelFromXML(urdf, joint)
+        except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with C++ text
+            failure: Exception | None = exc
+        else:
+            failure = None
+    if failure is not None:
+        error = RobotDescriptionError(
+            f"Pinocchio could not build {source}: {urdfdom.first_error() or failure}", source
+        )
+        error.detail = f"{urdfdom.text}{failure}"
+        raise error from failure
+    if urdfdom.text:  # a warning on a model that did build: pass it on
+        sys.stderr.write(urdfdom.text)
     return FreeFloatingRobot(
         model, root=root, task=task, end_effectors=end_effectors, urdf=urdf, source=source
     )
@@ -575,26 +585,3 @@ def load_robot(
     return robot_from_urdf(
         urdf, root=root, end_effectors=end_effectors, task=task, source=str(path)
     )
-
-
-def dual_ur5_urdf() -> str:
-    """URDF of two UR5 arms on a 1 m cube base of 100 kg, arms pointing along +y.
-
-    Returns:
-        URDF text; end effectors ``a_ee`` and ``b_ee`` at the arms' ``tool0``.
-    """
-    ur5 = example_robot_data_dir() / "robots/ur_description/urdf/ur5_robot.urdf"
-    if not ur5.is_file():
-        raise DffsmError(f"the UR5 description is missing from example-robot-data: {ur5}")
-    arms = [
-        ArmMount(
-            ur5,
-            prefix=f"{side}_",
-            tip="tool0",
-            ee=f"{side}_ee",
-            xyz=(x, 0.5, 0.0),
-            rpy=(-np.pi / 2, 0.0, 0.0),
-        )
-        for side, x in (("a", 0.3), ("b", -0.3))
-    ]
-    return compose_robot(arms, name="dual_ur5", base_size=(1.0, 1.0, 1.0), base_mass=100.0)

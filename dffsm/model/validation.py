@@ -1,0 +1,244 @@
+"""Physical checks of a robot description, before and after Pinocchio reads it.
+
+:func:`check_description` reads every number the dynamics depend on (inertial
+origins, masses, inertias, joint origins and axes) itself, so a bad one is
+named with its link or joint and attribute instead of surfacing as urdfdom's
+C++ text or as a silently wrong model. :func:`check_mass_matrix` then asks the
+built model whether its inertia matrix is positive definite.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import InertiaError, RobotDescriptionError
+
+__all__ = [
+    "MAX_INERTIA",
+    "MAX_MASS",
+    "MAX_OFFSET",
+    "check_description",
+    "check_inertia",
+    "check_mass_matrix",
+]
+
+#: Largest body mass accepted [kg]. The heaviest spacecraft ever flown, the ISS, is
+#: 4.2e5 kg; a manipulator body beyond 1e6 kg is a typo or a unit error, and masses
+#: like 1e300 overflow the inertia matrix (it loses definiteness in round-off).
+MAX_MASS = 1e6
+
+#: Largest principal inertia accepted [kg m^2]. The ISS's are about 1e8 kg m^2.
+MAX_INERTIA = 1e9
+
+#: Largest offset accepted in an ``<origin xyz>`` [m]: no joint or CoM of one robot
+#: lies a kilometre from its parent frame.
+MAX_OFFSET = 1e3
+
+#: An axis shorter than this is taken as no axis (urdfdom would normalise noise).
+MIN_AXIS_NORM = 1e-6
+
+#: Condition number of the inertia matrix beyond which it counts as singular:
+#: double precision then leaves no correct digit in a solve with it.
+MAX_CONDITION = 1e14
+
+
+def _numbers(
+    el: ET.Element, attr: str, count: int, where: str, source: str, default: str, unit: str
+) -> np.ndarray:
+    """The ``count`` finite numbers of one attribute, or an error naming it."""
+    raw = el.get(attr, default)
+    tokens = raw.split()
+    if len(tokens) != count:
+        raise RobotDescriptionError(
+            f"{source}: {where} <{el.tag} {attr}={raw!r}> has {len(tokens)} values; "
+            f"give {count} [{unit}]",
+            source,
+        )
+    out = np.empty(count)
+    for i, token in enumerate(tokens):
+        try:
+            out[i] = float(token)
+        except ValueError:
+            raise RobotDescriptionError(
+                f"{source}: {where} <{el.tag} {attr}={raw!r}>: {token!r} is not a number [{unit}]",
+                source,
+            ) from None
+        if not math.isfinite(out[i]):
+            raise RobotDescriptionError(
+                f"{source}: {where} <{el.tag} {attr}={raw!r}>: {token} is not a finite number "
+                f"[{unit}]",
+                source,
+            )
+    return out
+
+
+def _check_origin(parent: ET.Element, where: str, source: str) -> None:
+    origin = parent.find("origin")
+    if origin is None:
+        return
+    xyz = _numbers(origin, "xyz", 3, where, source, "0 0 0", "m")
+    _numbers(origin, "rpy", 3, where, source, "0 0 0", "rad")
+    if np.abs(xyz).max() > MAX_OFFSET:
+        raise RobotDescriptionError(
+            f"{source}: {where} <origin xyz={origin.get('xyz')!r}> lies beyond "
+            f"{MAX_OFFSET:g} m of its parent frame; give lengths in metres",
+            source,
+        )
+
+
+def check_description(text: str, source: str = "<string>") -> ET.Element:
+    """Check URDF text: a ``<robot>`` root, links with physical inertial data, sound joints.
+
+    Args:
+        text: URDF XML.
+        source: Where it came from, for messages.
+
+    Returns:
+        The parsed root element.
+
+    Raises:
+        RobotDescriptionError: If the XML is malformed, the root element is not
+            ``<robot>``, it has no links, or a number the dynamics need is not a
+            finite number (naming the link or joint and the attribute), an origin is
+            beyond :data:`MAX_OFFSET` or a joint axis has (near) zero length.
+        InertiaError: If a link has a negative mass, a mass beyond :data:`MAX_MASS`,
+            or a rotational inertia that is not positive definite, breaks the
+            triangle inequality or exceeds :data:`MAX_INERTIA`.
+    """
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise RobotDescriptionError(f"{source} is not well-formed XML: {exc}", source) from exc
+    if root.tag != "robot":
+        raise RobotDescriptionError(
+            f"{source} is not URDF: its root element is <{root.tag}>, expected <robot>", source
+        )
+    links = root.findall("link")
+    if not links:
+        raise RobotDescriptionError(f"{source} has no <link> elements", source)
+    for link in links:
+        inertial = link.find("inertial")
+        if inertial is not None:
+            _check_inertial(inertial, link.get("name", "?"), source)
+    for joint in root.findall("joint"):
+        where = f"joint {joint.get('name', '?')!r}"
+        _check_origin(joint, where, source)
+        axis_el = joint.find("axis")
+        if axis_el is not None and joint.get("type") not in ("fixed", "floating"):
+            axis = _numbers(axis_el, "xyz", 3, where, source, "1 0 0", "unit vector")
+            if not float(np.linalg.norm(axis)) >= MIN_AXIS_NORM:
+                raise RobotDescriptionError(
+                    f"{source}: {where} <axis xyz={axis_el.get('xyz')!r}> has zero length: "
+                    "give the direction the joint turns or slides about",
+                    source,
+                )
+    return root
+
+
+def _check_inertial(inertial: ET.Element, body: str, source: str) -> None:
+    where = f"link {body!r}"
+    _check_origin(inertial, where, source)
+    mass_el = inertial.find("mass")
+    mass = 0.0
+    if mass_el is not None:
+        mass = float(_numbers(mass_el, "value", 1, where, source, "0", "kg")[0])
+    inertia_el = inertial.find("inertia")
+    inertia = np.zeros((3, 3))
+    if inertia_el is not None:
+        g = {
+            k: float(_numbers(inertia_el, k, 1, where, source, "0", "kg m^2")[0])
+            for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        }
+        inertia = np.array(
+            [
+                [g["ixx"], g["ixy"], g["ixz"]],
+                [g["ixy"], g["iyy"], g["iyz"]],
+                [g["ixz"], g["iyz"], g["izz"]],
+            ]
+        )
+    if mass < 0:
+        raise InertiaError(source, body, mass, np.linalg.eigvalsh(inertia), "the mass is negative")
+    if mass == 0:
+        if np.any(inertia != 0):
+            raise InertiaError(
+                source, body, mass, np.linalg.eigvalsh(inertia), "zero mass with a non-zero inertia"
+            )
+        return  # a massless frame link
+    check_inertia(source, body, mass, inertia)
+
+
+def check_inertia(source: str, body: str, mass: float, inertia: np.ndarray) -> None:
+    """Check one body's mass and rotational inertia about its CoM.
+
+    Args:
+        source: Where the body comes from, for the message.
+        body: Body name.
+        mass: Mass [kg].
+        inertia: 3x3 rotational inertia about the CoM [kg m^2].
+
+    Raises:
+        InertiaError: If the mass is not a positive finite number up to
+            :data:`MAX_MASS`, or the inertia is not finite, not positive definite,
+            breaks the triangle inequality or exceeds :data:`MAX_INERTIA`.
+    """
+    if not (math.isfinite(mass) and np.all(np.isfinite(inertia))):
+        raise InertiaError(
+            source, body, mass, np.full(3, np.nan), "the mass or inertia is not a finite number"
+        )
+    eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    if not mass > 0:
+        raise InertiaError(source, body, mass, eig, "the mass is not positive")
+    if mass > MAX_MASS:
+        raise InertiaError(
+            source, body, mass, eig, f"the mass exceeds {MAX_MASS:g} kg (the ISS has 4.2e5 kg)"
+        )
+    if not np.all(eig > 0):
+        raise InertiaError(source, body, mass, eig, "the inertia is not positive definite")
+    if eig.max() > MAX_INERTIA:
+        raise InertiaError(
+            source, body, mass, eig, f"a principal inertia exceeds {MAX_INERTIA:g} kg m^2"
+        )
+    tol = 1e-9 * float(eig.max())
+    if eig[0] + eig[1] < eig[2] - tol:
+        raise InertiaError(source, body, mass, eig, "the inertia breaks the triangle inequality")
+
+
+def check_mass_matrix(model: pin.Model, source: str) -> None:
+    """The built model's joint-space inertia matrix must be positive definite.
+
+    Checked at the neutral configuration (a joint that moves no mass, or moves
+    it along no direction, makes it singular everywhere).
+
+    Args:
+        model: The Pinocchio model, root joint included.
+        source: Where it came from, for the message.
+
+    Raises:
+        RobotDescriptionError: Naming the joint that contributes most to the
+            smallest eigenvalue's direction, and the eigenvalues.
+    """
+    H = pin.crba(model, model.createData(), pin.neutral(model))
+    H = 0.5 * (H + H.T)
+    if not np.all(np.isfinite(H)):
+        raise RobotDescriptionError(
+            f"{source}: the inertia matrix M is not finite at the neutral configuration", source
+        )
+    eig, vec = np.linalg.eigh(H)
+    if eig[0] > eig[-1] / MAX_CONDITION:
+        return
+    worst = int(np.argmax(np.abs(vec[:, 0])))
+    joint = next(
+        model.names[k]
+        for k in range(1, model.njoints)
+        if model.idx_vs[k] <= worst < model.idx_vs[k] + model.nvs[k]
+    )
+    raise RobotDescriptionError(
+        f"{source}: the inertia matrix M is not positive definite at the neutral configuration "
+        f"(eigenvalues {eig[0]:.3g} to {eig[-1]:.3g}); joint {joint!r} moves no mass along its "
+        "axis: give its child link a mass and inertia, or fix the joint",
+        source,
+    )
