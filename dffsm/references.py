@@ -13,7 +13,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .exceptions import InvalidParameterError
+
 __all__ = [
+    "MAX_COMPONENTS",
+    "MAX_LENGTH",
+    "MAX_RATE",
+    "MAX_TIME",
+    "MAX_TORQUE",
+    "MIN_DURATION",
     "BandLimitedDisturbance",
     "CirclePath",
     "ConstantDisturbance",
@@ -61,6 +69,48 @@ def _vec(values: tuple[float, ...]) -> np.ndarray:
     return np.asarray(values, dtype=float)
 
 
+# Bounds on what a path or a disturbance may hold. Past them nothing is physical, and the
+# closed forms overflow: a minimum-jerk duration of 1e300 squares to inf, a band-limited
+# disturbance of 1e9 components does not fit in memory.
+#: Positions, radii, amplitudes [m] and velocities [m/s]: a kilometre is no workspace.
+MAX_LENGTH = 1e3
+#: Angular rates [rad/s] and phases [rad]: the finest RK4 step (1e-6 s) resolves nothing faster.
+MAX_RATE = 1e6
+#: Times [s]: eleven days of simulated time.
+MAX_TIME = 1e6
+#: The shortest minimum-jerk motion [s]: shorter ones are steps whose acceleration overflows.
+MIN_DURATION = 1e-3
+#: Joint torque disturbances [N m].
+MAX_TORQUE = 1e6
+#: Sinusoids per joint of a band-limited disturbance (more only costs memory and time).
+MAX_COMPONENTS = 10_000
+#: Joints of a band-limited disturbance.
+MAX_JOINTS = 1_000
+
+
+def _bounded(name: str, values: object, bound: float, unit: str) -> None:
+    """Refuse a value (or any value of a list) that is not finite or beyond ``bound``."""
+    try:
+        arr = np.asarray(values, dtype=float)
+        ok = bool(np.all(np.isfinite(arr)) and np.all(np.abs(arr) <= bound))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise InvalidParameterError(
+            name, values, f"give finite numbers with |value| <= {bound:g} {unit}"
+        )
+
+
+def _same_dim(names: tuple[str, ...], *values: tuple[float, ...]) -> None:
+    """Points and vectors of one path: 2 (planar) or 3 (spatial) coordinates, all alike."""
+    d = len(values[0])
+    if d not in (2, 3):
+        raise ValueError(f"{names[0]} has {d} coordinates; give 2 (planar) or 3 (spatial) [m]")
+    for name, v in zip(names[1:], values[1:], strict=True):
+        if len(v) != d:
+            raise ValueError(f"{name} has {len(v)} coordinates, {names[0]} {d}; give {d}")
+
+
 @dataclass(frozen=True)
 class ConstantPath(Path):
     """Hold a point.
@@ -70,6 +120,11 @@ class ConstantPath(Path):
     """
 
     point: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        """Check the point."""
+        _same_dim(("point",), self.point)
+        _bounded("point", self.point, MAX_LENGTH, "m")
 
     @property
     def dim(self) -> int:  # type: ignore[override]
@@ -124,6 +179,10 @@ class CirclePath(Path):
         v = _vec(self.v) if self.v is not None else np.eye(d)[1]
         if u.shape != (d,) or v.shape != (d,):
             raise ValueError(f"circle axes u, v must have {d} components like the centre")
+        for name, unit in (("center", "m"), ("radius", "m"), ("u", ""), ("v", "")):
+            _bounded(name, getattr(self, name) or 0.0, MAX_LENGTH, unit)
+        _bounded("omega", self.omega, MAX_RATE, "rad/s")
+        _bounded("phase", self.phase, MAX_RATE, "rad")
         object.__setattr__(self, "_arrays", (_vec(self.center), u, v))
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -182,6 +241,10 @@ class SinusoidPath(Path):
                     f"{name} has {len(getattr(self, name))} values; give one per axis of the "
                     f"center ({d})"
                 )
+        _bounded("center", self.center, MAX_LENGTH, "m")
+        _bounded("amplitude", self.amplitude, MAX_LENGTH, "m")
+        _bounded("omega", self.omega, MAX_RATE, "rad/s")
+        _bounded("phase", self.phase, MAX_RATE, "rad")
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """See :meth:`Path.evaluate`."""
@@ -209,6 +272,12 @@ class LinePath(Path):
 
     start: tuple[float, ...]
     velocity: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        """Check the start point and the velocity."""
+        _same_dim(("start", "velocity"), self.start, self.velocity)
+        _bounded("start", self.start, MAX_LENGTH, "m")
+        _bounded("velocity", self.velocity, MAX_LENGTH, "m/s")
 
     @property
     def dim(self) -> int:  # type: ignore[override]
@@ -246,6 +315,20 @@ class MinimumJerkPath(Path):
     goal: tuple[float, ...]
     duration: float
     t0: float = 0.0
+
+    def __post_init__(self) -> None:
+        """Check the points and the times (the closed form divides by the duration squared)."""
+        _same_dim(("start", "goal"), self.start, self.goal)
+        _bounded("start", self.start, MAX_LENGTH, "m")
+        _bounded("goal", self.goal, MAX_LENGTH, "m")
+        _bounded("t0", self.t0, MAX_TIME, "s")
+        _bounded("duration", self.duration, MAX_TIME, "s")
+        if not self.duration >= MIN_DURATION:
+            raise InvalidParameterError(
+                "duration",
+                self.duration,
+                f"give a motion time in [{MIN_DURATION:g}, {MAX_TIME:g}] s",
+            )
 
     @property
     def dim(self) -> int:  # type: ignore[override]
@@ -299,6 +382,10 @@ class ConstantDisturbance(Disturbance):
 
     value: tuple[float, ...]
 
+    def __post_init__(self) -> None:
+        """Check the torques."""
+        _bounded("value", self.value, MAX_TORQUE, "N m")
+
     def evaluate(self, t: float) -> np.ndarray:
         """See :meth:`Disturbance.evaluate`."""
         return _vec(self.value)
@@ -322,7 +409,10 @@ class SinusoidalDisturbance(Disturbance):
     phase: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
-        """Cache the arrays (evaluated at every RK4 stage)."""
+        """Check the values, cache the arrays (evaluated at every RK4 stage)."""
+        _bounded("amplitude", self.amplitude, MAX_TORQUE, "N m")
+        _bounded("omega", self.omega, MAX_RATE, "rad/s")
+        _bounded("phase", self.phase, MAX_RATE, "rad")
         A = _vec(self.amplitude)
         ph = _vec(self.phase) if self.phase else np.zeros_like(A)
         w = np.broadcast_to(_vec(self.omega), A.shape).copy()
@@ -352,9 +442,9 @@ class BandLimitedDisturbance(Disturbance):
     Attributes:
         rms: RMS torque per joint [N m].
         cutoff: Highest frequency [Hz].
-        n: Number of joints.
+        n: Number of joints, 1 to :data:`MAX_JOINTS`.
         seed: Random seed.
-        components: Sinusoids per joint.
+        components: Sinusoids per joint, 1 to :data:`MAX_COMPONENTS`.
     """
 
     rms: tuple[float, ...]
@@ -365,7 +455,17 @@ class BandLimitedDisturbance(Disturbance):
     _table: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        """Draw the frequencies, phases and amplitudes once."""
+        """Check the sizes (before allocating them), draw the frequencies, phases and amplitudes."""
+        for name, high in (("components", MAX_COMPONENTS), ("n", MAX_JOINTS)):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= high):
+                raise InvalidParameterError(name, value, f"give an integer in [1, {high}]")
+        _bounded("rms", self.rms, MAX_TORQUE, "N m")
+        if np.any(_vec(self.rms) < 0):
+            raise InvalidParameterError("rms", self.rms, "an RMS torque is >= 0 [N m]")
+        _bounded("cutoff", self.cutoff, MAX_RATE / (2 * np.pi), "Hz")
+        if not self.cutoff > 0:
+            raise InvalidParameterError("cutoff", self.cutoff, "give a cutoff > 0 [Hz]")
         rng = np.random.default_rng(self.seed)
         k = self.components
         w = 2 * np.pi * self.cutoff * rng.uniform(0.0, 1.0, (self.n, k))

@@ -34,6 +34,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "check_control",
+    "check_scale",
     "load_scenario",
     "scenario_from_dict",
 ]
@@ -401,10 +402,10 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
             "plant.substeps", f"{plant.substeps!r} must be an integer >= 1 (RK4 steps per period)"
         )
     check_rk4_step(control, plant)
-    if len(initial.base_rpy) != 3:
-        raise ScenarioError(
-            "initial.base_rpy", f"{list(initial.base_rpy)} must be 3 angles: roll, pitch, yaw [rad]"
-        )
+    for key in ("mass_scale", "inertia_scale", "length_scale"):
+        check_scale(f"plant.{key}", getattr(plant, key))
+    check_scale("control.estimate_length_scale", control.estimate_length_scale)
+    _check_start(initial)
     for name in ("torque_limit", "noise_q", "noise_v", "noise_x"):
         if getattr(plant, name) < 0:
             raise ScenarioError(f"plant.{name}", f"{getattr(plant, name)!r} must be >= 0")
@@ -444,6 +445,12 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
             "disturbance.type",
             f"{kind!r} is not a disturbance; choose one of: " + ", ".join(DISTURBANCES),
         )
+    cls = DISTURBANCES[kind]
+    if cls is not None:  # its values are checked now, its size against the robot's later
+        table = {k: v for k, v in disturbance.items() if k != "type"}
+        if cls is refs.BandLimitedDisturbance:
+            table.setdefault("n", 1)
+        _build(cls, table, "disturbance")
     return Scenario(
         name=str(data.get("name", Path(source).stem)),
         robot=robot,
@@ -458,6 +465,21 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         **params,
         source=source,
     )
+
+
+def _check_start(initial: InitialConfig) -> None:
+    bad = [q for q in initial.joint_guess if abs(q) > JOINT_GUESS_BOUND]
+    if bad:
+        raise ScenarioError(
+            "initial.joint_guess",
+            f"{bad[0]!r} rad is beyond +-2 pi = {JOINT_GUESS_BOUND:.4g} rad: the guess only "
+            "starts the IK and every angle has an equivalent within +-2 pi (degrees given as "
+            "radians?)",
+        )
+    if len(initial.base_rpy) != 3:
+        raise ScenarioError(
+            "initial.base_rpy", f"{list(initial.base_rpy)} must be 3 angles: roll, pitch, yaw [rad]"
+        )
 
 
 def check_control(control: ControlConfig) -> None:
@@ -483,6 +505,34 @@ def check_control(control: ControlConfig) -> None:
     seed = control.seed
     if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
         raise ScenarioError("control.seed", f"{seed!r} must be an integer >= 0")
+
+
+#: Scale factors (plant and estimate) must lie within these: a body a thousand times
+#: heavier, larger or longer than its model is another robot, not an uncertain one.
+SCALE_RANGE = (1e-3, 1e3)
+
+#: Largest magnitude of an ``initial.joint_guess`` angle [rad]. The guess only starts the
+#: IK, so nothing is lost by refusing rather than wrapping: a wrapped 1e300 means nothing,
+#: and a guess of 90 is much more likely degrees than 14 turns.
+JOINT_GUESS_BOUND = 2 * math.pi
+
+
+def check_scale(where: str, value: Scale) -> None:
+    """A scale factor, or each factor of a table, must lie within :data:`SCALE_RANGE`.
+
+    Args:
+        where: The key, for the message (``"plant.mass_scale"``).
+        value: A number or a table of body names (or patterns) to numbers.
+
+    Raises:
+        ScenarioError: Naming the key (and body) and the range.
+    """
+    items = value.items() if isinstance(value, Mapping) else [("", value)]
+    low, high = SCALE_RANGE
+    for name, factor in items:
+        if not low <= factor <= high:
+            key = f"{where}.{name}" if name else where
+            raise ScenarioError(key, f"{factor!r}: a scale factor must lie in [{low:g}, {high:g}]")
 
 
 #: The plant's RK4 step, 1 / (control.rate x plant.substeps), must lie within these [s]: a

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import dffsm
@@ -149,3 +150,83 @@ def test_a_run_that_would_not_fit_in_memory_is_refused_before_it_starts():
     scenario = load_scenario(SIMS / "paper.toml")
     with pytest.raises(dffsm.InvalidParameterError, match=r"ticks need about .* GB in memory"):
         simulate(scenario, duration=1e9)
+
+
+def _band_limited(**fields):
+    table = {"type": "band-limited", "rms": [0.05], "cutoff": 1.0, **fields}
+    return lambda d: d.update(disturbance=table)
+
+
+def _set(table, **fields):
+    return lambda d: d[table].update(fields)
+
+
+def _path(kind, **fields):
+    return lambda d: d["paths"].__setitem__(0, {"type": kind, **fields})
+
+
+_JERK = {"start": [0.1, 2.2], "goal": [0.2, 2.2]}
+_RANGE = r"a scale factor must lie in \[0.001, 1000\]"
+
+
+@pytest.mark.parametrize(
+    "edit, match",
+    [
+        (
+            _set("initial", joint_guess=[1e308] + [0.0] * 5),
+            r"initial.joint_guess: 1e\+308 rad is beyond \+-2 pi",
+        ),
+        (_set("initial", joint_guess=[90.0] + [0.0] * 5), r"degrees given as radians"),
+        (_set("plant", inertia_scale={"*link*": 1e300}), r"\*link\*: 1e\+300: " + _RANGE),
+        (_set("plant", mass_scale=0.0), r"plant.mass_scale: 0.0: " + _RANGE),
+        (_set("plant", mass_scale=-1.0), r"plant.mass_scale: -1.0: " + _RANGE),
+        (_set("plant", length_scale=1e4), r"plant.length_scale: 10000.0: " + _RANGE),
+        (_set("control", estimate_length_scale={"a_*": 0.0}), r"estimate_length_scale.a_\*: 0.0"),
+        (_set("plant", mass_scale=float("nan")), r"plant.mass_scale: nan must be a number"),
+        (
+            _path("minimum-jerk", **_JERK, duration=1e300),
+            r"paths\[0\]: duration=1e\+300: give finite numbers with \|value\| <= 1e\+06 s",
+        ),
+        (
+            _path("minimum-jerk", **_JERK, duration=1e-300),
+            r"paths\[0\]: duration=1e-300: give a motion time in \[0.001, 1e\+06\] s",
+        ),
+        (
+            _path("minimum-jerk", start=[0.1, 2.2], goal=[0.2], duration=1.0),
+            r"paths\[0\]: goal has 1 coordinates, start 2",
+        ),
+        (lambda d: d["paths"][0].update(radius=1e300), r"paths\[0\]: radius=1e\+300: .* 1000 m"),
+        (lambda d: d["paths"][0].update(omega=1e300), r"paths\[0\]: omega=1e\+300: .* rad/s"),
+        (_path("line", start=[0.1, 2.2], velocity=[1.0]), r"velocity has 1 coordinates"),
+        (_set("disturbance", amplitude=[1e300] * 6), r"disturbance: amplitude=.* 1e\+06 N m"),
+    ],
+    ids=[
+        "joint-guess-huge", "joint-guess-degrees", "inertia-scale-huge", "mass-scale-zero",
+        "mass-scale-negative", "length-scale-huge", "estimate-scale-zero", "mass-scale-nan",
+        "min-jerk-duration-huge", "min-jerk-duration-tiny", "min-jerk-dims", "circle-radius",
+        "circle-omega", "line-dims", "sinusoid-disturbance",
+    ],
+)  # fmt: skip
+def test_values_without_physical_meaning_are_refused_at_load(edit, match):
+    with pytest.raises(ScenarioError, match=match):
+        _with(edit)
+
+
+@pytest.mark.parametrize(
+    "fields, match",
+    [
+        ({"components": 0}, r"disturbance: components=0: give an integer in \[1, 10000\]"),
+        ({"components": 10**9}, r"components=1000000000: give an integer in \[1, 10000\]"),
+        ({"cutoff": 0.0}, r"cutoff=0.0: give a cutoff > 0 \[Hz\]"),
+        ({"rms": [-1.0]}, r"an RMS torque is >= 0"),
+        ({"n": 10**9}, r"n=1000000000: give an integer in \[1, 1000\]"),
+    ],
+)
+def test_band_limited_sizes_are_bounded_before_they_are_allocated(fields, match):
+    with pytest.raises(ScenarioError, match=match):
+        _with(_band_limited(**fields))
+
+
+def test_band_limited_within_its_bounds_still_builds():
+    dist = _with(_band_limited(components=10_000)).disturbance_model(6)
+    assert dist is not None and np.all(np.isfinite(dist.evaluate(0.3)))
