@@ -480,6 +480,18 @@ def _check_start(initial: InitialConfig) -> None:
         raise ScenarioError(
             "initial.base_rpy", f"{list(initial.base_rpy)} must be 3 angles: roll, pitch, yaw [rad]"
         )
+    angles = {"base_yaw": [initial.base_yaw], "base_rpy": initial.base_rpy}
+    for key, values in angles.items():
+        if any(abs(a) > JOINT_GUESS_BOUND for a in values):
+            raise ScenarioError(
+                f"initial.{key}", f"{values!r}: give angles within +-2 pi [rad] (degrees?)"
+            )
+    points = {"base_position": initial.base_position, "offsets": sum(initial.offsets, ())}
+    for key, values in points.items():
+        if any(abs(x) > refs.MAX_LENGTH for x in values):
+            raise ScenarioError(
+                f"initial.{key}", f"{values!r}: give positions within {refs.MAX_LENGTH:g} m"
+            )
 
 
 def check_control(control: ControlConfig) -> None:
@@ -495,6 +507,10 @@ def check_control(control: ControlConfig) -> None:
         value = getattr(control, name)
         if not (_is_number(value) and value > 0):
             raise ScenarioError(f"control.{name}", f"{value!r} must be a positive number")
+    if control.duration > refs.MAX_TIME:  # also keeps duration x rate finite
+        raise ScenarioError(
+            "control.duration", f"{control.duration!r} s is beyond {refs.MAX_TIME:g} s (11 days)"
+        )
     if int(round(control.duration * control.rate)) < 1:
         raise ScenarioError(
             "control.duration",
@@ -511,9 +527,9 @@ def check_control(control: ControlConfig) -> None:
 #: heavier, larger or longer than its model is another robot, not an uncertain one.
 SCALE_RANGE = (1e-3, 1e3)
 
-#: Largest magnitude of an ``initial.joint_guess`` angle [rad]. The guess only starts the
-#: IK, so nothing is lost by refusing rather than wrapping: a wrapped 1e300 means nothing,
-#: and a guess of 90 is much more likely degrees than 14 turns.
+#: Largest magnitude of an ``initial.joint_guess`` angle and of the base's angles [rad].
+#: The guess only starts the IK, so nothing is lost by refusing rather than wrapping: a
+#: wrapped 1e300 means nothing, and a guess of 90 is much more likely degrees than 14 turns.
 JOINT_GUESS_BOUND = 2 * math.pi
 
 

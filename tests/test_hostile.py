@@ -149,7 +149,7 @@ def test_wrong_shapes_and_types_name_the_key(edit, match):
 def test_a_run_that_would_not_fit_in_memory_is_refused_before_it_starts():
     scenario = load_scenario(SIMS / "paper.toml")
     with pytest.raises(dffsm.InvalidParameterError, match=r"ticks need about .* GB in memory"):
-        simulate(scenario, duration=1e9)
+        simulate(scenario, duration=1e6)
 
 
 def _band_limited(**fields):
@@ -230,3 +230,19 @@ def test_band_limited_sizes_are_bounded_before_they_are_allocated(fields, match)
 def test_band_limited_within_its_bounds_still_builds():
     dist = _with(_band_limited(components=10_000)).disturbance_model(6)
     assert dist is not None and np.all(np.isfinite(dist.evaluate(0.3)))
+
+
+@pytest.mark.parametrize(
+    "edit, match",
+    [
+        (_set("initial", base_position=[0.0, 1e300]), r"initial.base_position: .* within 1000 m"),
+        (_set("initial", offsets=[[0.0, 2e3], [0.0, 0.0]]), r"initial.offsets: .* within 1000 m"),
+        (_set("initial", base_yaw=90.0), r"initial.base_yaw: \[90.0\]: give angles within \+-2 pi"),
+        (_set("control", duration=1e308), r"control.duration: 1e\+308 s is beyond 1e\+06 s"),
+    ],
+    ids=["base-far", "offset-far", "yaw-degrees", "duration-huge"],
+)
+def test_the_start_and_the_run_length_are_bounded(edit, match):
+    """Found by benchmarks/fuzz_inputs.py: an IK from 1e300 m overflowed, 1e308 s did too."""
+    with pytest.raises(ScenarioError, match=match):
+        _with(edit)
