@@ -55,6 +55,11 @@ TABLES: list[dict[str, Any]] = [
     {"type": "constant", "point": [0.1, 2.2]},
     {"type": "sinusoid", "center": [0.1, 2.2], "amplitude": [0.01, 0.01], "omega": [1.0, 1.0]},
 ]
+XACRO_ARGS = ["a_lengths", "b_masses", "a_inertias", "base_mass", "base_izz", "a_mount_yaw"]
+XACRO_VALUES: list[Any] = [
+    "0.2 0.75 1e300", "0 0 0", "-1 1 1", "1e-300 1 1", "0.2 0.75", "1 2 3 4", "a b c", 0, -5.0,
+    1e300, 1e7, "1e10", [0.2, 0.75, 0.75], [0.0, 0.0, 0.0], "", "nan",
+]  # fmt: skip
 DISTURBANCES: list[dict[str, Any]] = [
     {"type": "band-limited", "rms": [0.05], "cutoff": 1.0, "components": 8},
     {"type": "constant", "value": [0.01] * 6},
@@ -93,6 +98,10 @@ def _mutate(data: dict[str, Any], rng: random.Random) -> str:
     if roll < 0.3:
         table = data["disturbance"] = copy.deepcopy(rng.choice(DISTURBANCES))
         return f"disturbance {table['type']}" + _spoil(table, rng)
+    if roll < 0.38 and isinstance(data.get("robot"), dict):
+        key, value = rng.choice(XACRO_ARGS), rng.choice(XACRO_VALUES)
+        data["robot"]["xacro_args"] = {key: value}
+        return f"xacro {key} = {value!r}"
     value = copy.deepcopy(rng.choice(HOSTILE))
     parent[last] = value
     return f"{place} = {value!r}"

@@ -247,7 +247,7 @@ a_link1 = {{ dist = "grid", values = [1.0, -1.0] }}   # -1: not a mass
     rows = {row["sample"]: row for row in load_table(out)}
     assert [rows[i]["status"] for i in range(4)] == ["ok", "error", "diverged", "error"]
     assert rows[0]["rms_m"] > 0 and rows[0]["error"] is None
-    assert "InvalidParameterError" in rows[1]["error"] and "mass" in rows[1]["error"]
+    assert "ScenarioError" in rows[1]["error"] and "mass_scale" in rows[1]["error"]
     assert "diverged" in rows[2]["error"] and rows[2]["diverged_at_s"] < 0.01
     assert rows[2]["rms_m"] is not None  # metrics of the partial run
     summary = (out / "summary.md").read_text()
