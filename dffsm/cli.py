@@ -508,16 +508,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         Exit status: 0 on success, 2 on bad input.
     """
     args = build_parser().parse_args(argv)
-    # warnings wait for the outcome: a run that ends in a clean error prints one line
-    with warnings.catch_warnings(record=True) as caught:
-        try:
+    # warnings wait for the outcome: a run that ends in a clean error prints one line.
+    # They are shown once the recorder is gone (inside it, showing one records it again).
+    try:
+        with warnings.catch_warnings(record=True) as caught:
             status = int(args.func(args))
-        except DffsmError as exc:
-            _report(exc, caught, verbose=args.verbose)
-            return 2
-        except BaseException:
-            _replay(caught)
-            raise
+    except DffsmError as exc:
+        _report(exc, caught, verbose=args.verbose)
+        return 2
+    except BaseException:
+        _replay(caught)
+        raise
     _replay(caught)
     return status
 
@@ -536,9 +537,7 @@ def _report(exc: DffsmError, caught: Sequence[warnings.WarningMessage], *, verbo
         print(f"dffsm: error: {first}{hint}", file=sys.stderr)
         return
     print(f"dffsm: error: {first}", file=sys.stderr)
-    sys.stderr.write("".join(traceback.format_exception(exc)))
-    for line in rest:
-        print(line, file=sys.stderr)
+    sys.stderr.write("".join(traceback.format_exception(exc)))  # ends with the whole message
     if exc.detail:
         print(f"detail:\n{exc.detail.rstrip()}", file=sys.stderr)
     _replay(caught)

@@ -168,3 +168,30 @@ def test_cli_a_broken_robot_run_prints_one_line_and_exits_2(tmp_path, paper_urdf
     loud = _cli("--verbose", *args, cwd=tmp_path)
     assert loud.returncode == 2
     assert "Traceback" in loud.stderr and "joint.cpp" in loud.stderr
+
+
+def test_cli_warnings_before_a_clean_error_wait_behind_verbose(monkeypatch, capsys, recwarn):
+    import warnings
+
+    from dffsm import cli
+
+    def failing(args):
+        warnings.warn("overflow encountered in dot", RuntimeWarning, stacklevel=1)
+        raise dffsm.DffsmError("what to fix\nwhat came before")
+
+    monkeypatch.setattr(cli, "_list", failing)
+    assert cli.main(["list"]) == 2
+    assert capsys.readouterr().err == "dffsm: error: what to fix (dffsm --verbose shows more)\n"
+    assert not [w for w in recwarn if "overflow" in str(w.message)]
+    with pytest.warns(RuntimeWarning, match="overflow encountered in dot"):
+        assert cli.main(["--verbose", "list"]) == 2
+    err = capsys.readouterr().err
+    assert "what came before" in err and "Traceback" in err
+
+    def working(args):
+        warnings.warn("kept on success", RuntimeWarning, stacklevel=1)
+        return 0
+
+    monkeypatch.setattr(cli, "_list", working)
+    with pytest.warns(RuntimeWarning, match="kept on success"):
+        assert cli.main(["list"]) == 0
