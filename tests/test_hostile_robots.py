@@ -174,6 +174,7 @@ def test_cli_warnings_before_a_clean_error_wait_behind_verbose(monkeypatch, caps
     import warnings
 
     from dffsm import cli
+    from dffsm.exceptions import DffsmWarning
 
     def failing(args):
         warnings.warn("overflow encountered in dot", RuntimeWarning, stacklevel=1)
@@ -195,3 +196,14 @@ def test_cli_warnings_before_a_clean_error_wait_behind_verbose(monkeypatch, caps
     monkeypatch.setattr(cli, "_list", working)
     with pytest.warns(RuntimeWarning, match="kept on success"):
         assert cli.main(["list"]) == 0
+
+    def own_warning(args):
+        warnings.warn("joint a_joint1 past its limit", DffsmWarning, stacklevel=1)
+        raise dffsm.DffsmError("what to fix")
+
+    monkeypatch.setattr(cli, "_list", own_warning)
+    capsys.readouterr()
+    assert cli.main(["list"]) == 2  # dffsm's own one-line warnings are meant to be seen
+    assert capsys.readouterr().err == (
+        "dffsm: warning: joint a_joint1 past its limit\ndffsm: error: what to fix\n"
+    )

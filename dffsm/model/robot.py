@@ -36,13 +36,11 @@ from ..exceptions import (
     ShapeError,
     UnknownNameError,
 )
-from .description import (
-    dual_ur5_urdf,
-    read_description,
-    robots_dir,
-)
+from .description import read_description, robots_dir
 from .kinematics import VirtualManipulator
+from .onboard import check_planar_root, lock_joints, resolve_end_effectors
 from .reduced import ReducedDynamics, ReducedModel
+from .shipped import dual_ur5_urdf
 from .validation import check_description, check_inertia, check_mass_matrix
 
 __all__ = [
@@ -485,18 +483,23 @@ def robot_from_urdf(
     urdf: str,
     *,
     root: str = "planar",
-    end_effectors: Sequence[str] = ("a_ee", "b_ee"),
+    end_effectors: Sequence[str] | None = None,
     task: str = "position",
     source: str = "<string>",
+    locked_joints: Sequence[str] | Mapping[str, float] = (),
 ) -> FreeFloatingRobot:
     """Build a robot from URDF text.
 
     Args:
         urdf: URDF XML; its root link becomes the base.
-        root: ``"planar"`` (x, y, yaw) or ``"free-flyer"`` (6 DoF) root joint.
-        end_effectors: Frame names of the end effectors (two or more).
+        root: ``"planar"`` (x, y, yaw) or ``"free-flyer"`` (6 DoF) root joint; a
+            planar root is refused on a robot whose arm joints leave the base's xy plane.
+        end_effectors: Frame names of the end effectors (two or more); None:
+            ``a_ee, b_ee``.
         task: ``"position"`` or ``"pose"``.
         source: Where the text came from, for messages.
+        locked_joints: Arm joints to freeze (Pinocchio's ``buildReducedModel``):
+            names, locked at the neutral configuration (0), or names -> values [rad or m].
 
     Returns:
         The robot.
@@ -523,6 +526,10 @@ def robot_from_urdf(
         raise error from failure
     if urdfdom.text:  # a warning on a model that did build: pass it on
         sys.stderr.write(urdfdom.text)
+    model = lock_joints(model, locked_joints, source)
+    if root == "planar":
+        check_planar_root(model, source)
+    end_effectors = resolve_end_effectors(model, end_effectors, source)
     return FreeFloatingRobot(
         model, root=root, task=task, end_effectors=end_effectors, urdf=urdf, source=source
     )
@@ -532,9 +539,10 @@ def load_robot(
     path: str | Path,
     *,
     root: str | None = None,
-    end_effectors: Sequence[str] = ("a_ee", "b_ee"),
+    end_effectors: Sequence[str] | None = None,
     task: str = "position",
     xacro_args: Mapping[str, object] | None = None,
+    locked_joints: Sequence[str] | Mapping[str, float] = (),
 ) -> FreeFloatingRobot:
     """Load a free-floating robot from a URDF or xacro file, or a shipped robot by name.
 
@@ -543,10 +551,14 @@ def load_robot(
             (``"paper"``: the paper's planar dual-arm robot; ``"dual-ur5"``: two
             UR5 arms from example-robot-data on a 1 m box).
         root: ``"planar"`` or ``"free-flyer"``; by default the shipped robot's
-            own, ``"planar"`` for files.
-        end_effectors: End-effector frame names, two or more, in task order.
+            own, ``"planar"`` for files. A planar root is refused on a robot whose
+            arm joints do not all turn about axes parallel to the base's z.
+        end_effectors: End-effector frame names, two or more, in task order;
+            None: ``a_ee, b_ee`` (the error then lists each arm's leaf frames).
         task: ``"position"`` or ``"pose"``.
         xacro_args: xacro argument values (``.xacro`` files and ``"paper"``).
+        locked_joints: Arm joints to freeze, e.g. a Panda's fingers: names
+            (locked at the neutral configuration, 0) or names -> values [rad or m].
 
     Returns:
         The robot.
@@ -555,7 +567,10 @@ def load_robot(
         RobotDescriptionError: The file is missing, not URDF/xacro, or invalid.
         XacroArgumentError: A xacro argument the file does not declare.
         InertiaError: A non-positive mass or a non-positive-definite inertia.
-        UnknownNameError: An end-effector frame that does not exist (lists the frames).
+        EndEffectorError: An end-effector frame that does not exist (lists each
+            arm's candidate tool frames).
+        UnsupportedJointError: A planar root on a spatial robot.
+        UnknownNameError: A locked joint that is not an arm joint.
         InvalidOptionError: An unsupported root or task.
         InvalidParameterError: Fewer than two end effectors.
     """
@@ -571,7 +586,12 @@ def load_robot(
                     "dual-ur5 is composed in Python and takes no xacro arguments", key
                 )
             return robot_from_urdf(
-                urdf, root=root, end_effectors=end_effectors, task=task, source="dual-ur5"
+                urdf,
+                root=root,
+                end_effectors=end_effectors,
+                task=task,
+                source="dual-ur5",
+                locked_joints=locked_joints,
             )
     elif Path(key).suffix == "" and not Path(key).is_file():
         raise RobotDescriptionError(
@@ -583,5 +603,10 @@ def load_robot(
     _root_joint(root)  # reject a bad root before reading any file
     urdf = read_description(path, xacro_args)
     return robot_from_urdf(
-        urdf, root=root, end_effectors=end_effectors, task=task, source=str(path)
+        urdf,
+        root=root,
+        end_effectors=end_effectors,
+        task=task,
+        source=str(path),
+        locked_joints=locked_joints,
     )
