@@ -442,9 +442,9 @@ class BandLimitedDisturbance(Disturbance):
     Attributes:
         rms: RMS torque per joint [N m].
         cutoff: Highest frequency [Hz].
-        n: Number of joints, 1 to :data:`MAX_JOINTS`.
+        n: Number of joints, 1 to 1000 (MAX_JOINTS).
         seed: Random seed.
-        components: Sinusoids per joint, 1 to :data:`MAX_COMPONENTS`.
+        components: Sinusoids per joint, 1 to 10000 (MAX_COMPONENTS).
     """
 
     rms: tuple[float, ...]
