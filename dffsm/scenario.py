@@ -538,9 +538,15 @@ def check_control(control: ControlConfig) -> None:
         value = getattr(control, name)
         if not (_is_number(value) and value > 0):
             raise ScenarioError(f"control.{name}", f"{value!r} must be a positive number")
-    if control.duration > refs.MAX_TIME:  # also keeps duration x rate finite
+    if control.duration > refs.MAX_TIME:  # with the rate's bound, keeps duration x rate finite
         raise ScenarioError(
             "control.duration", f"{control.duration!r} s is beyond {refs.MAX_TIME:g} s (11 days)"
+        )
+    if control.rate > 1.0 / RK4_STEP_RANGE[0]:
+        raise ScenarioError(
+            "control.rate",
+            f"{control.rate!r} Hz is beyond {1.0 / RK4_STEP_RANGE[0]:g} Hz: the plant's RK4 step "
+            f"cannot be shorter than {RK4_STEP_RANGE[0]:g} s",
         )
     if int(round(control.duration * control.rate)) < 1:
         raise ScenarioError(

@@ -239,10 +239,11 @@ def test_band_limited_within_its_bounds_still_builds():
         (_set("initial", offsets=[[0.0, 2e3], [0.0, 0.0]]), r"initial.offsets: .* within 1000 m"),
         (_set("initial", base_yaw=90.0), r"initial.base_yaw: \[90.0\]: give angles within \+-2 pi"),
         (_set("control", duration=1e308), r"control.duration: 1e\+308 s is beyond 1e\+06 s"),
+        (_set("control", rate=1e308), r"control.rate: 1e\+308 Hz is beyond 1e\+06 Hz"),
     ],
-    ids=["base-far", "offset-far", "yaw-degrees", "duration-huge"],
+    ids=["base-far", "offset-far", "yaw-degrees", "duration-huge", "rate-huge"],
 )
 def test_the_start_and_the_run_length_are_bounded(edit, match):
-    """Found by benchmarks/fuzz_inputs.py: an IK from 1e300 m overflowed, 1e308 s did too."""
+    """Found by benchmarks/fuzz_inputs.py: an IK from 1e300 m overflowed, 1e308 s or Hz did too."""
     with pytest.raises(ScenarioError, match=match):
         _with(edit)
