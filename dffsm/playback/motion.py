@@ -170,9 +170,9 @@ def base_pose(result: Result, path: str | Path, dpi: float = DPI) -> Path:
 
 
 def momentum(result: Result, path: str | Path, dpi: float = DPI) -> Path:
-    """Plot the momentum conjugate to the base over time: linear and angular parts.
+    """Plot the centroidal momentum over time (world axes, about the CoM): linear and angular.
 
-    It starts at zero and is conserved, so what is drawn is the integration's drift.
+    It is conserved, so what moves is the integration's drift (docs/math.md 10.1).
 
     Args:
         result: The run.
@@ -200,7 +200,8 @@ def momentum(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     for ax in (ax_l, ax_a):
         ax.grid(True, alpha=0.4)
         ax.legend(fontsize="small", loc="upper right")
-    return save_figure(fig, path, title(result, "momentum conjugate to the base"), dpi)
+    name = "centroidal momentum (world axes, about the CoM)"
+    return save_figure(fig, path, title(result, name), dpi)
 
 
 def has_jhat_error(result: Result) -> bool:

@@ -36,7 +36,8 @@ from ..scenario import Scenario, check_control, check_rk4_step, expand_scales
 from . import fused
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
-from .start import initial_state, scenario_reference, scenario_robot
+from .reach import reach_problem
+from .start import initial_state, initial_velocity, scenario_reference, scenario_robot
 
 __all__ = ["LOOPS", "SimulationDiverged", "build", "initial_state", "simulate"]
 
@@ -99,8 +100,9 @@ def build(
     )
     reference = scenario_reference(scenario, robot)
     controller = make_controller(scenario, robot, reference, 1.0 / control.rate)
-    q0, v0 = initial_state(robot, scenario, reference)
+    q0, _ = initial_state(robot, scenario, reference)
     warn_start_limits(robot, q0)
+    v0 = initial_velocity(true_robot, scenario, q0)
     return robot, plant, controller, reference, q0, v0
 
 
@@ -236,6 +238,11 @@ def simulate(
         info["loop_s"] = time.perf_counter() - start
     bar.close()
     info["wall_time"] = time.perf_counter() - start
+    if problem is None and (scenario.initial.momentum or scenario.initial.base_velocity):
+        # a drifting base can carry the paths out of reach: the run cannot track past that
+        found = reach_problem(plant.robot, log["q"][:done], log["x_des"][:done])
+        if found is not None:
+            done, problem = found[0], ("x_des", found[1])
     arrays: dict[str, Any] = {key: val[:done] for key, val in log.items()}
     result = Result(**arrays, info=info)
     if problem is not None:
@@ -437,7 +444,6 @@ def _object_loop(
     log_t, log_q, log_v, log_tau = log["t"], log["q"], log["v"], log["tau"]
     log_x, log_xd, log_delta, log_dhat = log["x"], log["x_des"], log["delta"], log["delta_hat"]
     log_theta, log_mom = log["theta_hat"], log["momentum"]
-    true_model, true_data = plant.model, plant.data
     oracle = _TrueDisturbance(robot)
     exact_x = plant.noise[2] == 0
     for k in range(len(times)):
@@ -464,7 +470,7 @@ def _object_loop(
         log_xd[k] = reference.evaluate(t)[0]
         if p:
             log_theta[k] = ctrl.theta_hat
-        log_mom[k] = pin.crba(true_model, true_data, q)[:nb] @ v
+        log_mom[k] = plant.momentum()
         a = plant.step(tau, h)
         log_delta[k] = oracle(q, v, a[nb:], tau)
         done = k + 1

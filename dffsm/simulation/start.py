@@ -1,5 +1,9 @@
 """The start of a run: a scenario's nominal robot, its checked paths and the initial state.
 
+The arms start at rest relative to the base; the base at rest (zero momentum)
+or moving as ``[initial] momentum`` or ``base_velocity`` says (docs/math.md
+section 10), :func:`initial_velocity`.
+
 Shared by :func:`~dffsm.simulation.runner.build` and ``dffsm check``
 (:mod:`dffsm.simulation.check`), so both see the same robot and the same start.
 """
@@ -14,9 +18,9 @@ import pinocchio as pin
 from ..model.reduced import ReducedModel
 from ..model.robot import FreeFloatingRobot, load_robot
 from ..references import TaskReference
-from ..scenario import Scenario, ScenarioError
+from ..scenario import Scenario, ScenarioError, check_initial_motion
 
-__all__ = ["initial_state", "scenario_reference", "scenario_robot"]
+__all__ = ["initial_state", "initial_velocity", "scenario_reference", "scenario_robot"]
 
 
 def _resolve(base: Path, path: str) -> str:
@@ -112,6 +116,37 @@ def initial_state(
             f"at {pos.tolist()} m; move the paths or the base, or change joint_guess",
         )
     return q, np.zeros(robot.nv)
+
+
+def initial_velocity(
+    plant_robot: FreeFloatingRobot, scenario: Scenario, q0: np.ndarray
+) -> np.ndarray:
+    """The plant's start velocity: arms at rest, the base as ``[initial]`` sets it.
+
+    ``initial.momentum`` is the true plant's world-frame centroidal momentum
+    (docs/math.md section 10.1), so the base twist carrying it comes from the
+    plant's own (perturbed) model; ``initial.base_velocity`` is the base twist itself.
+
+    Args:
+        plant_robot: The true (plant) robot.
+        scenario: The scenario.
+        q0: The start configuration.
+
+    Returns:
+        ``v0`` (nv) [m/s, rad/s]; zeros when neither key is given.
+
+    Raises:
+        ScenarioError: If either key has the wrong length for the robot's root.
+    """
+    init = scenario.initial
+    check_initial_motion(init, plant_robot.root)
+    v0 = np.zeros(plant_robot.nv)
+    if init.momentum:
+        h = np.asarray(init.momentum, dtype=float)
+        v0 = plant_robot.reduced_dynamics(q0, np.zeros(plant_robot.n), momentum=h).nu
+    elif init.base_velocity:
+        v0[: plant_robot.nb] = init.base_velocity
+    return v0
 
 
 def scenario_robot(scenario: Scenario) -> FreeFloatingRobot:

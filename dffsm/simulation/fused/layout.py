@@ -76,7 +76,7 @@ FLOAT_REGIONS = (
     "mass_true",  # true body masses (nbod) [kg]
     "com_true",  # true body CoMs in their frames (nbod x 3) [m]
     "inertia_true",  # true rotational inertias about the CoMs, body frames (nbod x 9)
-    "mom",  # momentum conjugate to the base at the plant state (nb)
+    "mom",  # world-frame centroidal momentum at the plant state (nb)
     "om_t",  # scratch: true body angular velocities, world (nbod x 3)
     "vo_t",  # scratch: true body-origin velocities, world (nbod x 3)
     "R",  # body rotations (nbod x 9): the reading's, then the nominal ones if asked
