@@ -12,6 +12,7 @@ import math
 import os
 import sys
 import time
+import traceback
 import warnings
 from collections.abc import Sequence
 from dataclasses import asdict
@@ -504,6 +505,13 @@ def build_parser() -> argparse.ArgumentParser:
         prog="dffsm", description="Dual-arm free-floating space manipulators."
     )
     parser.add_argument("--version", action="version", version=f"dffsm {__version__}")
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="on an error, print its traceback and the detail (library output, warnings) "
+        "behind the one-line message",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     _add_model_commands(sub)
     _add_run_commands(sub)
@@ -739,16 +747,51 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     _CLOCK["main"] = time.perf_counter()
     args = build_parser().parse_args(argv)
+    # warnings wait for the outcome: a run that ends in a clean error prints one line.
+    # They are shown once the recorder is gone (inside it, showing one records it again).
     with warnings.catch_warnings():  # restores the hook for a caller of main()
         warnings.showwarning = _one_line_warning
         try:
-            status = int(args.func(args))
+            with warnings.catch_warnings(record=True) as caught:
+                status = int(args.func(args))
         except DffsmError as exc:
-            print(f"dffsm: error: {exc}", file=sys.stderr)
+            _report(exc, caught, verbose=args.verbose)
             return 2
+        except BaseException:
+            _replay(caught)
+            raise
+        _replay(caught)
     if argv is None and args.command in _ENDS_AT_ONCE:
         _end_process(status)
     return status
+
+
+def _replay(caught: Sequence[warnings.WarningMessage]) -> None:
+    for w in caught:
+        warnings.showwarning(w.message, w.category, w.filename, w.lineno, w.file, w.line)
+
+
+def _report(exc: DffsmError, caught: Sequence[warnings.WarningMessage], *, verbose: bool) -> None:
+    """One line for the error; with ``--verbose`` also its traceback and what it kept quiet.
+
+    dffsm's own warnings (one line each, meant for the user) are shown either way;
+    other libraries' warnings only with ``--verbose``.
+    """
+    from .exceptions import DffsmWarning
+
+    own = [w for w in caught if issubclass(w.category, DffsmWarning)]
+    others = [w for w in caught if not issubclass(w.category, DffsmWarning)]
+    _replay(own)
+    first, *rest = str(exc).splitlines() or [type(exc).__name__]
+    if not verbose:
+        hint = " (dffsm --verbose shows more)" if rest or exc.detail or others else ""
+        print(f"dffsm: error: {first}{hint}", file=sys.stderr)
+        return
+    print(f"dffsm: error: {first}", file=sys.stderr)
+    sys.stderr.write("".join(traceback.format_exception(exc)))  # ends with the whole message
+    if exc.detail:
+        print(f"detail:\n{exc.detail.rstrip()}", file=sys.stderr)
+    _replay(others)
 
 
 #: Commands whose process ends as soon as they have written and printed everything.

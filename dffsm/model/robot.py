@@ -20,6 +20,7 @@ Conventions:
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .._stderr import capture_stderr
 from ..exceptions import (
     InvalidOptionError,
     InvalidParameterError,
@@ -34,11 +36,12 @@ from ..exceptions import (
     ShapeError,
     UnknownNameError,
 )
-from .description import check_description, check_inertia, read_description, robots_dir
+from .description import read_description, robots_dir
 from .kinematics import VirtualManipulator
 from .onboard import check_planar_root, lock_joints, resolve_end_effectors
 from .reduced import ReducedDynamics, ReducedModel
 from .shipped import dual_ur5_urdf
+from .validation import check_description, check_inertia, check_mass_matrix
 
 __all__ = [
     "BUILTIN_ROBOTS",
@@ -146,6 +149,7 @@ class FreeFloatingRobot:
         self.bodies = tuple(self._bodies())
         for body in self.bodies:
             check_inertia(source, body.name, body.mass, np.array(body.inertia))
+        check_mass_matrix(model, source)
 
     # ------------------------------------------------------------------ description
     def _bodies(self) -> list[Body]:
@@ -542,10 +546,21 @@ def robot_from_urdf(
     if task not in TASKS:
         raise InvalidOptionError("task", task, TASKS)
     check_description(urdf, source)
-    try:
-        model = pin.buildModelFromXML(urdf, joint)
-    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with C++ text
-        raise RobotDescriptionError(f"Pinocchio could not build {source}: {exc}", source) from exc
+    with capture_stderr() as urdfdom:  # its complaints go to fd 2, not into the exception
+        try:
+            model = pin.buildModelFromXML(urdf, joint)
+        except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with C++ text
+            failure: Exception | None = exc
+        else:
+            failure = None
+    if failure is not None:
+        error = RobotDescriptionError(
+            f"Pinocchio could not build {source}: {urdfdom.first_error() or failure}", source
+        )
+        error.detail = f"{urdfdom.text}{failure}"
+        raise error from failure
+    if urdfdom.text:  # a warning on a model that did build: pass it on
+        sys.stderr.write(urdfdom.text)
     model = lock_joints(model, locked_joints, source)
     if root == "planar":
         check_planar_root(model, source)
