@@ -20,7 +20,15 @@ import numpy as np
 
 from .exceptions import DffsmError
 
-__all__ = ["SCHEMA", "Result", "ResultError", "load_result", "write_atomic"]
+__all__ = [
+    "SCHEMA",
+    "OutputError",
+    "Result",
+    "ResultError",
+    "load_result",
+    "make_folder",
+    "write_atomic",
+]
 
 #: Array name -> (shape, unit, meaning). N is the number of control ticks.
 SCHEMA: dict[str, tuple[str, str, str]] = {
@@ -54,6 +62,43 @@ class ResultError(DffsmError):
         self.path = path
 
 
+class OutputError(DffsmError):
+    """A file or folder that cannot be written (read-only, full disk, a file in the way...).
+
+    Attributes:
+        path: The file or folder.
+        cause: The operating system's error.
+    """
+
+    def __init__(self, path: str | Path, cause: OSError, folder: bool = False) -> None:
+        """Build the message from the path and the cause."""
+        reason = cause.strerror or str(cause)
+        what = f"use {path} as the output folder" if folder else f"write {path}"
+        super().__init__(f"cannot {what}: {reason}")
+        self.path = str(path)
+        self.cause = cause
+
+
+def make_folder(path: str | Path) -> Path:
+    """Create an output folder (and its parents) if missing.
+
+    Args:
+        path: The folder.
+
+    Returns:
+        The folder.
+
+    Raises:
+        OutputError: If it cannot be made (a file in the way, no permission...).
+    """
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # a file in the way ("File exists", "Not a directory"), ...
+        raise OutputError(folder, exc, folder=True) from exc
+    return folder
+
+
 @dataclass
 class Result:
     """One closed-loop run, sampled at the control ticks.
@@ -77,9 +122,13 @@ class Result:
             loop and putting the result together), ``startup_s`` [s] (model
             building and kernel loading, before both), ``kernels_s`` [s] (the
             part of it spent loading, or on a first run compiling, the
-            kernels), ``diverged`` (a message, when the run stopped early) and
-            ``robot_file`` (``path``: the robot file, absolute; ``sha256``: the hash
-            of its URDF text, xacro expanded).
+            kernels), ``diverged`` (a message, when the run stopped early or
+            failed a self-check), ``log_every`` (ticks per logged sample),
+            ``simulated_time`` [s] (the ticks run, times the period), ``events``
+            (singularity and joint-limit notices,
+            :func:`dffsm.simulation.checks.arm_events`) and ``robot_file``
+            (``path``: the robot file, absolute; ``sha256``: the hash of its
+            URDF text, xacro expanded).
         folder: The folder it was read from (:func:`load_result`; empty for a new
             run): a re-load finds a robot file copied along with the result there.
     """
@@ -136,7 +185,8 @@ class Result:
         duration = float(self.t[-1] - self.t[0]) if len(self.t) > 1 else 0.0
         h = float(self.info.get("control_period", 0.0))
         wall = float(self.info.get("wall_time", float("nan")))
-        simulated = duration + h
+        # with log_every > 1 the log's span is not the run's
+        simulated = float(self.info.get("simulated_time", duration + h))
         out: dict[str, Any] = {
             "tracking_error_m": {
                 name: {
@@ -166,7 +216,8 @@ class Result:
             "steps": len(self.t),
         }
         out["outputs"] = list(self.outputs)
-        keys = ("controller", "loop", "seed", "robot", "robot_file", "diverged", "versions")
+        keys = ("controller", "loop", "seed", "robot", "robot_file", "diverged", "events",
+                "events_not_listed", "log_every", "versions")  # fmt: skip
         for key in (*keys, "scenario"):
             if key in self.info:
                 out[key] = self.info[key]
@@ -180,9 +231,12 @@ class Result:
 
         Returns:
             The files written.
+
+        Raises:
+            OutputError: If the folder or a file cannot be written (nothing
+                partial is left behind).
         """
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
+        folder = make_folder(folder)
         arrays = {name: getattr(self, name) for name in SCHEMA}
         arrays["info"] = np.array(json.dumps(self.info, default=_json_default))
         npz = folder / "result.npz"
@@ -205,16 +259,26 @@ def write_atomic(path: Path, write: Any, binary: bool = False) -> None:
         path: Destination.
         write: Callable receiving the open file.
         binary: Open in binary mode.
+
+    Raises:
+        OutputError: If the file cannot be written (a read-only folder, a full
+            disk, a folder in the way); the temporary file is removed.
     """
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    path = Path(path)
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as exc:
+        raise OutputError(path, exc) from exc
     try:
         with os.fdopen(fd, "wb" if binary else "w") as fh:
             write(fh)
         # mkstemp makes the file owner-only; give it the permissions open() would
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            raise OutputError(path, exc) from exc
         raise
 
 

@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..results import Result, write_atomic
+from ..results import Result, make_folder, write_atomic
 from .backend import packb
 from .frames import EXPORT_FPS
 from .page import EMBEDDED_BOOT, render_page, viewer_js
@@ -109,6 +109,6 @@ def to_html(
     scene = build_scene(result, fps=fps, speed=speed, loop=loop, robot=robot, title=title)
     text = scene_html(scene)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    make_folder(path.parent)
     write_atomic(path, lambda fh: fh.write(text.encode("utf-8")), binary=True)
     return path

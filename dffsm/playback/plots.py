@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import DffsmError
-from ..results import Result, write_atomic
+from ..results import Result, make_folder, write_atomic
 
 __all__ = [
     "compare_errors",
@@ -106,7 +106,7 @@ def save_figure(fig: Any, path: str | Path, title: str | None = None) -> Path:
     fig.tight_layout()
     plt = pyplot()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    make_folder(path.parent)
     try:
         write_atomic(path, lambda fh: fig.savefig(fh, format="png", dpi=DPI), binary=True)
     finally:
@@ -272,8 +272,7 @@ def save_all(result: Result, folder: str | Path) -> list[Path]:
     Returns:
         The files written, in that order.
     """
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = make_folder(folder)
     written = [
         tracking(result, folder / "tracking.png"),
         torques(result, folder / "torques.png"),

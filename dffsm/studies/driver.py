@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..results import write_atomic
+from ..results import make_folder, write_atomic
 from .executors import Executor
 from .figures import error_plots
 from .metrics import RANK_METRIC
@@ -125,12 +125,21 @@ def run_sweep(
 
     Raises:
         SweepError: If the folder holds another sweep (or runs, without ``resume``).
+        OutputError: If the folder or a file in it cannot be written.
     """
-    out = Path(out)
+    out = make_folder(out)
     state = folder_state(spec, out, resume)
     tasks = spec.tasks()
-    done = done_runs(out)  # empty unless resuming: folder_state refuses records otherwise
+    # empty unless resuming: folder_state refuses records otherwise
+    done, bad = done_runs(out, state["fingerprint"]["hash"])
     pending = [t for t in tasks if t.run_id not in done]
+    if bad and not quiet:
+        for path in bad:
+            print(
+                f"sweep: {path.relative_to(out)} is not a whole record of this sweep "
+                "(cut short, or edited); that run is done again",
+                file=sys.stderr,
+            )
     skipped = len(tasks) - len(pending)
     write_json(out / "sweep.json", state)
     start = time.perf_counter()

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import DffsmError
-from ..results import write_atomic
+from ..results import make_folder, write_atomic
 from ..scenario import load_scenario
 from ..toml_files import TomlError, read_toml
 from .errors import TuneError
@@ -270,5 +270,5 @@ class Objective:
         for row in self.log:
             writer.writerow([repr(v) if isinstance(v, float) else v for v in row.values()])
         text = buf.getvalue()
-        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        make_folder(self.log_path.parent)
         write_atomic(self.log_path, lambda fh: fh.write(text))

@@ -14,18 +14,20 @@ from typing import Any
 
 import numpy as np
 
-from ..results import write_atomic
+from ..results import make_folder, write_atomic
 from .errors import SweepError
 from .runs import RunTask
 from .scenario_files import export_record
 from .spec import SweepSpec
 
 __all__ = [
+    "RECORD_KEYS",
     "done_runs",
     "export_run",
     "folder_state",
     "load_records",
     "read_json",
+    "valid_record",
     "write_json",
     "write_record",
 ]
@@ -120,18 +122,56 @@ def folder_state(spec: SweepSpec, out: Path, resume: bool) -> dict[str, Any]:
     }
 
 
-def done_runs(out: Path) -> set[str]:
-    """The ids of the runs that have a record (creating the folder of records).
+#: What every record holds (:func:`~dffsm.studies.runs.execute`, and the sweep's fingerprint).
+RECORD_KEYS = ("run_id", "sample", "controller", "seed", "values", "status", "error",
+               "metrics", "run_time_s", "scenario", "fingerprint")  # fmt: skip
+
+
+def valid_record(rec: Any, run_id: str, fingerprint: str | None = None) -> bool:
+    """Whether a record read back is a whole record of that run (of that sweep).
+
+    A record is written atomically, but a disk that filled up, a copy cut
+    short or a hand edit can still leave one that is not.
+
+    Args:
+        rec: What :func:`read_json` returned.
+        run_id: The run the file is named after.
+        fingerprint: The sweep's fingerprint hash (None: not checked).
+
+    Returns:
+        True if it has every key, names that run, and (if given) the fingerprint.
+    """
+    return (
+        isinstance(rec, dict)
+        and all(key in rec for key in RECORD_KEYS)
+        and rec["run_id"] == run_id
+        and isinstance(rec["metrics"], dict)
+        and isinstance(rec["values"], dict)
+        and (fingerprint is None or rec["fingerprint"] == fingerprint)
+    )
+
+
+def done_runs(out: Path, fingerprint: str | None = None) -> tuple[set[str], list[Path]]:
+    """The runs that have a valid record, and the record files that are not valid.
+
+    Creates the folder of records if missing.
 
     Args:
         out: The sweep folder.
+        fingerprint: The sweep's fingerprint hash (None: not checked).
 
     Returns:
-        The run ids.
+        ``(run ids, bad files)``: a bad file's run is to be redone (its new
+        record replaces the file).
     """
-    runs_dir = _runs_dir(out)
-    runs_dir.mkdir(parents=True, exist_ok=True)
-    return {p.stem for p in runs_dir.glob("*.json")}
+    runs_dir = make_folder(_runs_dir(out))
+    done, bad = set(), []
+    for path in sorted(runs_dir.glob("*.json")):
+        if valid_record(read_json(path), path.stem, fingerprint):
+            done.add(path.stem)
+        else:
+            bad.append(path)
+    return done, bad
 
 
 def write_record(out: Path, rec: dict[str, Any]) -> None:
@@ -158,7 +198,7 @@ def load_records(out: Path, tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
     records = []
     for task in tasks:
         rec = read_json(runs_dir / f"{task.run_id}.json")
-        if rec is not None:
+        if rec is not None and valid_record(rec, task.run_id):
             records.append(rec)
     return records
 

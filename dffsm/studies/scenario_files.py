@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import DffsmError
-from ..results import write_atomic
+from ..results import make_folder, write_atomic
 from ..scenario import Scenario
 from .values import plain
 
@@ -48,7 +48,7 @@ def write_scenario(
     comment = "".join(f"# {line}\n" for line in header.splitlines())
     text = comment + tomli_w.dumps(tables)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    make_folder(path.parent)
     write_atomic(path, lambda fh: fh.write(text))
     return path
 
@@ -117,7 +117,7 @@ def write_worst(
     keep = set()
     for runs in worst.values():
         for rec in runs:
-            worst_dir.mkdir(exist_ok=True)
+            make_folder(worst_dir)
             header = (
                 f"Run {rec['run_id']} of the sweep {sweep_source or '(in memory)'} "
                 f"(sample {rec['sample']}, seed {rec['seed']}, {rec['status']}).\n"
