@@ -138,9 +138,10 @@ def _theta_note(robot: FreeFloatingRobot) -> str:
 def _run(args: argparse.Namespace) -> int:
     from .playback.plots import save_all
     from .scenario import load_scenario
+    from .simulation.checks import describe as describe_event
     from .simulation.runner import SimulationDiverged, simulate
 
-    scenario = load_scenario(args.scenario)
+    scenario = _with_log_every(load_scenario(args.scenario), args.log_every)
     out = _output_folder(args.out)
     try:
         result = simulate(
@@ -169,6 +170,10 @@ def _run(args: argparse.Namespace) -> int:
     if args.html:
         written.append(_write_html(result, args.html))
     summary = result.summary()
+    for event in summary.get("events", []):
+        print(f"notice: {describe_event(event)}")
+    if summary.get("events_not_listed"):
+        print(f"notice: {summary['events_not_listed']} more events (not listed in summary.json)")
     short = summary["simulated_time_s"] <= summary["transient_s"]
     for ee, err in summary["tracking_error_m"].items():
         after = (
@@ -192,14 +197,16 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _with_log_every(scenario: Any, log_every: int | None) -> Any:
+    """The scenario with ``--log-every`` applied (checked with the rest of ``[control]``)."""
+    return scenario if log_every is None else scenario.with_control(log_every=log_every)
+
+
 def _output_folder(path: str) -> Path:
     """Create the output folder up front, so a bad path fails before a long run."""
-    out = Path(path)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise DffsmError(f"cannot use {out} as the output folder: {exc.strerror or exc}") from exc
-    return out
+    from .results import make_folder
+
+    return make_folder(path)
 
 
 def _write_html(result: _Result, path: str) -> Path:
@@ -238,7 +245,7 @@ def _compare(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
     from .simulation.runner import SimulationDiverged, simulate
 
-    scenario = load_scenario(args.scenario)
+    scenario = _with_log_every(load_scenario(args.scenario), args.log_every)
     names = [c for c in args.controllers.split(",") if c]
     for name in names:
         if name not in registry.CONTROLLERS and not registry.is_plugin_spec(name):
@@ -448,6 +455,13 @@ def _add_run_commands(sub: Any) -> None:
     )
     run.add_argument("--seed", type=int, default=None)
     run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    run.add_argument(
+        "--log-every",
+        type=int,
+        default=None,
+        metavar="N",
+        help="override control.log_every: keep every N-th control tick (long runs)",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument(
         "--html", metavar="FILE", default=None, help="also write a self-contained HTML animation"
@@ -476,6 +490,7 @@ def _add_run_commands(sub: Any) -> None:
     cmp.add_argument("--out", required=True)
     cmp.add_argument("--duration", type=float, default=None)
     cmp.add_argument("--seed", type=int, default=None)
+    cmp.add_argument("--log-every", type=int, default=None, metavar="N", help="log every N-th tick")
     cmp.add_argument("--quiet", action="store_true")
     cmp.set_defaults(func=_compare)
 

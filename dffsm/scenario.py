@@ -175,6 +175,13 @@ class ControlConfig:
         seed: Seed (measurement noise, random disturbances).
         estimate_length_scale: Length factors of the model that gives
             ``theta_hat(0)`` (the kinematic uncertainty), as plant scales.
+        log_every: Log every this many control ticks (1: every tick); a long
+            run's memory and ``result.npz`` shrink by this factor.
+        momentum_tolerance: Largest drift of the base-conjugate momentum from
+            its start [kg m/s, kg m^2/s] (per component) before the run stops
+            as failing its self-check.
+        singular_value_limit: An arm whose position Jacobian's smallest singular
+            value falls below this [m/rad] is reported near a singularity (0: no notice).
     """
 
     controller: str = "adsc-smdo"
@@ -184,6 +191,9 @@ class ControlConfig:
     transient: float = 20.0
     seed: int = 0
     estimate_length_scale: Scale = 1.0
+    log_every: int = 1
+    momentum_tolerance: float = 1e-6
+    singular_value_limit: float = 1e-3
 
 
 @dataclass(frozen=True)
@@ -511,9 +521,21 @@ def check_control(control: ControlConfig) -> None:
         )
     if not (_is_number(control.transient) and control.transient >= 0):
         raise ScenarioError("control.transient", f"{control.transient!r} must be >= 0")
-    seed = control.seed
-    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
-        raise ScenarioError("control.seed", f"{seed!r} must be an integer >= 0")
+    for name in ("seed", "log_every"):
+        value = getattr(control, name)
+        low = 0 if name == "seed" else 1
+        if not (isinstance(value, int) and not isinstance(value, bool) and value >= low):
+            raise ScenarioError(f"control.{name}", f"{value!r} must be an integer >= {low}")
+    if not (_is_number(control.momentum_tolerance) and control.momentum_tolerance > 0):
+        raise ScenarioError(
+            "control.momentum_tolerance",
+            f"{control.momentum_tolerance!r} must be a positive number [kg m/s, kg m^2/s]",
+        )
+    if not (_is_number(control.singular_value_limit) and control.singular_value_limit >= 0):
+        raise ScenarioError(
+            "control.singular_value_limit",
+            f"{control.singular_value_limit!r} must be a number >= 0 [m/rad]",
+        )
 
 
 #: The plant's RK4 step, 1 / (control.rate x plant.substeps), must lie within these [s]: a

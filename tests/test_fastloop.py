@@ -492,20 +492,46 @@ def test_computed_torque_state_goes_back_and_forth():
     assert np.array_equal(other.view("c_state")[:mn], ctrl.j_prev.ravel())
 
 
+def _loop_that_ran(scenario, steps=5):
+    plant, loop = _loop_for(scenario, steps)
+    loop.controller.reset(loop.measure_first())
+    loop.load_controller()
+    assert loop.run() == (steps, fastloop.OK)
+    return loop
+
+
 @pytest.mark.parametrize(
     "status, match",
     [
-        (fastloop.BASE_NOT_PD, "base inertia is not positive definite at t=0.003 s"),
         (fastloop.CONTROLLER_FAILED + 1, "AdscController: damped least squares failed at t=0.003"),
         (fastloop.OBSERVER_FAILED + 1, "SlidingModeObserver: M0 is not positive definite"),
         (fastloop.CONTROLLER_FAILED + 7, "AdscController: its compiled step returned 7"),
         (99, "unknown status 99"),
     ],
 )
-def test_model_failures_raise_what_the_object_loop_raises(status, match):
-    _, loop = _loop_for(PAPER)
+def test_step_failures_raise_what_the_object_loop_raises(status, match):
+    """With M* positive definite, a failed step is the step's own failure."""
+    loop = _loop_that_ran(PAPER)
     with pytest.raises(DffsmError, match=match):
         loop.problem(status, 3)
+
+
+def test_lost_definiteness_is_reported_with_the_smallest_eigenvalue():
+    """H_bb or M* not positive definite stops the run as a divergence, with the value."""
+    loop = _loop_that_ran(PAPER)
+    quantity, detail = loop.problem(fastloop.BASE_NOT_PD, 3)
+    assert quantity == "the base inertia H_bb"
+    low = np.linalg.eigvalsh(loop.view("A").reshape(3, 3)).min()
+    assert f"smallest eigenvalue {low:.4g} [kg, kg m^2] (must be > 0)" in detail
+    n = loop.controller.robot.n
+    mr = loop.view("Mr")
+    mr[0] = -2.0  # the first diagonal entry: M* indefinite
+    low = np.linalg.eigvalsh(0.5 * (mr.reshape(n, n) + mr.reshape(n, n).T)).min()
+    assert low < 0
+    assert loop.problem(fastloop.OBSERVER_FAILED + 1, 3) == (
+        "M*",
+        f"is not positive definite: smallest eigenvalue {low:.4g} [kg m^2] (must be > 0)",
+    )
 
 
 def test_entry_points_are_looked_up_for_the_arrays_passed():

@@ -142,13 +142,31 @@ class PlantBase:
             h: Control period [s].
             steps: Number of control periods.
         """
+        self._table = self.disturbance_rows(h, 0, steps)
+        self._table_dt = h / self.substeps
+
+    def disturbance_rows(self, h: float, first: int, steps: int) -> np.ndarray | None:
+        """The disturbance at the RK4 stage times of ``steps`` periods from period ``first``.
+
+        Row ``i`` is ``d((2 first substeps + i) dt / 2)``: the rows of
+        :meth:`tabulate_disturbance`'s table from ``2 first substeps`` on, the
+        same numbers (a long run's fused loop tabulates it a chunk at a time).
+
+        Args:
+            h: Control period [s].
+            first: First period.
+            steps: Number of periods.
+
+        Returns:
+            The rows (2 steps substeps + 1, n) [N m], or None without a disturbance.
+        """
         if self.disturbance is None:
-            self._table = None
-            return
-        dt = h / self.substeps
-        times = np.arange(2 * steps * self.substeps + 1) * (0.5 * dt)
-        self._table = np.asarray(self.disturbance.evaluate_many(times))
-        self._table_dt = dt
+            return None
+        sub = self.substeps
+        # 0.5 * dt as tabulate_disturbance always had it: the same numbers, bit for bit
+        dt = h / sub
+        times = np.arange(2 * first * sub, 2 * (first + steps) * sub + 1) * (0.5 * dt)
+        return np.asarray(self.disturbance.evaluate_many(times))
 
     @property
     def disturbance_table(self) -> tuple[np.ndarray, float] | None:

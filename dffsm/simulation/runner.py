@@ -32,32 +32,17 @@ from ..model.robot import FreeFloatingRobot
 from ..references import TaskReference
 from ..results import Result
 from ..scenario import Scenario, check_control, check_rk4_step, expand_scales
-from . import fused
+from . import checks, fused
+from .checks import SelfCheckFailed, SimulationDiverged
+from .fused.chunked import chunk_ticks, run_chunked
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
 from .start import initial_state, scenario_reference, scenario_robot
 
-__all__ = ["LOOPS", "SimulationDiverged", "build", "initial_state", "simulate"]
+__all__ = ["LOOPS", "SelfCheckFailed", "SimulationDiverged", "build", "initial_state", "simulate"]
 
 #: The loops :func:`simulate` can run.
 LOOPS = ("auto", "fused", "objects")
-
-
-class SimulationDiverged(DffsmError):
-    """The run blew up; the result up to that point is kept.
-
-    Attributes:
-        time: Simulated time of the blow-up [s].
-        quantity: What went bad (``"v"``, ``"tau"``, ...).
-        result: The result up to the last good tick.
-    """
-
-    def __init__(self, time: float, quantity: str, detail: str, result: Result) -> None:
-        """Build the message from the time and the quantity."""
-        super().__init__(f"simulation diverged at t = {time:.4f} s: {quantity} {detail}")
-        self.time = time
-        self.quantity = quantity
-        self.result = result
 
 
 def build(
@@ -194,12 +179,14 @@ def simulate(
         ctrl = _check_instance(instance, robot)
     h = 1.0 / control.rate
     steps = int(round(control.duration * control.rate))
-    _check_memory(robot, plant, steps)
+    every = control.log_every
+    # a long run's fused loop holds its tables a chunk at a time (the object loop, all)
+    chunk = steps if loop == "objects" else chunk_ticks(steps, every)
+    _check_memory(robot, plant, steps, every, chunk)
     plant.reset(q0, v0, 0.0)
-    log = _empty_log(robot, ctrl, steps)
+    log = _empty_log(robot, ctrl, (steps - 1) // every + 1)
     info = _run_info(robot, ctrl, scenario, h, log["theta_hat"].shape[1])
-    times = np.arange(steps) * h
-    plant.tabulate_disturbance(h, steps)
+    plant.tabulate_disturbance(h, chunk)
     t_kernels = time.perf_counter()
     kernels.warm_up()
     kernels_s = time.perf_counter() - t_kernels
@@ -207,53 +194,76 @@ def simulate(
     why_not = "asked for (loop='objects')"
     try:
         if loop != "objects":
-            fast = fused.fused_loop(plant, ctrl, reference, steps, h)
+            fast = fused.fused_loop(plant, ctrl, reference, chunk, h, log_every=every)
             kernels_s += fast.kernels_s
     except UnsupportedRunError as err:
         if loop == "fused":
             raise
         why_not = err.reason
-    if fast is None:
+    times = np.arange(steps) * h if fast is None else None
+    if times is not None:
+        if chunk < steps:
+            plant.tabulate_disturbance(h, steps)
         reference.tabulate(times)  # the object loop reads it tick by tick
     # loading them from numba's disk cache takes well under a second; more is a compile
     info["kernels_s"] = kernels_s
     info["loop"] = "fast" if fast is not None else f"objects: {why_not}"
     info["startup_s"] = time.perf_counter() - t_build
     bar = _Progress(steps, progress)
+    tolerance = control.momentum_tolerance
     start = time.perf_counter()
     if fast is not None:
-        done, status = fast.run(lambda k: bar.update(k, float(times[k])))
+        cols, done, status = run_chunked(
+            fast,
+            reference,
+            steps,
+            lambda k: bar.update(k, k * h),
+            lambda mom, p0: checks.momentum_drift(mom, p0, tolerance) is not None,
+        )
         info["loop_s"] = time.perf_counter() - start
-        cols = fast.columns(done)
         log.update({key: cols[key] for key in log if key != "t"})
-        log["t"] = times[:done].copy()
+        log["t"] = np.arange(0, done, every) * h
         if plant.noise[0] > 0 or plant.noise[1] > 0:
-            _diagnostics(robot, log, cols["a_start"], done)
+            _diagnostics(robot, log, cols["a_start"], len(log["t"]))
         problem = fast.problem(status, done)
     else:
-        done, problem = _object_loop(plant, ctrl, reference, robot, log, times, h, bar)
+        assert times is not None
+        done, problem = _object_loop(plant, ctrl, reference, robot, log, times, h, bar, every)
         info["loop_s"] = time.perf_counter() - start
     bar.close()
     info["wall_time"] = time.perf_counter() - start
-    arrays: dict[str, Any] = {key: val[:done] for key, val in log.items()}
-    result = Result(**arrays, info=info)
+    rows = (done - 1) // every + 1 if done else 0
+    info["simulated_time"] = done * h
+    result = Result(**{key: val[:rows] for key, val in log.items()}, info=info)
     if problem is not None:
         t_bad = done * h
         info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
         raise SimulationDiverged(t_bad, problem[0], problem[1], result)
+    checks.check_momentum(result, control.momentum_tolerance)
+    # notices, not failures: read off the log after the loop (see dffsm.simulation.checks)
+    events = checks.arm_events(robot, result.t, result.q, control.singular_value_limit)
+    info["events"] = events[: checks.MAX_EVENTS]
+    if len(events) > checks.MAX_EVENTS:
+        info["events_not_listed"] = len(events) - checks.MAX_EVENTS
     return result
 
 
-def _check_memory(robot: FreeFloatingRobot, plant: PlantBase, steps: int) -> None:
+def _check_memory(
+    robot: FreeFloatingRobot, plant: PlantBase, steps: int, every: int = 1, chunk: int | None = None
+) -> None:
     """Refuse a run whose arrays would not fit in the memory there is, before allocating them.
+
+    The log holds every ``every``-th of ``steps`` ticks; the tables, ``chunk`` ticks.
 
     Raises:
         InvalidParameterError: With the figure and the limit.
     """
     nq, nv, n, m, nb = robot.nq, robot.nv, robot.n, robot.m, robot.nb
     # the log (and the fused loop's copy of it), the disturbance table, the noise draws
-    per_tick = 2 * (nq + 2 * nv + 3 * n + 2 * m + nb + 64) + 2 * plant.substeps * n + 2 * nv + m
-    need = 8.0 * per_tick * steps
+    per_row = 2 * (nq + 2 * nv + 3 * n + 2 * m + nb + 64)
+    per_tick = 2 * plant.substeps * n + 2 * nv + m
+    rows = (steps - 1) // every + 1
+    need = 8.0 * (per_row * rows + per_tick * (steps if chunk is None else chunk))
     try:
         free = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
     except (ValueError, OSError, AttributeError):  # no sysconf: no check
@@ -263,7 +273,8 @@ def _check_memory(robot: FreeFloatingRobot, plant: PlantBase, steps: int) -> Non
             "control.duration",
             steps,
             f"{steps} ticks need about {need / 1e9:.1f} GB in memory, more than the "
-            f"{0.8 * free / 1e9:.1f} GB there is to spare; shorten the run or lower the rate",
+            f"{0.8 * free / 1e9:.1f} GB there is to spare; shorten the run, lower the rate "
+            "or log fewer ticks (control.log_every)",
         )
 
 
@@ -306,6 +317,7 @@ def _run_info(
         "seed": control.seed,
         "transient": control.transient,
         "control_period": h,
+        "log_every": control.log_every,
         "versions": _versions(),
         "robot_file": robot_file_record(robot),
         "scenario": scenario.to_dict(),
@@ -408,6 +420,7 @@ def _object_loop(
     times: np.ndarray,
     h: float,
     bar: _Progress,
+    every: int = 1,
 ) -> tuple[int, tuple[str, str] | None]:
     """The loop over plant, controller and observer objects (any plant, any controller).
 
@@ -420,6 +433,7 @@ def _object_loop(
         times: Tick times [s].
         h: Control period [s].
         bar: Progress bar.
+        every: Log ticks 0, ``every``, ``2 every``, ... (row ``k / every``).
 
     Returns:
         Ticks completed and the problem that stopped the run, if any.
@@ -441,9 +455,11 @@ def _object_loop(
         t = float(times[k])
         meas = first if k == 0 else plant.measure()
         meas.t = t
+        row, logged = divmod(k, every)
+        logged = logged == 0
         delta_hat = ctrl.delta_hat
-        if delta_hat is not None:
-            log_dhat[k] = delta_hat
+        if delta_hat is not None and logged:
+            log_dhat[row] = delta_hat
         raw = np.asarray(ctrl.step(t, meas), dtype=float)
         if raw.shape != (robot.n,):
             raise ShapeError(f"{type(ctrl).__name__}.step(t={t:g} s) torque", (robot.n,), raw.shape)
@@ -453,17 +469,19 @@ def _object_loop(
             break
         ctrl.applied(tau)
         q, v = plant.q, plant.v
-        log_t[k] = t
-        log_q[k] = q
-        log_v[k] = v
-        log_tau[k] = tau
-        log_x[k] = meas.x if exact_x else plant.task_positions()
-        log_xd[k] = reference.evaluate(t)[0]
-        if p:
-            log_theta[k] = ctrl.theta_hat
-        log_mom[k] = pin.crba(true_model, true_data, q)[:nb] @ v
+        if logged:
+            log_t[row] = t
+            log_q[row] = q
+            log_v[row] = v
+            log_tau[row] = tau
+            log_x[row] = meas.x if exact_x else plant.task_positions()
+            log_xd[row] = reference.evaluate(t)[0]
+            if p:
+                log_theta[row] = ctrl.theta_hat
+            log_mom[row] = pin.crba(true_model, true_data, q)[:nb] @ v
         a = plant.step(tau, h)
-        log_delta[k] = oracle(q, v, a[nb:], tau)
+        if logged:
+            log_delta[row] = oracle(q, v, a[nb:], tau)
         done = k + 1
         detail = speed_problem(plant.v)
         if detail is not None:

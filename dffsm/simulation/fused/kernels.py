@@ -105,6 +105,7 @@ from .layout import (
     SUBSTEP,
     THETA_OFF,
     TICK,
+    TICK0,
     TORQUE_LIMIT,
     TRUE_FK,
     H,
@@ -514,8 +515,9 @@ def tick_inputs(
                        region(F, I, F_AXIS_NOM), R)  # fmt: skip
     d_hat = region(F, I, F_O_STATE)[:n] if I[OBSERVER] != 0 else region(F, I, F_D_ZERO)
     h = region(F, I, F_LOOP)[H]
+    kr = k + I[TICK0]  # the run's tick: the tables may hold a later chunk of it
     return Tick(
-        k, k * h, h, qm, region(F, I, F_VM), region(F, I, F_XM), row(F, I, F_REF, 3 * m, k),
+        kr, kr * h, h, qm, region(F, I, F_VM), region(F, I, F_XM), row(F, I, F_REF, 3 * m, k),
         T, Mr, Cr, R, Jw, J, d_hat, TickSizes(nq, nv, n, m, nb, nbod, nee, pe, npar),
     )  # fmt: skip
 

@@ -27,6 +27,9 @@ __all__ = ["Buffers", "shape_code", "stage_code"]
     STEPS,  # ticks of the run
     SHARED_R,  # 1 when the reading's body rotations are the controller's too
     THETA_OFF,  # where the controller's logged theta_hat starts in its state
+    LOG_EVERY,  # the log keeps every LOG_EVERY-th tick
+    LOG_ROWS,  # rows of each log field's block
+    TICK0,  # the run's tick at counter 0 (the tables hold a chunk of a long run)
     # log columns
     LQ,
     LV,
@@ -42,7 +45,7 @@ __all__ = ["Buffers", "shape_code", "stage_code"]
     TICK,
     SUBSTEP,
     NSCALARS,
-) = range(22)
+) = range(25)
 
 # ---- float regions of F (offset, length at I[NSCALARS + 2 r]) ------------------
 FLOAT_REGIONS = (
@@ -97,7 +100,7 @@ FLOAT_REGIONS = (
     "ref",  # x_d, x_d_dot, x_d_ddot at every tick (steps x 3m) [m, m/s, m/s^2]
     "dist",  # disturbance at every RK4 stage time (rows x n) [N m]
     "noise",  # standard normal draws of every tick (steps x width)
-    "log",  # the log, field-major: a (steps x width) block per field, in column order
+    "log",  # the log, field-major: a (rows x width) block per field, in column order
 )
 #: The "loop" region: control period, RK4 step, then the torque limit of each joint.
 LOOP_FIELDS = ("h", "dt", "torque_limit")
@@ -241,10 +244,15 @@ def ints(F: np.ndarray) -> np.ndarray:
 def logged(F: np.ndarray, I: np.ndarray, col: int, width: int, k: int) -> np.ndarray:  # noqa: E741
     """Tick ``k``'s entries of the log field at column ``col`` (``width`` wide).
 
-    The log is field-major (each field a steps x width block), so the result's
+    The log is field-major (each field a rows x width block), so the result's
     arrays are views of it rather than strided copies (~50 ms of a 60 s run).
+    Tick ``k`` goes to row ``ceil(k / LOG_EVERY)``: the last tick to write a
+    row is a multiple of ``LOG_EVERY``, so row ``r`` ends up holding tick
+    ``r LOG_EVERY`` (the rows of one tick stay together: a field written and
+    read back within a tick, as ``a_start``, reads its own).
     """
-    o = I[NSCALARS + 2 * F_LOG] + I[STEPS] * col + k * width
+    every = I[LOG_EVERY]
+    o = I[NSCALARS + 2 * F_LOG] + I[LOG_ROWS] * col + ((k + every - 1) // every) * width
     return F[o : o + width]
 
 

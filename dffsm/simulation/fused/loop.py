@@ -22,6 +22,7 @@ from ...measurement import Measurement
 from ...model.jhat import support_table
 from ...model.kinematics import fk_tables
 from ...references import TaskReference
+from ..checks import definiteness
 from ..plant import Plant, PlantBase, speed_problem
 from . import compose
 from . import kernels as k
@@ -42,7 +43,12 @@ _LOG_FIELDS = ("q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat",
 
 
 def fused_loop(
-    plant: PlantBase, controller: Controller, reference: TaskReference, steps: int, period: float
+    plant: PlantBase,
+    controller: Controller,
+    reference: TaskReference,
+    steps: int,
+    period: float,
+    log_every: int = 1,
 ) -> FastLoop:
     """The fused loop of a run from t = 0, ready to :meth:`~FastLoop.run`.
 
@@ -54,8 +60,9 @@ def fused_loop(
         plant: The plant at its initial state, its disturbance tabulated for the run.
         controller: The controller.
         reference: The desired paths.
-        steps: Number of control ticks.
+        steps: Number of control ticks (of the first chunk: see :meth:`FastLoop.rewind`).
         period: Control period [s].
+        log_every: Log every this many ticks.
 
     Returns:
         The loop.
@@ -65,11 +72,19 @@ def fused_loop(
             (``err.reason`` says why).
     """
     ref = np.hstack(reference.evaluate_many(np.arange(steps) * period))
-    loop = FastLoop(plant, controller, ref, steps, period)
+    loop = FastLoop(plant, controller, ref, steps, period, log_every=log_every)
     loop.warm_up()
     controller.reset(loop.measure_first())
     loop.load_controller()
     return loop
+
+
+def _positive_definite(matrix: np.ndarray) -> bool:
+    try:
+        np.linalg.cholesky(matrix)
+    except np.linalg.LinAlgError:
+        return False
+    return bool(np.isfinite(matrix).all())
 
 
 def _log_columns(sizes: dict[str, int]) -> tuple[dict[str, int], dict[str, int]]:
@@ -92,14 +107,16 @@ class FastLoop:
         controller: A controller with a compiled form, already reset on the first
             measurement.
         ref: ``[x_d, x_d_dot, x_d_ddot]`` at every tick (steps x 3m) [m, m/s, m/s^2].
-        steps: Number of control ticks.
+        steps: Number of control ticks (its tables hold; :meth:`rewind` refills
+            them for the next chunk of a longer run).
         period: Control period [s].
+        log_every: The log keeps ticks 0, ``log_every``, ``2 log_every``, ...
 
     Raises:
         UnsupportedRunError: If :func:`unsupported` names a reason, or the
             disturbance table does not cover the run from t = 0.
         ShapeError: If ``ref`` is not (steps x 3m).
-        InvalidParameterError: If ``steps`` < 1.
+        InvalidParameterError: If ``steps`` or ``log_every`` < 1.
 
     The sensor noise of every tick is drawn from the plant's generator here,
     in the order the object loop draws it (so a seed gives the same readings);
@@ -113,6 +130,8 @@ class FastLoop:
         ref: np.ndarray,
         steps: int,
         period: float,
+        *,
+        log_every: int = 1,
     ) -> None:
         """Lay out the buffers from the objects' current state."""
         reason = unsupported(plant, controller)
@@ -122,6 +141,11 @@ class FastLoop:
             raise UnsupportedRunError("the plant is not the Pinocchio plant")
         if steps < 1:
             raise InvalidParameterError("steps", steps, "a run needs at least one tick")
+        if log_every < 1:
+            raise InvalidParameterError("log_every", log_every, "must be at least 1")
+        #: Ticks per log row, and the rows each log field's block holds.
+        self.log_every = int(log_every)
+        self.log_rows = -(-(steps - 1) // self.log_every) + 1
         check_table(plant, steps, period)
         self.plant, self.controller = plant, controller
         robot = controller.robot
@@ -193,6 +217,9 @@ class FastLoop:
             # rotations are the ones the reading of x has just computed
             f.SHARED_R: int(sq == 0 and same_joints),
             f.THETA_OFF: theta.start or 0,
+            f.LOG_EVERY: self.log_every,
+            f.LOG_ROWS: self.log_rows,
+            f.TICK0: 0,
             **{getattr(f, "L" + key): col for key, col in self._log_scalars().items()},
         }
         oform = oform or CompiledForm(step=None)
@@ -231,7 +258,7 @@ class FastLoop:
             "ref": ref, "dist": dist,
             # the draws of every tick, in the order PlantBase.measure makes them
             "noise": plant.rng.standard_normal((steps, width)) if width else np.zeros(steps),
-            "log": np.zeros(steps * sum(self.cols_width.values())),
+            "log": np.zeros(self.log_rows * sum(self.cols_width.values())),
         }  # fmt: skip
         b.ints = {
             "kind_nom": kind_n, "parent_nom": parent_n, "iq_nom": iq_n,
@@ -341,10 +368,11 @@ class FastLoop:
             done: Ticks completed.
 
         Returns:
-            ``(quantity, detail)`` for a blow-up, or None.
+            ``(quantity, detail)`` for a blow-up or a lost positive definiteness
+            (of ``H_bb``, or of ``M*`` where a compiled step failed on it), or None.
 
         Raises:
-            DffsmError: For a model or a compiled step's failure (the object loop
+            DffsmError: For another failure of a compiled step (the object loop
                 raises the same).
         """
         t = done * self.h
@@ -355,8 +383,10 @@ class FastLoop:
             return ("tau", "is not finite")
         if status == k.V_BAD:
             return ("v", speed_problem(self.view("v")) or "is not finite")
+        nb, n = self.controller.robot.nb, self.controller.robot.n
         if status == k.BASE_NOT_PD:
-            raise DffsmError(f"the base inertia is not positive definite at t={t:g} s")
+            base_block = self.view("A").reshape(nb, nb)
+            return definiteness(base_block, "the base inertia H_bb", "kg, kg m^2")
         if status == k.PAST_END:
             raise DffsmError(f"the fused loop's tick counter ran past its {self.steps} ticks")
         for base, owner, which in (
@@ -364,6 +394,9 @@ class FastLoop:
             (k.CONTROLLER_FAILED, form, self.controller),
         ):
             if owner is not None and base < status < base + 1000:
+                reduced = self.view("Mr").reshape(n, n)
+                if not _positive_definite(reduced):  # what the step's Cholesky failed on
+                    return definiteness(reduced, "M*", "kg m^2")
                 code = status - base
                 beyond = " (or a code beyond 1..999)" if code == 999 else ""
                 why = owner.failures.get(code, f"its compiled step returned {code}{beyond}")
@@ -449,11 +482,14 @@ class FastLoop:
         """
         return self.F[self._where[name]]
 
-    def run(self, progress: Callable[[int], None] | None = None) -> tuple[int, int]:
+    def run(
+        self, progress: Callable[[int], None] | None = None, ticks: int | None = None
+    ) -> tuple[int, int]:
         """Run the ticks.
 
         Args:
             progress: Called with the tick index now and then, or None.
+            ticks: Run this many ticks (at most ``steps``; default all).
 
         Returns:
             ``(done, status)``: ticks completed and the status code (``OK``
@@ -468,7 +504,7 @@ class FastLoop:
             # the tables start at t = 0 (see check_table): a second run would replay them
             raise DffsmError(
                 f"this fused loop has run (to tick {I[f.TICK]} of {self.steps}); "
-                "build a new one for another run"
+                "build a new one for another run (or rewind() it to the next chunk)"
             )
         nom, nd = self.nominal
         tm, td = plant.model, plant.data
@@ -486,7 +522,7 @@ class FastLoop:
         every = max(self.steps // 100, 1)
         status = k.OK
         done = 0
-        for tick in range(self.steps):
+        for tick in range(self.steps if ticks is None else min(ticks, self.steps)):
             status = model_k(F, crba(nom, nd, qm), shape)
             if status:
                 break
@@ -523,18 +559,53 @@ class FastLoop:
             self.observer.set_compiled_state(self.view("o_state")[: oform.state.size].copy())
 
     def columns(self, done: int) -> dict[str, Any]:
-        """The log's fields up to ``done`` ticks, as views of the buffer (no copies).
+        """The log's rows of the first ``done`` ticks, as views of the buffer (no copies).
 
         Args:
-            done: Ticks completed.
+            done: Ticks completed (since the last :meth:`rewind`).
 
         Returns:
-            Arrays keyed like :class:`dffsm.results.Result`'s fields (and ``a_start``).
+            Arrays keyed like :class:`dffsm.results.Result`'s fields (and
+            ``a_start``): ticks ``0, log_every, ...`` below ``done``.
         """
-        log = self.view("log")
+        log, rows = self.view("log"), self.log_rows
+        kept = (done - 1) // self.log_every + 1 if done > 0 else 0
         out: dict[str, Any] = {}
         for name, start in self.cols.items():
             width = self.cols_width[name]
-            block = log[self.steps * start : self.steps * (start + width)]
-            out[name] = block.reshape(self.steps, width)[:done]
+            block = log[rows * start : rows * (start + width)]
+            out[name] = block.reshape(rows, width)[:kept]
         return out
+
+    def rewind(self, ref: np.ndarray, dist: np.ndarray | None, tick0: int) -> None:
+        """Refill the tables for the next chunk of a long run, which starts at tick ``tick0``.
+
+        The state (plant, controller, observer) goes on from where :meth:`run`
+        left it; the counters start again at 0, the controller sees the run's
+        own tick and time, and the first reading is taken from the chunk's
+        first noise row (drawn here, after the last chunk's, as one run draws them).
+
+        Args:
+            ref: ``[x_d, x_d_dot, x_d_ddot]`` of the chunk's ticks (at most ``steps`` rows).
+            dist: The disturbance at the chunk's RK4 stage times, or None.
+            tick0: The run's tick at the chunk's start (a multiple of ``log_every``).
+
+        Raises:
+            ShapeError: If ``ref`` or ``dist`` do not fit the tables.
+        """
+        if tick0 % self.log_every:
+            raise InvalidParameterError("tick0", tick0, f"must be a multiple of {self.log_every}")
+        rows = len(ref)
+        table = self.view("ref")
+        if ref.shape[1:] != (table.size // self.steps,) or rows > self.steps:
+            raise ShapeError("ref", (self.steps, table.size // self.steps), ref.shape)
+        table[: ref.size] = ref.ravel()
+        if dist is not None:
+            self.view("dist")[: dist.size] = dist.ravel()
+        width = int(self.I[f.NOISE_W])
+        if width:
+            draws = self.plant.rng.standard_normal((rows, width))
+            self.view("noise")[: rows * width] = draws.ravel()
+        self.set_counters(self.F, 0, 0)
+        self.I[f.TICK0] = tick0
+        self._entries["measure_kernel"](self.F, self.I, 0, self.shape)

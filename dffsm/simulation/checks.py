@@ -1,0 +1,258 @@
+"""A run's checks of itself: divergence, momentum drift, and notices of singularities and limits.
+
+The momentum of a free-floating robot is conserved (no external force acts
+on it), so its drift from the start measures the integration error; a drift
+beyond ``control.momentum_tolerance`` stops the run. The singularity and
+joint-limit notices are read from the logged configurations after the loop
+(one Jacobian per :data:`NOTICE_PERIOD_S` of simulated time), so the fused
+loop's kernels do not pay for them.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import DffsmError
+from ..model.robot import FreeFloatingRobot
+from ..results import Result
+
+__all__ = [
+    "MAX_EVENTS",
+    "NOTICE_PERIOD_S",
+    "SelfCheckFailed",
+    "SimulationDiverged",
+    "arm_events",
+    "definiteness",
+    "momentum_drift",
+]
+
+#: Time between the configurations the singularity notice looks at [s].
+NOTICE_PERIOD_S = 0.01
+
+#: Events listed in a run's summary (the first ones; a count says how many more).
+MAX_EVENTS = 50
+
+
+class SimulationDiverged(DffsmError):
+    """The run blew up; the result up to that point is kept.
+
+    Attributes:
+        time: Simulated time of the blow-up [s].
+        quantity: What went bad (``"v"``, ``"tau"``, ...).
+        result: The result up to the last good tick.
+    """
+
+    def __init__(self, time: float, quantity: str, detail: str, result: Result) -> None:
+        """Build the message from the time and the quantity."""
+        super().__init__(f"simulation diverged at t = {time:.4f} s: {quantity} {detail}")
+        self.time = time
+        self.quantity = quantity
+        self.result = result
+
+
+class SelfCheckFailed(SimulationDiverged):
+    """A run's own check of the physics failed; the result up to that point is kept.
+
+    Attributes:
+        value: The quantity's value at ``time``.
+        limit: The bound it broke.
+    """
+
+    def __init__(
+        self, time: float, quantity: str, detail: str, value: float, limit: float, result: Result
+    ) -> None:
+        """Build the message from the time, the quantity, its value and the limit."""
+        super().__init__(time, quantity, detail, result)
+        self.args = (f"self-check failed at t = {time:.4f} s: {quantity} {detail}",)
+        self.value, self.limit = value, limit
+
+
+def momentum_drift(
+    momentum: np.ndarray, start: np.ndarray, tolerance: float
+) -> tuple[int, float] | None:
+    """The first logged tick whose momentum is further than ``tolerance`` from ``start``.
+
+    Args:
+        momentum: Logged momenta (rows x nb) [kg m/s, kg m^2/s].
+        start: The momentum at the start (nb).
+        tolerance: Largest drift allowed in any component.
+
+    Returns:
+        ``(row, drift)``, or None if every row is within the tolerance.
+    """
+    if not len(momentum):
+        return None
+    drift = np.abs(momentum - start).max(axis=1)
+    # not "> tolerance": a NaN momentum fails too
+    bad = np.flatnonzero(~(drift <= tolerance))
+    return (int(bad[0]), float(drift[bad[0]])) if bad.size else None
+
+
+def check_momentum(result: Result, tolerance: float) -> None:
+    """Stop a run whose momentum drifted: cut the result at the first tick beyond.
+
+    Args:
+        result: The run's result (cut in place).
+        tolerance: ``control.momentum_tolerance``.
+
+    Raises:
+        SelfCheckFailed: If the momentum drifted beyond the tolerance.
+    """
+    if not len(result.t):
+        return
+    drift = momentum_drift(result.momentum, result.momentum[0], tolerance)
+    if drift is None:
+        return
+    row, value = drift
+    for name in ("t", "q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat"):
+        setattr(result, name, getattr(result, name)[: row + 1])
+    result.momentum = result.momentum[: row + 1]
+    t_bad = float(result.t[row])
+    detail = (
+        f"drifted by {value:.3g} [kg m/s | kg m^2/s] from its start, beyond "
+        f"control.momentum_tolerance = {tolerance:g}"
+    )
+    result.info["diverged"] = f"at t = {t_bad:.4f} s: momentum {detail}"
+    raise SelfCheckFailed(t_bad, "momentum", detail, value, tolerance, result)
+
+
+def definiteness(matrix: np.ndarray, name: str, unit: str) -> tuple[str, str]:
+    """The divergence report of a matrix that lost positive definiteness.
+
+    Args:
+        matrix: The (square) matrix at the failing tick.
+        name: Its name (``"M*"``).
+        unit: Its unit.
+
+    Returns:
+        ``(quantity, detail)`` with its smallest eigenvalue and the limit.
+    """
+    sym = 0.5 * (matrix + matrix.T)
+    low = float(np.linalg.eigvalsh(sym).min()) if np.isfinite(sym).all() else float("nan")
+    return name, (f"is not positive definite: smallest eigenvalue {low:.4g} [{unit}] (must be > 0)")
+
+
+def _arms(robot: FreeFloatingRobot) -> list[tuple[str, int, list[int], list[tuple[str, int]]]]:
+    """Each end effector's frame, its arm's velocity indices, and its one-angle joints."""
+    model = robot.model
+    arms = []
+    for name, fid in zip(robot.end_effectors, robot.frame_ids, strict=True):
+        # the support path from the universe: 0, the root joint (1), then the arm's own
+        joints = [j for j in model.supports[model.frames[fid].parentJoint] if j > 1]
+        iv = [model.joints[j].idx_v + d for j in joints for d in range(model.joints[j].nv)]
+        single = [(model.names[j], model.joints[j].idx_q) for j in joints
+                  if model.joints[j].nq == 1]  # fmt: skip
+        arms.append((name, fid, iv, single))
+    return arms
+
+
+def _episodes(flag: np.ndarray) -> list[tuple[int, int]]:
+    """``(first, last)`` rows of each run of True in ``flag``."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], flag.astype(np.int8), [0]])))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def arm_events(
+    robot: FreeFloatingRobot, t: np.ndarray, q: np.ndarray, singular_value_limit: float
+) -> list[dict[str, Any]]:
+    """When each arm came near a singularity or reached a joint limit (once per episode).
+
+    An arm is near a singularity when the smallest singular value of its
+    position Jacobian (its own joints) drops below ``singular_value_limit``
+    [m/rad]; it reaches a joint limit when a joint is at or beyond the
+    description's bound (finite bounds only).
+
+    Args:
+        robot: The nominal robot (the description's limits and frames).
+        t: Logged times (rows) [s].
+        q: Logged configurations (rows x nq).
+        singular_value_limit: The singularity threshold [m/rad] (0: no notice).
+
+    Returns:
+        Events in time order: ``t_s`` (entry) [s], ``until_s`` [s], ``arm``,
+        ``kind`` (``"singularity"`` or ``"joint_limit"``), ``value`` (the
+        smallest singular value [m/rad], or the joint angle furthest out
+        [rad]), ``limit`` and, for a joint limit, ``joint``.
+    """
+    if not len(t):
+        return []
+    model = robot.model
+    data = model.createData()
+    events: list[dict[str, Any]] = []
+    lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+    period = float(t[1] - t[0]) if len(t) > 1 else NOTICE_PERIOD_S
+    stride = max(1, int(round(NOTICE_PERIOD_S / period)))
+    rows = np.arange(0, len(t), stride)
+    rows_pos = list(robot.pos_rows)
+    for name, fid, iv, joints in _arms(robot):
+        for joint, i in joints:
+            # an unbounded joint has Pinocchio's +-max float
+            if not (abs(lower[i]) < 1e10 and abs(upper[i]) < 1e10):
+                continue
+            for side, bound in (("lower", lower[i]), ("upper", upper[i])):
+                out = q[:, i] <= bound if side == "lower" else q[:, i] >= bound
+                for a, b in _episodes(out):
+                    seg = q[a : b + 1, i]
+                    worst = float(seg.min() if side == "lower" else seg.max())
+                    events.append(_event(t, a, b, name, "joint_limit", worst, float(bound), joint))
+        if singular_value_limit <= 0 or not iv:
+            continue
+        jac = np.empty((len(rows), len(rows_pos), len(iv)))
+        for r, k in enumerate(rows):
+            full = pin.computeFrameJacobian(model, data, q[k], fid, pin.LOCAL_WORLD_ALIGNED)
+            jac[r] = full[rows_pos][:, iv]
+        sigma = np.linalg.svd(jac, compute_uv=False).min(axis=1)
+        for a, b in _episodes(sigma < singular_value_limit):
+            value = float(sigma[a : b + 1].min())
+            events.append(
+                _event(t, rows[a], rows[b], name, "singularity", value, singular_value_limit)
+            )
+    events.sort(key=lambda e: (e["t_s"], e["arm"], e["kind"]))
+    return events
+
+
+def _event(
+    t: np.ndarray,
+    first: int,
+    last: int,
+    arm: str,
+    kind: str,
+    value: float,
+    limit: float,
+    joint: str | None = None,
+) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "t_s": float(t[first]),
+        "until_s": float(t[last]),
+        "arm": arm,
+        "kind": kind,
+        "value": value,
+        "limit": limit,
+    }
+    if joint is not None:
+        out["joint"] = joint
+    return out
+
+
+def describe(event: dict[str, Any]) -> str:
+    """One console line for an event of :func:`arm_events`.
+
+    Args:
+        event: The event.
+
+    Returns:
+        The line.
+    """
+    span = f"t = {event['t_s']:.3f} s to {event['until_s']:.3f} s"
+    if event["kind"] == "singularity":
+        return (
+            f"{event['arm']} near a singularity, {span}: smallest singular value "
+            f"{event['value']:.3g} m/rad (limit {event['limit']:g})"
+        )
+    return (
+        f"{event['arm']} at the joint limit of {event['joint']}, {span}: "
+        f"{event['value']:.4g} rad (limit {event['limit']:.4g} rad)"
+    )
