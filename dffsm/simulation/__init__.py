@@ -3,9 +3,11 @@
 - :mod:`~dffsm.simulation.plant`: the Pinocchio plant (``aba``, Lie-group RK4);
 - :mod:`~dffsm.simulation.mujoco_plant`: the same plant in MuJoCo, for validation;
 - :mod:`~dffsm.simulation.runner`: :func:`simulate`, the object loop;
-- :mod:`~dffsm.simulation.fused`: the fused loop (compiled kernels between Pinocchio calls).
+- :mod:`~dffsm.simulation.fused`: the fused loop (compiled kernels between Pinocchio calls);
+- :mod:`~dffsm.simulation.checks`: divergence, the self-checks and the arm notices;
+- :mod:`~dffsm.simulation.truth`: the true lumped disturbance, for the log.
 """
 
-from .runner import SimulationDiverged, build, initial_state, simulate
+from .runner import SelfCheckFailed, SimulationDiverged, build, initial_state, simulate
 
-__all__ = ["SimulationDiverged", "build", "initial_state", "simulate"]
+__all__ = ["SelfCheckFailed", "SimulationDiverged", "build", "initial_state", "simulate"]

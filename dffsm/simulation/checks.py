@@ -27,6 +27,7 @@ __all__ = [
     "arm_events",
     "definiteness",
     "momentum_drift",
+    "positive_definite",
 ]
 
 #: Time between the configurations the singularity notice looks at [s].
@@ -117,6 +118,24 @@ def check_momentum(result: Result, tolerance: float) -> None:
     )
     result.info["diverged"] = f"at t = {t_bad:.4f} s: momentum {detail}"
     raise SelfCheckFailed(t_bad, "momentum", detail, value, tolerance, result)
+
+
+def positive_definite(matrix: np.ndarray) -> bool:
+    """Whether a (symmetric) matrix is finite and positive definite (its Cholesky exists).
+
+    Args:
+        matrix: The matrix.
+
+    Returns:
+        True if it is.
+    """
+    if not np.isfinite(matrix).all():
+        return False
+    try:
+        np.linalg.cholesky(matrix)
+    except np.linalg.LinAlgError:
+        return False
+    return True
 
 
 def definiteness(matrix: np.ndarray, name: str, unit: str) -> tuple[str, str]:

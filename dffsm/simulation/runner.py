@@ -26,7 +26,6 @@ from ..exceptions import (
     ShapeError,
     UnsupportedRunError,
 )
-from ..model.elimination import base_elimination_into
 from ..model.onboard import robot_file_record, torque_limits, warn_start_limits
 from ..model.robot import FreeFloatingRobot
 from ..references import TaskReference
@@ -38,6 +37,7 @@ from .fused.chunked import chunk_ticks, run_chunked
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
 from .start import initial_state, scenario_reference, scenario_robot
+from .truth import TrueDisturbance, true_disturbance_log
 
 __all__ = ["LOOPS", "SelfCheckFailed", "SimulationDiverged", "build", "initial_state", "simulate"]
 
@@ -213,19 +213,11 @@ def simulate(
     tolerance = control.momentum_tolerance
     start = time.perf_counter()
     if fast is not None:
-        cols, done, status = run_chunked(
-            fast,
-            reference,
-            steps,
-            lambda k: bar.update(k, k * h),
-            lambda mom, p0: checks.momentum_drift(mom, p0, tolerance) is not None,
-        )
+        done, problem = _fused_run(fast, reference, steps, log, bar, tolerance)
         info["loop_s"] = time.perf_counter() - start
-        log.update({key: cols[key] for key in log if key != "t"})
-        log["t"] = np.arange(0, done, every) * h
         if plant.noise[0] > 0 or plant.noise[1] > 0:
-            _diagnostics(robot, log, cols["a_start"], len(log["t"]))
-        problem = fast.problem(status, done)
+            true_disturbance_log(robot, log, log.pop("a_start"), len(log["t"]))
+        log.pop("a_start", None)
     else:
         assert times is not None
         done, problem = _object_loop(plant, ctrl, reference, robot, log, times, h, bar, every)
@@ -246,6 +238,33 @@ def simulate(
     if len(events) > checks.MAX_EVENTS:
         info["events_not_listed"] = len(events) - checks.MAX_EVENTS
     return result
+
+
+def _fused_run(
+    fast: fused.FastLoop,
+    reference: TaskReference,
+    steps: int,
+    log: dict[str, np.ndarray],
+    bar: _Progress,
+    tolerance: float,
+) -> tuple[int, tuple[str, str] | None]:
+    """Run the fused loop (in chunks if long) into ``log`` (its ``a_start`` added).
+
+    Returns:
+        Ticks completed and the problem that stopped the run, if any.
+    """
+    h = fast.h
+    cols, done, status = run_chunked(
+        fast,
+        reference,
+        steps,
+        lambda k: bar.update(k, k * h),
+        lambda mom, p0: checks.momentum_drift(mom, p0, tolerance) is not None,
+    )
+    log.update({key: cols[key] for key in log if key != "t"})
+    log["a_start"] = cols["a_start"]
+    log["t"] = np.arange(0, done, fast.log_every) * h
+    return done, fast.problem(status, done)
 
 
 def _check_memory(
@@ -341,76 +360,6 @@ def _check_instance(ctrl: Any, robot: FreeFloatingRobot) -> Controller:
     return ctrl
 
 
-class _TrueDisturbance:
-    """The true lumped disturbance ``delta = M0* ddq + C0* dq - tau`` at the true state.
-
-    ``M0*``, ``C0*`` are the nominal reduced matrices: ``delta`` is what the
-    observer should estimate. One ``rnea`` gives both products,
-    ``T0' rnea0(q, T0 dq, T0 ddq)`` (zero gravity). Keeps its Pinocchio data
-    and the velocity map for a whole run.
-
-    Args:
-        robot: The nominal robot.
-    """
-
-    def __init__(self, robot: FreeFloatingRobot) -> None:
-        """Allocate the workspace."""
-        self.robot = robot
-        self.data = robot.model.createData()
-        nv, n, nb = robot.nv, robot.n, robot.nb
-        T = np.zeros((nv, n))
-        T[nb:] = np.eye(n)
-        self.T, self._flat = T, T.reshape(-1)
-        self._work = (np.zeros(n * n), np.zeros(nv), np.zeros(nb * nb), np.zeros(nb * nb))
-
-    def __call__(
-        self, q: np.ndarray, v: np.ndarray, ddq: np.ndarray, tau: np.ndarray
-    ) -> np.ndarray:
-        """``delta`` at one state.
-
-        Args:
-            q: True configuration (nq).
-            v: True velocity (nv).
-            ddq: True joint accelerations (n) [rad/s^2].
-            tau: Applied torques (n) [N m].
-
-        Returns:
-            ``delta`` (n) [N m].
-        """
-        model, data, T, nb = self.robot.model, self.data, self.T, self.robot.nb
-        H = pin.crba(model, data, q)
-        M, nu0, A, L = self._work
-        base_elimination_into(
-            H, np.ascontiguousarray(v[nb:]), nb, self.robot.n, self._flat, M, nu0, A, L
-        )
-        rhs = pin.rnea(model, data, q, nu0, T @ ddq)
-        return np.asarray(T.T @ rhs - tau)
-
-
-def _diagnostics(
-    robot: FreeFloatingRobot,
-    log: dict[str, np.ndarray],
-    a_start: np.ndarray,
-    done: int,
-) -> None:
-    """Fill ``delta`` of the fast loop's log at the true states (under sensor noise).
-
-    With exact readings the loop has it already, from the nominal reduced
-    matrices it computed at the (true) measured state.
-
-    Args:
-        robot: The nominal robot.
-        log: The run's log, filled up to ``done`` ticks.
-        a_start: Plant accelerations at each tick (done x nv).
-        done: Ticks completed.
-    """
-    nb = robot.nb
-    oracle = _TrueDisturbance(robot)
-    q, v, tau = log["q"], log["v"], log["tau"]
-    for k in range(done):
-        log["delta"][k] = oracle(q[k], v[k], a_start[k, nb:], tau[k])
-
-
 def _object_loop(
     plant: PlantBase,
     ctrl: Controller,
@@ -449,7 +398,7 @@ def _object_loop(
     log_x, log_xd, log_delta, log_dhat = log["x"], log["x_des"], log["delta"], log["delta_hat"]
     log_theta, log_mom = log["theta_hat"], log["momentum"]
     true_model, true_data = plant.model, plant.data
-    oracle = _TrueDisturbance(robot)
+    oracle = TrueDisturbance(robot)
     exact_x = plant.noise[2] == 0
     for k in range(len(times)):
         t = float(times[k])

@@ -22,7 +22,7 @@ from ...measurement import Measurement
 from ...model.jhat import support_table
 from ...model.kinematics import fk_tables
 from ...references import TaskReference
-from ..checks import definiteness
+from ..checks import definiteness, positive_definite
 from ..plant import Plant, PlantBase, speed_problem
 from . import compose
 from . import kernels as k
@@ -77,14 +77,6 @@ def fused_loop(
     controller.reset(loop.measure_first())
     loop.load_controller()
     return loop
-
-
-def _positive_definite(matrix: np.ndarray) -> bool:
-    try:
-        np.linalg.cholesky(matrix)
-    except np.linalg.LinAlgError:
-        return False
-    return bool(np.isfinite(matrix).all())
 
 
 def _log_columns(sizes: dict[str, int]) -> tuple[dict[str, int], dict[str, int]]:
@@ -395,7 +387,7 @@ class FastLoop:
         ):
             if owner is not None and base < status < base + 1000:
                 reduced = self.view("Mr").reshape(n, n)
-                if not _positive_definite(reduced):  # what the step's Cholesky failed on
+                if not positive_definite(reduced):  # what the step's Cholesky failed on
                     return definiteness(reduced, "M*", "kg m^2")
                 code = status - base
                 beyond = " (or a code beyond 1..999)" if code == 999 else ""
@@ -578,12 +570,11 @@ class FastLoop:
         return out
 
     def rewind(self, ref: np.ndarray, dist: np.ndarray | None, tick0: int) -> None:
-        """Refill the tables for the next chunk of a long run, which starts at tick ``tick0``.
+        """Refill the tables for the next chunk of a long run, from the run's tick ``tick0``.
 
-        The state (plant, controller, observer) goes on from where :meth:`run`
-        left it; the counters start again at 0, the controller sees the run's
-        own tick and time, and the first reading is taken from the chunk's
-        first noise row (drawn here, after the last chunk's, as one run draws them).
+        The state goes on from where :meth:`run` left it; the counters start
+        again at 0 (the controller sees the run's own tick and time), and the
+        first reading uses the chunk's first noise row (drawn here, in order).
 
         Args:
             ref: ``[x_d, x_d_dot, x_d_ddot]`` of the chunk's ticks (at most ``steps`` rows).
