@@ -5,6 +5,9 @@ from __future__ import annotations
 import dataclasses
 import errno
 import json
+import os
+import subprocess
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -319,3 +322,21 @@ def test_joint_limit_notices_and_the_cli_lines(tmp_path, capsys):
         ("b_ee", "singularity"),
     ]
     assert simulate(PAPER, duration=0.05).info["events"] == []
+
+
+@pytest.mark.slow
+def test_a_ten_thousand_second_run_fits_in_a_gigabyte(tmp_path):
+    """10^7 ticks of the paper run, every 100th logged: bounded by the chunk, not the run."""
+    out = tmp_path / "long"
+    argv = ["run", str(PAPER_TOML), "--duration", "10000", "--log-every", "100"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dffsm.cli", *argv, "--no-plots", "--quiet", "--out", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+    )
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    assert proc.returncode == 0
+    assert usage.ru_maxrss * 1024 < 1e9  # ru_maxrss is in kB on Linux
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["steps"] == 100_000 and summary["simulated_time_s"] == pytest.approx(1e4)
