@@ -202,7 +202,8 @@ def simulate(
         why_not = err.reason
     times = np.arange(steps) * h if fast is None else None
     if times is not None:
-        if chunk < steps:
+        if chunk < steps:  # the object loop holds every tick's tables
+            _check_memory(robot, plant, steps, every)
             plant.tabulate_disturbance(h, steps)
         reference.tabulate(times)  # the object loop reads it tick by tick
     # loading them from numba's disk cache takes well under a second; more is a compile
