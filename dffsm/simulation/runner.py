@@ -227,7 +227,8 @@ def simulate(
     info["wall_time"] = time.perf_counter() - start
     rows = (done - 1) // every + 1 if done else 0
     info["simulated_time"] = done * h
-    result = Result(**{key: val[:rows] for key, val in log.items()}, info=info)
+    arrays: dict[str, Any] = {key: val[:rows] for key, val in log.items()}
+    result = Result(**arrays, info=info)
     if problem is not None:
         t_bad = done * h
         info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
