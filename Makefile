@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench figures clean
+.PHONY: demo test lint bench figures adaptation sweep-tuned clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,7 +30,18 @@ bench: $(STAMP)
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
 
-# The README's figures and comparison tables (60 s runs under three controllers).
+# The README's figures and comparison tables (60 s runs under three controllers), and the
+# momentum study (error against L_z, four controllers).
 figures: $(STAMP)
 	$(BIN)/dffsm compare sims/paper.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-paper --quiet
-	$(BIN)/dffsm compare sims/paper_tuned.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-tuned --quiet
+	$(BIN)/dffsm compare sims/paper_tuned.toml --controllers adsc-smdo,adsc-smdo-fixed,adsc,ct-pd --out out/compare-tuned --quiet
+	$(BIN)/dffsm sweep sims/sweep_momentum.toml --out out/sweep-momentum --quiet
+
+# theta_hat and ||J_hat - J|| over the tuned run, with the adaptation and without (issue 14).
+adaptation: $(STAMP)
+	$(BIN)/python -m dffsm.studies.adaptation sims/paper_tuned.toml --out out/adaptation
+
+# The README's robustness table (200 plants each; one worker: ~20-30 min apiece on 2 cores).
+sweep-tuned: $(STAMP)
+	$(BIN)/dffsm sweep sims/sweep_paper_tuned.toml --out out/sweep-tuned --quiet
+	$(BIN)/dffsm sweep sims/sweep_paper.toml --out out/sweep-paper --quiet

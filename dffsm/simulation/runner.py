@@ -14,7 +14,6 @@ from importlib import metadata
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from .. import kernels
 from ..control.controllers import Controller
@@ -26,6 +25,7 @@ from ..exceptions import (
     ShapeError,
     UnsupportedRunError,
 )
+from ..model.kinematics import arm_joints
 from ..model.onboard import robot_file_record, torque_limits, warn_start_limits
 from ..model.robot import FreeFloatingRobot
 from ..references import TaskReference
@@ -36,7 +36,8 @@ from .checks import SelfCheckFailed, SimulationDiverged
 from .fused.chunked import chunk_ticks, run_chunked
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
-from .start import initial_state, scenario_reference, scenario_robot
+from .reach import reach_problem
+from .start import initial_state, initial_velocity, scenario_reference, scenario_robot
 from .truth import TrueDisturbance, true_disturbance_log
 
 __all__ = ["LOOPS", "SelfCheckFailed", "SimulationDiverged", "build", "initial_state", "simulate"]
@@ -83,8 +84,9 @@ def build(
     )
     reference = scenario_reference(scenario, robot)
     controller = make_controller(scenario, robot, reference, 1.0 / control.rate)
-    q0, v0 = initial_state(robot, scenario, reference)
+    q0, _ = initial_state(robot, scenario, reference)
     warn_start_limits(robot, q0)
+    v0 = initial_velocity(true_robot, scenario, q0)
     return robot, plant, controller, reference, q0, v0
 
 
@@ -226,6 +228,12 @@ def simulate(
     bar.close()
     info["wall_time"] = time.perf_counter() - start
     rows = (done - 1) // every + 1 if done else 0
+    if problem is None and (scenario.initial.momentum or scenario.initial.base_velocity):
+        # a drifting base can carry the paths out of reach: the run cannot track past that
+        found = reach_problem(plant.robot, log["q"][:rows], log["x_des"][:rows])
+        if found is not None:
+            rows, problem = found[0], ("x_des", found[1])
+            done = rows * every
     info["simulated_time"] = done * h
     arrays: dict[str, Any] = {key: val[:rows] for key, val in log.items()}
     result = Result(**arrays, info=info)
@@ -328,6 +336,8 @@ def _run_info(
         "end_effectors": list(robot.end_effectors),
         "ee_dim": len(robot.pos_rows),
         "joint_names": list(robot.joint_names),
+        # the figures group the joints per arm from the tree, not by splitting them evenly
+        "arm_joints": arm_joints(robot.model, robot.frame_ids, robot.nb),
         "controller": ctrl.name,
         # what the controller estimates, so results, sweeps and plots show only those
         "outputs": [
@@ -399,7 +409,6 @@ def _object_loop(
     log_t, log_q, log_v, log_tau = log["t"], log["q"], log["v"], log["tau"]
     log_x, log_xd, log_delta, log_dhat = log["x"], log["x_des"], log["delta"], log["delta_hat"]
     log_theta, log_mom = log["theta_hat"], log["momentum"]
-    true_model, true_data = plant.model, plant.data
     oracle = TrueDisturbance(robot)
     exact_x = plant.noise[2] == 0
     for k in range(len(times)):
@@ -429,7 +438,7 @@ def _object_loop(
             log_xd[row] = reference.evaluate(t)[0]
             if p:
                 log_theta[row] = ctrl.theta_hat
-            log_mom[row] = pin.crba(true_model, true_data, q)[:nb] @ v
+            log_mom[row] = plant.momentum()
         a = plant.step(tau, h)
         if logged:
             log_delta[row] = oracle(q, v, a[nb:], tau)

@@ -8,10 +8,16 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import RANK_METRIC
+from .metrics import RANK_METRIC, arm_names
 from .spec import SweepSpec
 
-__all__ = ["controllers_of", "error_label", "summary_markdown", "worst_runs"]
+__all__ = [
+    "controllers_of",
+    "error_label",
+    "one_swept_parameter",
+    "summary_markdown",
+    "worst_runs",
+]
 
 Record = Mapping[str, Any]
 
@@ -93,13 +99,15 @@ def summary_markdown(
         f"# Sweep {spec.source or ''}",
         "",
         f"{len(records)} runs of {spec.samples} samples (seed {spec.seed}) on "
-        f"{spec.base.source or spec.base.name}; errors: {error_label(records)}, the worse arm.",
+        f"{spec.base.source or spec.base.name}; errors: {error_label(records)}, the worse arm "
+        "(p95 of max: 95th percentile of the worse arm's max error after the transient).",
         "",
         "| controller | runs | ok | diverged | failed | median [mm] | p90 [mm] | max [mm] "
-        "| median max tau [N m] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| p95 of max [mm] | median max tau [N m] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     lines += [_controller_row(c, records) for c in controllers_of(records)]
+    lines += _by_parameter(records)
     lines += ["", "## Worst runs", "", "Replay one with `dffsm run worst/RUN.toml --out OUT`.", ""]
     lines += ["| run | sample | seed | status | rms [mm] | scenario |", "|---|---|---|---|---|---|"]
     for c in controllers_of(records):
@@ -117,10 +125,68 @@ def summary_markdown(
     return "\n".join(lines) + "\n"
 
 
+def one_swept_parameter(records: Sequence[Record]) -> tuple[str, list[float]] | None:
+    """The sweep's parameter and its values, if it varies exactly one number over a few values.
+
+    Args:
+        records: Run records.
+
+    Returns:
+        ``(name, sorted distinct values)``, or None.
+    """
+    names = {name for r in records for name in r.get("values", {})}
+    if len(names) != 1:
+        return None
+    name = names.pop()
+    values = {r["values"].get(name) for r in records}
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return None
+    return (name, sorted(float(v) for v in values)) if len(values) <= 20 else None
+
+
+def _by_parameter(records: Sequence[Record]) -> list[str]:
+    """Error against the one swept parameter: a row per value, a column per controller."""
+    swept = one_swept_parameter(records)
+    if swept is None:
+        return []
+    name, values = swept
+    controllers = controllers_of(records)
+    lines = [
+        "",
+        f"## By {name}",
+        "",
+        f"{error_label(records)} of the worse arm [mm]; a run that stopped early gives its time.",
+        "",
+        f"| {name} | " + " | ".join(controllers) + " |",
+        "|---|" + "---|" * len(controllers),
+    ]
+    for value in values:
+        cells = []
+        for c in controllers:
+            rs = [r for r in records if r["controller"] == c and r["values"][name] == value]
+            cells.append(_cell(rs))
+        lines.append(f"| {value:g} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _cell(rs: Sequence[Record]) -> str:
+    if not rs:
+        return "-"
+    ok = [r for r in rs if r["status"] == "ok"]
+    if len(ok) < len(rs):
+        bad = next(r for r in rs if r["status"] != "ok")
+        at = bad.get("diverged_at_s")
+        return f"stopped at {at:.1f} s" if at is not None else "failed"
+    err = np.array([r["metrics"][RANK_METRIC] for r in ok]) * 1e3
+    return f"{np.median(err):.3g}"
+
+
 def _controller_row(controller: str, records: Sequence[Record]) -> str:
     rs = [r for r in records if r["controller"] == controller]
     ok = [r for r in rs if r["status"] == "ok"]
     err = np.array([r["metrics"][RANK_METRIC] for r in ok]) * 1e3
+    # the worse arm's max error (after the transient), the tuned set's acceptance measure
+    peak = np.array([max(r["metrics"][f"max_{a}_m"] for a in arm_names(r["metrics"])) for r in ok])
     tau = np.array([r["metrics"]["max_tau_Nm"] for r in ok])
     n_div = sum(r["status"] == "diverged" for r in rs)
     n_err = sum(r["status"] == "error" for r in rs)
@@ -129,10 +195,11 @@ def _controller_row(controller: str, records: Sequence[Record]) -> str:
             f"{np.median(err):.4g}",
             f"{np.percentile(err, 90):.4g}",
             f"{err.max():.4g}",
+            f"{1e3 * np.percentile(peak, 95):.4g}",
             f"{np.median(tau):.4g}",
         ]
         if len(ok)
-        else ["-"] * 4
+        else ["-"] * 5
     )
     return (
         f"| {controller} | {len(rs)} | {len(ok)} | {n_div} | {n_err} | " + " | ".join(stats) + " |"
