@@ -61,7 +61,7 @@ def test_a_full_disk_leaves_no_partial_file(tmp_path, monkeypatch):
         fh.write(b"PK half a zip")
         _full_disk()
 
-    monkeypatch.setattr(np, "savez_compressed", half_then_full)
+    monkeypatch.setattr(np, "savez", half_then_full)
     with pytest.raises(OutputError) as err:
         result.save(out)
     assert err.value.cause.errno == errno.ENOSPC
