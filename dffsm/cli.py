@@ -170,7 +170,7 @@ def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> in
     from .scenario import load_scenario
     from .simulation.runner import SimulationDiverged, simulate
 
-    scenario = load_scenario(args.scenario)
+    scenario = _with_log_every(load_scenario(args.scenario), args.log_every)
     out = _output_folder(args.out)
     if worker is not None:
         worker.prepare(scenario.to_dict())
@@ -224,6 +224,12 @@ def _write_run(
 
 
 def _print_summary(summary: dict[str, Any]) -> None:
+    from .simulation.checks import describe as describe_event
+
+    for event in summary.get("events", []):
+        print(f"notice: {describe_event(event)}")
+    if summary.get("events_not_listed"):
+        print(f"notice: {summary['events_not_listed']} more events (not listed in summary.json)")
     short = summary["simulated_time_s"] <= summary["transient_s"]
     for ee, err in summary["tracking_error_m"].items():
         after = (
@@ -280,14 +286,16 @@ def _timings(summary: dict[str, Any], clock: dict[str, float], worker: Any) -> s
     return "\n".join(lines)
 
 
+def _with_log_every(scenario: Any, log_every: int | None) -> Any:
+    """The scenario with ``--log-every`` applied (checked with the rest of ``[control]``)."""
+    return scenario if log_every is None else scenario.with_control(log_every=log_every)
+
+
 def _output_folder(path: str) -> Path:
     """Create the output folder up front, so a bad path fails before a long run."""
-    out = Path(path)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise DffsmError(f"cannot use {out} as the output folder: {exc.strerror or exc}") from exc
-    return out
+    from .results import make_folder
+
+    return make_folder(path)
 
 
 def _write_html(result: _Result, path: str) -> Path:
@@ -346,7 +354,7 @@ def _compare(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
     from .simulation.runner import SimulationDiverged, simulate
 
-    scenario = load_scenario(args.scenario)
+    scenario = _with_log_every(load_scenario(args.scenario), args.log_every)
     names = [c for c in args.controllers.split(",") if c]
     for name in names:
         if name not in registry.CONTROLLERS and not registry.is_plugin_spec(name):
@@ -585,6 +593,13 @@ def _add_run_commands(sub: Any) -> None:
     run.add_argument("--seed", type=int, default=None)
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
     _add_figure_options(run)
+    run.add_argument(
+        "--log-every",
+        type=int,
+        default=None,
+        metavar="N",
+        help="override control.log_every: keep every N-th control tick (long runs)",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument(
         "--timings", action="store_true", help="print where the wall time went (import to exit)"
@@ -616,6 +631,7 @@ def _add_run_commands(sub: Any) -> None:
     cmp.add_argument("--out", required=True)
     cmp.add_argument("--duration", type=float, default=None)
     cmp.add_argument("--seed", type=int, default=None)
+    cmp.add_argument("--log-every", type=int, default=None, metavar="N", help="log every N-th tick")
     cmp.add_argument("--quiet", action="store_true")
     _add_figure_options(cmp)
     cmp.set_defaults(func=_compare)

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import DffsmError, InvalidOptionError, InvalidParameterError
-from ..results import Result, write_atomic
+from ..results import Result, make_folder, write_atomic
 
 __all__ = [
     "DPI",
@@ -152,7 +152,7 @@ def save_figure(fig: Any, path: str | Path, title: str | None = None, dpi: float
         if title is not None:
             fig.suptitle(title)
         fig.tight_layout()
-        path.parent.mkdir(parents=True, exist_ok=True)
+        make_folder(path.parent)
         write_atomic(path, lambda fh: fig.savefig(fh, format=fmt, dpi=dpi), binary=True)
     finally:
         if getattr(fig.canvas, "manager", None) is not None:  # one of pyplot's: let go of it

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import DffsmError
-from ..results import Result
+from ..results import Result, make_folder
 from . import motion
 from .figkit import (
     DPI,
@@ -253,8 +253,7 @@ def save_all(
         InvalidOptionError: If ``fmt`` is not a supported format.
     """
     fmt = check_format(fmt)
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = make_folder(folder)
     stems = [s for s in figure_names(result) if only is None or s in only]
     return [_DRAW[stem](result, folder / f"{stem}.{fmt}", dpi) for stem in stems]
 

@@ -14,7 +14,6 @@ from importlib import metadata
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from .. import kernels
 from ..control.controllers import Controller
@@ -26,40 +25,25 @@ from ..exceptions import (
     ShapeError,
     UnsupportedRunError,
 )
-from ..model.elimination import base_elimination_into
 from ..model.kinematics import arm_joints
 from ..model.onboard import robot_file_record, torque_limits, warn_start_limits
 from ..model.robot import FreeFloatingRobot
 from ..references import TaskReference
 from ..results import Result
 from ..scenario import Scenario, check_control, check_rk4_step, expand_scales
-from . import fused
+from . import checks, fused
+from .checks import SelfCheckFailed, SimulationDiverged
+from .fused.chunked import chunk_ticks, run_chunked
 from .mujoco_plant import MujocoPlant
 from .plant import Plant, PlantBase, speed_problem
 from .reach import reach_problem
 from .start import initial_state, initial_velocity, scenario_reference, scenario_robot
+from .truth import TrueDisturbance, true_disturbance_log
 
-__all__ = ["LOOPS", "SimulationDiverged", "build", "initial_state", "simulate"]
+__all__ = ["LOOPS", "SelfCheckFailed", "SimulationDiverged", "build", "initial_state", "simulate"]
 
 #: The loops :func:`simulate` can run.
 LOOPS = ("auto", "fused", "objects")
-
-
-class SimulationDiverged(DffsmError):
-    """The run blew up; the result up to that point is kept.
-
-    Attributes:
-        time: Simulated time of the blow-up [s].
-        quantity: What went bad (``"v"``, ``"tau"``, ...).
-        result: The result up to the last good tick.
-    """
-
-    def __init__(self, time: float, quantity: str, detail: str, result: Result) -> None:
-        """Build the message from the time and the quantity."""
-        super().__init__(f"simulation diverged at t = {time:.4f} s: {quantity} {detail}")
-        self.time = time
-        self.quantity = quantity
-        self.result = result
 
 
 def build(
@@ -197,12 +181,14 @@ def simulate(
         ctrl = _check_instance(instance, robot)
     h = 1.0 / control.rate
     steps = int(round(control.duration * control.rate))
-    _check_memory(robot, plant, steps)
+    every = control.log_every
+    # a long run's fused loop holds its tables a chunk at a time (the object loop, all)
+    chunk = steps if loop == "objects" else chunk_ticks(steps, every)
+    _check_memory(robot, plant, steps, every, chunk)
     plant.reset(q0, v0, 0.0)
-    log = _empty_log(robot, ctrl, steps)
+    log = _empty_log(robot, ctrl, (steps - 1) // every + 1)
     info = _run_info(robot, ctrl, scenario, h, log["theta_hat"].shape[1])
-    times = np.arange(steps) * h
-    plant.tabulate_disturbance(h, steps)
+    plant.tabulate_disturbance(h, chunk)
     t_kernels = time.perf_counter()
     kernels.warm_up()
     kernels_s = time.perf_counter() - t_kernels
@@ -210,58 +196,103 @@ def simulate(
     why_not = "asked for (loop='objects')"
     try:
         if loop != "objects":
-            fast = fused.fused_loop(plant, ctrl, reference, steps, h)
+            fast = fused.fused_loop(plant, ctrl, reference, chunk, h, log_every=every)
             kernels_s += fast.kernels_s
     except UnsupportedRunError as err:
         if loop == "fused":
             raise
         why_not = err.reason
-    if fast is None:
+    times = np.arange(steps) * h if fast is None else None
+    if times is not None:
+        if chunk < steps:  # the object loop holds every tick's tables
+            _check_memory(robot, plant, steps, every)
+            plant.tabulate_disturbance(h, steps)
         reference.tabulate(times)  # the object loop reads it tick by tick
     # loading them from numba's disk cache takes well under a second; more is a compile
     info["kernels_s"] = kernels_s
     info["loop"] = "fast" if fast is not None else f"objects: {why_not}"
     info["startup_s"] = time.perf_counter() - t_build
     bar = _Progress(steps, progress)
+    tolerance = control.momentum_tolerance
     start = time.perf_counter()
     if fast is not None:
-        done, status = fast.run(lambda k: bar.update(k, float(times[k])))
+        done, problem = _fused_run(fast, reference, steps, log, bar, tolerance)
         info["loop_s"] = time.perf_counter() - start
-        cols = fast.columns(done)
-        log.update({key: cols[key] for key in log if key != "t"})
-        log["t"] = times[:done].copy()
         if plant.noise[0] > 0 or plant.noise[1] > 0:
-            _diagnostics(robot, log, cols["a_start"], done)
-        problem = fast.problem(status, done)
+            true_disturbance_log(robot, log, log.pop("a_start"), len(log["t"]))
+        log.pop("a_start", None)
     else:
-        done, problem = _object_loop(plant, ctrl, reference, robot, log, times, h, bar)
+        assert times is not None
+        done, problem = _object_loop(plant, ctrl, reference, robot, log, times, h, bar, every)
         info["loop_s"] = time.perf_counter() - start
     bar.close()
     info["wall_time"] = time.perf_counter() - start
+    rows = (done - 1) // every + 1 if done else 0
     if problem is None and (scenario.initial.momentum or scenario.initial.base_velocity):
         # a drifting base can carry the paths out of reach: the run cannot track past that
-        found = reach_problem(plant.robot, log["q"][:done], log["x_des"][:done])
+        found = reach_problem(plant.robot, log["q"][:rows], log["x_des"][:rows])
         if found is not None:
-            done, problem = found[0], ("x_des", found[1])
-    arrays: dict[str, Any] = {key: val[:done] for key, val in log.items()}
+            rows, problem = found[0], ("x_des", found[1])
+            done = rows * every
+    info["simulated_time"] = done * h
+    arrays: dict[str, Any] = {key: val[:rows] for key, val in log.items()}
     result = Result(**arrays, info=info)
     if problem is not None:
         t_bad = done * h
         info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
         raise SimulationDiverged(t_bad, problem[0], problem[1], result)
+    checks.check_momentum(result, control.momentum_tolerance)
+    # notices, not failures: read off the log after the loop (see dffsm.simulation.checks)
+    events = checks.arm_events(robot, result.t, result.q, control.singular_value_limit)
+    info["events"] = events[: checks.MAX_EVENTS]
+    if len(events) > checks.MAX_EVENTS:
+        info["events_not_listed"] = len(events) - checks.MAX_EVENTS
     return result
 
 
-def _check_memory(robot: FreeFloatingRobot, plant: PlantBase, steps: int) -> None:
+def _fused_run(
+    fast: fused.FastLoop,
+    reference: TaskReference,
+    steps: int,
+    log: dict[str, np.ndarray],
+    bar: _Progress,
+    tolerance: float,
+) -> tuple[int, tuple[str, str] | None]:
+    """Run the fused loop (in chunks if long) into ``log`` (its ``a_start`` added).
+
+    Returns:
+        Ticks completed and the problem that stopped the run, if any.
+    """
+    h = fast.h
+    cols, done, status = run_chunked(
+        fast,
+        reference,
+        steps,
+        lambda k: bar.update(k, k * h),
+        lambda mom, p0: checks.momentum_drift(mom, p0, tolerance) is not None,
+    )
+    log.update({key: cols[key] for key in log if key != "t"})
+    log["a_start"] = cols["a_start"]
+    log["t"] = np.arange(0, done, fast.log_every) * h
+    return done, fast.problem(status, done)
+
+
+def _check_memory(
+    robot: FreeFloatingRobot, plant: PlantBase, steps: int, every: int = 1, chunk: int | None = None
+) -> None:
     """Refuse a run whose arrays would not fit in the memory there is, before allocating them.
+
+    The log holds every ``every``-th of ``steps`` ticks; the tables, ``chunk`` ticks.
 
     Raises:
         InvalidParameterError: With the figure and the limit.
     """
     nq, nv, n, m, nb = robot.nq, robot.nv, robot.n, robot.m, robot.nb
     # the log (and the fused loop's copy of it), the disturbance table, the noise draws
-    per_tick = 2 * (nq + 2 * nv + 3 * n + 2 * m + nb + 64) + 2 * plant.substeps * n + 2 * nv + m
-    need = 8.0 * per_tick * steps
+    per_row = 2 * (nq + 2 * nv + 3 * n + 2 * m + nb + 64)
+    per_tick = 2 * plant.substeps * n + 2 * nv + m
+    rows = (steps - 1) // every + 1
+    need = 8.0 * (per_row * rows + per_tick * (steps if chunk is None else chunk))
     try:
         free = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
     except (ValueError, OSError, AttributeError):  # no sysconf: no check
@@ -271,7 +302,8 @@ def _check_memory(robot: FreeFloatingRobot, plant: PlantBase, steps: int) -> Non
             "control.duration",
             steps,
             f"{steps} ticks need about {need / 1e9:.1f} GB in memory, more than the "
-            f"{0.8 * free / 1e9:.1f} GB there is to spare; shorten the run or lower the rate",
+            f"{0.8 * free / 1e9:.1f} GB there is to spare; shorten the run, lower the rate "
+            "or log fewer ticks (control.log_every)",
         )
 
 
@@ -316,6 +348,7 @@ def _run_info(
         "seed": control.seed,
         "transient": control.transient,
         "control_period": h,
+        "log_every": control.log_every,
         "versions": _versions(),
         "robot_file": robot_file_record(robot),
         "scenario": scenario.to_dict(),
@@ -339,76 +372,6 @@ def _check_instance(ctrl: Any, robot: FreeFloatingRobot) -> Controller:
     return ctrl
 
 
-class _TrueDisturbance:
-    """The true lumped disturbance ``delta = M0* ddq + C0* dq - tau`` at the true state.
-
-    ``M0*``, ``C0*`` are the nominal reduced matrices: ``delta`` is what the
-    observer should estimate. One ``rnea`` gives both products,
-    ``T0' rnea0(q, T0 dq, T0 ddq)`` (zero gravity). Keeps its Pinocchio data
-    and the velocity map for a whole run.
-
-    Args:
-        robot: The nominal robot.
-    """
-
-    def __init__(self, robot: FreeFloatingRobot) -> None:
-        """Allocate the workspace."""
-        self.robot = robot
-        self.data = robot.model.createData()
-        nv, n, nb = robot.nv, robot.n, robot.nb
-        T = np.zeros((nv, n))
-        T[nb:] = np.eye(n)
-        self.T, self._flat = T, T.reshape(-1)
-        self._work = (np.zeros(n * n), np.zeros(nv), np.zeros(nb * nb), np.zeros(nb * nb))
-
-    def __call__(
-        self, q: np.ndarray, v: np.ndarray, ddq: np.ndarray, tau: np.ndarray
-    ) -> np.ndarray:
-        """``delta`` at one state.
-
-        Args:
-            q: True configuration (nq).
-            v: True velocity (nv).
-            ddq: True joint accelerations (n) [rad/s^2].
-            tau: Applied torques (n) [N m].
-
-        Returns:
-            ``delta`` (n) [N m].
-        """
-        model, data, T, nb = self.robot.model, self.data, self.T, self.robot.nb
-        H = pin.crba(model, data, q)
-        M, nu0, A, L = self._work
-        base_elimination_into(
-            H, np.ascontiguousarray(v[nb:]), nb, self.robot.n, self._flat, M, nu0, A, L
-        )
-        rhs = pin.rnea(model, data, q, nu0, T @ ddq)
-        return np.asarray(T.T @ rhs - tau)
-
-
-def _diagnostics(
-    robot: FreeFloatingRobot,
-    log: dict[str, np.ndarray],
-    a_start: np.ndarray,
-    done: int,
-) -> None:
-    """Fill ``delta`` of the fast loop's log at the true states (under sensor noise).
-
-    With exact readings the loop has it already, from the nominal reduced
-    matrices it computed at the (true) measured state.
-
-    Args:
-        robot: The nominal robot.
-        log: The run's log, filled up to ``done`` ticks.
-        a_start: Plant accelerations at each tick (done x nv).
-        done: Ticks completed.
-    """
-    nb = robot.nb
-    oracle = _TrueDisturbance(robot)
-    q, v, tau = log["q"], log["v"], log["tau"]
-    for k in range(done):
-        log["delta"][k] = oracle(q[k], v[k], a_start[k, nb:], tau[k])
-
-
 def _object_loop(
     plant: PlantBase,
     ctrl: Controller,
@@ -418,6 +381,7 @@ def _object_loop(
     times: np.ndarray,
     h: float,
     bar: _Progress,
+    every: int = 1,
 ) -> tuple[int, tuple[str, str] | None]:
     """The loop over plant, controller and observer objects (any plant, any controller).
 
@@ -430,6 +394,7 @@ def _object_loop(
         times: Tick times [s].
         h: Control period [s].
         bar: Progress bar.
+        every: Log ticks 0, ``every``, ``2 every``, ... (row ``k / every``).
 
     Returns:
         Ticks completed and the problem that stopped the run, if any.
@@ -444,15 +409,17 @@ def _object_loop(
     log_t, log_q, log_v, log_tau = log["t"], log["q"], log["v"], log["tau"]
     log_x, log_xd, log_delta, log_dhat = log["x"], log["x_des"], log["delta"], log["delta_hat"]
     log_theta, log_mom = log["theta_hat"], log["momentum"]
-    oracle = _TrueDisturbance(robot)
+    oracle = TrueDisturbance(robot)
     exact_x = plant.noise[2] == 0
     for k in range(len(times)):
         t = float(times[k])
         meas = first if k == 0 else plant.measure()
         meas.t = t
+        row, logged = divmod(k, every)
+        logged = logged == 0
         delta_hat = ctrl.delta_hat
-        if delta_hat is not None:
-            log_dhat[k] = delta_hat
+        if delta_hat is not None and logged:
+            log_dhat[row] = delta_hat
         raw = np.asarray(ctrl.step(t, meas), dtype=float)
         if raw.shape != (robot.n,):
             raise ShapeError(f"{type(ctrl).__name__}.step(t={t:g} s) torque", (robot.n,), raw.shape)
@@ -462,17 +429,19 @@ def _object_loop(
             break
         ctrl.applied(tau)
         q, v = plant.q, plant.v
-        log_t[k] = t
-        log_q[k] = q
-        log_v[k] = v
-        log_tau[k] = tau
-        log_x[k] = meas.x if exact_x else plant.task_positions()
-        log_xd[k] = reference.evaluate(t)[0]
-        if p:
-            log_theta[k] = ctrl.theta_hat
-        log_mom[k] = plant.momentum()
+        if logged:
+            log_t[row] = t
+            log_q[row] = q
+            log_v[row] = v
+            log_tau[row] = tau
+            log_x[row] = meas.x if exact_x else plant.task_positions()
+            log_xd[row] = reference.evaluate(t)[0]
+            if p:
+                log_theta[row] = ctrl.theta_hat
+            log_mom[row] = plant.momentum()
         a = plant.step(tau, h)
-        log_delta[k] = oracle(q, v, a[nb:], tau)
+        if logged:
+            log_delta[row] = oracle(q, v, a[nb:], tau)
         done = k + 1
         detail = speed_problem(plant.v)
         if detail is not None:
