@@ -1,7 +1,8 @@
 """The model: robot descriptions, the base-eliminated dynamics and the kinematic parameters.
 
 - :mod:`~dffsm.model.description`: URDF/xacro reading, arm composition;
-- :mod:`~dffsm.model.robot`: :class:`FreeFloatingRobot` and :func:`load_robot`;
+- :mod:`~dffsm.model.robot`: :func:`load_robot` (and :class:`FreeFloatingRobot`, defined in
+  :mod:`~dffsm.model.free_floating`);
 - :mod:`~dffsm.model.reduced`: ``M*``, ``C*``, ``J_g`` by momentum reduction;
 - :mod:`~dffsm.model.kinematics`: the virtual-manipulator parameters ``theta_k``, ``Y_k``;
 - :mod:`~dffsm.model.checks`: the self-check residuals; :mod:`~dffsm.model.mjcf`: MJCF export.
