@@ -246,15 +246,15 @@ def test_same_seed_gives_identical_runs(loop):
 
 
 def test_run_says_when_its_kernels_took_a_compile(tmp_path, capsys, monkeypatch):
-    from dffsm import cli
+    from dffsm.commands import run as run_command
 
     simulate(load_scenario(SIMS / "paper.toml"), duration=0.01)  # kernels now in memory
     argv = ["run", str(SIMS / "paper.toml"), "--duration", "0.05", "--quiet", "--no-plots"]
     assert main([*argv, "--out", str(tmp_path / "a")]) == 0
     assert "compiled the kernels" not in capsys.readouterr().out
     summary = json.loads((tmp_path / "a" / "summary.json").read_text())
-    assert 0 <= summary["kernels_s"] < min(summary["startup_s"], cli.COMPILE_NOTICE_S)
-    monkeypatch.setattr(cli, "COMPILE_NOTICE_S", -1.0)
+    assert 0 <= summary["kernels_s"] < min(summary["startup_s"], run_command.COMPILE_NOTICE_S)
+    monkeypatch.setattr(run_command, "COMPILE_NOTICE_S", -1.0)
     assert main([*argv, "--out", str(tmp_path / "b")]) == 0
     assert re.search(r"compiled the kernels in \d+\.\d s \(the first run", capsys.readouterr().out)
 

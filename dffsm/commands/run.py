@@ -1,0 +1,316 @@
+"""The ``run``, ``compare``, ``plot``, ``view`` and ``export`` commands: runs and their results."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..exceptions import DffsmError
+from . import CLOCK
+
+if TYPE_CHECKING:
+    from ..results import Result as _Result
+
+__all__ = ["COMPILE_NOTICE_S", "compare", "export", "plot", "run", "view"]
+
+#: Kernel warm-up beyond this [s] was a compile (loading them from numba's cache takes <1 s).
+COMPILE_NOTICE_S = 3.0
+
+
+def run(args: argparse.Namespace) -> int:
+    """``dffsm run``: simulate a scenario and write its results and figures.
+
+    Args:
+        args: The parsed command line.
+
+    Returns:
+        Exit status: 0.
+    """
+    fmt, dpi = _figure_options(args)
+    # the figure process first, before numba and Pinocchio are imported: it forks cheaply
+    # and imports matplotlib on the other core while this one builds the model and runs
+    worker = None if args.no_plots else _figure_worker()
+    try:
+        return _run_with(args, worker, fmt, dpi)
+    finally:
+        if worker is not None:
+            worker.close()
+
+
+def _figure_worker() -> Any:
+    from ..playback.worker import FigureWorkers
+
+    return FigureWorkers()
+
+
+def _figure_options(args: argparse.Namespace) -> tuple[str, float]:
+    from ..playback.figkit import check_dpi, check_format
+
+    return check_format(args.format), check_dpi(args.dpi)
+
+
+def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> int:
+    from ..scenario import load_scenario
+    from ..simulation.runner import SimulationDiverged, simulate
+
+    scenario = _with_log_every(load_scenario(args.scenario), args.log_every)
+    out = _output_folder(args.out)
+    if worker is not None:
+        worker.prepare(scenario.to_dict())
+    clock = {"start": time.perf_counter()}
+    try:
+        result = simulate(
+            scenario,
+            controller=args.controller,
+            duration=args.duration,
+            seed=args.seed,
+            progress=not args.quiet and sys.stderr.isatty(),
+        )
+    except SimulationDiverged as exc:
+        # keep what there is: the arrays up to the blow-up and their plots
+        if len(exc.result.t):
+            try:
+                written = _write_run(exc.result, out, worker, fmt, dpi, clock)
+            except DffsmError as fig_exc:  # the divergence is the news, not the figures
+                written = [out / "result.npz", out / "summary.json"]
+                print(f"no figures of the partial result: {fig_exc}", file=sys.stderr)
+            if args.html:
+                try:
+                    written.append(_write_html(exc.result, args.html))
+                except DffsmError as html_exc:
+                    print(f"no HTML animation of the partial result: {html_exc}", file=sys.stderr)
+            print(f"partial result written to {out}: {', '.join(p.name for p in written)}")
+        raise
+    clock["simulated"] = time.perf_counter()
+    written = _write_run(result, out, worker, fmt, dpi, clock)
+    if args.html:
+        written.append(_write_html(result, args.html))
+    summary = result.summary()
+    _print_summary(summary)
+    print(f"wrote {', '.join(p.name for p in written)} to {out}")
+    if args.timings:
+        print(_timings(summary, clock, worker))
+    return 0
+
+
+def _write_run(
+    result: _Result, out: Path, worker: Any, fmt: str, dpi: float, clock: dict[str, float]
+) -> list[Path]:
+    """Write the result, then have the figure processes draw it, and wait for them."""
+    written = result.save(out)
+    clock["saved"] = time.perf_counter()
+    if worker is not None:
+        worker.submit(result, out, fmt, dpi)
+        written += worker.wait()
+    clock["figures"] = time.perf_counter()
+    return written
+
+
+def _print_summary(summary: dict[str, Any]) -> None:
+    from ..simulation.checks import describe as describe_event
+
+    for event in summary.get("events", []):
+        print(f"notice: {describe_event(event)}")
+    if summary.get("events_not_listed"):
+        print(f"notice: {summary['events_not_listed']} more events (not listed in summary.json)")
+    short = summary["simulated_time_s"] <= summary["transient_s"]
+    for ee, err in summary["tracking_error_m"].items():
+        after = (
+            " (the run is shorter than the transient)"
+            if short
+            else f", after {summary['transient_s']:g} s {1e3 * err['rms_after_transient']:.3f} mm "
+            f"(max {1e3 * err['max_after_transient']:.3f} mm)"
+        )
+        print(f"{ee}: RMS error {1e3 * err['rms']:.3f} mm{after}")
+    print(
+        f"max |tau| {summary['max_abs_tau_Nm']:.4g} N m, max |momentum| "
+        f"{summary['max_abs_momentum']:.3g}, real-time factor {summary['real_time_factor']:.2f}x "
+        f"({'fused' if summary.get('loop') == 'fast' else 'object'} loop)"
+    )
+    if summary["kernels_s"] > COMPILE_NOTICE_S:
+        print(
+            f"compiled the kernels in {summary['kernels_s']:.1f} s (the first run of this "
+            "robot shape, or of a new install; cached on disk for the next runs)"
+        )
+
+
+def _process_age() -> float:
+    """Seconds since this process started (from /proc on Linux; else since dffsm.cli loaded)."""
+    try:
+        ticks = os.sysconf("SC_CLK_TCK")
+        with open("/proc/self/stat") as fh:
+            started = int(fh.read().rsplit(")", 1)[1].split()[19]) / ticks
+        with open("/proc/uptime") as fh:
+            return float(fh.read().split()[0]) - started
+    except (OSError, ValueError, IndexError):
+        return time.perf_counter() - CLOCK["imported"]
+
+
+def _timings(summary: dict[str, Any], clock: dict[str, float], worker: Any) -> str:
+    """Where the run's wall time went [s], as ``dffsm run --timings`` prints it."""
+    total, now = _process_age(), time.perf_counter()
+    loop, startup = summary["loop_s"], summary["startup_s"]
+    simulate_s = clock["simulated"] - clock["start"]
+    rows = [
+        ("interpreter and imports", total - (now - CLOCK["main"])),
+        ("scenario, figure process", clock["start"] - CLOCK["main"]),
+        ("model and kernels", startup),
+        ("control loop (loop_s)", loop),
+        ("rest of simulate", simulate_s - startup - loop),
+        ("result.npz and summary.json", clock["saved"] - clock["simulated"]),
+        ("waiting for the figures", clock["figures"] - clock["saved"]),
+        ("printing", now - clock["figures"]),
+    ]
+    lines = ["timings [s]:"]
+    lines += [f"  {label:<30s} {value:7.3f}" for label, value in rows]
+    if worker is not None:
+        lines.append(f"  {'(figures, drawn in parallel)':<30s} {worker.draw_s:7.3f}")
+    lines.append(f"  {'total, before exit':<30s} {total:7.3f}  ({total / loop:.2f}x loop_s)")
+    return "\n".join(lines)
+
+
+def _with_log_every(scenario: Any, log_every: int | None) -> Any:
+    """The scenario with ``--log-every`` applied (checked with the rest of ``[control]``)."""
+    return scenario if log_every is None else scenario.with_control(log_every=log_every)
+
+
+def _output_folder(path: str) -> Path:
+    """Create the output folder up front, so a bad path fails before a long run."""
+    from ..results import make_folder
+
+    return make_folder(path)
+
+
+def _write_html(result: _Result, path: str) -> Path:
+    from ..playback.viz import to_html
+
+    return to_html(result, path)
+
+
+def view(args: argparse.Namespace) -> int:
+    """``dffsm view``: play a saved result in meshcat.
+
+    Args:
+        args: The parsed command line.
+
+    Returns:
+        Exit status: 0.
+    """
+    from ..playback.viz import show
+    from ..results import load_result
+
+    result = load_result(args.dir)
+    show(result, speed=args.speed, loop=args.loop, fps=args.fps, port=args.port, block=True)
+    return 0
+
+
+def plot(args: argparse.Namespace) -> int:
+    """``dffsm plot``: redraw the figures of a saved result.
+
+    Args:
+        args: The parsed command line.
+
+    Returns:
+        Exit status: 0.
+    """
+    from ..playback.plots import figure_names, save_all
+    from ..results import load_result
+
+    fmt, dpi = _figure_options(args)
+    result = load_result(args.dir)
+    only = [s for s in args.only.split(",") if s] or None
+    if only is not None:
+        from ..exceptions import InvalidOptionError
+
+        has = figure_names(result)
+        for name in only:
+            if name not in has:
+                raise InvalidOptionError("figure", name, has)
+    out = _output_folder(args.out or args.dir)
+    written = save_all(result, out, fmt=fmt, dpi=dpi, only=only)
+    print(f"wrote {', '.join(p.name for p in written)} to {out}")
+    return 0
+
+
+def export(args: argparse.Namespace) -> int:
+    """``dffsm export``: write a saved result as one HTML file.
+
+    Args:
+        args: The parsed command line.
+
+    Returns:
+        Exit status: 0.
+    """
+    from ..playback.viz import frame_indices, to_html
+    from ..results import load_result
+
+    result = load_result(args.dir)
+    path = to_html(result, args.html, fps=args.fps, speed=args.speed, loop=args.loop)
+    frames = len(frame_indices(result.t, args.fps, args.speed))
+    print(
+        f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, {frames} frames at {args.fps:g} fps, "
+        f"speed x{args.speed:g}); open it in any browser, offline"
+    )
+    return 0
+
+
+def compare(args: argparse.Namespace) -> int:
+    """``dffsm compare``: run a scenario under several controllers.
+
+    Args:
+        args: The parsed command line.
+
+    Returns:
+        Exit status: 0.
+    """
+    from ..control import registry
+    from ..playback.plots import compare_errors, comparison_table
+    from ..results import Result, write_atomic
+    from ..scenario import load_scenario
+    from ..simulation.runner import SimulationDiverged, simulate
+
+    scenario = _with_log_every(load_scenario(args.scenario), args.log_every)
+    names = [c for c in args.controllers.split(",") if c]
+    for name in names:
+        if name not in registry.CONTROLLERS and not registry.is_plugin_spec(name):
+            from ..exceptions import InvalidOptionError
+
+            valid = [*registry.names("controller"), "path/to/file.py:Class"]
+            raise InvalidOptionError("controller", name, valid)
+    out = _output_folder(args.out)
+    results: dict[str, Result] = {}
+    for name in names:
+        print(f"running {name} ...", flush=True)
+        try:
+            result = simulate(
+                scenario,
+                controller=name,
+                duration=args.duration,
+                seed=args.seed,
+                progress=not args.quiet and sys.stderr.isatty(),
+            )
+        except SimulationDiverged as exc:
+            # the others still run; this one's table row covers the time before the blow-up
+            print(f"{name}: {exc}", file=sys.stderr)
+            result = exc.result
+            if not len(result.t):
+                continue
+        result.save(out / name)
+        diverged = result.info.get("diverged")
+        results[f"{name} (diverged {diverged})" if diverged else name] = result
+    if not results:
+        raise DffsmError("every controller diverged at the first tick; nothing to compare")
+    markdown, csv_text = comparison_table(results)
+    write_atomic(out / "comparison.md", lambda fh: fh.write(markdown))
+    write_atomic(out / "comparison.csv", lambda fh: fh.write(csv_text))
+    fmt, dpi = _figure_options(args)
+    figure = compare_errors(results, out / f"errors.{fmt}", dpi)
+    print(markdown)
+    print(
+        f"wrote comparison.md, comparison.csv, {figure.name} and one folder per controller to {out}"
+    )
+    return 0
