@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from dffsm.studies.bench import format_report, run_benchmark
 
 SIMS = Path(__file__).resolve().parent.parent / "sims"
@@ -13,8 +15,11 @@ SIMS = Path(__file__).resolve().parent.parent / "sims"
 def test_benchmark_reports_every_part():
     report = run_benchmark(str(SIMS / "paper.toml"), steps=60, repeat=1, scaling=False)
     parts = ("model", "controller", "observer", "plant")
-    for part in parts:
+    # the object loop's controller part is a difference of two timings (its step less
+    # its model part), which noise on a loaded machine can take below zero: finite only
+    for part in ("model", "controller_total", "observer", "plant"):
         assert report["objects_us"][part] > 0, part
+    assert np.isfinite(report["objects_us"]["controller"])
     for part in ("model", "controller", "plant"):
         assert report["fast_us"][part] > 0, part
     o = report["objects_us"]
