@@ -21,10 +21,8 @@ from __future__ import annotations
 
 import argparse
 import collections
-import contextlib
 import copy
 import math
-import os
 import random
 import sys
 import tempfile
@@ -35,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import dffsm
+from dffsm._stderr import capture_stderr
 from dffsm.model.description import read_description, robots_dir
 from dffsm.scenario import scenario_from_dict
 from dffsm.simulation import simulate
@@ -117,23 +116,6 @@ def _spoil(table: dict[str, Any], rng: random.Random) -> str:
     return f" with {key} = {table[key]!r}"
 
 
-@contextlib.contextmanager
-def _fd2() -> Iterator[list[str]]:
-    """What C code writes to file descriptor 2 inside the block (one string, after it)."""
-    out: list[str] = []
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile() as tmp:
-        os.dup2(tmp.fileno(), 2)
-        try:
-            yield out
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            tmp.seek(0)
-            out.append(tmp.read().decode("utf-8", "replace"))
-
-
 class Tally:
     """Outcomes of one family of inputs."""
 
@@ -145,7 +127,7 @@ class Tally:
         self.noise: collections.Counter[str] = collections.Counter()
 
     def run(self, what: str, fn: Callable[[], object]) -> None:
-        with warnings.catch_warnings(record=True) as caught, _fd2() as printed:
+        with warnings.catch_warnings(record=True) as caught, capture_stderr() as printed:
             warnings.simplefilter("always")
             try:
                 fn()
@@ -168,9 +150,9 @@ class Tally:
                 key = f"{w.category.__name__}: {str(w.message)[:60]}"
                 self.noise[key] += 1
                 self.examples.setdefault(key, f"{what} -> {message}"[:300])
-            if printed and printed[0].strip():
+            if printed.text.strip():
                 self.noise["text on fd 2"] += 1
-                self.examples.setdefault("text on fd 2", f"{what}: {printed[0][:200]}")
+                self.examples.setdefault("text on fd 2", f"{what}: {printed.text[:200]}")
 
     def report(self) -> None:
         total = sum(self.counts.values())
