@@ -7,12 +7,12 @@ gives the base-eliminated model that the controllers and observers use.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 # _cache first: it points numba's disk cache at a folder per version of the sources (it
 # sets the environment only, so numba itself is imported by the first module that needs it)
 from . import _cache, _compat  # noqa: F401 - _cache configures numba when imported
+from ._lazy import lazy_getattr
 from .exceptions import (
     DffsmError,
     InertiaError,
@@ -66,16 +66,7 @@ _LAZY = {
 _LAZY_MODULES = {"viz": ".playback.viz"}
 
 
-def __getattr__(name: str) -> Any:
-    """Import a public name's module on first use (PEP 562)."""
-    if name in _LAZY:
-        value = getattr(import_module(_LAZY[name], __name__), name)
-    elif name in _LAZY_MODULES:
-        value = import_module(_LAZY_MODULES[name], __name__)
-    else:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    globals()[name] = value
-    return value
+__getattr__ = lazy_getattr(__name__, _LAZY, globals(), _LAZY_MODULES)
 
 
 def __dir__() -> list[str]:
