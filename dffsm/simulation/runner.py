@@ -122,6 +122,25 @@ class _Progress:
             sys.stderr.write("\n")
 
 
+def _overridden(
+    scenario: Scenario,
+    controller: str | Controller | None,
+    duration: float | None,
+    seed: int | None,
+) -> tuple[Scenario, Controller | None]:
+    """The scenario with :func:`simulate`'s overrides applied, and the instance to run, if any."""
+    if controller is not None and not isinstance(controller, (str, Controller)):
+        raise DffsmError(
+            f"controller={type(controller).__name__!r} is not a dffsm.Controller; pass an "
+            "instance of a subclass, a registered name or 'path/to/file.py:Class'"
+        )
+    instance = controller if isinstance(controller, Controller) else None
+    given = {"controller": None if instance is not None else controller,
+             "duration": duration, "seed": seed}  # fmt: skip
+    changes: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
+    return (scenario.with_control(**changes) if changes else scenario), instance
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -157,21 +176,7 @@ def simulate(
     """
     if loop not in LOOPS:
         raise InvalidOptionError("loop", loop, LOOPS)
-    if controller is not None and not isinstance(controller, (str, Controller)):
-        raise DffsmError(
-            f"controller={type(controller).__name__!r} is not a dffsm.Controller; pass an "
-            "instance of a subclass, a registered name or 'path/to/file.py:Class'"
-        )
-    changes: dict[str, Any] = {}
-    instance = controller if isinstance(controller, Controller) else None
-    if instance is None and controller is not None:
-        changes["controller"] = controller
-    if duration is not None:
-        changes["duration"] = duration
-    if seed is not None:
-        changes["seed"] = seed
-    if changes:
-        scenario = scenario.with_control(**changes)
+    scenario, instance = _overridden(scenario, controller, duration, seed)
     check_control(scenario.control)
     check_rk4_step(scenario.control, scenario.plant)
     control = scenario.control
