@@ -20,6 +20,7 @@ if TYPE_CHECKING:
 __all__ = [
     "check_result_robot",
     "nominal_robot",
+    "plant_of",
     "plant_robot",
     "robot_for_result",
     "robot_visualizer",
@@ -110,15 +111,15 @@ def nominal_robot(scenario: object, result: Result | None = None) -> FreeFloatin
     """
     from ..model.robot import load_robot
 
-    rc = scenario.get("robot") if isinstance(scenario, Mapping) else None
+    table: Mapping[str, Any] = scenario if isinstance(scenario, Mapping) else {}
+    rc = table.get("robot")
     if not isinstance(rc, Mapping) or "path" not in rc:
         raise ResultError(
             "the result does not say which robot it is from (info['scenario']['robot'] is "
             "missing); write it with `dffsm run`",
             "<result>",
         )
-    assert isinstance(scenario, Mapping)
-    path = _robot_file(result, str(rc["path"]), str(scenario.get("source") or ""))
+    path = _robot_file(result, str(rc["path"]), str(table.get("source") or ""))
     xacro_args = dict(rc.get("xacro_args") or {})
     try:
         robot = load_robot(
@@ -147,23 +148,40 @@ def plant_robot(result: Result, nominal: FreeFloatingRobot) -> FreeFloatingRobot
         The plant robot, checked against the result's arrays.
 
     Raises:
+        ResultError: If the result does not say which robot it is from.
         RobotMismatchError: If the result's arrays do not fit it.
+    """
+    robot = plant_of(result.info.get("scenario"), nominal)
+    check_result_robot(result, robot)
+    return robot
+
+
+def plant_of(scenario: object, nominal: FreeFloatingRobot) -> FreeFloatingRobot:
+    """A scenario's plant: its nominal robot with the ``[plant]`` scales applied, unchecked.
+
+    Args:
+        scenario: The resolved scenario (a result's ``info["scenario"]``).
+        nominal: Its nominal robot (:func:`nominal_robot`).
+
+    Returns:
+        The plant robot (``nominal`` itself when every scale is 1).
+
+    Raises:
+        ResultError: If ``scenario`` is not a table.
     """
     from ..scenario import expand_scales
 
-    scenario = result.info.get("scenario")
-    assert isinstance(scenario, Mapping)
-    robot = nominal
-    pc = scenario.get("plant") if isinstance(scenario.get("plant"), Mapping) else {}
-    assert isinstance(pc, Mapping)
+    if not isinstance(scenario, Mapping):
+        raise ResultError("the result does not hold its scenario (info['scenario'])", "<result>")
+    plant = scenario.get("plant")
+    pc: Mapping[str, Any] = plant if isinstance(plant, Mapping) else {}
     scales = {
-        key: expand_scales(pc.get(key, 1.0), robot.body_names, f"plant.{key}")
+        key: expand_scales(pc.get(key, 1.0), nominal.body_names, f"plant.{key}")
         for key in ("mass_scale", "inertia_scale", "length_scale")
     }
     if any(isinstance(v, Mapping) or float(v) != 1.0 for v in scales.values()):
-        robot = robot.perturbed(**scales)
-    check_result_robot(result, robot)
-    return robot
+        return nominal.perturbed(**scales)
+    return nominal
 
 
 def _locked(value: Any) -> Any:
