@@ -6,6 +6,13 @@ outside pyplot, so no backend is switched and none stays open. A figure is
 written atomically (through a temporary file in the destination folder,
 renamed into place) in the format its suffix names (:data:`FORMATS`).
 
+Their panels sit at fixed distances from the edges and from each other, in
+inches (:data:`MARGINS_IN`, :data:`GAPS_IN`), instead of where
+``tight_layout`` would measure them to fit: measuring draws every tick label
+once more, a third of a figure's time. :func:`panel_title` likewise pins a
+panel's title above it, where matplotlib would measure the ticks again to
+move it clear of them.
+
 A run logs every control tick (60 000 points for the paper's 60 s), far more
 than a figure has pixels across. :func:`envelope` keeps, in each of
 :data:`ENVELOPE_BUCKETS` equal slices of a series, its smallest and largest
@@ -27,7 +34,10 @@ __all__ = [
     "DPI",
     "ENVELOPE_BUCKETS",
     "FORMATS",
+    "GAPS_IN",
     "LOG_FLOOR",
+    "MARGINS_IN",
+    "PNG_COMPRESSION",
     "check_dpi",
     "check_format",
     "envelope",
@@ -37,6 +47,7 @@ __all__ = [
     "mark_transient",
     "names",
     "new_figure",
+    "panel_title",
     "pyplot",
     "save_figure",
     "title",
@@ -51,6 +62,15 @@ FORMATS = ("png", "pdf", "svg")
 ENVELOPE_BUCKETS = 2000
 #: Floor of error curves on a log axis [m] (an exact zero has no logarithm).
 LOG_FLOOR = 1e-12
+#: Room between the panels and the figure's edges [in]: tick labels and an axis
+#: label on the left and at the bottom, a panel title at the top, and a line
+#: more at the top for a figure title (``suptitle``).
+MARGINS_IN = {"left": 0.9, "right": 0.25, "bottom": 0.55, "top": 0.35, "suptitle": 0.3}
+#: Room between neighbouring panels [in]: across, the right one's tick labels and
+#: axis label; down, the upper one's tick labels and the lower one's title.
+GAPS_IN = {"across": 0.85, "down": 0.7}
+#: zlib level of PNG files: 1 writes them 3x faster than the default 6, 12 % larger.
+PNG_COMPRESSION = 1
 
 
 def pyplot() -> Any:
@@ -76,7 +96,8 @@ def new_figure(**kwargs: Any) -> Any:
     """A matplotlib figure of its own, outside pyplot's registry.
 
     No backend is chosen and none is switched (a notebook's inline backend
-    stays as it is); saving draws it with Agg, or as PDF or SVG.
+    stays as it is); saving draws it with Agg, or as PDF or SVG, and places
+    its panels (:func:`save_figure`).
 
     Args:
         **kwargs: For :class:`matplotlib.figure.Figure` (``figsize`` [in], ...).
@@ -92,6 +113,58 @@ def new_figure(**kwargs: Any) -> Any:
     except ImportError as exc:
         raise DffsmError("figures need matplotlib: pip install matplotlib") from exc
     return Figure(**kwargs)
+
+
+def _place_panels(fig: Any) -> None:
+    """Set every grid of panels of ``fig`` to the fixed margins and gaps."""
+    width, height = fig.get_size_inches()
+    top = MARGINS_IN["top"] + (MARGINS_IN["suptitle"] if fig.get_suptitle() else 0.0)
+    box = {
+        "left": MARGINS_IN["left"] / width,
+        "right": 1.0 - MARGINS_IN["right"] / width,
+        "bottom": MARGINS_IN["bottom"] / height,
+        "top": 1.0 - top / height,
+    }
+    grids = {}
+    for ax in fig.axes:
+        spec = ax.get_subplotspec()
+        if spec is not None:
+            grids[id(spec.get_gridspec())] = spec.get_gridspec()
+    for grid in grids.values():
+        rows, cols = grid.get_geometry()
+        span_w = width * (box["right"] - box["left"])
+        span_h = height * (box["top"] - box["bottom"])
+        grid.update(
+            **box,
+            wspace=_relative_gap(GAPS_IN["across"], span_w, cols),
+            hspace=_relative_gap(GAPS_IN["down"], span_h, rows),
+        )
+
+
+def _relative_gap(gap: float, span: float, count: int) -> float:
+    """A gap between panels as matplotlib takes it: a fraction of the mean panel size.
+
+    ``gap`` inches between ``count`` panels that share ``span`` inches.
+    """
+    if count < 2:
+        return 0.0
+    panel = max((span - (count - 1) * gap) / count, 0.1 * span / count)
+    return gap / panel
+
+
+def panel_title(ax: Any, text: str, **kwargs: Any) -> None:
+    """Title a panel, pinned just above it.
+
+    Left to itself, matplotlib measures the panel's tick labels at every draw
+    to move the title clear of them (a fifth of a figure's time); a panel here
+    has its tick labels below and left, so the title never needs to move.
+
+    Args:
+        ax: The panel.
+        text: The title.
+        **kwargs: For :meth:`matplotlib.axes.Axes.set_title` (``fontsize``, ...).
+    """
+    ax.set_title(text, y=1.0, **kwargs)
 
 
 def check_format(fmt: str) -> str:
@@ -130,7 +203,12 @@ def check_dpi(dpi: float) -> float:
 
 
 def save_figure(fig: Any, path: str | Path, title: str | None = None, dpi: float = DPI) -> Path:
-    """Title and lay out ``fig``, write it at ``path`` atomically, and close it.
+    """Title ``fig``, write it at ``path`` atomically, and close it.
+
+    A figure without a layout engine (:func:`new_figure`'s) has its panels
+    placed :data:`MARGINS_IN` from the edges and :data:`GAPS_IN` apart; one
+    with an engine, or laid out already (``fig.tight_layout()``), keeps its
+    layout. (An engine makes matplotlib draw the figure twice to save it.)
 
     Args:
         fig: The matplotlib figure.
@@ -151,9 +229,13 @@ def save_figure(fig: Any, path: str | Path, title: str | None = None, dpi: float
         check_dpi(dpi)
         if title is not None:
             fig.suptitle(title)
-        fig.tight_layout()
+        if fig.get_layout_engine() is None:
+            _place_panels(fig)
+        options: dict[str, Any] = {"format": fmt, "dpi": dpi}
+        if fmt == "png":
+            options["pil_kwargs"] = {"compress_level": PNG_COMPRESSION}
         make_folder(path.parent)
-        write_atomic(path, lambda fh: fig.savefig(fh, format=fmt, dpi=dpi), binary=True)
+        write_atomic(path, lambda fh: fig.savefig(fh, **options), binary=True)
     finally:
         if getattr(fig.canvas, "manager", None) is not None:  # one of pyplot's: let go of it
             pyplot().close(fig)

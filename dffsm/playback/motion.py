@@ -30,6 +30,7 @@ from .figkit import (
     joint_names,
     mark_transient,
     new_figure,
+    panel_title,
     save_figure,
     title,
 )
@@ -87,7 +88,7 @@ def per_arm(
         for j in group:
             ax.plot(*envelope(result.t, series[:, j]), label=joints[j])
         ax.set_ylabel(ylabel)
-        ax.set_title(group_label(result, i))
+        panel_title(ax, group_label(result, i))
         ax.grid(True, alpha=0.4)
         if len(group):
             ax.legend(fontsize="small", loc="upper right")
@@ -226,7 +227,7 @@ def prepare(scenario: object) -> FreeFloatingRobot:
     """Build (once a process) a scenario's nominal robot, and load its ``J_hat`` kernels.
 
     The figure process calls it while the loop runs, so that :func:`jhat_error`
-    does not wait for it.
+    does not wait for it, nor for the first calls of the model.
 
     Args:
         scenario: A resolved scenario (``Scenario.to_dict()``, a result's
@@ -238,12 +239,15 @@ def prepare(scenario: object) -> FreeFloatingRobot:
     Raises:
         ResultError: If the scenario does not name a loadable robot.
     """
-    from .robot import nominal_robot
+    from .robot import nominal_robot, plant_of
 
     key = _robot_key(scenario)
     if key not in _NOMINAL:
         robot = nominal_robot(scenario)
+        # the first calls import what J_hat and the plant's Jacobian need (LAPACK: 0.2 s)
         robot.J_hat(robot.neutral(), robot.kinematic_parameters())
+        plant = plant_of(scenario, robot)
+        plant.reduced_dynamics(plant.neutral(), np.zeros(plant.n))
         _NOMINAL.clear()  # one robot at a time is all a process draws
         _NOMINAL[key] = robot
     return _NOMINAL[key]
@@ -310,5 +314,5 @@ def jhat_error(result: Result, path: str | Path, dpi: float = DPI, **robots: Any
     ax.set_xlabel("t [s]")
     ax.set_ylabel("||J_hat - J||_F [m]")
     ax.grid(True, alpha=0.4)
-    ax.set_title(title(result, "kinematic estimate's error"))
+    panel_title(ax, title(result, "kinematic estimate's error"))
     return save_figure(fig, path, dpi=dpi)

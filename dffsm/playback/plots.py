@@ -33,6 +33,7 @@ from .figkit import (
     mark_transient,
     names,
     new_figure,
+    panel_title,
     pyplot,
     save_figure,
     title,
@@ -88,7 +89,7 @@ def tracking(result: Result, path: str | Path, dpi: float = DPI) -> Path:
         ax_plane.plot(xa[:1, 0], xa[:1, 1], "o", color=color, markersize=4)
     ax_plane.set_xlabel("x [m]")
     ax_plane.set_ylabel("y [m]")
-    ax_plane.set_title("paths (x-y projection)" if dim > 2 else "paths")
+    panel_title(ax_plane, "paths (x-y projection)" if dim > 2 else "paths")
     ax_plane.set_aspect("equal", adjustable="datalim")
     ax_plane.grid(True, alpha=0.4)
     ax_plane.legend(fontsize="small")
@@ -104,7 +105,7 @@ def tracking(result: Result, path: str | Path, dpi: float = DPI) -> Path:
         ax.set_ylabel(f"{_AXES[k]} [m]")
         ax.grid(True, alpha=0.4)
         if k == 0:
-            ax.set_title("coordinates over time")
+            panel_title(ax, "coordinates over time")
             ax.legend(fontsize="x-small", ncol=2)
         if k == n_coord - 1:
             ax.set_xlabel("t [s]")
@@ -146,15 +147,16 @@ def errors(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     ax.set_ylabel("||z_1|| [m]")
     ax.grid(True, which="both", alpha=0.4)
     ax.legend(fontsize="small")
-    ax.set_title(title(result, "tracking error"))
+    panel_title(ax, title(result, "tracking error"))
     return save_figure(fig, path, dpi=dpi)
 
 
 def observer(result: Result, path: str | Path, dpi: float = DPI) -> Path:
-    """Plot the disturbance against its observer estimate, joint by joint.
+    """Plot the disturbance against its observer estimate, one panel per arm.
 
-    One row of small subplots per arm (one subplot per joint), and a last
-    panel with the estimation error norm ``||delta - delta_hat||``.
+    In an arm's panel each joint has a colour: the disturbance solid, its
+    estimate dashed. A last panel has the estimation error norm
+    ``||delta - delta_hat||``.
 
     Args:
         result: The run.
@@ -166,28 +168,25 @@ def observer(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     """
     joints = joint_names(result)
     groups = joint_groups(result)
-    ncols = max((len(g) for g in groups), default=1) or 1
-    fig = new_figure(figsize=(max(3.0 * ncols, 8.0), 2.3 * (len(groups) + 1) + 0.6))
-    gs = fig.add_gridspec(len(groups) + 1, ncols)
+    fig = new_figure(figsize=(9, 2.6 * (len(groups) + 1) + 0.4))
+    axes = np.atleast_1d(fig.subplots(len(groups) + 1, 1, sharex=True))
     t = result.t
-    for i, group in enumerate(groups):
+    for i, (ax, group) in enumerate(zip(axes, groups, strict=False)):
         for c, j in enumerate(group):
-            ax = fig.add_subplot(gs[i, c])
-            ax.plot(*envelope(t, result.delta[:, j]), "-", color="C0", label="delta")
-            ax.plot(*envelope(t, result.delta_hat[:, j]), "--", color="C3", label="delta_hat")
-            ax.set_title(f"{group_label(result, i)}: {joints[j]}", fontsize="small")
-            ax.tick_params(labelsize="x-small")
-            ax.grid(True, alpha=0.4)
-            if c == 0:
-                ax.set_ylabel("[N m]")
-            if i == 0 and c == 0:
-                ax.legend(fontsize="x-small")
-    ax_norm = fig.add_subplot(gs[-1, :])
+            color = f"C{c}"
+            ax.plot(*envelope(t, result.delta[:, j]), "-", color=color, label=joints[j])
+            ax.plot(*envelope(t, result.delta_hat[:, j]), "--", color=color)
+        panel_title(ax, f"{group_label(result, i)}: delta (solid), delta_hat (dashed)")
+        ax.set_ylabel("[N m]")
+        ax.grid(True, alpha=0.4)
+        if len(group):
+            ax.legend(fontsize="small", loc="upper right")
+    ax_norm = axes[-1]
     dd = np.linalg.norm(result.delta - result.delta_hat, axis=1)
     ax_norm.plot(*envelope(t, dd), color="k")
     mark_transient(ax_norm, result)
     ax_norm.set_xlabel("t [s]")
-    ax_norm.set_ylabel("||delta - delta_hat|| [N m]")
+    ax_norm.set_ylabel("||delta - delta_hat|| [N m]", fontsize="small")
     ax_norm.grid(True, alpha=0.4)
     return save_figure(fig, path, title(result, "disturbance observer"), dpi)
 
@@ -288,7 +287,7 @@ def compare_errors(results: Mapping[str, Result], path: str | Path, dpi: float =
     for i, ax in enumerate(axes):
         mark_transient(ax, first)
         ax.set_ylabel("||z_1|| [m]")
-        ax.set_title(f"arm {ees[i] if i < len(ees) else i}")
+        panel_title(ax, f"arm {ees[i] if i < len(ees) else i}")
         ax.grid(True, which="both", alpha=0.4)
         ax.legend(fontsize="small")
     axes[-1].set_xlabel("t [s]")
