@@ -261,21 +261,60 @@ def test_plot_redraws_a_saved_result(
     assert "result.npz is missing" in capsys.readouterr().err
 
 
-def test_figures_are_shared_between_the_processes() -> None:
-    stems = [
-        "tracking",
-        "torques",
-        "errors",
-        "observer",
-        "base",
-        "momentum",
-        "joints",
-        "jhat_error",
-    ]
-    a, b = worker.share(stems, 2)
-    assert sorted(a + b) == sorted(stems)
-    assert "jhat_error" in b and "observer" in a
-    assert worker.share(stems, 1) == [sorted(stems, key=lambda s: -worker._COST.get(s, 1.0))]
+STEMS = ["tracking", "torques", "errors", "observer", "base", "momentum", "joints", "jhat_error"]
+
+
+def test_figures_are_handed_out_costliest_first() -> None:
+    order = worker.by_cost(STEMS)
+    assert sorted(order) == sorted(STEMS)
+    assert order.index("tracking") < order.index("observer") < order.index("base")
+    # jhat_error waits for the child that built its robot, unless that one is gone
+    assert worker.next_figure(order, prepared=True, prepared_alive=True) == "jhat_error"
+    assert worker.next_figure(order, prepared=False, prepared_alive=True) == "tracking"
+    assert worker.next_figure(["jhat_error"], prepared=False, prepared_alive=True) is None
+    assert worker.next_figure(["jhat_error"], prepared=False, prepared_alive=False) == "jhat_error"
+    assert worker.next_figure([], prepared=True, prepared_alive=True) is None
+
+
+@pytest.mark.parametrize("shared_bytes", [worker.SHARED_BYTES, 1024], ids=["shared", "pickled"])
+def test_the_children_draw_a_result_before_it_is_saved(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, shared_bytes: int
+) -> None:
+    """The arrays reach the children whole (shared memory, or the pipes when too big)."""
+    import mmap
+
+    monkeypatch.setattr(worker, "SHARED_BYTES", shared_bytes)
+    res = synthetic_result()
+    kind = worker._handoff(res, tmp_path, mmap.mmap(-1, shared_bytes))[0]
+    assert kind == ("shared" if shared_bytes > 1024 else "pickled")
+    with worker.FigureWorkers(2) as workers:
+        workers.submit(res, tmp_path / "children", "png", 60)
+        with pytest.raises(dffsm.DffsmError, match="wait"):
+            workers.submit(res, tmp_path / "children", "png", 60)
+        written = workers.wait()
+    assert [p.stem for p in written] == plots.figure_names(res)
+    assert not (tmp_path / "children" / "result.npz").exists()
+    # the same bytes as drawn here: nothing was lost or reordered on the way
+    for p in plots.save_all(res, tmp_path / "here", dpi=60):
+        assert (tmp_path / "children" / p.name).read_bytes() == p.read_bytes(), p.name
+
+
+def test_a_figure_process_that_dies_is_named_and_the_rest_are_drawn(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+
+    def die(*args: Any, **kwargs: Any) -> None:
+        os._exit(3)
+
+    monkeypatch.setitem(plots._DRAW, "errors", die)  # the children are forked with it
+    res = synthetic_result()
+    with worker.FigureWorkers(2) as workers:
+        workers.submit(res, tmp_path, "png", 60)
+        with pytest.raises(dffsm.DffsmError, match="errors: its figure process died"):
+            workers.wait()
+    drawn = sorted(p.stem for p in tmp_path.glob("*.png"))
+    assert drawn == sorted(set(plots.figure_names(res)) - {"errors"})
 
 
 def test_a_failing_figure_process_is_a_clean_error(tmp_path: Path) -> None:

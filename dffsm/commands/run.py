@@ -100,11 +100,12 @@ def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> in
 def _write_run(
     result: _Result, out: Path, worker: Any, fmt: str, dpi: float, clock: dict[str, float]
 ) -> list[Path]:
-    """Write the result, then have the figure processes draw it, and wait for them."""
+    """Hand the result to the figure processes, write it while they draw, and wait for them."""
+    if worker is not None:
+        worker.submit(result, out, fmt, dpi)
     written = result.save(out)
     clock["saved"] = time.perf_counter()
     if worker is not None:
-        worker.submit(result, out, fmt, dpi)
         written += worker.wait()
     clock["figures"] = time.perf_counter()
     return written

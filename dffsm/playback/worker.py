@@ -1,49 +1,102 @@
-"""Figures drawn in a second process, while the first runs the loop and writes the result.
+"""Figures drawn in child processes, while the parent runs the loop and writes the result.
 
-``dffsm run`` starts :class:`FigureWorkers` before it builds the model: two
-children import matplotlib (half a second) and build the robot for the
-``jhat_error`` figure while the parent builds the model and runs the loop on
-the other core; then, once the parent has written ``result.npz``, they read
-it back, share the figures out and draw them, one per core. The children are forked before the
-parent imports numba or Pinocchio (no threads to copy), and exit when the
-parent closes their pipe or is gone.
+``dffsm run`` starts :class:`FigureWorkers` before it builds the model. A
+child imports matplotlib and draws a throw-away figure to load the fonts
+(half a second), then forks a second child from itself, which inherits both
+and builds the robot for the ``jhat_error`` figure; all while the parent
+builds the model and runs the loop on the other core. Once the loop ends the
+parent copies the result's arrays into memory it shares with the children (an
+anonymous mapping made before the fork: no file, and nothing left behind by a
+kill), hands them out one figure at a time, the costliest first, to whichever
+child is free, and writes ``result.npz`` while they draw. The children are
+forked before the parent imports numba or Pinocchio (no threads to copy), and
+exit when the parent closes their pipe or is gone.
 """
 
 from __future__ import annotations
 
+import mmap
 import multiprocessing
+import os
 import sys
 import time
 from collections.abc import Mapping, Sequence
+from multiprocessing.connection import wait as wait_for
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..exceptions import DffsmError
-from ..results import Result
+from ..results import SCHEMA, Result
 
-__all__ = ["FigureWorkers", "share"]
+__all__ = ["SHARED_BYTES", "FigureWorkers", "by_cost", "next_figure"]
+
+#: Size of the memory the result's arrays are handed over in [bytes]. It is
+#: address space, not memory, until written; a larger result goes down the pipes.
+SHARED_BYTES = 1 << 29
+#: Relative drawing cost of the figures (the ones not named cost 1), to hand
+#: the costliest out first: seconds of the paper run's figures over 0.11 s.
+_COST = {
+    "tracking": 1.8,
+    "jhat_error": 1.7,
+    "observer": 1.5,
+    "errors": 1.2,
+    "torques": 1.2,
+    "joints": 1.1,
+}
+#: The figure the prepared child (:meth:`FigureWorkers.prepare`) is kept for.
+_PREPARED_FIGURE = "jhat_error"
+_ALIGN = 64
 
 
-#: Relative drawing cost of the figures (the ones not named cost 1), to share them out:
-#: CPU seconds of the paper run's figures over 0.2 s (observer 0.7 s, tracking 0.33 s).
-_COST = {"observer": 3.5, "tracking": 1.6}
+def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
+    """The first child: import pyplot, warm up, fork the other children from itself, serve.
 
-
-def _work(conn: Any, inherited: Sequence[Any]) -> None:
-    """A child: import pyplot, then serve ``prepare`` and ``draw`` jobs until the pipe closes.
+    The copies inherit the imports and the warm font caches, so the half second
+    of both is spent once, while the parent is busy. Where processes are
+    spawned, each child is started with one pipe and forks nothing.
 
     ``inherited`` are the parent's ends of the pipes, copied by the fork: closed
-    here, or the child would hold its own pipe open and never see the parent close it.
+    here, or a child would hold its own pipe open and never see the parent close it.
     """
     for end in inherited:
         end.close()
     try:
         from matplotlib.backends import backend_agg  # noqa: F401 - imported ahead, for saving
 
-        from ..results import load_result
-        from . import motion
-        from .plots import save_all
+        from . import motion, plots  # noqa: F401 - imported ahead, for prepare and drawing
 
+        _warm_up()
+    except KeyboardInterrupt:
+        return
+    copies = []
+    for conn in conns[1:]:
+        pid = os.fork()
+        if pid == 0:  # the copy: its own pipe only, and out without the parent's clean-up
+            for other in conns:
+                if other is not conn:
+                    other.close()
+            try:
+                _serve(conn, shared)
+            finally:
+                os._exit(0)
+        copies.append(pid)
+        conn.close()
+    try:
+        _serve(conns[0], shared)
+    finally:
+        for pid in copies:
+            os.waitpid(pid, 0)
+
+
+def _serve(conn: Any, shared: Any) -> None:
+    """Serve ``prepare``, ``result`` and ``draw`` jobs until the pipe closes."""
+    from . import motion
+    from .plots import save_all
+
+    result: Result | None = None
+    try:
         while True:
             try:
                 job = conn.recv()
@@ -53,39 +106,115 @@ def _work(conn: Any, inherited: Sequence[Any]) -> None:
                 try:
                     motion.prepare(job[1])
                 except Exception:  # any: drawing jhat_error meets it again and reports it
-                    continue
+                    pass
                 continue
-            _, folder, fmt, dpi, stems = job
+            if job[0] == "result":
+                result = _received(job[1], shared)
+                continue
+            _, stem, folder, fmt, dpi = job
             start = time.perf_counter()
             try:
-                written = save_all(load_result(folder), folder, fmt=fmt, dpi=dpi, only=stems)
+                if result is None:
+                    raise DffsmError("a figure was asked for before its result")
+                (written,) = save_all(result, folder, fmt=fmt, dpi=dpi, only=[stem])
             except Exception as exc:  # any: the parent reports it (a dead child says nothing)
-                conn.send(("error", f"{type(exc).__name__}: {exc}", 0.0))
+                conn.send(("error", f"{stem}: {type(exc).__name__}: {exc}", 0.0))
             else:
-                conn.send(("ok", [str(p) for p in written], time.perf_counter() - start))
+                conn.send(("ok", str(written), time.perf_counter() - start))
     except KeyboardInterrupt:
         return
 
 
-def share(stems: Sequence[str], workers: int) -> list[list[str]]:
-    """Share figures out between workers, the costliest first to the least loaded.
+def _warm_up() -> None:
+    """Draw a small throw-away figure, while the parent is still busy.
 
-    ``jhat_error`` goes to the last worker, the one :meth:`FigureWorkers.prepare` readies.
+    A process's first figure loads the fonts, renders their glyphs and sets up
+    the log-axis tick labels: 0.1-0.2 s that would otherwise fall on the first
+    real figure, after the loop.
+    """
+    import io
+
+    from .figkit import new_figure, panel_title
+
+    fig = new_figure(figsize=(4, 3))
+    lin, log = fig.subplots(1, 2)
+    lin.plot([0.0, 1.0], [0.0, -1.5], "--", label="a")
+    lin.legend(fontsize="small")
+    lin.tick_params(labelsize="x-small")
+    panel_title(lin, "warm-up", fontsize="small")
+    log.semilogy([0.0, 1.0, 2.0], [1e-4, 1e-2, 1.0], label="b")
+    log.legend(fontsize="x-small")
+    log.set_xlabel("t [s]")
+    panel_title(log, "warm-up")
+    fig.suptitle("warm-up")
+    fig.savefig(io.BytesIO(), format="png", dpi=60)
+
+
+def _handoff(result: Result, folder: Path, shared: Any) -> tuple[Any, ...]:
+    """What a child needs to rebuild ``result``.
+
+    The arrays' places in ``shared``; or the arrays themselves, pickled down
+    the pipe, when they do not fit or nothing is shared.
+    """
+    arrays = {name: np.ascontiguousarray(getattr(result, name)) for name in SCHEMA}
+    info, where = result.info, str(folder.resolve())
+    if shared is None or sum(a.nbytes + _ALIGN for a in arrays.values()) > len(shared):
+        return ("pickled", arrays, info, where)
+    layout, offset = [], 0
+    for name, a in arrays.items():
+        np.frombuffer(shared, dtype=a.dtype, count=a.size, offset=offset)[:] = a.reshape(-1)
+        layout.append((name, offset, a.shape, a.dtype.str))
+        offset += -(-a.nbytes // _ALIGN) * _ALIGN
+    return ("shared", layout, info, where)
+
+
+def _received(handoff: tuple[Any, ...], shared: Any) -> Result:
+    """The result a :func:`_handoff` describes (views of the shared memory, not copies)."""
+    kind, payload, info, folder = handoff
+    if kind == "pickled":
+        return Result(**payload, info=info, folder=folder)
+    arrays = {
+        name: np.frombuffer(
+            shared, dtype=np.dtype(dtype), count=int(np.prod(shape)), offset=offset
+        ).reshape(shape)
+        for name, offset, shape, dtype in payload
+    }
+    return Result(**arrays, info=info, folder=folder)
+
+
+def by_cost(stems: Sequence[str]) -> list[str]:
+    """Figures in the order they are handed out: the costliest first (``_COST``).
 
     Args:
         stems: The figures (:func:`~dffsm.playback.plots.figure_names`).
-        workers: How many.
 
     Returns:
-        The figures of each worker.
+        The same, reordered (ties keep their order).
     """
-    shares: list[list[str]] = [[] for _ in range(workers)]
-    load = [0.0] * workers
-    for stem in sorted(stems, key=lambda s: -_COST.get(s, 1.0)):
-        k = workers - 1 if stem == "jhat_error" else min(range(workers), key=load.__getitem__)
-        shares[k].append(stem)
-        load[k] += _COST.get(stem, 1.0)
-    return shares
+    return sorted(stems, key=lambda s: -_COST.get(s, 1.0))
+
+
+def next_figure(queue: Sequence[str], prepared: bool, prepared_alive: bool) -> str | None:
+    """The figure a free child draws next, from the ones not yet handed out.
+
+    ``jhat_error`` waits for the child that built its robot during the loop
+    (the prepared one), which takes it first; another child takes it only if
+    that one is gone.
+
+    Args:
+        queue: The figures not handed out yet, in :func:`by_cost` order.
+        prepared: Whether the free child is the prepared one.
+        prepared_alive: Whether the prepared child is still there.
+
+    Returns:
+        The figure, or None when none is left for this child.
+    """
+    if prepared and _PREPARED_FIGURE in queue:
+        return _PREPARED_FIGURE
+    for stem in queue:
+        if stem != _PREPARED_FIGURE or prepared or not prepared_alive:
+            return stem
+    return None
 
 
 class FigureWorkers:
@@ -95,30 +224,42 @@ class FigureWorkers:
     stopped and reaped, none is left behind.
 
     Attributes:
-        draw_s: The longest of the children's times drawing the last job [s].
+        draw_s: The longest time a child spent drawing the last result's figures [s].
     """
 
     def __init__(self, workers: int = 2) -> None:
         """Start the children (forked on Linux, spawned elsewhere).
 
         Args:
-            workers: How many (the figures are shared out between them).
+            workers: How many (the figures are handed out between them).
         """
         method = "fork" if sys.platform.startswith("linux") else "spawn"
         ctx: Any = multiprocessing.get_context(method)
-        self._conns: list[Any] = []
+        self._shared = _shared_memory() if method == "fork" else None
+        pipes = [ctx.Pipe() for _ in range(max(1, workers))]
+        self._conns: list[Any] = [ours for ours, _ in pipes]
+        theirs = [child for _, child in pipes]
+        # forked: one child, which forks the others; spawned: one each
+        groups = [theirs] if method == "fork" else [[child] for child in theirs]
         self._processes: list[Any] = []
-        for _ in range(max(1, workers)):
-            conn, child = ctx.Pipe()
-            inherited = [*self._conns, conn] if method == "fork" else []
-            process = ctx.Process(target=_work, args=(child, inherited), daemon=True)
+        for group in groups:
+            inherited = self._conns if method == "fork" else []
+            process = ctx.Process(target=_start, args=(group, inherited, self._shared), daemon=True)
             process.start()
-            child.close()
-            self._conns.append(conn)
             self._processes.append(process)
-        self._pending: list[int] = []
+        for child in theirs:
+            child.close()
+        self._alive = set(range(len(self._conns)))
+        self._queue: list[str] = []
+        self._busy: dict[int, str] = {}
         self._order: list[str] = []
+        self._job: tuple[Path, str, float] = (Path(), "png", 0.0)
+        self._spent = [0.0] * len(self._conns)
         self.draw_s = 0.0
+
+    @property
+    def _prepared(self) -> int:
+        return len(self._conns) - 1
 
     def prepare(self, scenario: Mapping[str, Any]) -> None:
         """Let the last child build the scenario's robot now (for ``jhat_error``).
@@ -126,58 +267,102 @@ class FigureWorkers:
         Args:
             scenario: The resolved scenario (``Scenario.to_dict()``).
         """
-        self._conns[-1].send(("prepare", dict(scenario)))
+        self._send(self._prepared, ("prepare", dict(scenario)))
 
     def submit(self, result: Result, folder: str | Path, fmt: str, dpi: float) -> None:
-        """Hand the children a saved result to draw; :meth:`wait` collects the files.
+        """Hand the children a result to draw into ``folder``; :meth:`wait` collects the files.
 
-        The children read it back from ``result.npz`` (stored, in the page
-        cache: faster than pickling it down two pipes).
+        The children get the arrays at once (shared memory, or the pipes), not
+        from a file: the caller can write ``result.npz`` while they draw.
 
         Args:
-            result: The run, already saved in ``folder`` (:meth:`~dffsm.results.Result.save`).
-            folder: Where it is, and where the figures go.
+            result: The run.
+            folder: Where the figures go (created if missing).
             fmt: ``"png"``, ``"pdf"`` or ``"svg"``.
             dpi: Resolution of PNGs [dots per inch].
+
+        Raises:
+            DffsmError: If the figures of an earlier :meth:`submit` are not
+                collected yet.
         """
         from .plots import figure_names
 
+        if self._busy or self._queue:
+            raise DffsmError("figures are still being drawn: wait() for them first")
+        folder = Path(folder)
+        handoff = _handoff(result, folder, self._shared)
+        for k in sorted(self._alive):
+            self._send(k, ("result", handoff))
         self._order = figure_names(result)
-        for k, stems in enumerate(share(self._order, len(self._conns))):
-            if stems:
-                self._conns[k].send(("draw", Path(folder), fmt, dpi, stems))
-                self._pending.append(k)
+        self._queue = by_cost(self._order)
+        self._job = (folder, fmt, dpi)
+        self._spent = [0.0] * len(self._conns)
+        for k in sorted(self._alive, reverse=True):  # the prepared child picks first
+            self._hand_out(k)
 
     def wait(self) -> list[Path]:
         """The files the children wrote for the last :meth:`submit`.
+
+        A figure that fails does not stop the others.
 
         Returns:
             The figures, in :func:`~dffsm.playback.plots.figure_names` order.
 
         Raises:
-            DffsmError: If a child failed or died.
+            DffsmError: If a figure failed, or a child died.
         """
         written: list[Path] = []
         problems: list[str] = []
-        self.draw_s = 0.0
-        pending, self._pending = self._pending, []
-        for k in pending:
-            try:
-                status, payload, draw_s = self._conns[k].recv()
-            except EOFError:
-                problems.append(
-                    f"a figure process died (exit status {self._processes[k].exitcode})"
-                )
-                continue
-            if status != "ok":
-                problems.append(payload)
-                continue
-            written += [Path(p) for p in payload]
-            self.draw_s = max(self.draw_s, draw_s)
+        while self._busy:
+            ready = wait_for([self._conns[k] for k in self._busy])
+            for k in [k for k in list(self._busy) if self._conns[k] in ready]:
+                stem = self._busy.pop(k)
+                try:
+                    status, payload, draw_s = self._conns[k].recv()
+                except EOFError:
+                    problems.append(f"{stem}: its figure process died{self._exit_status(k)}")
+                    self._alive.discard(k)
+                    for j in sorted(self._alive - set(self._busy)):  # jhat_error is anyone's now
+                        self._hand_out(j)
+                    continue
+                if status == "ok":
+                    written.append(Path(payload))
+                    self._spent[k] += draw_s
+                else:
+                    problems.append(payload)
+                self._hand_out(k)
+        self._queue = []  # left over only when every child died
+        self.draw_s = max(self._spent, default=0.0)
         if problems:
             raise DffsmError(f"no figures: {'; '.join(problems)}")
         rank = {stem: i for i, stem in enumerate(self._order)}
         return sorted(written, key=lambda p: rank.get(p.stem, len(rank)))
+
+    def _hand_out(self, k: int) -> None:
+        """Give child ``k`` its next figure, if one is left for it."""
+        stem = next_figure(self._queue, k == self._prepared, self._prepared in self._alive)
+        if stem is None or k not in self._alive:
+            return
+        folder, fmt, dpi = self._job
+        if self._send(k, ("draw", stem, folder, fmt, dpi)):
+            self._queue.remove(stem)
+            self._busy[k] = stem
+
+    def _exit_status(self, k: int) -> str:
+        """`` (exit status N)`` of child ``k`` when it is one this process started."""
+        if len(self._processes) != len(self._conns):  # forked by the first child: not ours
+            return ""
+        self._processes[k].join(timeout=1)
+        return f" (exit status {self._processes[k].exitcode})"
+
+    def _send(self, k: int, job: tuple[Any, ...]) -> bool:
+        """Send child ``k`` a job; False (and the child counted gone) if its pipe is broken."""
+        try:
+            self._conns[k].send(job)
+        except (BrokenPipeError, ConnectionResetError, OSError):
+            self._alive.discard(k)
+            return False
+        return True
 
     def close(self) -> None:
         """Stop the children and wait for them (idempotent)."""
@@ -196,3 +381,11 @@ class FigureWorkers:
     def __exit__(self, *exc: object) -> None:
         """Close."""
         self.close()
+
+
+def _shared_memory() -> Any:
+    """An anonymous mapping the forked children share (None if the system refuses one)."""
+    try:
+        return mmap.mmap(-1, SHARED_BYTES)
+    except (OSError, ValueError):
+        return None
