@@ -276,27 +276,36 @@ def test_figures_are_handed_out_costliest_first() -> None:
     assert worker.next_figure([], prepared=True, prepared_alive=True) is None
 
 
-@pytest.mark.parametrize("shared_bytes", [worker.SHARED_BYTES, 1024], ids=["shared", "pickled"])
-def test_the_children_draw_a_result_before_it_is_saved(
+@pytest.mark.parametrize("shared_bytes", [worker.SHARED_BYTES, 1024], ids=["shared", "file"])
+def test_the_children_get_the_result_whole(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, shared_bytes: int
 ) -> None:
-    """The arrays reach the children whole (shared memory, or the pipes when too big)."""
+    """Through shared memory, drawn while it is saved; too big for it, read back from its file."""
     import mmap
 
     monkeypatch.setattr(worker, "SHARED_BYTES", shared_bytes)
     res = synthetic_result()
-    kind = worker._handoff(res, tmp_path, mmap.mmap(-1, shared_bytes))[0]
-    assert kind == ("shared" if shared_bytes > 1024 else "pickled")
+    fits = worker._handoff(res, tmp_path, mmap.mmap(-1, shared_bytes)) is not None
+    assert fits == (shared_bytes > 1024)
+    folder = tmp_path / "children"
+    seen: list[bool] = []
+
+    def save() -> list[Path]:
+        seen.append((folder / "result.npz").exists())
+        return res.save(folder)
+
     with worker.FigureWorkers(2) as workers:
-        workers.submit(res, tmp_path / "children", "png", 60)
+        assert [p.name for p in workers.submit(res, folder, "png", 60, save)] == [
+            "result.npz",
+            "summary.json",
+        ]
         with pytest.raises(dffsm.DffsmError, match="wait"):
-            workers.submit(res, tmp_path / "children", "png", 60)
+            workers.submit(res, folder, "png", 60, save)
         written = workers.wait()
-    assert [p.stem for p in written] == plots.figure_names(res)
-    assert not (tmp_path / "children" / "result.npz").exists()
+    assert seen == [False] and [p.stem for p in written] == plots.figure_names(res)
     # the same bytes as drawn here: nothing was lost or reordered on the way
     for p in plots.save_all(res, tmp_path / "here", dpi=60):
-        assert (tmp_path / "children" / p.name).read_bytes() == p.read_bytes(), p.name
+        assert (folder / p.name).read_bytes() == p.read_bytes(), p.name
 
 
 def test_a_figure_process_that_dies_is_named_and_the_rest_are_drawn(
@@ -310,7 +319,7 @@ def test_a_figure_process_that_dies_is_named_and_the_rest_are_drawn(
     monkeypatch.setitem(plots._DRAW, "errors", die)  # the children are forked with it
     res = synthetic_result()
     with worker.FigureWorkers(2) as workers:
-        workers.submit(res, tmp_path, "png", 60)
+        workers.submit(res, tmp_path, "png", 60, lambda: [])
         with pytest.raises(dffsm.DffsmError, match="errors: its figure process died"):
             workers.wait()
     drawn = sorted(p.stem for p in tmp_path.glob("*.png"))
@@ -321,13 +330,11 @@ def test_a_failing_figure_process_is_a_clean_error(tmp_path: Path) -> None:
     res = synthetic_result()
     res.info["arm_joints"] = "not a list"  # harmless: ignored
     with worker.FigureWorkers(2) as workers:
-        res.save(tmp_path / "ok")
-        workers.submit(res, tmp_path / "ok", "png", 60)
+        workers.submit(res, tmp_path / "ok", "png", 60, lambda: res.save(tmp_path / "ok"))
         assert [p.stem for p in workers.wait()] == plots.figure_names(res)
         res.info["scenario"] = {"robot": {"path": "no/such.urdf"}}
         res.info["outputs"] = ["theta_hat"]
-        res.save(tmp_path / "bad")
-        workers.submit(res, tmp_path / "bad", "png", 60)
+        workers.submit(res, tmp_path / "bad", "png", 60, lambda: res.save(tmp_path / "bad"))
         with pytest.raises(dffsm.DffsmError, match="no/such.urdf"):
             workers.wait()
 

@@ -101,9 +101,11 @@ def _write_run(
     result: _Result, out: Path, worker: Any, fmt: str, dpi: float, clock: dict[str, float]
 ) -> list[Path]:
     """Hand the result to the figure processes, write it while they draw, and wait for them."""
-    if worker is not None:
-        worker.submit(result, out, fmt, dpi)
-    written = result.save(out)
+    written = (
+        result.save(out)
+        if worker is None
+        else worker.submit(result, out, fmt, dpi, lambda: result.save(out))
+    )
     clock["saved"] = time.perf_counter()
     if worker is not None:
         written += worker.wait()

@@ -8,7 +8,8 @@ builds the model and runs the loop on the other core. Once the loop ends the
 parent copies the result's arrays into memory it shares with the children (an
 anonymous mapping made before the fork: no file, and nothing left behind by a
 kill), hands them out one figure at a time, the costliest first, to whichever
-child is free, and writes ``result.npz`` while they draw. The children are
+child is free, and writes ``result.npz`` while they draw (a result too big for
+the mapping is written first, and read back from the file). The children are
 forked before the parent imports numba or Pinocchio (no threads to copy), and
 exit when the parent closes their pipe or is gone.
 """
@@ -20,10 +21,10 @@ import multiprocessing
 import os
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from multiprocessing.connection import wait as wait_for
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -33,7 +34,8 @@ from ..results import SCHEMA, Result
 __all__ = ["SHARED_BYTES", "FigureWorkers", "by_cost", "next_figure"]
 
 #: Size of the memory the result's arrays are handed over in [bytes]. It is
-#: address space, not memory, until written; a larger result goes down the pipes.
+#: address space, not memory, until written; the children read a larger result from
+#: its ``result.npz``.
 SHARED_BYTES = 1 << 29
 #: Relative drawing cost of the figures (the ones not named cost 1), to hand
 #: the costliest out first: seconds of the paper run's figures over 0.11 s.
@@ -48,6 +50,7 @@ _COST = {
 #: The figure the prepared child (:meth:`FigureWorkers.prepare`) is kept for.
 _PREPARED_FIGURE = "jhat_error"
 _ALIGN = 64
+T = TypeVar("T")
 
 
 def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
@@ -91,11 +94,12 @@ def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
 
 
 def _serve(conn: Any, shared: Any) -> None:
-    """Serve ``prepare``, ``result`` and ``draw`` jobs until the pipe closes."""
+    """Serve ``prepare``, a result (``shared`` or ``file``) and ``draw`` jobs until EOF."""
     from . import motion
     from .plots import save_all
 
     result: Result | None = None
+    unreadable = "none was sent"
     try:
         while True:
             try:
@@ -108,14 +112,17 @@ def _serve(conn: Any, shared: Any) -> None:
                 except Exception:  # any: drawing jhat_error meets it again and reports it
                     pass
                 continue
-            if job[0] == "result":
-                result = _received(job[1], shared)
+            if job[0] in ("shared", "file"):
+                try:
+                    result = _received(job, shared)
+                except Exception as exc:  # any: each figure then reports it
+                    result, unreadable = None, f"{type(exc).__name__}: {exc}"
                 continue
             _, stem, folder, fmt, dpi = job
             start = time.perf_counter()
             try:
                 if result is None:
-                    raise DffsmError("a figure was asked for before its result")
+                    raise DffsmError(f"no result to draw: {unreadable}")
                 (written,) = save_all(result, folder, fmt=fmt, dpi=dpi, only=[stem])
             except Exception as exc:  # any: the parent reports it (a dead child says nothing)
                 conn.send(("error", f"{stem}: {type(exc).__name__}: {exc}", 0.0))
@@ -150,34 +157,35 @@ def _warm_up() -> None:
     fig.savefig(io.BytesIO(), format="png", dpi=60)
 
 
-def _handoff(result: Result, folder: Path, shared: Any) -> tuple[Any, ...]:
-    """What a child needs to rebuild ``result``.
+def _handoff(result: Result, folder: Path, shared: Any) -> tuple[Any, ...] | None:
+    """The arrays' places in ``shared`` once copied there, for a child to rebuild ``result``.
 
-    The arrays' places in ``shared``; or the arrays themselves, pickled down
-    the pipe, when they do not fit or nothing is shared.
+    None when nothing is shared (processes spawned, or no mapping to be had)
+    or the arrays do not fit: the children then read ``result.npz``.
     """
     arrays = {name: np.ascontiguousarray(getattr(result, name)) for name in SCHEMA}
-    info, where = result.info, str(folder.resolve())
     if shared is None or sum(a.nbytes + _ALIGN for a in arrays.values()) > len(shared):
-        return ("pickled", arrays, info, where)
+        return None
     layout, offset = [], 0
     for name, a in arrays.items():
         np.frombuffer(shared, dtype=a.dtype, count=a.size, offset=offset)[:] = a.reshape(-1)
         layout.append((name, offset, a.shape, a.dtype.str))
         offset += -(-a.nbytes // _ALIGN) * _ALIGN
-    return ("shared", layout, info, where)
+    return ("shared", layout, result.info, str(folder.resolve()))
 
 
 def _received(handoff: tuple[Any, ...], shared: Any) -> Result:
-    """The result a :func:`_handoff` describes (views of the shared memory, not copies)."""
-    kind, payload, info, folder = handoff
-    if kind == "pickled":
-        return Result(**payload, info=info, folder=folder)
+    """The result a handoff describes: views of the shared memory, or ``result.npz`` read."""
+    from ..results import load_result
+
+    if handoff[0] == "file":
+        return load_result(handoff[1])
+    _, layout, info, folder = handoff
     arrays = {
         name: np.frombuffer(
             shared, dtype=np.dtype(dtype), count=int(np.prod(shape)), offset=offset
         ).reshape(shape)
-        for name, offset, shape, dtype in payload
+        for name, offset, shape, dtype in layout
     }
     return Result(**arrays, info=info, folder=folder)
 
@@ -269,17 +277,24 @@ class FigureWorkers:
         """
         self._send(self._prepared, ("prepare", dict(scenario)))
 
-    def submit(self, result: Result, folder: str | Path, fmt: str, dpi: float) -> None:
-        """Hand the children a result to draw into ``folder``; :meth:`wait` collects the files.
+    def submit(
+        self, result: Result, folder: str | Path, fmt: str, dpi: float, save: Callable[[], T]
+    ) -> T:
+        """Hand the children a result to draw into ``folder``, and save it meanwhile.
 
-        The children get the arrays at once (shared memory, or the pipes), not
-        from a file: the caller can write ``result.npz`` while they draw.
+        The arrays go through the shared memory when they fit, and ``save``
+        runs while the children draw; otherwise ``save`` runs first and the
+        children read ``folder/result.npz``. :meth:`wait` collects the figures.
 
         Args:
             result: The run.
             folder: Where the figures go (created if missing).
             fmt: ``"png"``, ``"pdf"`` or ``"svg"``.
             dpi: Resolution of PNGs [dots per inch].
+            save: Writes ``result.npz`` into ``folder`` (:meth:`~dffsm.results.Result.save`).
+
+        Returns:
+            What ``save`` returned.
 
         Raises:
             DffsmError: If the figures of an earlier :meth:`submit` are not
@@ -291,14 +306,16 @@ class FigureWorkers:
             raise DffsmError("figures are still being drawn: wait() for them first")
         folder = Path(folder)
         handoff = _handoff(result, folder, self._shared)
+        saved = None if handoff is not None else (save(),)
         for k in sorted(self._alive):
-            self._send(k, ("result", handoff))
+            self._send(k, handoff if handoff is not None else ("file", str(folder)))
         self._order = figure_names(result)
         self._queue = by_cost(self._order)
         self._job = (folder, fmt, dpi)
         self._spent = [0.0] * len(self._conns)
         for k in sorted(self._alive, reverse=True):  # the prepared child picks first
             self._hand_out(k)
+        return saved[0] if saved is not None else save()
 
     def wait(self) -> list[Path]:
         """The files the children wrote for the last :meth:`submit`.
