@@ -25,6 +25,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_model.py
+	$(BIN)/python benchmarks/bench_run.py
 	$(BIN)/dffsm bench --json out/bench.json --plugin examples/task_pd_compiled.toml
 
 clean:

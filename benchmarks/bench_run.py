@@ -23,9 +23,10 @@ from pathlib import Path
 ROW = re.compile(r"^  (\S.*?)\s{2,}(-?[0-9.]+)")
 
 
-def _timings(scenario: str, out: Path, plots: bool) -> dict[str, float]:
+def _timings(scenario: str, out: Path, plots: bool, extra: list[str]) -> dict[str, float]:
     """One ``dffsm run --timings``: its phases [s] by label, and ``ratio``."""
     cmd = [sys.executable, "-m", "dffsm.cli", "run", scenario, "--out", str(out), "--timings"]
+    cmd += extra
     if not plots:
         cmd.append("--no-plots")
     done = subprocess.run(cmd, capture_output=True, text=True)
@@ -56,13 +57,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5, help="runs of each kind (default 5)")
     parser.add_argument("--scenario", default="sims/paper.toml")
+    parser.add_argument("--duration", type=float, help="override the scenario's [s]")
     args = parser.parse_args(argv)
+    extra = [] if args.duration is None else ["--duration", str(args.duration)]
     with tempfile.TemporaryDirectory() as tmp:
-        _timings(args.scenario, Path(tmp) / "warm", plots=False)  # the kernel cache
+        _timings(args.scenario, Path(tmp) / "warm", False, extra)  # the kernel cache
         runs: dict[bool, list[dict[str, float]]] = {True: [], False: []}
         for k in range(args.runs):
             for plots in (True, False):
-                runs[plots].append(_timings(args.scenario, Path(tmp) / f"{plots}{k}", plots))
+                runs[plots].append(_timings(args.scenario, Path(tmp) / f"{plots}{k}", plots, extra))
     labels = list(runs[True][0])
     print(f"{args.scenario}, {args.runs} runs each: median (min-max) [s]")
     print(f"  {'phase':<32s} {'with figures':<24s} --no-plots")

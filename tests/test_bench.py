@@ -57,3 +57,23 @@ def test_bench_command_writes_json(tmp_path):
     plugin = report["plugin"]
     assert plugin["plugin"] == "task_pd_compiled.py:TaskPDCompiled" and plugin["builtin"] == "ct-pd"
     assert plugin["plugin_us"] > 0 and plugin["ratio"] > 0
+
+
+def test_run_benchmark_prints_every_phase_and_the_ratio(capsys):
+    """benchmarks/bench_run.py reads `dffsm run --timings` back: a changed row breaks it."""
+    import importlib.util
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("bench_run", root / "benchmarks/bench_run.py")
+    assert spec is not None and spec.loader is not None
+    bench_run = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench_run)
+    scenario = str(root / "sims/paper.toml")
+    assert bench_run.main(["--runs", "1", "--duration", "0.5", "--scenario", scenario]) == 0
+    rows = {}
+    for line in capsys.readouterr().out.splitlines()[2:]:
+        rows[line[2:34].strip()] = line[34:].split()
+    assert {"control loop (loop_s)", "waiting for the figures", "total / loop_s"} <= set(rows)
+    with_figures, without = rows["total / loop_s"][0], rows["total / loop_s"][2]
+    assert float(with_figures) > 1.0 and float(without) > 1.0
+    assert len(rows["(figures, drawn in parallel)"]) == 2  # no column without figures
