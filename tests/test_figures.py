@@ -352,3 +352,128 @@ def test_imports_are_lazy() -> None:
     assert out == ["[]", "dffsm.playback.viz dffsm.simulation.runner True"]
     with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
         dffsm.nonsense  # noqa: B018
+
+
+def test_a_child_that_dies_with_its_jobs_unread_is_named(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The pipe of a child that died with jobs in it resets instead of ending: the same news."""
+    import os
+    import time
+
+    def crash(scenario: Any) -> None:
+        time.sleep(0.5)  # the result and a figure are in its pipe by now
+        os._exit(9)
+
+    monkeypatch.setattr(motion, "prepare", crash)
+    res = synthetic_result()
+    with worker.FigureWorkers(2) as workers:
+        workers.prepare({"robot": {"path": "paper"}})
+        workers.submit(res, tmp_path, "png", 60, lambda: [])
+        with pytest.raises(dffsm.DffsmError, match="tracking: its figure process died"):
+            workers.wait()
+    drawn = sorted(p.stem for p in tmp_path.glob("*.png"))
+    assert drawn == sorted(set(plots.figure_names(res)) - {"tracking"})
+
+
+def test_figures_no_child_is_left_for_are_drawn_here(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+
+    monkeypatch.setattr(worker, "_warm_up", lambda: os._exit(5))  # before it forks the other
+    res = synthetic_result()
+    with worker.FigureWorkers(2) as workers:
+        workers._processes[0].join(timeout=30)
+        assert workers._processes[0].exitcode == 5
+        workers.submit(res, tmp_path, "png", 60, lambda: [])
+        written = workers.wait()
+    assert [p.stem for p in written] == plots.figure_names(res)
+    assert all(p.stat().st_size > 0 for p in written)
+
+
+def _long_names(res: Any) -> Any:
+    res.info["joint_names"] = [f"{a}_long_manipulator_joint_{j}" for a in "ab" for j in range(7)]
+    res.info["end_effectors"] = ["left_arm_tool_flange", "right_arm_tool_flange"]
+    return res
+
+
+LAYOUTS = {
+    "as made": lambda r: r,
+    # millimetres about a metre, and a tenth of one: long tick labels, offset texts
+    "mm about 1 m": lambda r: _scaled(r, 1e-3, 0.98),
+    "0.1 mm about 1.2 m": lambda r: _scaled(r, 1e-4, 1.2345),
+    "a kilometre off": lambda r: _scaled(r, 300.0, -1200.0),
+    "7 joints, long names": _long_names,
+}
+
+
+def _scaled(res: Any, scale: float, offset: float) -> Any:
+    res.x, res.x_des = offset + scale * res.x, offset + scale * res.x_des
+    res.tau = res.tau * scale * 1e3
+    return res
+
+
+def _drawn_texts(fig: Any, renderer: Any) -> list[tuple[int, str, Any]]:
+    """``(panel, text, box)`` of every visible label of a drawn figure (panel -1: the figure's)."""
+    out = [(-1, t.get_text(), t.get_window_extent(renderer)) for t in fig.texts if t.get_text()]
+    for i, ax in enumerate(fig.axes):
+        box = ax.get_window_extent(renderer)
+
+        def inside(t: Any, horizontal: bool, box: Any = box) -> bool:
+            # a tick beyond the view is made but not drawn
+            bb = t.get_window_extent(renderer)
+            lo, hi = (
+                ((bb.x0 + bb.x1) / 2, box.intervalx)
+                if horizontal
+                else ((bb.y0 + bb.y1) / 2, box.intervaly)
+            )
+            return hi[0] - 1 <= lo <= hi[1] + 1
+
+        shown = [t for t in ax.get_xticklabels() if inside(t, True)]
+        shown += [t for t in ax.get_yticklabels() if inside(t, False)]
+        shown += [ax.xaxis.label, ax.yaxis.label, ax.title]
+        shown += [ax.xaxis.get_offset_text(), ax.yaxis.get_offset_text()]
+        out += [
+            (i, t.get_text(), t.get_window_extent(renderer))
+            for t in shown
+            if t.get_visible() and t.get_text()
+        ]
+    return out
+
+
+@pytest.mark.parametrize("case", list(LAYOUTS))
+def test_no_label_runs_into_another_panel_or_off_the_figure(
+    case: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The fixed margins widen for long tick labels and offset texts (what tight_layout did)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figures: list[Any] = []
+    save = Figure.savefig
+
+    def keep(fig: Any, *args: Any, **kwargs: Any) -> Any:
+        figures.append(fig)
+        return save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", keep)
+    res = LAYOUTS[case](synthetic_result(ee_dim=3, n=14))
+    plots.save_all(res, tmp_path, dpi=60)
+    assert len(figures) == len(plots.figure_names(res))
+    problems = []
+    for fig in figures:
+        FigureCanvasAgg(fig).draw()
+        renderer, frame = fig.canvas.get_renderer(), fig.bbox
+        name = fig.get_suptitle() or fig.axes[0].get_title()
+        texts = _drawn_texts(fig, renderer)
+        for i, text, bb in texts:
+            if bb.x0 < frame.x0 or bb.x1 > frame.x1 or bb.y0 < frame.y0 or bb.y1 > frame.y1:
+                problems.append(f"{name}: {text!r} leaves the figure")
+            for j, other in enumerate(fig.axes):
+                if j != i and bb.overlaps(other.get_window_extent(renderer)):
+                    problems.append(f"{name}: {text!r} of panel {i} runs into panel {j}")
+            for j, other_text, other_bb in texts:
+                if j > i and bb.overlaps(other_bb):
+                    problems.append(f"{name}: {text!r} of panel {i} over {other_text!r} of {j}")
+    assert not problems, problems

@@ -22,6 +22,7 @@ chattering included, at a fraction of the drawing time.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -65,7 +66,7 @@ LOG_FLOOR = 1e-12
 #: Room between the panels and the figure's edges [in]: tick labels and an axis
 #: label on the left and at the bottom, a panel title at the top, and a line
 #: more at the top for a figure title (``suptitle``).
-MARGINS_IN = {"left": 0.9, "right": 0.25, "bottom": 0.55, "top": 0.35, "suptitle": 0.3}
+MARGINS_IN = {"left": 0.9, "right": 0.25, "bottom": 0.55, "top": 0.35, "suptitle": 0.35}
 #: Room between neighbouring panels [in]: across, the right one's tick labels and
 #: axis label; down, the upper one's tick labels and the lower one's title.
 GAPS_IN = {"across": 0.85, "down": 0.7}
@@ -116,29 +117,86 @@ def new_figure(**kwargs: Any) -> Any:
 
 
 def _place_panels(fig: Any) -> None:
-    """Set every grid of panels of ``fig`` to the fixed margins and gaps."""
+    """Set every grid of panels of ``fig`` to the margins and gaps, widened for long labels.
+
+    The room the y tick labels need is read off their text (the formatter's
+    strings, no drawing), so that millimetres about a metre (``0.9875``) do not
+    run into the panel to the left; an offset text (``1e-5``) gets a line.
+    """
+    from matplotlib.gridspec import GridSpec
+
+    grids = {id(grid): grid for grid in map(_grid_of, fig.axes) if grid is not None}
+    if not all(isinstance(grid, GridSpec) for grid in grids.values()):
+        fig.tight_layout()  # a grid inside a panel: measured instead (none of dffsm's figures)
+        return
     width, height = fig.get_size_inches()
-    top = MARGINS_IN["top"] + (MARGINS_IN["suptitle"] if fig.get_suptitle() else 0.0)
-    box = {
-        "left": MARGINS_IN["left"] / width,
-        "right": 1.0 - MARGINS_IN["right"] / width,
-        "bottom": MARGINS_IN["bottom"] / height,
-        "top": 1.0 - top / height,
-    }
-    grids = {}
-    for ax in fig.axes:
-        spec = ax.get_subplotspec()
-        if spec is not None:
-            grids[id(spec.get_gridspec())] = spec.get_gridspec()
     for grid in grids.values():
         rows, cols = grid.get_geometry()
-        span_w = width * (box["right"] - box["left"])
-        span_h = height * (box["top"] - box["bottom"])
+        ticks, above, below = [0.0] * cols, [False] * rows, [False] * rows
+        panels = [ax for ax in fig.axes if _grid_of(ax) is grid]
+        for ax in panels:
+            spec = ax.get_subplotspec()
+            tick_width, y_offset, x_offset = _label_room(ax)
+            ticks[spec.colspan.start] = max(ticks[spec.colspan.start], tick_width)
+            above[spec.rowspan.start] |= y_offset
+            below[spec.rowspan.stop - 1] |= x_offset
+        label, line = _AXIS_LABEL_IN, _OFFSET_IN
+        left = max(MARGINS_IN["left"], ticks[0] + label)
+        across = max([GAPS_IN["across"]] + [w + label + 0.1 for w in ticks[1:]])
+        top = MARGINS_IN["top"] + (MARGINS_IN["suptitle"] if fig.get_suptitle() else 0.0)
+        top += line * above[0]
+        bottom = MARGINS_IN["bottom"] + line * below[-1]
+        down = GAPS_IN["down"] + line * (any(above[1:]) + any(below[:-1]))
+        right = MARGINS_IN["right"]
         grid.update(
-            **box,
-            wspace=_relative_gap(GAPS_IN["across"], span_w, cols),
-            hspace=_relative_gap(GAPS_IN["down"], span_h, rows),
+            left=left / width,
+            right=1.0 - right / width,
+            bottom=bottom / height,
+            top=1.0 - top / height,
+            wspace=_relative_gap(across, width - left - right, cols),
+            hspace=_relative_gap(down, height - top - bottom, rows),
         )
+        for ax in panels:  # a grid moves the panels of pyplot's figures only
+            ax.set_position(ax.get_subplotspec().get_position(fig))
+
+
+def _grid_of(ax: Any) -> Any:
+    """The grid a panel was made in (None for an axes placed by hand)."""
+    spec = ax.get_subplotspec()
+    return None if spec is None else spec.get_gridspec()
+
+
+#: Room for a y axis's label beside its tick labels [in] (10 pt text, its pad, a margin).
+_AXIS_LABEL_IN = 0.3
+#: A line for an axis's offset text (``1e-5``, ``+1.234``) [in].
+_OFFSET_IN = 0.22
+#: Widths of characters in tick labels [em] (DejaVu Sans, matplotlib's default font).
+_EM = {".": 0.32, ",": 0.32, "-": 0.84, "\u2212": 0.84, " ": 0.32}
+
+
+def _label_room(ax: Any) -> tuple[float, bool, bool]:
+    """``(width [in], y offset, x offset)``: a panel's y tick labels' room, from their text."""
+    import matplotlib as mpl
+    from matplotlib.font_manager import FontProperties
+
+    labels, offsets = [], []
+    for axis in (ax.yaxis, ax.xaxis):
+        lo, hi = sorted(axis.get_view_interval())
+        locs = [v for v in axis.get_majorticklocs() if lo <= v <= hi]
+        formatter = axis.get_major_formatter()
+        shown = formatter.format_ticks(locs) if locs else []
+        labels.append(shown)
+        offsets.append(bool(getattr(formatter, "get_offset", str)()))
+    size = FontProperties(size=mpl.rcParams["ytick.labelsize"]).get_size_in_points()
+    ems = max((_ems(text) for text in labels[0]), default=0.0)
+    pads = mpl.rcParams["ytick.major.size"] + mpl.rcParams["ytick.major.pad"]
+    return (ems * size + pads) / 72.0, offsets[0], offsets[1]
+
+
+def _ems(text: str) -> float:
+    """The width of a tick label [em], mathtext (``$10^{-2}$``) read as its characters."""
+    plain = re.sub(r"\\mathdefault|[${}^]", "", text)
+    return sum(_EM.get(c, 0.64) for c in plain)
 
 
 def _relative_gap(gap: float, span: float, count: int) -> float:

@@ -19,8 +19,10 @@ from __future__ import annotations
 import mmap
 import multiprocessing
 import os
+import signal
 import sys
 import time
+import traceback
 from collections.abc import Callable, Mapping, Sequence
 from multiprocessing.connection import wait as wait_for
 from pathlib import Path
@@ -58,7 +60,8 @@ def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
 
     The copies inherit the imports and the warm font caches, so the half second
     of both is spent once, while the parent is busy. Where processes are
-    spawned, each child is started with one pipe and forks nothing.
+    spawned, each child is started with one pipe and forks nothing. A child
+    that cannot start closes its pipes: the parent then draws what is left.
 
     ``inherited`` are the parent's ends of the pipes, copied by the fork: closed
     here, or a child would hold its own pipe open and never see the parent close it.
@@ -69,21 +72,25 @@ def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
         from matplotlib.backends import backend_agg  # noqa: F401 - imported ahead, for saving
 
         from . import motion, plots  # noqa: F401 - imported ahead, for prepare and drawing
-
+    except (Exception, KeyboardInterrupt):  # the parent meets it again, and says it
+        return
+    try:
         _warm_up()
     except KeyboardInterrupt:
         return
-    copies = []
+    except Exception:  # any: it only gives the first figure a head start
+        pass
+    copies: list[int] = []
+    # if the parent gives up waiting for this child, the copies go with it
+    signal.signal(signal.SIGTERM, lambda *_: _stop(copies))
     for conn in conns[1:]:
-        pid = os.fork()
-        if pid == 0:  # the copy: its own pipe only, and out without the parent's clean-up
-            for other in conns:
-                if other is not conn:
-                    other.close()
-            try:
-                _serve(conn, shared)
-            finally:
-                os._exit(0)
+        try:
+            pid = os.fork()
+        except OSError:  # closing its pipe tells the parent
+            conn.close()
+            continue
+        if pid == 0:
+            _copy(conn, conns, shared)
         copies.append(pid)
         conn.close()
     try:
@@ -93,8 +100,37 @@ def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
             os.waitpid(pid, 0)
 
 
+def _copy(conn: Any, conns: Sequence[Any], shared: Any) -> None:
+    """A forked copy: serve its own pipe only, then leave without the parent's clean-up."""
+    code = 0
+    try:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        for other in conns:
+            if other is not conn:
+                other.close()
+        _serve(conn, shared)
+    except BaseException:  # a bug here: say it, since nothing else will
+        traceback.print_exc()
+        code = 1
+    finally:
+        os._exit(code)
+
+
+def _stop(copies: Sequence[int]) -> None:
+    """End the copies, then this process (its SIGTERM handler)."""
+    for pid in copies:
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except OSError:  # gone already
+            pass
+    os._exit(1)
+
+
 def _serve(conn: Any, shared: Any) -> None:
-    """Serve ``prepare``, a result (``shared`` or ``file``) and ``draw`` jobs until EOF."""
+    """Serve ``prepare``, a result (``shared`` or ``file``) and ``draw`` jobs until EOF.
+
+    A pipe the parent has closed ends it quietly: the parent stopped waiting.
+    """
     from . import motion
     from .plots import save_all
 
@@ -104,7 +140,7 @@ def _serve(conn: Any, shared: Any) -> None:
         while True:
             try:
                 job = conn.recv()
-            except EOFError:
+            except (EOFError, OSError):
                 return
             if job[0] == "prepare":
                 try:
@@ -125,9 +161,13 @@ def _serve(conn: Any, shared: Any) -> None:
                     raise DffsmError(f"no result to draw: {unreadable}")
                 (written,) = save_all(result, folder, fmt=fmt, dpi=dpi, only=[stem])
             except Exception as exc:  # any: the parent reports it (a dead child says nothing)
-                conn.send(("error", f"{stem}: {type(exc).__name__}: {exc}", 0.0))
+                reply = ("error", f"{stem}: {type(exc).__name__}: {exc}", 0.0)
             else:
-                conn.send(("ok", str(written), time.perf_counter() - start))
+                reply = ("ok", str(written), time.perf_counter() - start)
+            try:
+                conn.send(reply)
+            except OSError:
+                return
     except KeyboardInterrupt:
         return
 
@@ -181,12 +221,13 @@ def _received(handoff: tuple[Any, ...], shared: Any) -> Result:
     if handoff[0] == "file":
         return load_result(handoff[1])
     _, layout, info, folder = handoff
-    arrays = {
-        name: np.frombuffer(
+    arrays = {}
+    for name, offset, shape, dtype in layout:
+        view = np.frombuffer(
             shared, dtype=np.dtype(dtype), count=int(np.prod(shape)), offset=offset
-        ).reshape(shape)
-        for name, offset, shape, dtype in layout
-    }
+        )
+        view.flags.writeable = False  # the parent's arrays: a figure only reads them
+        arrays[name] = view.reshape(shape)
     return Result(**arrays, info=info, folder=folder)
 
 
@@ -229,7 +270,8 @@ class FigureWorkers:
     """Child processes that draw a result's figures (:func:`~dffsm.playback.plots.save_all`).
 
     Use it as a context manager (or call :meth:`close`): the children are
-    stopped and reaped, none is left behind.
+    stopped and reaped. A child still drawing after five seconds is terminated,
+    and the copies it forked with it.
 
     Attributes:
         draw_s: The longest time a child spent drawing the last result's figures [s].
@@ -262,6 +304,7 @@ class FigureWorkers:
         self._busy: dict[int, str] = {}
         self._order: list[str] = []
         self._job: tuple[Path, str, float] = (Path(), "png", 0.0)
+        self._result: Result | None = None
         self._spent = [0.0] * len(self._conns)
         self.draw_s = 0.0
 
@@ -299,6 +342,8 @@ class FigureWorkers:
         Raises:
             DffsmError: If the figures of an earlier :meth:`submit` are not
                 collected yet.
+            Exception: What ``save`` raises (an ``OutputError``), as it is; the
+                children may finish the figure they are drawing until :meth:`close`.
         """
         from .plots import figure_names
 
@@ -312,21 +357,22 @@ class FigureWorkers:
         self._order = figure_names(result)
         self._queue = by_cost(self._order)
         self._job = (folder, fmt, dpi)
+        self._result = result
         self._spent = [0.0] * len(self._conns)
-        for k in sorted(self._alive, reverse=True):  # the prepared child picks first
-            self._hand_out(k)
+        self._hand_out_all()
         return saved[0] if saved is not None else save()
 
     def wait(self) -> list[Path]:
         """The files the children wrote for the last :meth:`submit`.
 
-        A figure that fails does not stop the others.
+        A figure that fails, or kills its child, does not stop the others;
+        figures no child is left to draw are drawn here.
 
         Returns:
             The figures, in :func:`~dffsm.playback.plots.figure_names` order.
 
         Raises:
-            DffsmError: If a figure failed, or a child died.
+            DffsmError: If a figure failed, or a child died drawing one.
         """
         written: list[Path] = []
         problems: list[str] = []
@@ -336,24 +382,32 @@ class FigureWorkers:
                 stem = self._busy.pop(k)
                 try:
                     status, payload, draw_s = self._conns[k].recv()
-                except EOFError:
+                except (EOFError, OSError):  # a reset, when it died with a job unread
                     problems.append(f"{stem}: its figure process died{self._exit_status(k)}")
                     self._alive.discard(k)
-                    for j in sorted(self._alive - set(self._busy)):  # jhat_error is anyone's now
-                        self._hand_out(j)
+                    self._remove_temporary(stem)
                     continue
                 if status == "ok":
                     written.append(Path(payload))
                     self._spent[k] += draw_s
                 else:
                     problems.append(payload)
-                self._hand_out(k)
-        self._queue = []  # left over only when every child died
+            self._hand_out_all()
+        written += self._draw_here(problems)
         self.draw_s = max(self._spent, default=0.0)
         if problems:
             raise DffsmError(f"no figures: {'; '.join(problems)}")
         rank = {stem: i for i, stem in enumerate(self._order)}
         return sorted(written, key=lambda p: rank.get(p.stem, len(rank)))
+
+    def _hand_out_all(self) -> None:
+        """Give every idle child its next figure (again, should one turn out gone)."""
+        while True:
+            alive = len(self._alive)
+            for k in sorted(self._alive - set(self._busy), reverse=True):  # prepared first
+                self._hand_out(k)
+            if len(self._alive) == alive:
+                return
 
     def _hand_out(self, k: int) -> None:
         """Give child ``k`` its next figure, if one is left for it."""
@@ -365,12 +419,39 @@ class FigureWorkers:
             self._queue.remove(stem)
             self._busy[k] = stem
 
+    def _draw_here(self, problems: list[str]) -> list[Path]:
+        """Draw here the figures no child was left for; failures go to ``problems``."""
+        from .plots import save_all
+
+        left, self._queue = self._queue, []
+        result, self._result = self._result, None
+        folder, fmt, dpi = self._job
+        written: list[Path] = []
+        if result is None:
+            return written
+        for stem in left:
+            try:
+                written += save_all(result, folder, fmt=fmt, dpi=dpi, only=[stem])
+            except Exception as exc:  # any: reported as a child's failure would be
+                problems.append(f"{stem}: {type(exc).__name__}: {exc}")
+        return written
+
+    def _remove_temporary(self, stem: str) -> None:
+        """Remove the temporary file a child died writing (``write_atomic``'s name for it)."""
+        folder, fmt, _ = self._job
+        for tmp in folder.glob(f".{stem}.{fmt}.*.tmp"):
+            tmp.unlink(missing_ok=True)
+
     def _exit_status(self, k: int) -> str:
-        """`` (exit status N)`` of child ``k`` when it is one this process started."""
-        if len(self._processes) != len(self._conns):  # forked by the first child: not ours
+        """`` (exit status N)`` of child ``k``, when it is a process this one started."""
+        if len(self._processes) == len(self._conns):  # spawned: one each
+            process = self._processes[k]
+        elif k == 0:  # forked: the first child; the others are its copies
+            process = self._processes[0]
+        else:
             return ""
-        self._processes[k].join(timeout=1)
-        return f" (exit status {self._processes[k].exitcode})"
+        process.join(timeout=1)
+        return "" if process.exitcode is None else f" (exit status {process.exitcode})"
 
     def _send(self, k: int, job: tuple[Any, ...]) -> bool:
         """Send child ``k`` a job; False (and the child counted gone) if its pipe is broken."""
