@@ -104,9 +104,8 @@ def tracking(result: Result, path: str | Path, dpi: float = DPI) -> Path:
             )
         ax.set_ylabel(f"{_AXES[k]} [m]")
         ax.grid(True, alpha=0.4)
-        if k == 0:
+        if k == 0:  # the colours and dashes are the paths panel's, whose legend says them
             panel_title(ax, "coordinates over time")
-            ax.legend(fontsize="x-small", ncol=2)
         if k == n_coord - 1:
             ax.set_xlabel("t [s]")
     return save_figure(fig, path, title(result, "end-effector tracking"), dpi)
