@@ -350,17 +350,24 @@ class FigureWorkers:
         if self._busy or self._queue:
             raise DffsmError("figures are still being drawn: wait() for them first")
         folder = Path(folder)
-        handoff = _handoff(result, folder, self._shared)
-        saved = None if handoff is not None else (save(),)
-        for k in sorted(self._alive):
-            self._send(k, handoff if handoff is not None else ("file", str(folder)))
         self._order = figure_names(result)
         self._queue = by_cost(self._order)
         self._job = (folder, fmt, dpi)
         self._result = result
         self._spent = [0.0] * len(self._conns)
+        handoff = _handoff(result, folder, self._shared)
+        if handoff is None:  # the children read the file: it must be there first
+            saved = save()
+            self._hand_over(("file", str(folder)))
+            return saved
+        self._hand_over(handoff)
+        return save()
+
+    def _hand_over(self, handoff: tuple[Any, ...]) -> None:
+        """Send every child the result, then each its first figure."""
+        for k in sorted(self._alive):
+            self._send(k, handoff)
         self._hand_out_all()
-        return saved[0] if saved is not None else save()
 
     def wait(self) -> list[Path]:
         """The files the children wrote for the last :meth:`submit`.
