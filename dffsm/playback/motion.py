@@ -258,8 +258,9 @@ def jhat_error_series(
     nominal: FreeFloatingRobot | None = None,
     plant: FreeFloatingRobot | None = None,
     samples: int = JHAT_SAMPLES,
+    ticks: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``||J_hat(q, theta_hat) - J(q)||_F`` at evenly spaced ticks.
+    """``||J_hat(q, theta_hat) - J(q)||_F`` at evenly spaced ticks (or the ones given).
 
     Args:
         result: The run.
@@ -268,6 +269,7 @@ def jhat_error_series(
         plant: The plant, whose Jacobian is the truth (default: ``nominal``
             with the scenario's plant scales).
         samples: Ticks to evaluate at (all of them if there are fewer).
+        ticks: The indices of the ticks instead, increasing.
 
     Returns:
         ``(t, error)``: the tick times [s] and the Frobenius norms [m] (the
@@ -281,7 +283,11 @@ def jhat_error_series(
 
     nominal = nominal if nominal is not None else prepare(result.info.get("scenario"))
     plant = plant if plant is not None else plant_robot(result, nominal)
-    idx = np.unique(np.linspace(0, len(result.t) - 1, min(samples, len(result.t))).astype(int))
+    idx = (
+        np.unique(np.linspace(0, len(result.t) - 1, min(samples, len(result.t))).astype(int))
+        if ticks is None
+        else np.asarray(ticks, dtype=int)
+    )
     zero = np.zeros(plant.n)
     err = np.empty(len(idx))
     for i, k in enumerate(idx):

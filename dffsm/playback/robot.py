@@ -68,8 +68,8 @@ def _check_hash(result: Result, robot: FreeFloatingRobot) -> None:
         )
 
 
-def robot_for_result(result: Result, plant: bool = True) -> FreeFloatingRobot:
-    """Rebuild the robot that produced a result, as the plant (or the controller) saw it.
+def robot_for_result(result: Result) -> FreeFloatingRobot:
+    """Rebuild the robot that produced a result, as the plant saw it.
 
     The robot comes from ``result.info["scenario"]["robot"]``: the file the run
     recorded (``info["robot_file"]``), else its path resolved against the
@@ -80,8 +80,6 @@ def robot_for_result(result: Result, plant: bool = True) -> FreeFloatingRobot:
 
     Args:
         result: A result written by ``dffsm run`` or :func:`dffsm.simulate`.
-        plant: Apply the plant's scales (the default); else the nominal robot,
-            the controller's model, unchecked against the arrays.
 
     Returns:
         The robot (position task).
@@ -91,8 +89,7 @@ def robot_for_result(result: Result, plant: bool = True) -> FreeFloatingRobot:
             robot cannot be loaded.
         RobotMismatchError: If the result's arrays do not fit that robot.
     """
-    robot = nominal_robot(result.info.get("scenario"), result)
-    return plant_robot(result, robot) if plant else robot
+    return plant_robot(result, nominal_robot(result.info.get("scenario"), result))
 
 
 def nominal_robot(scenario: object, result: Result | None = None) -> FreeFloatingRobot:
@@ -142,7 +139,7 @@ def plant_robot(result: Result, nominal: FreeFloatingRobot) -> FreeFloatingRobot
 
     Args:
         result: The result.
-        nominal: Its nominal robot (:func:`robot_for_result` with ``plant=False``).
+        nominal: Its nominal robot (:func:`nominal_robot`).
 
     Returns:
         The plant robot, checked against the result's arrays.

@@ -38,18 +38,13 @@ def jacobian_error(scenario: Any, result: Any, every: int = 100) -> tuple[np.nda
     Returns:
         ``(t [s], error [m/rad])``.
     """
+    from ..playback.motion import jhat_error_series
     from ..simulation import build
 
     robot, plant, *_ = build(scenario)
-    true = plant.robot
-    nb = robot.nb
     ks = np.unique(np.r_[np.arange(0, len(result.t), max(int(every), 1)), len(result.t) - 1])
-    err = np.empty(ks.size)
-    for i, k in enumerate(ks):
-        q = result.q[k]
-        J = true.reduced_dynamics(q, result.v[k, nb:]).J
-        err[i] = np.linalg.norm(robot.J_hat(q, result.theta_hat[k]) - J)
-    return np.asarray(result.t)[ks], err
+    t, err = jhat_error_series(result, nominal=robot, plant=plant.robot, ticks=ks)
+    return np.asarray(t), err
 
 
 def adaptation_figure(
@@ -61,10 +56,10 @@ def adaptation_figure(
         runs: ``(label, result, (t, error))`` per run.
         path: The PNG file.
     """
-    from ..playback.plots import pyplot, save_figure
+    from ..playback.figkit import new_figure, save_figure
 
-    plt = pyplot()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    fig = new_figure(figsize=(8, 6.5))
+    top, bottom = fig.subplots(2, 1, sharex=True)
     label, result, _ = runs[0]
     top.plot(result.t, 1e3 * (result.theta_hat - result.theta_hat[0]), lw=0.8)
     top.set_ylabel("theta_hat - theta_hat(0) [mm]")
@@ -90,6 +85,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns:
         0.
     """
+    from ..results import make_folder, write_atomic
     from ..scenario import load_scenario
     from ..simulation import simulate
 
@@ -99,8 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=None, help="override [s]")
     args = parser.parse_args(argv)
     scenario = load_scenario(args.scenario)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = make_folder(args.out)
     runs = []
     summary: dict[str, dict[str, Any]] = {}
     for name in (scenario.control.controller, "adsc-smdo-fixed"):
@@ -115,7 +110,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             "max_error_after_transient_m": {k: v["max_after_transient"] for k, v in track.items()},
         }
     adaptation_figure(runs, out / "adaptation.png")
-    (out / "adaptation.json").write_text(json.dumps(summary, indent=2) + "\n")
+    text = json.dumps(summary, indent=2) + "\n"
+    write_atomic(out / "adaptation.json", lambda fh: fh.write(text))
     for name, s in summary.items():
         arms = s["max_error_after_transient_m"].items()
         print(

@@ -27,10 +27,9 @@ def error_plots(out: Path, records: Sequence[Record]) -> None:
         out: The sweep folder.
         records: The runs' records.
     """
-    # playback.plots owns the Agg set-up and the atomic PNG writer; not public there yet
-    from ..playback.plots import pyplot, save_figure
+    # figures of their own, outside pyplot: a notebook's backend stays as it is
+    from ..playback.figkit import save_figure
 
-    plt = pyplot()
     arms = next((a for a in (arm_names(r["metrics"]) for r in records) if a), [])
     if not arms:
         return
@@ -45,24 +44,29 @@ def error_plots(out: Path, records: Sequence[Record]) -> None:
         labels.append(f"{c}\n({len(ok)} ok" + (f", {bad} failed)" if bad else ")"))
         for a in arms:
             data[a].append(np.array([1e3 * r["metrics"][f"rms_{a}_m"] for r in ok]))
-    save_figure(_box(plt, arms, data, labels, label), out / "errors_box.png")
+    save_figure(_box(arms, data, labels, label), out / "errors_box.png")
     runs = [sum(r["controller"] == c for r in records) for c in controllers]
-    save_figure(_cdf(plt, arms, data, controllers, runs, label), out / "errors_cdf.png")
+    save_figure(_cdf(arms, data, controllers, runs, label), out / "errors_cdf.png")
     swept = one_swept_parameter(records)
     if swept is not None:
-        fig = _against(plt, records, swept[0], controllers, label)
+        fig = _against(records, swept[0], controllers, label)
         save_figure(fig, out / f"errors_vs_{swept[0]}.png")
 
 
-def _against(
-    plt: Any, records: Sequence[Record], name: str, controllers: list[str], label: str
-) -> Any:
+def _figure(**kwargs: Any) -> Any:
+    from ..playback.figkit import new_figure
+
+    return new_figure(**kwargs)
+
+
+def _against(records: Sequence[Record], name: str, controllers: list[str], label: str) -> Any:
     """The worse arm's error against the swept parameter, a line per controller.
 
     A run that stopped early (diverged, or its paths out of reach) is a cross
     at its error up to then.
     """
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    fig = _figure(figsize=(6.5, 4.2))
+    ax = fig.subplots()
     for k, c in enumerate(controllers):
         rs = sorted((r for r in records if r["controller"] == c), key=lambda r: r["values"][name])
         for ok, style in ((True, "o-"), (False, "x")):
@@ -84,10 +88,9 @@ def _against(
     return fig
 
 
-def _box(
-    plt: Any, arms: list[str], data: dict[str, list[np.ndarray]], labels: list[str], label: str
-) -> Any:
-    fig, axes = plt.subplots(1, len(arms), figsize=(4.5 * len(arms) + 1, 4.2), squeeze=False)
+def _box(arms: list[str], data: dict[str, list[np.ndarray]], labels: list[str], label: str) -> Any:
+    fig = _figure(figsize=(4.5 * len(arms) + 1, 4.2))
+    axes = fig.subplots(1, len(arms), squeeze=False)
     for ax, a in zip(axes[0], arms, strict=True):
         present = [i for i, d in enumerate(data[a]) if len(d)]
         spread = [i for i in present if len(data[a][i]) > 1 and np.ptp(data[a][i]) > 0]
@@ -106,14 +109,14 @@ def _box(
 
 
 def _cdf(
-    plt: Any,
     arms: list[str],
     data: dict[str, list[np.ndarray]],
     controllers: list[str],
     runs: list[int],
     label: str,
 ) -> Any:
-    fig, axes = plt.subplots(1, len(arms), figsize=(4.5 * len(arms) + 1, 4.2), squeeze=False)
+    fig = _figure(figsize=(4.5 * len(arms) + 1, 4.2))
+    axes = fig.subplots(1, len(arms), squeeze=False)
     for ax, a in zip(axes[0], arms, strict=True):
         for k, c in enumerate(controllers):
             values = np.sort(data[a][k])

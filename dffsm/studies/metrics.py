@@ -7,7 +7,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["RANK_METRIC", "TIMING_COLUMNS", "arm_names", "mean_arm_rms", "run_metrics"]
+__all__ = [
+    "RANK_METRIC",
+    "TIMING_COLUMNS",
+    "arm_names",
+    "mean_arm_rms",
+    "run_metrics",
+    "worse_arm_max",
+]
 
 #: Columns that differ between otherwise identical runs (wall-clock times, where it ran).
 TIMING_COLUMNS = ("wall_time_s", "run_time_s")
@@ -75,3 +82,15 @@ def mean_arm_rms(metrics: Mapping[str, Any]) -> float:
         The mean (NaN without arms).
     """
     return float(np.mean([metrics[f"rms_{a}_m"] for a in arm_names(metrics)]))
+
+
+def worse_arm_max(metrics: Mapping[str, Any]) -> float:
+    """The worse arm's max tracking error after the transient [m].
+
+    Args:
+        metrics: The metrics (:func:`run_metrics`).
+
+    Returns:
+        The largest of the arms' maxima.
+    """
+    return max(float(metrics[f"max_{a}_m"]) for a in arm_names(metrics))

@@ -34,7 +34,7 @@ from ..toml_files import TomlError, read_toml
 from .errors import TuneError
 from .executors import Executor
 from .gains import TunedParameter
-from .metrics import arm_names, mean_arm_rms
+from .metrics import mean_arm_rms, worse_arm_max
 from .runs import RunTask
 from .spec import SweepSpec, load_sweep, sweep_from_dict
 
@@ -44,8 +44,11 @@ __all__ = ["FAILED_COST", "METRICS", "TORQUE_WEIGHT", "Objective", "plant_spec",
 TORQUE_WEIGHT = 1e-3
 #: Cost of a run that diverges or fails [m].
 FAILED_COST = 10.0
-#: The error measures a cost can use (see the module docstring).
-METRICS = ("rms", "max")
+#: The error measures a cost can use, with what they measure (see the module docstring).
+METRICS = {
+    "rms": "mean-arm RMS error after the transient",
+    "max": "worse arm's max error after the transient",
+}
 
 
 def plant_spec(path: str | Path, plants: int = 3, spread: float = 0.2, seed: int = 0) -> SweepSpec:
@@ -106,7 +109,7 @@ def run_error(metrics: Mapping[str, Any], metric: str = "rms") -> float:
         The error [m].
     """
     if metric == "max":
-        return max(float(metrics[f"max_{a}_m"]) for a in arm_names(metrics))
+        return worse_arm_max(metrics)
     return mean_arm_rms(metrics)
 
 

@@ -24,7 +24,6 @@ from .distributions import (
     parse_distribution,
 )
 from .errors import SweepError
-from .scenario_files import robot_path
 from .values import is_number
 
 __all__ = [
@@ -173,17 +172,9 @@ def robot_bodies(scenario: Scenario) -> tuple[str, ...]:
     Returns:
         Body names, base first.
     """
-    from ..model.robot import load_robot
+    from ..simulation.start import scenario_robot
 
-    rc = scenario.robot
-    return load_robot(
-        robot_path(scenario),
-        root=rc.root,
-        end_effectors=rc.end_effectors,
-        task="position",
-        xacro_args=dict(rc.xacro_args) or None,
-        locked_joints=rc.locked_joints,
-    ).body_names
+    return scenario_robot(scenario).body_names
 
 
 class _ParameterBuilder:

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import RANK_METRIC, arm_names
+from .metrics import RANK_METRIC, worse_arm_max
 from .spec import SweepSpec
 
 __all__ = [
@@ -186,7 +186,7 @@ def _controller_row(controller: str, records: Sequence[Record]) -> str:
     ok = [r for r in rs if r["status"] == "ok"]
     err = np.array([r["metrics"][RANK_METRIC] for r in ok]) * 1e3
     # the worse arm's max error (after the transient), the tuned set's acceptance measure
-    peak = np.array([max(r["metrics"][f"max_{a}_m"] for a in arm_names(r["metrics"])) for r in ok])
+    peak = np.array([worse_arm_max(r["metrics"]) for r in ok])
     tau = np.array([r["metrics"]["max_tau_Nm"] for r in ok])
     n_div = sum(r["status"] == "diverged" for r in rs)
     n_err = sum(r["status"] == "error" for r in rs)

@@ -185,7 +185,7 @@ def _check_objective(metric: str, max_torque: float) -> None:
     if metric not in METRICS:
         raise TuneError(
             "--metric", f"{metric!r}; choose one of: {', '.join(METRICS)}", value=metric,
-            valid=METRICS,
+            valid=tuple(METRICS),
         )  # fmt: skip
     if not (isinstance(max_torque, (int, float)) and max_torque > 0):
         raise TuneError("--max-torque", f"{max_torque!r} must be > 0 [N m]", value=max_torque)
@@ -286,10 +286,7 @@ def tune_command(
             max_torque=max_torque,
         )
     best = _best_scenario(base, controller, tuned, result)
-    error = {
-        "rms": "mean-arm RMS error after the transient",
-        "max": "worse arm's max error after the transient",
-    }[metric]
+    error = METRICS[metric]
     command = _command_line(
         scenario,
         params,
