@@ -248,9 +248,10 @@ def test_check_the_paper_scenario(capsys):
 
 
 def test_arm_reach_is_the_sum_of_the_link_lengths():
-    from dffsm.simulation.check import _arm_chains
+    from dffsm.model.kinematics import arm_reach
 
-    reaches = [reach for _, reach in _arm_chains(get_robot("variant"))]
+    robot = get_robot("variant")
+    reaches = [reach for _, reach in arm_reach(robot.model, robot.frame_ids)]
     assert reaches == pytest.approx([0.3 + 0.5 + 0.4 + 0.35, 0.6 + 0.9], abs=1e-12)
 
 
@@ -269,3 +270,17 @@ def test_check_names_the_ik_branch_and_where_a_path_leaves_the_reach():
     assert report.unreachable_t is not None and 5.0 < report.unreachable_t < 12.0
     assert any("cannot be followed" in p for p in report.problems)
     assert any(p.startswith("a_ee comes within") for p in report.problems)
+
+
+def test_arm_reach_stops_at_the_root() -> None:
+    """A tool frame on the base: its reach is its offset (the drifting-base check looped)."""
+    from dffsm.model.kinematics import arm_reach
+    from dffsm.simulation.reach import reach_problem
+
+    ur5 = dffsm.load_robot("dual-ur5", end_effectors=("a_ee", "b_base"))
+    (_, _), (joint, reach) = arm_reach(ur5.model, ur5.frame_ids)
+    tool = ur5.model.frames[ur5.frame_ids[1]]
+    assert joint == 1 and reach == pytest.approx(np.linalg.norm(tool.placement.translation))
+    q = np.tile(ur5.neutral(), (2, 1))
+    far = np.tile(ur5.task_position(ur5.neutral()) + 10.0, (2, 1))
+    assert reach_problem(ur5, q, far) is not None

@@ -147,8 +147,8 @@ ADAPTIVE_LAWS = _family(
     Entry(
         "composite",
         "dffsm.control.laws:CompositeLaw",
-        "gamma_k Y_k' z_1 + gamma_p (Phi~' eps - mu_k (theta_hat - theta_hat(0))): learns from "
-        "the error of the predicted end-effector displacement, leakage toward the prior",
+        "gamma_k Y_k' z_1 + gamma_p (theta_ls - theta_hat): pulled toward the regularised "
+        "least-squares fit of the end-effector displacements so far, leaking toward the prior",
     ),
 )
 

@@ -22,7 +22,14 @@ import pinocchio as pin
 from ..exceptions import ShapeError, UnsupportedJointError
 from ..kernels import FREE_FLYER_ROOT, PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED, body_rotations
 
-__all__ = ["REVOLUTE_JOINTS", "VirtualManipulator", "arm_joints", "fk_tables", "skew"]
+__all__ = [
+    "REVOLUTE_JOINTS",
+    "VirtualManipulator",
+    "arm_joints",
+    "arm_reach",
+    "fk_tables",
+    "skew",
+]
 
 #: How to get rid of a joint the kinematic parameters cannot take.
 LOCK_HINT = (
@@ -369,3 +376,31 @@ def arm_joints(model: pin.Model, frame_ids: Sequence[int], nb: int) -> list[list
     if rest:
         groups.append(velocities(rest))
     return groups
+
+
+def arm_reach(model: pin.Model, frame_ids: Sequence[int]) -> list[tuple[int, float]]:
+    """Per end effector: its arm's first joint (a child of the root) and the arm's reach [m].
+
+    The reach is an upper bound: the sum of the distances between successive
+    joint origins along the chain, and from the last to the frame (the rigid
+    links' lengths). A frame on the root itself has the root as its "first
+    joint" and its offset as its reach.
+
+    Args:
+        model: The Pinocchio model (joint 1 the floating root).
+        frame_ids: The end-effector frames.
+
+    Returns:
+        ``(joint index, reach)`` per frame.
+    """
+    out = []
+    for fid in frame_ids:
+        frame = model.frames[fid]
+        chain = [frame.parentJoint]
+        while model.parents[chain[-1]] > 1:
+            chain.append(model.parents[chain[-1]])
+        reach = float(np.linalg.norm(frame.placement.translation))
+        links = (np.linalg.norm(model.jointPlacements[j].translation) for j in chain[:-1])
+        reach += float(sum(links))
+        out.append((int(chain[-1]), reach))
+    return out

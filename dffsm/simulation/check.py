@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from ..model.kinematics import arm_reach
 from ..model.onboard import position_limits, root_note
 from ..model.robot import FreeFloatingRobot
 from ..scenario import Scenario
@@ -110,23 +111,6 @@ class CheckReport:
     problems: list[str] = field(default_factory=list)
 
 
-def _arm_chains(robot: FreeFloatingRobot) -> list[tuple[int, float]]:
-    """Per end effector: its arm's first joint and the arm's reach [m] (sum of link lengths)."""
-    model = robot.model
-    out = []
-    for fid in robot.frame_ids:
-        frame = model.frames[fid]
-        chain = [frame.parentJoint]
-        while model.parents[chain[-1]] > 1:
-            chain.append(model.parents[chain[-1]])
-        # the distances between successive joint origins are the rigid links' lengths
-        reach = float(np.linalg.norm(frame.placement.translation))
-        links = (np.linalg.norm(model.jointPlacements[j].translation) for j in chain[:-1])
-        reach += float(sum(links))
-        out.append((chain[-1], reach))
-    return out
-
-
 def _branch_note(robot: FreeFloatingRobot, scenario: Scenario, q0: np.ndarray) -> str:
     if scenario.initial.joint_guess:
         return "from initial.joint_guess"
@@ -165,7 +149,7 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
     samples = samples or int(np.clip(20 * duration, 200, 4000))
     p = len(robot.pos_rows)
     x0, xd0 = robot.task_position(q), reference.evaluate(0.0)[0]
-    chains = _arm_chains(robot)
+    chains = arm_reach(robot.model, robot.frame_ids)
     arms = [
         ArmCheck(ee, x0[e * p : (e + 1) * p].tolist(), xd0[e * p : (e + 1) * p].tolist(), reach)
         for e, (ee, (_, reach)) in enumerate(zip(robot.end_effectors, chains, strict=True))

@@ -13,24 +13,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ..model.kinematics import arm_reach
 from ..model.robot import FreeFloatingRobot
 
 __all__ = ["reach_problem"]
-
-
-def _chains(robot: FreeFloatingRobot) -> list[tuple[int, float]]:
-    """Per end effector: its arm's first joint (child of the root) and the reach bound [m]."""
-    model = robot.model
-    out = []
-    for f in robot.frame_ids:
-        frame = model.frames[f]
-        reach = float(np.linalg.norm(frame.placement.translation))
-        j = frame.parentJoint
-        while model.parents[j] != 1:
-            reach += float(np.linalg.norm(model.jointPlacements[j].translation))
-            j = model.parents[j]
-        out.append((j, reach))
-    return out
 
 
 def reach_problem(
@@ -59,7 +45,7 @@ def reach_problem(
     else:
         rot = np.array([pin.Quaternion(*row[[6, 3, 4, 5]]).toRotationMatrix() for row in q])
     first_bad, detail = len(q), ""
-    for e, (joint, reach) in enumerate(_chains(robot)):
+    for e, (joint, reach) in enumerate(arm_reach(robot.model, robot.frame_ids)):
         mount = robot.model.jointPlacements[joint].translation[:pe]
         shoulder = p + rot @ mount
         dist = np.linalg.norm(x_des[:, e * pe : (e + 1) * pe] - shoulder, axis=1)
