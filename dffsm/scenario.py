@@ -237,8 +237,9 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     cls = DISTURBANCES[kind]
     if cls is not None:  # its values are checked now, its size against the robot's later
         table = {k: v for k, v in disturbance.items() if k != "type"}
-        if cls is refs.BandLimitedDisturbance:
-            table.setdefault("n", 1)
+        if cls is refs.BandLimitedDisturbance:  # a stand-in joint count the rms values fit
+            rms = table.get("rms")
+            table.setdefault("n", len(rms) if isinstance(rms, list | tuple) and rms else 1)
         build_table(cls, table, "disturbance")
     return Scenario(
         name=str(data.get("name", Path(source).stem)),

@@ -253,8 +253,16 @@ class Scenario:
         return dataclasses.replace(self, **changes)
 
     def with_control(self, **changes: Any) -> Scenario:
-        """A copy with control fields changed (``controller``, ``duration``, ``seed``...)."""
-        return dataclasses.replace(self, control=dataclasses.replace(self.control, **changes))
+        """A copy with control fields changed (``controller``, ``duration``, ``seed``...).
+
+        Raises:
+            ScenarioError: If a changed value is out of its range (as in a file).
+        """
+        from .scenario import check_control  # the checks live with the loading
+
+        control = dataclasses.replace(self.control, **changes)
+        check_control(control)
+        return dataclasses.replace(self, control=control)
 
     def to_dict(self) -> dict[str, Any]:
         """The fully resolved scenario as plain data (for ``summary.json``)."""

@@ -210,6 +210,18 @@ def test_invalid_check_settings_are_refused():
             simulate(PAPER.with_control(**{key: value}), duration=0.01)
 
 
+def test_command_line_overrides_are_checked_by_every_command(capsys):
+    """``--duration`` and ``--log-every`` go through with_control, which checks them."""
+    from dffsm.cli import main
+
+    for argv in (
+        ["check", str(PAPER_TOML), "--duration", "-5"],
+        ["check", str(PAPER_TOML), "--duration", "nan"],
+    ):
+        assert main(argv) == 2
+        assert "control.duration" in capsys.readouterr().err
+
+
 # ---- long runs: log_every and chunks -----------------------------------------------
 
 

@@ -247,3 +247,10 @@ def test_the_start_and_the_run_length_are_bounded(edit, match):
     """Found by benchmarks/fuzz_inputs.py: an IK from 1e300 m overflowed, 1e308 s or Hz did too."""
     with pytest.raises(ScenarioError, match=match):
         _with(edit)
+
+
+def test_a_band_limited_disturbance_takes_an_rms_per_joint():
+    """The load-time check of its values must not refuse one RMS value per joint."""
+    scenario = _with(_band_limited(rms=[0.01, 0.02, 0.03, 0.04, 0.05, 0.06]))
+    model = scenario.disturbance_model(6)
+    assert model.n == 6 and model.rms == (0.01, 0.02, 0.03, 0.04, 0.05, 0.06)
