@@ -118,7 +118,7 @@ def _robot_arguments(parser: Any) -> None:
 
 def _add_figure_options(parser: argparse.ArgumentParser) -> None:
     """``--format`` and ``--dpi``, for the commands that draw figures."""
-    from .playback.figkit import DPI, FORMATS
+    from .playback import DPI, FORMATS
 
     parser.add_argument(
         "--format", default="png", choices=FORMATS, help="figure file format (default png)"

@@ -4,4 +4,10 @@
 (meshcat), imported on use.
 """
 
-__all__: list[str] = []
+__all__ = ["DPI", "FORMATS"]
+
+# here, not in figkit, so that the command line's options cost no numpy import
+#: Default resolution of raster figures [dots per inch] (PDF and SVG are vector).
+DPI = 120
+#: The file formats a figure can be written in, named by the file's suffix.
+FORMATS = ("png", "pdf", "svg")

@@ -30,6 +30,7 @@ import numpy as np
 
 from ..exceptions import DffsmError, InvalidOptionError, InvalidParameterError
 from ..results import Result, make_folder, write_atomic
+from . import DPI, FORMATS
 
 __all__ = [
     "DPI",
@@ -55,10 +56,6 @@ __all__ = [
     "transient",
 ]
 
-#: Default resolution of raster figures [dots per inch] (PDF and SVG are vector).
-DPI = 120
-#: The file formats a figure can be written in, named by the file's suffix.
-FORMATS = ("png", "pdf", "svg")
 #: Slices per series in :func:`envelope` (two samples each: a 9 in figure is ~1100 px wide).
 ENVELOPE_BUCKETS = 2000
 #: Floor of error curves on a log axis [m] (an exact zero has no logarithm).
