@@ -24,6 +24,7 @@ __all__ = [
     "UnsupportedRunError",
     "XacroArgumentError",
     "check_non_negative",
+    "is_finite_number",
 ]
 
 
@@ -195,6 +196,18 @@ class InvalidParameterError(DffsmError, ValueError):
         super().__init__(f"{name}={value!r}: {why}")
         self.name = name
         self.value = value
+
+
+def is_finite_number(value: object) -> bool:
+    """Whether ``value`` is a finite int or float (a bool is not a number here).
+
+    Args:
+        value: The value as read.
+
+    Returns:
+        True for a finite number.
+    """
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def check_non_negative(obj: object, table: str, names: Sequence[str], what: str) -> None:

@@ -9,7 +9,6 @@ turns into docs/scenario-keys.md) and :class:`Scenario`, the validated whole.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, cast
@@ -19,7 +18,7 @@ from .control import registry
 from .control.controllers.adsc import AdscGains
 from .control.controllers.ct_pd import ComputedTorqueGains
 from .control.observers.smdo import SmdoGains
-from .exceptions import DffsmError, InvalidParameterError
+from .exceptions import DffsmError, InvalidParameterError, is_finite_number
 
 __all__ = [
     "CONTROLLERS",
@@ -331,18 +330,6 @@ def freeze(value: Any) -> Any:
     if isinstance(value, list):
         return tuple(freeze(v) for v in value)
     return value
-
-
-def is_finite_number(value: Any) -> bool:
-    """Whether ``value`` is a finite int or float (a bool is not a number here).
-
-    Args:
-        value: The value as read.
-
-    Returns:
-        True for a finite number.
-    """
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _check_type(annotation: str, value: Any) -> str | None:

@@ -20,8 +20,8 @@ from .control.controllers.ct_pd import ComputedTorqueGains
 from .control.observers.smdo import SmdoGains
 from .scenario import (
     DISTURBANCES,
+    PARAM_TABLES,
     PATHS,
-    TOP_LEVEL,
     ControlConfig,
     InitialConfig,
     PlantConfig,
@@ -48,9 +48,6 @@ SCENARIO_TABLES: dict[str, type] = {
     "observer": SmdoGains,
     "ct_pd": ComputedTorqueGains,
 }
-
-#: The free-form tables of keyword parameters for plug-ins.
-PARAM_TABLES = tuple(t for t in TOP_LEVEL if t.endswith("_params"))
 
 #: How an annotation reads in a TOML file.
 _TYPES = {

@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("matplotlib")
 
 from conftest import get_robot  # noqa: E402
-from test_plots import assert_image, synthetic_result  # noqa: E402
+from test_plots import FIGURES, assert_image, synthetic_result  # noqa: E402
 
 import dffsm  # noqa: E402
 from dffsm.cli import main  # noqa: E402
@@ -261,7 +261,7 @@ def test_plot_redraws_a_saved_result(
     assert "result.npz is missing" in capsys.readouterr().err
 
 
-STEMS = ["tracking", "torques", "errors", "observer", "base", "momentum", "joints", "jhat_error"]
+STEMS = [*FIGURES, "jhat_error"]
 
 
 def test_figures_are_handed_out_costliest_first() -> None:

@@ -145,6 +145,9 @@ def test_locked_value_places_the_finger(dual_panda):
     assert np.linalg.norm(opened - closed) == pytest.approx(0.03, abs=1e-12)
     with pytest.raises(dffsm.UnknownNameError, match="arm joint"):
         finger(["a_panda_joint9"])
+    for bad in (True, float("nan")):  # True is not 1.0 m
+        with pytest.raises(dffsm.InvalidParameterError, match="finite number"):
+            finger({**dict.fromkeys(FINGERS, 0.0), "a_panda_finger_joint1": bad})
 
 
 # ---------------------------------------------------------------- limits

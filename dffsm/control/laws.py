@@ -33,7 +33,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numba import njit
 
-from ..exceptions import InvalidParameterError
+from ..exceptions import InvalidParameterError, is_finite_number
 from ..linalg import cholesky_into, cholesky_solve_into
 
 __all__ = [
@@ -371,8 +371,7 @@ class CompositeLaw(_Compiled):
         # that at 1 kHz with a margin
         checks = (("gamma_p", gamma_p, 1000.0, "[1/s]"), ("prior", prior, math.inf, "[s]"))
         for key, value, top, unit in checks:
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-            if not (ok and math.isfinite(value) and 0 < value <= top):
+            if not (is_finite_number(value) and 0 < value <= top):
                 bound = "" if top == math.inf else f" <= {top:g}"
                 why = f"must be a positive number{bound} {unit}"
                 raise InvalidParameterError(f"adaptive_law_params.{key}", value, why)

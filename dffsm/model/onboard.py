@@ -30,6 +30,7 @@ from ..exceptions import (
     InvalidParameterError,
     UnknownNameError,
     UnsupportedJointError,
+    is_finite_number,
 )
 
 if TYPE_CHECKING:
@@ -222,7 +223,7 @@ def lock_joints(
                 raise InvalidParameterError(
                     f"locked_joints[{name!r}]", value, "only a one-coordinate joint takes a value"
                 )
-            if not (isinstance(value, (int, float)) and np.isfinite(value)):
+            if not is_finite_number(value):
                 raise InvalidParameterError(
                     f"locked_joints[{name!r}]", value, "must be a finite number [rad or m]"
                 )
