@@ -172,19 +172,20 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
         target = reference.evaluate(float(t))[0]
         closest = np.inf
         for _ in range(50):
-            J = robot.reduced_dynamics(q, zero).J
-            err = target - robot.task_position(q)
+            red = robot.reduced_dynamics(q, zero)  # J, the task position and T at q, at once
+            J = red.J
+            err = target - red.x
             closest = min(closest, float(np.linalg.norm(err)))
             if closest < FOLLOW_TOL_M:
                 break
             dq = J.T @ np.linalg.solve(J @ J.T + 1e-9 * np.eye(robot.m), err)
             dq *= min(1.0, 0.2 / max(float(np.linalg.norm(dq)), 1e-300))  # as the start's IK
-            q = pin.integrate(robot.model, q, robot.velocity_map(q) @ dq)
+            q = pin.integrate(robot.model, q, red.T @ dq)
         else:
             report.unreachable_t = float(t)
             report.unreachable_err = closest
             break
-        _measure(report, chains, data, q, J, float(t))
+        _measure(report, chains, limits, data, q, J, float(t))
     _problems(report)
     return report
 
@@ -192,6 +193,7 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
 def _measure(
     report: CheckReport,
     chains: list[tuple[int, float]],
+    limits: list[tuple[str, int, float, float]],
     data: pin.Data,
     q: np.ndarray,
     J: np.ndarray,
@@ -212,7 +214,6 @@ def _measure(
         arm.min_sigma = min(arm.min_sigma, float(sigma[-1]))
         if cond > arm.max_condition:
             arm.max_condition, arm.max_condition_t = cond, t
-    limits = position_limits(robot)
     for joint, (_, i, lo, hi) in zip(report.joints, limits, strict=True):
         margin = float(min(q[i] - lo, hi - q[i]))
         if margin < joint.min_margin:
