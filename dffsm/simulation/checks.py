@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import DffsmError
+from ..model.onboard import position_limits
 from ..model.robot import FreeFloatingRobot
 from ..results import Result
 
@@ -154,17 +155,15 @@ def definiteness(matrix: np.ndarray, name: str, unit: str) -> tuple[str, str]:
     return name, (f"is not positive definite: smallest eigenvalue {low:.4g} [{unit}] (must be > 0)")
 
 
-def _arms(robot: FreeFloatingRobot) -> list[tuple[str, int, list[int], list[tuple[str, int]]]]:
-    """Each end effector's frame, its arm's velocity indices, and its one-angle joints."""
+def _arms(robot: FreeFloatingRobot) -> list[tuple[str, int, list[int], set[str]]]:
+    """Each end effector's frame, its arm's velocity indices, and its joints' names."""
     model = robot.model
     arms = []
     for name, fid in zip(robot.end_effectors, robot.frame_ids, strict=True):
         # the support path from the universe: 0, the root joint (1), then the arm's own
         joints = [j for j in model.supports[model.frames[fid].parentJoint] if j > 1]
         iv = [model.joints[j].idx_v + d for j in joints for d in range(model.joints[j].nv)]
-        single = [(model.names[j], model.joints[j].idx_q) for j in joints
-                  if model.joints[j].nq == 1]  # fmt: skip
-        arms.append((name, fid, iv, single))
+        arms.append((name, fid, iv, {model.names[j] for j in joints}))
     return arms
 
 
@@ -201,17 +200,16 @@ def arm_events(
     model = robot.model
     data = model.createData()
     events: list[dict[str, Any]] = []
-    lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+    limits = position_limits(robot)  # the same "has limits" as dffsm check's
     period = float(t[1] - t[0]) if len(t) > 1 else NOTICE_PERIOD_S
     stride = max(1, int(round(NOTICE_PERIOD_S / period)))
     rows = np.arange(0, len(t), stride)
     rows_pos = list(robot.pos_rows)
     for name, fid, iv, joints in _arms(robot):
-        for joint, i in joints:
-            # an unbounded joint has Pinocchio's +-max float
-            if not (abs(lower[i]) < 1e10 and abs(upper[i]) < 1e10):
+        for joint, i, lower, upper in limits:
+            if joint not in joints:
                 continue
-            for side, bound in (("lower", lower[i]), ("upper", upper[i])):
+            for side, bound in (("lower", lower), ("upper", upper)):
                 out = q[:, i] <= bound if side == "lower" else q[:, i] >= bound
                 for a, b in _episodes(out):
                     seg = q[a : b + 1, i]
