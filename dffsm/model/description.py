@@ -19,7 +19,7 @@ import numpy as np
 
 from .._stderr import capture_stderr
 from ..exceptions import RobotDescriptionError, XacroArgumentError
-from .validation import check_description
+from .validation import check_description, parse_xml
 
 __all__ = [
     "ArmMount",
@@ -83,7 +83,7 @@ def declared_xacro_args(path: Path) -> list[str]:
     Returns:
         The declared argument names, in file order.
     """
-    root = _parse_xml(_read_text(path), str(path))
+    root = parse_xml(_read_text(path), str(path))
     return [el.get("name", "") for el in root.iter(f"{{{_XACRO_NS}}}arg")]
 
 
@@ -233,13 +233,6 @@ def _read_text(path: Path) -> str:
         ) from None
 
 
-def _parse_xml(text: str, source: str) -> ET.Element:
-    try:
-        return ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise RobotDescriptionError(f"{source} is not well-formed XML: {exc}", source) from exc
-
-
 @dataclass(frozen=True)
 class ArmMount:
     """One arm to mount on a composed robot's base.
@@ -321,7 +314,7 @@ def compose_robot(
     materials: set[str] = {"base_grey"}
     for arm in arms:
         source = str(arm.urdf)
-        arm_root = _parse_xml(read_description(arm.urdf, arm.xacro_args or None), source)
+        arm_root = parse_xml(read_description(arm.urdf, arm.xacro_args or None), source)
         link_names = [el.get("name", "") for el in arm_root.findall("link")]
         if arm.tip not in link_names:
             raise RobotDescriptionError(

@@ -24,6 +24,7 @@ __all__ = [
     "check_description",
     "check_inertia",
     "check_mass_matrix",
+    "parse_xml",
 ]
 
 #: Largest body mass accepted [kg]. The heaviest spacecraft ever flown, the ISS, is
@@ -90,6 +91,25 @@ def _check_origin(parent: ET.Element, where: str, source: str) -> None:
         )
 
 
+def parse_xml(text: str, source: str) -> ET.Element:
+    """Parse a description's XML text.
+
+    Args:
+        text: The text.
+        source: Where it comes from (for the message).
+
+    Returns:
+        The root element.
+
+    Raises:
+        RobotDescriptionError: If the text is not well-formed XML.
+    """
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise RobotDescriptionError(f"{source} is not well-formed XML: {exc}", source) from exc
+
+
 def check_description(text: str, source: str = "<string>") -> ET.Element:
     """Check URDF text: a ``<robot>`` root, links with physical inertial data, sound joints.
 
@@ -109,10 +129,7 @@ def check_description(text: str, source: str = "<string>") -> ET.Element:
             or a rotational inertia that is not positive definite, breaks the
             triangle inequality or exceeds :data:`MAX_INERTIA`.
     """
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise RobotDescriptionError(f"{source} is not well-formed XML: {exc}", source) from exc
+    root = parse_xml(text, source)
     if root.tag != "robot":
         raise RobotDescriptionError(
             f"{source} is not URDF: its root element is <{root.tag}>, expected <robot>", source
