@@ -262,11 +262,13 @@ class Result:
             },
         }
 
-    def save(self, folder: str | Path) -> list[Path]:
+    def save(self, folder: str | Path, summary: Mapping[str, Any] | None = None) -> list[Path]:
         """Write ``result.npz`` and ``summary.json`` into ``folder`` atomically.
 
         Args:
             folder: Output folder (created if missing).
+            summary: What :meth:`summary` returns, if the caller has it already
+                (it reads every sample: 20 ms for a 60 s run).
 
         Returns:
             The files written.
@@ -286,11 +288,12 @@ class Result:
             np.savez(fh, **arrays)
 
         # the summary first: if it cannot be made, neither file is touched
-        text = json.dumps(self.summary(), indent=2, default=_json_default) + "\n"
+        made = self.summary() if summary is None else summary
+        text = json.dumps(made, indent=2, default=_json_default) + "\n"
         write_atomic(npz, write_npz, binary=True)
-        summary = folder / "summary.json"
-        write_atomic(summary, lambda fh: fh.write(text))
-        return [npz, summary]
+        path = folder / "summary.json"
+        write_atomic(path, lambda fh: fh.write(text))
+        return [npz, path]
 
 
 def write_atomic(path: Path, write: Any, binary: bool = False) -> None:

@@ -86,10 +86,10 @@ def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> in
             print(f"partial result written to {out}: {', '.join(p.name for p in written)}")
         raise
     clock["simulated"] = time.perf_counter()
-    written = _write_run(result, out, worker, fmt, dpi, clock)
+    summary = result.summary()
+    written = _write_run(result, out, worker, fmt, dpi, clock, summary)
     if args.html:
         written.append(_write_html(result, args.html))
-    summary = result.summary()
     _print_summary(summary)
     print(f"wrote {', '.join(p.name for p in written)} to {out}")
     if args.timings:
@@ -98,14 +98,20 @@ def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> in
 
 
 def _write_run(
-    result: _Result, out: Path, worker: Any, fmt: str, dpi: float, clock: dict[str, float]
+    result: _Result,
+    out: Path,
+    worker: Any,
+    fmt: str,
+    dpi: float,
+    clock: dict[str, float],
+    summary: dict[str, Any] | None = None,
 ) -> list[Path]:
     """Hand the result to the figure processes, write it while they draw, and wait for them."""
-    written = (
-        result.save(out)
-        if worker is None
-        else worker.submit(result, out, fmt, dpi, lambda: result.save(out))
-    )
+
+    def save() -> list[Path]:
+        return result.save(out, summary)
+
+    written = save() if worker is None else worker.submit(result, out, fmt, dpi, save)
     clock["saved"] = time.perf_counter()
     if worker is not None:
         written += worker.wait()
