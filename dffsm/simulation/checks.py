@@ -18,7 +18,7 @@ import pinocchio as pin
 from ..exceptions import DffsmError
 from ..model.onboard import position_limits
 from ..model.robot import FreeFloatingRobot
-from ..results import Result
+from ..results import SCHEMA, Result
 
 __all__ = [
     "MAX_EVENTS",
@@ -109,9 +109,8 @@ def check_momentum(result: Result, tolerance: float) -> None:
     if drift is None:
         return
     row, value = drift
-    for name in ("t", "q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat"):
+    for name in SCHEMA:  # every logged array, whatever the result holds
         setattr(result, name, getattr(result, name)[: row + 1])
-    result.momentum = result.momentum[: row + 1]
     t_bad = float(result.t[row])
     detail = (
         f"drifted by {value:.3g} [kg m/s | kg m^2/s] from its start, beyond "
