@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 # _cache first: it points numba's disk cache at a folder per version of the sources (it
 # sets the environment only, so numba itself is imported by the first module that needs it)
-from . import _cache, _compat  # noqa: F401 - _cache configures numba when imported
+from . import _cache  # noqa: F401 - _cache configures numba when imported
 from ._lazy import lazy_getattr
 from .exceptions import (
     DffsmError,
@@ -73,9 +73,6 @@ def __dir__() -> list[str]:
     """The module's names, the lazy ones included."""
     return sorted({*globals(), *_LAZY, *_LAZY_MODULES})
 
-
-# the module paths before the subpackage layout, as aliases that warn once
-_compat.install()
 
 __version__ = "0.1.0"
 

@@ -7,7 +7,6 @@ attributes, so a program can react to them without parsing the message.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping, Sequence
 
 __all__ = [
@@ -18,13 +17,12 @@ __all__ = [
     "InvalidOptionError",
     "InvalidParameterError",
     "RobotDescriptionError",
+    "ScenarioError",
     "ShapeError",
     "UnknownNameError",
     "UnsupportedJointError",
     "UnsupportedRunError",
     "XacroArgumentError",
-    "check_non_negative",
-    "is_finite_number",
 ]
 
 
@@ -198,42 +196,6 @@ class InvalidParameterError(DffsmError, ValueError):
         self.value = value
 
 
-def is_finite_number(value: object) -> bool:
-    """Whether ``value`` is a finite int or float (a bool is not a number here).
-
-    Args:
-        value: The value as read.
-
-    Returns:
-        True for a finite number.
-    """
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def check_non_negative(obj: object, table: str, names: Sequence[str], what: str) -> None:
-    """Reject fields of a configuration that are not finite non-negative numbers.
-
-    Args:
-        obj: The configuration (a dataclass).
-        table: Its scenario table, for the message (``"observer"``).
-        names: The fields to check.
-        what: What they are, for the message (``"observer gains"``).
-
-    Raises:
-        InvalidParameterError: Naming the first bad field and its value.
-    """
-    for name in names:
-        value = getattr(obj, name)
-        try:
-            ok = math.isfinite(value) and value >= 0
-        except TypeError:
-            ok = False
-        if not ok:
-            raise InvalidParameterError(
-                f"{table}.{name}", value, f"{what} must be finite and non-negative"
-            )
-
-
 class ShapeError(DffsmError, ValueError):
     """An array does not have the shape the call needs.
 
@@ -273,5 +235,18 @@ class UnsupportedRunError(DffsmError):
 
     def __init__(self, reason: str) -> None:
         """Build the message from the reason."""
-        super().__init__(f"the fast loop does not cover this run: {reason}")
+        super().__init__(f"the fused loop does not cover this run: {reason}")
         self.reason = reason
+
+
+class ScenarioError(DffsmError):
+    """A scenario file or table that is not valid.
+
+    Attributes:
+        where: The table or key at fault (e.g. ``"observer.lambda_9"``).
+    """
+
+    def __init__(self, where: str, message: str) -> None:
+        """Prefix the message with the place."""
+        super().__init__(f"{where}: {message}")
+        self.where = where

@@ -9,8 +9,6 @@ write never leaves a truncated file behind.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,15 +17,13 @@ from typing import Any
 import numpy as np
 
 from .exceptions import DffsmError
+from .files import make_folder, write_atomic
 
 __all__ = [
     "SCHEMA",
-    "OutputError",
     "Result",
     "ResultError",
     "load_result",
-    "make_folder",
-    "write_atomic",
 ]
 
 #: Array name -> (shape, unit, meaning). N is the number of control ticks.
@@ -67,43 +63,6 @@ class ResultError(DffsmError):
         self.path = path
 
 
-class OutputError(DffsmError):
-    """A file or folder that cannot be written (read-only, full disk, a file in the way...).
-
-    Attributes:
-        path: The file or folder.
-        cause: The operating system's error.
-    """
-
-    def __init__(self, path: str | Path, cause: OSError, folder: bool = False) -> None:
-        """Build the message from the path and the cause."""
-        reason = cause.strerror or str(cause)
-        what = f"use {path} as the output folder" if folder else f"write {path}"
-        super().__init__(f"cannot {what}: {reason}")
-        self.path = str(path)
-        self.cause = cause
-
-
-def make_folder(path: str | Path) -> Path:
-    """Create an output folder (and its parents) if missing.
-
-    Args:
-        path: The folder.
-
-    Returns:
-        The folder.
-
-    Raises:
-        OutputError: If it cannot be made (a file in the way, no permission...).
-    """
-    folder = Path(path)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:  # a file in the way ("File exists", "Not a directory"), ...
-        raise OutputError(folder, exc, folder=True) from exc
-    return folder
-
-
 @dataclass
 class Result:
     """One closed-loop run, sampled at the control ticks.
@@ -123,7 +82,7 @@ class Result:
         info: Metadata: ``robot``, ``end_effectors``, ``ee_dim`` (task rows per
             end effector), ``joint_names``, ``controller``, ``seed``,
             ``transient`` [s], ``scenario`` (fully resolved), ``loop``
-            (``"fast"`` for :mod:`dffsm.simulation.fused`, else ``"objects: <why>"``),
+            (``"fused"`` for :mod:`dffsm.simulation.fused`, else ``"objects: <why>"``),
             ``loop_s`` [s] (the control loop alone), ``wall_time`` [s] (the
             loop and putting the result together), ``startup_s`` [s] (model
             building and kernel loading, before both), ``kernels_s`` [s] (the
@@ -132,7 +91,7 @@ class Result:
             failed a self-check), ``log_every`` (ticks per logged sample),
             ``simulated_time`` [s] (the ticks run, times the period), ``events``
             (singularity and joint-limit notices,
-            :func:`dffsm.simulation.checks.arm_events`) and ``robot_file``
+            :func:`dffsm.simulation.monitor.arm_events`) and ``robot_file``
             (``path``: the robot file, absolute; ``sha256``: the hash of its
             URDF text, xacro expanded).
         folder: The folder it was read from (:func:`load_result`; empty for a new
@@ -294,42 +253,6 @@ class Result:
         path = folder / "summary.json"
         write_atomic(path, lambda fh: fh.write(text))
         return [npz, path]
-
-
-def write_atomic(path: Path, write: Any, binary: bool = False) -> None:
-    """Write a file through a temporary file in the same folder, then rename it.
-
-    Args:
-        path: Destination.
-        write: Callable receiving the open file.
-        binary: Open in binary mode.
-
-    Raises:
-        OutputError: If the file cannot be written (a read-only folder, a full
-            disk, a folder in the way); the temporary file is removed.
-    """
-    path = Path(path)
-    try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as exc:
-        raise OutputError(path, exc) from exc
-    try:
-        with os.fdopen(fd, "wb" if binary else "w") as fh:
-            write(fh)
-        # mkstemp makes the file owner-only; give it the permissions open() would
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException as exc:
-        Path(tmp).unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise OutputError(path, exc) from exc
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def load_result(folder: str | Path) -> Result:

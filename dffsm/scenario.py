@@ -14,12 +14,13 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from . import references as refs
+from . import disturbances
 from .control import registry
 from .control.controllers.adsc import AdscGains
 from .control.controllers.ct_pd import ComputedTorqueGains
 from .control.observers.smdo import SmdoGains
 from .exceptions import InvalidOptionError
+from .params import MAX_LENGTH, MAX_TIME
 from .scenario_config import (
     CONTROLLERS,
     DISTURBANCES,
@@ -237,7 +238,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     cls = DISTURBANCES[kind]
     if cls is not None:  # its values are checked now, its size against the robot's later
         table = {k: v for k, v in disturbance.items() if k != "type"}
-        if cls is refs.BandLimitedDisturbance:  # a stand-in joint count the rms values fit
+        if cls is disturbances.BandLimitedDisturbance:  # a stand-in joint count the rms values fit
             rms = table.get("rms")
             table.setdefault("n", len(rms) if isinstance(rms, list | tuple) and rms else 1)
         build_table(cls, table, "disturbance")
@@ -278,9 +279,9 @@ def _check_start(initial: InitialConfig) -> None:
             )
     points = {"base_position": initial.base_position, "offsets": sum(initial.offsets, ())}
     for key, values in points.items():
-        if any(abs(x) > refs.MAX_LENGTH for x in values):
+        if any(abs(x) > MAX_LENGTH for x in values):
             raise ScenarioError(
-                f"initial.{key}", f"{values!r}: give positions within {refs.MAX_LENGTH:g} m"
+                f"initial.{key}", f"{values!r}: give positions within {MAX_LENGTH:g} m"
             )
 
 
@@ -297,9 +298,9 @@ def check_control(control: ControlConfig) -> None:
         value = getattr(control, name)
         if not (is_finite_number(value) and value > 0):
             raise ScenarioError(f"control.{name}", f"{value!r} must be a positive number")
-    if control.duration > refs.MAX_TIME:  # with the rate's bound, keeps duration x rate finite
+    if control.duration > MAX_TIME:  # with the rate's bound, keeps duration x rate finite
         raise ScenarioError(
-            "control.duration", f"{control.duration!r} s is beyond {refs.MAX_TIME:g} s (11 days)"
+            "control.duration", f"{control.duration!r} s is beyond {MAX_TIME:g} s (11 days)"
         )
     if control.rate > 1.0 / RK4_STEP_RANGE[0]:
         raise ScenarioError(

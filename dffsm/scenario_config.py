@@ -13,12 +13,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, cast
 
-from . import references as refs
+from . import disturbances
+from . import paths as path_types
 from .control import registry
 from .control.controllers.adsc import AdscGains
 from .control.controllers.ct_pd import ComputedTorqueGains
 from .control.observers.smdo import SmdoGains
-from .exceptions import DffsmError, InvalidParameterError, is_finite_number
+from .exceptions import ScenarioError
+from .params import build_table, freeze, is_finite_number
 
 __all__ = [
     "CONTROLLERS",
@@ -48,31 +50,18 @@ CONTROLLERS = {name: entry.summary for name, entry in registry.CONTROLLERS.items
 ENGINES = ("pinocchio", "mujoco")
 
 PATHS: dict[str, type] = {
-    "circle": refs.CirclePath,
-    "constant": refs.ConstantPath,
-    "sinusoid": refs.SinusoidPath,
-    "line": refs.LinePath,
-    "minimum-jerk": refs.MinimumJerkPath,
+    "circle": path_types.CirclePath,
+    "constant": path_types.ConstantPath,
+    "sinusoid": path_types.SinusoidPath,
+    "line": path_types.LinePath,
+    "minimum-jerk": path_types.MinimumJerkPath,
 }
 DISTURBANCES: dict[str, type | None] = {
     "none": None,
-    "constant": refs.ConstantDisturbance,
-    "sinusoid": refs.SinusoidalDisturbance,
-    "band-limited": refs.BandLimitedDisturbance,
+    "constant": disturbances.ConstantDisturbance,
+    "sinusoid": disturbances.SinusoidalDisturbance,
+    "band-limited": disturbances.BandLimitedDisturbance,
 }
-
-
-class ScenarioError(DffsmError):
-    """A scenario file or table that is not valid.
-
-    Attributes:
-        where: The table or key at fault (e.g. ``"observer.lambda_9"``).
-    """
-
-    def __init__(self, where: str, message: str) -> None:
-        """Prefix the message with the place."""
-        super().__init__(f"{where}: {message}")
-        self.where = where
 
 
 Scale = float | Mapping[str, float]
@@ -236,7 +225,7 @@ class Scenario:
     robot: RobotConfig
     plant: PlantConfig
     initial: InitialConfig
-    paths: tuple[refs.Path, ...]
+    paths: tuple[path_types.Path, ...]
     disturbance: Mapping[str, Any]
     control: ControlConfig
     adsc: AdscGains
@@ -277,7 +266,7 @@ class Scenario:
         out["disturbance"] = _plain(dict(self.disturbance))
         return out
 
-    def disturbance_model(self, n: int) -> refs.Disturbance | None:
+    def disturbance_model(self, n: int) -> disturbances.Disturbance | None:
         """Build the disturbance for ``n`` joints.
 
         Args:
@@ -294,7 +283,7 @@ class Scenario:
         cls = DISTURBANCES[kind]
         if cls is None:
             return None
-        if cls is refs.BandLimitedDisturbance:
+        if cls is disturbances.BandLimitedDisturbance:
             table.setdefault("n", n)
             table.setdefault("seed", self.control.seed)
         dist = build_table(cls, table, "disturbance")
@@ -306,7 +295,7 @@ class Scenario:
         return dist
 
 
-def _path_type(p: refs.Path) -> str:
+def _path_type(p: path_types.Path) -> str:
     return next(k for k, v in PATHS.items() if isinstance(p, v))
 
 
@@ -316,101 +305,6 @@ def _plain(obj: Any) -> Any:
     if isinstance(obj, (list, tuple)):
         return [_plain(v) for v in obj]
     return obj
-
-
-def freeze(value: Any) -> Any:
-    """A TOML value with its lists (nested too) made tuples, fit for a frozen dataclass.
-
-    Args:
-        value: The value as read.
-
-    Returns:
-        The value, lists replaced by tuples.
-    """
-    if isinstance(value, list):
-        return tuple(freeze(v) for v in value)
-    return value
-
-
-def _check_type(annotation: str, value: Any) -> str | None:
-    """What is wrong with ``value`` for a field annotated ``annotation`` (None if fine)."""
-    if value is None and "None" in annotation:
-        return None
-    if "Mapping[str, Any]" in annotation:
-        return None if isinstance(value, Mapping) else "must be a table"
-    if annotation.startswith("Scale"):
-        if is_finite_number(value):
-            return None
-        if isinstance(value, Mapping) and all(is_finite_number(v) for v in value.values()):
-            return None
-        return "must be a number or a table of body names (or patterns) to numbers"
-    if annotation.startswith("LockedJoints"):
-        if isinstance(value, (list, tuple)) and all(isinstance(x, str) for x in value):
-            return None
-        if isinstance(value, Mapping) and all(is_finite_number(v) for v in value.values()):
-            return None
-        return "must be a list of joint names or a table of joint names to values"
-    if annotation.startswith("TorqueLimit"):
-        if value == "urdf" or (is_finite_number(value) and value >= 0):
-            return None
-        if isinstance(value, (list, tuple)) and all(is_finite_number(x) and x >= 0 for x in value):
-            return None
-        return 'must be a number >= 0 [N m], a list of them (one per arm joint) or "urdf"'
-    if annotation.startswith("tuple[tuple"):
-        ok = isinstance(value, (list, tuple)) and all(
-            isinstance(row, (list, tuple)) and all(is_finite_number(x) for x in row)
-            for row in value
-        )
-        return None if ok else "must be a list of lists of numbers"
-    if annotation.startswith("tuple[str"):
-        ok = isinstance(value, (list, tuple)) and all(isinstance(x, str) for x in value)
-        return None if ok else "must be a list of strings"
-    if annotation.startswith("tuple"):
-        ok = isinstance(value, (list, tuple)) and all(is_finite_number(x) for x in value)
-        return None if ok else "must be a list of numbers"
-    if annotation.startswith("bool"):
-        return None if isinstance(value, bool) else "must be true or false"
-    if annotation.startswith("int"):
-        ok = isinstance(value, int) and not isinstance(value, bool)
-        return None if ok else "must be an integer"
-    if annotation.startswith("float"):
-        return None if is_finite_number(value) else "must be a finite number"
-    if annotation.startswith("str"):
-        return None if isinstance(value, str) else "must be a string"
-    return None
-
-
-def build_table(cls: type, table: Mapping[str, Any], where: str) -> Any:
-    """Instantiate a dataclass from a table, rejecting unknown keys and wrong types.
-
-    Args:
-        cls: The dataclass.
-        table: The table as read.
-        where: The table's name, for messages.
-
-    Returns:
-        The instance.
-
-    Raises:
-        ScenarioError: On a non-table, an unknown key, a wrongly typed value or
-            one the dataclass refuses.
-    """
-    if not isinstance(table, Mapping):
-        raise ScenarioError(where, f"expected a table, got {table!r}")
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
-    names = list(fields)
-    for key, value in table.items():
-        if key not in fields:
-            raise ScenarioError(f"{where}.{key}", f"unknown key; valid keys: {', '.join(names)}")
-        problem = _check_type(str(fields[key].type), value)
-        if problem:
-            raise ScenarioError(f"{where}.{key}", f"{value!r} {problem}")
-    try:
-        return cls(**{k: freeze(v) for k, v in table.items()})
-    except InvalidParameterError as exc:
-        raise ScenarioError(where, str(exc)) from exc
-    except (TypeError, ValueError) as exc:
-        raise ScenarioError(where, str(exc)) from exc
 
 
 #: The free-form tables of plug-in parameters.

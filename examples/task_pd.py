@@ -30,7 +30,7 @@ class TaskPD(dffsm.Controller):
 
     Args:
         robot: The controller's nominal robot (``dffsm.FreeFloatingRobot``).
-        reference: The desired paths (``dffsm.references.TaskReference``).
+        reference: The desired paths (``dffsm.paths.TaskReference``).
         period: Control period [s].
         kp: Task stiffness [1/s^2].
         kd: Task damping [1/s].

@@ -5,7 +5,7 @@ The step is a numba function of the documented signature
 ``tick`` carries the readings, the reference and the nominal model the loop
 has computed (``M*``, ``C*``, and ``J`` because the form asks for it); the
 step writes ``tau`` and allocates nothing (``work`` is its scratch). The fused
-loop compiles it into its control kernel (``summary.json``: ``loop = "fast"``);
+loop compiles it into its control kernel (``summary.json``: ``loop = "fused"``);
 on the object loop (another plant engine, say) ``CompiledController`` runs the
 very same function.
 """
@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from dffsm.control.compiled import CompiledController, CompiledForm
-from dffsm.linalg import cholesky_into, cholesky_solve_into, dls_gram_into
+from dffsm.numerics.linalg import cholesky_into, cholesky_solve_into, dls_gram_into
 
 # the gain vector, by name
 KP, KD, K_NULL, DLS = range(4)

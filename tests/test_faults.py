@@ -17,11 +17,12 @@ import pinocchio as pin
 import pytest
 
 from dffsm.cli import main
-from dffsm.results import SCHEMA, OutputError, make_folder, write_atomic
+from dffsm.files import OutputError, make_folder, write_atomic
+from dffsm.results import SCHEMA
 from dffsm.scenario import ScenarioError, load_scenario
 from dffsm.simulation import SimulationDiverged, runner, simulate
-from dffsm.simulation.checks import SelfCheckFailed, arm_events, momentum_drift
 from dffsm.simulation.fused import chunked
+from dffsm.simulation.monitor import SelfCheckFailed, arm_events, momentum_drift
 from dffsm.studies.metrics import TIMING_COLUMNS
 from dffsm.studies.sweep import load_sweep, load_table, run_sweep
 
@@ -248,13 +249,13 @@ def test_a_run_in_chunks_is_the_run_in_one_bit_for_bit(monkeypatch, log_every):
     one = simulate(scenario, duration=0.1)
     monkeypatch.setattr(runner, "chunk_ticks", lambda s, e: chunked.chunk_ticks(s, e, limit=20))
     seen = []
-    real = chunked.FastLoop.rewind
+    real = chunked.FusedLoop.rewind
 
     def spy(self, ref, dist, tick0):
         seen.append(tick0)
         real(self, ref, dist, tick0)
 
-    monkeypatch.setattr(chunked.FastLoop, "rewind", spy)
+    monkeypatch.setattr(chunked.FusedLoop, "rewind", spy)
     many = simulate(scenario, duration=0.1)
     chunk = 20 if log_every == 1 else 21  # a multiple of log_every
     assert seen == list(range(chunk, 100, chunk))

@@ -18,8 +18,8 @@ import pytest
 from conftest import get_robot
 
 import dffsm
+from dffsm.disturbances import SinusoidalDisturbance
 from dffsm.model.mjcf import MjcfError, export_mjcf_command, joint_specs, to_mjcf
-from dffsm.references import SinusoidalDisturbance
 from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
 from dffsm.simulation import build, simulate
 from dffsm.simulation.plant import Plant

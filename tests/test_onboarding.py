@@ -21,12 +21,9 @@ import dffsm
 from dffsm.cli import main
 from dffsm.exceptions import DffsmWarning, EndEffectorError, UnsupportedJointError
 from dffsm.model.description import ArmMount, compose_robot, example_robot_data_dir
-from dffsm.model.onboard import (
-    out_of_plane_joints,
-    tool_frame_candidates,
-    torque_limits,
-    warn_start_limits,
-)
+from dffsm.model.limits import torque_limits, warn_start_limits
+from dffsm.model.root import out_of_plane_joints
+from dffsm.model.tools import tool_frame_candidates
 from dffsm.scenario import ScenarioError, scenario_from_dict
 from dffsm.toml_files import read_toml
 
@@ -259,7 +256,7 @@ def test_arm_reach_is_the_sum_of_the_link_lengths():
 
 
 def test_check_names_the_ik_branch_and_where_a_path_leaves_the_reach():
-    from dffsm.simulation.check import check_scenario
+    from dffsm.simulation.preflight import check_scenario
 
     data = _paper_tables(**{"control.duration": 20.0})
     del data["initial"]["joint_guess"]

@@ -47,7 +47,7 @@ def example_runs():
 def test_example_controllers_track_from_their_scenario_files(example_runs):
     numpy_run, compiled_run = example_runs["task_pd"], example_runs["task_pd_compiled"]
     assert numpy_run.info["loop"].startswith("objects: the controller TaskPD has no compiled form")
-    assert compiled_run.info["loop"] == "fast"
+    assert compiled_run.info["loop"] == "fused"
     for run in (numpy_run, compiled_run):
         start = _max_error_after(run, 0.0)
         assert start > 0.04  # the paper's 5 cm start offset
@@ -114,7 +114,7 @@ def test_every_registered_member_runs(base, kind, name, control):
         adsc = dataclasses.replace(scenario.adsc, adaptive_law=name, gamma_k=0.5)
         scenario = scenario.replace(adsc=adsc)
     result = simulate(scenario, duration=0.5)
-    assert result.info["loop"] == "fast"
+    assert result.info["loop"] == "fused"
     assert np.isfinite(result.tau).all() and np.abs(result.tau).max() > 0
     assert _max_error_after(result, 0.4) < 0.2
 
@@ -409,7 +409,7 @@ def test_a_compiled_plugin_logs_its_outputs_alike_on_both_loops(tmp_path):
     scenario = _scenario_with(tmp_path, "mine.py:Damper", COMPILED.replace("RESULT", "0"), {})
     fused = simulate(scenario, duration=0.05)
     objects = simulate(scenario, duration=0.05, loop="objects")
-    assert fused.info["loop"] == "fast" and objects.info["loop"].startswith("objects")
+    assert fused.info["loop"] == "fused" and objects.info["loop"].startswith("objects")
     for run in (fused, objects):
         assert run.outputs == ("theta_hat",)
         # npar (2) reaches the step alike on both loops: theta_hat[0] grows by 2 h a tick
@@ -500,7 +500,7 @@ def test_a_sweep_runs_a_plugin_named_by_its_file(tmp_path):
     assert worst, sorted(p.name for p in (tmp_path / "out").rglob("*"))
     replay = load_scenario(worst[0])
     assert replay.control.controller.startswith(str(tmp_path))  # absolute: found from anywhere
-    assert simulate(replay, duration=0.05).info["loop"] == "fast"
+    assert simulate(replay, duration=0.05).info["loop"] == "fused"
 
 
 def test_the_list_command_prints_every_registered_name(capsys):

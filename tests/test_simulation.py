@@ -15,7 +15,7 @@ from oracles import AdscOracle, plant_step
 import dffsm
 from dffsm.cli import main
 from dffsm.control.observers import SlidingModeObserver, SmdoGains, coriolis_bound
-from dffsm.references import ConstantDisturbance, SinusoidalDisturbance
+from dffsm.disturbances import ConstantDisturbance, SinusoidalDisturbance
 from dffsm.results import SCHEMA, load_result
 from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
 from dffsm.simulation import SimulationDiverged, simulate
@@ -237,7 +237,7 @@ def test_same_seed_gives_identical_runs(loop):
         plant=dataclasses.replace(PAPER.plant, noise_q=1e-5, noise_v=1e-4, noise_x=1e-5)
     )
     a = simulate(noisy, duration=0.5, seed=3, loop=loop)
-    assert a.info["loop"].startswith("fast" if loop == "fused" else "objects")
+    assert a.info["loop"].startswith("fused" if loop == "fused" else "objects")
     b = simulate(noisy, duration=0.5, seed=3, loop=loop)
     c = simulate(noisy, duration=0.5, seed=4, loop=loop)
     for name in SCHEMA:
@@ -292,7 +292,7 @@ def test_run_writes_every_file(tmp_path):
     ):
         assert key in summary, key
     assert summary["scenario"]["observer"]["lambda_1"] == 0.01
-    assert summary["loop"] == "fast" and 0 < summary["loop_s"] <= summary["wall_time_s"]
+    assert summary["loop"] == "fused" and 0 < summary["loop_s"] <= summary["wall_time_s"]
     assert not list(out.glob(".*tmp"))
 
 
@@ -388,14 +388,14 @@ def test_spatial_ur5_runs_and_tracks():
 @pytest.mark.parametrize(
     "path",
     [
-        dffsm.references.CirclePath(center=(0.1, 2.2), radius=0.1, omega=0.3, phase=0.2),
-        dffsm.references.CirclePath(
+        dffsm.paths.CirclePath(center=(0.1, 2.2), radius=0.1, omega=0.3, phase=0.2),
+        dffsm.paths.CirclePath(
             center=(0.0, 1.0, 0.5), radius=0.05, omega=0.6, u=(0.8, 0.6, 0.0), v=(0.0, 0.0, 1.0)
         ),
-        dffsm.references.SinusoidPath(center=(0.0, 1.0), amplitude=(0.1, 0.2), omega=(1.0, 2.0)),
-        dffsm.references.LinePath(start=(0.0, 1.0), velocity=(0.01, -0.02)),
-        dffsm.references.ConstantPath(point=(0.3, 1.2)),
-        dffsm.references.MinimumJerkPath(start=(0.0, 1.0), goal=(0.2, 1.1), duration=2.0, t0=0.5),
+        dffsm.paths.SinusoidPath(center=(0.0, 1.0), amplitude=(0.1, 0.2), omega=(1.0, 2.0)),
+        dffsm.paths.LinePath(start=(0.0, 1.0), velocity=(0.01, -0.02)),
+        dffsm.paths.ConstantPath(point=(0.3, 1.2)),
+        dffsm.paths.MinimumJerkPath(start=(0.0, 1.0), goal=(0.2, 1.1), duration=2.0, t0=0.5),
     ],
 )
 def test_tabulated_paths_match_pointwise_evaluation(path):
@@ -449,7 +449,7 @@ def test_compiled_control_step_matches_numpy_oracle(scenario_file):
     [
         SinusoidalDisturbance(amplitude=(0.1, 0.2), omega=(0.5, 3.0), phase=(0.0, 1.0)),
         ConstantDisturbance((0.1, -0.2)),
-        dffsm.references.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=5),
+        dffsm.disturbances.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=5),
     ],
 )
 def test_tabulated_disturbances_match_pointwise(dist):
@@ -460,11 +460,11 @@ def test_tabulated_disturbances_match_pointwise(dist):
 
 
 def test_band_limited_disturbance_has_its_rms_and_seed():
-    d = dffsm.references.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=5)
+    d = dffsm.disturbances.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=5)
     samples = d.evaluate_many(np.linspace(0.0, 2000.0, 200001))
     np.testing.assert_allclose(np.sqrt((samples**2).mean(axis=0)), [0.1, 0.3], rtol=0.15)
-    same = dffsm.references.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=5)
-    other = dffsm.references.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=6)
+    same = dffsm.disturbances.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=5)
+    other = dffsm.disturbances.BandLimitedDisturbance(rms=(0.1, 0.3), cutoff=2.0, n=2, seed=6)
     assert np.array_equal(same.evaluate(1.3), d.evaluate(1.3))
     assert not np.array_equal(other.evaluate(1.3), d.evaluate(1.3))
 

@@ -70,8 +70,9 @@ def info(args: argparse.Namespace) -> int:
     Returns:
         Exit status: 0.
     """
-    from ..model.checks import self_check
-    from ..model.onboard import root_note, tool_frame_candidates
+    from ..model.identities import self_check
+    from ..model.root import root_note
+    from ..model.tools import tool_frame_candidates
 
     robot, ee_note = _load(args)
     check = self_check(robot, samples=args.samples, seed=args.seed)
@@ -142,7 +143,7 @@ def check(args: argparse.Namespace) -> int:
         Exit status: 0, or 1 if a problem was found.
     """
     from ..scenario import load_scenario
-    from ..simulation.check import check_scenario, format_check
+    from ..simulation.preflight import check_scenario, format_check
 
     scenario = load_scenario(args.scenario)
     if args.duration is not None:

@@ -120,7 +120,7 @@ def _write_run(
 
 
 def _print_summary(summary: dict[str, Any]) -> None:
-    from ..simulation.checks import describe as describe_event
+    from ..simulation.monitor import describe as describe_event
 
     for event in summary.get("events", []):
         print(f"notice: {describe_event(event)}")
@@ -189,7 +189,7 @@ def _with_log_every(scenario: Any, log_every: int | None) -> Any:
 
 def _output_folder(path: str) -> Path:
     """Create the output folder up front, so a bad path fails before a long run."""
-    from ..results import make_folder
+    from ..files import make_folder
 
     return make_folder(path)
 
@@ -277,8 +277,9 @@ def compare(args: argparse.Namespace) -> int:
         Exit status: 0.
     """
     from ..control import registry
+    from ..files import write_atomic
     from ..playback.plots import compare_errors, comparison_table
-    from ..results import Result, write_atomic
+    from ..results import Result
     from ..scenario import load_scenario
     from ..simulation.runner import SimulationDiverged, simulate
 

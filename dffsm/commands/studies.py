@@ -18,7 +18,7 @@ def bench(args: argparse.Namespace) -> int:
     Returns:
         Exit status: 0.
     """
-    from ..results import write_atomic
+    from ..files import write_atomic
     from ..studies.bench import format_report, run_benchmark
 
     report = run_benchmark(

@@ -226,7 +226,7 @@ class TickBuilder:
 
     Args:
         robot: The nominal :class:`~dffsm.model.robot.FreeFloatingRobot`.
-        reference: The desired paths (:class:`~dffsm.references.TaskReference`).
+        reference: The desired paths (:class:`~dffsm.paths.TaskReference`).
         period: Control period [s].
         needs: What the step needs (:data:`NEEDS`).
         npar: Entries of the controller's logged ``theta_hat`` (``tick.sizes.npar``).
@@ -274,8 +274,8 @@ class TickBuilder:
         """
         import pinocchio as pin
 
-        from ..kernels import rotations_into, task_positions_into
         from ..model.elimination import base_elimination_into, reduced_coriolis_into
+        from ..model.forward_kinematics import rotations_into, task_positions_into
         from ..model.jhat import frame_jacobian_into
 
         s, model, data, fk = self.sizes, self.robot.model, self.data, self.fk

@@ -26,7 +26,7 @@ from .registry import PluginError
 
 if TYPE_CHECKING:
     from ..model.robot import FreeFloatingRobot
-    from ..references import TaskReference
+    from ..paths import TaskReference
     from ..scenario import Scenario
 
 __all__ = ["make_controller", "make_law", "make_observer", "scenario_folder"]

@@ -33,8 +33,9 @@ from typing import Any, ClassVar
 import numpy as np
 from numba import njit
 
-from ..exceptions import InvalidParameterError, is_finite_number
-from ..linalg import cholesky_into, cholesky_solve_into
+from ..exceptions import InvalidParameterError
+from ..numerics.linalg import cholesky_into, cholesky_solve_into
+from ..params import is_finite_number
 
 __all__ = [
     "COMPOSITE",

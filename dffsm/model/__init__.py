@@ -5,7 +5,7 @@
   :mod:`~dffsm.model.free_floating`);
 - :mod:`~dffsm.model.reduced`: ``M*``, ``C*``, ``J_g`` by momentum reduction;
 - :mod:`~dffsm.model.kinematics`: the virtual-manipulator parameters ``theta_k``, ``Y_k``;
-- :mod:`~dffsm.model.checks`: the self-check residuals; :mod:`~dffsm.model.mjcf`: MJCF export.
+- :mod:`~dffsm.model.identities`: the self-check residuals; :mod:`~dffsm.model.mjcf`: MJCF export.
 """
 
 from .reduced import ReducedDynamics, ReducedModel

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..linalg import cholesky_into, cholesky_solve_into
+from ..numerics.linalg import cholesky_into, cholesky_solve_into
 
 __all__ = [
     "base_elimination_into",

@@ -20,7 +20,13 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import ShapeError, UnsupportedJointError
-from ..kernels import FREE_FLYER_ROOT, PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED, body_rotations
+from .forward_kinematics import (
+    FREE_FLYER_ROOT,
+    PLANAR_ROOT,
+    REVOLUTE,
+    REVOLUTE_UNBOUNDED,
+    body_rotations,
+)
 
 __all__ = [
     "REVOLUTE_JOINTS",
@@ -297,7 +303,7 @@ class VirtualManipulator:
 
 
 def fk_tables(model: pin.Model) -> tuple[np.ndarray, ...]:
-    """Tables for the compiled kinematics (:func:`dffsm.kernels.body_rotations`).
+    """Tables for the compiled kinematics (:func:`~dffsm.model.forward_kinematics.body_rotations`).
 
     Args:
         model: A floating-base model whose other joints are revolute.

@@ -39,7 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import DffsmError, InvalidParameterError, UnsupportedJointError
-from ..results import write_atomic
+from ..files import write_atomic
 from .robot import FreeFloatingRobot, load_robot
 
 __all__ = [

@@ -8,9 +8,11 @@ too, as before).
 
 from __future__ import annotations
 
+import hashlib
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import pinocchio as pin
 
@@ -18,8 +20,10 @@ from .._stderr import capture_stderr
 from ..exceptions import InvalidOptionError, RobotDescriptionError
 from .description import read_description, robots_dir
 from .free_floating import ROOTS, TASKS, Body, FreeFloatingRobot
-from .onboard import check_planar_root, lock_joints, resolve_end_effectors
-from .shipped import dual_ur5_urdf
+from .locking import lock_joints
+from .root import check_planar_root
+from .shipped import BUILTIN_ROBOTS, dual_ur5_urdf
+from .tools import resolve_end_effectors
 from .validation import check_description
 
 __all__ = [
@@ -29,11 +33,10 @@ __all__ = [
     "Body",
     "FreeFloatingRobot",
     "load_robot",
+    "robot_file_record",
     "robot_from_urdf",
 ]
 
-#: Robots shipped with dffsm, loadable by name, with their natural root joint.
-BUILTIN_ROBOTS = {"paper": "planar", "dual-ur5": "free-flyer"}
 
 
 def _root_joint(root: str) -> pin.JointModel:
@@ -175,3 +178,18 @@ def load_robot(
         source=str(path),
         locked_joints=locked_joints,
     )
+
+
+def robot_file_record(robot: FreeFloatingRobot) -> dict[str, Any]:
+    """Where a run's robot came from, so a result can find and check it again.
+
+    Args:
+        robot: The robot.
+
+    Returns:
+        ``path``: the file, absolute (a shipped robot's name as it is); ``sha256``:
+        the hash of the URDF text the model was built from (xacro expanded).
+    """
+    source = Path(robot.source)
+    path = str(source.resolve()) if source.is_file() else robot.source
+    return {"path": path, "sha256": hashlib.sha256(robot.urdf.encode()).hexdigest()}

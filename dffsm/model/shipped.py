@@ -7,7 +7,10 @@ import numpy as np
 from ..exceptions import DffsmError
 from .description import ArmMount, compose_robot, example_robot_data_dir
 
-__all__ = ["dual_ur5_urdf"]
+__all__ = ["BUILTIN_ROBOTS", "dual_ur5_urdf"]
+
+#: Robots shipped with dffsm, loadable by name, with their natural root joint.
+BUILTIN_ROBOTS = {"paper": "planar", "dual-ur5": "free-flyer"}
 
 
 def dual_ur5_urdf() -> str:

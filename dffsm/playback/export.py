@@ -15,7 +15,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..results import Result, make_folder, write_atomic
+from ..files import make_folder, write_atomic
+from ..results import Result
 from .backend import packb
 from .frames import EXPORT_FPS
 from .page import EMBEDDED_BOOT, render_page, viewer_js

@@ -29,7 +29,8 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import DffsmError, InvalidOptionError, InvalidParameterError
-from ..results import Result, make_folder, write_atomic
+from ..files import make_folder, write_atomic
+from ..results import Result
 from . import DPI, FORMATS
 
 __all__ = [

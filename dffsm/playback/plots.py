@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import DffsmError
-from ..results import Result, make_folder
+from ..files import make_folder
+from ..results import Result
 from . import motion
 from .figkit import (
     DPI,

@@ -53,7 +53,7 @@ def _robot_file(result: Result | None, written: str, source: str) -> str:
 
 def _check_hash(result: Result, robot: FreeFloatingRobot) -> None:
     """Warn when the robot file changed since the run (its URDF text hashes otherwise)."""
-    from ..model.onboard import robot_file_record
+    from ..model.robot import robot_file_record
 
     record = result.info.get("robot_file")
     if not isinstance(record, Mapping) or "sha256" not in record:

@@ -4,7 +4,7 @@
 - :mod:`~dffsm.simulation.mujoco_plant`: the same plant in MuJoCo, for validation;
 - :mod:`~dffsm.simulation.runner`: :func:`simulate`, the object loop;
 - :mod:`~dffsm.simulation.fused`: the fused loop (compiled kernels between Pinocchio calls);
-- :mod:`~dffsm.simulation.checks`: divergence, the self-checks and the arm notices;
+- :mod:`~dffsm.simulation.monitor`: divergence, the self-checks and the arm notices;
 - :mod:`~dffsm.simulation.truth`: the true lumped disturbance, for the log.
 """
 

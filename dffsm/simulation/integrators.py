@@ -33,5 +33,5 @@ def chart_velocity(model: pin.Model, q0: np.ndarray, xi: np.ndarray, v: np.ndarr
     return np.asarray(np.linalg.solve(D, v))
 
 
-# The Lie-group RK4 itself is rk4_stage_into / rk4_combine_into (dffsm.kernels), which the
+# The Lie-group RK4 itself is rk4_stage_into / rk4_combine_into (dffsm.numerics.rk4), which the
 # plants share; tests/oracles.py keeps a textbook version through pin.integrate as the oracle.

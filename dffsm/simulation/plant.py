@@ -14,20 +14,14 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..disturbances import Disturbance
 from ..exceptions import InvalidParameterError, UnsupportedJointError
-from ..kernels import (
-    end_effector_positions,
-    rk4_combine_into,
-    rk4_stage_into,
-    se2_chart_rate,
-    se2_integrate,
-    se3_chart_rate,
-    se3_integrate,
-)
 from ..measurement import Measurement
+from ..model.forward_kinematics import end_effector_positions
 from ..model.kinematics import fk_tables
 from ..model.robot import FreeFloatingRobot
-from ..references import Disturbance
+from ..numerics.lie import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
+from ..numerics.rk4 import rk4_combine_into, rk4_stage_into
 from .integrators import chart_velocity
 
 __all__ = ["MAX_SPEED", "Plant", "PlantBase", "speed_problem"]

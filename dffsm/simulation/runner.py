@@ -6,7 +6,6 @@ the perturbed robot and torques only.
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import time
@@ -15,9 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import kernels
 from ..control.controllers import Controller
-from ..control.factory import make_controller
 from ..exceptions import (
     DffsmError,
     InvalidOptionError,
@@ -26,68 +23,32 @@ from ..exceptions import (
     UnsupportedRunError,
 )
 from ..model.kinematics import arm_joints
-from ..model.onboard import robot_file_record, torque_limits, warn_start_limits
-from ..model.robot import FreeFloatingRobot
-from ..references import TaskReference
+from ..model.robot import FreeFloatingRobot, robot_file_record
+from ..paths import TaskReference
 from ..results import Result
-from ..scenario import Scenario, check_control, check_rk4_step, expand_scales
-from . import checks, fused
-from .checks import SelfCheckFailed, SimulationDiverged
+from ..scenario import Scenario, check_control, check_rk4_step
+from . import fused, monitor
+from .build import Setup, build
 from .fused.chunked import chunk_ticks, run_chunked
-from .mujoco_plant import MujocoPlant
-from .plant import Plant, PlantBase, speed_problem
+from .monitor import SelfCheckFailed, SimulationDiverged
+from .object_loop import object_loop, warm_up
+from .plant import PlantBase
 from .reach import reach_problem
-from .start import initial_state, initial_velocity, scenario_reference, scenario_robot
-from .truth import TrueDisturbance, true_disturbance_log
+from .start import initial_state
+from .truth import true_disturbance_log
 
-__all__ = ["LOOPS", "SelfCheckFailed", "SimulationDiverged", "build", "initial_state", "simulate"]
+__all__ = [
+    "LOOPS",
+    "SelfCheckFailed",
+    "Setup",
+    "SimulationDiverged",
+    "build",
+    "initial_state",
+    "simulate",
+]
 
 #: The loops :func:`simulate` can run.
 LOOPS = ("auto", "fused", "objects")
-
-
-def build(
-    scenario: Scenario,
-) -> tuple[FreeFloatingRobot, PlantBase, Controller, TaskReference, np.ndarray, np.ndarray]:
-    """Everything a run needs, from a scenario.
-
-    Args:
-        scenario: The scenario.
-
-    Returns:
-        ``(nominal robot, plant, controller, reference, q0, v0)``; the plant is a
-        :class:`~dffsm.simulation.mujoco_plant.MujocoPlant` when ``plant.engine`` is
-        ``"mujoco"``, else a :class:`~dffsm.simulation.plant.Plant`.
-
-    Raises:
-        DffsmError: A subclass naming what is wrong.
-    """
-    robot = scenario_robot(scenario)
-    bodies = robot.body_names
-    pc = scenario.plant
-    true_robot = robot.perturbed(
-        mass_scale=expand_scales(pc.mass_scale, bodies, "plant.mass_scale"),
-        inertia_scale=expand_scales(pc.inertia_scale, bodies, "plant.inertia_scale"),
-        length_scale=expand_scales(pc.length_scale, bodies, "plant.length_scale"),
-    )
-    control = scenario.control
-    engine: type[PlantBase] = MujocoPlant if pc.engine == "mujoco" else Plant
-    plant = engine(
-        true_robot,
-        scenario.disturbance_model(robot.n),
-        substeps=pc.substeps,
-        torque_limit=torque_limits(pc.torque_limit, robot, "plant.torque_limit"),
-        noise_q=pc.noise_q,
-        noise_v=pc.noise_v,
-        noise_x=pc.noise_x,
-        seed=control.seed,
-    )
-    reference = scenario_reference(scenario, robot)
-    controller = make_controller(scenario, robot, reference, 1.0 / control.rate)
-    q0, _ = initial_state(robot, scenario, reference)
-    warn_start_limits(robot, q0)
-    v0 = initial_velocity(true_robot, scenario, q0)
-    return robot, plant, controller, reference, q0, v0
 
 
 def _versions() -> dict[str, str]:
@@ -195,19 +156,19 @@ def simulate(
     info = _run_info(robot, ctrl, scenario, h, log["theta_hat"].shape[1])
     plant.tabulate_disturbance(h, chunk)
     t_kernels = time.perf_counter()
-    kernels.warm_up()
+    warm_up()
     kernels_s = time.perf_counter() - t_kernels
-    fast: fused.FastLoop | None = None
+    fused_loop: fused.FusedLoop | None = None
     why_not = "asked for (loop='objects')"
     try:
         if loop != "objects":
-            fast = fused.fused_loop(plant, ctrl, reference, chunk, h, log_every=every)
-            kernels_s += fast.kernels_s
+            fused_loop = fused.fused_loop(plant, ctrl, reference, chunk, h, log_every=every)
+            kernels_s += fused_loop.kernels_s
     except UnsupportedRunError as err:
         if loop == "fused":
             raise
         why_not = err.reason
-    times = np.arange(steps) * h if fast is None else None
+    times = np.arange(steps) * h if fused_loop is None else None
     if times is not None:
         if chunk < steps:  # the object loop holds every tick's tables
             _check_memory(robot, plant, steps, every)
@@ -215,20 +176,20 @@ def simulate(
         reference.tabulate(times)  # the object loop reads it tick by tick
     # loading them from numba's disk cache takes well under a second; more is a compile
     info["kernels_s"] = kernels_s
-    info["loop"] = "fast" if fast is not None else f"objects: {why_not}"
+    info["loop"] = "fused" if fused_loop is not None else f"objects: {why_not}"
     info["startup_s"] = time.perf_counter() - t_build
     bar = _Progress(steps, progress)
     tolerance = control.momentum_tolerance
     start = time.perf_counter()
-    if fast is not None:
-        done, problem = _fused_run(fast, reference, steps, log, bar, tolerance)
+    if fused_loop is not None:
+        done, problem = _run_fused(fused_loop, reference, steps, log, bar, tolerance)
         info["loop_s"] = time.perf_counter() - start
         if plant.noise[0] > 0 or plant.noise[1] > 0:
             true_disturbance_log(robot, log, log.pop("a_start"), len(log["t"]))
         log.pop("a_start", None)
     else:
         assert times is not None
-        done, problem = _object_loop(plant, ctrl, reference, robot, log, times, h, bar, every)
+        done, problem = object_loop(plant, ctrl, reference, robot, log, times, h, bar, every)
         info["loop_s"] = time.perf_counter() - start
     bar.close()
     info["wall_time"] = time.perf_counter() - start
@@ -246,17 +207,17 @@ def simulate(
         t_bad = done * h
         info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
         raise SimulationDiverged(t_bad, problem[0], problem[1], result)
-    checks.check_momentum(result, control.momentum_tolerance)
-    # notices, not failures: read off the log after the loop (see dffsm.simulation.checks)
-    events = checks.arm_events(robot, result.t, result.q, control.singular_value_limit)
-    info["events"] = events[: checks.MAX_EVENTS]
-    if len(events) > checks.MAX_EVENTS:
-        info["events_not_listed"] = len(events) - checks.MAX_EVENTS
+    monitor.check_momentum(result, control.momentum_tolerance)
+    # notices, not failures: read off the log after the loop (see dffsm.simulation.monitor)
+    events = monitor.arm_events(robot, result.t, result.q, control.singular_value_limit)
+    info["events"] = events[: monitor.MAX_EVENTS]
+    if len(events) > monitor.MAX_EVENTS:
+        info["events_not_listed"] = len(events) - monitor.MAX_EVENTS
     return result
 
 
-def _fused_run(
-    fast: fused.FastLoop,
+def _run_fused(
+    fused_loop: fused.FusedLoop,
     reference: TaskReference,
     steps: int,
     log: dict[str, np.ndarray],
@@ -268,18 +229,18 @@ def _fused_run(
     Returns:
         Ticks completed and the problem that stopped the run, if any.
     """
-    h = fast.h
+    h = fused_loop.h
     cols, done, status = run_chunked(
-        fast,
+        fused_loop,
         reference,
         steps,
         lambda k: bar.update(k, k * h),
-        lambda mom, p0: checks.momentum_drift(mom, p0, tolerance) is not None,
+        lambda mom, p0: monitor.momentum_drift(mom, p0, tolerance) is not None,
     )
     log.update({key: cols[key] for key in log if key != "t"})
     log["a_start"] = cols["a_start"]
-    log["t"] = np.arange(0, done, fast.log_every) * h
-    return done, fast.problem(status, done)
+    log["t"] = np.arange(0, done, fused_loop.log_every) * h
+    return done, fused_loop.problem(status, done)
 
 
 def _check_memory(
@@ -375,82 +336,3 @@ def _check_instance(ctrl: Any, robot: FreeFloatingRobot) -> Controller:
     if not ctrl.name:
         ctrl.name = type(ctrl).__name__
     return ctrl
-
-
-def _object_loop(
-    plant: PlantBase,
-    ctrl: Controller,
-    reference: TaskReference,
-    robot: FreeFloatingRobot,
-    log: dict[str, np.ndarray],
-    times: np.ndarray,
-    h: float,
-    bar: _Progress,
-    every: int = 1,
-) -> tuple[int, tuple[str, str] | None]:
-    """The loop over plant, controller and observer objects (any plant, any controller).
-
-    Args:
-        plant: The plant, reset to the initial state, its disturbance tabulated.
-        ctrl: The controller (reset here on the first reading).
-        reference: The desired paths, tabulated at ``times``.
-        robot: The nominal robot (for the true lumped disturbance).
-        log: Preallocated log arrays, filled row by row.
-        times: Tick times [s].
-        h: Control period [s].
-        bar: Progress bar.
-        every: Log ticks 0, ``every``, ``2 every``, ... (row ``k / every``).
-
-    Returns:
-        Ticks completed and the problem that stopped the run, if any.
-    """
-    nb = robot.nb
-    first = plant.measure()
-    ctrl.reset(first)
-    done = 0
-    problem: tuple[str, str] | None = None
-    p = log["theta_hat"].shape[1]
-    # the loop body is the hot path: arrays bound to locals, no dict lookups per tick
-    log_t, log_q, log_v, log_tau = log["t"], log["q"], log["v"], log["tau"]
-    log_x, log_xd, log_delta, log_dhat = log["x"], log["x_des"], log["delta"], log["delta_hat"]
-    log_theta, log_mom = log["theta_hat"], log["momentum"]
-    oracle = TrueDisturbance(robot)
-    exact_x = plant.noise[2] == 0
-    for k in range(len(times)):
-        t = float(times[k])
-        meas = first if k == 0 else plant.measure()
-        meas.t = t
-        row, logged = divmod(k, every)
-        logged = logged == 0
-        delta_hat = ctrl.delta_hat
-        if delta_hat is not None and logged:
-            log_dhat[row] = delta_hat
-        raw = np.asarray(ctrl.step(t, meas), dtype=float)
-        if raw.shape != (robot.n,):
-            raise ShapeError(f"{type(ctrl).__name__}.step(t={t:g} s) torque", (robot.n,), raw.shape)
-        tau = plant.saturate(raw)
-        if not math.isfinite(float(tau.sum())):
-            problem = ("tau", "is not finite")
-            break
-        ctrl.applied(tau)
-        q, v = plant.q, plant.v
-        if logged:
-            log_t[row] = t
-            log_q[row] = q
-            log_v[row] = v
-            log_tau[row] = tau
-            log_x[row] = meas.x if exact_x else plant.task_positions()
-            log_xd[row] = reference.evaluate(t)[0]
-            if p:
-                log_theta[row] = ctrl.theta_hat
-            log_mom[row] = plant.momentum()
-        a = plant.step(tau, h)
-        if logged:
-            log_delta[row] = oracle(q, v, a[nb:], tau)
-        done = k + 1
-        detail = speed_problem(plant.v)
-        if detail is not None:
-            problem = ("v", detail)
-            break
-        bar.update(k, t)
-    return done, problem

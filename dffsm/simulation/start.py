@@ -5,7 +5,7 @@ or moving as ``[initial] momentum`` or ``base_velocity`` says (docs/math.md
 section 10), :func:`initial_velocity`.
 
 Shared by :func:`~dffsm.simulation.runner.build` and ``dffsm check``
-(:mod:`dffsm.simulation.check`), so both see the same robot and the same start.
+(:mod:`dffsm.simulation.preflight`), so both see the same robot and the same start.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from ..model.reduced import ReducedModel
 from ..model.robot import FreeFloatingRobot, load_robot
-from ..references import TaskReference
+from ..paths import TaskReference
 from ..scenario import Scenario, ScenarioError, check_initial_motion
 
 __all__ = ["initial_state", "initial_velocity", "scenario_reference", "scenario_robot"]

@@ -67,7 +67,7 @@ def true_disturbance_log(
     a_start: np.ndarray,
     done: int,
 ) -> None:
-    """Fill ``delta`` of the fast loop's log at the true states (under sensor noise).
+    """Fill ``delta`` of the fused loop's log at the true states (under sensor noise).
 
     With exact readings the loop has it already, from the nominal reduced
     matrices it computed at the (true) measured state.

@@ -85,7 +85,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns:
         0.
     """
-    from ..results import make_folder, write_atomic
+    from ..files import make_folder, write_atomic
     from ..scenario import load_scenario
     from ..simulation import simulate
 

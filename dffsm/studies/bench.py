@@ -36,14 +36,14 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from .. import kernels
 from ..control.controllers import AdscController
 from ..exceptions import DffsmError
 from ..model.elimination import base_elimination_into
 from ..scenario import Scenario, load_scenario
 from ..simulation import fused
-from ..simulation.fused import FastLoop, compose, fused_loop
+from ..simulation.fused import FusedLoop, compose, fused_loop
 from ..simulation.fused.coverage import entry_point
+from ..simulation.object_loop import warm_up
 from ..simulation.runner import build
 
 __all__ = ["run_benchmark", "format_report"]
@@ -151,7 +151,7 @@ def _loop_timer(scenario: Scenario, steps: int) -> Callable[[], dict[str, float]
     return once
 
 
-def _fused_loop(scenario: Scenario, steps: int) -> FastLoop:
+def _fused_loop(scenario: Scenario, steps: int) -> FusedLoop:
     """A fused loop set up as :func:`dffsm.simulation.simulate` sets it up (ADSC only)."""
     robot, plant, ctrl, ref, q0, v0 = build(scenario)
     if not isinstance(ctrl, AdscController):  # the parts split controller and observer
@@ -310,7 +310,7 @@ def _scaling_scenario(base: Scenario, links: int, root: str) -> Scenario:
     q[robot.nq - robot.n :] = joint_guess
     x = robot.task_position(q)
     p = len(robot.pos_rows)
-    from ..references import CirclePath
+    from ..paths import CirclePath
 
     paths = []
     for e in range(2):
@@ -391,7 +391,7 @@ def run_benchmark(
     Returns:
         The figures [us per control step unless named otherwise].
     """
-    kernels.warm_up()
+    warm_up()
     scenario = load_scenario(scenario_path)
     objects_once = _loop_timer(scenario, steps)
     object_runs: list[dict[str, float]] = []

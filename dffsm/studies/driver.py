@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..results import make_folder, write_atomic
+from ..files import make_folder, write_atomic
 from .executors import Executor
 from .figures import error_plots
 from .metrics import RANK_METRIC

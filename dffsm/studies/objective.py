@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import DffsmError
-from ..results import make_folder, write_atomic
+from ..files import make_folder, write_atomic
 from ..scenario import load_scenario
 from ..toml_files import TomlError, read_toml
 from .errors import TuneError

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..results import make_folder, write_atomic
+from ..files import make_folder, write_atomic
 from .errors import SweepError
 from .runs import RunTask
 from .scenario_files import export_record

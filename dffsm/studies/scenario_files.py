@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import DffsmError
-from ..results import make_folder, write_atomic
+from ..files import make_folder, write_atomic
 from ..scenario import Scenario
 from .values import plain
 

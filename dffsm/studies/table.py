@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..results import write_atomic
+from ..files import write_atomic
 from .errors import SweepError
 from .spec import SweepSpec
 

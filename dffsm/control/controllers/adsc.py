@@ -24,18 +24,14 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from ...exceptions import (
-    DffsmError,
-    InvalidParameterError,
-    UnsupportedRunError,
-    check_non_negative,
-)
-from ...linalg import cholesky_into, cholesky_solve_into, dls_gram_into
+from ...exceptions import DffsmError, InvalidParameterError, UnsupportedRunError
 from ...measurement import Measurement
 from ...model.elimination import momentum_drift_into
 from ...model.jhat import jhat_into, regressor_transpose_into, velocity_bodies
 from ...model.robot import FreeFloatingRobot
-from ...references import TaskReference
+from ...numerics.linalg import cholesky_into, cholesky_solve_into, dls_gram_into
+from ...params import check_non_negative
+from ...paths import TaskReference
 from ..compiled import CompiledForm, Tick, TickBuilder
 from ..laws import (
     COMPOSITE,

@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from ...exceptions import DffsmError, check_non_negative
-from ...linalg import cholesky_into, cholesky_solve_into
+from ...exceptions import DffsmError
+from ...numerics.linalg import cholesky_into, cholesky_solve_into
+from ...params import check_non_negative
 from ..compiled import CompiledForm, Tick
 from .base import Observer
 

@@ -28,7 +28,7 @@ from .kernels import (
     V_BAD,
 )
 from .layout import shape_code, stage_code
-from .loop import FastLoop, fused_loop
+from .loop import FusedLoop, fused_loop
 
 __all__ = [
     "BASE_NOT_PD",
@@ -38,7 +38,7 @@ __all__ = [
     "PAST_END",
     "TAU_NOT_FINITE",
     "V_BAD",
-    "FastLoop",
+    "FusedLoop",
     "fused_loop",
     "shape_code",
     "stage_code",

@@ -3,7 +3,7 @@
 The buffer's per-tick tables (the reference, the disturbance at every RK4
 stage, the noise draws, the log) would grow with the run, ~1 MB a simulated
 second at 1 kHz. A run longer than :data:`CHUNK_TICKS` ticks is laid out for
-one chunk and :meth:`~dffsm.simulation.fused.loop.FastLoop.rewind`-ed to the
+one chunk and :meth:`~dffsm.simulation.fused.loop.FusedLoop.rewind`-ed to the
 next: the state goes on, and the numbers are the ones a single chunk gives,
 bit for bit (the tables hold the same values; the noise comes from the same
 generator in the same order). Only the kept log rows (every ``log_every``-th
@@ -17,8 +17,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ...references import TaskReference
-from .loop import FastLoop
+from ...paths import TaskReference
+from .loop import FusedLoop
 
 __all__ = ["CHUNK_TICKS", "chunk_ticks", "run_chunked"]
 
@@ -44,7 +44,7 @@ def chunk_ticks(steps: int, log_every: int, limit: int = CHUNK_TICKS) -> int:
 
 
 def run_chunked(
-    loop: FastLoop,
+    loop: FusedLoop,
     reference: TaskReference,
     steps: int,
     progress: Callable[[int], None] | None = None,

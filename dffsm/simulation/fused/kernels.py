@@ -18,19 +18,11 @@ import numpy as np
 from numba import njit
 
 from ...control.compiled import Tick, TickSizes
-from ...kernels import (
-    FREE_FLYER_ROOT,
-    rk4_combine_into,
-    rk4_stage_into,
-    rotations_into,
-    se2_chart_rate,
-    se2_integrate,
-    se3_chart_rate,
-    se3_integrate,
-    task_positions_into,
-)
 from ...model.elimination import base_elimination_into, reduced_coriolis_into
+from ...model.forward_kinematics import FREE_FLYER_ROOT, rotations_into, task_positions_into
 from ...model.jhat import frame_jacobian_into
+from ...numerics.lie import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
+from ...numerics.rk4 import rk4_combine_into, rk4_stage_into
 from ..plant import MAX_SPEED
 from .layout import (
     DT,

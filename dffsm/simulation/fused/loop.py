@@ -1,6 +1,6 @@
 """The fused loop's Python side: the buffer from the objects, the kernels' entry points, the run.
 
-:class:`FastLoop` lays the buffer out from the objects' state (their
+:class:`FusedLoop` lays the buffer out from the objects' state (their
 compiled forms), runs the ticks and gives the state back.
 """
 
@@ -21,8 +21,8 @@ from ...exceptions import DffsmError, InvalidParameterError, ShapeError, Unsuppo
 from ...measurement import Measurement
 from ...model.jhat import support_table
 from ...model.kinematics import fk_tables
-from ...references import TaskReference
-from ..checks import definiteness, positive_definite
+from ...paths import TaskReference
+from ..monitor import definiteness, positive_definite
 from ..plant import Plant, PlantBase, speed_problem
 from . import compose
 from . import kernels as k
@@ -35,7 +35,7 @@ from .coverage import (
     unsupported,
 )
 
-__all__ = ["FastLoop", "fused_loop"]
+__all__ = ["FusedLoop", "fused_loop"]
 
 #: The log's fields, in column order.
 _LOG_FIELDS = ("q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat", "a_start",
@@ -49,8 +49,8 @@ def fused_loop(
     steps: int,
     period: float,
     log_every: int = 1,
-) -> FastLoop:
-    """The fused loop of a run from t = 0, ready to :meth:`~FastLoop.run`.
+) -> FusedLoop:
+    """The fused loop of a run from t = 0, ready to :meth:`~FusedLoop.run`.
 
     Builds the buffers (the reference tabulated at the ticks), loads the
     kernels, takes the first reading and resets the controller on it, as
@@ -60,7 +60,7 @@ def fused_loop(
         plant: The plant at its initial state, its disturbance tabulated for the run.
         controller: The controller.
         reference: The desired paths.
-        steps: Number of control ticks (of the first chunk: see :meth:`FastLoop.rewind`).
+        steps: Number of control ticks (of the first chunk: see :meth:`FusedLoop.rewind`).
         period: Control period [s].
         log_every: Log every this many ticks.
 
@@ -72,7 +72,7 @@ def fused_loop(
             (``err.reason`` says why).
     """
     ref = np.hstack(reference.evaluate_many(np.arange(steps) * period))
-    loop = FastLoop(plant, controller, ref, steps, period, log_every=log_every)
+    loop = FusedLoop(plant, controller, ref, steps, period, log_every=log_every)
     loop.warm_up()
     controller.reset(loop.measure_first())
     loop.load_controller()
@@ -90,7 +90,7 @@ def _log_columns(sizes: dict[str, int]) -> tuple[dict[str, int], dict[str, int]]
     return cols, widths
 
 
-class FastLoop:
+class FusedLoop:
     """The fused closed loop for one plant and controller (see :mod:`dffsm.simulation.fused`).
 
     Args:

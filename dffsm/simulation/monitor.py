@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import DffsmError
-from ..model.onboard import position_limits
+from ..model.limits import position_limits
 from ..model.robot import FreeFloatingRobot
 from ..results import SCHEMA, Result
 

@@ -12,8 +12,8 @@ from conftest import VARIANT_ARGS, get_robot
 
 from dffsm.control.controllers import AdscController
 from dffsm.exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
-from dffsm.kernels import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from dffsm.model.robot import load_robot
+from dffsm.numerics.lie import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from dffsm.scenario import load_scenario
 from dffsm.simulation import SimulationDiverged, build, simulate
 from dffsm.simulation import fused as fastloop
@@ -70,7 +70,7 @@ CASES = {
 
 
 @pytest.mark.parametrize("name", list(CASES))
-def test_fast_loop_matches_object_loop(name, monkeypatch):
+def test_fused_loop_matches_object_loop(name, monkeypatch):
     """300 ticks of the fused loop equal the object loop to 1e-12 of each field's size.
 
     Both call the same compiled algorithms; what differs is the glue (the
@@ -81,7 +81,7 @@ def test_fast_loop_matches_object_loop(name, monkeypatch):
     """
     scenario = CASES[name]
     fast = simulate(scenario, duration=0.3)
-    assert fast.info["loop"] == "fast"
+    assert fast.info["loop"] == "fused"
     ref = object_loop(monkeypatch, scenario, duration=0.3)
     assert ref.info["loop"] == "objects: asked for (loop='objects')"
     assert_same_run(fast, ref, rtol=1e-11 if name.startswith("ct-pd") else 1e-12)
@@ -104,16 +104,16 @@ def assert_same_run(fast, ref, rtol=1e-12):
         assert err <= rtol * scale, f"{field}: {err:.3g} (scale {scale:.3g})"
 
 
-def test_fast_loop_on_another_arm_geometry(monkeypatch):
+def test_fused_loop_on_another_arm_geometry(monkeypatch):
     """A 4+2-link robot: other sizes of every buffer region."""
     scenario = GEOMETRIES["variant"]
     fast = simulate(scenario, duration=0.2)
     ref = object_loop(monkeypatch, scenario, duration=0.2)
-    assert fast.info["loop"] == "fast"
+    assert fast.info["loop"] == "fused"
     assert_same_run(fast, ref)
 
 
-def test_fast_loop_reports_divergence_like_the_object_loop(monkeypatch):
+def test_fused_loop_reports_divergence_like_the_object_loop(monkeypatch):
     wild = PAPER.replace(adsc=dataclasses.replace(PAPER.adsc, c_2=1e5))
     with pytest.raises(SimulationDiverged) as fast:
         simulate(wild, duration=2.0)
@@ -126,7 +126,7 @@ def test_fast_loop_reports_divergence_like_the_object_loop(monkeypatch):
     np.testing.assert_allclose(fast.value.result.q, ref.value.result.q, rtol=0, atol=1e-9)
 
 
-def test_fast_loop_leaves_the_objects_in_the_final_state():
+def test_fused_loop_leaves_the_objects_in_the_final_state():
     robot, plant, ctrl, reference, q0, v0 = build(PAPER)
     steps, h = 50, 1e-3
     plant.reset(q0, v0)
@@ -181,21 +181,21 @@ class _TweakedAdsc(AdscController):
         return 0.5 * super().step(t, measurement)
 
 
-def test_fast_loop_refuses_what_it_does_not_cover():
+def test_fused_loop_refuses_what_it_does_not_cover():
     robot, plant, ctrl, *_ = build(PAPER)
     ctrl.__class__ = _TweakedAdsc
     reason = "overrides its step but not its compiled form"
     assert reason in (fastloop.unsupported(plant, ctrl) or "")
     with pytest.raises(UnsupportedRunError, match=f"does not cover this run: .*{reason}") as err:
-        fastloop.FastLoop(plant, ctrl, np.zeros((1, 12)), 1, 1e-3)
+        fastloop.FusedLoop(plant, ctrl, np.zeros((1, 12)), 1, 1e-3)
     assert reason in err.value.reason
 
 
-def test_fast_loop_states_a_wrong_reference_shape():
+def test_fused_loop_states_a_wrong_reference_shape():
     plant, loop = _loop_for(PAPER, steps=5)
     ctrl = loop.controller
     with pytest.raises(ShapeError, match=r"ref has shape \(3, 8\), expected \(5, 12\)"):
-        fastloop.FastLoop(plant, ctrl, np.zeros((3, 8)), 5, 1e-3)
+        fastloop.FusedLoop(plant, ctrl, np.zeros((3, 8)), 5, 1e-3)
 
 
 @pytest.fixture(scope="module")
@@ -294,9 +294,9 @@ def test_se3_chart_rate_is_the_derivative_of_integrate(spatial, scale):
         np.testing.assert_allclose((plus - minus) / (2 * eps), v, rtol=0, atol=1e-8)
 
 
-def test_paper_run_records_the_fast_loop_and_its_time():
+def test_paper_run_records_the_fused_loop_and_its_time():
     result = simulate(PAPER, duration=0.1)
-    assert result.info["loop"] == "fast"
+    assert result.info["loop"] == "fused"
     assert 0 < result.info["loop_s"] <= result.info["wall_time"]
 
 
@@ -306,7 +306,7 @@ def _loop_for(scenario, steps=5):
     plant.reset(q0, v0)
     plant.tabulate_disturbance(h, steps)
     ref = np.hstack(reference.evaluate_many(np.arange(steps) * h))
-    return plant, fastloop.FastLoop(plant, ctrl, ref, steps, h)
+    return plant, fastloop.FusedLoop(plant, ctrl, ref, steps, h)
 
 
 GEOMETRIES = {
@@ -336,25 +336,25 @@ def test_compiled_momentum_and_positions_match_pinocchio(geometry):
         np.testing.assert_allclose(loop.view("xm"), plant.robot.task_position(q), atol=1e-13)
 
 
-def test_fast_loop_refuses_runs_it_would_get_wrong():
+def test_fused_loop_refuses_runs_it_would_get_wrong():
     plant, loop = _loop_for(PAPER)
     ctrl = loop.controller
     with pytest.raises(InvalidParameterError, match="steps"):
-        fastloop.FastLoop(plant, ctrl, np.zeros((0, 8)), 0, 1e-3)
+        fastloop.FusedLoop(plant, ctrl, np.zeros((0, 8)), 0, 1e-3)
     # a disturbance table for another step, too short, or none; a clock not at 0
     plant.tabulate_disturbance(2e-3, 5)
     with pytest.raises(UnsupportedRunError, match="disturbance table"):
-        fastloop.FastLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
+        fastloop.FusedLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
     plant.tabulate_disturbance(1e-3, 3)
     with pytest.raises(UnsupportedRunError, match="needs 11 at"):
-        fastloop.FastLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
+        fastloop.FusedLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
     plant._table = None
     with pytest.raises(UnsupportedRunError, match="not tabulated"):
-        fastloop.FastLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
+        fastloop.FusedLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
     plant.tabulate_disturbance(1e-3, 5)
     plant.t = 0.01
     with pytest.raises(UnsupportedRunError, match="clock starts at 0.01 s"):
-        fastloop.FastLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
+        fastloop.FusedLoop(plant, ctrl, np.zeros((5, 8)), 5, 1e-3)
 
 
 def test_unsupported_names_structural_mismatches_and_subclasses():
@@ -421,7 +421,7 @@ def test_compiled_positions_follow_a_rotated_root_placement(name):
 
 
 @pytest.mark.parametrize("controller", ["adsc-smdo", "ct-pd"])
-def test_fast_loop_stops_on_a_non_finite_torque_like_the_object_loop(controller):
+def test_fused_loop_stops_on_a_non_finite_torque_like_the_object_loop(controller):
     plant, loop = _loop_for(PAPER.with_control(controller=controller), steps=20)
     ref = loop.view("ref").reshape(20, 12)
     ref[5, 0] = np.nan

@@ -17,8 +17,9 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.kinematics import arm_reach
-from ..model.onboard import position_limits, root_note
+from ..model.limits import position_limits
 from ..model.robot import FreeFloatingRobot
+from ..model.root import root_note
 from ..scenario import Scenario
 from .start import initial_state, scenario_reference, scenario_robot
 

@@ -1,0 +1,64 @@
+"""A sinusoid per axis about a mean position."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import MAX_LENGTH, MAX_RATE, check_bounded
+from .base import Path, vector
+
+__all__ = ["SinusoidPath"]
+
+
+@dataclass(frozen=True)
+class SinusoidPath(Path):
+    """Per axis ``x_i = center_i + amplitude_i sin(omega_i t + phase_i)``.
+
+    Attributes:
+        center: Mean position [m].
+        amplitude: Amplitudes [m].
+        omega: Angular rates [rad/s].
+        phase: Phases [rad].
+    """
+
+    center: tuple[float, ...]
+    amplitude: tuple[float, ...]
+    omega: tuple[float, ...]
+    phase: tuple[float, ...] = ()
+
+    @property
+    def dim(self) -> int:  # type: ignore[override]
+        """Dimension of the centre."""
+        return len(self.center)
+
+    def __post_init__(self) -> None:
+        """Every axis needs its amplitude and rate (and phase, if phases are given)."""
+        d = self.dim
+        if d not in (2, 3):
+            raise ValueError(f"center has {d} coordinates; give 2 (planar) or 3 (spatial) [m]")
+        for name in ("amplitude", "omega") + (("phase",) if self.phase else ()):
+            if len(getattr(self, name)) != d:
+                raise ValueError(
+                    f"{name} has {len(getattr(self, name))} values; give one per axis of the "
+                    f"center ({d})"
+                )
+        check_bounded("center", self.center, MAX_LENGTH, "m")
+        check_bounded("amplitude", self.amplitude, MAX_LENGTH, "m")
+        check_bounded("omega", self.omega, MAX_RATE, "rad/s")
+        check_bounded("phase", self.phase, MAX_RATE, "rad")
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate`."""
+        A, w = vector(self.amplitude), vector(self.omega)
+        ph = vector(self.phase) if self.phase else np.zeros(self.dim)
+        a = w * t + ph
+        return vector(self.center) + A * np.sin(a), A * w * np.cos(a), -A * w * w * np.sin(a)
+
+    def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :meth:`Path.evaluate_many`."""
+        A, w = vector(self.amplitude), vector(self.omega)
+        ph = vector(self.phase) if self.phase else np.zeros(self.dim)
+        a = np.asarray(t, dtype=float)[:, None] * w + ph
+        return vector(self.center) + A * np.sin(a), A * w * np.cos(a), -A * w * w * np.sin(a)

@@ -1,0 +1,84 @@
+"""What a run is made of, from a scenario: the nominal robot, the true plant, the controller.
+
+The controller gets the nominal robot and measurements only; the plant gets
+the perturbed robot and torques only (:func:`build`).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..control.controllers import Controller
+from ..control.factory import make_controller
+from ..model.limits import torque_limits, warn_start_limits
+from ..model.robot import FreeFloatingRobot
+from ..paths import TaskReference
+from ..scenario import Scenario, expand_scales
+from .mujoco_plant import MujocoPlant
+from .plant import Plant, PlantBase
+from .start import initial_state, initial_velocity, scenario_reference, scenario_robot
+
+__all__ = ["Setup", "build"]
+
+
+class Setup(NamedTuple):
+    """The parts of a run, as :func:`build` makes them from a scenario."""
+
+    #: The controller's (nominal) robot.
+    robot: FreeFloatingRobot
+    #: The true plant, with the perturbed robot.
+    plant: PlantBase
+    #: The controller, not yet reset.
+    controller: Controller
+    #: The desired paths.
+    reference: TaskReference
+    #: The start configuration (nq).
+    q0: np.ndarray
+    #: The plant's start velocity (nv) [m/s, rad/s].
+    v0: np.ndarray
+
+
+def build(
+    scenario: Scenario,
+) -> Setup:
+    """Everything a run needs, from a scenario.
+
+    Args:
+        scenario: The scenario.
+
+    Returns:
+        The :class:`Setup`; the plant is a
+        :class:`~dffsm.simulation.mujoco_plant.MujocoPlant` when ``plant.engine`` is
+        ``"mujoco"``, else a :class:`~dffsm.simulation.plant.Plant`.
+
+    Raises:
+        DffsmError: A subclass naming what is wrong.
+    """
+    robot = scenario_robot(scenario)
+    bodies = robot.body_names
+    pc = scenario.plant
+    true_robot = robot.perturbed(
+        mass_scale=expand_scales(pc.mass_scale, bodies, "plant.mass_scale"),
+        inertia_scale=expand_scales(pc.inertia_scale, bodies, "plant.inertia_scale"),
+        length_scale=expand_scales(pc.length_scale, bodies, "plant.length_scale"),
+    )
+    control = scenario.control
+    engine: type[PlantBase] = MujocoPlant if pc.engine == "mujoco" else Plant
+    plant = engine(
+        true_robot,
+        scenario.disturbance_model(robot.n),
+        substeps=pc.substeps,
+        torque_limit=torque_limits(pc.torque_limit, robot, "plant.torque_limit"),
+        noise_q=pc.noise_q,
+        noise_v=pc.noise_v,
+        noise_x=pc.noise_x,
+        seed=control.seed,
+    )
+    reference = scenario_reference(scenario, robot)
+    controller = make_controller(scenario, robot, reference, 1.0 / control.rate)
+    q0, _ = initial_state(robot, scenario, reference)
+    warn_start_limits(robot, q0)
+    v0 = initial_velocity(true_robot, scenario, q0)
+    return Setup(robot, plant, controller, reference, q0, v0)

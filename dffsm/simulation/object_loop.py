@@ -1,0 +1,128 @@
+"""The object loop: plant, controller and observer objects talking through arrays.
+
+It runs any plant with any controller, one Python call per part a tick, and is
+the reference the fused loop (:mod:`~dffsm.simulation.fused`) is held against.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..control.controllers import Controller
+from ..exceptions import ShapeError
+from ..model.forward_kinematics import (
+    PLANAR_ROOT,
+    REVOLUTE,
+    REVOLUTE_UNBOUNDED,
+    body_rotations,
+)
+from ..model.robot import FreeFloatingRobot
+from ..numerics.lie import se2_chart_rate, se2_integrate
+from ..paths import TaskReference
+from .plant import PlantBase, speed_problem
+from .truth import TrueDisturbance
+
+__all__ = ["object_loop", "warm_up"]
+
+
+def warm_up() -> None:
+    """Load the object loop's kernels (from numba's on-disk cache, or compile them) before a run.
+
+    Loading a cached kernel takes ~0.1 s on its first call in a process; without
+    this, that cost lands inside the first control ticks of a run.
+    """
+    nbod = 3
+    q = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    tables = (
+        np.array([PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED], dtype=np.int64),
+        np.array([-1, 0, 1], dtype=np.int64),
+        np.array([0, 4, 5], dtype=np.int64),
+        np.tile(np.eye(3), (nbod, 1, 1)),
+        np.tile(np.array([0.0, 0.0, 1.0]), (nbod, 1)),
+    )
+    body_rotations(q, *tables)
+    v, out = np.zeros(5), np.zeros(5)
+    se2_integrate(np.array([0.0, 0.0, 1.0, 0.0]), v[:3], out[:4])
+    se2_chart_rate(v[:3], v[:3], out[:3])
+
+
+def object_loop(
+    plant: PlantBase,
+    ctrl: Controller,
+    reference: TaskReference,
+    robot: FreeFloatingRobot,
+    log: dict[str, np.ndarray],
+    times: np.ndarray,
+    h: float,
+    bar: Any,
+    every: int = 1,
+) -> tuple[int, tuple[str, str] | None]:
+    """The loop over plant, controller and observer objects (any plant, any controller).
+
+    Args:
+        plant: The plant, reset to the initial state, its disturbance tabulated.
+        ctrl: The controller (reset here on the first reading).
+        reference: The desired paths, tabulated at ``times``.
+        robot: The nominal robot (for the true lumped disturbance).
+        log: Preallocated log arrays, filled row by row.
+        times: Tick times [s].
+        h: Control period [s].
+        bar: Progress bar.
+        every: Log ticks 0, ``every``, ``2 every``, ... (row ``k / every``).
+
+    Returns:
+        Ticks completed and the problem that stopped the run, if any.
+    """
+    nb = robot.nb
+    first = plant.measure()
+    ctrl.reset(first)
+    done = 0
+    problem: tuple[str, str] | None = None
+    p = log["theta_hat"].shape[1]
+    # the loop body is the hot path: arrays bound to locals, no dict lookups per tick
+    log_t, log_q, log_v, log_tau = log["t"], log["q"], log["v"], log["tau"]
+    log_x, log_xd, log_delta, log_dhat = log["x"], log["x_des"], log["delta"], log["delta_hat"]
+    log_theta, log_mom = log["theta_hat"], log["momentum"]
+    oracle = TrueDisturbance(robot)
+    exact_x = plant.noise[2] == 0
+    for k in range(len(times)):
+        t = float(times[k])
+        meas = first if k == 0 else plant.measure()
+        meas.t = t
+        row, logged = divmod(k, every)
+        logged = logged == 0
+        delta_hat = ctrl.delta_hat
+        if delta_hat is not None and logged:
+            log_dhat[row] = delta_hat
+        raw = np.asarray(ctrl.step(t, meas), dtype=float)
+        if raw.shape != (robot.n,):
+            raise ShapeError(f"{type(ctrl).__name__}.step(t={t:g} s) torque", (robot.n,), raw.shape)
+        tau = plant.saturate(raw)
+        if not math.isfinite(float(tau.sum())):
+            problem = ("tau", "is not finite")
+            break
+        ctrl.applied(tau)
+        q, v = plant.q, plant.v
+        if logged:
+            log_t[row] = t
+            log_q[row] = q
+            log_v[row] = v
+            log_tau[row] = tau
+            log_x[row] = meas.x if exact_x else plant.task_positions()
+            log_xd[row] = reference.evaluate(t)[0]
+            if p:
+                log_theta[row] = ctrl.theta_hat
+            log_mom[row] = plant.momentum()
+        a = plant.step(tau, h)
+        if logged:
+            log_delta[row] = oracle(q, v, a[nb:], tau)
+        done = k + 1
+        detail = speed_problem(plant.v)
+        if detail is not None:
+            problem = ("v", detail)
+            break
+        bar.update(k, t)
+    return done, problem
