@@ -18,8 +18,8 @@ import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from . import registry
 from .commands import CLOCK as _CLOCK
-from .control import registry
 from .exceptions import DffsmError
 
 __all__ = ["main"]

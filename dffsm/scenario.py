@@ -14,8 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from . import disturbances
-from .control import registry
+from . import disturbances, registry
 from .control.controllers.adsc import AdscGains
 from .control.controllers.ct_pd import ComputedTorqueGains
 from .control.observers.smdo import SmdoGains

@@ -13,9 +13,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, cast
 
-from . import disturbances
+from . import disturbances, registry
 from . import paths as path_types
-from .control import registry
 from .control.controllers.adsc import AdscGains
 from .control.controllers.ct_pd import ComputedTorqueGains
 from .control.observers.smdo import SmdoGains
@@ -43,7 +42,7 @@ __all__ = [
     "is_finite_number",
 ]
 
-#: Controller names and what they switch on (read from :mod:`dffsm.control.registry`).
+#: Controller names and what they switch on (read from :mod:`dffsm.registry`).
 CONTROLLERS = {name: entry.summary for name, entry in registry.CONTROLLERS.items()}
 
 #: Simulation engines of the true plant (``[plant] engine``).
@@ -114,8 +113,8 @@ class PlantConfig:
         noise_v: Rate noise std [rad/s].
         noise_x: End-effector position noise std [m].
         engine: Dynamics of the true plant, one of :data:`ENGINES`: ``"pinocchio"``
-            (``aba``, :class:`~dffsm.simulation.plant.Plant`) or ``"mujoco"`` (MuJoCo on the
-            exported MJCF, :class:`~dffsm.simulation.mujoco_plant.MujocoPlant`, for
+            (``aba``, :class:`~dffsm.simulation.engines.pinocchio.Plant`) or ``"mujoco"``
+            (MuJoCo on the exported MJCF, :class:`~dffsm.simulation.engines.mujoco.MujocoPlant`, for
             independent validation; needs ``pip install 'dffsm[mujoco]'``).
     """
 
@@ -167,11 +166,11 @@ class ControlConfig:
     """Controller choice, rate and the initial kinematic estimate.
 
     Attributes:
-        controller: A name of :data:`dffsm.control.registry.CONTROLLERS`, or a
+        controller: A name of :data:`dffsm.registry.CONTROLLERS`, or a
             plug-in ``"path/to/file.py:Class"`` (relative to the scenario file) or
             ``"package.module:Class"``, made with ``[controller_params]``.
         observer: The disturbance observer: ``""`` for the controller's own
-            choice, ``"none"``, a name of :data:`dffsm.control.registry.OBSERVERS`,
+            choice, ``"none"``, a name of :data:`dffsm.registry.OBSERVERS`,
             or a plug-in spec, made with ``[observer_params]``.
         rate: Control rate [Hz].
         duration: Run length [s].

@@ -407,7 +407,7 @@ def _rotated_root(robot):
 @pytest.mark.parametrize("name", ["paper", "dual-ur5"])
 def test_compiled_positions_follow_a_rotated_root_placement(name):
     """The object plant's compiled x against Pinocchio; the fused loop refuses such a root."""
-    from dffsm.simulation.plant import Plant
+    from dffsm.simulation.engines.pinocchio import Plant
 
     robot = _rotated_root(load_robot(name))
     plant = Plant(robot)

@@ -22,7 +22,7 @@ from dffsm.disturbances import SinusoidalDisturbance
 from dffsm.model.mjcf import MjcfError, export_mjcf_command, joint_specs, to_mjcf
 from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
 from dffsm.simulation import build, simulate
-from dffsm.simulation.plant import Plant
+from dffsm.simulation.engines.pinocchio import Plant
 
 try:
     import mujoco
@@ -39,7 +39,7 @@ PAPER_DISTURBANCE = SinusoidalDisturbance(
 
 
 def _plant(robot, disturbance=None):
-    from dffsm.simulation.mujoco_plant import MujocoPlant
+    from dffsm.simulation.engines.mujoco import MujocoPlant
 
     return MujocoPlant(robot, disturbance)
 
@@ -281,7 +281,7 @@ def paper_runs():
 
 @needs_mujoco
 def test_engine_mujoco_builds_the_mujoco_plant(paper_runs):
-    from dffsm.simulation.mujoco_plant import MujocoPlant
+    from dffsm.simulation.engines.mujoco import MujocoPlant
 
     _, on_mujoco, runs = paper_runs
     assert isinstance(build(on_mujoco)[1], MujocoPlant)
@@ -348,7 +348,7 @@ def test_engine_must_be_known():
 
 
 def test_missing_mujoco_is_a_clear_error(monkeypatch):
-    from dffsm.simulation.mujoco_plant import MujocoUnavailableError
+    from dffsm.simulation.engines.mujoco import MujocoUnavailableError
 
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco -> ImportError
     scenario = load_scenario(SIMS / "paper.toml")

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import dffsm
-from dffsm.control import registry
+from dffsm import registry
 from dffsm.control.compiled import CompiledForm
-from dffsm.control.registry import PluginError
 from dffsm.exceptions import DffsmError, UnknownNameError
+from dffsm.plugins import PluginError
 from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
 from dffsm.simulation import build, simulate
 from dffsm.toml_files import read_toml

@@ -19,7 +19,7 @@ from dffsm.disturbances import ConstantDisturbance, SinusoidalDisturbance
 from dffsm.results import SCHEMA, load_result
 from dffsm.scenario import ScenarioError, load_scenario, scenario_from_dict
 from dffsm.simulation import SimulationDiverged, simulate
-from dffsm.simulation.plant import Plant
+from dffsm.simulation.engines.pinocchio import Plant
 from dffsm.studies.sweep import write_scenario
 from dffsm.toml_files import read_toml
 

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from dataclasses import asdict
 from typing import TYPE_CHECKING
 
-from ..control import registry
+from .. import registry
 from ..exceptions import DffsmError
 
 if TYPE_CHECKING:

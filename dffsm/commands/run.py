@@ -276,7 +276,7 @@ def compare(args: argparse.Namespace) -> int:
     Returns:
         Exit status: 0.
     """
-    from ..control import registry
+    from .. import registry
     from ..files import write_atomic
     from ..playback.plots import compare_errors, comparison_table
     from ..results import Result

@@ -3,7 +3,7 @@
 Each family has an interface (:class:`Controller`, :class:`Observer`) and
 built-in members, one module each, under :mod:`~dffsm.control.controllers`
 and :mod:`~dffsm.control.observers`. The names below are imported on first
-use, so that :mod:`dffsm.control.registry` (the command line's help) does not
+use, so that :mod:`dffsm.registry` (the command line's help) does not
 pull in numba.
 """
 

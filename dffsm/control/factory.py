@@ -4,7 +4,7 @@ A registered name gives a built-in with its registry options; a plug-in spec
 (``"file.py:Class"``, ``"module:Class"``) gives a user's class, made with
 the keys of its scenario table (``[controller_params]``, ``[observer_params]``,
 ``[adaptive_law_params]``) as keyword arguments. Every failure is a
-:class:`~dffsm.control.registry.PluginError` that names the spec and what to fix,
+:class:`~dffsm.registry.PluginError` that names the spec and what to fix,
 raised before the run starts.
 """
 
@@ -17,12 +17,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import registry
 from ..exceptions import DffsmError
-from . import registry
+from ..plugins import PluginError
 from .controllers.base import Controller
 from .laws import AdaptiveLaw
 from .observers.base import Observer
-from .registry import PluginError
 
 if TYPE_CHECKING:
     from ..model.robot import FreeFloatingRobot

@@ -18,7 +18,7 @@ Joint mapping (``JointSpec``):
     * revolute (bounded or unbounded, aligned or not): ``hinge`` about the
       Pinocchio joint axis; prismatic: ``slide``.
 
-The physics matches the assumptions of :mod:`dffsm.simulation.plant`: zero gravity, no
+The physics matches the assumptions of :mod:`dffsm.simulation.engines.pinocchio`: zero gravity, no
 contacts (every geom has ``contype = conaffinity = 0`` and contacts are
 disabled), no joint damping, armature, friction, stiffness or limits, and
 ``inertiafromgeom="false"`` so that visual geoms carry no mass. Each end

@@ -1,6 +1,6 @@
 """The stages of fixed-step RK4 in the chart of the configuration manifold (RKMK).
 
-Both plants share them: the object loop's :class:`~dffsm.simulation.plant.Plant`
+Both plants share them: the object loop's :class:`~dffsm.simulation.engines.pinocchio.Plant`
 and the fused loop's stage kernels.
 """
 

@@ -16,8 +16,9 @@ from ..model.limits import torque_limits, warn_start_limits
 from ..model.robot import FreeFloatingRobot
 from ..paths import TaskReference
 from ..scenario import Scenario, expand_scales
-from .mujoco_plant import MujocoPlant
-from .plant import Plant, PlantBase
+from .engines.base import PlantBase
+from .engines.mujoco import MujocoPlant
+from .engines.pinocchio import Plant
 from .start import initial_state, initial_velocity, scenario_reference, scenario_robot
 
 __all__ = ["Setup", "build"]
@@ -50,8 +51,8 @@ def build(
 
     Returns:
         The :class:`Setup`; the plant is a
-        :class:`~dffsm.simulation.mujoco_plant.MujocoPlant` when ``plant.engine`` is
-        ``"mujoco"``, else a :class:`~dffsm.simulation.plant.Plant`.
+        :class:`~dffsm.simulation.engines.mujoco.MujocoPlant` when ``plant.engine`` is
+        ``"mujoco"``, else a :class:`~dffsm.simulation.engines.pinocchio.Plant`.
 
     Raises:
         DffsmError: A subclass naming what is wrong.

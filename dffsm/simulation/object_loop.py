@@ -22,7 +22,7 @@ from ..model.forward_kinematics import (
 from ..model.robot import FreeFloatingRobot
 from ..numerics.lie import se2_chart_rate, se2_integrate
 from ..paths import TaskReference
-from .plant import PlantBase, speed_problem
+from .engines.base import PlantBase, speed_problem
 from .truth import TrueDisturbance
 
 __all__ = ["object_loop", "warm_up"]

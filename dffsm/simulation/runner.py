@@ -29,10 +29,10 @@ from ..results import Result
 from ..scenario import Scenario, check_control, check_rk4_step
 from . import fused, monitor
 from .build import Setup, build
+from .engines.base import PlantBase
 from .fused.chunked import chunk_ticks, run_chunked
 from .monitor import SelfCheckFailed, SimulationDiverged
 from .object_loop import object_loop, warm_up
-from .plant import PlantBase
 from .reach import reach_problem
 from .start import initial_state
 from .truth import true_disturbance_log

@@ -1,6 +1,6 @@
 """What the studies know about controllers: all of it read from the registry.
 
-The names come from :mod:`dffsm.control.registry`; which scenario tables hold
+The names come from :mod:`dffsm.registry`; which scenario tables hold
 a controller's gains (:func:`gain_tables`, for the tuner) comes from its class
 (``params_table``) and its registry entry's observer. Whether a run has an
 observer estimate is decided from the run itself (``Result.outputs``).
@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Sequence
 
-from ..control import registry
+from .. import registry
 from .errors import SweepError
 
 __all__ = [

@@ -75,7 +75,7 @@ class AdscGains:
         gamma_alpha: Time constant of the first-order filter [s].
         dls: Damping ``lambda`` of the least-squares inverse [m^2].
         adaptive_law: The law of ``theta_hat``: a name of
-            :data:`dffsm.control.registry.ADAPTIVE_LAWS` (``"sigma"``, the paper's,
+            :data:`dffsm.registry.ADAPTIVE_LAWS` (``"sigma"``, the paper's,
             ``"e-modification"``, ``"projection"``) or a plug-in
             ``"file.py:Class"`` / ``"module:Class"``.
         momentum_feedforward: Feed the task drift of a nonzero momentum forward in

@@ -21,7 +21,8 @@ from ...control.hooks import CompiledHooks
 from ...control.observers.base import Observer
 from ...exceptions import UnsupportedRunError
 from ...model.kinematics import REVOLUTE_JOINTS
-from ..plant import Plant, PlantBase
+from ..engines.base import PlantBase
+from ..engines.pinocchio import Plant
 from . import layout as f
 
 __all__ = [

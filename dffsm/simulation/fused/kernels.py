@@ -23,7 +23,7 @@ from ...model.forward_kinematics import FREE_FLYER_ROOT, rotations_into, task_po
 from ...model.jhat import frame_jacobian_into
 from ...numerics.lie import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from ...numerics.rk4 import rk4_combine_into, rk4_stage_into
-from ..plant import MAX_SPEED
+from ..engines.base import MAX_SPEED
 from .layout import (
     DT,
     EXACT_QV,
@@ -274,7 +274,7 @@ def _chart(root: int, xi: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
 def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  # noqa: E741
     """Sensor readings ``qm, vm, xm`` at the plant state, with the noise row ``k``.
 
-    Mirrors :meth:`dffsm.simulation.plant.PlantBase.measure`: the draws of a tick come in
+    Mirrors :meth:`dffsm.simulation.engines.base.PlantBase.measure`: the draws of a tick come in
     the order q, v, x, each only when its std is positive. Also leaves the
     true task positions in ``xt`` (what the log records), the true body
     rotations and origins in ``R``, ``P`` and the momentum in ``mom``.
@@ -419,7 +419,7 @@ def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
 
     Returns:
         :data:`OK`, :data:`V_BAD` when the new velocity is not finite or
-        beyond :data:`~dffsm.simulation.plant.MAX_SPEED`, or :data:`PAST_END`.
+        beyond :data:`~dffsm.simulation.engines.pinocchio.MAX_SPEED`, or :data:`PAST_END`.
     """
     numba.literally(shape)
     I = ints(F)  # noqa: E741

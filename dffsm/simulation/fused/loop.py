@@ -22,8 +22,9 @@ from ...measurement import Measurement
 from ...model.jhat import support_table
 from ...model.kinematics import fk_tables
 from ...paths import TaskReference
+from ..engines.base import PlantBase, speed_problem
+from ..engines.pinocchio import Plant
 from ..monitor import definiteness, positive_definite
-from ..plant import Plant, PlantBase, speed_problem
 from . import compose
 from . import kernels as k
 from . import layout as f

@@ -1,12 +1,13 @@
 """An independent plant: the same robot simulated by MuJoCo's dynamics (``[plant] engine``).
 
-:class:`MujocoPlant` has the interface and conventions of :class:`dffsm.simulation.plant.Plant`
-(``reset``, ``saturate``, ``accel``, ``tabulate_disturbance``, ``step``,
-``measure``, ``momentum``, ``task_positions``; ``q``/``v`` in Pinocchio's layout),
-so the controllers and :func:`dffsm.simulation.simulate` run against it unchanged.
-Its dynamics come from MuJoCo only, on the model :func:`dffsm.model.mjcf.to_mjcf` writes
-from the true robot; Pinocchio is used for nothing but unit conversions of the
-measurement noise, and to give callers ``model``/``data`` of the true robot.
+:class:`MujocoPlant` has the interface and conventions of
+:class:`~dffsm.simulation.engines.pinocchio.Plant` (``reset``, ``saturate``, ``accel``,
+``tabulate_disturbance``, ``step``, ``measure``, ``momentum``, ``task_positions``;
+``q``/``v`` in Pinocchio's layout), so the controllers and
+:func:`dffsm.simulation.simulate` run against it unchanged. Its dynamics come from
+MuJoCo only, on the model :func:`dffsm.model.mjcf.to_mjcf` writes from the true
+robot; Pinocchio is used for nothing but unit conversions of the measurement
+noise, and to give callers ``model``/``data`` of the true robot.
 
 Integration:
     Classical RK4 on MuJoCo's own state ``(qpos, qvel)`` at ``h / substeps``,
@@ -14,7 +15,7 @@ Integration:
     integrator is not used: it would hold ``qfrc_applied`` over the step).
     The torque is zero-order held over the control period; the joint
     disturbance is evaluated at every RK4 stage time (``t``, ``t + dt/2`` twice,
-    ``t + dt``), exactly like :class:`~dffsm.simulation.plant.Plant`; both enter as
+    ``t + dt``), exactly like :class:`~dffsm.simulation.engines.pinocchio.Plant`; both enter as
     ``qfrc_applied`` on the arm dofs. Slide and hinge coordinates (the planar
     root, the arm joints) are Euclidean, so RK4 on them is plain RK4; a free
     joint's quaternion follows ``quat_dot = quat * (0, omega) / 2`` (RK4 in the
@@ -35,7 +36,7 @@ Conventions (MuJoCo -> Pinocchio):
 Momentum (:meth:`MujocoPlant.momentum`): from MuJoCo's ``mj_subtreeVel``
 (linear momentum ``m c_dot`` and angular momentum about the system CoM, world
 frame): the same world-frame centroidal momentum as Pinocchio's in
-:meth:`dffsm.simulation.plant.Plant.momentum`.
+:meth:`dffsm.simulation.engines.pinocchio.Plant.momentum`.
 """
 
 from __future__ import annotations
@@ -46,9 +47,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ShapeError
-from ..model.mjcf import MjcfError, joint_specs, to_mjcf
-from .plant import PlantBase
+from ...exceptions import ShapeError
+from ...model.mjcf import MjcfError, joint_specs, to_mjcf
+from .base import PlantBase
 
 __all__ = ["MujocoPlant", "MujocoUnavailableError", "import_mujoco"]
 
@@ -94,7 +95,7 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 class MujocoPlant(PlantBase):
     """A simulated free-floating robot whose dynamics are MuJoCo's.
 
-    Same arguments as :class:`dffsm.simulation.plant.Plant`.
+    Same arguments as :class:`dffsm.simulation.engines.pinocchio.Plant`.
 
     Args:
         robot: The *true* robot (typically a perturbed copy of the nominal one);

@@ -1,30 +1,22 @@
-"""The true plant: full floating-base dynamics through ``pin.aba``, never the reduced model.
+"""What every plant engine shares: the true robot, its disturbance, saturation and sensors.
 
-Torques are held constant over a control period (zero-order hold); the joint
-disturbance is evaluated at every RK4 stage time. The configuration is
-integrated on its manifold (Runge-Kutta-Munthe-Kaas, see
-:mod:`dffsm.simulation.integrators`), with the chart correction applied to the base block
-only when every arm joint is a plain 1-DoF joint (its block is the identity).
+An engine is one module and one line of :data:`dffsm.registry.ENGINES`: a
+subclass of :class:`PlantBase` that implements ``_setup``, ``reset``, ``accel``,
+``step``, ``task_positions`` and ``momentum``. The controller only ever sees
+:meth:`PlantBase.measure`.
 """
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import pinocchio as pin
 
-from ..disturbances import Disturbance
-from ..exceptions import InvalidParameterError, UnsupportedJointError
-from ..measurement import Measurement
-from ..model.forward_kinematics import end_effector_positions
-from ..model.kinematics import fk_tables
-from ..model.robot import FreeFloatingRobot
-from ..numerics.lie import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
-from ..numerics.rk4 import rk4_combine_into, rk4_stage_into
-from .integrators import chart_velocity
+from ...disturbances import Disturbance
+from ...exceptions import InvalidParameterError
+from ...measurement import Measurement
+from ...model.robot import FreeFloatingRobot
 
-__all__ = ["MAX_SPEED", "Plant", "PlantBase", "speed_problem"]
+__all__ = ["MAX_SPEED", "PlantBase", "speed_problem"]
 
 #: A plant velocity beyond this is a blow-up, not a motion [rad/s, m/s]; both
 #: loops stop the run there.
@@ -237,167 +229,3 @@ class PlantBase:
         if sx > 0:
             x = x + sx * self.rng.standard_normal(x.shape)
         return Measurement(t=self.t, q=q, v=v, x=x)
-
-
-class Plant(PlantBase):
-    """The Pinocchio plant: ``aba`` and Lie-group RK4 (see the module docstring).
-
-    Args: as :class:`PlantBase`.
-    """
-
-    def _setup(self) -> None:
-        """The plant at the neutral configuration, at rest."""
-        robot = self.robot
-        self._tau = np.zeros(robot.nv)
-        model = self.model
-        self._simple_arms = all(
-            model.joints[k].nq == model.joints[k].nv == 1 for k in range(2, model.njoints)
-        )
-        # planar and free-flyer roots with 1-DoF arms integrate in compiled SE(2)/SE(3)
-        # code: cheaper than pin.integrate, and pin.dIntegrate is only good to ~1e-13
-        # (planar) and ~1e-7 (free-flyer) near its series switch at 1e-3 rad
-        self._lie = (
-            {
-                "JointModelPlanar": (se2_integrate, se2_chart_rate),
-                "JointModelFreeFlyer": (se3_integrate, se3_chart_rate),
-            }.get(model.joints[1].shortname())
-            if self._simple_arms
-            else None
-        )
-        self._ee_tables = self._end_effector_tables()
-        self.t = 0.0
-        self.q = robot.neutral()
-        self.v = np.zeros(robot.nv)
-
-    def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
-        """Set the state.
-
-        Args:
-            q: Configuration (nq).
-            v: Velocity (nv).
-            t: Time [s].
-        """
-        self.q = np.array(q, dtype=float)
-        self.v = np.array(v, dtype=float)
-        self.t = float(t)
-
-    def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
-        """Full acceleration under torque ``tau`` plus the disturbance at ``t``.
-
-        Args:
-            q: Configuration (nq).
-            v: Velocity (nv).
-            tau: Arm torques (n) [N m].
-            t: Time [s].
-
-        Returns:
-            ``nu_dot`` (nv).
-        """
-        full = self._tau
-        full[self.nb :] = tau
-        if self.disturbance is not None:
-            full[self.nb :] += self.disturbance.evaluate(t)
-        return np.asarray(pin.aba(self.model, self.data, q, v, full))
-
-    def _integrate(self, q: np.ndarray, xi: np.ndarray) -> np.ndarray:
-        if self._lie is None:
-            return np.asarray(pin.integrate(self.model, q, xi))
-        out = np.empty_like(q)
-        self._lie[0](q, xi, out)
-        return out
-
-    def _chart_rate(self, q0: np.ndarray, xi: np.ndarray, v: np.ndarray) -> np.ndarray:
-        if self._lie is not None:
-            out = np.empty_like(v)
-            self._lie[1](xi, v, out)
-            return out
-        return chart_velocity(self.model, q0, xi, v)
-
-    def step(self, tau: np.ndarray, h: float) -> np.ndarray:
-        """Advance one control period under the zero-order-held torque.
-
-        Args:
-            tau: Applied arm torques (n) [N m] (already saturated).
-            h: Control period [s].
-
-        Returns:
-            The acceleration at the start of the period (nv): the plant's own
-            ``nu_dot`` at the tick, which gives the true lumped disturbance.
-        """
-        dt = h / self.substeps
-        q, v, t = self.q, self.v, self.t
-        a_start: np.ndarray | None = None
-        model, data = self.model, self.data
-        half = 0.5 * dt
-        table = self._table
-        start = self._table_start(dt)
-        use_table = start is not None
-        j = start or 0
-        nb = self.nb
-
-        def accel(qs: np.ndarray, vs: np.ndarray, stage: int, ts: float) -> np.ndarray:
-            if use_table and table is not None:
-                full = self._tau
-                full[nb:] = tau + table[stage]
-                return np.asarray(pin.aba(model, data, qs, vs, full))
-            return self.accel(qs, vs, tau, ts)
-
-        nv = self.robot.nv
-        for _ in range(self.substeps):
-            a1 = accel(q, v, 2 * j, t)
-            if a_start is None:
-                a_start = a1
-            xi, vs = np.empty(nv), np.empty(nv)
-            rk4_stage_into(half, v, v, a1, xi, vs, nv)
-            x2 = self._chart_rate(q, xi, vs)
-            a2 = accel(self._integrate(q, xi), vs, 2 * j + 1, t + half)
-            xi, vs = np.empty(nv), np.empty(nv)
-            rk4_stage_into(half, x2, v, a2, xi, vs, nv)
-            x3 = self._chart_rate(q, xi, vs)
-            a3 = accel(self._integrate(q, xi), vs, 2 * j + 1, t + half)
-            xi, vs = np.empty(nv), np.empty(nv)
-            rk4_stage_into(dt, x3, v, a3, xi, vs, nv)
-            x4 = self._chart_rate(q, xi, vs)
-            a4 = accel(self._integrate(q, xi), vs, 2 * j + 2, t + dt)
-            step, v = np.empty(nv), np.array(v)  # v moves in place: the caller keeps the old
-            rk4_combine_into(dt, (x2, x3, x4), v, (a1, a2, a3, a4), step, nv)
-            q = self._integrate(q, step)
-            t = t + dt
-            j += 1
-        self.q, self.v, self.t = q, v, (j * dt if use_table else t)
-        return a_start if a_start is not None else np.zeros(self.robot.nv)
-
-    @property
-    def ee_tables(self) -> tuple[Any, ...] | None:
-        """The compiled end-effector tables (forward kinematics, bodies, offsets), or None.
-
-        None unless the task is end-effector positions on a revolute tree.
-        """
-        return self._ee_tables
-
-    def task_positions(self) -> np.ndarray:
-        """True task coordinates at the current state (m) [m, rad]."""
-        if self._ee_tables is not None:
-            return np.asarray(end_effector_positions(self.q, *self._ee_tables))
-        return self.robot.task_position(self.q)
-
-    def _end_effector_tables(self) -> tuple[Any, ...] | None:
-        """Tables for the compiled end-effector positions, or None (Pinocchio's are used).
-
-        Only position tasks on revolute trees take the compiled path.
-        """
-        robot = self.robot
-        if robot.task != "position" or robot.pos_rows != tuple(range(len(robot.pos_rows))):
-            return None
-        try:
-            tables = fk_tables(self.model)
-        except UnsupportedJointError:
-            return None
-        frames = [self.model.frames[f] for f in robot.frame_ids]
-        ee_body = np.array([f.parentJoint - 1 for f in frames], dtype=np.int64)
-        ee_offset = np.array([f.placement.translation for f in frames])
-        return (*tables, ee_body, ee_offset, len(robot.pos_rows))
-
-    def momentum(self) -> np.ndarray:
-        """World-frame centroidal momentum at the current state (nb), by Pinocchio."""
-        return self.robot.centroidal_momentum(self.q, self.v)
