@@ -31,8 +31,8 @@ from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from ..exceptions import InvalidParameterError
 from ..numerics.linalg import cholesky_into, cholesky_solve_into
 from ..params import is_finite_number

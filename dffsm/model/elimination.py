@@ -13,8 +13,8 @@ task drift ``J_e s`` (docs/math.md section 10.5).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from ..numerics.linalg import cholesky_into, cholesky_solve_into
 
 __all__ = [

@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
+from .._jit import njit
 from .elimination import times_T_flat_into
 
 __all__ = [

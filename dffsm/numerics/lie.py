@@ -9,7 +9,8 @@ the tests hold them against Pinocchio's ``integrate`` and ``dIntegrate``.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from .._jit import njit
 
 __all__ = [
     "chart_rate",

@@ -10,7 +10,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from .._jit import njit
 
 __all__ = ["cholesky_into", "cholesky_solve_into", "dls_gram_into"]
 

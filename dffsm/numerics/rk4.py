@@ -7,7 +7,8 @@ and the fused loop's stage kernels.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from .._jit import njit
 
 __all__ = ["rk4_combine_into", "rk4_stage_into"]
 

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit
 
+from ..._jit import njit
 from ...exceptions import DffsmError, InvalidParameterError, UnsupportedRunError
 from ...measurement import Measurement
 from ...model.elimination import momentum_drift_into

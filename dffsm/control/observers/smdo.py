@@ -19,8 +19,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
+from ..._jit import njit
 from ...exceptions import DffsmError
 from ...numerics.linalg import cholesky_into, cholesky_solve_into
 from ...params import check_non_negative

@@ -15,8 +15,8 @@ import math
 
 import numba
 import numpy as np
-from numba import njit
 
+from ..._jit import njit
 from ...control.compiled import Tick, TickSizes
 from ...model.elimination import base_elimination_into, reduced_coriolis_into
 from ...model.forward_kinematics import FREE_FLYER_ROOT, rotations_into, task_positions_into

@@ -10,8 +10,8 @@ code, so their small loops have known trip counts.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..._jit import njit
 from ...exceptions import UnsupportedRunError
 
 __all__ = ["Buffers", "shape_code", "stage_code"]
