@@ -354,29 +354,32 @@ ENGINES = Family(
 )  # fmt: skip
 
 _PLOTS, _MOTION = "dffsm.playback.plots", "dffsm.playback.motion"
-#: Figures of a run (``dffsm run``, ``dffsm plot``), in drawing order.
+#: Figures of a run (``dffsm run``, ``dffsm plot``), in drawing order. A cost is
+#: the seconds the paper run's figure takes in a process that has drawn one
+#: already; ``jhat_error``'s is mostly building the robot, which the figure
+#: process that takes the costliest figure does during the loop.
 FIGURES = Family(
     "figure",
     None,
     [
         FigureEntry("tracking", f"{_PLOTS}:tracking",
                     "desired and actual end-effector paths, and each coordinate over time",
-                    cost=0.6),
-        FigureEntry("torques", f"{_PLOTS}:torques", "the joint torques", cost=0.4),
+                    cost=0.23),
+        FigureEntry("torques", f"{_PLOTS}:torques", "the joint torques", cost=0.15),
         FigureEntry("errors", f"{_PLOTS}:errors", "the tracking error of each end effector",
-                    cost=0.3),
+                    cost=0.13),
         FigureEntry("observer", f"{_PLOTS}:observer",
                     "the observer's estimate against the true lumped disturbance",
-                    applies=f"{_PLOTS}:has_observer", cost=0.4),
+                    applies=f"{_PLOTS}:has_observer", cost=0.22),
         FigureEntry("base", f"{_MOTION}:base_pose", "the base's position and attitude",
-                    cost=0.3),
+                    cost=0.13),
         FigureEntry("momentum", f"{_MOTION}:momentum", "the system's momentum, world frame",
-                    cost=0.3),
+                    cost=0.14),
         FigureEntry("joints", f"{_MOTION}:joint_angles", "the joint angles",
-                    applies=f"{_MOTION}:has_joint_angles", cost=0.3),
+                    applies=f"{_MOTION}:has_joint_angles", cost=0.15),
         FigureEntry("jhat_error", f"{_MOTION}:jhat_error",
                     "||J_hat - J|| of the kinematic estimate over time",
-                    applies=f"{_MOTION}:has_jhat_error", cost=1.5),
+                    applies=f"{_MOTION}:has_jhat_error", cost=0.85),
     ],
     plugins=False,
 )  # fmt: skip

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +19,7 @@ from conftest import get_robot  # noqa: E402
 from test_plots import FIGURES, assert_image, synthetic_result  # noqa: E402
 
 import dffsm  # noqa: E402
+from dffsm import registry  # noqa: E402
 from dffsm.cli import main  # noqa: E402
 from dffsm.exceptions import InvalidOptionError, InvalidParameterError  # noqa: E402
 from dffsm.model.kinematics import arm_joints  # noqa: E402
@@ -265,15 +268,27 @@ STEMS = [*FIGURES, "jhat_error"]
 
 
 def test_figures_are_handed_out_costliest_first() -> None:
-    order = worker.by_cost(STEMS)
+    entries = [registry.FIGURES[s] for s in STEMS]
+    order = worker.by_cost(entries)
     assert sorted(order) == sorted(STEMS)
-    assert order.index("tracking") < order.index("observer") < order.index("base")
-    # jhat_error waits for the child that built its robot, unless that one is gone
-    assert worker.next_figure(order, prepared=True, prepared_alive=True) == "jhat_error"
-    assert worker.next_figure(order, prepared=False, prepared_alive=True) == "tracking"
-    assert worker.next_figure(["jhat_error"], prepared=False, prepared_alive=True) is None
-    assert worker.next_figure(["jhat_error"], prepared=False, prepared_alive=False) == "jhat_error"
-    assert worker.next_figure([], prepared=True, prepared_alive=True) is None
+    costs = [registry.FIGURES[s].cost for s in order]
+    assert costs == sorted(costs, reverse=True)
+    # jhat_error, costly mostly for building its robot, goes to the child that built it
+    # during the loop, which takes it first; another child only if that one is gone
+    kept = order[0]
+    assert kept == "jhat_error"
+    assert worker.next_figure(order, kept, prepared=True, prepared_alive=True) == "jhat_error"
+    assert worker.next_figure(order, kept, prepared=False, prepared_alive=True) == order[1]
+    assert worker.next_figure([kept], kept, prepared=False, prepared_alive=True) is None
+    assert worker.next_figure([kept], kept, prepared=False, prepared_alive=False) == kept
+    assert worker.next_figure([], kept, prepared=True, prepared_alive=True) is None
+    # the order is the costs', not the names': a costlier figure is kept instead
+    costly = registry.FigureEntry("costly", "plugins.figures:estimate", "", cost=5.0)
+    order = worker.by_cost([*entries, costly])
+    assert order[:2] == ["costly", "jhat_error"]
+    assert worker.next_figure(order, "costly", prepared=False, prepared_alive=True) == "jhat_error"
+    # with no figure kept (nothing to prepare for) every child takes the costliest left
+    assert worker.next_figure(order, None, prepared=False, prepared_alive=True) == "costly"
 
 
 @pytest.mark.parametrize("shared_bytes", [worker.SHARED_BYTES, 1024], ids=["shared", "file"])
@@ -316,7 +331,7 @@ def test_a_figure_process_that_dies_is_named_and_the_rest_are_drawn(
     def die(*args: Any, **kwargs: Any) -> None:
         os._exit(3)
 
-    monkeypatch.setitem(plots._DRAW, "errors", die)  # the children are forked with it
+    monkeypatch.setattr(plots, "errors", die)  # the children are forked with it
     res = synthetic_result()
     with worker.FigureWorkers(2) as workers:
         workers.submit(res, tmp_path, "png", 60, lambda: [])
@@ -477,3 +492,118 @@ def test_no_label_runs_into_another_panel_or_off_the_figure(
                 if j > i and bb.overlaps(other_bb):
                     problems.append(f"{name}: {text!r} of panel {i} over {other_text!r} of {j}")
     assert not problems, problems
+
+
+DEMO = "demo"
+
+
+@contextmanager
+def _demo_registered(cost: float = 0.2) -> Iterator[registry.FigureEntry]:
+    """The figure of tests/plugins/figures.py registered as ``demo`` (removed after)."""
+    from plugins import figures as demo
+
+    entry = registry.FigureEntry(
+        DEMO,
+        "plugins.figures:estimate",
+        "the kinematic estimate over time",
+        applies="plugins.figures:has_estimate",
+        cost=cost,
+    )
+    registry.FIGURES.add(entry)
+    demo.DRAWN.clear()
+    try:
+        yield entry
+    finally:
+        registry.FIGURES.remove(DEMO)
+        demo.DRAWN.clear()
+
+
+@pytest.fixture
+def demo_figure() -> Iterator[registry.FigureEntry]:
+    with _demo_registered() as entry:
+        yield entry
+
+
+def _estimating(res: Any) -> Any:
+    """The result with a moving estimate of 4 kinematic parameters."""
+    res.theta_hat = np.outer(np.linspace(0.0, 1.0, len(res.t)), [0.5, 0.7, 0.4, 0.6])
+    return res
+
+
+def test_save_all_draws_a_registered_figure_where_it_applies(
+    tmp_path: Path, demo_figure: registry.FigureEntry
+) -> None:
+    from plugins.figures import DRAWN
+
+    res = _estimating(synthetic_result())
+    assert plots.figure_names(res) == [*FIGURES, DEMO]  # registry order: the new one last
+    paths = plots.save_all(res, tmp_path / "with")
+    assert [p.name for p in paths] == [f"{name}.png" for name in [*FIGURES, DEMO]]
+    assert_image(tmp_path / "with" / "demo.png")
+    assert DRAWN == [(tmp_path / "with" / "demo.png", 4)]
+    assert [p.name for p in plots.save_all(res, tmp_path / "only", only=[DEMO])] == ["demo.png"]
+    # a controller that estimates no theta_k: the figure's test says no, and it is not drawn
+    res.info["outputs"] = ["delta_hat"]
+    assert plots.figure_names(res) == FIGURES
+    assert [p.stem for p in plots.save_all(res, tmp_path / "without")] == FIGURES
+    assert not (tmp_path / "without" / "demo.png").exists()
+    assert len(DRAWN) == 2
+    # unregistered, it is drawn for no result
+    registry.FIGURES.remove(DEMO)
+    try:
+        res.info["outputs"] = ["delta_hat", "theta_hat"]
+        assert plots.figure_names(res) == FIGURES
+        with pytest.raises(InvalidOptionError, match="'demo'"):
+            plots.draw(DEMO, res, tmp_path / "gone")
+    finally:
+        registry.FIGURES.add(demo_figure)
+
+
+def test_run_and_plot_draw_a_registered_figure(
+    tmp_path: Path, demo_figure: registry.FigureEntry, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from plugins.figures import DRAWN
+
+    out = tmp_path / "run"
+    scenario = str(ROOT / "sims" / "paper.toml")
+    assert main(["run", scenario, "--out", str(out), "--duration", "0.02", "--quiet"]) == 0
+    assert "demo.png" in capsys.readouterr().out
+    result = load_result(out)
+    names = plots.figure_names(result)
+    assert names[-2:] == ["jhat_error", DEMO]
+    for name in names:
+        assert_image(out / f"{name}.png")
+    assert DRAWN == []  # drawn by a figure process, not by this one
+    # dffsm plot redraws it, here
+    again = tmp_path / "again"
+    assert main(["plot", str(out), "--out", str(again), "--only", "demo,errors"]) == 0
+    assert "wrote errors.png, demo.png" in capsys.readouterr().out
+    assert sorted(p.name for p in again.iterdir()) == ["demo.png", "errors.png"]
+    assert DRAWN == [(again / "demo.png", result.theta_hat.shape[1])]
+    assert main(["plot", str(out), "--only", "nonsense"]) == 2
+    assert "'demo'" in capsys.readouterr().err  # among the figures offered
+    # a saved result the figure does not apply to: not drawn, and not offered
+    res = synthetic_result()
+    res.info["outputs"] = ["delta_hat"]
+    res.save(tmp_path / "no_estimate")
+    assert main(["plot", str(tmp_path / "no_estimate"), "--dpi", "50"]) == 0
+    assert "demo" not in capsys.readouterr().out
+    assert not (tmp_path / "no_estimate" / "demo.png").exists()
+    assert main(["plot", str(tmp_path / "no_estimate"), "--only", "demo"]) == 2
+    err = capsys.readouterr().err
+    assert "'demo'" in err and "'observer'" in err and "'demo', " not in err
+    assert len(DRAWN) == 1
+
+
+def test_the_figure_processes_draw_a_figure_registered_after_they_started(
+    tmp_path: Path,
+) -> None:
+    """Each job carries its entry: a child need not have the figure in its registry."""
+    res = _estimating(synthetic_result())
+    with worker.FigureWorkers(2) as workers:
+        # the costliest: kept for the child that prepared, whatever its name
+        with _demo_registered(cost=5.0):
+            workers.submit(res, tmp_path, "png", 60, lambda: [])
+            written = workers.wait()
+    assert [p.stem for p in written] == [*FIGURES, DEMO]
+    assert_image(tmp_path / "demo.png")

@@ -13,6 +13,7 @@ pytest.importorskip("matplotlib")
 
 from matplotlib.image import imread  # noqa: E402
 
+from dffsm.exceptions import InvalidOptionError  # noqa: E402
 from dffsm.playback import plots  # noqa: E402
 from dffsm.results import Result  # noqa: E402
 
@@ -89,6 +90,23 @@ def test_save_all_writes_every_figure(tmp_path: Path) -> None:
         assert_image(p)
     # atomic writes leave no temporary files behind
     assert sorted(f.name for f in folder.iterdir()) == sorted(p.name for p in paths)
+
+
+def test_the_figures_of_a_result_with_and_without_an_observer(tmp_path: Path) -> None:
+    with_observer = synthetic_result()
+    assert plots.has_observer(with_observer)
+    assert plots.figure_names(with_observer) == FIGURES
+    without = synthetic_result(controller="ct-pd")
+    without.info["outputs"] = []  # computed torque estimates neither delta nor theta
+    assert not plots.has_observer(without)
+    assert plots.figure_names(without) == [name for name in FIGURES if name != "observer"]
+    paths = plots.save_all(without, tmp_path)
+    assert [p.stem for p in paths] == plots.figure_names(without)
+    assert not (tmp_path / "observer.png").exists()
+    # asked for by name, a figure that does not apply is drawn anyway; an unknown one is not
+    assert_image(plots.draw("observer", without, tmp_path / "named", dpi=60))
+    with pytest.raises(InvalidOptionError, match="'tracking'"):
+        plots.draw("nonsense", with_observer, tmp_path)
 
 
 def test_spatial_result_plots(tmp_path: Path) -> None:

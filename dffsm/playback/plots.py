@@ -3,7 +3,9 @@
 Each figure function draws one figure from a :class:`~dffsm.results.Result`
 and writes it at the path given, in the format its suffix names (``.png``,
 ``.pdf``, ``.svg``), atomically; :func:`save_all` writes every figure a result
-has. Long series are drawn through their min/max envelope
+has: the ones :data:`dffsm.registry.FIGURES` lists whose ``applies`` test
+passes, each drawn by the function its entry names (a new figure is that
+function and one entry). Long series are drawn through their min/max envelope
 (:func:`~dffsm.playback.figkit.envelope`). The figures of the robot's motion
 (base pose, momentum, joint angles, the kinematic estimate's error) are in
 :mod:`~dffsm.playback.motion`.
@@ -19,8 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import DffsmError
+from ..exceptions import DffsmError, InvalidOptionError
 from ..files import make_folder
+from ..registry import FIGURES, Entry, FigureEntry
 from ..results import Result
 from . import motion
 from .figkit import (
@@ -44,8 +47,11 @@ __all__ = [
     "DPI",
     "compare_errors",
     "comparison_table",
+    "draw",
     "errors",
     "figure_names",
+    "figures",
+    "has_observer",
     "observer",
     "pyplot",
     "save_all",
@@ -191,42 +197,90 @@ def observer(result: Result, path: str | Path, dpi: float = DPI) -> Path:
     return save_figure(fig, path, title(result, "disturbance observer"), dpi)
 
 
-def figure_names(result: Result) -> list[str]:
-    """The figures :func:`save_all` draws for a result, by file stem.
+def has_observer(result: Result) -> bool:
+    """Whether the run had a disturbance observer (:func:`observer` has its estimate to show)."""
+    return "delta_hat" in result.outputs
 
-    ``tracking``, ``torques``, ``errors``; ``observer`` with an observer;
-    ``base``, ``momentum``; ``joints`` unless an arm joint is continuous (no
-    one angle column); ``jhat_error`` when the controller
-    estimates ``theta_k`` and the result names its robot (the error is
-    computed from the model, see :func:`~dffsm.playback.motion.jhat_error`).
+
+def figures(result: Result) -> list[FigureEntry]:
+    """The figures :func:`save_all` draws for a result: the registered ones that apply.
+
+    The figures are :data:`dffsm.registry.FIGURES`, in registry order; each
+    one's ``applies`` test (none: every result) says whether the result has
+    what it shows (``observer`` needs an observer, :func:`has_observer`;
+    ``joints`` one angle column per arm joint,
+    :func:`~dffsm.playback.motion.has_joint_angles`; ``jhat_error`` an
+    estimated ``theta_k`` and a named robot,
+    :func:`~dffsm.playback.motion.has_jhat_error`).
 
     Args:
         result: The run.
 
     Returns:
-        The stems, in drawing order.
+        Their registry entries, in drawing order.
     """
-    out = ["tracking", "torques", "errors"]
-    if "delta_hat" in result.outputs:
-        out.append("observer")
-    out += ["base", "momentum"]
-    if motion.has_joint_angles(result):
-        out.append("joints")
-    if motion.has_jhat_error(result):
-        out.append("jhat_error")
-    return out
+    return [entry for entry in map(_as_figure, FIGURES.values()) if entry.applies_to(result)]
 
 
-_DRAW = {
-    "tracking": tracking,
-    "torques": torques,
-    "errors": errors,
-    "observer": observer,
-    "base": motion.base_pose,
-    "momentum": motion.momentum,
-    "joints": motion.joint_angles,
-    "jhat_error": motion.jhat_error,
-}
+def figure_names(result: Result) -> list[str]:
+    """The names (file stems) of the figures :func:`save_all` draws for a result.
+
+    Args:
+        result: The run.
+
+    Returns:
+        The names of :func:`figures`, in drawing order.
+    """
+    return [entry.name for entry in figures(result)]
+
+
+def draw(
+    figure: str | FigureEntry,
+    result: Result,
+    folder: str | Path,
+    fmt: str = "png",
+    dpi: float = DPI,
+) -> Path:
+    """Draw one registered figure of a result into ``folder``, as ``<name>.<fmt>``.
+
+    The entry names its function, ``draw(result, path, dpi) -> Path``; it is
+    imported now. The figure is drawn whether or not it applies to the result
+    (:func:`figures` says which do).
+
+    Args:
+        figure: The figure's entry, or its name in :data:`dffsm.registry.FIGURES`.
+        result: The run.
+        folder: Output folder (created if missing).
+        fmt: ``"png"``, ``"pdf"`` or ``"svg"``.
+        dpi: Resolution of a PNG [dots per inch].
+
+    Returns:
+        The path written.
+
+    Raises:
+        InvalidOptionError: If no figure has that name, or ``fmt`` is not a
+            supported format.
+    """
+    entry = _entry(figure)
+    path = make_folder(folder) / f"{entry.name}.{check_format(fmt)}"
+    written = entry.load()(result, path, dpi)
+    return path if written is None else Path(written)
+
+
+def _entry(figure: str | FigureEntry) -> FigureEntry:
+    """The registry entry of a figure, or of its name."""
+    if not isinstance(figure, str):
+        return figure
+    if figure not in FIGURES:
+        raise InvalidOptionError("figure", figure, list(FIGURES))
+    return _as_figure(FIGURES[figure])
+
+
+def _as_figure(entry: Entry) -> FigureEntry:
+    """A figure's entry (a plain :class:`~dffsm.registry.Entry`: one for every result)."""
+    if isinstance(entry, FigureEntry):
+        return entry
+    return FigureEntry(entry.name, entry.target, entry.summary, entry.options)
 
 
 def save_all(
@@ -253,8 +307,8 @@ def save_all(
     """
     fmt = check_format(fmt)
     folder = make_folder(folder)
-    stems = [s for s in figure_names(result) if only is None or s in only]
-    return [_DRAW[stem](result, folder / f"{stem}.{fmt}", dpi) for stem in stems]
+    chosen = [e for e in figures(result) if only is None or e.name in only]
+    return [draw(entry, result, folder, fmt, dpi) for entry in chosen]
 
 
 def compare_errors(results: Mapping[str, Result], path: str | Path, dpi: float = DPI) -> Path:

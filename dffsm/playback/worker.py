@@ -1,17 +1,21 @@
 """Figures drawn in child processes, while the parent runs the loop and writes the result.
 
 ``dffsm run`` starts :class:`FigureWorkers` before it builds the model. A
-child imports matplotlib and draws a throw-away figure to load the fonts
-(half a second), then forks a second child from itself, which inherits both
-and builds the robot for the ``jhat_error`` figure; all while the parent
-builds the model and runs the loop on the other core. Once the loop ends the
-parent copies the result's arrays into memory it shares with the children (an
+child imports matplotlib and the registered figures' modules and draws a
+throw-away figure to load the fonts (half a second), then forks a second
+child from itself, which inherits both and builds the scenario's robot (what
+``jhat_error`` draws from: most of its cost); all while the parent builds the
+model and runs the loop on the other core. Once the loop ends the parent
+copies the result's arrays into memory it shares with the children (an
 anonymous mapping made before the fork: no file, and nothing left behind by a
-kill), hands them out one figure at a time, the costliest first, to whichever
-child is free, and writes ``result.npz`` while they draw (a result too big for
-the mapping is written first, and read back from the file). The children are
-forked before the parent imports numba or Pinocchio (no threads to copy), and
-exit when the parent closes their pipe or is gone.
+kill), hands the figures out one at a time, by their registered cost
+(:data:`dffsm.registry.FIGURES`): the costliest to the child that built the
+robot, then the costliest left to whichever child is free; and writes
+``result.npz`` while they draw (a result too big for the mapping is written
+first, and read back from the file). Each job carries the figure's registry
+entry, so a figure registered after the children started is drawn too. The
+children are forked before the parent imports numba or Pinocchio (no threads
+to copy), and exit when the parent closes their pipe or is gone.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from ..exceptions import DffsmError
+from ..registry import FIGURES, FigureEntry
 from ..results import SCHEMA, Result
 
 __all__ = ["SHARED_BYTES", "FigureWorkers", "by_cost", "next_figure"]
@@ -39,18 +44,6 @@ __all__ = ["SHARED_BYTES", "FigureWorkers", "by_cost", "next_figure"]
 #: address space, not memory, until written; the children read a larger result from
 #: its ``result.npz``.
 SHARED_BYTES = 1 << 29
-#: Relative drawing cost of the figures (the ones not named cost 1), to hand
-#: the costliest out first: seconds of the paper run's figures over 0.11 s.
-_COST = {
-    "tracking": 1.8,
-    "jhat_error": 1.7,
-    "observer": 1.5,
-    "errors": 1.2,
-    "torques": 1.2,
-    "joints": 1.1,
-}
-#: The figure the prepared child (:meth:`FigureWorkers.prepare`) is kept for.
-_PREPARED_FIGURE = "jhat_error"
 _ALIGN = 64
 T = TypeVar("T")
 
@@ -74,6 +67,13 @@ def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
         from . import motion, plots  # noqa: F401 - imported ahead, for prepare and drawing
     except (Exception, KeyboardInterrupt):  # the parent meets it again, and says it
         return
+    for entry in list(FIGURES.values()):  # imported ahead, for drawing
+        try:
+            entry.load()
+        except KeyboardInterrupt:
+            return
+        except Exception:  # any: drawing that figure meets it again and reports it
+            pass
     try:
         _warm_up()
     except KeyboardInterrupt:
@@ -132,7 +132,7 @@ def _serve(conn: Any, shared: Any) -> None:
     A pipe the parent has closed ends it quietly: the parent stopped waiting.
     """
     from . import motion
-    from .plots import save_all
+    from .plots import draw
 
     result: Result | None = None
     unreadable = "none was sent"
@@ -154,14 +154,14 @@ def _serve(conn: Any, shared: Any) -> None:
                 except Exception as exc:  # any: each figure then reports it
                     result, unreadable = None, f"{type(exc).__name__}: {exc}"
                 continue
-            _, stem, folder, fmt, dpi = job
+            _, entry, folder, fmt, dpi = job
             start = time.perf_counter()
             try:
                 if result is None:
                     raise DffsmError(f"no result to draw: {unreadable}")
-                (written,) = save_all(result, folder, fmt=fmt, dpi=dpi, only=[stem])
+                written = draw(entry, result, folder, fmt, dpi)
             except Exception as exc:  # any: the parent reports it (a dead child says nothing)
-                reply = ("error", f"{stem}: {type(exc).__name__}: {exc}", 0.0)
+                reply = ("error", f"{entry.name}: {type(exc).__name__}: {exc}", 0.0)
             else:
                 reply = ("ok", str(written), time.perf_counter() - start)
             try:
@@ -231,37 +231,42 @@ def _received(handoff: tuple[Any, ...], shared: Any) -> Result:
     return Result(**arrays, info=info, folder=folder)
 
 
-def by_cost(stems: Sequence[str]) -> list[str]:
-    """Figures in the order they are handed out: the costliest first (``_COST``).
+def by_cost(figures: Sequence[FigureEntry]) -> list[str]:
+    """The figures' names in the order they are handed out: the costliest first.
 
     Args:
-        stems: The figures (:func:`~dffsm.playback.plots.figure_names`).
+        figures: Their entries (:func:`~dffsm.playback.plots.figures`), whose
+            ``cost`` is about how long each takes to draw [s].
 
     Returns:
-        The same, reordered (ties keep their order).
+        The names, reordered (ties keep their order).
     """
-    return sorted(stems, key=lambda s: -_COST.get(s, 1.0))
+    return [entry.name for entry in sorted(figures, key=lambda entry: -entry.cost)]
 
 
-def next_figure(queue: Sequence[str], prepared: bool, prepared_alive: bool) -> str | None:
+def next_figure(
+    queue: Sequence[str], kept: str | None, prepared: bool, prepared_alive: bool
+) -> str | None:
     """The figure a free child draws next, from the ones not yet handed out.
 
-    ``jhat_error`` waits for the child that built its robot during the loop
-    (the prepared one), which takes it first; another child takes it only if
-    that one is gone.
+    The costliest figure of the result (``kept``: the first of :func:`by_cost`)
+    waits for the child that prepared during the loop (built the scenario's
+    robot: ``jhat_error``'s cost is mostly that), which takes it first; another
+    child takes it only if that one is gone. The rest go costliest first.
 
     Args:
         queue: The figures not handed out yet, in :func:`by_cost` order.
+        kept: The figure kept for the prepared child (None: none is).
         prepared: Whether the free child is the prepared one.
         prepared_alive: Whether the prepared child is still there.
 
     Returns:
         The figure, or None when none is left for this child.
     """
-    if prepared and _PREPARED_FIGURE in queue:
-        return _PREPARED_FIGURE
+    if prepared and kept is not None and kept in queue:
+        return kept
     for stem in queue:
-        if stem != _PREPARED_FIGURE or prepared or not prepared_alive:
+        if stem != kept or prepared or not prepared_alive:
             return stem
     return None
 
@@ -300,7 +305,9 @@ class FigureWorkers:
         for child in theirs:
             child.close()
         self._alive = set(range(len(self._conns)))
+        self._figures: dict[str, FigureEntry] = {}
         self._queue: list[str] = []
+        self._kept: str | None = None
         self._busy: dict[int, str] = {}
         self._order: list[str] = []
         self._job: tuple[Path, str, float] = (Path(), "png", 0.0)
@@ -314,6 +321,8 @@ class FigureWorkers:
 
     def prepare(self, scenario: Mapping[str, Any]) -> None:
         """Let the last child build the scenario's robot now (for ``jhat_error``).
+
+        That child then draws the costliest figure first (:func:`next_figure`).
 
         Args:
             scenario: The resolved scenario (``Scenario.to_dict()``).
@@ -345,13 +354,16 @@ class FigureWorkers:
             Exception: What ``save`` raises (an ``OutputError``), as it is; the
                 children may finish the figure they are drawing until :meth:`close`.
         """
-        from .plots import figure_names
+        from .plots import figures
 
         if self._busy or self._queue:
             raise DffsmError("figures are still being drawn: wait() for them first")
         folder = Path(folder)
-        self._order = figure_names(result)
-        self._queue = by_cost(self._order)
+        chosen = figures(result)
+        self._figures = {entry.name: entry for entry in chosen}
+        self._order = list(self._figures)
+        self._queue = by_cost(chosen)
+        self._kept = self._queue[0] if self._queue else None
         self._job = (folder, fmt, dpi)
         self._result = result
         self._spent = [0.0] * len(self._conns)
@@ -418,17 +430,18 @@ class FigureWorkers:
 
     def _hand_out(self, k: int) -> None:
         """Give child ``k`` its next figure, if one is left for it."""
-        stem = next_figure(self._queue, k == self._prepared, self._prepared in self._alive)
+        alive = self._prepared in self._alive
+        stem = next_figure(self._queue, self._kept, k == self._prepared, alive)
         if stem is None or k not in self._alive:
             return
         folder, fmt, dpi = self._job
-        if self._send(k, ("draw", stem, folder, fmt, dpi)):
+        if self._send(k, ("draw", self._figures[stem], folder, fmt, dpi)):
             self._queue.remove(stem)
             self._busy[k] = stem
 
     def _draw_here(self, problems: list[str]) -> list[Path]:
         """Draw here the figures no child was left for; failures go to ``problems``."""
-        from .plots import save_all
+        from .plots import draw
 
         left, self._queue = self._queue, []
         result, self._result = self._result, None
@@ -438,7 +451,7 @@ class FigureWorkers:
             return written
         for stem in left:
             try:
-                written += save_all(result, folder, fmt=fmt, dpi=dpi, only=[stem])
+                written.append(draw(self._figures[stem], result, folder, fmt, dpi))
             except Exception as exc:  # any: reported as a child's failure would be
                 problems.append(f"{stem}: {type(exc).__name__}: {exc}")
         return written
