@@ -4,8 +4,10 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+DOCS_STAMP := $(VENV)/.installed-docs
+MKDOCS_FLAGS ?=
 
-.PHONY: demo test lint bench figures adaptation sweep-tuned clean
+.PHONY: demo test lint docs bench figures adaptation sweep-tuned clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +24,20 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
+
+# The documentation site (mkdocs.yml) into site/; `make docs MKDOCS_FLAGS=--strict`, as CI runs
+# it, fails on any warning (a broken link or anchor, a page out of the nav, a bad docstring).
+# The docs extra has its own stamp: the docs need neither the test tools nor `make test` first.
+# The two variables silence mkdocs-material's and a plugin's notices about MkDocs 2, which say
+# nothing about this site.
+$(DOCS_STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[docs]'
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(BIN)/mkdocs build $(MKDOCS_FLAGS)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_model.py
