@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 # sets the environment only, so numba itself is imported by the first module that needs it)
 from . import _cache  # noqa: F401 - _cache configures numba when imported
 from ._lazy import lazy_getattr
-from .exceptions import (
+from .exceptions import (  # noqa: F401 - public names, listed in _EAGER
     DffsmError,
     InertiaError,
     InvalidOptionError,
@@ -27,15 +27,15 @@ from .exceptions import (
 )
 
 if TYPE_CHECKING:
-    from .control import Controller, Observer
-    from .control.compiled import CompiledController, CompiledForm
-    from .model.description import ArmMount, compose_robot, example_robot_data_dir
-    from .model.reduced import ReducedDynamics
-    from .model.robot import BUILTIN_ROBOTS, Body, FreeFloatingRobot, load_robot, robot_from_urdf
-    from .playback import viz
-    from .results import Result, ResultError, load_result
-    from .scenario import Scenario, ScenarioError, load_scenario
-    from .simulation.runner import SimulationDiverged, simulate
+    from .control import Controller, Observer  # noqa: F401
+    from .control.compiled import CompiledController, CompiledForm  # noqa: F401
+    from .model.description import ArmMount, compose_robot, example_robot_data_dir  # noqa: F401
+    from .model.reduced import ReducedDynamics  # noqa: F401
+    from .model.robot import BUILTIN_ROBOTS, Body, FreeFloatingRobot, load_robot, robot_from_urdf  # noqa: F401
+    from .playback import viz  # noqa: F401
+    from .results import Result, ResultError, load_result  # noqa: F401
+    from .scenario import Scenario, ScenarioError, load_scenario  # noqa: F401
+    from .simulation.runner import SimulationDiverged, simulate  # noqa: F401
 
 # Public name -> the module that defines it, imported on first use: `import dffsm` stays
 # cheap (no numba, scipy or Pinocchio), and a command pays only for what it touches.
@@ -76,38 +76,17 @@ def __dir__() -> list[str]:
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "BUILTIN_ROBOTS",
-    "ArmMount",
-    "Body",
-    "CompiledController",
-    "CompiledForm",
-    "Controller",
+#: The errors, imported at once (they are the cheap base of everything).
+_EAGER = (
     "DffsmError",
-    "FreeFloatingRobot",
     "InertiaError",
     "InvalidOptionError",
     "InvalidParameterError",
-    "Observer",
-    "ReducedDynamics",
-    "Result",
-    "ResultError",
-    "Scenario",
-    "ScenarioError",
-    "SimulationDiverged",
     "RobotDescriptionError",
     "ShapeError",
     "UnknownNameError",
     "UnsupportedJointError",
     "UnsupportedRunError",
     "XacroArgumentError",
-    "__version__",
-    "compose_robot",
-    "example_robot_data_dir",
-    "load_result",
-    "load_robot",
-    "load_scenario",
-    "robot_from_urdf",
-    "simulate",
-    "viz",
-]
+)
+__all__ = sorted({*_EAGER, *_LAZY, *_LAZY_MODULES, "__version__"})

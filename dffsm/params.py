@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 from .exceptions import InvalidParameterError, ScenarioError
@@ -32,9 +32,7 @@ __all__ = [
     "MIN_DURATION",
     "Params",
     "build_table",
-    "check_bounded",
     "check_fields",
-    "check_non_negative",
     "field_unit",
     "freeze",
     "is_finite_number",
@@ -212,11 +210,11 @@ def check_fields(obj: Any, where: str = "", what: str = "") -> None:
         if meta is None:
             continue
         value = getattr(obj, f.name)
+        if value is None:
+            continue  # not given
         numbers = _numbers(value)
-        if numbers is None:
-            continue  # a type error: build_table reports those; None is "not given"
         low, high = meta["low"], meta["high"]
-        ok = all(
+        ok = numbers is not None and all(
             is_finite_number(x)
             and (low is None or (x > low if meta["above"] else x >= low))
             and (high is None or x <= high)
@@ -224,8 +222,9 @@ def check_fields(obj: Any, where: str = "", what: str = "") -> None:
         )
         if not ok:
             name = f"{where}.{f.name}" if where else f.name
-            rule = meta["rule"] or _interval(meta)
-            raise InvalidParameterError(name, value, f"{what} {rule}".strip())
+            # a field's own rule says it all; an interval reads after what the fields are
+            why = meta["rule"] or f"{what} {_interval(meta)}".strip()
+            raise InvalidParameterError(name, value, why)
 
 
 class Params:
@@ -244,40 +243,6 @@ class Params:
     def __post_init__(self) -> None:
         """Check every declared bound."""
         check_fields(self, self.table, self.what)
-
-
-def check_bounded(name: str, values: object, bound: float, unit: str) -> None:
-    """Refuse a value (or any value of a list) that is not finite or beyond ``bound``."""
-    numbers = _numbers(values)
-    ok = numbers is not None and all(is_finite_number(x) and abs(x) <= bound for x in numbers)
-    if not ok:
-        raise InvalidParameterError(
-            name, values, f"give finite numbers with |value| <= {bound:g} {unit}"
-        )
-
-
-def check_non_negative(obj: object, table: str, names: Sequence[str], what: str) -> None:
-    """Reject fields of a configuration that are not finite non-negative numbers.
-
-    Args:
-        obj: The configuration (a dataclass).
-        table: Its scenario table, for the message (``"observer"``).
-        names: The fields to check.
-        what: What they are, for the message (``"observer gains"``).
-
-    Raises:
-        InvalidParameterError: Naming the first bad field and its value.
-    """
-    for name in names:
-        value = getattr(obj, name)
-        try:
-            ok = math.isfinite(value) and value >= 0
-        except TypeError:
-            ok = False
-        if not ok:
-            raise InvalidParameterError(
-                f"{table}.{name}", value, f"{what} must be finite and non-negative"
-            )
 
 
 def freeze(value: Any) -> Any:

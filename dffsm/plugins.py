@@ -3,7 +3,8 @@
 A plug-in is written ``"path/to/file.py:Name"`` (relative to the scenario
 file) or ``"package.module:Name"``. :func:`load_plugin` imports the file as a
 module of its own, named after its path and contents, so an edited file is
-read anew and two files of the same name do not collide.
+read anew and two files of the same name do not collide; while it loads, its
+folder is on ``sys.path``, so it can import the modules beside it.
 """
 
 from __future__ import annotations
@@ -117,6 +118,8 @@ def _load_file(kind: str, spec: str, path: Path) -> Any:
         raise PluginError(kind, spec, f"{path} is not a Python file")
     module = importlib.util.module_from_spec(module_spec)
     sys.modules[key] = module
+    # the plug-in's folder is importable while it loads, so it can import a module beside it
+    sys.path.insert(0, str(path.parent))
     try:
         module_spec.loader.exec_module(module)
     except Exception as exc:
@@ -124,5 +127,7 @@ def _load_file(kind: str, spec: str, path: Path) -> Any:
         raise PluginError(
             kind, spec, f"importing {path} failed: {type(exc).__name__}: {exc}"
         ) from exc
+    finally:
+        sys.path.remove(str(path.parent))
     _FILES[key] = path
     return module

@@ -37,10 +37,13 @@ __all__ = [
     "Entry",
     "Family",
     "FigureEntry",
+    "declared_tables",
     "PluginError",
+    "added",
     "is_plugin_spec",
     "names",
     "resolve",
+    "restore",
     "table_owner",
 ]
 
@@ -144,6 +147,7 @@ class Family(Mapping[str, Entry]):
         self._entries: dict[str, Entry] = {}
         for entry in entries:
             self.add(entry)
+        self._builtin = frozenset(self._entries)
 
     def __getitem__(self, name: str) -> Entry:
         """The entry of a name."""
@@ -192,6 +196,14 @@ class Family(Mapping[str, Entry]):
         """
         _OWNERS.clear()
         return self._entries.pop(name)
+
+    def added(self) -> tuple[Entry, ...]:
+        """The members registered at run time (not built in), in the order they were added.
+
+        Returns:
+            The entries.
+        """
+        return tuple(e for name, e in self._entries.items() if name not in self._builtin)
 
     def choices(self) -> list[str]:
         """What a scenario may write for this family, for messages.
@@ -403,6 +415,30 @@ def names(kind: str) -> tuple[str, ...]:
     return tuple(FAMILIES[kind])
 
 
+def added() -> tuple[tuple[str, Entry], ...]:
+    """Every member registered at run time, with its family: what other processes need too.
+
+    A sweep's worker processes are spawned: they start from the built-ins, and
+    :func:`restore` registers these in them.
+
+    Returns:
+        ``(family, entry)`` pairs.
+    """
+    return tuple((f.key, e) for f in FAMILIES.values() for e in f.added())
+
+
+def restore(members: Iterable[tuple[str, Entry]]) -> None:
+    """Register members another process registered at run time (see :func:`added`).
+
+    Args:
+        members: ``(family, entry)`` pairs; those registered already are left alone.
+    """
+    for kind, entry in members:
+        family = FAMILIES[kind]
+        if entry.name not in family:
+            family.add(entry)
+
+
 def resolve(kind: str, spec: str, base: Path | None = None) -> tuple[Any, Mapping[str, Any]]:
     """The member a name or plug-in spec selects (see :meth:`Family.resolve`).
 
@@ -432,9 +468,21 @@ def table_owner(table: str) -> tuple[str, str] | None:
     """
     if not _OWNERS:
         for family in FAMILIES.values():
+            if family.interface is None:  # a family of functions (figures) has no tables
+                continue
             for name, entry in family.items():
                 member = entry.load()
                 own = getattr(member, "params_table", "") if inspect.isclass(member) else ""
                 if own and own not in _OWNERS:
                     _OWNERS[own] = (family.key, name)
     return _OWNERS.get(table)
+
+
+def declared_tables() -> tuple[str, ...]:
+    """Every scenario table a registered member declares, in registry order.
+
+    Returns:
+        The table names.
+    """
+    table_owner("")
+    return tuple(_OWNERS)

@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
-from dffsm.control.laws import COMPOSITE
+from dffsm.control.laws import CompositeLaw
 
 
 class AdscOracle:
@@ -46,7 +46,7 @@ class AdscOracle:
         z2 = dq - self.alpha_bar
         delta_hat = np.zeros(robot.n) if self.observer is None else self.observer.delta_hat
         tau = red.M @ alpha_bar_dot + red.C @ self.alpha_bar - J.T @ z1 - g.c_2 * z2 - delta_hat
-        if self.law.code == COMPOSITE:
+        if isinstance(self.law, CompositeLaw):
             self._composite(kin, q, v, z1, meas.x)
         elif g.gamma_k > 0:
             Ytz = kin.regressor(q, v).T @ z1
@@ -80,6 +80,10 @@ class AdscOracle:
         )
         Ytz = kin.regressor(q, v).T @ z1
         self.theta = self.theta + self.h * (g.gamma_k * Ytz + law.gamma_p * (target - self.theta))
+
+    @property
+    def theta_hat(self):
+        return self.theta
 
     def applied(self, tau):
         if self.observer is not None:

@@ -6,12 +6,14 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from dffsm.studies.bench import format_report, run_benchmark
 
 SIMS = Path(__file__).resolve().parent.parent / "sims"
 
 
+@pytest.mark.slow
 def test_benchmark_reports_every_part():
     report = run_benchmark(str(SIMS / "paper.toml"), steps=60, repeat=1, scaling=False)
     parts = ("model", "controller", "observer", "plant")
@@ -33,6 +35,7 @@ def test_benchmark_reports_every_part():
     assert "floor (bare Pinocchio calls)" in text and "speed-up over the object loop" in text
 
 
+@pytest.mark.slow
 def test_bench_command_writes_json(tmp_path):
     from dffsm.cli import main
 
@@ -59,6 +62,7 @@ def test_bench_command_writes_json(tmp_path):
     assert plugin["plugin_us"] > 0 and plugin["ratio"] > 0
 
 
+@pytest.mark.slow
 def test_run_benchmark_prints_every_phase_and_the_ratio(capsys):
     """benchmarks/bench_run.py reads `dffsm run --timings` back: a changed row breaks it."""
     import importlib.util

@@ -114,7 +114,7 @@ def test_fused_loop_on_another_arm_geometry(monkeypatch):
 
 
 def test_fused_loop_reports_divergence_like_the_object_loop(monkeypatch):
-    wild = PAPER.replace(adsc=dataclasses.replace(PAPER.adsc, c_2=1e5))
+    wild = PAPER.with_table("adsc", c_2=1e5)
     with pytest.raises(SimulationDiverged) as fast:
         simulate(wild, duration=2.0)
     with pytest.raises(SimulationDiverged) as ref:
@@ -137,7 +137,7 @@ def test_fused_loop_leaves_the_objects_in_the_final_state():
     assert plant.t == pytest.approx(steps * h)
     assert np.array_equal(plant.q, loop.view("q"))
     npar = ctrl.theta0.size
-    assert np.array_equal(ctrl.theta, loop.view("c_state")[:npar])
+    assert np.array_equal(ctrl.theta_hat, loop.view("c_state")[:npar])
     assert ctrl.observer is not None
     assert np.array_equal(ctrl.observer.delta_hat, loop.view("o_state")[: robot.n])
 

@@ -185,7 +185,7 @@ _RANGE = r"a scale factor must lie in \[0.001, 1000\]"
         (_set("plant", mass_scale=float("nan")), r"plant.mass_scale: nan must be a number"),
         (
             _path("minimum-jerk", **_JERK, duration=1e300),
-            r"paths\[0\]: duration=1e\+300: give finite numbers with \|value\| <= 1e\+06 s",
+            r"paths\[0\]: duration=1e\+300: give a motion time in \[0.001, 1e\+06\] s",
         ),
         (
             _path("minimum-jerk", **_JERK, duration=1e-300),
@@ -217,7 +217,7 @@ def test_values_without_physical_meaning_are_refused_at_load(edit, match):
     [
         ({"components": 0}, r"disturbance: components=0: give an integer in \[1, 10000\]"),
         ({"components": 10**9}, r"components=1000000000: give an integer in \[1, 10000\]"),
-        ({"cutoff": 0.0}, r"cutoff=0.0: give a cutoff > 0 \[Hz\]"),
+        ({"cutoff": 0.0}, r"cutoff=0.0: give a cutoff > 0 \[Hz\], at most 159155 Hz"),
         ({"rms": [-1.0]}, r"an RMS torque is >= 0"),
         ({"n": 10**9}, r"n=1000000000: give an integer in \[1, 1000\]"),
     ],

@@ -13,6 +13,8 @@ import pytest
 
 from dffsm import _cache
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 @pytest.fixture
 def cache_dir(tmp_path, monkeypatch):
@@ -105,8 +107,9 @@ def test_each_kind_of_file_has_its_cache_folder(cache_dir, tmp_path):
     assert where.folder.parent.parent == cache_dir / "numba"
     assert where.folder.parent.name.startswith("dffsm-") and where.folder.name == "numerics"
     assert where.stamp.startswith(_cache.closure_digest(linalg))
-    fused = write(cache_dir / "fused" / "dffsm_fused_0123.py", "x = 1\n")
-    assert _cache.locate(str(fused), "dffsm_fused_0123").folder == cache_dir / "numba" / "fused"
+    generated = write(cache_dir / "generated" / "dffsm_fused_0123.py", "x = 1\n")
+    where = _cache.locate(str(generated), "dffsm_fused_0123")
+    assert where is not None and where.folder == cache_dir / "numba" / "generated"
     plug = write(tmp_path / "plug" / "step.py", "y = 1\n")
     where = _cache.locate(str(plug), "dffsm_plugin_0123_step")
     assert where is not None and where.folder.parent == cache_dir / "numba" / "plugins"
@@ -212,32 +215,46 @@ def test_importing_dffsm_does_not_import_numba():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
-def test_composed_kernels_go_to_the_cache_folder(tmp_path, monkeypatch):
-    from dffsm.simulation.fused import compose
+def test_generated_modules_go_to_the_cache_folder(tmp_path, monkeypatch):
+    from dffsm import _codegen
 
     monkeypatch.setenv("DFFSM_CACHE_DIR", str(tmp_path / "cache"))
-    assert compose.cache_dir() == tmp_path / "cache" / "fused"
+    assert _codegen.generated_dir() == tmp_path / "cache" / "generated"
     monkeypatch.setenv("DFFSM_CACHE_DIR", "/proc/no-such-place")  # not writable: the next one
-    assert compose.cache_dir().is_dir()
+    assert _codegen.generated_dir().is_dir()
 
 
-def test_composed_kernels_are_written_once_per_pair_of_steps(tmp_path, monkeypatch):
-    from dffsm.control.controllers.adsc import adsc_compiled_step
-    from dffsm.control.controllers.ct_pd import ct_pd_compiled_step
-    from dffsm.control.observers.smdo import smdo_compiled_step
+def _layouts():
+    import dffsm
+    from dffsm.control.forms import FormLayout
+    from dffsm.simulation import build
+
+    setup = build(dffsm.load_scenario(ROOT / "sims/paper.toml"))
+    ctrl = setup.controller
+    ct_pd = build(dffsm.load_scenario(ROOT / "sims/paper.toml").with_control(controller="ct-pd"))
+    return (
+        FormLayout("AdscController", ctrl.compiled()),
+        FormLayout("SlidingModeObserver", ctrl.observer.compiled()),
+        FormLayout("ComputedTorquePD", ct_pd.controller.compiled()),
+    )
+
+
+def test_composed_kernels_are_written_once_per_pair_of_forms(tmp_path, monkeypatch):
+    from dffsm import _codegen
     from dffsm.simulation.fused import compose
 
+    adsc, smdo, ct_pd = _layouts()
     monkeypatch.setenv("DFFSM_CACHE_DIR", str(tmp_path))
-    monkeypatch.setattr(compose, "_LOADED", {})
-    a = compose.control_kernel(adsc_compiled_step, smdo_compiled_step, ("R",))
-    files = sorted((tmp_path / "fused").glob("*.py"))
+    monkeypatch.setattr(_codegen, "_LOADED", {})
+    a = compose.control_kernel(adsc, smdo)
+    files = sorted((tmp_path / "generated").glob("*.py"))
     stamp = files[0].stat().st_mtime_ns
-    monkeypatch.setattr(compose, "_LOADED", {})
-    assert compose.control_kernel(adsc_compiled_step, smdo_compiled_step, ("R",)) is not a
-    assert sorted((tmp_path / "fused").glob("*.py")) == files  # the same file, not rewritten
+    monkeypatch.setattr(_codegen, "_LOADED", {})
+    assert compose.control_kernel(adsc, smdo) is not a
+    assert sorted((tmp_path / "generated").glob("*.py")) == files  # the same file, not rewritten
     assert files[0].stat().st_mtime_ns == stamp
-    compose.control_kernel(ct_pd_compiled_step, None, ("J",))
-    compose.control_kernel(adsc_compiled_step, None, ("R",))
-    assert len(list((tmp_path / "fused").glob("*.py"))) == 3
+    compose.control_kernel(ct_pd, None)
+    compose.control_kernel(adsc, None)
+    assert len(list((tmp_path / "generated").glob("*.py"))) == 3
     text = files[0].read_text()
     assert "Do not edit" in text and "observer_step(" in text

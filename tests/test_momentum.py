@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dffsm import simulate
-from dffsm.control.compiled import TickBuilder
+from dffsm.control.tick import TickBuilder
 from dffsm.exceptions import InvalidParameterError, ShapeError
 from dffsm.model.elimination import base_elimination_into, momentum_drift_into
 from dffsm.model.reduced import CENTROIDAL_ROWS

@@ -343,7 +343,7 @@ def test_engine_must_be_known():
             {"type": "constant", "point": [-0.1, 2.1]},
         ],
     }
-    with pytest.raises(ScenarioError, match="plant.engine.*pinocchio, mujoco"):
+    with pytest.raises(ScenarioError, match="plant.engine.*'pinocchio', 'mujoco'"):
         scenario_from_dict(data)
 
 

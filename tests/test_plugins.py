@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
 import re
 import shutil
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
+from smoke import run_member
 
 import dffsm
 from dffsm import registry
@@ -93,38 +94,29 @@ def test_a_plugin_scenario_resolves_its_file_from_the_scenario_folder(tmp_path):
 # ---- the registry: every member runs, on a planar and a free-flyer robot -------------
 
 MEMBERS = [
-    *[("controller", name, {}) for name in registry.names("controller")],
-    *[("observer", name, {"controller": "adsc"}) for name in registry.names("observer")],
-    *[
-        ("adaptive law", name, {"controller": "adsc-smdo"})
-        for name in registry.names("adaptive law")
-    ],
+    (kind, name)
+    for kind in ("controller", "observer", "adaptive law")
+    for name in registry.names(kind)
 ]
 
 
 @pytest.mark.parametrize("base", [PAPER, UR5], ids=["paper", "dual-ur5"])
-@pytest.mark.parametrize("kind, name, control", MEMBERS, ids=[f"{k}:{n}" for k, n, _ in MEMBERS])
-def test_every_registered_member_runs(base, kind, name, control):
-    scenario = base.with_control(**control)
-    if kind == "controller":
-        scenario = scenario.with_control(controller=name)
-    elif kind == "observer":
-        scenario = scenario.with_control(observer=name)
-    else:
-        adsc = dataclasses.replace(scenario.adsc, adaptive_law=name, gamma_k=0.5)
-        scenario = scenario.replace(adsc=adsc)
-    result = simulate(scenario, duration=0.5)
+@pytest.mark.parametrize("kind, name", MEMBERS, ids=[f"{k}:{n}" for k, n in MEMBERS])
+def test_every_registered_member_runs(base, kind, name):
+    result = run_member(kind, name, base)
+    # the built-ins are compiled: they run on the fused loop
     assert result.info["loop"] == "fused"
-    assert np.isfinite(result.tau).all() and np.abs(result.tau).max() > 0
-    assert _max_error_after(result, 0.4) < 0.2
 
 
 # ---- the adaptive laws -----------------------------------------------------------------
 
 
 def _law_run(name, params=None, gamma_k=5.0):
-    adsc = dataclasses.replace(PAPER.adsc, adaptive_law=name, gamma_k=gamma_k)
-    scenario = PAPER.replace(adsc=adsc, adaptive_law_params=params or {})
+    data = PAPER.to_dict()
+    data.pop("source")
+    data["adsc"].update(adaptive_law=name, gamma_k=gamma_k)
+    data["adaptive_law_params"] = params or {}
+    scenario = scenario_from_dict(data, PAPER.source)
     robot, *_ = build(scenario)
     return simulate(scenario, duration=2.0), scenario
 
@@ -151,8 +143,11 @@ def test_laws_differ_only_in_the_leakage():
     """With zero leakage the three laws are the same gradient step (the box far away)."""
     runs = []
     for name, params in (("sigma", {}), ("e-modification", {}), ("projection", {"bound": 1e3})):
-        adsc = dataclasses.replace(PAPER.adsc, adaptive_law=name, gamma_k=2.0, mu_k=0.0)
-        runs.append(simulate(PAPER.replace(adsc=adsc, adaptive_law_params=params), duration=0.5))
+        data = PAPER.to_dict()
+        data.pop("source")
+        data["adsc"].update(adaptive_law=name, gamma_k=2.0, mu_k=0.0)
+        data["adaptive_law_params"] = params
+        runs.append(simulate(scenario_from_dict(data, PAPER.source), duration=0.5))
     for run in runs[1:]:
         np.testing.assert_array_equal(run.theta_hat, runs[0].theta_hat)
 
@@ -288,8 +283,6 @@ def test_a_compiled_step_of_the_wrong_signature_is_refused(tmp_path):
     scenario = _scenario_with(tmp_path, "mine.py:Mine", plain, {})
     with pytest.raises(DffsmError, match="not a numba function: decorate it with @numba.njit"):
         simulate(scenario, duration=0.01)
-    with pytest.raises(DffsmError, match="unknown; choose among"):
-        CompiledForm(step=None, needs=("X",))
 
 
 @pytest.mark.parametrize(
@@ -386,27 +379,12 @@ def test_plugin_paths_that_cannot_be_read(tmp_path, where, match):
         registry.resolve("controller", f"{where}:Mine", tmp_path)
 
 
-COMPILED = (
-    "import numpy as np\nfrom numba import njit\n"
-    "from dffsm.control.compiled import CompiledController, CompiledForm\n\n"
-    "@njit(inline='always')\n"
-    "def step(tick, gains, tables, state, work, tau):\n"
-    "    for i in range(tau.shape[0]):\n"
-    "        tau[i] = -gains[0] * tick.v[tick.sizes.nb + i]\n"
-    "    state[0] += tick.h * tick.sizes.npar\n"
-    "    return RESULT\n\n"
-    "class Damper(CompiledController):\n"
-    "    def __init__(self, robot, reference, period, gain=1.0):\n"
-    "        super().__init__(robot, reference, period)\n"
-    "        self.gain = gain\n\n"
-    "    def compiled(self):\n"
-    "        return CompiledForm(step=step, gains=[self.gain], state=np.zeros(2),\n"
-    "                            outputs={'theta_hat': slice(0, 2)}, failures={7: 'seven'})\n"
-)
+PLUGINS = Path(__file__).resolve().parent / "plugins"
+DAMPER = f"{PLUGINS / 'damper.py'}"
 
 
 def test_a_compiled_plugin_logs_its_outputs_alike_on_both_loops(tmp_path):
-    scenario = _scenario_with(tmp_path, "mine.py:Damper", COMPILED.replace("RESULT", "0"), {})
+    scenario = _scenario_with(tmp_path, f"{DAMPER}:Damper", params={})
     fused = simulate(scenario, duration=0.05)
     objects = simulate(scenario, duration=0.05, loop="objects")
     assert fused.info["loop"] == "fused" and objects.info["loop"].startswith("objects")
@@ -419,35 +397,54 @@ def test_a_compiled_plugin_logs_its_outputs_alike_on_both_loops(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "result, loop, match",
+    "cls, result, loop, match",
     [
-        ("7", "auto", "Damper: seven at t=0 s"),
-        ("7", "objects", "Damper: seven at t=0 s"),
-        ("5000", "auto", r"returned 999 \(or a code beyond 1..999\)"),
-        ("None", "auto", "compiled step of Damper does not compile"),
-        ("None", "objects", "compiled step of Damper does not compile|returned None"),
+        ("Damper", 7, "auto", "Damper: seven at t=0 s"),
+        ("Damper", 7, "objects", "Damper: seven at t=0 s"),
+        ("Damper", 5000, "auto", r"returned 999 \(or a code beyond 1..999\)"),
+        ("NoCode", 0, "auto", "compiled step of NoCode does not compile"),
+        ("NoCode", 0, "objects", "compiled step of NoCode does not compile|returned None"),
     ],
 )
-def test_a_compiled_step_that_fails_or_returns_no_code(tmp_path, result, loop, match):
-    source = COMPILED.replace("RESULT", result)
-    scenario = _scenario_with(tmp_path, "mine.py:Damper", source, {})
+def test_a_compiled_step_that_fails_or_returns_no_code(tmp_path, cls, result, loop, match):
+    scenario = _scenario_with(tmp_path, f"{DAMPER}:{cls}", params={"result": result})
     with pytest.raises(DffsmError, match=match):
         simulate(scenario, duration=0.05, loop=loop)
+
+
+class _Work(NamedTuple):
+    G: object
+
+
+class _State(NamedTuple):
+    x: object
+
+
+class _Tables(NamedTuple):
+    t: object
 
 
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"work": 2.5}, "give the scratch size"),
-        ({"work": -1}, "give the scratch size"),
+        ({"work": _Work(2.5)}, r"work\.G: 2\.5 is not a shape"),
+        ({"work": _Work((-1, 2))}, r"work\.G: \(-1, 2\) is not a shape"),
+        ({"work": (3,)}, "work: give a NamedTuple, not tuple"),
+        ({"work": _Work((1 << 20, 1 << 20))}, r"beyond the .* \(2 GiB\) a form may hold"),
         ({"needs": "J"}, "give a tuple such as"),
-        ({"outputs": {"theta_hat": slice(0, 9)}}, "within the state's 2 entries"),
-        ({"outputs": {"theta_hat": slice(0, 2, 2)}}, "within the state's 2 entries"),
+        ({"needs": ("X",)}, "unknown; choose among"),
+        ({"outputs": {"theta_hat": "nothing"}}, "'nothing' is not a state field; state has: x"),
+        ({"state": _State(1.0)}, "a state field must be an array"),
+        ({"tables": _Tables(np.array([0.5]))}, "is not an integer table"),
     ],
 )
 def test_compiled_forms_are_checked(kwargs, match):
+    """A form that cannot be laid out is refused before any tick, naming the field."""
+    from dffsm.control.forms import FormLayout
+
+    form = {"step": None, "state": _State(np.zeros(2)), **kwargs}
     with pytest.raises(DffsmError, match=match):
-        CompiledForm(step=None, state=np.zeros(2), **kwargs)
+        FormLayout("Mine", CompiledForm(**form))
 
 
 def test_a_law_that_overrides_a_builtin_update_runs_as_written(tmp_path):
@@ -532,3 +529,29 @@ def test_composite_law_refuses_a_moving_start(tmp_path):
     with pytest.raises(ScenarioError, match="composite law assumes zero momentum"):
         load_scenario(bad)
     load_scenario(bad.write_text(text.replace("0.0, 0.0, 0.1", "0.0, 0.0, 0.0")) and bad)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("loop", ["fused", "objects"])
+def test_the_bounds_check_switch_names_a_step_that_writes_past_its_scratch(tmp_path, loop):
+    """With DFFSM_BOUNDSCHECK=1 (a cache of its own: it compiles everything once) the run stops."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import dffsm, sys\n"
+        "from dffsm.scenario import scenario_from_dict\n"
+        "from dffsm.toml_files import read_toml\n"
+        f"data = read_toml({str(SIMS / 'paper.toml')!r})\n"
+        f"data['control']['controller'] = {str(PLUGINS / 'overrun.py')!r} + ':Overrun'\n"
+        "s = scenario_from_dict(data, 'x.toml')\n"
+        "try:\n"
+        f"    dffsm.simulate(s, duration=0.01, loop={loop!r})\n"
+        "except dffsm.DffsmError as exc:\n"
+        "    print(exc); sys.exit(3)\n"
+    )
+    env = {**os.environ, "DFFSM_BOUNDSCHECK": "1"}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert done.returncode == 3, done.stderr[-2000:]
+    assert "Overrun" in done.stdout and "indexed past an array" in done.stdout

@@ -5,8 +5,10 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from dffsm import scenario_keys as sk
-from dffsm.scenario import TOP_LEVEL
+from dffsm import registry
+from dffsm.scenario import CORE_TABLES
+from dffsm.scenario.members import member_tables
+from dffsm.studies import keys as sk
 
 DOC = Path(__file__).resolve().parents[1] / "docs/scenario-keys.md"
 
@@ -20,11 +22,17 @@ def test_every_key_has_a_meaning_and_a_type():
 
 
 def test_every_table_of_a_scenario_is_covered():
-    documented = {"name", *sk.SCENARIO_TABLES, "paths", "disturbance", *sk.PARAM_TABLES}
-    assert documented == set(TOP_LEVEL)
-    for table, cls in sk.SCENARIO_TABLES.items():
+    """The core tables, every member's table and every path and disturbance type."""
+    tables = {k.table.split(" (")[0] for k in sk.scenario_keys()}
+    free = set(registry.FAMILIES[f].plugin_table for f in registry.FAMILIES) - {""}
+    documented = {"name", *tables, *free}
+    assert {"paths", "disturbance"} <= documented
+    assert set(CORE_TABLES) | set(member_tables()) <= documented | {"name"}
+    for table, cls in sk.CORE.items():
         names = {k.name for k in sk.scenario_keys() if k.table == table}
         assert names == {f.name for f in dataclasses.fields(cls) if f.init}
+    for kind in registry.PATHS:
+        assert any(k.table == f'paths (type = "{kind}")' for k in sk.scenario_keys())
 
 
 def test_a_field_without_an_attributes_entry_shows_up():
@@ -51,5 +59,5 @@ def test_a_field_without_an_attributes_entry_shows_up():
 
 def test_the_committed_reference_is_up_to_date():
     assert DOC.read_text() == sk.markdown(), (
-        "docs/scenario-keys.md is stale: python -m dffsm.scenario_keys > docs/scenario-keys.md"
+        "docs/scenario-keys.md is stale: python -m dffsm.studies.keys > docs/scenario-keys.md"
     )

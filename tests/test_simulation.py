@@ -44,7 +44,7 @@ def test_observer_alone_converges_to_known_disturbance(paper):
     gains = SmdoGains(
         lambda_1=0.3, lambda_2=2.0, lambda_3=2.0, lambda_4=0.3, c_0=coriolis_bound(paper)
     )
-    obs = SlidingModeObserver(paper.n, gains)
+    obs = SlidingModeObserver(paper, None, 1e-3, **dataclasses.asdict(gains))
     obs.reset(np.zeros(paper.n))
     h = 1e-3
     err = []
@@ -115,7 +115,7 @@ def test_adaptation_reduces_jacobian_error_from_a_wrong_estimate():
     )
     errors = {}
     for gamma in (0.0, 10.0):
-        scenario = base.replace(adsc=dataclasses.replace(PAPER.adsc, gamma_k=gamma, mu_k=0.0))
+        scenario = base.with_table("adsc", gamma_k=gamma, mu_k=0.0)
         r = simulate(scenario, duration=20.0)
         q, dq = r.q[-1], r.v[-1, robot.nb :]
         J = robot.reduced_dynamics(q, dq).J
@@ -154,7 +154,7 @@ def test_adaptation_through_the_start_transient_reduces_jacobian_error():
     than 5 %, is at least 30 % lower at 60 s, and the tracking error is no worse
     than with the adaptation off.
     """
-    assert TUNED.adsc.adaptive_law == "composite"
+    assert TUNED.table("adsc").adaptive_law == "composite"
     adapted, err = learned_kinematics(60.0)
     assert err.max() <= 1.05 * err[0]
     assert err[-1] <= 0.7 * err[0]
@@ -321,7 +321,7 @@ def test_compare_writes_table(tmp_path):
 
 
 def test_divergence_is_reported_and_partial_result_kept(tmp_path):
-    wild = PAPER.replace(adsc=dataclasses.replace(PAPER.adsc, c_2=1e5))
+    wild = PAPER.with_table("adsc", c_2=1e5)
     with pytest.raises(SimulationDiverged) as err:
         simulate(wild, duration=2.0)
     assert err.value.time < 2.0
@@ -432,7 +432,7 @@ def test_compiled_control_step_matches_numpy_oracle(scenario_file):
             stepper.applied(tau)
             plant.step(tau, 1e-3)
             taus.append(tau.copy())
-            thetas.append(stepper.theta.copy())
+            thetas.append(stepper.theta_hat.copy())
             deltas.append(stepper.observer.delta_hat.copy())
         runs.append((np.array(taus), np.array(thetas), np.array(deltas)))
     for fast_arr, ref_arr in zip(runs[0], runs[1], strict=True):

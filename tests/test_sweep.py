@@ -112,6 +112,7 @@ def test_paper_sweep_file() -> None:
     assert 0.5 <= min(scales) and max(scales) <= 2.0
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_local_table(tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
     spec = load_sweep(write(tmp_path, SMALL))
@@ -178,6 +179,7 @@ def _snapshot(runs: Path) -> dict[str, tuple[int, int]]:
     return {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in runs.glob("*.json")}
 
 
+@pytest.mark.slow
 def test_resume_after_kill_reruns_nothing_finished(tmp_path: Path) -> None:
     path = write(tmp_path, FAST)
     out = tmp_path / "killed"
@@ -203,6 +205,7 @@ def test_resume_after_kill_reruns_nothing_finished(tmp_path: Path) -> None:
     assert again.new == 0 and again.skipped == RUNS
 
 
+@pytest.mark.slow
 def test_sigterm_stops_cleanly_and_resumes(tmp_path: Path) -> None:
     psutil = pytest.importorskip("psutil")
     path = write(tmp_path, FAST)
@@ -256,7 +259,7 @@ a_link1 = {{ dist = "grid", values = [1.0, -1.0] }}   # -1: not a mass
     assert (out / "worst" / "00002-ct-pd.toml").is_file()
     # any run can be written out for `dffsm run`
     replay = load_scenario(export_run(out, "00000-ct-pd", tmp_path / "r.toml"))
-    assert replay.ct_pd.kp == 25.0 and replay.control.seed == rows[0]["seed"]
+    assert replay.table("ct_pd").kp == 25.0 and replay.control.seed == rows[0]["seed"]
     with pytest.raises(SweepError, match="has no run '00009-ct-pd'; runs: 00000-ct-pd"):
         export_run(out, "00009-ct-pd", tmp_path / "x.toml")
 
@@ -393,7 +396,8 @@ def test_tune_improves_on_the_scenario(tmp_path: Path) -> None:
     costs = [float(line.split(",")[4]) for line in log[1:]]
     assert log[1].split(",")[2:4] == ["5.0", "1.0"]  # the scenario's own gains first
     assert min(costs) <= costs[0]
-    assert best.adsc.c_1 == pytest.approx(float(log[1 + costs.index(min(costs))].split(",")[2]))
+    best_c_1 = float(log[1 + costs.index(min(costs))].split(",")[2])
+    assert best.table("adsc").c_1 == pytest.approx(best_c_1)
     header = out.read_text().splitlines()[0]
     assert header.startswith("# Tuned by dffsm tune")
 
@@ -404,7 +408,7 @@ def test_tune_on_a_sweep_file_and_bad_requests(tmp_path: Path) -> None:
     assert (
         tune_command(path, ["kp=5:100"], 5, out, plants=1, duration=0.2, workers=0, quiet=True) == 0
     )
-    assert 5 <= load_scenario(out).ct_pd.kp <= 100
+    assert 5 <= load_scenario(out).table("ct_pd").kp <= 100
     base = load_scenario(PAPER).to_dict()
     with pytest.raises(TuneError, match="has no effect on 'adsc'"):
         resolve_parameters("kp", base, "adsc")

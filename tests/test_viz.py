@@ -347,6 +347,7 @@ def open_export(browser: Any, path: Path) -> Page:
     return page
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper", "dual-ur5"])
 def test_exported_html_plays_in_a_browser(browser: Any, tmp_path: Path, name: str) -> None:
     duration, fps = (2.0, 30.0) if name == "paper" else (1.0, 20.0)
@@ -407,6 +408,7 @@ def test_exported_html_plays_in_a_browser(browser: Any, tmp_path: Path, name: st
         page.close()
 
 
+@pytest.mark.slow
 def test_exported_page_screenshot_looks_right(
     browser: Any, tmp_path: Path, paper_result: Result
 ) -> None:
@@ -441,6 +443,7 @@ def gone(pid: int) -> bool:
     return False
 
 
+@pytest.mark.slow
 def test_live_viewer_accepts_scene_and_frames_and_leaves_nothing(
     paper_result: Result, request: pytest.FixtureRequest
 ) -> None:
@@ -479,6 +482,7 @@ def children_of(pid: int) -> list[int]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs /proc")
 def test_view_command_stops_on_ctrl_c_without_leftovers(paper_dir: Path) -> None:
     port = free_port()

@@ -138,7 +138,7 @@ def _print_summary(summary: dict[str, Any]) -> None:
     print(
         f"max |tau| {summary['max_abs_tau_Nm']:.4g} N m, max |momentum| "
         f"{summary['max_abs_momentum']:.3g}, real-time factor {summary['real_time_factor']:.2f}x "
-        f"({'fused' if summary.get('loop') == 'fast' else 'object'} loop)"
+        f"({'fused' if summary.get('loop') == 'fused' else 'object'} loop)"
     )
     if summary["kernels_s"] > COMPILE_NOTICE_S:
         print(

@@ -3,8 +3,7 @@
 Each family has an interface (:class:`Controller`, :class:`Observer`) and
 built-in members, one module each, under :mod:`~dffsm.control.controllers`
 and :mod:`~dffsm.control.observers`. The names below are imported on first
-use, so that :mod:`dffsm.registry` (the command line's help) does not
-pull in numba.
+use, so that reading the interfaces does not pull in numba.
 """
 
 from __future__ import annotations
@@ -14,14 +13,19 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_getattr
 
 if TYPE_CHECKING:
-    from .controllers import (
+    from .controllers import (  # noqa: F401 - for type checkers
         AdscController,
         AdscGains,
         ComputedTorqueGains,
         ComputedTorquePD,
         Controller,
     )
-    from .observers import Observer, SlidingModeObserver, SmdoGains, coriolis_bound
+    from .observers import (  # noqa: F401 - for type checkers
+        Observer,
+        SlidingModeObserver,
+        SmdoGains,
+        coriolis_bound,
+    )
 
 _LAZY = {
     "AdscController": ".controllers",
@@ -35,17 +39,7 @@ _LAZY = {
     "coriolis_bound": ".observers",
 }
 
-__all__ = [
-    "AdscController",
-    "AdscGains",
-    "ComputedTorqueGains",
-    "ComputedTorquePD",
-    "Controller",
-    "Observer",
-    "SlidingModeObserver",
-    "SmdoGains",
-    "coriolis_bound",
-]
+__all__ = sorted(_LAZY)
 
 
 __getattr__ = lazy_getattr(__name__, _LAZY, globals())

@@ -1,27 +1,29 @@
 """Controllers, observers and adaptive laws made from a scenario, through the registry.
 
-A registered name gives a built-in with its registry options; a plug-in spec
-(``"file.py:Class"``, ``"module:Class"``) gives a user's class, made with
-the keys of its scenario table (``[controller_params]``, ``[observer_params]``,
-``[adaptive_law_params]``) as keyword arguments. Every failure is a
-:class:`~dffsm.registry.PluginError` that names the spec and what to fix,
+Every member is made the same way, built-in or plug-in: its class comes from
+the registry (or the plug-in's file), its keyword parameters from its own
+scenario table (``params_table``; read into its ``Params`` dataclass when it
+declares one), the registry entry's options on top, and ``Class.from_scenario``
+(by default ``Class(robot, reference, period, **params)``) makes it. Every
+failure is a :class:`~dffsm.plugins.PluginError` or a
+:class:`~dffsm.exceptions.ScenarioError` that names the spec and what to fix,
 raised before the run starts.
 """
 
 from __future__ import annotations
 
 import inspect
-from collections.abc import Mapping
-from pathlib import Path
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import registry
-from ..exceptions import DffsmError
+from ..exceptions import DffsmError, ScenarioError
+from ..params import build_table
 from ..plugins import PluginError
 from .controllers.base import Controller
-from .laws import AdaptiveLaw
+from .laws.base import AdaptiveLaw
 from .observers.base import Observer
 
 if TYPE_CHECKING:
@@ -29,51 +31,54 @@ if TYPE_CHECKING:
     from ..paths import TaskReference
     from ..scenario import Scenario
 
-__all__ = ["make_controller", "make_law", "make_observer", "scenario_folder"]
-
-#: Each family's interface, for the checks below.
-_INTERFACES: dict[str, type] = {
-    "controller": Controller,
-    "observer": Observer,
-    "adaptive law": AdaptiveLaw,
-}
+__all__ = ["make_controller", "make_law", "make_observer", "member_params"]
 
 
-def scenario_folder(scenario: Scenario) -> Path:
-    """The folder a scenario's relative paths (robot, plug-ins) are taken from.
+def member_params(kind: str, spec: str, cls: type, scenario: Scenario) -> dict[str, Any]:
+    """The keyword parameters a member class is made with: its table's keys.
+
+    A plug-in that declares ``Params`` has its table read into it here (the
+    scenario keeps a plug-in's table as keywords, since it does not import
+    plug-ins). A built-in's table was read when the scenario was.
 
     Args:
+        kind: The family, for messages.
+        spec: The member as the scenario names it, for messages.
+        cls: Its class.
         scenario: The scenario.
 
     Returns:
-        The scenario file's folder, or the working folder for a scenario not from a file.
+        The keywords.
+
+    Raises:
+        ScenarioError: For a key the plug-in's ``Params`` does not have, or a bad value.
+        PluginError: For a built-in given a plug-in's parameter table.
     """
-    return Path(scenario.source).parent if scenario.source and scenario.source[0] != "<" else Path()
-
-
-def _load(kind: str, spec: str, base: Path) -> tuple[type, Mapping[str, Any]]:
-    """The class and registry options of ``spec``, checked against its family's interface."""
-    cls, options = registry.resolve(kind, spec, base)
-    interface = _INTERFACES[kind]
-    if not issubclass(cls, interface):
+    family = registry.FAMILIES[kind]
+    table = getattr(cls, "params_table", "")
+    free = family.plugin_table
+    if spec in family and table != free and scenario.table(free):
         raise PluginError(
             kind,
             spec,
-            f"{cls.__name__} does not implement the interface: subclass "
-            f"{interface.__module__.split('.')[0]}.{interface.__name__} (see docs/architecture.md)",
+            f"is a built-in, whose gains are in [{table}]; [{free}] holds a plug-in's "
+            "keyword parameters",
         )
-    missing = sorted(getattr(cls, "__abstractmethods__", ()))
-    if missing:
-        raise PluginError(kind, spec, f"{cls.__name__} does not define {', '.join(missing)}")
-    return cls, options
+    params_cls = getattr(cls, "Params", None)
+    given = scenario.table(table)
+    if params_cls is not None and isinstance(given, Mapping):
+        build_table(params_cls, given, table)  # a plug-in's declared parameters, checked
+    return scenario.params_of(cls)
 
 
-def _instantiate(kind: str, spec: str, cls: type, args: tuple[Any, ...], params: Any) -> Any:
-    """``cls(*args, **params)``, with a clear message for a parameter it does not take."""
+def _make(kind: str, spec: str, make: Callable[..., Any], args: tuple[Any, ...],
+          params: Mapping[str, Any], table: str) -> Any:  # fmt: skip
+    """``make(*args, **params)``, with a clear message for a parameter it does not take."""
     params = dict(params)
-    table = getattr(cls, "params_table", "")
+    target = getattr(make, "__self__", make)  # a classmethod's class
+    name = getattr(target, "__name__", repr(target))
     try:
-        signature = inspect.signature(cls)
+        signature = inspect.signature(make)
     except (TypeError, ValueError):
         signature = None
     if signature is not None:
@@ -89,28 +94,25 @@ def _instantiate(kind: str, spec: str, cls: type, args: tuple[Any, ...], params:
                 kind,
                 spec,
                 f"{exc}; [{table}] gives {sorted(params) or 'nothing'}, "
-                f"{cls.__name__} takes: {', '.join(accepted) or 'no parameters'}",
+                f"{name} takes: {', '.join(accepted) or 'no parameters'}",
             ) from exc
     try:
-        return cls(*args, **params)
+        return make(*args, **params)
     except DffsmError:
         raise
     except Exception as exc:  # the user's constructor: say whose and with what
         raise PluginError(
-            kind, spec, f"{cls.__name__}(..., **[{table}]) failed: {type(exc).__name__}: {exc}"
+            kind, spec, f"{name}(..., **[{table}]) failed: {type(exc).__name__}: {exc}"
         ) from exc
 
 
-def _refuse_plugin_table(kind: str, spec: str, cls: type, params: Mapping[str, Any]) -> None:
-    """A built-in reads its own gains table: a plug-in's parameters given to it are a mistake."""
-    if params:
-        table = getattr(cls, "params_table", "?")
-        raise PluginError(
-            kind,
-            spec,
-            f"is a built-in, whose gains are in [{table}]; [{kind}_params] holds a plug-in's "
-            "keyword parameters",
-        )
+def _resolve(kind: str, spec: str, scenario: Scenario) -> tuple[type, Mapping[str, Any]]:
+    try:
+        return registry.resolve(kind, spec, scenario.folder)
+    except PluginError:
+        raise
+    except DffsmError as exc:  # an unknown name given from Python (a file is checked on load)
+        raise ScenarioError(f"control.{kind}", str(exc)) from exc
 
 
 def make_observer(
@@ -138,20 +140,22 @@ def make_observer(
     spec = scenario.control.observer or default
     if spec == "none":
         return None
-    cls, _ = _load("observer", spec, scenario_folder(scenario))
-    make = getattr(cls, "from_scenario", None)
-    if make is not None and spec in registry.OBSERVERS:
-        _refuse_plugin_table("observer", spec, cls, scenario.observer_params)
-        return make(scenario, robot)
-    obs = _instantiate("observer", spec, cls, (robot, reference, period), scenario.observer_params)
-    return obs
+    cls, options = _resolve("observer", spec, scenario)
+    params = {**member_params("observer", spec, cls, scenario), **options}
+    return _make("observer", spec, cls, (robot, reference, period), params,
+                 cls.params_table)  # type: ignore[attr-defined]
 
 
-def make_law(scenario: Scenario, theta0: np.ndarray) -> AdaptiveLaw:
-    """The adaptive law a scenario selects (``[adsc] adaptive_law``).
+def make_law(
+    scenario: Scenario, spec: str, gamma_k: float, mu_k: float, theta0: np.ndarray
+) -> AdaptiveLaw:
+    """The adaptive law ``spec`` names, made with ``[adaptive_law_params]``.
 
     Args:
         scenario: The scenario.
+        spec: A registered law or a plug-in spec (the ADSC's ``adaptive_law``).
+        gamma_k: Adaptation rate [1/s per (m/s)].
+        mu_k: Leakage gain [-].
         theta0: The prior ``theta_hat(0)`` [m].
 
     Returns:
@@ -160,11 +164,10 @@ def make_law(scenario: Scenario, theta0: np.ndarray) -> AdaptiveLaw:
     Raises:
         PluginError: If it cannot be made.
     """
-    spec = scenario.adsc.adaptive_law
-    cls, _ = _load("adaptive law", spec, scenario_folder(scenario))
-    g = scenario.adsc
-    args = (g.gamma_k, g.mu_k, np.array(theta0, dtype=float))
-    return _instantiate("adaptive law", spec, cls, args, scenario.adaptive_law_params)
+    cls, options = _resolve("adaptive law", spec, scenario)
+    params = {**member_params("adaptive law", spec, cls, scenario), **options}
+    args = (float(gamma_k), float(mu_k), np.array(theta0, dtype=float))
+    return _make("adaptive law", spec, cls, args, params, cls.params_table)  # type: ignore[attr-defined]
 
 
 def make_controller(
@@ -185,18 +188,19 @@ def make_controller(
         PluginError: If it cannot be made.
     """
     spec = scenario.control.controller
-    cls, options = _load("controller", spec, scenario_folder(scenario))
-    if spec in registry.CONTROLLERS:
-        _refuse_plugin_table("controller", spec, cls, scenario.controller_params)
-        ctrl = cls.from_scenario(scenario, robot, reference, period, name=spec, **options)  # type: ignore[attr-defined]
+    cls, options = _resolve("controller", spec, scenario)
+    params = {**member_params("controller", spec, cls, scenario), **options}
+    default_observer = str(params.pop("observer", "none"))
+    if cls.uses_observer:  # type: ignore[attr-defined]
+        params["observer"] = make_observer(scenario, robot, reference, period, default_observer)
+    elif scenario.control.observer and scenario.control.observer != "none":
+        raise PluginError("controller", spec, "takes no observer; remove [control] observer")
+    make = getattr(cls, "from_scenario", None)
+    args: tuple[Any, ...] = (robot, reference, period)
+    if make is not None:
+        ctrl = _make("controller", spec, make, (scenario, *args), params, cls.params_table)  # type: ignore[attr-defined]
     else:
-        params = dict(scenario.controller_params)
-        if cls.uses_observer:  # type: ignore[attr-defined]
-            params["observer"] = make_observer(scenario, robot, reference, period, "none")
-        elif scenario.control.observer:
-            raise PluginError("controller", spec, "takes no observer; remove [control] observer")
-        args = (robot, reference, period)
-        ctrl = _instantiate("controller", spec, cls, args, params)
-    if not ctrl.name:
+        ctrl = _make("controller", spec, cls, args, params, cls.params_table)  # type: ignore[attr-defined]
+    if spec in registry.CONTROLLERS or not ctrl.name:
         ctrl.name = spec
     return ctrl

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .compiled import CompiledForm
+    from .forms import CompiledForm
 
 __all__ = ["CompiledHooks"]
 
@@ -31,9 +29,10 @@ class CompiledHooks:
         """
         return None
 
-    def set_compiled_state(self, state: np.ndarray) -> None:  # noqa: B027 - optional hook
-        """Take back the state vector of :meth:`compiled` after a fused run.
+    def set_compiled_state(self, state: Any) -> None:  # noqa: B027 - optional hook
+        """Take back the state of :meth:`compiled` after a fused run.
 
         Args:
-            state: The compiled step's state at the end of the run.
+            state: The compiled step's state at the end of the run: the form's
+                ``state`` named tuple, its arrays copies of the loop's.
         """

@@ -7,13 +7,42 @@ table names its type (:data:`dffsm.registry.DISTURBANCES`) and gives its fields.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
+
+from ..params import Params, build_table
 
 __all__ = ["Disturbance"]
 
 
-class Disturbance:
-    """A joint torque disturbance ``d(t)`` [N m]."""
+class Disturbance(Params):
+    """A joint torque disturbance ``d(t)`` [N m].
+
+    A disturbance type is a frozen dataclass of its parameters, read from the
+    ``[disturbance]`` table by :meth:`from_table`.
+    """
+
+    @classmethod
+    def from_table(
+        cls, table: Mapping[str, Any], where: str, n: int | None, seed: int
+    ) -> Disturbance:
+        """The disturbance a scenario's table describes.
+
+        Args:
+            table: The table's keys, without ``type``.
+            where: The table, for messages.
+            n: The robot's joints (None while the scenario is read, before the robot is).
+            seed: The run's seed.
+
+        Returns:
+            The disturbance.
+
+        Raises:
+            ScenarioError: For an unknown key or a bad value.
+        """
+        return build_table(cls, table, where)
 
     def evaluate(self, t: float) -> np.ndarray:
         """Disturbance at time ``t``.

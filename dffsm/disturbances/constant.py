@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from ..params import MAX_TORQUE, check_bounded
+from ..params import MAX_TORQUE, param
 from .base import Disturbance
 
 __all__ = ["ConstantDisturbance"]
@@ -20,11 +21,14 @@ class ConstantDisturbance(Disturbance):
         value: Torque per joint [N m].
     """
 
-    value: tuple[float, ...]
+    #: The field ``disturbance.scale`` multiplies in a sweep.
+    amplitude_field: ClassVar[str] = "value"
+
+    value: tuple[float, ...] = param(unit="N m", bound=MAX_TORQUE)
 
     def __post_init__(self) -> None:
         """Check the torques."""
-        check_bounded("value", self.value, MAX_TORQUE, "N m")
+        super().__post_init__()
 
     def evaluate(self, t: float) -> np.ndarray:
         """See :meth:`Disturbance.evaluate`."""

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from ..params import MAX_RATE, MAX_TORQUE, check_bounded
+from ..params import MAX_RATE, MAX_TORQUE, param
 from .base import Disturbance
 
 __all__ = ["SinusoidalDisturbance"]
@@ -25,15 +26,16 @@ class SinusoidalDisturbance(Disturbance):
         phase: Phases [rad] (empty: all zero).
     """
 
-    amplitude: tuple[float, ...]
-    omega: tuple[float, ...]
-    phase: tuple[float, ...] = ()
+    #: The field ``disturbance.scale`` multiplies in a sweep.
+    amplitude_field: ClassVar[str] = "amplitude"
+
+    amplitude: tuple[float, ...] = param(unit="N m", bound=MAX_TORQUE)
+    omega: tuple[float, ...] = param(unit="rad/s", bound=MAX_RATE)
+    phase: tuple[float, ...] = param((), unit="rad", bound=MAX_RATE)
 
     def __post_init__(self) -> None:
         """Check the values, cache the arrays (evaluated at every RK4 stage)."""
-        check_bounded("amplitude", self.amplitude, MAX_TORQUE, "N m")
-        check_bounded("omega", self.omega, MAX_RATE, "rad/s")
-        check_bounded("phase", self.phase, MAX_RATE, "rad")
+        super().__post_init__()
         A = np.asarray(self.amplitude, dtype=float)
         ph = np.asarray(self.phase, dtype=float) if self.phase else np.zeros_like(A)
         w = np.broadcast_to(np.asarray(self.omega, dtype=float), A.shape).copy()

@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..params import Params
+
 __all__ = ["Path", "same_dim", "vector"]
 
 
-class Path:
+class Path(Params):
     """A desired end-effector path ``x_d(t)``."""
 
     dim: int

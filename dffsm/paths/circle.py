@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import MAX_LENGTH, MAX_RATE, check_bounded
+from ..params import MAX_LENGTH, MAX_RATE, param
 from .base import Path, vector
 
 __all__ = ["CirclePath"]
@@ -29,12 +29,12 @@ class CirclePath(Path):
         v: Second in-plane unit axis (multiplies the cosine).
     """
 
-    center: tuple[float, ...]
-    radius: float
-    omega: float
-    phase: float = 0.0
-    u: tuple[float, ...] | None = None
-    v: tuple[float, ...] | None = None
+    center: tuple[float, ...] = param(unit="m", bound=MAX_LENGTH)
+    radius: float = param(unit="m", bound=MAX_LENGTH)
+    omega: float = param(unit="rad/s", bound=MAX_RATE)
+    phase: float = param(0.0, unit="rad", bound=MAX_RATE)
+    u: tuple[float, ...] | None = param(None, bound=MAX_LENGTH)
+    v: tuple[float, ...] | None = param(None, bound=MAX_LENGTH)
 
     @property
     def dim(self) -> int:  # type: ignore[override]
@@ -50,10 +50,7 @@ class CirclePath(Path):
         v = vector(self.v) if self.v is not None else np.eye(d)[1]
         if u.shape != (d,) or v.shape != (d,):
             raise ValueError(f"circle axes u, v must have {d} components like the centre")
-        for name, unit in (("center", "m"), ("radius", "m"), ("u", ""), ("v", "")):
-            check_bounded(name, getattr(self, name) or 0.0, MAX_LENGTH, unit)
-        check_bounded("omega", self.omega, MAX_RATE, "rad/s")
-        check_bounded("phase", self.phase, MAX_RATE, "rad")
+        super().__post_init__()
         object.__setattr__(self, "_arrays", (vector(self.center), u, v))
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

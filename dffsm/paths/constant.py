@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import MAX_LENGTH, check_bounded
+from ..params import MAX_LENGTH, param
 from .base import Path, same_dim, vector
 
 __all__ = ["ConstantPath"]
@@ -20,12 +20,12 @@ class ConstantPath(Path):
         point: The point [m].
     """
 
-    point: tuple[float, ...]
+    point: tuple[float, ...] = param(unit="m", bound=MAX_LENGTH)
 
     def __post_init__(self) -> None:
         """Check the point."""
         same_dim(("point",), self.point)
-        check_bounded("point", self.point, MAX_LENGTH, "m")
+        super().__post_init__()
 
     @property
     def dim(self) -> int:  # type: ignore[override]

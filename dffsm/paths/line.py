@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import MAX_LENGTH, check_bounded
+from ..params import MAX_LENGTH, param
 from .base import Path, same_dim, vector
 
 __all__ = ["LinePath"]
@@ -21,14 +21,13 @@ class LinePath(Path):
         velocity: Velocity [m/s].
     """
 
-    start: tuple[float, ...]
-    velocity: tuple[float, ...]
+    start: tuple[float, ...] = param(unit="m", bound=MAX_LENGTH)
+    velocity: tuple[float, ...] = param(unit="m/s", bound=MAX_LENGTH)
 
     def __post_init__(self) -> None:
         """Check the start point and the velocity."""
         same_dim(("start", "velocity"), self.start, self.velocity)
-        check_bounded("start", self.start, MAX_LENGTH, "m")
-        check_bounded("velocity", self.velocity, MAX_LENGTH, "m/s")
+        super().__post_init__()
 
     @property
     def dim(self) -> int:  # type: ignore[override]

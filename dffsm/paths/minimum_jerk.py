@@ -6,8 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..exceptions import InvalidParameterError
-from ..params import MAX_LENGTH, MAX_TIME, MIN_DURATION, check_bounded
+from ..params import MAX_LENGTH, MAX_TIME, MIN_DURATION, param
 from .base import Path, same_dim, vector
 
 __all__ = ["MinimumJerkPath"]
@@ -24,24 +23,16 @@ class MinimumJerkPath(Path):
         t0: Start time [s].
     """
 
-    start: tuple[float, ...]
-    goal: tuple[float, ...]
-    duration: float
-    t0: float = 0.0
+    start: tuple[float, ...] = param(unit="m", bound=MAX_LENGTH)
+    goal: tuple[float, ...] = param(unit="m", bound=MAX_LENGTH)
+    duration: float = param(unit="s", low=MIN_DURATION, high=MAX_TIME,
+                            rule=f"give a motion time in [{MIN_DURATION:g}, {MAX_TIME:g}] s")
+    t0: float = param(0.0, unit="s", bound=MAX_TIME)
 
     def __post_init__(self) -> None:
         """Check the points and the times (the closed form divides by the duration squared)."""
         same_dim(("start", "goal"), self.start, self.goal)
-        check_bounded("start", self.start, MAX_LENGTH, "m")
-        check_bounded("goal", self.goal, MAX_LENGTH, "m")
-        check_bounded("t0", self.t0, MAX_TIME, "s")
-        check_bounded("duration", self.duration, MAX_TIME, "s")
-        if not self.duration >= MIN_DURATION:
-            raise InvalidParameterError(
-                "duration",
-                self.duration,
-                f"give a motion time in [{MIN_DURATION:g}, {MAX_TIME:g}] s",
-            )
+        super().__post_init__()
 
     @property
     def dim(self) -> int:  # type: ignore[override]

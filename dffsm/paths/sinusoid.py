@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import MAX_LENGTH, MAX_RATE, check_bounded
+from ..params import MAX_LENGTH, MAX_RATE, param
 from .base import Path, vector
 
 __all__ = ["SinusoidPath"]
@@ -23,10 +23,10 @@ class SinusoidPath(Path):
         phase: Phases [rad].
     """
 
-    center: tuple[float, ...]
-    amplitude: tuple[float, ...]
-    omega: tuple[float, ...]
-    phase: tuple[float, ...] = ()
+    center: tuple[float, ...] = param(unit="m", bound=MAX_LENGTH)
+    amplitude: tuple[float, ...] = param(unit="m", bound=MAX_LENGTH)
+    omega: tuple[float, ...] = param(unit="rad/s", bound=MAX_RATE)
+    phase: tuple[float, ...] = param((), unit="rad", bound=MAX_RATE)
 
     @property
     def dim(self) -> int:  # type: ignore[override]
@@ -44,10 +44,7 @@ class SinusoidPath(Path):
                     f"{name} has {len(getattr(self, name))} values; give one per axis of the "
                     f"center ({d})"
                 )
-        check_bounded("center", self.center, MAX_LENGTH, "m")
-        check_bounded("amplitude", self.amplitude, MAX_LENGTH, "m")
-        check_bounded("omega", self.omega, MAX_RATE, "rad/s")
-        check_bounded("phase", self.phase, MAX_RATE, "rad")
+        super().__post_init__()
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """See :meth:`Path.evaluate`."""

@@ -10,15 +10,14 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import registry
 from ..control.controllers import Controller
-from ..control.factory import make_controller
+from ..control.factory import make_controller, member_params
 from ..model.limits import torque_limits, warn_start_limits
 from ..model.robot import FreeFloatingRobot
 from ..paths import TaskReference
 from ..scenario import Scenario, expand_scales
 from .engines.base import PlantBase
-from .engines.mujoco import MujocoPlant
-from .engines.pinocchio import Plant
 from .start import initial_state, initial_velocity, scenario_reference, scenario_robot
 
 __all__ = ["Setup", "build"]
@@ -50,9 +49,8 @@ def build(
         scenario: The scenario.
 
     Returns:
-        The :class:`Setup`; the plant is a
-        :class:`~dffsm.simulation.engines.mujoco.MujocoPlant` when ``plant.engine`` is
-        ``"mujoco"``, else a :class:`~dffsm.simulation.engines.pinocchio.Plant`.
+        The :class:`Setup`; the plant is made by the engine ``plant.engine`` names
+        (:data:`dffsm.registry.ENGINES`).
 
     Raises:
         DffsmError: A subclass naming what is wrong.
@@ -66,8 +64,10 @@ def build(
         length_scale=expand_scales(pc.length_scale, bodies, "plant.length_scale"),
     )
     control = scenario.control
-    engine: type[PlantBase] = MujocoPlant if pc.engine == "mujoco" else Plant
-    plant = engine(
+    engine, options = registry.resolve("engine", pc.engine, scenario.folder)
+    # the engine's own parameters (its table, if it declares one), then the plant's settings
+    params = {**member_params("engine", pc.engine, engine, scenario), **options}
+    plant: PlantBase = engine(
         true_robot,
         scenario.disturbance_model(robot.n),
         substeps=pc.substeps,
@@ -76,6 +76,7 @@ def build(
         noise_v=pc.noise_v,
         noise_x=pc.noise_x,
         seed=control.seed,
+        **params,
     )
     reference = scenario_reference(scenario, robot)
     controller = make_controller(scenario, robot, reference, 1.0 / control.rate)

@@ -35,7 +35,7 @@ def warm_up() -> None:
     this, that cost lands inside the first control ticks of a run.
     """
     nbod = 3
-    q = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    q = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0])
     tables = (
         np.array([PLANAR_ROOT, REVOLUTE, REVOLUTE_UNBOUNDED], dtype=np.int64),
         np.array([-1, 0, 1], dtype=np.int64),

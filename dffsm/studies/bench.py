@@ -211,8 +211,7 @@ def _fused_costs(
     F_no_obs = F.copy()
     loop.without_observer(F_no_obs)
     # the controller alone: its step composed into a kernel without the observer's
-    form = loop.forms[0]
-    alone = compose.control_kernel(form.step, None, form.needs)
+    alone = compose.control_kernel(loop.layouts[0], None)
     C = pin.computeCoriolisMatrix(nom, nd, qm, nu)
     J = nd.J
 

@@ -2,7 +2,7 @@
 
 The names come from :mod:`dffsm.registry`; which scenario tables hold
 a controller's gains (:func:`gain_tables`, for the tuner) comes from its class
-(``params_table``) and its registry entry's observer. Whether a run has an
+(``Controller.gain_tables``) and its registry entry's observer. Whether a run has an
 observer estimate is decided from the run itself (``Result.outputs``).
 """
 
@@ -15,7 +15,7 @@ from .. import registry
 from .errors import SweepError
 
 __all__ = [
-    "GAIN_TABLES",
+    "all_gain_tables",
     "check_controllers",
     "controller_names",
     "gain_tables",
@@ -23,7 +23,7 @@ __all__ = [
 ]
 
 #: The tables a plug-in's parameters live in.
-_PLUGIN_TABLES = ("controller_params", "observer_params")
+_PLUGIN_TABLES = (registry.CONTROLLERS.plugin_table, registry.OBSERVERS.plugin_table)
 
 
 def controller_names() -> tuple[str, ...]:
@@ -77,7 +77,7 @@ def run_label(controller: str) -> str:
 
 
 def gain_tables(controller: str) -> tuple[str, ...]:
-    """The scenario tables of gains a controller reads.
+    """The scenario tables of gains a controller reads (its class says which).
 
     Args:
         controller: A registered controller name, or a plug-in spec.
@@ -88,15 +88,18 @@ def gain_tables(controller: str) -> tuple[str, ...]:
     if controller not in registry.CONTROLLERS:
         return _PLUGIN_TABLES
     cls, options = registry.resolve("controller", controller)
-    tables = [str(getattr(cls, "params_table", "controller_params"))]
+    tables = list(cls.gain_tables(options))
     observer = options.get("observer", "none")
     if observer != "none":
         obs = registry.resolve("observer", observer)[0]
-        tables.append(str(getattr(obs, "params_table", "observer_params")))
-    if getattr(cls, "params_table", "") == "adsc" and options.get("adapt", True):
-        tables.append("adaptive_law_params")  # the law's own gains (gamma_p, prior, bound)
+        tables.insert(1, str(getattr(obs, "params_table", "observer_params")))
     return tuple(tables)
 
 
-#: Every gain table of the built-ins, in registry order.
-GAIN_TABLES = tuple(dict.fromkeys(t for name in controller_names() for t in gain_tables(name)))
+def all_gain_tables() -> tuple[str, ...]:
+    """Every gain table of the registered controllers, in registry order.
+
+    Returns:
+        The table names.
+    """
+    return tuple(dict.fromkeys(t for name in controller_names() for t in gain_tables(name)))

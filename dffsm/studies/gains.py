@@ -7,7 +7,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from .controllers import GAIN_TABLES, gain_tables
+from .controllers import all_gain_tables, gain_tables
 from .errors import TuneError
 
 __all__ = ["TunedParameter", "resolve_parameters"]
@@ -85,7 +85,7 @@ def _locate(
     """The ``(table, key)`` a name stands for among the controller's gain tables."""
     if "." in name:
         table, key = name.split(".", 1)
-        if table not in GAIN_TABLES or key not in base.get(table, {}):
+        if table not in all_gain_tables() or key not in base.get(table, {}):
             raise TuneError(
                 item,
                 f"not a gain; gains: {', '.join(_all_gains(base))}",
@@ -101,7 +101,7 @@ def _locate(
         return table, key
     hits = [t for t in used if name in base.get(t, {})]
     if not hits:
-        others = [t for t in GAIN_TABLES if name in base.get(t, {})]
+        others = [t for t in all_gain_tables() if name in base.get(t, {})]
         if others:
             raise TuneError(
                 item,
@@ -147,4 +147,4 @@ def _bounds(item: str, name: str, bounds: str, initial: float, span: float) -> t
 
 
 def _all_gains(base: Mapping[str, Any]) -> list[str]:
-    return [f"{t}.{k}" for t in GAIN_TABLES for k in base.get(t, {})]
+    return [f"{t}.{k}" for t in all_gain_tables() for k in base.get(t, {})]

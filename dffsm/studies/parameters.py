@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import fnmatch
 import zlib
 from collections.abc import Mapping
@@ -14,7 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import TOP_LEVEL, Scenario, expand_scales
+from .. import registry
+from ..scenario import CORE_TABLES, Scenario, expand_scales, plain
+from ..scenario.members import member_tables
 from .controllers import check_controllers
 from .distributions import (
     DISTRIBUTION_KEYS,
@@ -27,16 +30,24 @@ from .errors import SweepError
 from .values import is_number
 
 __all__ = [
-    "AMPLITUDE_FIELDS",
     "SCALE_TABLES",
-    "SCENARIO_TABLES",
     "Parameter",
+    "amplitude_field",
     "parse_parameters",
     "robot_bodies",
+    "scenario_tables",
 ]
 
-#: Tables of a scenario that parameters may address.
-SCENARIO_TABLES = tuple(key for key in TOP_LEVEL if key != "name")
+
+
+def scenario_tables() -> tuple[str, ...]:
+    """The tables of a scenario that parameters may address: the core ones and every member's.
+
+    Returns:
+        The table names.
+    """
+    return (*(t for t in CORE_TABLES if t != "name"), *member_tables())
+
 #: Scale tables: keys are body names or patterns.
 SCALE_TABLES = (
     ("plant", "mass_scale"),
@@ -44,8 +55,21 @@ SCALE_TABLES = (
     ("plant", "length_scale"),
     ("control", "estimate_length_scale"),
 )
-#: Disturbance type -> the field ``disturbance.scale`` multiplies.
-AMPLITUDE_FIELDS = {"constant": "value", "sinusoid": "amplitude", "band-limited": "rms"}
+
+
+def amplitude_field(kind: str) -> str | None:
+    """The field of a disturbance type that ``disturbance.scale`` multiplies (its amplitude).
+
+    Args:
+        kind: The disturbance's type, as the scenario names it.
+
+    Returns:
+        The field (the class's ``amplitude_field``), or None when it has none.
+    """
+    if kind not in registry.DISTURBANCES:
+        return None
+    field = getattr(registry.DISTURBANCES[kind].load(), "amplitude_field", "")
+    return str(field) or None
 
 
 @dataclass(frozen=True)
@@ -139,7 +163,7 @@ class Parameter:
 
     def _apply_disturbance(self, data: dict[str, Any], value: Any) -> None:
         table = data["disturbance"]
-        name = AMPLITUDE_FIELDS.get(table.get("type", "none"))
+        name = amplitude_field(table.get("type", "none"))
         if name is None or name not in table:
             raise SweepError(self.name, f"disturbance {table.get('type')!r} has no amplitude")
         amp = table[name]
@@ -218,13 +242,16 @@ class _ParameterBuilder:
     ) -> list[Parameter]:
         where = "parameters." + ".".join(parts)
         root = parts[0]
-        if root not in SCENARIO_TABLES:
+        tables = scenario_tables()
+        if root not in tables:
             raise SweepError(
                 where,
-                f"{root!r} is not a scenario table; valid tables: {', '.join(SCENARIO_TABLES)}",
+                f"{root!r} is not a scenario table; valid tables: {', '.join(tables)}",
                 value=root,
-                valid=SCENARIO_TABLES,
+                valid=tables,
             )
+        if root not in self.data:
+            self.data[root] = _defaults(root)
         if parts == ("control", "seed"):
             raise SweepError(where, "each run's seed is set from (sweep.seed, sample id)")
         dist = None if spec is None else parse_distribution(spec, where)
@@ -245,7 +272,7 @@ class _ParameterBuilder:
         self, parts: tuple[str, ...], dist: Distribution | None, constant: Any, where: str
     ) -> Parameter:
         kind = self.data["disturbance"].get("type", "none")
-        if kind not in AMPLITUDE_FIELDS:
+        if amplitude_field(kind) is None:
             raise SweepError(
                 where, f"the base scenario's disturbance is {kind!r}: no amplitude to scale"
             )
@@ -359,3 +386,17 @@ class _ParameterBuilder:
                     "the bodies it covers have different base factors: give the mean",
                 )
         return out
+
+
+def _defaults(table: str) -> dict[str, Any]:
+    """A member table the base scenario leaves out, as its member's defaults (if any)."""
+    owner = registry.table_owner(table)
+    if owner is None:
+        return {}
+    params = getattr(registry.FAMILIES[owner[0]][owner[1]].load(), "Params", None)
+    if params is None:
+        return {}
+    value = params()
+    return {
+        f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value) if f.init
+    }

@@ -10,9 +10,11 @@ import os
 import socket
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
+from .. import registry
+from ..registry import Entry
 from ..scenario import scenario_from_dict
 from .metrics import run_metrics
 from .values import plain
@@ -32,6 +34,8 @@ class RunTask:
         values: Column -> sampled value.
         scenario: The scenario as plain tables (without ``source``).
         source: The base scenario file (relative paths in it resolve from its folder).
+        members: The registry's members added at run time where the task was made
+            (:func:`dffsm.registry.added`), registered again where it runs.
     """
 
     run_id: str
@@ -41,6 +45,7 @@ class RunTask:
     values: Mapping[str, Any]
     scenario: Mapping[str, Any]
     source: str = ""
+    members: tuple[tuple[str, Entry], ...] = field(default_factory=registry.added)
 
 
 def execute(task: RunTask) -> dict[str, Any]:
@@ -60,6 +65,7 @@ def execute(task: RunTask) -> dict[str, Any]:
     status, error, diverged_at, result = "ok", None, None, None
     start = time.perf_counter()
     try:
+        registry.restore(task.members)
         scenario = scenario_from_dict(task.scenario, task.source)
         result = simulate(scenario)
     except SimulationDiverged as exc:

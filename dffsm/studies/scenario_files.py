@@ -10,6 +10,7 @@ from typing import Any
 from ..exceptions import DffsmError
 from ..files import make_folder, write_atomic
 from ..scenario import Scenario
+from ..scenario.members import spec_keys
 from .values import plain
 
 __all__ = ["export_record", "robot_path", "write_scenario", "write_worst"]
@@ -58,8 +59,7 @@ def _absolute_plugins(tables: dict[str, Any], source: str) -> None:
     if not source:
         return
     base = Path(source).parent
-    keys = (("control", "controller"), ("control", "observer"), ("adsc", "adaptive_law"))
-    for table, key in keys:
+    for table, key in spec_keys(tables):
         spec = tables.get(table, {}).get(key)
         if not isinstance(spec, str) or ":" not in spec:
             continue

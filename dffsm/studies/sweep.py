@@ -21,7 +21,7 @@ from .driver import SweepReport, run_sweep, run_sweep_command
 from .errors import SweepError
 from .executors import Executor
 from .metrics import RANK_METRIC, TIMING_COLUMNS, run_metrics
-from .parameters import AMPLITUDE_FIELDS, SCALE_TABLES, SCENARIO_TABLES, Parameter, robot_bodies
+from .parameters import SCALE_TABLES, Parameter, amplitude_field, robot_bodies, scenario_tables
 from .records import export_run
 from .runs import RunTask, execute
 from .scenario_files import write_scenario
@@ -29,11 +29,9 @@ from .spec import SWEEP_KEYS, SweepSpec, load_sweep, sample_seed, sweep_from_dic
 from .table import load_table
 
 __all__ = [
-    "AMPLITUDE_FIELDS",
     "DISTRIBUTIONS",
     "RANK_METRIC",
     "SCALE_TABLES",
-    "SCENARIO_TABLES",
     "SWEEP_KEYS",
     "TIMING_COLUMNS",
     "Distribution",
@@ -46,12 +44,14 @@ __all__ = [
     "execute",
     "export_run",
     "load_sweep",
+    "amplitude_field",
     "load_table",
     "robot_bodies",
     "run_metrics",
     "run_sweep",
     "run_sweep_command",
     "sample_seed",
+    "scenario_tables",
     "sweep_from_dict",
     "write_scenario",
 ]

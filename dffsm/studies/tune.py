@@ -13,7 +13,7 @@ only controller, else the scenario's.
 
 from __future__ import annotations
 
-from .controllers import GAIN_TABLES
+from .controllers import all_gain_tables
 from .errors import TuneError
 from .gains import TunedParameter, resolve_parameters
 from .objective import FAILED_COST, TORQUE_WEIGHT, plant_spec, run_cost
@@ -21,7 +21,7 @@ from .search import TuneResult, tune, tune_command
 
 __all__ = [
     "FAILED_COST",
-    "GAIN_TABLES",
+    "all_gain_tables",
     "TORQUE_WEIGHT",
     "TuneError",
     "TuneResult",

@@ -1,8 +1,8 @@
 """Task-space controllers for free-floating dual-arm robots, behind one base class.
 
-The members are imported on first use: :mod:`dffsm.control.compiled` needs
-:class:`Controller` (from ``.base``) while the built-ins need the compiled
-form, so importing them all here would be a cycle.
+The members are imported on first use, so the interface (``.base``) costs no
+numba, and :mod:`dffsm.control.compiled`, which the members build on, can
+import it.
 """
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ from typing import TYPE_CHECKING
 from ..._lazy import lazy_getattr
 
 if TYPE_CHECKING:
-    from .adsc import AdscController, AdscGains
-    from .base import Controller
-    from .ct_pd import ComputedTorqueGains, ComputedTorquePD
+    from .adsc import AdscController, AdscGains  # noqa: F401 - for type checkers
+    from .base import Controller  # noqa: F401 - for type checkers
+    from .ct_pd import ComputedTorqueGains, ComputedTorquePD  # noqa: F401 - for type checkers
 
 _LAZY = {
     "AdscController": ".adsc",
@@ -24,13 +24,7 @@ _LAZY = {
     "Controller": ".base",
 }
 
-__all__ = [
-    "AdscController",
-    "AdscGains",
-    "ComputedTorqueGains",
-    "ComputedTorquePD",
-    "Controller",
-]
+__all__ = sorted(_LAZY)
 
 
 __getattr__ = lazy_getattr(__name__, _LAZY, globals())

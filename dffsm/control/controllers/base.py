@@ -1,22 +1,26 @@
 """The interface every controller implements, built-in or a user's plug-in.
 
-A plug-in is a subclass of :class:`Controller` in a file of one's own, named
-in a scenario as ``controller = "path/to/file.py:Class"`` (relative to the
-scenario file) or ``"package.module:Class"``. It is made as
-``Class(robot, reference, period, **params)`` with the keys of the
-scenario's ``[controller_params]`` table, then :meth:`~Controller.reset` on
-the first reading and :meth:`~Controller.step` at every tick. See
-``docs/architecture.md`` and ``examples/``.
+Built-ins and plug-ins are made alike: ``Class(robot, reference, period,
+**params)`` with the keys of the class's own scenario table
+(:attr:`Controller.params_table`; a plug-in's is ``[controller_params]``), read
+into :attr:`Controller.Params` when the class declares that dataclass, then
+:meth:`~Controller.reset` on the first reading and :meth:`~Controller.step` at
+every tick. A plug-in is a subclass in a file of one's own, named in a scenario
+as ``controller = "path/to/file.py:Class"`` (relative to the scenario file) or
+``"package.module:Class"``. See ``docs/extending.md`` and ``examples/``.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
 
+from ... import registry
 from ...measurement import Measurement
+from ...params import member_fields
 from ..hooks import CompiledHooks
 
 __all__ = ["Controller"]
@@ -33,12 +37,37 @@ class Controller(CompiledHooks, ABC):
     #: Registry name (``"adsc-smdo"``, ``"ct-pd"``, ...), or the plug-in's spec.
     name: str = ""
     #: The scenario table whose keys are the constructor's keyword parameters.
-    params_table: ClassVar[str] = "controller_params"
+    params_table: ClassVar[str] = registry.CONTROLLERS.plugin_table
+    #: The dataclass those keys are read into (None: any keywords the constructor takes).
+    Params: ClassVar[type | None] = None
     #: Whether the controller takes a disturbance observer (``observer=`` keyword).
     uses_observer: ClassVar[bool] = False
 
     robot: Any
     h: float
+
+    @classmethod
+    def gain_tables(cls, options: Mapping[str, Any]) -> tuple[str, ...]:
+        """The scenario tables whose numbers this controller's behaviour depends on.
+
+        The tuner varies their keys. By default: the class's own table and the
+        tables of the members its ``Params`` name (an adaptive law's, say).
+
+        Args:
+            options: The registry entry's options for the name being tuned.
+
+        Returns:
+            The table names.
+        """
+        tables = [cls.params_table]
+        if cls.Params is not None:
+            for name, family in member_fields(cls.Params).items():
+                default = getattr(cls.Params, name)
+                member, _ = registry.resolve(family, default)
+                table = getattr(member, "params_table", "")
+                if table and table not in tables:
+                    tables.append(table)
+        return tuple(tables)
 
     @abstractmethod
     def reset(self, measurement: Measurement) -> None:

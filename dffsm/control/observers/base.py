@@ -1,9 +1,10 @@
 """The interface every disturbance observer implements, built-in or a user's plug-in.
 
-A plug-in is a subclass of :class:`Observer` named in a scenario as
-``[control] observer = "path/to/file.py:Class"`` (or ``"package.module:Class"``),
-made as ``Class(robot, reference, period, **params)`` with the keys of the
-scenario's ``[observer_params]`` table.
+Built-ins and plug-ins are made alike: ``Class(robot, reference, period,
+**params)`` with the keys of the class's own scenario table (:attr:`Observer.params_table`;
+a plug-in's is ``[observer_params]``), read into :attr:`Observer.Params` when the
+class declares that dataclass. A plug-in is named in a scenario as
+``[control] observer = "path/to/file.py:Class"`` (or ``"package.module:Class"``).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ... import registry
 from ..hooks import CompiledHooks
 
 __all__ = ["Observer"]
@@ -22,7 +24,9 @@ class Observer(CompiledHooks, ABC):
     """Estimates ``delta`` in ``M0* ddq + C0* dq = tau + delta`` from joint rates."""
 
     #: The scenario table whose keys are the constructor's keyword parameters.
-    params_table: ClassVar[str] = "observer_params"
+    params_table: ClassVar[str] = registry.OBSERVERS.plugin_table
+    #: The dataclass those keys are read into (None: any keywords the constructor takes).
+    Params: ClassVar[type | None] = None
 
     @abstractmethod
     def reset(self, dq: np.ndarray) -> None:

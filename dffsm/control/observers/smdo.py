@@ -13,25 +13,62 @@ Integrated with forward Euler at the control rate.
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import asdict, dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..._jit import njit
 from ...exceptions import DffsmError
 from ...numerics.linalg import cholesky_into, cholesky_solve_into
-from ...params import check_non_negative
-from ..compiled import CompiledForm, Tick
+from ...numerics.views import flat
+from ...params import Params, param
+from ..forms import CompiledForm, Scratch
+from ..tick import Tick
 from .base import Observer
 
-__all__ = ["SMDO_GAINS", "SlidingModeObserver", "SmdoGains", "coriolis_bound", "smdo_step"]
+__all__ = [
+    "Gains",
+    "SlidingModeObserver",
+    "SmdoGains",
+    "State",
+    "Work",
+    "coriolis_bound",
+    "smdo_compiled_step",
+    "smdo_step",
+]
 
-#: The observer's gain vector, in order; :data:`LAMBDA_1` ... :data:`C_0` index it.
-SMDO_GAINS = ("lambda_1", "lambda_2", "lambda_3", "lambda_4", "beta_d", "c_0")
-LAMBDA_1, LAMBDA_2, LAMBDA_3, LAMBDA_4, BETA_D, C_0 = range(len(SMDO_GAINS))
+
+class Gains(NamedTuple):
+    """The gains the compiled step reads (:class:`SmdoGains`, ``c_0`` resolved)."""
+
+    lambda_1: float
+    lambda_2: float
+    lambda_3: float
+    lambda_4: float
+    beta_d: float
+    c_0: float
+
+
+class State(NamedTuple):
+    """The observer's state: the estimate first, then the auxiliary system's."""
+
+    #: ``delta_hat`` (n) [N m].
+    delta_hat: np.ndarray
+    #: ``xi_dot`` (n) [rad/s].
+    xi_dot: np.ndarray
+    #: ``s_hat`` (n) [rad/s].
+    s_hat: np.ndarray
+
+
+class Work(NamedTuple):
+    """Scratch of one step."""
+
+    #: The Cholesky factor of ``M0`` (n x n, flat).
+    L: Scratch
+    #: The two right-hand sides ``M0 xi_ddot``, ``M0 s_hat_dot`` (n x 2, flat).
+    rr: Scratch
 
 
 @njit(cache=True, inline="always")
@@ -41,7 +78,7 @@ def smdo_step(
     C: np.ndarray,
     tau: np.ndarray,
     h: float,
-    g: np.ndarray,
+    g: Gains,
     state: tuple[np.ndarray, np.ndarray, np.ndarray],
     L: np.ndarray,
     rr: np.ndarray,
@@ -55,7 +92,7 @@ def smdo_step(
         C: Nominal reduced Coriolis matrix, flat (n x n).
         tau: Torque applied over the period (n) [N m].
         h: Period [s].
-        g: Gains, ordered as :data:`SMDO_GAINS`.
+        g: Gains.
         state: ``(xi_dot, s_hat, delta_hat)``, updated.
         L: Scratch (>= n * n).
         rr: Scratch (2n): the two right-hand sides ``M0 xi_ddot``, ``M0 s_hat_dot``.
@@ -65,11 +102,11 @@ def smdo_step(
         False if ``M`` is not positive definite (the state is then unchanged).
     """
     xi_dot, s_hat, d_hat = state
-    l1 = g[LAMBDA_1]
+    l1 = g.lambda_1
     nrm = 0.0
     for i in range(n):
         nrm += dq[i] * dq[i]
-    lam0 = g[C_0] * math.sqrt(nrm)
+    lam0 = g.c_0 * math.sqrt(nrm)
     if not cholesky_into(M, L, n):
         return False
     for i in range(n):
@@ -91,38 +128,29 @@ def smdo_step(
         xi_dot[i] = xi_dot[i] + h * rr[i * 2 + 0]
         s_hat[i] = s_hat[i] + h * rr[i * 2 + 1]
         d_hat[i] = d_hat[i] + h * (
-            g[LAMBDA_2] * s_err + g[LAMBDA_3] * sigma + (g[BETA_D] + g[LAMBDA_4]) * ssig
+            g.lambda_2 * s_err + g.lambda_3 * sigma + (g.beta_d + g.lambda_4) * ssig
         )
     return True
 
 
 @njit(cache=True, inline="always")
 def smdo_compiled_step(
-    tick: Tick,
-    gains: np.ndarray,
-    tables: np.ndarray,
-    state: np.ndarray,
-    work: np.ndarray,
-    tau: np.ndarray,
+    tick: Tick, gains: Gains, tables: tuple[()], state: State, work: Work, tau: np.ndarray
 ) -> int:
     """The observer's compiled step (:mod:`dffsm.control.compiled`): :func:`smdo_step`.
-
-    ``state`` is ``[delta_hat, xi_dot, s_hat]`` (n each), ``work`` the
-    Cholesky factor (n x n) and the two right-hand sides (2n).
 
     Returns:
         0, or 1 if ``M0`` is not positive definite.
     """
-    n, nb = tick.sizes[2], tick.sizes[4]
-    st = (state[n : 2 * n], state[2 * n : 3 * n], state[:n])
-    ok = smdo_step(tick.v[nb:], tick.M, tick.C, tau, tick.h, gains, st, work[: n * n],
-                   work[n * n : n * n + 2 * n], n)  # fmt: skip
+    n = tick.sizes.n
+    ok = smdo_step(tick.dq, flat(tick.M), flat(tick.C), tau, tick.h, gains,
+                   (state.xi_dot, state.s_hat, state.delta_hat), work.L, work.rr, n)  # fmt: skip
     return 0 if ok else 1
 
 
 @dataclass(frozen=True)
-class SmdoGains:
-    """Gains of the sliding-mode observer.
+class SmdoGains(Params):
+    """Gains of the sliding-mode observer (``[observer]``).
 
     Attributes:
         lambda_1: Sliding gain on ``sgn(s~)`` [N m].
@@ -130,66 +158,51 @@ class SmdoGains:
         lambda_3: Gain on the equivalent injection ``sigma`` [1/s].
         lambda_4: Extra switching gain beyond ``beta_d`` [N m/s].
         beta_d: Bound on ``||delta_dot||`` [N m/s].
-        c_0: Bound ``||C0(q, dq)|| <= c_0 ||dq||`` [kg m^2]; ``lambda_0 = c_0 ||dq||``.
+        c_0: Bound ``||C0(q, dq)|| <= c_0 ||dq||`` [kg m^2]; ``lambda_0 = c_0 ||dq||``;
+            0: sampled from the model (:func:`coriolis_bound`).
     """
 
-    lambda_1: float = 0.01
-    lambda_2: float = 1.5e-3
-    lambda_3: float = 1e-3
-    lambda_4: float = 2e-3
-    beta_d: float = 5e-3
-    c_0: float = 0.0
+    table = "observer"
+    what = "observer gains"
 
-    def __post_init__(self) -> None:
-        """Reject negative gains."""
-        names = ("lambda_1", "lambda_2", "lambda_3", "lambda_4", "beta_d", "c_0")
-        check_non_negative(self, "observer", names, "observer gains")
+    lambda_1: float = param(0.01, unit="N m", low=0.0)
+    lambda_2: float = param(1.5e-3, unit="N m s/rad/s", low=0.0)
+    lambda_3: float = param(1e-3, unit="1/s", low=0.0)
+    lambda_4: float = param(2e-3, unit="N m/s", low=0.0)
+    beta_d: float = param(5e-3, unit="N m/s", low=0.0)
+    c_0: float = param(0.0, unit="kg m^2", low=0.0)
 
 
 class SlidingModeObserver(Observer):
     """The SMDO with its auxiliary system; state ``xi_dot``, ``s_hat``, ``delta_hat``.
 
+    Made as ``SlidingModeObserver(robot, reference, period, **gains)`` with the
+    keys of :class:`SmdoGains`; ``c_0 = 0`` is sampled from the nominal model.
+
     Args:
-        n: Number of joints.
-        gains: The gains (with ``c_0`` resolved).
+        robot: The nominal robot.
+        reference: The desired paths (unused: the observer sees joint rates only).
+        period: Control period [s].
+        **gains: Keys of :class:`SmdoGains`.
     """
 
     params_table = "observer"
+    Params = SmdoGains
 
-    def __init__(self, n: int, gains: SmdoGains) -> None:
-        """Allocate the state."""
-        self.n = n
-        self.gains = gains
+    def __init__(self, robot: Any, reference: Any, period: float, **gains: float) -> None:
+        """Resolve ``c_0`` and allocate the state."""
+        params = SmdoGains(**gains)
+        if params.c_0 == 0:
+            params = SmdoGains(**{**asdict(params), "c_0": coriolis_bound(robot)})
+        self.n = n = int(robot.n)
+        self.gains = params
+        self.h = float(period)
         self.xi_dot = np.zeros(n)
         self.s_hat = np.zeros(n)
         self.delta_hat = np.zeros(n)
         self._L = np.zeros(n * n)
         self._rr = np.zeros(2 * n)
-        self._g = self.gains_vector()
-
-    @classmethod
-    def from_scenario(cls, scenario: Any, robot: Any) -> SlidingModeObserver:
-        """The observer a scenario's ``[observer]`` gains describe (``c_0 = 0``: from the model).
-
-        Args:
-            scenario: The :class:`~dffsm.scenario.Scenario`.
-            robot: The nominal robot.
-
-        Returns:
-            The observer.
-        """
-        gains = scenario.observer
-        if gains.c_0 == 0:
-            gains = dataclasses.replace(gains, c_0=coriolis_bound(robot))
-        return cls(robot.n, gains)
-
-    def gains_vector(self) -> np.ndarray:
-        """The gains :func:`smdo_step` reads, ordered as :data:`SMDO_GAINS`.
-
-        Returns:
-            The vector.
-        """
-        return np.array([getattr(self.gains, name) for name in SMDO_GAINS])
+        self._g = Gains(**asdict(params))
 
     def reset(self, dq: np.ndarray) -> None:
         """Start with ``s = 0``, ``s_hat = 0``, ``delta_hat = 0``.
@@ -200,7 +213,6 @@ class SlidingModeObserver(Observer):
         self.xi_dot = np.array(dq, dtype=float)
         self.s_hat = np.zeros(self.n)
         self.delta_hat = np.zeros(self.n)
-        self._g = self.gains_vector()  # once a run, not a vector a tick
 
     @property
     def estimate(self) -> np.ndarray:
@@ -223,7 +235,7 @@ class SlidingModeObserver(Observer):
             raise DffsmError("M0 is not positive definite in the observer")
 
     def compiled(self) -> CompiledForm:
-        """:func:`smdo_compiled_step`.
+        """:func:`smdo_compiled_step` on the state as it is.
 
         Returns:
             The form.
@@ -231,18 +243,18 @@ class SlidingModeObserver(Observer):
         n = self.n
         return CompiledForm(
             step=smdo_compiled_step,
-            gains=self.gains_vector(),
-            state=np.concatenate([self.delta_hat, self.xi_dot, self.s_hat]),
-            work=n * n + 2 * n,
+            gains=self._g,
+            state=State(self.delta_hat.copy(), self.xi_dot.copy(), self.s_hat.copy()),
+            work=Work((n * n,), (2 * n,)),
+            outputs={"delta_hat": "delta_hat"},
             failures={1: "M0 is not positive definite in the observer"},
         )
 
-    def set_compiled_state(self, state: np.ndarray) -> None:
+    def set_compiled_state(self, state: State) -> None:
         """Take back ``delta_hat``, ``xi_dot`` and ``s_hat`` (see :meth:`compiled`)."""
-        n = self.n
-        self.delta_hat = np.array(state[:n])
-        self.xi_dot = np.array(state[n : 2 * n])
-        self.s_hat = np.array(state[2 * n : 3 * n])
+        self.delta_hat = np.array(state.delta_hat)
+        self.xi_dot = np.array(state.xi_dot)
+        self.s_hat = np.array(state.s_hat)
 
 
 def coriolis_bound(robot: object, samples: int = 200, seed: int = 0) -> float:

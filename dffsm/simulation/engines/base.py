@@ -8,6 +8,8 @@ subclass of :class:`PlantBase` that implements ``_setup``, ``reset``, ``accel``,
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 import pinocchio as pin
 
@@ -59,6 +61,12 @@ class PlantBase:
         noise_x: Std of the end-effector position noise [m].
         seed: Seed of the measurement noise.
     """
+
+    #: The scenario table of the engine's own parameters (``""``: it has none); its keys
+    #: are passed to the constructor as keywords, after the plant's settings.
+    params_table: ClassVar[str] = ""
+    #: The dataclass of those parameters (None: none).
+    Params: ClassVar[type | None] = None
 
     q: np.ndarray
     v: np.ndarray

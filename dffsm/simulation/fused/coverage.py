@@ -15,7 +15,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from ...control.compiled import theta_width
+from ...control.compiled import output_width
 from ...control.controllers.base import Controller
 from ...control.hooks import CompiledHooks
 from ...control.observers.base import Observer
@@ -104,7 +104,7 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         return "the true and nominal robots differ in structure (tree, end effectors or task)"
     if plant.ee_tables is None:
         return "the plant's task is not an end-effector position task on revolute joints"
-    sizes = shape_sizes(plant, robot, theta_width(controller.compiled()))
+    sizes = shape_sizes(plant, robot, output_width(controller.compiled()))
     for name, bits in f.SHAPE_FIELDS:
         if sizes[name] >= 1 << bits:
             return f"{name} = {sizes[name]} is beyond the fused loop's {bits}-bit shape field"

@@ -17,14 +17,16 @@ import numba
 import numpy as np
 
 from ..._jit import njit
-from ...control.compiled import Tick, TickSizes
+from ...control.tick import Tick, TickSizes
 from ...model.elimination import base_elimination_into, reduced_coriolis_into
 from ...model.forward_kinematics import FREE_FLYER_ROOT, rotations_into, task_positions_into
 from ...model.jhat import frame_jacobian_into
 from ...numerics.lie import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from ...numerics.rk4 import rk4_combine_into, rk4_stage_into
+from ...numerics.views import view
 from ..engines.base import MAX_SPEED
 from .layout import (
+    DHAT_OFF,
     DT,
     EXACT_QV,
     F_A,
@@ -504,13 +506,26 @@ def tick_inputs(
         rotations_into(qm, iregion(I, I_KIND_NOM), iregion(I, I_PARENT_NOM),
                        iregion(I, I_IQ_NOM), region(F, I, F_PLACE_NOM),
                        region(F, I, F_AXIS_NOM), R)  # fmt: skip
-    d_hat = region(F, I, F_O_STATE)[:n] if I[OBSERVER] != 0 else region(F, I, F_D_ZERO)
+    d_hat = _estimate(F, I, n)
     h = region(F, I, F_LOOP)[H]
     kr = k + I[TICK0]  # the run's tick: the tables may hold a later chunk of it
+    ref = row(F, I, F_REF, 3 * m, k)
+    vm = region(F, I, F_VM)
     return Tick(
-        kr, kr * h, h, qm, region(F, I, F_VM), region(F, I, F_XM), row(F, I, F_REF, 3 * m, k),
-        T, Mr, Cr, R, Jw, J, d_hat, TickSizes(nq, nv, n, m, nb, nbod, nee, pe, npar),
+        kr, kr * h, h, qm, vm, vm[nb:], region(F, I, F_XM), ref[:m], ref[m : 2 * m],
+        ref[2 * m :], view(T, (nv, n)), view(Mr, (n, n)), view(Cr, (n, n)),
+        view(R, (nbod, 3, 3)), Jw, view(J, (m, n)), d_hat,
+        TickSizes(nq, nv, n, m, nb, nbod, nee, pe, npar),
     )  # fmt: skip
+
+
+@njit(inline="always")
+def _estimate(F: np.ndarray, I: np.ndarray, n: int) -> np.ndarray:  # noqa: E741
+    """The observer's estimate in its state (zeros without an observer)."""
+    if I[OBSERVER] == 0:
+        return region(F, I, F_D_ZERO)
+    o = I[DHAT_OFF]
+    return region(F, I, F_O_STATE)[o : o + n]
 
 
 @njit(inline="always")
@@ -525,8 +540,7 @@ def after_control(F: np.ndarray, I: np.ndarray, shape: int) -> int:  # noqa: E74
     if not _saturate(F, I, tau, n):
         return TAU_NOT_FINITE
     # the log row holds the estimate used for this torque, before the observer moves it
-    d_hat = region(F, I, F_O_STATE)[:n] if I[OBSERVER] != 0 else region(F, I, F_D_ZERO)
-    log(F, I, I[LDHAT], I[TICK], d_hat, n)
+    log(F, I, I[LDHAT], I[TICK], _estimate(F, I, n), n)
     return OK
 
 

@@ -27,6 +27,7 @@ __all__ = ["Buffers", "shape_code", "stage_code"]
     STEPS,  # ticks of the run
     SHARED_R,  # 1 when the reading's body rotations are the controller's too
     THETA_OFF,  # where the controller's logged theta_hat starts in its state
+    DHAT_OFF,  # where the observer's estimate starts in its state
     LOG_EVERY,  # the log keeps every LOG_EVERY-th tick
     LOG_ROWS,  # rows of each log field's block
     TICK0,  # the run's tick at counter 0 (the tables hold a chunk of a long run)
@@ -45,7 +46,7 @@ __all__ = ["Buffers", "shape_code", "stage_code"]
     TICK,
     SUBSTEP,
     NSCALARS,
-) = range(25)
+) = range(26)
 
 # ---- float regions of F (offset, length at I[NSCALARS + 2 r]) ------------------
 FLOAT_REGIONS = (

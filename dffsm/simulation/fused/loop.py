@@ -14,8 +14,8 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from ...control.compiled import CompiledForm, check_step, compile_error_summary, theta_width
 from ...control.controllers.base import Controller
+from ...control.forms import FormLayout, check_step, compile_error_summary
 from ...control.observers.base import Observer
 from ...exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
 from ...measurement import Measurement
@@ -149,24 +149,24 @@ class FusedLoop:
         oform = self.observer.compiled() if self.observer is not None else None
         if form is None or (self.observer is not None and oform is None):
             raise UnsupportedRunError("a compiled form went missing")  # unsupported() said yes
-        check_step(type(controller).__name__, form.step)
-        if oform is not None:
-            check_step(type(self.observer).__name__, oform.step)
-        self.forms = (form, oform)
+        #: The controller's and the observer's forms, laid out.
+        self.layouts = (
+            _laid_out(type(controller).__name__, form),
+            None if oform is None else _laid_out(type(self.observer).__name__, oform),
+        )
         #: The nominal model and the loop's own Pinocchio data for it.
         self.nominal = (robot.model, robot.model.createData())
         self.steps, self.h = steps, float(period)
-        sizes = shape_sizes(plant, robot, theta_width(form))
+        theta = self.layouts[0].leaf("state", form.outputs.get("theta_hat", ""))
+        sizes = shape_sizes(plant, robot, 0 if theta is None else theta.size)
         #: The shape code every kernel call passes.
         self.shape = f.shape_code(sizes)
-        #: The control kernel composed for the controller's and the observer's steps.
-        self._control_kernel = compose.control_kernel(
-            form.step, None if oform is None else oform.step, form.needs
-        )
+        #: The control kernel composed for the controller's and the observer's forms.
+        self._control_kernel = compose.control_kernel(*self.layouts)
         if ref.shape != (steps, 3 * robot.m):
             raise ShapeError("ref", (steps, 3 * robot.m), ref.shape)
         self.cols, self.cols_width = _log_columns(sizes)
-        self.F, self.I, self._where = self._buffers(plant, robot, ref, sizes, form, oform).build()
+        self.F, self.I, self._where = self._buffers(plant, robot, ref, sizes).build()
         self._entries: dict[str, Callable[..., Any]] = {}
         #: How long the last kernel lookup took [s] (a compile, the first time a shape runs).
         self.kernels_s = 0.0
@@ -178,8 +178,6 @@ class FusedLoop:
         robot: Any,
         ref: np.ndarray,
         sizes: dict[str, int],
-        form: CompiledForm,
-        oform: CompiledForm | None,
     ) -> f.Buffers:
         """The regions of the buffer, filled from the plant, the robot and the forms."""
         nq, nv, n, m, nb, nbod, nee = (sizes[key] for key in ("nq", "nv", "n", "m", "nb",
@@ -197,10 +195,12 @@ class FusedLoop:
             for a, b in zip((kind_n, parent_n, iq_n, place_n, axis_n),
                             (kind_t, parent_t, iq_t, place_t, axis_t), strict=True)
         )  # fmt: skip
-        theta = form.outputs.get("theta_hat", slice(0, 0))
+        c, o = self.layouts
+        theta = c.leaf("state", c.form.outputs.get("theta_hat", ""))
+        dhat = None if o is None else o.leaf("state", o.form.outputs.get("delta_hat", ""))
         scalars = {
             f.SUB: plant.substeps,
-            f.OBSERVER: int(oform is not None),
+            f.OBSERVER: int(o is not None),
             f.SATURATE: int(plant.torque_limit is not None),
             f.EXACT_QV: int(sq == 0 and sv == 0),
             f.NOISE_W: width,
@@ -209,13 +209,13 @@ class FusedLoop:
             # exact joint readings and the same joint frames: the controller's body
             # rotations are the ones the reading of x has just computed
             f.SHARED_R: int(sq == 0 and same_joints),
-            f.THETA_OFF: theta.start or 0,
+            f.THETA_OFF: 0 if theta is None else theta.offset,
+            f.DHAT_OFF: 0 if dhat is None else dhat.offset,
             f.LOG_EVERY: self.log_every,
             f.LOG_ROWS: self.log_rows,
             f.TICK0: 0,
             **{getattr(f, "L" + key): col for key, col in self._log_scalars().items()},
         }
-        oform = oform or CompiledForm(step=None)
         limit = 0.0 if plant.torque_limit is None else plant.torque_limit
         b = f.Buffers(scalars)
         tabulated = plant.disturbance_table
@@ -245,9 +245,7 @@ class FusedLoop:
             "R": np.zeros(nbod * 9), "P": np.zeros(nbod * 3), "xt": np.zeros(m),
             "CT": np.zeros(nv * n), "A": np.zeros(nb * nb), "Lb": np.zeros(nb * nb),
             "Jf": np.zeros(m * nv), "J": np.zeros(m * n), "pf": np.zeros(nee * 3),
-            "c_gains": form.gains, "c_state": form.state, "c_work": np.zeros(max(form.work, 1)),
-            "o_gains": oform.gains, "o_state": oform.state,
-            "o_work": np.zeros(max(oform.work, 1)),
+            **_form_regions("c", c), **_form_regions("o", o),
             "ref": ref, "dist": dist,
             # the draws of every tick, in the order PlantBase.measure makes them
             "noise": plant.rng.standard_normal((steps, width)) if width else np.zeros(steps),
@@ -257,7 +255,7 @@ class FusedLoop:
             "kind_nom": kind_n, "parent_nom": parent_n, "iq_nom": iq_n,
             "kind_true": kind_t, "parent_true": parent_t, "iq_true": iq_t,
             "ee_body": ee_body, "support": support_table(robot.model, ee_body),
-            "c_tables": form.tables, "o_tables": oform.tables,
+            "c_tables": _tables(c), "o_tables": _tables(o),
         }  # fmt: skip
         return b
 
@@ -288,24 +286,24 @@ class FusedLoop:
         """Copy the controller's and observer's forms (after their ``reset``) into the buffer.
 
         Raises:
-            DffsmError: If a form's step or sizes changed since the loop was laid out.
+            DffsmError: If a form's step or layout changed since the loop was laid out.
         """
         owners = (self.controller, self.observer)
-        for owner, old, prefix in zip(owners, self.forms, ("c", "o"), strict=True):
+        for owner, old, prefix in zip(owners, self.layouts, ("c", "o"), strict=True):
             if owner is None or old is None:
                 continue
-            new = owner.compiled()
-            if new is None or new.step is not old.step or new.work != old.work or any(
-                a.size != b.size for a, b in zip((new.gains, new.tables, new.state),
-                                                  (old.gains, old.tables, old.state), strict=True)
-            ):  # fmt: skip
+            new_form = owner.compiled()
+            new = None if new_form is None else _laid_out(type(owner).__name__, new_form)
+            if new is None or new.form.step is not old.form.step or not new.same_as(old):
                 raise DffsmError(
-                    f"{type(owner).__name__}.compiled() changed its step or sizes after reset(); "
-                    "a run needs the same layout throughout"
+                    f"{type(owner).__name__}.compiled() changed its step or layout after "
+                    "reset(); a run needs the same layout throughout"
                 )
-            self.view(f"{prefix}_gains")[: new.gains.size] = new.gains
-            self.view(f"{prefix}_state")[: new.state.size] = new.state
-            self.region_int(f"{prefix}_tables")[: new.tables.size] = new.tables
+            for part, region in (("gains", "gains"), ("state", "state")):
+                buf = new.buffer(part)
+                self.view(f"{prefix}_{region}")[: buf.size] = buf
+            tables = new.buffer("tables")
+            self.region_int(f"{prefix}_tables")[: tables.size] = tables
 
     def warm_up(self) -> None:
         """Compile or load (numba's disk cache) each kernel for the arrays this run passes.
@@ -369,7 +367,7 @@ class FusedLoop:
                 raises the same).
         """
         t = done * self.h
-        form, oform = self.forms
+        form, oform = (None if lay is None else lay.form for lay in self.layouts)
         if status == k.OK:
             return None
         if status == k.TAU_NOT_FINITE:
@@ -515,28 +513,36 @@ class FusedLoop:
         every = max(self.steps // 100, 1)
         status = k.OK
         done = 0
-        for tick in range(self.steps if ticks is None else min(ticks, self.steps)):
-            status = model_k(F, crba(nom, nd, qm), shape)
-            if status:
-                break
-            status = control_k(F, coriolis(nom, nd, qm, nu), Jw, shape)
-            if status:
-                break
-            if sub > 1:  # the test, not an empty range, in the common one-substep case
-                for _ in range(sub - 1):
-                    stage_0(F, aba(tm, td, q, v, fs), code_0)
-                    stage_1(F, aba(tm, td, qs, vs, fs), code_1)
-                    stage_2(F, aba(tm, td, qs, vs, fs), code_2)
-                    finish_k(F, aba(tm, td, qs, vs, fs), shape)
-            stage_0(F, aba(tm, td, q, v, fs), code_0)
-            stage_1(F, aba(tm, td, qs, vs, fs), code_1)
-            stage_2(F, aba(tm, td, qs, vs, fs), code_2)
-            status = finish_k(F, aba(tm, td, qs, vs, fs), shape)
-            done = tick + 1
-            if status:
-                break
-            if progress is not None and tick % every == 0:
-                progress(tick)
+        try:
+            for tick in range(self.steps if ticks is None else min(ticks, self.steps)):
+                status = model_k(F, crba(nom, nd, qm), shape)
+                if status:
+                    break
+                status = control_k(F, coriolis(nom, nd, qm, nu), Jw, shape)
+                if status:
+                    break
+                if sub > 1:  # the test, not an empty range, in the common one-substep case
+                    for _ in range(sub - 1):
+                        stage_0(F, aba(tm, td, q, v, fs), code_0)
+                        stage_1(F, aba(tm, td, qs, vs, fs), code_1)
+                        stage_2(F, aba(tm, td, qs, vs, fs), code_2)
+                        finish_k(F, aba(tm, td, qs, vs, fs), shape)
+                stage_0(F, aba(tm, td, q, v, fs), code_0)
+                stage_1(F, aba(tm, td, qs, vs, fs), code_1)
+                stage_2(F, aba(tm, td, qs, vs, fs), code_2)
+                status = finish_k(F, aba(tm, td, qs, vs, fs), shape)
+                done = tick + 1
+                if status:
+                    break
+                if progress is not None and tick % every == 0:
+                    progress(tick)
+        except IndexError as exc:  # only with DFFSM_BOUNDSCHECK=1: a step ran past a field
+            self._write_back(done)
+            names = " or ".join(type(o).__name__ for o in (self.controller, self.observer) if o)
+            raise DffsmError(
+                f"the compiled step of {names} indexed past an array at t={done * self.h:g} s: "
+                f"{exc} (a field of its form declared too small?)"
+            ) from exc
         self._write_back(done)
         return done, status
 
@@ -546,10 +552,10 @@ class FusedLoop:
         plant.t = plant.t + done * self.h
         plant.q = self.view("q").copy()
         plant.v = self.view("v").copy()
-        form, oform = self.forms
-        self.controller.set_compiled_state(self.view("c_state")[: form.state.size].copy())
-        if self.observer is not None and oform is not None:
-            self.observer.set_compiled_state(self.view("o_state")[: oform.state.size].copy())
+        c, o = self.layouts
+        self.controller.set_compiled_state(_state_of(c, self.view("c_state")))
+        if self.observer is not None and o is not None:
+            self.observer.set_compiled_state(_state_of(o, self.view("o_state")))
 
     def columns(self, done: int) -> dict[str, Any]:
         """The log's rows of the first ``done`` ticks, as views of the buffer (no copies).
@@ -601,3 +607,25 @@ class FusedLoop:
         self.set_counters(self.F, 0, 0)
         self.I[f.TICK0] = tick0
         self._entries["measure_kernel"](self.F, self.I, 0, self.shape)
+
+
+def _laid_out(owner: str, form: Any) -> FormLayout:
+    """A form, checked and laid out (a bad declaration refused before the first tick)."""
+    check_step(owner, form.step, form)
+    return FormLayout(owner, form)
+
+
+def _form_regions(prefix: str, layout: FormLayout | None) -> dict[str, np.ndarray]:
+    """A form's float regions: its gains, its state and its scratch."""
+    if layout is None:
+        return {f"{prefix}_{part}": np.zeros(1) for part in ("gains", "state", "work")}
+    return {f"{prefix}_{part}": layout.buffer(part) for part in ("gains", "state", "work")}
+
+
+def _tables(layout: FormLayout | None) -> np.ndarray:
+    return np.zeros(1, dtype=np.int64) if layout is None else layout.buffer("tables")
+
+
+def _state_of(layout: FormLayout, region: np.ndarray) -> Any:
+    """A copy of a form's state, as its named tuple, from the loop's buffer."""
+    return layout.part_views("state", np.array(region))

@@ -1,9 +1,11 @@
-"""Scenario files: TOML into frozen, validated dataclasses.
+"""Scenario files: TOML into a validated :class:`~dffsm.scenario.Scenario`.
 
 A scenario names the robot, the true plant's deviation from it, the start,
-the paths, the disturbance, the controller and observer gains and the run
-length. Every table accepts only its own keys; an unknown key is reported with
-the valid ones, a bad value with the rule it breaks. See ``sims/paper.toml``.
+the paths, the disturbance, the controller and its observer, and the run
+length. The core tables are read here (:mod:`dffsm.scenario.tables`); the
+members' tables through the registry (:mod:`dffsm.scenario.members`). Every
+table accepts only its own keys; an unknown key is reported with the valid
+ones, a bad value with the rule it breaks. See ``sims/paper.toml``.
 """
 
 from __future__ import annotations
@@ -14,54 +16,26 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from . import disturbances, registry
-from .control.controllers.adsc import AdscGains
-from .control.controllers.ct_pd import ComputedTorqueGains
-from .control.observers.smdo import SmdoGains
-from .exceptions import InvalidOptionError
-from .params import MAX_LENGTH, MAX_TIME
-from .scenario_config import (
-    CONTROLLERS,
-    DISTURBANCES,
-    ENGINES,
-    PARAM_TABLES,
-    PATHS,
-    TOP_LEVEL,
+from .. import registry
+from ..exceptions import ScenarioError
+from ..params import MAX_LENGTH, MAX_TIME, build_table, is_finite_number
+from ..toml_files import TomlError, read_toml
+from .members import check_members, read_disturbance, read_paths, read_tables
+from .tables import (
+    CORE_TABLES,
     ControlConfig,
     InitialConfig,
-    LockedJoints,
     PlantConfig,
     RobotConfig,
     Scale,
     Scenario,
-    ScenarioError,
-    TorqueLimit,
-    build_table,
-    freeze,
-    is_finite_number,
 )
-from .toml_files import TomlError, read_toml
 
-# The tables' dataclasses live in scenario_config; they stay importable from here.
 __all__ = [
-    "CONTROLLERS",
-    "DISTURBANCES",
-    "ENGINES",
     "JOINT_GUESS_BOUND",
     "MOTION_LAYOUTS",
-    "PATHS",
     "RK4_STEP_RANGE",
     "SCALE_RANGE",
-    "TOP_LEVEL",
-    "ControlConfig",
-    "InitialConfig",
-    "LockedJoints",
-    "PlantConfig",
-    "RobotConfig",
-    "Scale",
-    "Scenario",
-    "ScenarioError",
-    "TorqueLimit",
     "check_control",
     "check_initial_motion",
     "check_rk4_step",
@@ -130,14 +104,6 @@ def check_initial_motion(table: Any, root: str | None) -> None:
             )
 
 
-def _check_spec(where: str, kind: str, spec: str, extra: tuple[str, ...] = ()) -> None:
-    """A registered name (or one of ``extra``) or a plug-in spec; else the valid choices."""
-    if spec in extra or spec in registry.FAMILIES[kind] or registry.is_plugin_spec(spec):
-        return
-    valid = [*extra, *registry.names(kind), "path/to/file.py:Class", "package.module:Class"]
-    raise ScenarioError(where, str(InvalidOptionError(kind.replace(" ", "_"), spec, valid)))
-
-
 def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
     """Validate a scenario given as nested tables.
 
@@ -151,34 +117,13 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     Raises:
         ScenarioError: On an unknown key, a bad value or a missing table.
     """
-    for key in data:
-        if key not in TOP_LEVEL:
-            raise ScenarioError(key, f"unknown table; valid tables: {', '.join(TOP_LEVEL)}")
+    if not isinstance(data, Mapping):
+        raise ScenarioError(source, f"a scenario is a set of tables, not {type(data).__name__}")
     robot = build_table(RobotConfig, data.get("robot", {}), "robot")
     plant = build_table(PlantConfig, data.get("plant", {}), "plant")
     check_initial_motion(data.get("initial", {}), robot.root)
     initial = build_table(InitialConfig, data.get("initial", {}), "initial")
     control = build_table(ControlConfig, data.get("control", {}), "control")
-    adsc = build_table(AdscGains, data.get("adsc", {}), "adsc")
-    observer = build_table(SmdoGains, data.get("observer", {}), "observer")
-    ct_pd = build_table(ComputedTorqueGains, data.get("ct_pd", {}), "ct_pd")
-    _check_spec("control.controller", "controller", control.controller)
-    _check_spec("control.observer", "observer", control.observer, ("", "none"))
-    _check_spec("adsc.adaptive_law", "adaptive law", adsc.adaptive_law)
-    moving = any(float(x) != 0.0 for x in (*initial.momentum, *initial.base_velocity))
-    if adsc.adaptive_law == "composite" and moving:
-        # its prediction error assumes a fixed centre of mass (docs/math.md 6 (d))
-        raise ScenarioError(
-            "adsc.adaptive_law",
-            "the composite law assumes zero momentum, but [initial] sets a momentum or base "
-            "velocity; use sigma, e-modification or projection, or start at rest",
-        )
-    params = {}
-    for key in PARAM_TABLES:
-        table = data.get(key, {})
-        if not isinstance(table, Mapping):
-            raise ScenarioError(key, f"expected a table of keyword parameters, got {table!r}")
-        params[key] = {str(k): freeze(v) for k, v in table.items()}
     check_control(control)
     if not isinstance(plant.substeps, int) or plant.substeps < 1:
         raise ScenarioError(
@@ -198,63 +143,42 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     for name in ("noise_q", "noise_v", "noise_x"):
         if getattr(plant, name) < 0:
             raise ScenarioError(f"plant.{name}", f"{getattr(plant, name)!r} must be >= 0")
-    if plant.engine not in ENGINES:
-        raise ScenarioError(
-            "plant.engine",
-            f"{plant.engine!r} is not a simulation engine; choose one of: " + ", ".join(ENGINES),
-        )
-    raw_paths = data.get("paths")
-    if not raw_paths or not isinstance(raw_paths, list):
-        raise ScenarioError("paths", f"{raw_paths!r}: give one [[paths]] table per end effector")
-    paths = []
-    for i, table in enumerate(raw_paths):
-        if not isinstance(table, Mapping):
-            raise ScenarioError(f"paths[{i}]", f"{table!r} is not a table: write [[paths]] ...")
-        table = dict(table)
-        kind = table.pop("type", None)
-        if not isinstance(kind, str) or kind not in PATHS:
-            raise ScenarioError(
-                f"paths[{i}].type",
-                f"{kind!r} is not a path type; choose one of: " + ", ".join(PATHS),
-            )
-        paths.append(build_table(PATHS[kind], table, f"paths[{i}]"))
+    base = Path(source).parent if source and source[0] != "<" else Path()
+    selected = _selected(control, plant)
+    tables = read_tables(data, selected, base, CORE_TABLES)
+    paths, path_types = read_paths(data.get("paths"), base)
     if len(paths) != len(robot.end_effectors):
         raise ScenarioError(
             "paths", f"{len(paths)} paths for {len(robot.end_effectors)} end effectors"
         )
-    raw_disturbance = data.get("disturbance", {"type": "none"})
-    if not isinstance(raw_disturbance, Mapping):
-        raise ScenarioError(
-            "disturbance", f"{raw_disturbance!r} is not a table: write [disturbance] type = ..."
-        )
-    disturbance = dict(raw_disturbance)
-    kind = disturbance.get("type", "none")
-    if not isinstance(kind, str) or kind not in DISTURBANCES:
-        raise ScenarioError(
-            "disturbance.type",
-            f"{kind!r} is not a disturbance; choose one of: " + ", ".join(DISTURBANCES),
-        )
-    cls = DISTURBANCES[kind]
-    if cls is not None:  # its values are checked now, its size against the robot's later
-        table = {k: v for k, v in disturbance.items() if k != "type"}
-        if cls is disturbances.BandLimitedDisturbance:  # a stand-in joint count the rms values fit
-            rms = table.get("rms")
-            table.setdefault("n", len(rms) if isinstance(rms, list | tuple) and rms else 1)
-        build_table(cls, table, "disturbance")
-    return Scenario(
+    disturbance = read_disturbance(data.get("disturbance", {"type": "none"}), base, control.seed)
+    scenario = Scenario(
         name=str(data.get("name", Path(source).stem)),
         robot=robot,
         plant=plant,
         initial=initial,
-        paths=tuple(paths),
+        paths=paths,
+        path_types=path_types,
         disturbance=disturbance,
         control=control,
-        adsc=adsc,
-        observer=observer,
-        ct_pd=ct_pd,
-        **params,
+        tables=tables,
         source=source,
     )
+    check_members(scenario, selected)
+    return scenario
+
+
+def _selected(control: ControlConfig, plant: PlantConfig) -> dict[str, tuple[str, str]]:
+    """The members the core tables select, by the key that selects each."""
+    observer = control.observer
+    if not observer:  # the controller's own choice, as its registry entry says
+        entry = registry.CONTROLLERS.get(control.controller)
+        observer = str(entry.options.get("observer", "none")) if entry is not None else "none"
+    out = {"control.controller": ("controller", control.controller)}
+    if observer != "none":
+        out["control.observer"] = ("observer", observer)
+    out["plant.engine"] = ("engine", plant.engine)
+    return out
 
 
 def _check_start(initial: InitialConfig) -> None:

@@ -1,9 +1,12 @@
-"""The scenario's tables as frozen dataclasses, and the reading of a table into one.
+"""The scenario's own tables as frozen dataclasses, and :class:`Scenario`, the validated whole.
 
-:mod:`dffsm.scenario` reads a scenario file into these and checks what spans
-tables; here is each table's own shape (its keys, their types and defaults, the
-meaning of each in its ``Attributes:``, which ``python -m dffsm.scenario_keys``
-turns into docs/scenario-keys.md) and :class:`Scenario`, the validated whole.
+Here are the tables every scenario has (``[robot]``, ``[plant]``, ``[initial]``,
+``[control]``): each key's type and default, and its meaning in the
+``Attributes:`` of its dataclass (``python -m dffsm.scenario.keys`` turns them
+into docs/scenario-keys.md). The tables of the members a scenario selects (a
+controller's gains, an observer's) are declared by the members themselves and
+reached through :mod:`dffsm.registry`; a :class:`Scenario` holds them by name in
+:attr:`Scenario.tables` and knows none of them.
 """
 
 from __future__ import annotations
@@ -11,23 +14,17 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, cast
+from pathlib import Path as PathLike
+from typing import TYPE_CHECKING, Any
 
-from . import disturbances, registry
-from . import paths as path_types
-from .control.controllers.adsc import AdscGains
-from .control.controllers.ct_pd import ComputedTorqueGains
-from .control.observers.smdo import SmdoGains
-from .exceptions import ScenarioError
-from .params import build_table, freeze, is_finite_number
+from ..params import member
+
+if TYPE_CHECKING:
+    from ..disturbances import Disturbance
+    from ..paths import Path
 
 __all__ = [
-    "CONTROLLERS",
-    "DISTURBANCES",
-    "ENGINES",
-    "PATHS",
-    "PARAM_TABLES",
-    "TOP_LEVEL",
+    "CORE_TABLES",
     "ControlConfig",
     "InitialConfig",
     "LockedJoints",
@@ -35,33 +32,9 @@ __all__ = [
     "RobotConfig",
     "Scale",
     "Scenario",
-    "ScenarioError",
     "TorqueLimit",
-    "build_table",
-    "freeze",
-    "is_finite_number",
+    "plain",
 ]
-
-#: Controller names and what they switch on (read from :mod:`dffsm.registry`).
-CONTROLLERS = {name: entry.summary for name, entry in registry.CONTROLLERS.items()}
-
-#: Simulation engines of the true plant (``[plant] engine``).
-ENGINES = ("pinocchio", "mujoco")
-
-PATHS: dict[str, type] = {
-    "circle": path_types.CirclePath,
-    "constant": path_types.ConstantPath,
-    "sinusoid": path_types.SinusoidPath,
-    "line": path_types.LinePath,
-    "minimum-jerk": path_types.MinimumJerkPath,
-}
-DISTURBANCES: dict[str, type | None] = {
-    "none": None,
-    "constant": disturbances.ConstantDisturbance,
-    "sinusoid": disturbances.SinusoidalDisturbance,
-    "band-limited": disturbances.BandLimitedDisturbance,
-}
-
 
 Scale = float | Mapping[str, float]
 #: ``[robot] locked_joints``: joint names (locked at 0) or a table of names to values.
@@ -112,10 +85,11 @@ class PlantConfig:
         noise_q: Joint-angle noise std [rad].
         noise_v: Rate noise std [rad/s].
         noise_x: End-effector position noise std [m].
-        engine: Dynamics of the true plant, one of :data:`ENGINES`: ``"pinocchio"``
-            (``aba``, :class:`~dffsm.simulation.engines.pinocchio.Plant`) or ``"mujoco"``
-            (MuJoCo on the exported MJCF, :class:`~dffsm.simulation.engines.mujoco.MujocoPlant`, for
-            independent validation; needs ``pip install 'dffsm[mujoco]'``).
+        engine: Dynamics of the true plant, a name of :data:`dffsm.registry.ENGINES`:
+            ``"pinocchio"`` (``aba``, :class:`~dffsm.simulation.engines.pinocchio.Plant`)
+            or ``"mujoco"`` (MuJoCo on the exported MJCF,
+            :class:`~dffsm.simulation.engines.mujoco.MujocoPlant`, for independent
+            validation; needs ``pip install 'dffsm[mujoco]'``).
     """
 
     mass_scale: Scale = 1.0
@@ -126,7 +100,7 @@ class PlantConfig:
     noise_q: float = 0.0
     noise_v: float = 0.0
     noise_x: float = 0.0
-    engine: str = "pinocchio"
+    engine: str = member("engine", "pinocchio")
 
 
 @dataclass(frozen=True)
@@ -168,10 +142,11 @@ class ControlConfig:
     Attributes:
         controller: A name of :data:`dffsm.registry.CONTROLLERS`, or a
             plug-in ``"path/to/file.py:Class"`` (relative to the scenario file) or
-            ``"package.module:Class"``, made with ``[controller_params]``.
+            ``"package.module:Class"``; its parameters are in its own table (a
+            plug-in's in ``[controller_params]``).
         observer: The disturbance observer: ``""`` for the controller's own
             choice, ``"none"``, a name of :data:`dffsm.registry.OBSERVERS`,
-            or a plug-in spec, made with ``[observer_params]``.
+            or a plug-in spec (its parameters in ``[observer_params]``).
         rate: Control rate [Hz].
         duration: Run length [s].
         transient: Time after which "after transient" metrics count [s].
@@ -187,8 +162,8 @@ class ControlConfig:
             value falls below this [m/rad] is reported near a singularity (0: no notice).
     """
 
-    controller: str = "adsc-smdo"
-    observer: str = ""
+    controller: str = member("controller", "adsc-smdo")
+    observer: str = member("observer", "")
     rate: float = 1000.0
     duration: float = 60.0
     transient: float = 20.0
@@ -197,6 +172,9 @@ class ControlConfig:
     log_every: int = 1
     momentum_tolerance: float = 1e-6
     singular_value_limit: float = 1e-3
+
+#: The tables every scenario has, in file order (``name`` is a key, not a table).
+CORE_TABLES = ("name", "robot", "plant", "initial", "paths", "disturbance", "control")
 
 
 @dataclass(frozen=True)
@@ -209,14 +187,14 @@ class Scenario:
         plant: True plant.
         initial: Start.
         paths: One path per end effector.
-        disturbance: Joint disturbance table (``type`` plus its fields), resolved later.
+        path_types: Each path's type as the scenario names it (a registry name or a
+            plug-in spec).
+        disturbance: Joint disturbance table (``type`` plus its fields), built for
+            the robot by :meth:`disturbance_model`.
         control: Controller choice, rate, run length.
-        adsc: ADSC gains.
-        observer: SMDO gains (``c_0 = 0`` means: compute from the model).
-        ct_pd: Computed-torque gains.
-        controller_params: Keyword parameters of a plug-in controller.
-        observer_params: Keyword parameters of a plug-in observer.
-        adaptive_law_params: Keyword parameters of the adaptive law (e.g. ``bound``).
+        tables: The members' tables by name (``"adsc"``, ``"observer"``,
+            ``"controller_params"``...): a member's parameters dataclass, or the
+            keyword parameters of a plug-in that declares none.
         source: The file it came from (paths in it are relative to its folder).
     """
 
@@ -224,48 +202,91 @@ class Scenario:
     robot: RobotConfig
     plant: PlantConfig
     initial: InitialConfig
-    paths: tuple[path_types.Path, ...]
+    paths: tuple[Path, ...]
+    path_types: tuple[str, ...]
     disturbance: Mapping[str, Any]
     control: ControlConfig
-    adsc: AdscGains
-    observer: SmdoGains
-    ct_pd: ComputedTorqueGains
-    controller_params: Mapping[str, Any] = field(default_factory=dict)
-    observer_params: Mapping[str, Any] = field(default_factory=dict)
-    adaptive_law_params: Mapping[str, Any] = field(default_factory=dict)
+    tables: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
 
+    @property
+    def folder(self) -> PathLike:
+        """The folder the scenario's relative paths (robot, plug-ins) are taken from.
+
+        Returns:
+            The scenario file's folder, or the working folder for one not from a file.
+        """
+        return PathLike(self.source).parent if self.source and self.source[0] != "<" else PathLike()
+
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with some fields changed (``dataclasses.replace``)."""
+        """A copy with some fields changed (``dataclasses.replace``), not validated again."""
         return dataclasses.replace(self, **changes)
 
     def with_control(self, **changes: Any) -> Scenario:
         """A copy with control fields changed (``controller``, ``duration``, ``seed``...).
 
-        Raises:
-            ScenarioError: If a changed value is out of its range (as in a file).
-        """
-        from .scenario import check_control  # the checks live with the loading
+        The copy is validated as a file would be: a new controller's tables are read.
 
-        control = dataclasses.replace(self.control, **changes)
-        check_control(control)
-        return dataclasses.replace(self, control=control)
+        Raises:
+            ScenarioError: If a changed value is not valid.
+        """
+        data = self.to_dict()
+        data["control"].update(changes)
+        return _revalidate(data, self.source)
+
+    def with_table(self, name: str, **changes: Any) -> Scenario:
+        """A copy with keys of a member's table changed (``with_table("adsc", c_1=20.0)``).
+
+        Raises:
+            ScenarioError: If a key is not the table's, or a value is not valid.
+        """
+        data = self.to_dict()
+        data.setdefault(name, {}).update(changes)
+        return _revalidate(data, self.source)
+
+    def table(self, name: str) -> Any:
+        """A member's table as read (its parameters dataclass, or a plug-in's keywords).
+
+        Args:
+            name: The table's name (``"adsc"``).
+
+        Returns:
+            The table, or None when the scenario has none of that name.
+        """
+        return self.tables.get(name)
+
+    def params_of(self, cls: type) -> dict[str, Any]:
+        """The keyword parameters a member class is made with: its table's keys.
+
+        Args:
+            cls: The member's class (its ``params_table`` names the table).
+
+        Returns:
+            The keys the scenario gives (all of its dataclass's fields, defaults
+            included, when the class declares one); empty without a table.
+        """
+        value = self.tables.get(getattr(cls, "params_table", ""))
+        if value is None:
+            return {}
+        if dataclasses.is_dataclass(value):
+            return {f.name: getattr(value, f.name) for f in dataclasses.fields(value) if f.init}
+        return dict(value)
 
     def to_dict(self) -> dict[str, Any]:
-        """The fully resolved scenario as plain data (for ``summary.json``)."""
+        """The fully resolved scenario as plain data (``summary.json``, written-out files)."""
         out: dict[str, Any] = {"name": self.name, "source": self.source}
-        for key in ("robot", "plant", "initial", "control", "adsc", "observer", "ct_pd"):
-            out[key] = _plain(dataclasses.asdict(getattr(self, key)))
-        for key in PARAM_TABLES:
-            if getattr(self, key):
-                out[key] = _plain(dict(getattr(self, key)))
+        for key in ("robot", "plant", "initial", "control"):
+            out[key] = plain(dataclasses.asdict(getattr(self, key)))
+        for key, value in self.tables.items():
+            out[key] = plain(_fields(value))
         out["paths"] = [
-            {"type": _path_type(p), **_plain(dataclasses.asdict(cast(Any, p)))} for p in self.paths
+            {"type": kind, **plain(_fields(p))}
+            for kind, p in zip(self.path_types, self.paths, strict=True)
         ]
-        out["disturbance"] = _plain(dict(self.disturbance))
+        out["disturbance"] = plain(dict(self.disturbance))
         return out
 
-    def disturbance_model(self, n: int) -> disturbances.Disturbance | None:
+    def disturbance_model(self, n: int) -> Disturbance | None:
         """Build the disturbance for ``n`` joints.
 
         Args:
@@ -277,48 +298,35 @@ class Scenario:
         Raises:
             ScenarioError: If its size does not match ``n``.
         """
-        table = dict(self.disturbance)
-        kind = table.pop("type", "none")
-        cls = DISTURBANCES[kind]
-        if cls is None:
-            return None
-        if cls is disturbances.BandLimitedDisturbance:
-            table.setdefault("n", n)
-            table.setdefault("seed", self.control.seed)
-        dist = build_table(cls, table, "disturbance")
-        size = len(dist.evaluate(0.0))
-        if size != n:
-            raise ScenarioError(
-                "disturbance", f"gives {size} joint torques but the robot has {n} joints"
-            )
-        return dist
+        from .members import disturbance_for  # the registry reads the member on use
+
+        return disturbance_for(self, n)
 
 
-def _path_type(p: path_types.Path) -> str:
-    return next(k for k, v in PATHS.items() if isinstance(p, v))
+def _fields(value: Any) -> dict[str, Any]:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: getattr(value, f.name) for f in dataclasses.fields(value) if f.init}
+    return dict(value)
 
 
-def _plain(obj: Any) -> Any:
+def _revalidate(data: dict[str, Any], source: str) -> Scenario:
+    from .load import scenario_from_dict  # the reading lives with the loading
+
+    data.pop("source", None)
+    return scenario_from_dict(data, source)
+
+
+def plain(obj: Any) -> Any:
+    """A value with its tables made dicts and its tuples lists, fit for JSON and TOML.
+
+    Args:
+        obj: The value.
+
+    Returns:
+        Plain data.
+    """
     if isinstance(obj, Mapping):
-        return {str(k): _plain(v) for k, v in obj.items()}
+        return {str(k): plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
+        return [plain(v) for v in obj]
     return obj
-
-
-#: The free-form tables of plug-in parameters.
-PARAM_TABLES = ("controller_params", "observer_params", "adaptive_law_params")
-
-TOP_LEVEL = (
-    "name",
-    "robot",
-    "plant",
-    "initial",
-    "paths",
-    "disturbance",
-    "control",
-    "adsc",
-    "observer",
-    "ct_pd",
-    *PARAM_TABLES,
-)

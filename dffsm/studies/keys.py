@@ -1,9 +1,13 @@
 """The reference of every scenario and sweep key, generated from the dataclasses.
 
 Each key's meaning is the ``Attributes:`` entry of the dataclass the table is
-read into, its unit the bracketed unit in that entry (``[N m]``), its type and
-default the field's own. ``python -m dffsm.scenario_keys > docs/scenario-keys.md``
-writes the reference; a test fails when a key has no entry or the file is stale.
+read into, its unit the one the field declares (:func:`dffsm.params.param`) or
+else the bracketed unit in that entry (``[N m]``), its type and default the
+field's own. The core tables come from :mod:`dffsm.scenario.tables`; every
+member's table, path type and disturbance type from the registry, so a new
+member's keys are documented with no edit here.
+``python -m dffsm.studies.keys > docs/scenario-keys.md`` writes the
+reference; a test fails when a key has no entry or the file is stale.
 """
 
 from __future__ import annotations
@@ -15,39 +19,45 @@ import sys
 from collections.abc import Iterator, Mapping
 from typing import Any
 
-from .control.controllers.adsc import AdscGains
-from .control.controllers.ct_pd import ComputedTorqueGains
-from .control.observers.smdo import SmdoGains
-from .scenario import (
-    DISTURBANCES,
-    PARAM_TABLES,
-    PATHS,
-    ControlConfig,
-    InitialConfig,
-    PlantConfig,
-    RobotConfig,
-)
+from .. import registry
+from ..params import field_unit
+from ..scenario.members import plugin_tables
+from ..scenario.tables import ControlConfig, InitialConfig, PlantConfig, RobotConfig
 
 __all__ = [
-    "PARAM_TABLES",
-    "SCENARIO_TABLES",
+    "CORE",
     "Key",
     "attribute_docs",
     "markdown",
+    "member_tables",
     "scenario_keys",
     "sweep_keys",
 ]
 
-#: Scenario tables and the dataclass each is read into.
-SCENARIO_TABLES: dict[str, type] = {
+#: The core tables and the dataclass each is read into.
+CORE: dict[str, type] = {
     "robot": RobotConfig,
     "plant": PlantConfig,
     "initial": InitialConfig,
     "control": ControlConfig,
-    "adsc": AdscGains,
-    "observer": SmdoGains,
-    "ct_pd": ComputedTorqueGains,
 }
+
+
+def member_tables() -> dict[str, list[tuple[str, str, type]]]:
+    """Every table a registered member reads into a dataclass, with the members that read it.
+
+    Returns:
+        Table -> ``(family, name, Params)`` of each member, in registry order.
+    """
+    out: dict[str, list[tuple[str, str, type]]] = {}
+    for family in registry.FAMILIES.values():
+        for name, entry in family.items():
+            member = entry.load()
+            table = getattr(member, "params_table", "")
+            params = getattr(member, "Params", None)
+            if table and params is not None:
+                out.setdefault(table, []).append((family.key, name, params))
+    return out
 
 #: How an annotation reads in a TOML file.
 _TYPES = {
@@ -146,7 +156,10 @@ def _default(f: dataclasses.Field[Any]) -> str:
     return "(required)"
 
 
-def _unit(meaning: str) -> str:
+def _unit(cls: type, name: str, meaning: str) -> str:
+    declared = field_unit(cls, name)
+    if declared:
+        return declared
     units = _UNIT.findall(meaning)
     return units[-1] if units else "-"
 
@@ -169,7 +182,7 @@ def _keys(
             table,
             (rename or {}).get(f.name, f.name),
             _TYPES.get(str(f.type), str(f.type)),
-            _unit(meaning),
+            _unit(cls, f.name, meaning),
             _default(f),
             meaning,
         )
@@ -179,24 +192,29 @@ def scenario_keys() -> list[Key]:
     """Every key of a scenario file.
 
     Returns:
-        The keys, table by table, in the dataclasses' order.
+        The keys, table by table: the core tables, every member's table, every
+        path type and disturbance type, in registry order.
     """
     keys = [Key("(top level)", "name", "string", "-", "the file's stem", "Scenario name.")]
-    for table, cls in SCENARIO_TABLES.items():
+    for table, cls in CORE.items():
         keys += _keys(table, cls)
-    for kind, cls in PATHS.items():
-        keys += _keys(f'paths (type = "{kind}")', cls)
-    for kind, dist in DISTURBANCES.items():
-        if dist is not None:
-            keys += _keys(f'disturbance (type = "{kind}")', dist)
-    # what Scenario.disturbance_model fills in when the table leaves them out
-    filled = {"n": "the robot's joint count", "seed": "control.seed"}
-    return [
-        dataclasses.replace(k, default=filled[k.name])
-        if k.table == 'disturbance (type = "band-limited")' and k.name in filled
-        else k
-        for k in keys
-    ]
+    for table, members in member_tables().items():
+        by_params: dict[type, dict[str, list[str]]] = {}
+        for family, name, params in members:
+            by_params.setdefault(params, {}).setdefault(family, []).append(name)
+        for params, families in by_params.items():
+            who = "; ".join(f"{family} {', '.join(names)}" for family, names in families.items())
+            keys += _keys(f"{table} ({who})", params)
+    for kind, entry in registry.PATHS.items():
+        keys += _keys(f'paths (type = "{kind}")', entry.load())
+    for kind, entry in registry.DISTURBANCES.items():
+        cls = entry.load()
+        filled = getattr(cls, "scenario_defaults", {})
+        keys += [
+            dataclasses.replace(k, default=filled[k.name]) if k.name in filled else k
+            for k in _keys(f'disturbance (type = "{kind}")', cls)
+        ]
+    return keys
 
 
 def sweep_keys() -> list[Key]:
@@ -205,8 +223,8 @@ def sweep_keys() -> list[Key]:
     Returns:
         The keys.
     """
-    from .studies.distributions import DISTRIBUTIONS, Distribution
-    from .studies.spec import SWEEP_KEYS, SweepSpec
+    from .distributions import DISTRIBUTIONS, Distribution
+    from .spec import SWEEP_KEYS, SweepSpec
 
     keys = list(_keys("sweep", SweepSpec, only=SWEEP_KEYS))
     keys = [
@@ -237,7 +255,7 @@ def sweep_keys() -> list[Key]:
 _HEADER = """\
 # Scenario and sweep keys
 
-Generated from the dataclasses' docstrings by `python -m dffsm.scenario_keys >
+Generated from the dataclasses' docstrings by `python -m dffsm.studies.keys >
 docs/scenario-keys.md`; `tests/test_scenario_keys.py` fails when a key is
 undocumented or this file is stale. A table accepts only its own keys. Paths in a
 scenario (`robot.path`, plug-in files) are relative to the scenario file's folder.
@@ -277,7 +295,7 @@ def markdown() -> str:
     Returns:
         The text.
     """
-    free = ", ".join(f"`[{t}]`" for t in PARAM_TABLES)
+    free = ", ".join(f"`[{t}]`" for t in plugin_tables())
     lines = [_HEADER.format(free=free), "## Scenario files", *_table(scenario_keys()), ""]
     lines += [_SWEEP, *_table(sweep_keys()), ""]
     return "\n".join(lines)
