@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 DOCS_STAMP := $(VENV)/.installed-docs
 MKDOCS_FLAGS ?=
 
-.PHONY: demo test lint docs bench figures adaptation sweep-tuned clean
+.PHONY: demo test test-slow lint docs bench figures adaptation sweep-tuned clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# The slow tests: the browser, Dask, signals, the benchmark, long runs (CI runs them too).
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -m slow
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -45,7 +49,7 @@ bench: $(STAMP)
 	$(BIN)/dffsm bench --json out/bench.json --plugin examples/task_pd_compiled.toml
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache site
 
 # The README's figures and comparison tables (60 s runs under three controllers), and the
 # momentum study (error against L_z, four controllers).

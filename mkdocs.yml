@@ -60,6 +60,7 @@ nav:
       - Scenario and sweep keys: scenario-keys.md
       - Mathematics: math.md
       - Architecture: architecture.md
+      - Adding a member of a family: extending.md
       - Notebooks: notebooks.md
       - Performance: performance.md
   # one page per public module, found in the package tree at build time (docs/gen_api.py)
