@@ -35,7 +35,7 @@ class BandLimitedDisturbance(Disturbance):
         rms: RMS torque per joint [N m].
         cutoff: Highest frequency [Hz].
         n: Number of joints, 1 to 1000 (MAX_JOINTS).
-        seed: Random seed.
+        seed: Seed of the drawn frequencies, phases and amplitudes (a seed, one torque history).
         components: Sinusoids per joint, 1 to 10000 (MAX_COMPONENTS).
     """
 
@@ -96,12 +96,12 @@ class BandLimitedDisturbance(Disturbance):
         object.__setattr__(self, "_table", (w, ph, amp))
 
     def evaluate(self, t: float) -> np.ndarray:
-        """See :meth:`Disturbance.evaluate`."""
+        """The sinusoids drawn at construction summed per joint: one seed, one torque history."""
         w, ph, amp = self._table
         return np.asarray((amp * np.sin(w * t + ph)).sum(axis=1))
 
     def evaluate_many(self, t: np.ndarray) -> np.ndarray:
-        """See :meth:`Disturbance.evaluate_many`."""
+        """Summed a component at a time, so memory stays (N, n) however many components."""
         w, ph, amp = self._table
         tt = np.asarray(t, dtype=float)
         out = np.zeros((len(tt), self.n))

@@ -45,7 +45,7 @@ class Disturbance(Params):
         return build_table(cls, table, where)
 
     def evaluate(self, t: float) -> np.ndarray:
-        """Disturbance at time ``t``.
+        """The torque on each joint at time ``t``, an RK4 stage's as well as a tick's.
 
         Args:
             t: Time [s].
@@ -56,7 +56,7 @@ class Disturbance(Params):
         raise NotImplementedError
 
     def evaluate_many(self, t: np.ndarray) -> np.ndarray:
-        """:meth:`evaluate` at many times at once.
+        """:meth:`evaluate` at each time in turn; a subclass may replace it by its closed form.
 
         Args:
             t: Times (N) [s].

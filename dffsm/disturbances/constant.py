@@ -15,7 +15,7 @@ __all__ = ["ConstantDisturbance"]
 
 @dataclass(frozen=True)
 class ConstantDisturbance(Disturbance):
-    """A constant torque.
+    """A torque per joint that never changes: a bias for an observer to learn.
 
     Attributes:
         value: Torque per joint [N m].
@@ -27,9 +27,9 @@ class ConstantDisturbance(Disturbance):
     value: tuple[float, ...] = param(unit="N m", bound=MAX_TORQUE)
 
     def __post_init__(self) -> None:
-        """Check the torques."""
+        """Only the bound [N m]: the torques' count is checked against the robot's later."""
         super().__post_init__()
 
     def evaluate(self, t: float) -> np.ndarray:
-        """See :meth:`Disturbance.evaluate`."""
+        """``value`` at any ``t`` [N m], a new array each call."""
         return np.asarray(self.value, dtype=float)

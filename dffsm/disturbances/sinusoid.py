@@ -21,7 +21,7 @@ class SinusoidalDisturbance(Disturbance):
     ``omega = 0.05 rad/s``, ``phase = (0, pi/2, 0)`` (the cosine row).
 
     Attributes:
-        amplitude: Amplitudes [N m].
+        amplitude: One per joint [N m].
         omega: Angular rates [rad/s] (one value, or one per joint).
         phase: Phases [rad] (empty: all zero).
     """
@@ -44,11 +44,11 @@ class SinusoidalDisturbance(Disturbance):
         object.__setattr__(self, "_arrays", (A, w, ph))
 
     def evaluate(self, t: float) -> np.ndarray:
-        """See :meth:`Disturbance.evaluate`."""
+        """From the arrays cached at construction (``omega`` broadcast to every joint)."""
         A, w, ph = self._arrays  # type: ignore[attr-defined]
         return np.asarray(A * np.sin(w * t + ph))
 
     def evaluate_many(self, t: np.ndarray) -> np.ndarray:
-        """See :meth:`Disturbance.evaluate_many`."""
+        """The closed form on the whole array, not the base class's loop of :meth:`evaluate`."""
         A, w, ph = self._arrays  # type: ignore[attr-defined]
         return np.asarray(A * np.sin(np.asarray(t)[:, None] * w + ph))

@@ -32,7 +32,7 @@ class Path(Params):
         raise NotImplementedError
 
     def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`evaluate` at many times at once.
+        """:meth:`evaluate` at each time in turn; a subclass may replace it by its closed form.
 
         Args:
             t: Times (N) [s].
@@ -45,7 +45,7 @@ class Path(Params):
 
 
 def vector(values: tuple[float, ...]) -> np.ndarray:
-    """A tuple of numbers as a float array."""
+    """A field as an array: fields are tuples, so that a path stays frozen and hashable."""
     return np.asarray(values, dtype=float)
 
 

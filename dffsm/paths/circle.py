@@ -38,7 +38,7 @@ class CirclePath(Path):
 
     @property
     def dim(self) -> int:  # type: ignore[override]
-        """Dimension of the centre."""
+        """2 (planar) or 3 (spatial): as many coordinates as ``center`` has."""
         return len(self.center)
 
     def __post_init__(self) -> None:
@@ -54,7 +54,7 @@ class CirclePath(Path):
         object.__setattr__(self, "_arrays", (vector(self.center), u, v))
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """See :meth:`Path.evaluate`."""
+        """The point at angle ``omega t + phase``: velocity tangent, acceleration centripetal."""
         center, u, v = self._arrays  # type: ignore[attr-defined]
         a = self.omega * t + self.phase
         s, c = math.sin(a), math.cos(a)
@@ -65,7 +65,7 @@ class CirclePath(Path):
         return x, xd, xdd
 
     def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """See :meth:`Path.evaluate_many`."""
+        """The closed form on the whole array, not the base class's loop of :meth:`evaluate`."""
         center, u, v = self._arrays  # type: ignore[attr-defined]
         a = self.omega * np.asarray(t, dtype=float) + self.phase
         s, c = np.sin(a)[:, None], np.cos(a)[:, None]

@@ -25,22 +25,22 @@ class LinePath(Path):
     velocity: tuple[float, ...] = param(unit="m/s", bound=MAX_LENGTH)
 
     def __post_init__(self) -> None:
-        """Check the start point and the velocity."""
+        """Refuse a start point of other than 2 or 3 coordinates, or a velocity of another size."""
         same_dim(("start", "velocity"), self.start, self.velocity)
         super().__post_init__()
 
     @property
     def dim(self) -> int:  # type: ignore[override]
-        """Dimension of the start point."""
+        """2 (planar) or 3 (spatial): as many coordinates as ``start`` has."""
         return len(self.start)
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """See :meth:`Path.evaluate`."""
+        """``start + velocity t``, no acceleration; before ``t = 0`` the line runs backwards."""
         vel = vector(self.velocity)
         return vector(self.start) + vel * t, vel, np.zeros(self.dim)
 
     def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """See :meth:`Path.evaluate_many`."""
+        """The closed form on the whole array, not the base class's loop of :meth:`evaluate`."""
         t = np.asarray(t, dtype=float)[:, None]
         vel = vector(self.velocity)
         return (

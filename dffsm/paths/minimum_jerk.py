@@ -36,11 +36,14 @@ class MinimumJerkPath(Path):
 
     @property
     def dim(self) -> int:  # type: ignore[override]
-        """Dimension of the start point."""
+        """2 (planar) or 3 (spatial): as many coordinates as ``start`` has."""
         return len(self.start)
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """See :meth:`Path.evaluate`."""
+        """The quintic ``10 s^3 - 15 s^4 + 6 s^5`` in ``s = (t - t0) / duration``, clipped to 0..1.
+
+        Before ``t0`` the path rests at ``start``, after ``t0 + duration`` at ``goal``.
+        """
         T = self.duration
         s = min(max((t - self.t0) / T, 0.0), 1.0)
         p = 10 * s**3 - 15 * s**4 + 6 * s**5

@@ -18,9 +18,9 @@ class SinusoidPath(Path):
 
     Attributes:
         center: Mean position [m].
-        amplitude: Amplitudes [m].
-        omega: Angular rates [rad/s].
-        phase: Phases [rad].
+        amplitude: One per axis of ``center`` [m].
+        omega: Angular rate per axis [rad/s].
+        phase: Phase per axis [rad] (empty: all zero).
     """
 
     center: tuple[float, ...] = param(unit="m", bound=MAX_LENGTH)
@@ -30,7 +30,7 @@ class SinusoidPath(Path):
 
     @property
     def dim(self) -> int:  # type: ignore[override]
-        """Dimension of the centre."""
+        """2 (planar) or 3 (spatial): as many coordinates as ``center`` has."""
         return len(self.center)
 
     def __post_init__(self) -> None:
@@ -47,14 +47,14 @@ class SinusoidPath(Path):
         super().__post_init__()
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """See :meth:`Path.evaluate`."""
+        """Each axis on its own sinusoid; without ``phase`` every phase is zero."""
         A, w = vector(self.amplitude), vector(self.omega)
         ph = vector(self.phase) if self.phase else np.zeros(self.dim)
         a = w * t + ph
         return vector(self.center) + A * np.sin(a), A * w * np.cos(a), -A * w * w * np.sin(a)
 
     def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """See :meth:`Path.evaluate_many`."""
+        """The closed form on the whole array, not the base class's loop of :meth:`evaluate`."""
         A, w = vector(self.amplitude), vector(self.omega)
         ph = vector(self.phase) if self.phase else np.zeros(self.dim)
         a = np.asarray(t, dtype=float)[:, None] * w + ph
