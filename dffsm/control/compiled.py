@@ -106,7 +106,7 @@ class FormRunner:
     """
 
     def __init__(self, owner: str, form: CompiledForm) -> None:
-        """Lay out the form's buffers."""
+        """Check the step's signature and lay out the buffers now; compile on the first step."""
         check_step(owner, form.step, form)
         self.owner, self.form = owner, form
         self.layout = FormLayout(owner, form)
@@ -122,15 +122,15 @@ class FormRunner:
         return module.run
 
     def step(self, tick: Tick, out: np.ndarray, t: float) -> int:
-        """Run the step once.
+        """Run the step on the buffers, compiling its wrapper on the first call.
 
         Args:
             tick: The tick.
-            out: The output (n).
+            out: The torque (n) [N m]: a controller's step writes it, an observer's reads it.
             t: Time [s], for messages.
 
         Returns:
-            The step's status.
+            0, or a code of ``CompiledForm.failures``.
 
         Raises:
             DffsmError: If the step does not compile, returns no int, or (with
@@ -212,7 +212,7 @@ class CompiledController(Controller):
     """
 
     def __init__(self, robot: Any, reference: Any, period: float) -> None:
-        """Keep the robot, the paths and the period."""
+        """Nothing is laid out or compiled until :meth:`reset`: a subclass sets its data first."""
         self.robot, self.reference, self.h = robot, reference, float(period)
         self._runner: FormRunner | None = None
         self._ticks: TickBuilder | None = None
@@ -293,6 +293,6 @@ class CompiledController(Controller):
         return None if obs is None else obs.estimate
 
     def set_compiled_state(self, state: Any) -> None:
-        """Take back the state after a fused run (see :meth:`Controller.set_compiled_state`)."""
+        """Load the fused run's final state into the buffers; before :meth:`reset`, a no-op."""
         if self._runner is not None:
             self._runner.load_state(state)

@@ -143,7 +143,7 @@ class Leaf(NamedTuple):
 
     @property
     def size(self) -> int:
-        """Entries it holds."""
+        """The product of :attr:`shape`: 1 for a number, 0 for an empty array."""
         return math.prod(self.shape)
 
 
@@ -237,7 +237,7 @@ class FormLayout:
     """
 
     def __init__(self, owner: str, form: CompiledForm) -> None:
-        """Walk the four parts."""
+        """Lay out every part now: a bad declaration fails before anything compiles."""
         self.owner = owner
         self.form = form
         self.walks: dict[str, _Walk] = {}

@@ -99,7 +99,7 @@ class TickBuilder:
     def __init__(
         self, robot: Any, reference: Any, period: float, needs: tuple[str, ...], npar: int = 0
     ) -> None:
-        """Allocate the arrays of one tick."""
+        """Allocate one tick's arrays once, for every :meth:`build` to refill."""
         from ..model.jhat import support_table
         from ..model.kinematics import fk_tables
 
@@ -122,7 +122,7 @@ class TickBuilder:
         self.Jf, self.J, self.ref = np.zeros(m * nv), np.zeros(m * n), np.zeros(3 * m)
 
     def build(self, k: int, t: float, measurement: Any, delta_hat: np.ndarray) -> Tick:
-        """The tick of one measurement.
+        """A measurement's tick, with the nominal model at its configuration.
 
         Args:
             k: Tick index.
@@ -131,7 +131,7 @@ class TickBuilder:
             delta_hat: The observer's estimate (n) [N m].
 
         Returns:
-            The tick.
+            The tick; its model arrays are this builder's, valid until the next call.
 
         Raises:
             DffsmError: If the nominal base inertia is not positive definite.

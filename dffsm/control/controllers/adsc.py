@@ -86,7 +86,7 @@ class AdscGains(Params):
 
 
 class Gains(NamedTuple):
-    """The gains the compiled step reads."""
+    """The numbers of :class:`AdscGains` (``momentum_feedforward`` as 0 or 1), then the law's."""
 
     c_1: float
     c_2: float
@@ -259,7 +259,7 @@ class AdscController(CompiledController):
         adapt: bool = True,
         **gains: Any,
     ) -> None:
-        """Set up; call :meth:`reset` before the first step."""
+        """Refuse a task other than positions ``x, y[, z]``; make ``adaptive_law``'s law if none."""
         if robot.task != "position":
             raise InvalidParameterError(
                 "robot.task", robot.task, "the ADSC tracks positions: use task = 'position'"
@@ -411,11 +411,11 @@ class AdscController(CompiledController):
 
     @property
     def theta_hat(self) -> np.ndarray:
-        """Current ``theta_hat`` [m]."""
+        """A copy of the current ``theta_hat`` (np) [m], the runner's once :meth:`reset` ran."""
         return np.array(self._current_state().theta)
 
     def set_compiled_state(self, state: Any) -> None:
-        """Take back the state after a fused run."""
+        """Keep a copy as well: :attr:`theta_hat` reads it when no object-loop runner exists."""
         self._state = _copy(state)
         super().set_compiled_state(state)
 

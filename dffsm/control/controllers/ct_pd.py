@@ -60,7 +60,7 @@ class ComputedTorqueGains(Params):
 
 
 class Gains(NamedTuple):
-    """The gains the compiled step reads."""
+    """The numbers of :class:`ComputedTorqueGains`, ``momentum_feedforward`` as 0 or 1."""
 
     kp: float
     kd: float
@@ -182,7 +182,7 @@ class ComputedTorquePD(CompiledController):
     def __init__(
         self, robot: FreeFloatingRobot, reference: TaskReference, period: float, **gains: Any
     ) -> None:
-        """Set up; call :meth:`reset` before the first step."""
+        """Check the gains; no ``J_prev`` yet, so the first tick takes ``J_dot dq = 0``."""
         super().__init__(robot, reference, period)
         self.gains = ComputedTorqueGains(**gains)
         m, n = robot.m, robot.n

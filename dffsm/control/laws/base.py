@@ -115,7 +115,7 @@ class AdaptiveLaw(ABC):
     Params: ClassVar[type | None] = None
 
     def __init__(self, gamma_k: float, mu_k: float, theta0: np.ndarray) -> None:
-        """Keep the gains and the prior."""
+        """``theta0`` is copied: a caller's later edit of its array does not move the prior."""
         self.gamma_k = float(gamma_k)
         self.mu_k = float(mu_k)
         self.theta0 = np.array(theta0, dtype=float)

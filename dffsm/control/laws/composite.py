@@ -158,7 +158,7 @@ class CompositeParams(Params):
 
 
 class CompositeGains(NamedTuple):
-    """The compiled step's gains."""
+    """The numbers of :class:`CompositeParams`, as :func:`composite_step` reads them."""
 
     #: Rate toward the target [1/s].
     gamma_p: float
@@ -236,7 +236,7 @@ class CompositeLaw(CompiledLaw):
         gamma_p: float = 5.0,
         prior: float = 1e-6,
     ) -> None:
-        """Keep the rate and the prior's weight."""
+        """Check ``gamma_p`` and ``prior`` as :class:`CompositeParams`, as a scenario's are."""
         super().__init__(gamma_k, mu_k, theta0)
         params = CompositeParams(gamma_p, prior)
         self.gamma_p, self.prior = float(params.gamma_p), float(params.prior)

@@ -15,7 +15,7 @@ __all__ = ["EModification", "e_modification_step"]
 
 @njit(cache=True, inline="always")
 def e_modification_step(law: LawTick, gains: Nothing, state: Nothing, work: Nothing) -> bool:
-    """One step of the law, in place on ``law.theta``."""
+    """One Euler step, in place on ``law.theta``; always True (nothing here can fail)."""
     theta, theta0, ytz, z1 = law.theta, law.theta0, law.ytz, law.z1
     h, gamma_k = law.h, law.gamma_k
     s = 0.0

@@ -33,7 +33,7 @@ class ProjectionParams(Params):
 
 
 class ProjectionGains(NamedTuple):
-    """The compiled step's gains."""
+    """``bound`` of :class:`ProjectionParams`, as :func:`projection_step` reads it."""
 
     #: Half-width of the box [m].
     bound: float
@@ -41,7 +41,7 @@ class ProjectionGains(NamedTuple):
 
 @njit(cache=True, inline="always")
 def projection_step(law: LawTick, gains: ProjectionGains, state: Nothing, work: Nothing) -> bool:
-    """One step of the law, in place on ``law.theta``."""
+    """The Euler step of ``gamma_k Y_k' z_1``, clipped to ``theta0 +- bound``; always True."""
     theta, theta0, ytz = law.theta, law.theta0, law.ytz
     h, gamma_k, bound = law.h, law.gamma_k, gains.bound
     for i in range(law.sizes.npar):
@@ -68,7 +68,7 @@ class BoxProjection(CompiledLaw):
     def __init__(
         self, gamma_k: float, mu_k: float, theta0: np.ndarray, bound: float = 0.05
     ) -> None:
-        """Keep the box."""
+        """Check ``bound`` as :class:`ProjectionParams`, as a scenario's is."""
         super().__init__(gamma_k, mu_k, theta0)
         self.bound = float(ProjectionParams(bound).bound)
 

@@ -13,7 +13,7 @@ __all__ = ["SigmaModification", "sigma_step"]
 
 @njit(cache=True, inline="always")
 def sigma_step(law: LawTick, gains: Nothing, state: Nothing, work: Nothing) -> bool:
-    """One step of the law, in place on ``law.theta``."""
+    """One Euler step, in place on ``law.theta``; always True (nothing here can fail)."""
     theta, ytz = law.theta, law.ytz
     h, gamma_k, mu_k = law.h, law.gamma_k, law.mu_k
     for i in range(law.sizes.npar):

@@ -45,7 +45,7 @@ class Observer(CompiledHooks, ABC):
     def advance(
         self, dq: np.ndarray, M0: np.ndarray, C0: np.ndarray, tau: np.ndarray, h: float
     ) -> None:
-        """Advance the observer over one control period.
+        """Integrate over one period, driven by the torque applied (after saturation, not before).
 
         Args:
             dq: Joint rates at the tick (n) [rad/s].

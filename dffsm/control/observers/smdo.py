@@ -216,7 +216,7 @@ class SlidingModeObserver(Observer):
 
     @property
     def estimate(self) -> np.ndarray:
-        """``delta_hat`` (n) [N m]."""
+        """``delta_hat`` (n) [N m], the observer's own array: :meth:`advance` moves it in place."""
         return self.delta_hat
 
     def advance(
