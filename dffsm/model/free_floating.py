@@ -166,12 +166,12 @@ class FreeFloatingRobot:
 
     @property
     def total_mass(self) -> float:
-        """Total mass [kg]."""
+        """The moving bodies' masses summed [kg], fixed children included."""
         return float(sum(b.mass for b in self.bodies))
 
     @property
     def nq(self) -> int:
-        """Full configuration size."""
+        """Length of ``q``: the root's 4 (planar) or 7 (free-flyer) entries, then the arm's."""
         return int(self.model.nq)
 
     @property
@@ -180,7 +180,7 @@ class FreeFloatingRobot:
         return int(self.model.nv)
 
     def __repr__(self) -> str:
-        """Short description."""
+        """Source file, root, task, joint count and end effectors: enough to tell robots apart."""
         return (
             f"FreeFloatingRobot({Path(self.source).name!r}, root={self.root!r}, "
             f"task={self.task!r}, n={self.n}, end_effectors={self.end_effectors})"

@@ -193,9 +193,6 @@ def frame_jacobian_into(
 def velocity_bodies(model: pin.Model) -> np.ndarray:
     """The ``vbody`` table: for each velocity index, the body (joint order, root 0) it moves.
 
-    Args:
-        model: The Pinocchio model.
-
     Returns:
         int64 (nv).
     """

@@ -78,9 +78,6 @@ def torque_limits(
 def position_limits(robot: FreeFloatingRobot) -> list[tuple[str, int, float, float]]:
     """Arm joints with finite URDF position limits.
 
-    Args:
-        robot: The robot.
-
     Returns:
         ``(joint name, index in q, lower, upper)`` [rad or m] for each one-coordinate
         arm joint whose limits the file gives.

@@ -96,7 +96,7 @@ class ReducedModel:
         rows: Sequence[int],
         orientation: str,
     ) -> None:
-        """Allocate the workspace."""
+        """Allocate Pinocchio's data and the scratch that every :meth:`compute` reuses."""
         self.model = model
         self.data = model.createData()
         self.nb = nb

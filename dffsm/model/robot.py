@@ -56,7 +56,7 @@ def robot_from_urdf(
     source: str = "<string>",
     locked_joints: Sequence[str] | Mapping[str, float] = (),
 ) -> FreeFloatingRobot:
-    """Build a robot from URDF text.
+    """A robot from URDF text in memory, with the checks :func:`load_robot` makes of a file.
 
     Args:
         urdf: URDF XML; its root link becomes the base.
@@ -182,9 +182,6 @@ def load_robot(
 
 def robot_file_record(robot: FreeFloatingRobot) -> dict[str, Any]:
     """Where a run's robot came from, so a result can find and check it again.
-
-    Args:
-        robot: The robot.
 
     Returns:
         ``path``: the file, absolute (a shipped robot's name as it is); ``sha256``:

@@ -92,7 +92,7 @@ def _check_origin(parent: ET.Element, where: str, source: str) -> None:
 
 
 def parse_xml(text: str, source: str) -> ET.Element:
-    """Parse a description's XML text.
+    """The XML root of a description, with ElementTree's syntax error turned into dffsm's.
 
     Args:
         text: The text.

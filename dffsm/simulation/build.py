@@ -45,9 +45,6 @@ def build(
 ) -> Setup:
     """Everything a run needs, from a scenario.
 
-    Args:
-        scenario: The scenario.
-
     Returns:
         The :class:`Setup`; the plant is made by the engine ``plant.engine`` names
         (:data:`dffsm.registry.ENGINES`).

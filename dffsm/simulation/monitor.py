@@ -48,7 +48,7 @@ class SimulationDiverged(DffsmError):
     """
 
     def __init__(self, time: float, quantity: str, detail: str, result: Result) -> None:
-        """Build the message from the time and the quantity."""
+        """The message gives the time [s], ``quantity`` and ``detail``; ``result`` rides along."""
         super().__init__(f"simulation diverged at t = {time:.4f} s: {quantity} {detail}")
         self.time = time
         self.quantity = quantity
@@ -66,7 +66,7 @@ class SelfCheckFailed(SimulationDiverged):
     def __init__(
         self, time: float, quantity: str, detail: str, value: float, limit: float, result: Result
     ) -> None:
-        """Build the message from the time, the quantity, its value and the limit."""
+        """``value`` and ``limit`` kept apart: the message has the time [s], quantity and detail."""
         super().__init__(time, quantity, detail, result)
         self.args = (f"self-check failed at t = {time:.4f} s: {quantity} {detail}",)
         self.value, self.limit = value, limit
@@ -121,14 +121,7 @@ def check_momentum(result: Result, tolerance: float) -> None:
 
 
 def positive_definite(matrix: np.ndarray) -> bool:
-    """Whether a (symmetric) matrix is finite and positive definite (its Cholesky exists).
-
-    Args:
-        matrix: The matrix.
-
-    Returns:
-        True if it is.
-    """
+    """Whether a (symmetric) matrix is finite and positive definite (its Cholesky exists)."""
     if not np.isfinite(matrix).all():
         return False
     try:
@@ -254,14 +247,7 @@ def _event(
 
 
 def describe(event: dict[str, Any]) -> str:
-    """One console line for an event of :func:`arm_events`.
-
-    Args:
-        event: The event.
-
-    Returns:
-        The line.
-    """
+    """One console line for an event of :func:`arm_events`."""
     span = f"t = {event['t_s']:.3f} s to {event['until_s']:.3f} s"
     if event["kind"] == "singularity":
         return (

@@ -152,12 +152,6 @@ def initial_velocity(
 def scenario_robot(scenario: Scenario) -> FreeFloatingRobot:
     """The nominal robot of a scenario (its path relative to the scenario's folder).
 
-    Args:
-        scenario: The scenario.
-
-    Returns:
-        The robot.
-
     Raises:
         DffsmError: A subclass naming what is wrong with the robot.
     """

@@ -28,7 +28,7 @@ class TrueDisturbance:
     """
 
     def __init__(self, robot: FreeFloatingRobot) -> None:
-        """Allocate the workspace."""
+        """Allocate the nominal data, the velocity map ``T0`` and the scratch once, for a run."""
         self.robot = robot
         self.data = robot.model.createData()
         nv, n, nb = robot.nv, robot.n, robot.nb

@@ -84,7 +84,7 @@ class PlantBase:
         noise_x: float = 0.0,
         seed: int = 0,
     ) -> None:
-        """Keep the settings, then let the engine set up its state (:meth:`_setup`)."""
+        """Refuse ``substeps < 1``, seed the noise generator, then run the engine's ``_setup``."""
         if substeps < 1:
             raise InvalidParameterError("substeps", substeps, "must be at least 1")
         self.robot = robot
@@ -105,7 +105,7 @@ class PlantBase:
         raise NotImplementedError
 
     def saturate(self, tau: np.ndarray) -> np.ndarray:
-        """Apply the torque limit.
+        """Clip each torque to ``+-torque_limit``; without a limit, ``tau`` itself, not a copy.
 
         Args:
             tau: Commanded torques (n) [N m].

@@ -59,7 +59,7 @@ class MujocoUnavailableError(MjcfError):
 
 
 def import_mujoco() -> ModuleType:
-    """Import MuJoCo's Python bindings.
+    """The ``mujoco`` module, an optional dependency (``dffsm[mujoco]``), imported on use.
 
     Returns:
         The ``mujoco`` module.
@@ -344,7 +344,7 @@ class MujocoPlant(PlantBase):
         self._q, self._v = q, v
 
     def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
-        """Set the state.
+        """Set MuJoCo's state from Pinocchio's layout, and the clock; the noise is not reseeded.
 
         Args:
             q: Configuration (nq), Pinocchio layout.

@@ -75,7 +75,7 @@ class Plant(PlantBase):
         self.v = np.zeros(robot.nv)
 
     def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
-        """Set the state.
+        """Copy the state in and set the clock; the noise goes on where it was, not reseeded.
 
         Args:
             q: Configuration (nq).

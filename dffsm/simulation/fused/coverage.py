@@ -62,10 +62,6 @@ def _form_problem(obj: Controller | Observer, what: str) -> str | None:
 def unsupported(plant: PlantBase, controller: Controller) -> str | None:
     """Why the fused loop cannot run this pair, or None if it can.
 
-    Args:
-        plant: The plant.
-        controller: The controller.
-
     Returns:
         A reason, or None.
     """

@@ -476,7 +476,9 @@ class FusedLoop:
     def run(
         self, progress: Callable[[int], None] | None = None, ticks: int | None = None
     ) -> tuple[int, int]:
-        """Run the ticks.
+        """Run from tick 0 to the end, a failure or ``ticks``, then write the state back.
+
+        A loop runs once: its tables start at t = 0, until :meth:`rewind` refills them.
 
         Args:
             progress: Called with the tick index now and then, or None.
