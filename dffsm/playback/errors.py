@@ -19,7 +19,7 @@ class PortInUseError(ViewerError):
     """
 
     def __init__(self, port: int) -> None:
-        """Build the message from the port."""
+        """The message suggests another ``--port``, or none at all to take a free one."""
         super().__init__(
             f"port {port} on 127.0.0.1 is already in use (another viewer or web server?); "
             "pick another one with --port, or leave --port out to take a free one"
@@ -35,6 +35,6 @@ class RobotMismatchError(DffsmError):
     """
 
     def __init__(self, robot: str, why: str) -> None:
-        """Build the message from the robot and the mismatch."""
+        """``why`` leads the message; the robot's source follows it, in parentheses."""
         super().__init__(f"result is from another robot: {why} (robot {robot})")
         self.robot = robot

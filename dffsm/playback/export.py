@@ -59,9 +59,6 @@ def _payload(commands: Sequence[Mapping[str, Any]]) -> bytes:
 def scene_html(scene: Scene) -> str:
     """A self-contained HTML page that plays the scene offline.
 
-    Args:
-        scene: The scene.
-
     Returns:
         The page: meshcat's viewer script and the gzip-compressed scene inline.
 

@@ -250,9 +250,6 @@ class LiveViewer:
     def send(self, commands: Iterable[Mapping[str, Any]]) -> None:
         """Send lowered meshcat commands (as :class:`Scene` holds them).
 
-        Args:
-            commands: The commands.
-
         Raises:
             ViewerError: If the server does not accept them.
         """
@@ -264,11 +261,7 @@ class LiveViewer:
                 raise ViewerError(f"the meshcat server refused {cmd['type']}: {reply!r}")
 
     def load(self, scene: Scene) -> None:
-        """Replace what the server shows by a scene and its animation.
-
-        Args:
-            scene: The scene.
-        """
+        """Replace what the server shows by a scene and its animation."""
         self.send([{"type": "delete", "path": "/meshcat"}])
         self.send(scene.all_commands())
 
@@ -304,11 +297,11 @@ class LiveViewer:
         return iframe(src=self.url)
 
     def __enter__(self) -> LiveViewer:
-        """Return self."""
+        """The viewer, already serving: the server started in ``__init__``."""
         return self
 
     def __exit__(self, *exc: object) -> None:
-        """Close."""
+        """Stop the server (:meth:`close`), on an error too, which then propagates."""
         self.close()
 
 

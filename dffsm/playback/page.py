@@ -48,7 +48,7 @@ def _inline(name: str, end_tag: str) -> str:
 
 
 def render_page(title: str, viewer_script: str, boot: str, payload: str = "") -> str:
-    """The page, from the template.
+    """``assets/page.html`` with every placeholder filled, the title escaped, the assets inlined.
 
     Args:
         title: Page title (plain text).

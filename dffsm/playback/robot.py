@@ -194,10 +194,6 @@ def check_result_robot(result: Result, robot: FreeFloatingRobot) -> None:
     Compares the configuration width with ``nq``, the end-effector names, the
     task width and the end-effector positions at the first tick (1 mm).
 
-    Args:
-        result: The result.
-        robot: The robot.
-
     Raises:
         RobotMismatchError: On any mismatch.
     """

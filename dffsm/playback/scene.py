@@ -88,7 +88,7 @@ class Scene:
 
     @property
     def n_frames(self) -> int:
-        """Number of animation frames."""
+        """Ticks shown: one every ``speed / fps`` simulated seconds (:func:`frame_indices`)."""
         return int(self.times.size)
 
     def frame(self, j: int) -> list[dict[str, Any]]:

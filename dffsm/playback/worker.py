@@ -493,11 +493,11 @@ class FigureWorkers:
                 process.join()
 
     def __enter__(self) -> FigureWorkers:
-        """Return self."""
+        """The workers, already started: the children start in ``__init__``."""
         return self
 
     def __exit__(self, *exc: object) -> None:
-        """Close."""
+        """Stop and reap the children (:meth:`close`), on an error too, which then propagates."""
         self.close()
 
 
