@@ -2,7 +2,7 @@
 
 Here are the tables every scenario has (``[robot]``, ``[plant]``, ``[initial]``,
 ``[control]``): each key's type and default, and its meaning in the
-``Attributes:`` of its dataclass (``python -m dffsm.scenario.keys`` turns them
+``Attributes:`` of its dataclass (``python -m dffsm.studies.keys`` turns them
 into docs/scenario-keys.md). The tables of the members a scenario selects (a
 controller's gains, an observer's) are declared by the members themselves and
 reached through :mod:`dffsm.registry`; a :class:`Scenario` holds them by name in
@@ -52,7 +52,8 @@ class RobotConfig:
         root: ``"planar"`` or ``"free-flyer"`` (default: the robot's own, planar for
             a file); planar is refused on a robot whose arm joints leave the base's plane.
         end_effectors: End-effector frames, in task order.
-        xacro_args: xacro arguments.
+        xacro_args: Values of the file's ``<xacro:arg>`` arguments (a xacro file or
+            ``"paper"``); a name the file does not declare is refused.
         locked_joints: Arm joints to freeze (e.g. gripper fingers): a list of names,
             locked at 0, or a table of names to values [rad or m].
         task: ``"position"`` only: the pose task is model-only (``load_robot(task="pose")``),
@@ -75,9 +76,10 @@ class PlantConfig:
     patterns allowed, e.g. ``"a_*"``) to factors.
 
     Attributes:
-        mass_scale: Mass factors.
-        inertia_scale: Rotational inertia factors.
-        length_scale: Geometry factors.
+        mass_scale: True masses over the nominal robot's; inertias and geometry kept.
+        inertia_scale: True rotational inertias (about each CoM) over the nominal's.
+        length_scale: True geometry over the nominal's: each body's joint and frame
+            offsets and its CoM (the visual geometry is kept).
         substeps: RK4 steps per control period.
         torque_limit: Saturation [N m]: one number for every joint, a list with one per
             arm joint (0: that joint unlimited), or ``"urdf"`` for the URDF's effort
@@ -287,13 +289,13 @@ class Scenario:
         return out
 
     def disturbance_model(self, n: int) -> Disturbance | None:
-        """Build the disturbance for ``n`` joints.
+        """A new disturbance from the ``[disturbance]`` table, sized and seeded for this run.
 
         Args:
-            n: Number of joints.
+            n: The robot's joint count, the torques' count (a band-limited table may omit it).
 
         Returns:
-            The disturbance, or None.
+            The disturbance, or None when the scenario has none.
 
         Raises:
             ScenarioError: If its size does not match ``n``.

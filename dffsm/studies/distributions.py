@@ -37,7 +37,7 @@ DISTRIBUTION_KEYS = frozenset(COMMON_KEYS).union(*DISTRIBUTIONS.values())
 
 @dataclass(frozen=True)
 class Distribution:
-    """One parameter's distribution.
+    """How a swept parameter is drawn: its ``{ dist = ... }`` table, checked.
 
     Attributes:
         kind: One of :data:`DISTRIBUTIONS`.

@@ -79,7 +79,7 @@ class SweepReport:
 
     @property
     def runs_per_minute(self) -> float:
-        """This invocation's throughput."""
+        """Runs this invocation finished per minute of its wall time (NaN if none passed)."""
         return 60.0 * self.new / self.wall_s if self.wall_s > 0 else float("nan")
 
     @property

@@ -108,9 +108,6 @@ class Key:
 def attribute_docs(cls: type) -> dict[str, str]:
     """The ``Attributes:`` entries of a class's Google-style docstring.
 
-    Args:
-        cls: The class.
-
     Returns:
         Attribute name -> its description (continuation lines joined).
     """

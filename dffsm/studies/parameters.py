@@ -190,9 +190,6 @@ def parse_parameters(table: Mapping[str, Any], base: Scenario) -> list[Parameter
 def robot_bodies(scenario: Scenario) -> tuple[str, ...]:
     """The body names of a scenario's robot (for scale-table patterns).
 
-    Args:
-        scenario: The scenario.
-
     Returns:
         Body names, base first.
     """

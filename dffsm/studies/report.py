@@ -23,14 +23,7 @@ Record = Mapping[str, Any]
 
 
 def controllers_of(records: Sequence[Record]) -> list[str]:
-    """The controllers of the records, in order of first appearance.
-
-    Args:
-        records: Run records.
-
-    Returns:
-        The names.
-    """
+    """The controllers of the records, in order of first appearance."""
     return list(dict.fromkeys(r["controller"] for r in records))
 
 
@@ -65,9 +58,6 @@ def _ranked(records: Sequence[Record]) -> list[Record]:
 
 def error_label(records: Sequence[Record]) -> str:
     """What the error metric is: after the transient, or the whole run for short runs.
-
-    Args:
-        records: Run records.
 
     Returns:
         A label for tables and axes.
@@ -127,9 +117,6 @@ def summary_markdown(
 
 def one_swept_parameter(records: Sequence[Record]) -> tuple[str, list[float]] | None:
     """The sweep's parameter and its values, if it varies exactly one number over a few values.
-
-    Args:
-        records: Run records.
 
     Returns:
         ``(name, sorted distinct values)``, or None.

@@ -34,7 +34,7 @@ __all__ = ["TuneResult", "tune", "tune_command"]
 
 @dataclass(frozen=True)
 class TuneResult:
-    """The outcome of a tuning.
+    """What :func:`tune` found, and every evaluation on the way.
 
     Attributes:
         parameters: The tuned gains.

@@ -79,9 +79,10 @@ class SweepSpec:
     """A validated sweep.
 
     Attributes:
-        base: The base scenario.
+        base: The scenario every sample varies (in the file: its path, relative to
+            the sweep file).
         parameters: The swept parameters, in file order.
-        samples: Number of samples.
+        samples: Samples drawn; optional with grid parameters (then the grid's size).
         seed: Seed of every draw: sample ``i`` depends only on ``(seed, i)``.
         controllers: Run every sample under each of these (empty: the scenario's).
         duration: Override of ``control.duration`` [s] (None: the scenario's).
@@ -102,7 +103,7 @@ class SweepSpec:
 
     @property
     def grid(self) -> tuple[Parameter, ...]:
-        """The grid parameters."""
+        """The parameters with a ``grid`` distribution, in file order: the sweep crosses them."""
         return tuple(p for p in self.parameters if p.dist is not None and p.dist.kind == "grid")
 
     @property
@@ -159,10 +160,7 @@ class SweepSpec:
         return parts
 
     def values(self, sample: int) -> dict[str, Any]:
-        """The sampled values of one sample.
-
-        Args:
-            sample: Sample id.
+        """Every parameter's value in sample ``sample``: a function of ``(seed, sample)`` alone.
 
         Returns:
             Column -> value.
