@@ -43,7 +43,6 @@ class DffsmCacheLocator(caching._CacheLocator):
     """
 
     def __init__(self, py_func: Any, py_file: str, where: Location) -> None:
-        """Hold where the function's entries go and the stamp of its sources."""
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
         self._where = where

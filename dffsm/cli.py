@@ -51,10 +51,9 @@ _tune = _command("studies", "tune")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``dffsm`` command.
+    """Every subcommand and option of ``dffsm``, no command's implementation imported yet.
 
-    Returns:
-        The parser.
+    The docs build the option reference (``cli-options.md``) from it too.
     """
     from . import __version__
 
@@ -302,7 +301,7 @@ _show_warning = warnings.showwarning
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``dffsm`` command.
+    """Run one ``dffsm`` command line; bad input is one line on stderr (``--verbose``: more).
 
     Args:
         argv: Arguments (default ``sys.argv[1:]``).

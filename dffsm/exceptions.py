@@ -182,7 +182,7 @@ class InvalidOptionError(DffsmError, ValueError):
 
 
 class InvalidParameterError(DffsmError, ValueError):
-    """A numeric parameter is outside its valid range.
+    """A parameter's value breaks its rule: out of its range, mostly, or of the wrong kind.
 
     Attributes:
         name: The parameter.
@@ -206,7 +206,7 @@ class ShapeError(DffsmError, ValueError):
     """
 
     def __init__(self, name: str, expected: tuple[int, ...], actual: tuple[int, ...]) -> None:
-        """Build the message stating both shapes."""
+        """The message names the argument, then the shape given and the one expected."""
         super().__init__(f"{name} has shape {actual}, expected {expected}")
         self.name = name
         self.expected = expected
@@ -221,7 +221,7 @@ class UnsupportedJointError(DffsmError):
     """
 
     def __init__(self, joints: Sequence[str], why: str) -> None:
-        """Build the message listing the joints."""
+        """The message lists the joints, then ``why``: what the algorithm cannot do with them."""
         super().__init__(f"joints {', '.join(joints)}: {why}")
         self.joints = tuple(joints)
 
@@ -234,7 +234,7 @@ class UnsupportedRunError(DffsmError):
     """
 
     def __init__(self, reason: str) -> None:
-        """Build the message from the reason."""
+        """Say it is the fused loop that refuses, so ``reason`` need only say what it lacks."""
         super().__init__(f"the fused loop does not cover this run: {reason}")
         self.reason = reason
 

@@ -27,7 +27,7 @@ class OutputError(DffsmError):
     """
 
     def __init__(self, path: str | Path, cause: OSError, folder: bool = False) -> None:
-        """Build the message from the path and the cause."""
+        """The message says why ``path`` cannot be written, or (``folder``) be the output folder."""
         reason = cause.strerror or str(cause)
         what = f"use {path} as the output folder" if folder else f"write {path}"
         super().__init__(f"cannot {what}: {reason}")

@@ -116,9 +116,6 @@ def member(family: str, default: str) -> Any:
 def member_fields(cls: type) -> dict[str, str]:
     """The fields of a dataclass made with :func:`member`, with their families.
 
-    Args:
-        cls: The dataclass.
-
     Returns:
         Field name -> family.
     """
@@ -241,7 +238,7 @@ class Params:
     what: ClassVar[str] = ""
 
     def __post_init__(self) -> None:
-        """Check every declared bound."""
+        """Refuse a field outside its :func:`param` interval, the message naming :attr:`table`."""
         check_fields(self, self.table, self.what)
 
 

@@ -83,11 +83,7 @@ class Entry:
     options: Mapping[str, Any] = field(default_factory=dict)
 
     def load(self) -> Any:
-        """The implementing class or function.
-
-        Returns:
-            It.
-        """
+        """The class or function :attr:`target` names, its module imported now if not yet."""
         return load_target(self.target)
 
 
@@ -141,7 +137,7 @@ class Family(Mapping[str, Entry]):
         extra: tuple[str, ...] = (),
         plugin_table: str = "",
     ) -> None:
-        """Index the entries by name."""
+        """Register the built-ins through :meth:`add` (their names checked as a later one's)."""
         self.key, self.interface, self.plugins, self.extra = key, interface, plugins, extra
         self.plugin_table = plugin_table
         self._entries: dict[str, Entry] = {}
@@ -150,7 +146,7 @@ class Family(Mapping[str, Entry]):
         self._builtin = frozenset(self._entries)
 
     def __getitem__(self, name: str) -> Entry:
-        """The entry of a name."""
+        """A registered name's entry, else KeyError (:meth:`resolve` says what names there are)."""
         return self._entries[name]
 
     def __iter__(self) -> Iterator[str]:
@@ -158,7 +154,7 @@ class Family(Mapping[str, Entry]):
         return iter(self._entries)
 
     def __len__(self) -> int:
-        """The number of members."""
+        """Built-in and run-time members alike; the ``extra`` names select none, so do not count."""
         return len(self._entries)
 
     def __repr__(self) -> str:
@@ -166,7 +162,7 @@ class Family(Mapping[str, Entry]):
         return f"Family({self.key!r}: {', '.join(self._entries)})"
 
     def add(self, entry: Entry) -> Entry:
-        """Register a member.
+        """Register a member at run time: a scenario may name it from then on.
 
         Args:
             entry: The member.
@@ -186,10 +182,7 @@ class Family(Mapping[str, Entry]):
         return entry
 
     def remove(self, name: str) -> Entry:
-        """Unregister a member.
-
-        Args:
-            name: Its name.
+        """Unregister a member, a built-in one too; KeyError for a name not registered.
 
         Returns:
             The entry removed.

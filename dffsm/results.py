@@ -58,7 +58,7 @@ class ResultError(DffsmError):
     """
 
     def __init__(self, message: str, path: str) -> None:
-        """Keep the path."""
+        """Keep the path beside the message, for a caller to act on without parsing it."""
         super().__init__(message)
         self.path = path
 
@@ -113,7 +113,7 @@ class Result:
 
     @property
     def n_ee(self) -> int:
-        """Number of end effectors."""
+        """As many as ``info["end_effectors"]`` names; 2 (a dual arm) when it names none."""
         return len(self.info.get("end_effectors", ())) or 2
 
     @property

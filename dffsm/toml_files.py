@@ -19,7 +19,7 @@ class TomlError(ValueError):
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML file.
+    """A TOML file's tables, with ``tomllib`` (``tomli`` before Python 3.11), as UTF-8 only.
 
     Args:
         path: The file.
