@@ -56,3 +56,15 @@ def random_state(robot: dffsm.FreeFloatingRobot, seed: int) -> tuple[np.ndarray,
     """A seeded configuration and arm rates [rad/s]."""
     rng = np.random.default_rng(seed)
     return robot.random_configuration(rng), rng.standard_normal(robot.n)
+
+
+#: The arm joints of the paper's start [rad].
+START = np.array([0.0, -0.6, 1.2, 0.0, 0.6, -1.2])
+
+
+def paper_start(robot):
+    """The paper robot's start configuration: the base at (0, 0.5), the arms at START."""
+    q = robot.neutral()
+    q[:2] = [0.0, 0.5]
+    q[4:] = START
+    return q

@@ -1,8 +1,8 @@
 """The smoke test of a registry member: it runs, on a planar or a free-flyer robot, and tracks.
 
-Shared by the test parametrized over the registry (``test_plugins.py``) and the
-test that registers new members at run time (``test_extending.py``), so a new
-member is covered without an edit.
+Shared by the test parametrized over the registry (``control/test_registered_members.py``)
+and the test that registers new members at run time (``package/test_extending.py``), so a
+new member is covered without an edit.
 """
 
 from __future__ import annotations

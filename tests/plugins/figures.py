@@ -1,6 +1,6 @@
 """A figure of the tests' own: one function, one ``applies`` test, one registry entry.
 
-tests/test_figures.py registers it as ``plugins.figures:estimate`` (pytest puts
+tests/playback/test_figures.py registers it as ``plugins.figures:estimate`` (pytest puts
 ``tests/`` on the path) and checks that ``save_all``, ``dffsm run`` and
 ``dffsm plot`` draw it with no other edit. ``DRAWN`` records the calls made in
 this process (a figure process's are its own).

@@ -1,0 +1,531 @@
+"""Figures for a paper: file formats, the motion figures, ``||J_hat - J||`` against the model,
+``dffsm plot``, the figure processes, labels that fit, figures of the registry's."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+pytest.importorskip("matplotlib")
+
+from plot_helpers import FIGURES, assert_image, synthetic_result  # noqa: E402
+
+import dffsm  # noqa: E402
+from dffsm import registry  # noqa: E402
+from dffsm.cli import main  # noqa: E402
+from dffsm.exceptions import InvalidOptionError, InvalidParameterError  # noqa: E402
+from dffsm.playback import figkit, motion, plots, worker  # noqa: E402
+from dffsm.results import load_result  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _captured(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
+    """Keep the figures instead of writing them."""
+    figures: list[Any] = []
+
+    def keep(fig: Any, path: Any, title: Any = None, dpi: Any = None) -> Path:
+        figures.append(fig)
+        return Path(path)
+
+    monkeypatch.setattr(motion, "save_figure", keep)
+    return figures
+
+
+def test_torques_are_grouped_per_arm_from_the_info(monkeypatch: pytest.MonkeyPatch) -> None:
+    res = synthetic_result(n=6)
+    res.info["joint_names"] = ["a1", "a2", "a3", "a4", "b1", "b2"]
+    res.info["arm_joints"] = [[0, 1, 2, 3], [4, 5]]
+    figures = _captured(monkeypatch)
+    plots.torques(res, "unused.png")
+    axes = figures[0].axes
+    assert [ax.get_title() for ax in axes] == ["arm a_ee", "arm b_ee"]
+    assert [ax.get_legend_handles_labels()[1] for ax in axes] == [
+        ["a1", "a2", "a3", "a4"],
+        ["b1", "b2"],
+    ]
+    # each line is that joint's torque (through the envelope: its extremes are kept)
+    line = axes[1].get_lines()[0]
+    assert np.max(line.get_ydata()) == pytest.approx(res.tau[:, 4].max())
+    # a record that does not cover the joints (another robot's) is not trusted
+    res.info["arm_joints"] = [[0, 1], [2]]
+    assert [list(g) for g in figkit.joint_groups(res)] == [[0, 1, 2], [3, 4, 5]]
+
+
+@pytest.mark.parametrize(
+    ("suffix", "magic"), [(".pdf", b"%PDF"), (".svg", b"<?xml"), (".png", b"\x89PNG")]
+)
+def test_the_suffix_is_the_format(tmp_path: Path, suffix: str, magic: bytes) -> None:
+    path = plots.errors(synthetic_result(), tmp_path / f"e{suffix}")
+    assert path.read_bytes().startswith(magic)
+    if suffix == ".svg":
+        assert b"<svg" in path.read_bytes()[:2000]
+
+
+def test_bad_format_and_dpi_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(InvalidOptionError, match="'png', 'pdf', 'svg'") as info:
+        plots.errors(synthetic_result(), tmp_path / "e.jpg")
+    assert info.value.value == ".jpg"
+    with pytest.raises(InvalidParameterError, match="dpi"):
+        plots.errors(synthetic_result(), tmp_path / "e.png", dpi=0)
+    with pytest.raises(InvalidOptionError):
+        plots.save_all(synthetic_result(), tmp_path, fmt="gif")
+    assert not list(tmp_path.iterdir())
+
+
+def test_dpi_sets_the_pixels(tmp_path: Path) -> None:
+    from matplotlib.image import imread
+
+    low = imread(plots.errors(synthetic_result(), tmp_path / "low.png", dpi=50))
+    high = imread(plots.errors(synthetic_result(), tmp_path / "high.png", dpi=100))
+    assert high.shape[1] == pytest.approx(2 * low.shape[1], abs=2)
+
+
+def test_envelope_keeps_each_slice_extremes() -> None:
+    rng = np.random.default_rng(3)
+    n, buckets = 100_003, 500
+    t = np.arange(n) * 1e-3
+    y = np.cumsum(rng.standard_normal(n)) + 5 * (rng.random(n) < 1e-4)  # a few spikes
+    te, ye = figkit.envelope(t, y, buckets)
+    assert len(te) <= 2 * buckets + n // buckets + 2
+    assert np.all(np.diff(te) > 0) and te[0] == t[0] and te[-1] == t[-1]
+    k = n // buckets
+    for b in range(0, buckets, 37):
+        inside = (te >= t[b * k]) & (te <= t[(b + 1) * k - 1])
+        assert ye[inside].max() == y[b * k : (b + 1) * k].max()
+        assert ye[inside].min() == y[b * k : (b + 1) * k].min()
+    short = np.arange(10.0)
+    assert figkit.envelope(short, short, buckets)[1] is short
+
+
+def test_motion_figures_of_a_free_flyer(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    res = synthetic_result(ee_dim=3, n=6)
+    N = len(res.t)
+    yaw = 0.3 * res.t
+    q = np.zeros((N, 7 + 6))
+    q[:, 2] = 0.5
+    q[:, 5], q[:, 6] = np.sin(yaw / 2), np.cos(yaw / 2)  # a turn about z
+    res.q, res.v, res.momentum = q, np.zeros((N, 12)), np.zeros((N, 6))
+    figures = _captured(monkeypatch)
+    motion.base_pose(res, "unused.png")
+    position, orientation = figures[0].axes
+    assert orientation.get_legend_handles_labels()[1] == ["roll", "pitch", "yaw"]
+    yaw_line = orientation.get_lines()[2]
+    assert np.allclose(yaw_line.get_ydata(), np.interp(yaw_line.get_xdata(), res.t, yaw))
+    motion.momentum(res, "unused.png")
+    assert [ax.get_legend_handles_labels()[1] for ax in figures[1].axes] == [
+        ["p_x", "p_y", "p_z"],
+        ["L_x", "L_y", "L_z"],
+    ]
+    monkeypatch.undo()
+    for path in plots.save_all(res, tmp_path):
+        assert_image(path)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 50 ms paper run, written by `dffsm run` (figures from the two figure processes)."""
+    out = tmp_path_factory.mktemp("run")
+    status = main(
+        [
+            "run",
+            str(ROOT / "sims" / "paper.toml"),
+            "--out",
+            str(out),
+            "--duration",
+            "0.05",
+            "--quiet",
+            "--timings",
+        ]
+    )
+    assert status == 0
+    return out
+
+
+def test_run_draws_every_figure(short_run: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    result = load_result(short_run)
+    names = plots.figure_names(result)
+    assert names[-1] == "jhat_error"
+    for name in names:
+        assert_image(short_run / f"{name}.png")
+    assert result.info["arm_joints"] == [[0, 1, 2], [3, 4, 5]]
+
+
+def test_jhat_error_against_the_model(short_run: Path) -> None:
+    result = load_result(short_run)
+    nominal = motion.prepare(result.info["scenario"])
+    t, err = motion.jhat_error_series(result, samples=7)
+    assert len(t) == 7 and np.all(err >= 0)
+    # by hand at one tick: the controller's J_hat at the logged estimate, the plant's J
+    from dffsm.playback.robot import plant_robot
+
+    plant = plant_robot(result, nominal)
+    k = len(result.t) - 1
+    J = plant.reduced_dynamics(result.q[k], np.zeros(plant.n)).J
+    expected = np.linalg.norm(nominal.J_hat(result.q[k], result.theta_hat[k]) - J)
+    assert err[-1] == pytest.approx(expected, rel=1e-12)
+    # at the plant's own parameters the estimate is exact (the scales are uniform)
+    result.theta_hat = np.tile(plant.kinematic_parameters(), (len(result.t), 1))
+    assert motion.jhat_error_series(result, samples=5)[1].max() < 1e-9
+
+
+def test_plot_redraws_a_saved_result(
+    short_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert (
+        main(
+            [
+                "plot",
+                str(short_run),
+                "--out",
+                str(tmp_path),
+                "--format",
+                "svg",
+                "--only",
+                "base,torques",
+            ]
+        )
+        == 0
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["base.svg", "torques.svg"]
+    assert "wrote torques.svg, base.svg" in capsys.readouterr().out
+    assert main(["plot", str(short_run), "--only", "nonsense"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "'nonsense'" in err and "'jhat_error'" in err
+    assert main(["plot", str(tmp_path)]) == 2  # no result there
+    assert "result.npz is missing" in capsys.readouterr().err
+
+
+STEMS = [*FIGURES, "jhat_error"]
+
+
+def test_figures_are_handed_out_costliest_first() -> None:
+    entries = [registry.FIGURES[s] for s in STEMS]
+    order = worker.by_cost(entries)
+    assert sorted(order) == sorted(STEMS)
+    costs = [registry.FIGURES[s].cost for s in order]
+    assert costs == sorted(costs, reverse=True)
+    # jhat_error, costly mostly for building its robot, goes to the child that built it
+    # during the loop, which takes it first; another child only if that one is gone
+    kept = order[0]
+    assert kept == "jhat_error"
+    assert worker.next_figure(order, kept, prepared=True, prepared_alive=True) == "jhat_error"
+    assert worker.next_figure(order, kept, prepared=False, prepared_alive=True) == order[1]
+    assert worker.next_figure([kept], kept, prepared=False, prepared_alive=True) is None
+    assert worker.next_figure([kept], kept, prepared=False, prepared_alive=False) == kept
+    assert worker.next_figure([], kept, prepared=True, prepared_alive=True) is None
+    # the order is the costs', not the names': a costlier figure is kept instead
+    costly = registry.FigureEntry("costly", "plugins.figures:estimate", "", cost=5.0)
+    order = worker.by_cost([*entries, costly])
+    assert order[:2] == ["costly", "jhat_error"]
+    assert worker.next_figure(order, "costly", prepared=False, prepared_alive=True) == "jhat_error"
+    # with no figure kept (nothing to prepare for) every child takes the costliest left
+    assert worker.next_figure(order, None, prepared=False, prepared_alive=True) == "costly"
+
+
+@pytest.mark.parametrize("shared_bytes", [worker.SHARED_BYTES, 1024], ids=["shared", "file"])
+def test_the_children_get_the_result_whole(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, shared_bytes: int
+) -> None:
+    """Through shared memory, drawn while it is saved; too big for it, read back from its file."""
+    import mmap
+
+    monkeypatch.setattr(worker, "SHARED_BYTES", shared_bytes)
+    res = synthetic_result()
+    fits = worker._handoff(res, tmp_path, mmap.mmap(-1, shared_bytes)) is not None
+    assert fits == (shared_bytes > 1024)
+    folder = tmp_path / "children"
+    seen: list[bool] = []
+
+    def save() -> list[Path]:
+        seen.append((folder / "result.npz").exists())
+        return res.save(folder)
+
+    with worker.FigureWorkers(2) as workers:
+        assert [p.name for p in workers.submit(res, folder, "png", 60, save)] == [
+            "result.npz",
+            "summary.json",
+        ]
+        with pytest.raises(dffsm.DffsmError, match="wait"):
+            workers.submit(res, folder, "png", 60, save)
+        written = workers.wait()
+    assert seen == [False] and [p.stem for p in written] == plots.figure_names(res)
+    # the same bytes as drawn here: nothing was lost or reordered on the way
+    for p in plots.save_all(res, tmp_path / "here", dpi=60):
+        assert (folder / p.name).read_bytes() == p.read_bytes(), p.name
+
+
+def test_a_figure_process_that_dies_is_named_and_the_rest_are_drawn(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+
+    def die(*args: Any, **kwargs: Any) -> None:
+        os._exit(3)
+
+    monkeypatch.setattr(plots, "errors", die)  # the children are forked with it
+    res = synthetic_result()
+    with worker.FigureWorkers(2) as workers:
+        workers.submit(res, tmp_path, "png", 60, lambda: [])
+        with pytest.raises(dffsm.DffsmError, match="errors: its figure process died"):
+            workers.wait()
+    drawn = sorted(p.stem for p in tmp_path.glob("*.png"))
+    assert drawn == sorted(set(plots.figure_names(res)) - {"errors"})
+
+
+def test_a_failing_figure_process_is_a_clean_error(tmp_path: Path) -> None:
+    res = synthetic_result()
+    res.info["arm_joints"] = "not a list"  # harmless: ignored
+    with worker.FigureWorkers(2) as workers:
+        workers.submit(res, tmp_path / "ok", "png", 60, lambda: res.save(tmp_path / "ok"))
+        assert [p.stem for p in workers.wait()] == plots.figure_names(res)
+        res.info["scenario"] = {"robot": {"path": "no/such.urdf"}}
+        res.info["outputs"] = ["theta_hat"]
+        workers.submit(res, tmp_path / "bad", "png", 60, lambda: res.save(tmp_path / "bad"))
+        with pytest.raises(dffsm.DffsmError, match="no/such.urdf"):
+            workers.wait()
+
+
+def test_a_child_that_dies_with_its_jobs_unread_is_named(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The pipe of a child that died with jobs in it resets instead of ending: the same news."""
+    import os
+    import time
+
+    def crash(scenario: Any) -> None:
+        time.sleep(0.5)  # the result and a figure are in its pipe by now
+        os._exit(9)
+
+    monkeypatch.setattr(motion, "prepare", crash)
+    res = synthetic_result()
+    with worker.FigureWorkers(2) as workers:
+        workers.prepare({"robot": {"path": "paper"}})
+        workers.submit(res, tmp_path, "png", 60, lambda: [])
+        with pytest.raises(dffsm.DffsmError, match="tracking: its figure process died"):
+            workers.wait()
+    drawn = sorted(p.stem for p in tmp_path.glob("*.png"))
+    assert drawn == sorted(set(plots.figure_names(res)) - {"tracking"})
+
+
+def test_figures_no_child_is_left_for_are_drawn_here(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+
+    monkeypatch.setattr(worker, "_warm_up", lambda: os._exit(5))  # before it forks the other
+    res = synthetic_result()
+    with worker.FigureWorkers(2) as workers:
+        workers._processes[0].join(timeout=30)
+        assert workers._processes[0].exitcode == 5
+        workers.submit(res, tmp_path, "png", 60, lambda: [])
+        written = workers.wait()
+    assert [p.stem for p in written] == plots.figure_names(res)
+    assert all(p.stat().st_size > 0 for p in written)
+
+
+def _long_names(res: Any) -> Any:
+    res.info["joint_names"] = [f"{a}_long_manipulator_joint_{j}" for a in "ab" for j in range(7)]
+    res.info["end_effectors"] = ["left_arm_tool_flange", "right_arm_tool_flange"]
+    return res
+
+
+LAYOUTS = {
+    "as made": lambda r: r,
+    # millimetres about a metre, and a tenth of one: long tick labels, offset texts
+    "mm about 1 m": lambda r: _scaled(r, 1e-3, 0.98),
+    "0.1 mm about 1.2 m": lambda r: _scaled(r, 1e-4, 1.2345),
+    "a kilometre off": lambda r: _scaled(r, 300.0, -1200.0),
+    "7 joints, long names": _long_names,
+}
+
+
+def _scaled(res: Any, scale: float, offset: float) -> Any:
+    res.x, res.x_des = offset + scale * res.x, offset + scale * res.x_des
+    res.tau = res.tau * scale * 1e3
+    return res
+
+
+def _drawn_texts(fig: Any, renderer: Any) -> list[tuple[int, str, Any]]:
+    """``(panel, text, box)`` of every visible label of a drawn figure (panel -1: the figure's)."""
+    out = [(-1, t.get_text(), t.get_window_extent(renderer)) for t in fig.texts if t.get_text()]
+    for i, ax in enumerate(fig.axes):
+        box = ax.get_window_extent(renderer)
+
+        def inside(t: Any, horizontal: bool, box: Any = box) -> bool:
+            # a tick beyond the view is made but not drawn
+            bb = t.get_window_extent(renderer)
+            lo, hi = (
+                ((bb.x0 + bb.x1) / 2, box.intervalx)
+                if horizontal
+                else ((bb.y0 + bb.y1) / 2, box.intervaly)
+            )
+            return hi[0] - 1 <= lo <= hi[1] + 1
+
+        shown = [t for t in ax.get_xticklabels() if inside(t, True)]
+        shown += [t for t in ax.get_yticklabels() if inside(t, False)]
+        shown += [ax.xaxis.label, ax.yaxis.label, ax.title]
+        shown += [ax.xaxis.get_offset_text(), ax.yaxis.get_offset_text()]
+        out += [
+            (i, t.get_text(), t.get_window_extent(renderer))
+            for t in shown
+            if t.get_visible() and t.get_text()
+        ]
+    return out
+
+
+@pytest.mark.parametrize("case", list(LAYOUTS))
+def test_no_label_runs_into_another_panel_or_off_the_figure(
+    case: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The fixed margins widen for long tick labels and offset texts (what tight_layout did)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figures: list[Any] = []
+    save = Figure.savefig
+
+    def keep(fig: Any, *args: Any, **kwargs: Any) -> Any:
+        figures.append(fig)
+        return save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", keep)
+    res = LAYOUTS[case](synthetic_result(ee_dim=3, n=14))
+    plots.save_all(res, tmp_path, dpi=60)
+    assert len(figures) == len(plots.figure_names(res))
+    problems = []
+    for fig in figures:
+        FigureCanvasAgg(fig).draw()
+        renderer, frame = fig.canvas.get_renderer(), fig.bbox
+        name = fig.get_suptitle() or fig.axes[0].get_title()
+        texts = _drawn_texts(fig, renderer)
+        for i, text, bb in texts:
+            if bb.x0 < frame.x0 or bb.x1 > frame.x1 or bb.y0 < frame.y0 or bb.y1 > frame.y1:
+                problems.append(f"{name}: {text!r} leaves the figure")
+            for j, other in enumerate(fig.axes):
+                if j != i and bb.overlaps(other.get_window_extent(renderer)):
+                    problems.append(f"{name}: {text!r} of panel {i} runs into panel {j}")
+            for j, other_text, other_bb in texts:
+                if j > i and bb.overlaps(other_bb):
+                    problems.append(f"{name}: {text!r} of panel {i} over {other_text!r} of {j}")
+    assert not problems, problems
+
+
+DEMO = "demo"
+
+
+@contextmanager
+def _demo_registered(cost: float = 0.2) -> Iterator[registry.FigureEntry]:
+    """The figure of tests/plugins/figures.py registered as ``demo`` (removed after)."""
+    from plugins import figures as demo
+
+    entry = registry.FigureEntry(
+        DEMO,
+        "plugins.figures:estimate",
+        "the kinematic estimate over time",
+        applies="plugins.figures:has_estimate",
+        cost=cost,
+    )
+    registry.FIGURES.add(entry)
+    demo.DRAWN.clear()
+    try:
+        yield entry
+    finally:
+        registry.FIGURES.remove(DEMO)
+        demo.DRAWN.clear()
+
+
+@pytest.fixture
+def demo_figure() -> Iterator[registry.FigureEntry]:
+    with _demo_registered() as entry:
+        yield entry
+
+
+def _estimating(res: Any) -> Any:
+    """The result with a moving estimate of 4 kinematic parameters."""
+    res.theta_hat = np.outer(np.linspace(0.0, 1.0, len(res.t)), [0.5, 0.7, 0.4, 0.6])
+    return res
+
+
+def test_save_all_draws_a_registered_figure_where_it_applies(
+    tmp_path: Path, demo_figure: registry.FigureEntry
+) -> None:
+    from plugins.figures import DRAWN
+
+    res = _estimating(synthetic_result())
+    assert plots.figure_names(res) == [*FIGURES, DEMO]  # registry order: the new one last
+    paths = plots.save_all(res, tmp_path / "with")
+    assert [p.name for p in paths] == [f"{name}.png" for name in [*FIGURES, DEMO]]
+    assert_image(tmp_path / "with" / "demo.png")
+    assert DRAWN == [(tmp_path / "with" / "demo.png", 4)]
+    assert [p.name for p in plots.save_all(res, tmp_path / "only", only=[DEMO])] == ["demo.png"]
+    # a controller that estimates no theta_k: the figure's test says no, and it is not drawn
+    res.info["outputs"] = ["delta_hat"]
+    assert plots.figure_names(res) == FIGURES
+    assert [p.stem for p in plots.save_all(res, tmp_path / "without")] == FIGURES
+    assert not (tmp_path / "without" / "demo.png").exists()
+    assert len(DRAWN) == 2
+    # unregistered, it is drawn for no result
+    registry.FIGURES.remove(DEMO)
+    try:
+        res.info["outputs"] = ["delta_hat", "theta_hat"]
+        assert plots.figure_names(res) == FIGURES
+        with pytest.raises(InvalidOptionError, match="'demo'"):
+            plots.draw(DEMO, res, tmp_path / "gone")
+    finally:
+        registry.FIGURES.add(demo_figure)
+
+
+def test_run_and_plot_draw_a_registered_figure(
+    tmp_path: Path, demo_figure: registry.FigureEntry, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from plugins.figures import DRAWN
+
+    out = tmp_path / "run"
+    scenario = str(ROOT / "sims" / "paper.toml")
+    assert main(["run", scenario, "--out", str(out), "--duration", "0.02", "--quiet"]) == 0
+    assert "demo.png" in capsys.readouterr().out
+    result = load_result(out)
+    names = plots.figure_names(result)
+    assert names[-2:] == ["jhat_error", DEMO]
+    for name in names:
+        assert_image(out / f"{name}.png")
+    assert DRAWN == []  # drawn by a figure process, not by this one
+    # dffsm plot redraws it, here
+    again = tmp_path / "again"
+    assert main(["plot", str(out), "--out", str(again), "--only", "demo,errors"]) == 0
+    assert "wrote errors.png, demo.png" in capsys.readouterr().out
+    assert sorted(p.name for p in again.iterdir()) == ["demo.png", "errors.png"]
+    assert DRAWN == [(again / "demo.png", result.theta_hat.shape[1])]
+    assert main(["plot", str(out), "--only", "nonsense"]) == 2
+    assert "'demo'" in capsys.readouterr().err  # among the figures offered
+    # a saved result the figure does not apply to: not drawn, and not offered
+    res = synthetic_result()
+    res.info["outputs"] = ["delta_hat"]
+    res.save(tmp_path / "no_estimate")
+    assert main(["plot", str(tmp_path / "no_estimate"), "--dpi", "50"]) == 0
+    assert "demo" not in capsys.readouterr().out
+    assert not (tmp_path / "no_estimate" / "demo.png").exists()
+    assert main(["plot", str(tmp_path / "no_estimate"), "--only", "demo"]) == 2
+    err = capsys.readouterr().err
+    assert "'demo'" in err and "'observer'" in err and "'demo', " not in err
+    assert len(DRAWN) == 1
+
+
+def test_the_figure_processes_draw_a_figure_registered_after_they_started(
+    tmp_path: Path,
+) -> None:
+    """Each job carries its entry: a child need not have the figure in its registry."""
+    res = _estimating(synthetic_result())
+    with worker.FigureWorkers(2) as workers:
+        # the costliest: kept for the child that prepared, whatever its name
+        with _demo_registered(cost=5.0):
+            workers.submit(res, tmp_path, "png", 60, lambda: [])
+            written = workers.wait()
+    assert [p.stem for p in written] == [*FIGURES, DEMO]
+    assert_image(tmp_path / "demo.png")

@@ -1,0 +1,80 @@
+"""The notices of a run (simulation.monitor): near a singularity, past a joint limit; once an
+episode, in the summary and on the console."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from dffsm.cli import main
+from dffsm.scenario import load_scenario
+from dffsm.simulation import runner, simulate
+from dffsm.simulation.monitor import arm_events
+
+PAPER_TOML = Path(__file__).resolve().parents[2] / "sims" / "paper.toml"
+PAPER = load_scenario(PAPER_TOML)
+
+
+def test_singularity_notices_once_per_episode_with_the_smallest_singular_value():
+    robot = runner.build(PAPER)[0]
+    t = np.arange(0, 200) * 1e-3
+    q = np.tile(pin.neutral(robot.model), (len(t), 1))
+    # arm a straight (singular) from 50 to 120 ms, bent elsewhere; arm b always bent
+    q[:, 5] = q[:, 8] = 0.8
+    q[50:120, 5] = 0.0
+    q[50:120, 6] = 0.0
+    q[:, 4] = 0.3
+    events = arm_events(robot, t, q, 1e-3)
+    assert [(e["arm"], e["kind"], e["t_s"], e["until_s"]) for e in events] == [
+        ("a_ee", "singularity", 0.05, 0.11)  # sampled every 10 ms
+    ]
+    assert events[0]["value"] < 1e-12 and events[0]["limit"] == 1e-3
+    # a threshold above every singular value: one event per arm, not one per tick
+    events = arm_events(robot, t, q, 100.0)
+    assert [(e["arm"], e["t_s"], e["until_s"]) for e in events] == [
+        ("a_ee", 0.0, 0.19),
+        ("b_ee", 0.0, 0.19),
+    ]
+    fid = robot.frame_ids[1]
+    jac = pin.computeFrameJacobian(robot.model, robot.model.createData(), q[0], fid,
+                                   pin.LOCAL_WORLD_ALIGNED)[:2, 6:9]  # fmt: skip
+    assert events[1]["value"] == pytest.approx(np.linalg.svd(jac, compute_uv=False).min())
+
+
+def test_joint_limit_notices_and_the_cli_lines(tmp_path, capsys):
+    robot = runner.build(PAPER)[0]
+    i = robot.model.joints[robot.model.getJointId("b_joint2")].idx_q
+    t = np.arange(10) * 0.5
+    q = np.tile(pin.neutral(robot.model), (len(t), 1))
+    q[:, i] = [0, 6.0, 6.3, 6.4, 6.0, 6.29, 0, 0, -6.3, 0]
+    events = arm_events(robot, t, q, 0.0)
+    assert [(e["t_s"], e["until_s"], e["value"], e["joint"]) for e in events] == [
+        (1.0, 1.5, 6.4, "b_joint2"),
+        (2.5, 2.5, 6.29, "b_joint2"),
+        (4.0, 4.0, -6.3, "b_joint2"),
+    ]
+    assert events[0]["limit"] == robot.model.upperPositionLimit[i] and events[0]["arm"] == "b_ee"
+    # the run's summary and console: one line an event
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(
+        PAPER_TOML.read_text().replace("seed = 0\n", "seed = 0\nsingular_value_limit = 100.0\n")
+    )
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--out", str(out), "--duration", "0.05", "--no-plots"]) == 0
+    lines = [x for x in capsys.readouterr().out.splitlines() if x.startswith("notice:")]
+    assert len(lines) == 2
+    for line, arm in zip(lines, ("a_ee", "b_ee"), strict=True):
+        assert line.startswith(
+            f"notice: {arm} near a singularity, t = 0.000 s to 0.040 s: smallest singular value "
+        )
+        assert line.endswith(" m/rad (limit 100)")
+    summary = json.loads((out / "summary.json").read_text())
+    assert [(e["arm"], e["kind"]) for e in summary["events"]] == [
+        ("a_ee", "singularity"),
+        ("b_ee", "singularity"),
+    ]
+    assert simulate(PAPER, duration=0.05).info["events"] == []
