@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import dffsm
+import dffsm.paths
 
 
 @pytest.mark.parametrize(
