@@ -78,7 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
 def _add_model_commands(sub: Any) -> None:
     """``info``, ``export-mjcf`` and ``list``: robots and the registry."""
     names = sub.add_parser(
-        "list", help="the registered controllers, observers and adaptive laws, with a line each"
+        "list",
+        help="every family's registered members (controllers, observers, adaptive laws, paths, "
+        "disturbances, plant engines, figures), with a line each",
     )
     names.add_argument("--json", action="store_true", help="print them as JSON")
     names.set_defaults(func=_list)
@@ -190,7 +192,10 @@ def _add_run_commands(sub: Any) -> None:
     plot.add_argument("dir", help="results folder (from dffsm run)")
     plot.add_argument("--out", default=None, help="where the figures go (default: the folder)")
     plot.add_argument(
-        "--only", default="", help="comma-separated figures to draw (default: all it has)"
+        "--only",
+        default="",
+        help="comma-separated figures to draw (default: all it has): "
+        + ", ".join(registry.names("figure")),
     )
     _add_figure_options(plot)
     plot.set_defaults(func=_plot)
@@ -323,6 +328,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         except DffsmError as exc:
             _report(exc, caught, verbose=args.verbose)
             return 2
+        except BrokenPipeError:
+            # the reader went away (``dffsm list | head``): nothing more to say, and the
+            # interpreter's own flush of stdout at exit must not fail again
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return 141
         except BaseException:
             _replay(caught)
             raise

@@ -171,7 +171,7 @@ def export_mjcf(args: argparse.Namespace) -> int:
 
 
 def list_registry(args: argparse.Namespace) -> int:
-    """``dffsm list``: the registered controllers, observers and laws.
+    """``dffsm list``: every family's registered members, with the summary of each.
 
     Args:
         args: The parsed command line.
@@ -186,10 +186,11 @@ def list_registry(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(families, indent=2))
         return 0
+    width = max(len(name) for family in families.values() for name in family)
     for kind, family in families.items():
         print(f"{kind}s:")
         for name, summary in family.items():
-            print(f"  {name:<16s} {summary}")
+            print(f"  {name:<{width}s}  {summary}")
     print('or a plug-in of one\'s own: "path/to/file.py:Class" (relative to the scenario) or')
-    print('"package.module:Class"; see docs/architecture.md')
+    print('"package.module:Class"; see docs/extending.md')
     return 0

@@ -253,7 +253,7 @@ _HEADER = """\
 # Scenario and sweep keys
 
 Generated from the dataclasses' docstrings by `python -m dffsm.studies.keys >
-docs/scenario-keys.md`; `tests/test_scenario_keys.py` fails when a key is
+docs/scenario-keys.md`; `tests/studies/test_scenario_keys.py` fails when a key is
 undocumented or this file is stale. A table accepts only its own keys. Paths in a
 scenario (`robot.path`, plug-in files) are relative to the scenario file's folder.
 

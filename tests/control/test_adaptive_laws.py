@@ -101,7 +101,7 @@ def test_composite_law_refuses_a_moving_start(tmp_path):
     """Its displacement fit assumes a fixed centre of mass: a start with momentum is refused."""
     from dffsm.scenario import ScenarioError, load_scenario
 
-    text = Path("sims/paper.toml").read_text()
+    text = (Path(__file__).resolve().parents[2] / "sims/paper.toml").read_text()
     text = text.replace("[adsc]\n", '[adsc]\nadaptive_law = "composite"\n', 1)
     text = text.replace("[initial]\n", "[initial]\nmomentum = [0.0, 0.0, 0.1]\n", 1)
     bad = tmp_path / "s.toml"

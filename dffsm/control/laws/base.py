@@ -24,6 +24,7 @@ import numpy as np
 
 from ... import registry
 from ..._jit import njit
+from ...params import Params
 
 __all__ = [
     "AdaptiveLaw",
@@ -31,9 +32,17 @@ __all__ = [
     "LawForm",
     "LawSizes",
     "LawTick",
+    "NoParams",
     "Nothing",
     "hold_step",
 ]
+
+
+@dataclass(frozen=True)
+class NoParams(Params):
+    """The parameters of a law that takes none: its ``[adaptive_law_params]`` must be empty."""
+
+    table = "adaptive_law_params"
 
 
 class Nothing(NamedTuple):

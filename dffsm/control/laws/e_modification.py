@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from ..._jit import njit
-from .base import CompiledLaw, LawForm, LawSizes, LawTick, Nothing
+from .base import CompiledLaw, LawForm, LawSizes, LawTick, NoParams, Nothing
 
 __all__ = ["EModification", "e_modification_step"]
 
@@ -29,6 +29,8 @@ def e_modification_step(law: LawTick, gains: Nothing, state: Nothing, work: Noth
 
 class EModification(CompiledLaw):
     """Leakage toward the prior, scaled by ``||z_1||`` (vanishes as the error does)."""
+
+    Params = NoParams
 
     def form(self, sizes: LawSizes) -> LawForm:
         """:func:`e_modification_step`, which has no data of its own."""

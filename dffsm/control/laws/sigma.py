@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 from ..._jit import njit
-from .base import CompiledLaw, LawForm, LawSizes, LawTick, Nothing
+from .base import CompiledLaw, LawForm, LawSizes, LawTick, NoParams, Nothing
 
 __all__ = ["SigmaModification", "sigma_step"]
 
@@ -23,6 +23,8 @@ def sigma_step(law: LawTick, gains: Nothing, state: Nothing, work: Nothing) -> b
 
 class SigmaModification(CompiledLaw):
     """The paper's law: leakage ``mu_k theta_hat`` toward zero."""
+
+    Params = NoParams
 
     def form(self, sizes: LawSizes) -> LawForm:
         """:func:`sigma_step`, which has no data of its own."""
