@@ -70,29 +70,45 @@ class XacroArgumentError(RobotDescriptionError):
 
 
 class InertiaError(RobotDescriptionError):
-    """A body has a non-positive mass or an inertia that is not positive definite.
+    """A body whose mass or rotational inertia is not physical.
 
     Attributes:
-        body: The link (body) name.
+        body: The body: its link name (the first URDF link of a merged body).
         mass: Its mass [kg].
         eigenvalues: Eigenvalues of its rotational inertia about the CoM [kg m^2].
+        links: The URDF links merged into the body by fixed or locked joints
+            (empty for one link as it is in the file).
     """
 
     def __init__(
-        self, path: str, body: str, mass: float, eigenvalues: Iterable[float], why: str
+        self,
+        path: str,
+        body: str,
+        mass: float,
+        eigenvalues: Iterable[float],
+        why: str,
+        links: Iterable[str] = (),
+        hint: str = "",
     ) -> None:
         """Build the message from the body and what is wrong with it."""
         eig = tuple(float(e) for e in eigenvalues)
+        merged = tuple(links)
+        where = f"body {body!r}"
+        if len(merged) > 1:
+            more = f", ... ({len(merged)} in all)" if len(merged) > 6 else ""
+            shown = ", ".join(merged[:6]) + more
+            where += f" (links {shown} merged)"
         super().__init__(
-            f"body {body!r} in {path}: {why} (mass {mass:g} kg, inertia eigenvalues "
-            f"{', '.join(f'{e:g}' for e in eig)} kg m^2); every moving body needs a "
-            "positive mass and a positive-definite inertia satisfying the triangle "
-            "inequality",
+            f"{where} in {path}: {why} (mass {mass:g} kg, inertia eigenvalues "
+            f"{', '.join(f'{e:g}' for e in eig)} kg m^2); a body needs a positive mass and "
+            "a positive-definite inertia satisfying the triangle inequality, or neither mass "
+            "nor inertia" + (f"; {hint}" if hint else ""),
             path,
         )
         self.body = body
         self.mass = mass
         self.eigenvalues = eig
+        self.links = merged
 
 
 class UnknownNameError(DffsmError, LookupError):
@@ -104,10 +120,11 @@ class UnknownNameError(DffsmError, LookupError):
         available: The names there are.
     """
 
-    def __init__(self, kind: str, name: str, available: Sequence[str]) -> None:
-        """Build the message listing the names there are."""
+    def __init__(self, kind: str, name: str, available: Sequence[str], where: str = "") -> None:
+        """Build the message listing the names there are (``where``: the key that gave the name)."""
+        given = f" (in {where})" if where else ""
         super().__init__(
-            f"no {kind} named {name!r}; the {kind}s are: {', '.join(available) or '(none)'}"
+            f"no {kind} named {name!r}{given}; the {kind}s are: {', '.join(available) or '(none)'}"
         )
         self.kind = kind
         self.name = name

@@ -3,8 +3,10 @@
 :func:`check_description` reads every number the dynamics depend on (inertial
 origins, masses, inertias, joint origins and axes) itself, so a bad one is
 named with its link or joint and attribute instead of surfacing as urdfdom's
-C++ text or as a silently wrong model. :func:`check_mass_matrix` then asks the
-built model whether its inertia matrix is positive definite.
+C++ text or as a silently wrong model. Whether a body is physical is asked of
+the bodies the dynamics use, after Pinocchio has merged each fixed-joint link
+into its parent (:func:`check_inertia`); :func:`check_mass_matrix` then asks
+whether the robot's inertia matrix is positive definite.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ __all__ = [
     "check_description",
     "check_inertia",
     "check_mass_matrix",
+    "inertia_problem",
+    "merged_links",
     "parse_xml",
 ]
 
@@ -41,6 +45,16 @@ MAX_OFFSET = 1e3
 
 #: An axis shorter than this is taken as no axis (urdfdom would normalise noise).
 MIN_AXIS_NORM = 1e-6
+
+#: Relative slack of the triangle inequality: a thin rod or plate meets it with equality,
+#: which round-off must not turn into a refusal.
+TRIANGLE_TOL = 1e-9
+
+#: The problems :func:`~dffsm.model.repair.nearest_physical_inertia` can mend: the
+#: rotational inertia alone is off, the mass is sound.
+MASSLESS_WITH_INERTIA = "zero mass with a non-zero inertia"
+NOT_POSITIVE_DEFINITE = "the inertia is not positive definite"
+BREAKS_TRIANGLE = "the inertia breaks the triangle inequality"
 
 #: Condition number of the inertia matrix beyond which it counts as singular:
 #: double precision then leaves no correct digit in a solve with it.
@@ -125,9 +139,9 @@ def check_description(text: str, source: str = "<string>") -> ET.Element:
             ``<robot>``, it has no links, or a number the dynamics need is not a
             finite number (naming the link or joint and the attribute), an origin is
             beyond :data:`MAX_OFFSET` or a joint axis has (near) zero length.
-        InertiaError: If a link has a negative mass, a mass beyond :data:`MAX_MASS`,
-            or a rotational inertia that is not positive definite, breaks the
-            triangle inequality or exceeds :data:`MAX_INERTIA`.
+        InertiaError: If a link has a negative mass, a mass beyond :data:`MAX_MASS`
+            or a principal inertia beyond :data:`MAX_INERTIA` (whether an inertia is
+            physical is checked on the merged bodies, :func:`check_inertia`).
     """
     root = parse_xml(text, source)
     if root.tag != "robot":
@@ -157,6 +171,13 @@ def check_description(text: str, source: str = "<string>") -> ET.Element:
 
 
 def _check_inertial(inertial: ET.Element, body: str, source: str) -> None:
+    """One link's numbers: finite, a mass that is not negative, within the bounds.
+
+    Whether the inertia is physical is asked of the merged bodies instead
+    (:func:`check_inertia` on the model): a sensor or a near-massless frame on a
+    fixed joint is added to its parent before the dynamics see it, and it is the
+    sum that must be physical.
+    """
     where = f"link {body!r}"
     _check_origin(inertial, where, source)
     mass_el = inertial.find("mass")
@@ -177,51 +198,105 @@ def _check_inertial(inertial: ET.Element, body: str, source: str) -> None:
                 [g["ixz"], g["iyz"], g["izz"]],
             ]
         )
+    eig = np.linalg.eigvalsh(inertia)
     if mass < 0:
-        raise InertiaError(source, body, mass, np.linalg.eigvalsh(inertia), "the mass is negative")
+        raise InertiaError(source, body, mass, eig, "the mass is negative")
+    if mass > MAX_MASS:
+        raise InertiaError(
+            source, body, mass, eig, f"the mass exceeds {MAX_MASS:g} kg (the ISS has 4.2e5 kg)"
+        )
+    if np.abs(eig).max() > MAX_INERTIA:
+        raise InertiaError(
+            source, body, mass, eig, f"a principal inertia exceeds {MAX_INERTIA:g} kg m^2"
+        )
+
+
+def inertia_problem(mass: float, inertia: np.ndarray) -> str | None:
+    """What makes one body's mass and rotational inertia unphysical, if anything.
+
+    A massless body (zero mass and zero inertia) is physical: URDFs build
+    two- and three-axis joints from revolute joints with massless links between
+    them. Whether the robot as a whole can move is :func:`check_mass_matrix`'s
+    question.
+
+    Args:
+        mass: Mass [kg].
+        inertia: 3x3 rotational inertia about the CoM [kg m^2].
+
+    Returns:
+        The reason in a few words, or None for a physical body.
+    """
+    if not (math.isfinite(mass) and np.all(np.isfinite(inertia))):
+        return "the mass or inertia is not a finite number"
+    eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    if mass < 0:
+        return "the mass is negative"
+    if mass > MAX_MASS:
+        return f"the mass exceeds {MAX_MASS:g} kg (the ISS has 4.2e5 kg)"
     if mass == 0:
-        if np.any(inertia != 0):
-            raise InertiaError(
-                source, body, mass, np.linalg.eigvalsh(inertia), "zero mass with a non-zero inertia"
-            )
-        return  # a massless frame link
-    check_inertia(source, body, mass, inertia)
+        return None if not np.any(inertia) else MASSLESS_WITH_INERTIA
+    if not np.all(eig > 0):
+        return NOT_POSITIVE_DEFINITE
+    if eig.max() > MAX_INERTIA:
+        return f"a principal inertia exceeds {MAX_INERTIA:g} kg m^2"
+    if eig[0] + eig[1] < eig[2] - TRIANGLE_TOL * float(eig.max()):
+        return BREAKS_TRIANGLE
+    return None
 
 
-def check_inertia(source: str, body: str, mass: float, inertia: np.ndarray) -> None:
-    """Check one body's mass and rotational inertia about its CoM.
+def check_inertia(
+    source: str, body: str, mass: float, inertia: np.ndarray, links: tuple[str, ...] = ()
+) -> None:
+    """Check one body's mass and rotational inertia about its CoM (:func:`inertia_problem`).
 
     Args:
         source: Where the body comes from, for the message.
         body: Body name.
         mass: Mass [kg].
         inertia: 3x3 rotational inertia about the CoM [kg m^2].
+        links: The URDF links merged into the body (fixed or locked joints), for the
+            message when there are several.
 
     Raises:
-        InertiaError: If the mass is not a positive finite number up to
-            :data:`MAX_MASS`, or the inertia is not finite, not positive definite,
-            breaks the triangle inequality or exceeds :data:`MAX_INERTIA`.
+        InertiaError: If :func:`inertia_problem` finds a problem.
     """
-    if not (math.isfinite(mass) and np.all(np.isfinite(inertia))):
-        raise InertiaError(
-            source, body, mass, np.full(3, np.nan), "the mass or inertia is not a finite number"
-        )
-    eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
-    if not mass > 0:
-        raise InertiaError(source, body, mass, eig, "the mass is not positive")
-    if mass > MAX_MASS:
-        raise InertiaError(
-            source, body, mass, eig, f"the mass exceeds {MAX_MASS:g} kg (the ISS has 4.2e5 kg)"
-        )
-    if not np.all(eig > 0):
-        raise InertiaError(source, body, mass, eig, "the inertia is not positive definite")
-    if eig.max() > MAX_INERTIA:
-        raise InertiaError(
-            source, body, mass, eig, f"a principal inertia exceeds {MAX_INERTIA:g} kg m^2"
-        )
-    tol = 1e-9 * float(eig.max())
-    if eig[0] + eig[1] < eig[2] - tol:
-        raise InertiaError(source, body, mass, eig, "the inertia breaks the triangle inequality")
+    why = inertia_problem(mass, inertia)
+    if why is None:
+        return
+    eig = (
+        np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+        if np.all(np.isfinite(inertia))
+        else np.full(3, np.nan)
+    )
+    repairable = why in (MASSLESS_WITH_INERTIA, NOT_POSITIVE_DEFINITE, BREAKS_TRIANGLE)
+    hint = "repair_inertia=True ([robot] repair_inertia = true) replaces it by the nearest"
+    hint += " physical inertia"
+    raise InertiaError(source, body, mass, eig, why, links=links, hint=hint if repairable else "")
+
+
+def merged_links(model: pin.Model) -> dict[int, tuple[str, ...]]:
+    """The URDF links each moving body is made of, the one its joint moves first.
+
+    Pinocchio adds a link on a fixed joint (and :func:`~dffsm.model.locking.lock_joints`
+    a locked joint's links) to the body of the joint above it; the links stay as
+    frames of that joint.
+
+    Args:
+        model: The model.
+
+    Returns:
+        Joint index -> its links, in frame order with the joint's own link first.
+    """
+    out: dict[int, list[str]] = {}
+    for f in model.frames:
+        if f.type != pin.FrameType.BODY:
+            continue
+        links = out.setdefault(f.parentJoint, [])
+        if model.frames[f.parentFrame].type == pin.FrameType.JOINT and f.parentJoint > 0:
+            links.insert(0, f.name)  # the link the joint itself moves
+        else:
+            links.append(f.name)
+    return {k: tuple(v) for k, v in out.items()}
 
 
 def check_mass_matrix(model: pin.Model, source: str) -> None:

@@ -64,15 +64,22 @@ def test_unphysical_inertia(args, why):
 
 
 def test_massless_moving_body_rejected(tmp_path):
-    """A link on a moving joint with no inertial at all has no mass: reject it."""
+    """The last link of an arm with no inertial: its joint moves nothing, so M is singular.
+
+    A massless link is allowed as such (a massless link between two massive ones
+    is a valid mechanism); the check is on the mass matrix, and it names the joint.
+    """
     text = read_description(XACRO)
     start = text.index("<inertial>", text.index('<link name="b_link3"'))
     end = text.index("</inertial>", start) + len("</inertial>")
     path = tmp_path / "massless.urdf"
     path.write_text(text[:start] + text[end:])
-    with pytest.raises(dffsm.InertiaError, match="mass is not positive") as err:
+    with pytest.raises(dffsm.RobotDescriptionError, match="'b_joint3' moves no mass"):
         dffsm.load_robot(path)
-    assert err.value.body == "b_link3"
+    start = text.index("<inertial>", text.index('<link name="b_link2"'))
+    end = text.index("</inertial>", start) + len("</inertial>")
+    path.write_text(text[:start] + text[end:])
+    assert dffsm.load_robot(path).n == 6  # link 3 still gives joint 2 something to move
 
 
 def test_perturbed_rejects_bad_factors(paper):
