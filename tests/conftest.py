@@ -6,9 +6,13 @@ import numpy as np
 import pytest
 
 import dffsm
+from dffsm.model.description import example_robot_data_dir
+
+_ERD = example_robot_data_dir() / "robots"
 
 # The paper robot; a variant of the same xacro with other link counts and
-# lengths; two real UR5 arms on a box with a free-flyer root; and pose tasks.
+# lengths; two real UR5 arms on a box with a free-flyer root; pose tasks; and two
+# robots of example-robot-data.
 VARIANT_ARGS = {
     "a_lengths": "0.3 0.5 0.4 0.35",
     "a_masses": "4 8 6 3",
@@ -25,6 +29,18 @@ ROBOT_SPECS = {
     "dual-ur5": dict(path="dual-ur5"),
     "paper-pose": dict(path="paper", task="pose"),
     "dual-ur5-pose": dict(path="dual-ur5", task="pose"),
+    # other labs' files as they are: merged fixed bodies, locked joints; PR2's forearm
+    # and wrist rolls are continuous joints (two coordinates of q each)
+    "baxter": dict(
+        path=_ERD / "baxter_description/urdf/baxter.urdf",
+        root="free-flyer",
+        end_effectors=("left_gripper", "right_gripper"),
+    ),
+    "pr2": dict(
+        path=_ERD / "pr2_description/urdf/pr2.urdf",
+        root="free-flyer",
+        end_effectors=("l_gripper_tool_frame", "r_gripper_tool_frame"),
+    ),
 }
 
 _CACHE: dict[str, dffsm.FreeFloatingRobot] = {}

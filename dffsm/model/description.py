@@ -25,7 +25,9 @@ __all__ = [
     "ArmMount",
     "compose_robot",
     "example_robot_data_dir",
+    "package_dirs",
     "read_description",
+    "resolve_package_uri",
     "robots_dir",
 ]
 
@@ -74,6 +76,50 @@ def example_robot_data_dir() -> Path:
     )
 
 
+def package_dirs() -> list[Path]:
+    """The folders a ``package://NAME/...`` URI is looked up in, in order.
+
+    ``ROS_PACKAGE_PATH``'s entries (each holds package folders), then
+    example-robot-data's share folder, whose ``example-robot-data/robots/...``
+    is what that package's own URDFs refer to.
+
+    Returns:
+        The folders that exist.
+    """
+    import os
+
+    dirs = [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    try:
+        dirs.append(example_robot_data_dir().parent)
+    except RobotDescriptionError:
+        pass
+    return [d for d in dirs if d.is_dir()]
+
+
+def resolve_package_uri(uri: str) -> Path:
+    """The file a ``package://NAME/path`` URI names, as ROS resolves it.
+
+    Args:
+        uri: The URI, e.g. ``package://example-robot-data/robots/baxter_description/urdf/baxter.urdf``.
+
+    Returns:
+        The file.
+
+    Raises:
+        RobotDescriptionError: If no package folder holds it (the message lists
+            where it looked).
+    """
+    rest = uri[len("package://") :]
+    tried = []
+    for folder in package_dirs():
+        candidate = folder / rest
+        tried.append(str(folder))
+        if candidate.is_file():
+            return candidate
+    where = ", ".join(tried) or "nowhere: set ROS_PACKAGE_PATH or install example-robot-data"
+    raise RobotDescriptionError(f"{uri} was not found; looked in {where}", uri)
+
+
 def declared_xacro_args(path: Path) -> list[str]:
     """Names of the ``<xacro:arg>`` elements declared in a xacro file.
 
@@ -91,7 +137,8 @@ def read_description(path: str | Path, xacro_args: Mapping[str, object] | None =
     """Read a URDF or xacro file into URDF text, checked for physical inertias.
 
     Args:
-        path: A ``.urdf``, ``.xacro`` or ``.urdf.xacro`` file.
+        path: A ``.urdf``, ``.xacro`` or ``.urdf.xacro`` file, or a ``package://``
+            URI (:func:`resolve_package_uri`).
         xacro_args: Values for the xacro arguments (xacro files only); values are
             turned into strings, lists and tuples into space-separated ones.
 
@@ -102,8 +149,10 @@ def read_description(path: str | Path, xacro_args: Mapping[str, object] | None =
         RobotDescriptionError: If the file is missing, has another suffix, is not
             a ``<robot>`` document, or xacro fails.
         XacroArgumentError: If an argument is not declared in the file.
-        InertiaError: If a link has a negative mass or a non-positive-definite inertia.
+        InertiaError: If a link has a negative mass or a mass or inertia beyond the bounds.
     """
+    if str(path).startswith("package://"):
+        path = resolve_package_uri(str(path))
     path = Path(path)
     name = path.name.lower()
     try:
@@ -310,7 +359,8 @@ def compose_robot(
     ET.SubElement(ET.SubElement(visual, "geometry"), "box", size=f"{sx} {sy} {sz}")
     ET.SubElement(visual, "material", name="base_grey")
 
-    names: set[str] = {"base"}
+    # URDF keeps link and joint names apart: z1 has a link and a joint named gripperStator
+    names: dict[str, set[str]] = {"link": {"base"}, "joint": set()}
     materials: set[str] = {"base_grey"}
     for arm in arms:
         source = str(arm.urdf)
@@ -334,18 +384,15 @@ def compose_robot(
                     sub = el.find(ref)
                     if sub is not None:
                         sub.set("link", arm.prefix + sub.get("link", ""))
-                if el.get("name") in names:
-                    raise RobotDescriptionError(
-                        f"name {el.get('name')!r} occurs twice in the composed robot; "
-                        "give each arm its own prefix",
-                        source,
-                    )
-                names.add(el.get("name", ""))
+                _claim(names[el.tag], el.tag, el.get("name", ""), source)
                 robot.append(el)
             elif el.tag == "material" and el.get("name") not in materials:
                 # the same arm mounted twice brings the same materials: keep one
                 materials.add(el.get("name", ""))
                 robot.append(el)
+        _claim(names["joint"], "joint", f"{arm.prefix}mount", source)
+        _claim(names["joint"], "joint", f"{arm.ee}_joint", source)
+        _claim(names["link"], "link", arm.ee, source)
         mount = ET.SubElement(robot, "joint", name=f"{arm.prefix}mount", type="fixed")
         ET.SubElement(mount, "parent", link="base")
         ET.SubElement(mount, "child", link=arm.prefix + roots[0])
@@ -357,6 +404,17 @@ def compose_robot(
         ET.SubElement(robot, "link", name=arm.ee)
     ET.indent(robot)
     return ET.tostring(robot, encoding="unicode")
+
+
+def _claim(taken: set[str], kind: str, name: str, source: str) -> None:
+    """Add a link or joint name to those of the composed robot, refusing a second use."""
+    if name in taken:
+        raise RobotDescriptionError(
+            f"{kind} name {name!r} occurs twice in the composed robot (from {source}); give "
+            "each arm its own prefix, and end effectors names of their own",
+            source,
+        )
+    taken.add(name)
 
 
 def _vec(v: Sequence[float]) -> str:

@@ -23,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -30,11 +31,16 @@ import pinocchio as pin
 from ..exceptions import InvalidOptionError, InvalidParameterError, ShapeError, UnknownNameError
 from .kinematics import VirtualManipulator
 from .reduced import ReducedDynamics, ReducedModel
-from .validation import check_inertia, check_mass_matrix
+from .validation import check_inertia, check_mass_matrix, merged_links
+
+if TYPE_CHECKING:
+    from .locking import LockedJoint
+    from .repair import InertiaRepair
 
 __all__ = ["ROOTS", "TASKS", "Body", "FreeFloatingRobot"]
 
 ROOTS = ("planar", "free-flyer")
+_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
 TASKS = ("position", "pose")
 
 
@@ -70,6 +76,10 @@ class FreeFloatingRobot:
         end_effectors: End-effector frame names, in task order.
         urdf: The URDF text the model came from.
         source: The file it came from (``"<string>"`` for text).
+        locked: The joints frozen at load, with where and why
+            (:class:`~dffsm.model.locking.LockedJoint`).
+        repairs: The bodies whose inertia the load replaced
+            (:class:`~dffsm.model.repair.InertiaRepair`; empty unless ``repair_inertia``).
         nb: Base velocity dimension (3 or 6).
         n: Number of arm joints (``dq`` size).
         m: Task dimension.
@@ -84,6 +94,8 @@ class FreeFloatingRobot:
         end_effectors: Sequence[str],
         urdf: str,
         source: str,
+        locked: Sequence[LockedJoint] = (),
+        repairs: Sequence[InertiaRepair] = (),
     ) -> None:
         """Wrap a Pinocchio model whose joint 1 is the floating root."""
         if root not in ROOTS:
@@ -111,6 +123,8 @@ class FreeFloatingRobot:
         self.end_effectors = end_effectors
         self.urdf = urdf
         self.source = source
+        self.locked = tuple(locked)
+        self.repairs = tuple(repairs)
         self.nb = 3 if root == "planar" else 6
         self.n = model.nv - self.nb
         self.frame_ids = tuple(model.getFrameId(ee) for ee in end_effectors)
@@ -127,25 +141,21 @@ class FreeFloatingRobot:
         self._reduced = ReducedModel(model, self.nb, self.frame_ids, per_ee, orientation)
         self._kin: VirtualManipulator | None = None
         self.bodies = tuple(self._bodies())
-        for body in self.bodies:
-            check_inertia(source, body.name, body.mass, np.array(body.inertia))
+        links = merged_links(model)
+        for k, body in enumerate(self.bodies, start=1):
+            check_inertia(source, body.name, body.mass, np.array(body.inertia), links.get(k, ()))
         check_mass_matrix(model, source)
 
     # ------------------------------------------------------------------ description
     def _bodies(self) -> list[Body]:
         model = self.model
-        link_of: dict[int, str] = {}
-        for f in model.frames:
-            if f.type == pin.FrameType.BODY and model.frames[f.parentFrame].type in (
-                pin.FrameType.JOINT,
-            ):
-                link_of.setdefault(f.parentJoint, f.name)
+        links = merged_links(model)
         out = []
         for k in range(1, model.njoints):
             Y = model.inertias[k]
             out.append(
                 Body(
-                    name=link_of.get(k, model.names[k]),
+                    name=links.get(k, (model.names[k],))[0],
                     joint=model.names[k],
                     mass=float(Y.mass),
                     com=tuple(float(c) for c in Y.lever),  # type: ignore[arg-type]
@@ -158,6 +168,29 @@ class FreeFloatingRobot:
     def joint_names(self) -> tuple[str, ...]:
         """Arm joint names, in ``dq`` order."""
         return tuple(self.model.names[k] for k in range(2, self.model.njoints))
+
+    @property
+    def velocity_names(self) -> tuple[str, ...]:
+        """What each entry of the full velocity ``nu`` is, for messages.
+
+        The base twist's components (in the base frame), then each arm joint's rate.
+        """
+        return tuple(name for name, _ in self._velocity_entries())
+
+    @property
+    def velocity_units(self) -> tuple[str, ...]:
+        """The unit of each entry of ``nu``: ``"m/s"`` or ``"rad/s"``."""
+        return tuple(unit for _, unit in self._velocity_entries())
+
+    def _velocity_entries(self) -> list[tuple[str, str]]:
+        axes = ("v_x", "v_y", "omega_z") if self.root == "planar" else (
+            "v_x", "v_y", "v_z", "omega_x", "omega_y", "omega_z")  # fmt: skip
+        out = [(f"the base's {a}", "rad/s" if a.startswith("omega") else "m/s") for a in axes]
+        model = self.model
+        for k in range(2, model.njoints):
+            prismatic = model.joints[k].shortname() in _PRISMATIC
+            out.append((f"joint {model.names[k]}'s rate", "m/s" if prismatic else "rad/s"))
+        return out
 
     @property
     def body_names(self) -> tuple[str, ...]:
@@ -388,6 +421,43 @@ class FreeFloatingRobot:
         """Neutral configuration: base at the origin, every joint at zero."""
         return np.asarray(pin.neutral(self.model))
 
+    def with_joint_angles(self, q: np.ndarray, angles: Sequence[float]) -> np.ndarray:
+        """``q`` with its arm joints at ``angles``.
+
+        An arm joint takes one coordinate of ``q``, except a continuous joint,
+        which Pinocchio stores as (cos, sin) of its angle; so ``q[-n:] = angles``
+        is right only when no joint is continuous.
+
+        Args:
+            q: Full configuration (nq).
+            angles: One angle [rad] or length [m] per arm joint (n).
+
+        Returns:
+            A new configuration (nq); the base pose is ``q``'s.
+
+        Raises:
+            ShapeError: If ``angles`` does not have n entries.
+        """
+        out = self._check_q(q).copy()
+        values = self._check_vec("angles", np.asarray(angles, dtype=float), self.n)
+        for k, a in zip(range(2, self.model.njoints), values, strict=True):
+            i = self.model.joints[k].idx_q
+            if self.model.joints[k].nq == 2:
+                out[i : i + 2] = (np.cos(a), np.sin(a))
+            else:
+                out[i] = a
+        return out
+
+    def joint_angles(self, q: np.ndarray) -> np.ndarray:
+        """The arm joints' angles [rad] or lengths [m] in ``q`` (n)."""
+        q = self._check_q(q)
+        out = np.empty(self.n)
+        for j, k in enumerate(range(2, self.model.njoints)):
+            i = self.model.joints[k].idx_q
+            nq = self.model.joints[k].nq
+            out[j] = np.arctan2(q[i + 1], q[i]) if nq == 2 else q[i]
+        return out
+
     def random_configuration(self, rng: np.random.Generator, base_scale: float = 1.0) -> np.ndarray:
         """A random configuration: base pose ~ N(0, base_scale), joints uniform in (-pi, pi).
 
@@ -461,6 +531,8 @@ class FreeFloatingRobot:
             end_effectors=self.end_effectors,
             urdf=self.urdf,
             source=self.source,
+            locked=self.locked,
+            repairs=self.repairs,
         )
 
     def _scales(self, arg: str, value: float | Mapping[str, float]) -> dict[str, float]:

@@ -39,8 +39,8 @@ __all__ = [
 
 #: How to get rid of a joint the kinematic parameters cannot take.
 LOCK_HINT = (
-    "; lock the others (e.g. gripper fingers) with [robot] locked_joints = [...] "
-    "(load_robot(..., locked_joints=[...]), dffsm info --lock NAME)"
+    "; lock the others with [robot] locked_joints = [...] (load_robot(..., locked_joints=[...]), "
+    "--lock NAME), or drop them from keep_joints"
 )
 
 # Levi-Civita symbol, to build stacks of cross-product matrices in one einsum

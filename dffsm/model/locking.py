@@ -1,62 +1,232 @@
-"""Locked joints: the joints of a description frozen before the dynamics are built.
+"""Locked joints: which joints of a description move, and freezing the others.
 
-A gripper's fingers, a head or a torso are joints the task does not move;
-Pinocchio's ``buildReducedModel`` fixes their bodies to their parents.
+A real robot's file describes more than its two arms: fingers, a head, wheels,
+casters, legs, a torso. The controllers move the arms: the joints on exactly one
+path from the base to an end effector. :func:`plan_locks` locks every other
+joint by default and says why for each (:class:`LockedJoint`); ``locked_joints``
+locks more (names or shell-style patterns, optionally with values) and
+``keep_joints`` keeps moving what the default would lock (a torso that both
+arms share, say). :func:`lock_joints` then freezes them with Pinocchio's
+``buildReducedModel``, which merges each locked body into its parent.
 """
 
 from __future__ import annotations
 
+import fnmatch
+import math
+import textwrap
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import pinocchio as pin
 
 from ..exceptions import InvalidParameterError, UnknownNameError
 from ..params import is_finite_number
 
-__all__ = ["lock_joints"]
+if TYPE_CHECKING:
+    from .repair import InertiaRepair
+
+__all__ = [
+    "NAMED",
+    "OFF_PATH",
+    "SHARED",
+    "LockedJoint",
+    "load_notes",
+    "lock_joints",
+    "plan_locks",
+]
+
+#: Why a joint was locked: it is on no path from the base to an end effector.
+OFF_PATH = "on no path from the base to an end effector"
+#: It is on the paths of two or more end effectors (a torso).
+SHARED = "shared by the paths of"
+#: It was named (or matched a pattern) in ``locked_joints``.
+NAMED = "named in locked_joints"
+
+#: Pinocchio's stand-in for "no limit given" is +-max float.
+_NO_LIMIT = 1e300
 
 
-def lock_joints(
-    model: pin.Model, locked: Sequence[str] | Mapping[str, float], source: str
-) -> pin.Model:
-    """Freeze joints with Pinocchio's ``buildReducedModel``.
+@dataclass(frozen=True)
+class LockedJoint:
+    """A joint frozen when the robot was loaded.
 
-    The joints' bodies become fixed to their parents at the locking
-    configuration: the neutral one (0 for a revolute or prismatic joint), or
-    the values given per joint [rad or m].
+    Attributes:
+        name: The joint.
+        value: Where it is frozen: its angle [rad] or position [m] (a continuous
+            joint's angle; NaN for a joint of more than one coordinate, frozen at
+            its neutral configuration).
+        reason: Why: :data:`OFF_PATH`, :data:`SHARED` (followed by the end
+            effectors) or :data:`NAMED`, and a note when the neutral value lay
+            outside the joint's limits.
+    """
+
+    name: str
+    value: float
+    reason: str
+
+    def describe(self) -> str:
+        """One line: the joint, its value and why it was locked."""
+        shown = "neutral" if math.isnan(self.value) else f"{self.value:.6g}"
+        return f"{self.name} = {shown}: {self.reason}"
+
+
+def _paths(model: pin.Model, frame_ids: Sequence[int]) -> dict[int, list[int]]:
+    """Joint index -> the end effectors (indices) whose path from the base it lies on."""
+    on: dict[int, list[int]] = {}
+    for i, fid in enumerate(frame_ids):
+        k = model.frames[fid].parentJoint
+        while k > 1:
+            on.setdefault(k, []).append(i)
+            k = model.parents[k]
+    return on
+
+
+def _match(patterns: Sequence[str], joints: Sequence[str], key: str) -> dict[str, str]:
+    """Joint -> the first pattern that names it; a pattern that names none is an error."""
+    out: dict[str, str] = {}
+    for pattern in patterns:
+        hits = [j for j in joints if fnmatch.fnmatchcase(j, pattern)]
+        if not hits:
+            raise UnknownNameError("joint", pattern, list(joints), where=key)
+        for j in hits:
+            out.setdefault(j, pattern)
+    return out
+
+
+def _value(model: pin.Model, k: int, given: object, key: str) -> tuple[float, str]:
+    """Where a locked joint stays (NaN: its neutral configuration), and a note on its limits.
+
+    Without a value a one-coordinate joint stays at 0, or at its nearest limit
+    when 0 lies outside them (a gripper whose fingers cannot close fully).
+    """
+    joint = model.joints[k]
+    name = model.names[k]
+    i, nq = joint.idx_q, joint.nq
+    one_angle = nq == 1 or (nq == 2 and joint.nv == 1)  # revolute, prismatic, continuous
+    if given is None:
+        if nq != 1:
+            return (0.0 if one_angle else math.nan), ""
+        lo, hi = float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
+        if -_NO_LIMIT < lo <= hi < _NO_LIMIT and not lo <= 0.0 <= hi:
+            near = lo if lo > 0 else hi
+            return near, f" (0 lies outside its limits [{lo:g}, {hi:g}])"
+        return 0.0, ""
+    if not is_finite_number(given):
+        raise InvalidParameterError(f"{key}[{name!r}]", given, "must be a finite number [rad or m]")
+    if one_angle:
+        return float(given), ""  # type: ignore[arg-type]
+    raise InvalidParameterError(
+        f"{key}[{name!r}]", given, "only a joint of one angle or length takes a value"
+    )
+
+
+def plan_locks(
+    model: pin.Model,
+    frame_ids: Sequence[int],
+    locked: Sequence[str] | Mapping[str, float | None] = (),
+    keep: Sequence[str] = (),
+    end_effectors: Sequence[str] = (),
+) -> tuple[LockedJoint, ...]:
+    """Which joints to lock, where, and why.
 
     Args:
-        model: The model (joint 1 is the root).
-        locked: Joint names, or joint names -> values.
-        source: The file, for messages.
+        model: The model as built from the file (joint 1 is the root).
+        frame_ids: The end-effector frames.
+        locked: More joints to lock: names or shell-style patterns (``"*finger*"``),
+            at 0 (or their nearest limit), or a table of them to values [rad or m;
+            None: as for a name alone].
+        keep: Names or patterns of joints to keep moving although the default
+            locks them (off every path or shared by several).
+        end_effectors: The end-effector names, for the reasons.
 
     Returns:
-        The reduced model (the input if nothing is locked).
+        The joints to lock, in model order.
 
     Raises:
-        UnknownNameError: A name that is not an arm joint.
-        InvalidParameterError: A value for a joint of more than one coordinate,
-            or a value that is not a finite number.
+        UnknownNameError: A name or pattern that matches no arm joint (the message
+            lists them).
+        InvalidParameterError: A joint both locked and kept, a value that is not
+            a finite number, or a value for a joint of several coordinates.
     """
-    if not locked:
+    joints = [model.names[k] for k in range(2, model.njoints)]
+    named = _match(list(locked), joints, "locked_joints")
+    kept = _match(list(keep), joints, "keep_joints")
+    both = sorted(set(named) & set(kept), key=joints.index)
+    if both:
+        raise InvalidParameterError(
+            "keep_joints", list(keep), f"{', '.join(both)} are also in locked_joints"
+        )
+    paths = _paths(model, frame_ids)
+    out = []
+    for k in range(2, model.njoints):
+        name = model.names[k]
+        on = paths.get(k, [])
+        if name in named:
+            reason = NAMED
+        elif name in kept or len(on) == 1:
+            continue
+        elif not on:
+            reason = OFF_PATH
+        else:
+            tools = [end_effectors[i] if i < len(end_effectors) else str(i) for i in on]
+            reason = f"{SHARED} {', '.join(tools)}"
+        given = locked[named[name]] if isinstance(locked, Mapping) and name in named else None
+        value, note = _value(model, k, given, "locked_joints")
+        out.append(LockedJoint(name, value, reason + note))
+    return tuple(out)
+
+
+def lock_joints(model: pin.Model, plan: Sequence[LockedJoint]) -> pin.Model:
+    """Freeze the planned joints with Pinocchio's ``buildReducedModel``.
+
+    Args:
+        model: The model as built from the file.
+        plan: What :func:`plan_locks` decided.
+
+    Returns:
+        The reduced model (the input itself when nothing is locked).
+    """
+    if not plan:
         return model
-    arm = [model.names[k] for k in range(2, model.njoints)]
     q_lock = pin.neutral(model)
     ids = []
-    for name in locked:
-        if name not in arm:
-            raise UnknownNameError("arm joint", name, arm)
-        k = model.getJointId(name)
+    for lock in plan:
+        k = model.getJointId(lock.name)
+        joint = model.joints[k]
+        if not math.isnan(lock.value):
+            i = joint.idx_q
+            if joint.nq == 1:
+                q_lock[i] = lock.value
+            else:
+                q_lock[i : i + 2] = (math.cos(lock.value), math.sin(lock.value))
         ids.append(k)
-        if isinstance(locked, Mapping):
-            value = locked[name]
-            if model.joints[k].nq != 1:
-                raise InvalidParameterError(
-                    f"locked_joints[{name!r}]", value, "only a one-coordinate joint takes a value"
-                )
-            if not is_finite_number(value):
-                raise InvalidParameterError(
-                    f"locked_joints[{name!r}]", value, "must be a finite number [rad or m]"
-                )
-            q_lock[model.joints[k].idx_q] = float(value)
     return pin.buildReducedModel(model, sorted(ids), q_lock)
+
+
+def load_notes(
+    locked: Sequence[LockedJoint], repairs: Sequence[InertiaRepair] = (), width: int = 100
+) -> list[str]:
+    """What a load locked and repaired, grouped by why: the lines ``info`` and ``check`` print.
+
+    Args:
+        locked: The locked joints (:attr:`FreeFloatingRobot.locked`).
+        repairs: The repaired bodies (:attr:`FreeFloatingRobot.repairs`).
+        width: Line width the joint lists are wrapped at.
+
+    Returns:
+        The lines (none when nothing was locked or repaired).
+    """
+    lines = []
+    if locked:
+        lines.append(f"locked       {len(locked)} joints (keep_joints or --keep keeps one moving)")
+        groups: dict[str, list[str]] = {}
+        for j in locked:
+            shown = j.name if j.value == 0 or math.isnan(j.value) else f"{j.name} = {j.value:g}"
+            groups.setdefault(j.reason, []).append(shown)
+        for reason, names in groups.items():
+            text = f"{reason} ({len(names)}): {', '.join(names)}"
+            lines += textwrap.wrap(text, width, initial_indent="  ", subsequent_indent="      ")
+    lines += [f"repaired     {fix.describe()}" for fix in repairs]
+    return lines

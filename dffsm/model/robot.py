@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import sys
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -17,10 +18,11 @@ from typing import Any
 import pinocchio as pin
 
 from .._stderr import capture_stderr
-from ..exceptions import InvalidOptionError, RobotDescriptionError
+from ..exceptions import DffsmWarning, InvalidOptionError, RobotDescriptionError
 from .description import read_description, robots_dir
 from .free_floating import ROOTS, TASKS, Body, FreeFloatingRobot
-from .locking import lock_joints
+from .locking import LockedJoint, lock_joints, plan_locks
+from .repair import InertiaRepair, repair_inertias
 from .root import check_planar_root
 from .shipped import BUILTIN_ROBOTS, dual_ur5_urdf
 from .tools import resolve_end_effectors
@@ -32,6 +34,8 @@ __all__ = [
     "TASKS",
     "Body",
     "FreeFloatingRobot",
+    "InertiaRepair",
+    "LockedJoint",
     "load_robot",
     "robot_file_record",
     "robot_from_urdf",
@@ -55,6 +59,8 @@ def robot_from_urdf(
     task: str = "position",
     source: str = "<string>",
     locked_joints: Sequence[str] | Mapping[str, float] = (),
+    keep_joints: Sequence[str] = (),
+    repair_inertia: bool = False,
 ) -> FreeFloatingRobot:
     """A robot from URDF text in memory, with the checks :func:`load_robot` makes of a file.
 
@@ -66,8 +72,9 @@ def robot_from_urdf(
             ``a_ee, b_ee``.
         task: ``"position"`` or ``"pose"``.
         source: Where the text came from, for messages.
-        locked_joints: Arm joints to freeze (Pinocchio's ``buildReducedModel``):
-            names, locked at the neutral configuration (0), or names -> values [rad or m].
+        locked_joints: More joints to freeze (see :func:`load_robot`).
+        keep_joints: Joints to keep moving that would be locked by default.
+        repair_inertia: Replace unphysical body inertias by the nearest physical ones.
 
     Returns:
         The robot.
@@ -94,12 +101,30 @@ def robot_from_urdf(
         raise error from failure
     if urdfdom.text:  # a warning on a model that did build: pass it on
         sys.stderr.write(urdfdom.text)
-    model = lock_joints(model, locked_joints, source)
+    end_effectors = resolve_end_effectors(model, end_effectors, source)
+    frame_ids = [model.getFrameId(name) for name in end_effectors]
+    plan = plan_locks(model, frame_ids, locked_joints, keep_joints, end_effectors)
+    model = lock_joints(model, plan)
+    if model.njoints <= 2:
+        raise RobotDescriptionError(
+            f"{source}: no joint is left to move the end effectors {', '.join(end_effectors)} "
+            "(each is on the base, or every joint on its path is locked)",
+            source,
+        )
     if root == "planar":
         check_planar_root(model, source)
-    end_effectors = resolve_end_effectors(model, end_effectors, source)
+    repairs = repair_inertias(model, source) if repair_inertia else ()
+    for fix in repairs:
+        warnings.warn(f"{source}: repaired body {fix.describe()}", DffsmWarning, stacklevel=3)
     return FreeFloatingRobot(
-        model, root=root, task=task, end_effectors=end_effectors, urdf=urdf, source=source
+        model,
+        root=root,
+        task=task,
+        end_effectors=end_effectors,
+        urdf=urdf,
+        source=source,
+        locked=plan,
+        repairs=repairs,
     )
 
 
@@ -111,8 +136,15 @@ def load_robot(
     task: str = "position",
     xacro_args: Mapping[str, object] | None = None,
     locked_joints: Sequence[str] | Mapping[str, float] = (),
+    keep_joints: Sequence[str] = (),
+    repair_inertia: bool = False,
 ) -> FreeFloatingRobot:
     """Load a free-floating robot from a URDF or xacro file, or a shipped robot by name.
+
+    Only the arms move: a joint on exactly one path from the base to an end
+    effector. Every other joint (a hand's, a head's, a wheel's, a leg's, and a
+    torso both arms share) is locked at 0, or at its nearest limit when 0 lies
+    outside them; :attr:`FreeFloatingRobot.locked` says which and why.
 
     Args:
         path: A ``.urdf``/``.xacro`` file, or a name from :data:`BUILTIN_ROBOTS`
@@ -125,8 +157,15 @@ def load_robot(
             None: ``a_ee, b_ee`` (the error then lists each arm's leaf frames).
         task: ``"position"`` or ``"pose"``.
         xacro_args: xacro argument values (``.xacro`` files and ``"paper"``).
-        locked_joints: Arm joints to freeze, e.g. a Panda's fingers: names
-            (locked at the neutral configuration, 0) or names -> values [rad or m].
+        locked_joints: More joints to lock (an arm's own wrist, say), or locked ones
+            at other values: names or shell-style patterns (``"*_finger_*"``), or a
+            table of them to values [rad or m; a continuous joint's angle].
+        keep_joints: Names or patterns of joints to keep moving that would be
+            locked by default (a torso: both arms then use it).
+        repair_inertia: Replace each body whose merged inertia is unphysical by
+            the nearest physical one (:func:`~dffsm.model.repair.nearest_physical_inertia`)
+            and warn what changed (:attr:`FreeFloatingRobot.repairs`), instead of
+            refusing it.
 
     Returns:
         The robot.
@@ -134,11 +173,12 @@ def load_robot(
     Raises:
         RobotDescriptionError: The file is missing, not URDF/xacro, or invalid.
         XacroArgumentError: A xacro argument the file does not declare.
-        InertiaError: A non-positive mass or a non-positive-definite inertia.
+        InertiaError: A body (links on fixed or locked joints merged) whose mass
+            or inertia is unphysical, and ``repair_inertia`` is off or cannot mend it.
         EndEffectorError: An end-effector frame that does not exist (lists each
             arm's candidate tool frames).
         UnsupportedJointError: A planar root on a spatial robot.
-        UnknownNameError: A locked joint that is not an arm joint.
+        UnknownNameError: A locked or kept name or pattern that matches no joint.
         InvalidOptionError: An unsupported root or task.
         InvalidParameterError: Fewer than two end effectors.
     """
@@ -160,6 +200,8 @@ def load_robot(
                 task=task,
                 source="dual-ur5",
                 locked_joints=locked_joints,
+                keep_joints=keep_joints,
+                repair_inertia=repair_inertia,
             )
     elif Path(key).suffix == "" and not Path(key).is_file():
         raise RobotDescriptionError(
@@ -177,6 +219,8 @@ def load_robot(
         task=task,
         source=str(path),
         locked_joints=locked_joints,
+        keep_joints=keep_joints,
+        repair_inertia=repair_inertia,
     )
 
 

@@ -16,9 +16,16 @@ from conftest import get_robot
 import dffsm
 from dffsm.cli import main
 from dffsm.exceptions import DffsmWarning, EndEffectorError, UnsupportedJointError
-from dffsm.model.description import ArmMount, compose_robot, example_robot_data_dir
+from dffsm.model.description import (
+    ArmMount,
+    compose_robot,
+    example_robot_data_dir,
+    read_description,
+    robots_dir,
+)
 from dffsm.model.kinematics import arm_joints
 from dffsm.model.limits import torque_limits, warn_start_limits
+from dffsm.model.locking import OFF_PATH
 from dffsm.model.root import out_of_plane_joints
 from dffsm.model.tools import tool_frame_candidates
 
@@ -87,8 +94,14 @@ def test_leaf_frames_of_the_paper_robot():
 
 
 # ---------------------------------------------------------------- locked joints
-def test_unlocked_fingers_point_to_locked_joints(dual_panda):
+def test_fingers_are_locked_by_default_and_kept_fingers_point_to_locked_joints(dual_panda):
     robot = dffsm.robot_from_urdf(dual_panda, root="free-flyer", end_effectors=TOOLS)
+    assert {j.name for j in robot.locked} == set(FINGERS) and robot.n == 14
+    assert all(j.reason == OFF_PATH and j.value == 0.0 for j in robot.locked)
+    robot = dffsm.robot_from_urdf(
+        dual_panda, root="free-flyer", end_effectors=TOOLS, keep_joints=["*finger*"]
+    )
+    assert robot.n == 18 and not robot.locked
     with pytest.raises(UnsupportedJointError, match=r"locked_joints = \[") as err:
         robot.kinematic_parameters()
     assert set(err.value.joints) == set(FINGERS)
@@ -115,7 +128,9 @@ def test_locked_value_places_the_finger(dual_panda):
     closed = finger(FINGERS)
     opened = finger({**dict.fromkeys(FINGERS, 0.0), "a_panda_finger_joint1": 0.03})
     assert np.linalg.norm(opened - closed) == pytest.approx(0.03, abs=1e-12)
-    with pytest.raises(dffsm.UnknownNameError, match="arm joint"):
+    with pytest.raises(
+        dffsm.UnknownNameError, match=r"no joint named .a_panda_joint9. \(in locked_joints\)"
+    ):
         finger(["a_panda_joint9"])
     for bad in (True, float("nan")):  # True is not 1.0 m
         with pytest.raises(dffsm.InvalidParameterError, match="finite number"):
@@ -190,13 +205,17 @@ def uneven_urdf() -> str:
 
 
 def test_arm_joints_follow_the_tree() -> None:
-    robot = dffsm.robot_from_urdf(uneven_urdf(), end_effectors=("left_tool", "right_tool"))
+    tools = ("left_tool", "right_tool")
+    assert [j.name for j in dffsm.robot_from_urdf(uneven_urdf(), end_effectors=tools).locked] == [
+        "cam_joint"
+    ]
+    robot = dffsm.robot_from_urdf(uneven_urdf(), end_effectors=tools, keep_joints=["cam_joint"])
     groups = arm_joints(robot.model, robot.frame_ids, robot.nb)
     names = robot.joint_names
     assert [[names[j] for j in g] for g in groups] == [
         [f"l_joint{k}" for k in range(4)],
         ["r_joint0", "r_joint1"],
-        ["cam_joint"],  # on neither arm's chain: a group of its own
+        ["cam_joint"],  # kept, on neither arm's chain: a group of its own
     ]
     variant = get_robot("variant")  # the paper xacro with 4 and 2 links
     assert arm_joints(variant.model, variant.frame_ids, variant.nb) == [[0, 1, 2, 3], [4, 5]]
@@ -208,3 +227,55 @@ def test_arm_reach_is_the_sum_of_the_link_lengths():
     robot = get_robot("variant")
     reaches = [reach for _, reach in arm_reach(robot.model, robot.frame_ids)]
     assert reaches == pytest.approx([0.3 + 0.5 + 0.4 + 0.35, 0.6 + 0.9], abs=1e-12)
+
+
+# ---------------------------------------------------------------- composing, package URIs
+def test_compose_keeps_link_and_joint_names_apart(tmp_path):
+    """z1 has a link and a joint both named gripperStator, which URDF allows."""
+    z1 = example_robot_data_dir() / "robots/z1_description/urdf/z1.urdf"
+    arms = [
+        ArmMount(z1, prefix=f"{s}_", tip="link06", ee=f"{s}_ee", xyz=(0.0, y, 0.5))
+        for s, y in (("a", 0.3), ("b", -0.3))
+    ]
+    robot = dffsm.robot_from_urdf(
+        compose_robot(arms), root="free-flyer", end_effectors=("a_ee", "b_ee")
+    )
+    assert robot.n == 12 and [j.name for j in robot.locked] == ["a_jointGripper", "b_jointGripper"]
+    # a real clash is still refused, naming the kind of name that clashes
+    with pytest.raises(dffsm.RobotDescriptionError, match="link name 'a_world' occurs twice"):
+        compose_robot([arms[0], ArmMount(z1, prefix="a_", tip="link06", ee="c_ee")])
+    with pytest.raises(dffsm.RobotDescriptionError, match="link name 'a_link01' occurs twice"):
+        compose_robot([ArmMount(z1, prefix="a_", tip="link06", ee="a_link01")])
+    # two arms whose links differ but whose joints share a name, under one prefix
+    for arm in "xy":
+        (tmp_path / f"{arm}.urdf").write_text(
+            f'<robot name="{arm}"><link name="{arm}0"/><link name="{arm}1"><inertial>'
+            '<mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/>'
+            f'</inertial></link><joint name="j" type="revolute"><parent link="{arm}0"/>'
+            f'<child link="{arm}1"/><axis xyz="0 0 1"/>'
+            '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+        )
+    mounts = [
+        ArmMount(tmp_path / f"{a}.urdf", prefix="p_", tip=f"{a}1", ee=f"{a}_ee") for a in "xy"
+    ]
+    with pytest.raises(dffsm.RobotDescriptionError, match="joint name 'p_j' occurs twice"):
+        compose_robot(mounts)
+
+
+def test_package_uris_resolve_through_example_robot_data_and_ros_package_path(
+    tmp_path, monkeypatch
+):
+    uri = "package://example-robot-data/robots/baxter_description/urdf/baxter.urdf"
+    robot = dffsm.load_robot(
+        uri, root="free-flyer", end_effectors=("left_gripper", "right_gripper")
+    )
+    assert robot.n == 14
+    own = tmp_path / "my_robot_description" / "urdf"
+    own.mkdir(parents=True)
+    (own / "r.urdf").write_text(read_description(robots_dir() / "dffsm.urdf.xacro"))
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(tmp_path))
+    assert dffsm.load_robot("package://my_robot_description/urdf/r.urdf").n == 6
+    with pytest.raises(
+        dffsm.RobotDescriptionError, match=r"not found; looked in .*" + tmp_path.name
+    ):
+        dffsm.load_robot("package://my_robot_description/urdf/missing.urdf")

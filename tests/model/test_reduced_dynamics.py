@@ -289,3 +289,19 @@ def test_compiled_base_elimination_matches_the_model(robot, seed):
     np.testing.assert_allclose(
         C.reshape(n, n), red.C, atol=1e-11 * max(1.0, float(np.abs(red.C).max()))
     )
+
+
+@PROPERTY
+@given(seed=SEEDS)
+def test_joint_angles_are_the_coordinates_integrate_moves(robot, seed):
+    """Setting angles agrees with Pinocchio's integration from zero, continuous joints too."""
+    rng = np.random.default_rng(seed)
+    angles = rng.uniform(-np.pi, np.pi, robot.n)
+    q0 = robot.random_configuration(rng)
+    q = robot.with_joint_angles(q0, angles)
+    zero = robot.with_joint_angles(q0, np.zeros(robot.n))
+    expected = pin.integrate(robot.model, zero, np.concatenate([np.zeros(robot.nb), angles]))
+    np.testing.assert_allclose(q, expected, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(robot.joint_angles(q), angles, rtol=0, atol=1e-14)
+    base = robot.model.joints[2].idx_q  # the root's coordinates come first
+    np.testing.assert_array_equal(q[:base], q0[:base])
