@@ -46,6 +46,7 @@ class AdscOracle:
         z2 = dq - self.alpha_bar
         delta_hat = np.zeros(robot.n) if self.observer is None else self.observer.delta_hat
         tau = red.M @ alpha_bar_dot + red.C @ self.alpha_bar - J.T @ z1 - g.c_2 * z2 - delta_hat
+        tau = tau - g.c_2_scaled * (red.M @ z2)
         if isinstance(self.law, CompositeLaw):
             self._composite(kin, q, v, z1, meas.x)
         elif g.gamma_k > 0:

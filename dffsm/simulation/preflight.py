@@ -6,7 +6,9 @@ at every sample, Newton steps on the generalized Jacobian move the joints,
 and the base follows through the velocity map ``T(q)``. Along the way it
 records how far each end effector is from its arm's reach (the sum of the
 arm's link lengths from its first joint), the Jacobian's conditioning and the
-joints' distance to the URDF's limits.
+joints' distance to the URDF's limits, and the reduced inertias and joint speeds
+that decide whether the controller's gains can be stable at the control rate
+(:mod:`dffsm.control.stability`).
 """
 
 from __future__ import annotations
@@ -16,12 +18,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from ..control.stability import StabilityFigure, StabilitySample
 from ..model.kinematics import arm_reach
 from ..model.limits import position_limits
+from ..model.locking import load_notes
 from ..model.robot import FreeFloatingRobot
 from ..model.root import root_note
 from ..scenario import Scenario
-from .start import initial_state, scenario_reference, scenario_robot
+from .build import build
 
 __all__ = ["ArmCheck", "CheckReport", "JointMargin", "check_scenario", "format_check"]
 
@@ -96,6 +100,7 @@ class CheckReport:
         root_note: How the root was chosen.
         unreachable_t: The first time the paths could not be followed [s] (None: all).
         unreachable_err: The end effectors' distance from the paths then [m].
+        gains: The per-tick figures of the controller's and observer's loops.
         problems: One line per problem (empty: the scenario looks runnable).
     """
 
@@ -109,6 +114,7 @@ class CheckReport:
     root_note: str = ""
     unreachable_t: float | None = None
     unreachable_err: float = 0.0
+    gains: list[StabilityFigure] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
 
 
@@ -117,12 +123,13 @@ def _branch_note(robot: FreeFloatingRobot, scenario: Scenario, q0: np.ndarray) -
         return "from initial.joint_guess"
     model = robot.model
     groups: dict[int, str] = {}
-    for k in range(2, model.njoints):
+    values = robot.joint_angles(q0)
+    for k, a in zip(range(2, model.njoints), values, strict=True):
         first = k
         while model.parents[first] > 1:
             first = model.parents[first]
-        groups[first] = groups.get(first, "") + ("+" if q0[model.joints[k].idx_q] >= 0 else "-")
-    angles = ", ".join(f"{a:.3f}" for a in q0[robot.nq - robot.n :])
+        groups[first] = groups.get(first, "") + ("+" if a >= 0 else "-")
+    angles = ", ".join(f"{a:.3f}" for a in values)
     return (
         "no initial.joint_guess: the IK started from every joint at 0 and picked the branch "
         f"[{angles}] rad (signs per arm: {' '.join(groups.values())}); give "
@@ -143,9 +150,7 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
     Raises:
         DffsmError: What a run would raise before its loop (robot, paths, start).
     """
-    robot = scenario_robot(scenario)
-    reference = scenario_reference(scenario, robot)
-    q, _ = initial_state(robot, scenario, reference)
+    robot, plant, controller, reference, q, _ = build(scenario)
     duration = scenario.control.duration
     samples = samples or int(np.clip(20 * duration, 200, 4000))
     p = len(robot.pos_rows)
@@ -169,6 +174,7 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
     )
     data = robot.model.createData()
     zero = np.zeros(robot.n)
+    inertia = _Inertia(robot, plant.robot)
     for t in np.linspace(0.0, duration, samples):
         target = reference.evaluate(float(t))[0]
         closest = np.inf
@@ -187,8 +193,44 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
             report.unreachable_err = closest
             break
         _measure(report, chains, limits, data, q, J, float(t))
-    _problems(report)
+        inertia.add(q, red.M, float(t))
+    sample = inertia.sample(1.0 / scenario.control.rate)
+    observer = getattr(controller, "observer", None)
+    report.gains = controller.stability(sample) + (
+        observer.stability(sample) if observer is not None else []
+    )
+    _problems(report, scenario.control.rate)
     return report
+
+
+class _Inertia:
+    """The reduced inertias and joint speeds along the followed paths."""
+
+    def __init__(self, robot: FreeFloatingRobot, plant: FreeFloatingRobot) -> None:
+        self.robot, self.plant = robot, plant
+        self.low, self.low_t, self.plant_low = np.inf, 0.0, np.inf
+        self.ratio = [np.inf, 0.0]
+        self.speed = 0.0
+        self.last: tuple[np.ndarray, float] | None = None
+
+    def add(self, q: np.ndarray, M0: np.ndarray, t: float) -> None:
+        low = float(np.linalg.eigvalsh(M0)[0])
+        if low < self.low:
+            self.low, self.low_t = low, t
+        Mp = self.plant.reduced_dynamics(q, np.zeros(self.robot.n)).M
+        self.plant_low = min(self.plant_low, float(np.linalg.eigvalsh(Mp)[0]))
+        L = np.linalg.cholesky(Mp)  # M*^-1 M0 ~ L^-1 M0 L^-T, symmetric
+        S = np.linalg.solve(L, np.linalg.solve(L, M0).T)
+        r = np.linalg.eigvalsh(0.5 * (S + S.T))
+        self.ratio = [min(self.ratio[0], float(r[0])), max(self.ratio[1], float(r[-1]))]
+        if self.last is not None and t > self.last[1]:
+            step = pin.difference(self.robot.model, self.last[0], q)[self.robot.nb :]
+            self.speed = max(self.speed, float(np.linalg.norm(step)) / (t - self.last[1]))
+        self.last = (q.copy(), t)
+
+    def sample(self, h: float) -> StabilitySample:
+        return StabilitySample(h, self.low, self.low_t, self.plant_low, self.ratio[0],
+                               self.ratio[1], self.speed)  # fmt: skip
 
 
 def _measure(
@@ -221,7 +263,7 @@ def _measure(
             joint.min_margin, joint.min_margin_t = margin, t
 
 
-def _problems(report: CheckReport) -> None:
+def _problems(report: CheckReport, rate: float) -> None:
     out = report.problems
     if report.unreachable_t is not None:
         out.append(
@@ -239,6 +281,12 @@ def _problems(report: CheckReport) -> None:
             out.append(
                 f"{arm.end_effector}'s Jacobian is ill-conditioned (cond {arm.max_condition:.3g}) "
                 f"at t = {arm.max_condition_t:.2f} s: near a singularity"
+            )
+    for fig in report.gains:
+        if fig.unstable:
+            out.append(
+                f"{fig.owner}'s {fig.loop} cannot be stable at {rate:g} Hz: {fig.name} = "
+                f"{fig.value:.3g}, at or beyond {fig.limit:g}; {fig.remedy}"
             )
     for joint in report.joints:
         if joint.min_margin < 0:
@@ -266,50 +314,72 @@ def format_check(report: CheckReport) -> str:
     lines = [
         f"robot        {robot.source} ({robot.n} arm joints)",
         f"root joint   {robot.root} ({report.root_note})",
+        *load_notes(robot.locked, robot.repairs),
         f"start IK     {report.ik_branch}",
         f"paths        followed kinematically over {report.duration:g} s: {followed}",
     ]
     w = max(len(_vec(v)) for a in report.arms for v in (a.start, a.path_start)) + 2
+    e = max(14, *(len(a.end_effector) for a in report.arms))
     lines += [
         "",
-        f"{'end effector':<14s} {'start [m]':>{w}s} {'path start [m]':>{w}s} {'offset [mm]':>11s}",
+        f"{'end effector':<{e}s} {'start [m]':>{w}s} {'path start [m]':>{w}s} {'offset [mm]':>11s}",
     ]
     for arm in report.arms:
         offset = 1e3 * float(np.linalg.norm(np.subtract(arm.start, arm.path_start)))
         lines.append(
-            f"{arm.end_effector:<14s} {_vec(arm.start):>{w}s} {_vec(arm.path_start):>{w}s} "
+            f"{arm.end_effector:<{e}s} {_vec(arm.start):>{w}s} {_vec(arm.path_start):>{w}s} "
             f"{offset:11.2f}"
         )
     lines += [
         "",
-        f"{'end effector':<14s} {'reach [m]':>9s} {'min margin [m]':>14s} {'at [s]':>7s} "
+        f"{'end effector':<{e}s} {'reach [m]':>9s} {'min margin [m]':>14s} {'at [s]':>7s} "
         f"{'max cond':>9s} {'at [s]':>7s} {'min sigma [m/rad]':>17s}",
     ]
     for arm in report.arms:
         lines.append(
-            f"{arm.end_effector:<14s} {arm.reach:9.4f} {arm.min_margin:14.4f} "
+            f"{arm.end_effector:<{e}s} {arm.reach:9.4f} {arm.min_margin:14.4f} "
             f"{arm.min_margin_t:7.2f} {arm.max_condition:9.3g} {arm.max_condition_t:7.2f} "
             f"{arm.min_sigma:17.4g}"
         )
     lines.append("")
     if report.joints:
+        j = max(24, *(len(x.joint) for x in report.joints))
         lines.append(
-            f"{'joint':<24s} {'lower':>9s} {'upper':>9s} {'start':>9s} "
+            f"{'joint':<{j}s} {'lower':>9s} {'upper':>9s} {'start':>9s} "
             f"{'min margin':>10s} {'at [s]':>7s}   [rad or m]"
         )
-        for j in report.joints:
+        for x in report.joints:
             lines.append(
-                f"{j.joint:<24s} {j.lower:9.4f} {j.upper:9.4f} {j.start:9.4f} "
-                f"{j.min_margin:10.4f} {j.min_margin_t:7.2f}"
+                f"{x.joint:<{j}s} {x.lower:9.4f} {x.upper:9.4f} {x.start:9.4f} "
+                f"{x.min_margin:10.4f} {x.min_margin_t:7.2f}"
             )
     else:
         lines.append("joint limits: the URDF gives none for the arm joints")
+    lines += ["", *_gain_lines(report)]
     lines.append("")
     if report.problems:
         lines += ["problems:", *(f"  - {p}" for p in report.problems)]
     else:
         lines.append("no problems found")
     return "\n".join(lines)
+
+
+def _gain_lines(report: CheckReport) -> list[str]:
+    """The per-tick figures of the gains, one line each, with their bounds."""
+    if not report.gains:
+        return ["gains: the controller reports no per-tick figures (see dffsm.control.stability)"]
+    w = max(len(f.name) for f in report.gains)
+    o = max(len(f.owner) for f in report.gains)
+    out = [f"{'gains at the control rate':<{w + o + 1}s} {'per tick':>10s} {'bound':>7s}   loop"]
+    for fig in report.gains:
+        bound = "-" if fig.limit != fig.limit else f"{fig.limit:g}"
+        unit = "" if fig.unit == "-" else f" [{fig.unit}]"
+        flag = "  UNSTABLE" if fig.unstable else ""
+        out.append(
+            f"{fig.owner:<{o}s} {fig.name:<{w}s} {fig.value:10.3g} {bound:>7s}   "
+            f"{fig.loop}{unit}{flag}"
+        )
+    return out
 
 
 def _vec(v: list[float]) -> str:

@@ -13,12 +13,17 @@ from dffsm.scenario import load_scenario
 SIMS = Path(__file__).resolve().parents[2] / "sims"
 
 
-@pytest.mark.parametrize("scenario_file", ["paper_tuned.toml", "spatial_ur5.toml"])
-def test_compiled_control_step_matches_numpy_oracle(scenario_file):
+@pytest.mark.parametrize(
+    ("scenario_file", "adsc"),
+    [("paper_tuned.toml", {}), ("spatial_ur5.toml", {}), ("spatial_ur5.toml", {"c_2_scaled": 5.0})],
+)
+def test_compiled_control_step_matches_numpy_oracle(scenario_file, adsc):
     """The compiled ADSC and SMDO the loops call give the NumPy textbook's numbers."""
     from dffsm.simulation import build
 
     scenario = load_scenario(SIMS / scenario_file)
+    if adsc:  # the inertia-scaled damping on top of the plain one
+        scenario = scenario.with_table("adsc", **adsc)
     runs = []
     for compiled in (True, False):
         robot, plant, ctrl, ref, q0, v0 = build(scenario)

@@ -9,7 +9,9 @@
   ``theta_hat_dot = gamma_k (Y_k' z_1 - mu_k theta_hat)`` (:mod:`dffsm.control.laws`);
 - filter ``gamma_alpha alpha_bar_dot + alpha_bar = alpha``, ``alpha_bar(0) = alpha(0)``;
 - ``z_2 = dq - alpha_bar``;
-- ``tau = M_0 alpha_bar_dot + C_0 alpha_bar - J' z_1 - c_2 z_2 - delta_hat``.
+- ``tau = M_0 alpha_bar_dot + C_0 alpha_bar - J' z_1 - c_2 z_2 - delta_hat``, and with
+  ``c_2_scaled`` also ``- c_2_scaled M_0 z_2`` (the same Lyapunov argument holds, ``M_0``
+  being positive definite; docs/math.md section 5).
 
 States advance by forward Euler at the control rate. The tick is one compiled
 step, :func:`adsc_step`, that both loops run; the adaptive law's own compiled
@@ -37,6 +39,7 @@ from ..compiled import CompiledController
 from ..forms import CompiledForm, Scratch
 from ..laws.base import AdaptiveLaw, LawForm, LawSizes, LawTick, hold_step
 from ..observers.base import Observer
+from ..stability import StabilityFigure, StabilitySample
 from ..tick import Tick
 
 if TYPE_CHECKING:
@@ -57,6 +60,10 @@ class AdscGains(Params):
     Attributes:
         c_1: Task error gain [1/s].
         c_2: Joint velocity error gain [N m s/rad].
+        c_2_scaled: Joint velocity error gain scaled by the nominal inertia [1/s]: adds
+            ``c_2_scaled M0 z_2`` to ``c_2 z_2``, so every joint direction's velocity
+            error decays at about ``c_2_scaled`` whatever its inertia (light wrists
+            and heavy shoulders alike); 0, the default, is the paper's law.
         gamma_k: Adaptation rate of ``theta_hat`` [1/s per (m/s)].
         mu_k: Leakage of the adaptive law [-].
         gamma_alpha: Time constant of the first-order filter [s].
@@ -75,6 +82,7 @@ class AdscGains(Params):
 
     c_1: float = param(5.0, unit="1/s", low=0.0)
     c_2: float = param(1.0, unit="N m s/rad", low=0.0)
+    c_2_scaled: float = param(0.0, unit="1/s", low=0.0)
     gamma_k: float = param(0.01, unit="1/s per (m/s)", low=0.0)
     mu_k: float = param(0.01, unit="-", low=0.0)
     gamma_alpha: float = param(0.1, unit="s", low=0.0, above=True,
@@ -90,6 +98,7 @@ class Gains(NamedTuple):
 
     c_1: float
     c_2: float
+    c_2_scaled: float
     gamma_k: float
     mu_k: float
     gamma_alpha: float
@@ -210,6 +219,12 @@ def adsc_step(
         for r in range(m):
             jz += J[r, i] * z1[r]
         tau[i] = acc - jz - gains.c_2 * (dq[i] - ab[i]) - d_hat[i]
+    if gains.c_2_scaled != 0.0:
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += M[i, j] * (dq[j] - ab[j])
+            tau[i] -= gains.c_2_scaled * acc
     if tables.adapt != 0:
         regressor_transpose_into(R, z1, tick.v, tables.slots, tables.parent, tables.vbody, Jw,
                                  (nv, pe, nbod, npar), work.omega, work.ytz)  # fmt: skip
@@ -364,7 +379,7 @@ class AdscController(CompiledController):
         law = self._law_form
         return CompiledForm(
             step=adsc_step,
-            gains=Gains(g.c_1, g.c_2, g.gamma_k, g.mu_k, g.gamma_alpha, g.dls,
+            gains=Gains(g.c_1, g.c_2, g.c_2_scaled, g.gamma_k, g.mu_k, g.gamma_alpha, g.dls,
                         float(g.momentum_feedforward), law.gains),  # fmt: skip
             tables=self._tables,
             state=self._current_state(),
@@ -378,6 +393,37 @@ class AdscController(CompiledController):
                 LS_FAILED: "the adaptive law's step failed (its least squares)",
             },
         )
+
+    def stability(self, sample: StabilitySample) -> list[StabilityFigure]:
+        """The task loop, the filter and the joint velocity loop, per tick.
+
+        The velocity loop is the one light arms break: the plant answers
+        ``-c_2 z_2`` with ``M*^-1 c_2 z_2``, so in the lightest direction one tick
+        removes ``c_2 h / min eig M*`` of the error; beyond 2 it grows. With
+        ``c_2_scaled`` the factor adds ``c_2_scaled h`` times the inertia ratio.
+
+        Args:
+            sample: Along the paths.
+
+        Returns:
+            The figures.
+        """
+        g, h, who = self.gains, sample.h, self.name or "adsc"
+        velocity = h * (g.c_2 / sample.plant_inertia_min + g.c_2_scaled * sample.ratio_max)
+        return [
+            StabilityFigure(who, "c_1 h", g.c_1 * h, 2.0, "task error loop", "lower c_1"),
+            StabilityFigure(who, "h / gamma_alpha", h / g.gamma_alpha, 2.0, "first-order filter",
+                            "raise gamma_alpha"),  # fmt: skip
+            StabilityFigure(
+                who,
+                "h (c_2 / min eig M* + c_2_scaled r_max)",
+                velocity,
+                2.0,
+                f"joint velocity loop in the lightest direction (min eig M* = "
+                f"{sample.plant_inertia_min:.3g} kg m^2 near t = {sample.inertia_min_t:.2f} s)",
+                "lower c_2, or set c_2 = 0 and c_2_scaled [1/s], which the inertia scales",
+            ),
+        ]
 
     def compiled(self) -> CompiledForm:
         """:meth:`form`, unless the adaptive law has no compiled form.

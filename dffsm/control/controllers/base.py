@@ -22,6 +22,7 @@ from ... import registry
 from ...measurement import Measurement
 from ...params import member_fields
 from ..hooks import CompiledHooks
+from ..stability import StabilityFigure, StabilitySample
 
 __all__ = ["Controller"]
 
@@ -95,6 +96,20 @@ class Controller(CompiledHooks, ABC):
         Args:
             tau: Applied torques (n) [N m].
         """
+
+    def stability(self, sample: StabilitySample) -> list[StabilityFigure]:
+        """The per-tick factors of this controller's loops on its robot (``dffsm check``).
+
+        A plug-in overrides this to report its own (see :mod:`dffsm.control.stability`);
+        by default a controller reports none. Its observer reports its own.
+
+        Args:
+            sample: The inertias and speeds along the scenario's paths, and the period.
+
+        Returns:
+            The figures.
+        """
+        return []
 
     @property
     def delta_hat(self) -> np.ndarray | None:

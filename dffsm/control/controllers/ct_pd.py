@@ -24,6 +24,7 @@ from ...numerics.views import flat
 from ...params import Params, param
 from ..compiled import CompiledController
 from ..forms import CompiledForm, Scratch
+from ..stability import StabilityFigure, StabilitySample, zoh_pd_radius
 from ..tick import Tick
 
 if TYPE_CHECKING:
@@ -210,6 +211,31 @@ class ComputedTorquePD(CompiledController):
         self._state = state
         if self._runner is not None:
             self._runner.load_state(state)
+
+    def stability(self, sample: StabilitySample) -> list[StabilityFigure]:
+        """The task PD loop and the null-space damping, per tick.
+
+        Computed torque makes each task direction a double integrator whose
+        gains the plant scales by ``M*^-1 M0`` (the inertia ratio, ``r``); the
+        worse end of its range decides.
+
+        Args:
+            sample: Along the paths.
+
+        Returns:
+            The figures.
+        """
+        g, h, who = self.gains, sample.h, self.name or "ct-pd"
+        radius = max(
+            zoh_pd_radius(g.kp * r, g.kd * r, h) for r in (sample.ratio_min, sample.ratio_max)
+        )
+        return [
+            StabilityFigure(who, "spectral radius of the task PD over one tick", radius, 1.0,
+                            "task PD loop, kp and kd scaled by the inertia ratio",
+                            "lower kp or kd"),
+            StabilityFigure(who, "k_null h r_max", g.k_null * h * sample.ratio_max, 2.0,
+                            "null-space damping", "lower k_null"),
+        ]  # fmt: skip
 
     def compiled(self) -> CompiledForm:
         """:func:`ct_pd_step` on the nominal ``J`` the loop computes.

@@ -16,6 +16,7 @@ import numpy as np
 
 from ... import registry
 from ..hooks import CompiledHooks
+from ..stability import StabilityFigure, StabilitySample
 
 __all__ = ["Observer"]
 
@@ -35,6 +36,17 @@ class Observer(CompiledHooks, ABC):
         Args:
             dq: Joint rates (n) [rad/s].
         """
+
+    def stability(self, sample: StabilitySample) -> list[StabilityFigure]:
+        """The per-tick factors of this observer's loops (``dffsm check``); none by default.
+
+        Args:
+            sample: The inertias and speeds along the scenario's paths, and the period.
+
+        Returns:
+            The figures.
+        """
+        return []
 
     @property
     @abstractmethod

@@ -25,6 +25,7 @@ from ...numerics.linalg import cholesky_into, cholesky_solve_into
 from ...numerics.views import flat
 from ...params import Params, param
 from ..forms import CompiledForm, Scratch
+from ..stability import StabilityFigure, StabilitySample
 from ..tick import Tick
 from .base import Observer
 
@@ -233,6 +234,28 @@ class SlidingModeObserver(Observer):
         tau = np.ascontiguousarray(tau, dtype=float)
         if not smdo_step(dq, M, C, tau, h, self._g, state, self._L, self._rr, self.n):
             raise DffsmError("M0 is not positive definite in the observer")
+
+    def stability(self, sample: StabilitySample) -> list[StabilityFigure]:
+        """The auxiliary system's damping step and the sliding term's step, per tick.
+
+        The auxiliary system ``M0 s_dot = -lambda_0 s`` is integrated by forward
+        Euler, so ``lambda_0 h / min eig M0`` must stay below 2 at the fastest
+        joint speed along the paths. The sliding term moves ``s_hat`` by
+        ``lambda_1 h / min eig M0`` every tick: the width of the band it chatters in.
+
+        Args:
+            sample: Along the paths.
+
+        Returns:
+            The figures.
+        """
+        g, h, mu = self.gains, sample.h, sample.inertia_min
+        return [
+            StabilityFigure("smdo", "c_0 max|dq| h / min eig M0", g.c_0 * sample.speed_max * h / mu,
+                            2.0, "auxiliary system's damping", "lower c_0"),
+            StabilityFigure("smdo", "lambda_1 h / min eig M0", g.lambda_1 * h / mu, math.nan,
+                            "sliding term's step in s_hat (its chattering band)", unit="rad/s"),
+        ]  # fmt: skip
 
     def compiled(self) -> CompiledForm:
         """:func:`smdo_compiled_step` on the state as it is.
