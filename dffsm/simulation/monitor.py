@@ -27,7 +27,9 @@ __all__ = [
     "SimulationDiverged",
     "arm_events",
     "definiteness",
+    "divergence_onset",
     "momentum_drift",
+    "record_events",
     "positive_definite",
 ]
 
@@ -36,6 +38,10 @@ NOTICE_PERIOD_S = 0.01
 
 #: Events listed in a run's summary (the first ones; a count says how many more).
 MAX_EVENTS = 50
+
+#: A blow-up is traced back to the first logged velocity entry beyond this fraction of
+#: the bound (:data:`~dffsm.simulation.engines.base.MAX_SPEED`): the joint that started it.
+ONSET_FRACTION = 0.01
 
 
 class SimulationDiverged(DffsmError):
@@ -145,6 +151,55 @@ def definiteness(matrix: np.ndarray, name: str, unit: str) -> tuple[str, str]:
     sym = 0.5 * (matrix + matrix.T)
     low = float(np.linalg.eigvalsh(sym).min()) if np.isfinite(sym).all() else float("nan")
     return name, (f"is not positive definite: smallest eigenvalue {low:.4g} [{unit}] (must be > 0)")
+
+
+def divergence_onset(robot: FreeFloatingRobot, t: np.ndarray, v: np.ndarray) -> str:
+    """Where a velocity blow-up began: the first logged entry past :data:`ONSET_FRACTION`.
+
+    By the tick a run stops, every joint coupled to the unstable one has
+    followed it; the first to leave a small bound is where to look.
+
+    Args:
+        robot: The robot (for the entries' names).
+        t: Logged times [s].
+        v: Logged velocities (rows x nv) [m/s, rad/s].
+
+    Returns:
+        ``"; it began with ..."``, or ``""`` when no logged entry got that far.
+    """
+    from .engines.base import MAX_SPEED
+
+    bound = ONSET_FRACTION * MAX_SPEED
+    past = ~(np.abs(v) <= bound)
+    rows = np.flatnonzero(past.any(axis=1))
+    if not rows.size:
+        return ""
+    row = int(rows[0])
+    entry = int(np.flatnonzero(past[row])[np.argmax(np.abs(np.nan_to_num(v[row, past[row]])))])
+    unit = robot.velocity_units[entry]
+    return (
+        f"; it began with {robot.velocity_names[entry]}, the first to pass {bound:g} {unit}, "
+        f"at t = {float(t[row]):.4f} s"
+    )
+
+
+def record_events(result: Result, robot: FreeFloatingRobot, singular_value_limit: float) -> None:
+    """Put the run's notices (:func:`arm_events`) into ``result.info``, the first ones listed.
+
+    A diverged run's result gets them too, up to its last good tick: what the
+    arms ran into on the way is often why.
+
+    Args:
+        result: The run's result.
+        robot: The nominal robot.
+        singular_value_limit: ``control.singular_value_limit`` [m/rad].
+    """
+    good = np.isfinite(result.q).all(axis=1) if len(result.t) else np.zeros(0, dtype=bool)
+    last = int(np.argmin(good)) if not good.all() else len(good)
+    events = arm_events(robot, result.t[:last], result.q[:last], singular_value_limit)
+    result.info["events"] = events[:MAX_EVENTS]
+    if len(events) > MAX_EVENTS:
+        result.info["events_not_listed"] = len(events) - MAX_EVENTS
 
 
 def _arms(robot: FreeFloatingRobot) -> list[tuple[str, int, list[int], set[str]]]:

@@ -120,7 +120,7 @@ def object_loop(
         if logged:
             log_delta[row] = oracle(q, v, a[nb:], tau)
         done = k + 1
-        detail = speed_problem(plant.v)
+        detail = speed_problem(plant.v, robot.velocity_names, robot.velocity_units)
         if detail is not None:
             problem = ("v", detail)
             break

@@ -205,14 +205,16 @@ def simulate(
     result = Result(**arrays, info=info)
     if problem is not None:
         t_bad = done * h
-        info["diverged"] = f"at t = {t_bad:.4f} s: {problem[0]} {problem[1]}"
-        raise SimulationDiverged(t_bad, problem[0], problem[1], result)
-    monitor.check_momentum(result, control.momentum_tolerance)
-    # notices, not failures: read off the log after the loop (see dffsm.simulation.monitor)
-    events = monitor.arm_events(robot, result.t, result.q, control.singular_value_limit)
-    info["events"] = events[: monitor.MAX_EVENTS]
-    if len(events) > monitor.MAX_EVENTS:
-        info["events_not_listed"] = len(events) - monitor.MAX_EVENTS
+        quantity, detail = problem
+        if quantity == "v":
+            detail += monitor.divergence_onset(robot, result.t, result.v)
+        info["diverged"] = f"at t = {t_bad:.4f} s: {quantity} {detail}"
+        monitor.record_events(result, robot, control.singular_value_limit)
+        raise SimulationDiverged(t_bad, quantity, detail, result)
+    try:
+        monitor.check_momentum(result, control.momentum_tolerance)
+    finally:  # notices, not failures: read off the log after the loop (dffsm.simulation.monitor)
+        monitor.record_events(result, robot, control.singular_value_limit)
     return result
 
 

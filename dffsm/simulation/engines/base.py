@@ -8,6 +8,7 @@ subclass of :class:`PlantBase` that implements ``_setup``, ``reset``, ``accel``,
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import ClassVar
 
 import numpy as np
@@ -25,21 +26,30 @@ __all__ = ["MAX_SPEED", "PlantBase", "speed_problem"]
 MAX_SPEED = 1e3
 
 
-def speed_problem(v: np.ndarray) -> str | None:
+def speed_problem(
+    v: np.ndarray, names: Sequence[str] = (), units: Sequence[str] = ()
+) -> str | None:
     """Why a plant velocity counts as a blow-up, or None if it does not.
 
     Args:
         v: Velocity (nv) [m/s, rad/s].
+        names: What each entry is (:attr:`FreeFloatingRobot.velocity_names`), to
+            name the worst.
+        units: Their units (:attr:`FreeFloatingRobot.velocity_units`).
 
     Returns:
-        ``"is not finite"``, ``"exceeds ..."`` or None.
+        ``"is not finite ..."``, ``"exceeds ..."`` (naming the largest entry) or None.
     """
     if float(np.dot(v, v)) <= MAX_SPEED**2:  # also False for NaN
         return None
-    speed = float(np.abs(v).max())
-    if not np.isfinite(speed):
-        return "is not finite"
-    return f"exceeds {MAX_SPEED:g} (max |v| = {speed:.3g})"
+    size = np.abs(v)
+    bad = np.flatnonzero(~np.isfinite(size))
+    i = int(bad[0]) if bad.size else int(np.argmax(size))
+    which = names[i] if i < len(names) else f"entry {i}"
+    if bad.size:
+        return f"is not finite (first: {which})"
+    unit = f" {units[i]}" if i < len(units) else ""
+    return f"exceeds {MAX_SPEED:g} in norm (largest: {which}, {v[i]:.4g}{unit})"
 
 
 class PlantBase:

@@ -82,10 +82,15 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         model = r.model
         if model.joints[1].shortname() not in ("JointModelPlanar", "JointModelFreeFlyer"):
             return f"the root joint is {model.joints[1].shortname()}, not planar or free-flyer"
-        arm = [model.joints[j] for j in range(2, model.njoints)]
         # one angle per joint: the kernels add the step to q, and read cos, sin of it
-        if not all(j.shortname() in REVOLUTE_JOINTS and j.nq == j.nv == 1 for j in arm):
-            return "an arm joint is not a revolute joint with one angle"
+        other = [
+            f"{model.names[k]} ({model.joints[k].shortname()})"
+            for k in range(2, model.njoints)
+            if not (model.joints[k].shortname() in REVOLUTE_JOINTS and model.joints[k].nq == 1)
+        ]
+        if other:
+            shown = ", ".join(other[:3]) + (f" and {len(other) - 3} more" if len(other) > 3 else "")
+            return f"arm joints other than revolute joints of one angle: {shown}"
         if not np.array_equal(model.jointPlacements[1].rotation, np.eye(3)):
             return "the root joint's placement is rotated"
     true = plant.robot

@@ -373,7 +373,9 @@ class FusedLoop:
         if status == k.TAU_NOT_FINITE:
             return ("tau", "is not finite")
         if status == k.V_BAD:
-            return ("v", speed_problem(self.view("v")) or "is not finite")
+            robot = self.controller.robot
+            detail = speed_problem(self.view("v"), robot.velocity_names, robot.velocity_units)
+            return ("v", detail or "is not finite")
         nb, n = self.controller.robot.nb, self.controller.robot.n
         if status == k.BASE_NOT_PD:
             base_block = self.view("A").reshape(nb, nb)
