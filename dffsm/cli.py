@@ -111,8 +111,20 @@ def _robot_arguments(parser: Any) -> None:
     parser.add_argument(
         "--lock",
         metavar="JOINT[=VALUE]",
-        help="freeze an arm joint at 0 or VALUE [rad or m] (repeatable), e.g. gripper fingers",
+        help="also freeze these joints (name or pattern, e.g. '*_w2'), at 0 or VALUE "
+        "[rad or m]; joints off the arms are locked anyway (repeatable)",
         **repeat,
+    )
+    parser.add_argument(
+        "--keep",
+        metavar="JOINT",
+        help="keep moving a joint the default locks, e.g. a torso (name or pattern; repeatable)",
+        **repeat,
+    )
+    parser.add_argument(
+        "--repair-inertia",
+        action="store_true",
+        help="replace unphysical body inertias by the nearest physical ones (reported)",
     )
     parser.add_argument("--arg", metavar="NAME=VALUE", help="xacro argument (repeatable)", **repeat)
 

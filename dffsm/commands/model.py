@@ -27,13 +27,13 @@ def _xacro_pairs(items: Sequence[str]) -> dict[str, str]:
     return out
 
 
-def _locks(items: Sequence[str]) -> dict[str, float] | list[str]:
-    """``--lock NAME`` (at 0) or ``--lock NAME=VALUE`` [rad or m], repeatable."""
-    pairs = {}
+def _locks(items: Sequence[str]) -> dict[str, float | None]:
+    """``--lock NAME`` (as the default locks) or ``--lock NAME=VALUE`` [rad or m], repeatable."""
+    pairs: dict[str, float | None] = {}
     for item in items:
         name, sep, value = item.partition("=")
         try:
-            pairs[name] = float(value) if sep else 0.0
+            pairs[name] = float(value) if sep else None
         except ValueError:
             raise DffsmError(f"--lock takes NAME or NAME=VALUE, got {item!r}") from None
     return pairs
@@ -50,6 +50,8 @@ def _load(args: argparse.Namespace) -> tuple[FreeFloatingRobot, str]:
         "task": getattr(args, "task", "position"),
         "xacro_args": _xacro_pairs(args.arg) or None,
         "locked_joints": _locks(args.lock),
+        "keep_joints": tuple(args.keep),
+        "repair_inertia": args.repair_inertia,
     }
     try:
         return load_robot(args.robot, end_effectors=given, **kwargs), ""
@@ -71,6 +73,7 @@ def info(args: argparse.Namespace) -> int:
         Exit status: 0.
     """
     from ..model.identities import self_check
+    from ..model.locking import load_notes
     from ..model.root import root_note
     from ..model.tools import tool_frame_candidates
 
@@ -87,6 +90,12 @@ def info(args: argparse.Namespace) -> int:
             "joints": list(robot.joint_names),
             "bodies": [{"name": b.name, "joint": b.joint, "mass_kg": b.mass} for b in robot.bodies],
             "end_effectors": list(robot.end_effectors),
+            "locked": [
+                {"joint": j.name, "value": None if j.value != j.value else j.value,
+                 "reason": j.reason}
+                for j in robot.locked
+            ],
+            "repaired": [asdict(fix) for fix in robot.repairs],
             "tool_frames": tool_frame_candidates(robot.model),
             "total_mass_kg": robot.total_mass,
             "self_check": asdict(check),
@@ -98,9 +107,9 @@ def info(args: argparse.Namespace) -> int:
     print(f"root joint   {robot.root} ({robot.nb} base DoF; {chosen})")
     print(f"task         {robot.task} ({robot.m} rows)")
     print(f"arm joints   {robot.n}: {', '.join(robot.joint_names)}")
-    if args.lock:
-        print(f"locked       {', '.join(args.lock)}")
     print(f"end effectors {', '.join(robot.end_effectors)}{ee_note}")
+    for line in load_notes(robot.locked, robot.repairs):
+        print(line)
     print("bodies")
     for b in robot.bodies:
         print(f"  {b.name:<28s} {b.mass:10.4f} kg   (joint {b.joint})")

@@ -126,6 +126,8 @@ def nominal_robot(scenario: object, result: Result | None = None) -> FreeFloatin
             task="position",
             xacro_args=xacro_args or None,
             locked_joints=_locked(rc.get("locked_joints")),
+            keep_joints=tuple(rc.get("keep_joints") or ()),
+            repair_inertia=bool(rc.get("repair_inertia", False)),
         )
     except DffsmError as exc:
         raise ResultError(f"cannot rebuild the robot of this result ({path}): {exc}", path) from exc

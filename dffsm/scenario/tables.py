@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 Scale = float | Mapping[str, float]
-#: ``[robot] locked_joints``: joint names (locked at 0) or a table of names to values.
+#: ``[robot] locked_joints``: joint names or patterns (locked at 0) or a table of them to values.
 LockedJoints = tuple[str, ...] | Mapping[str, float]
 #: ``[plant] torque_limit``: one number, one per arm joint, or ``"urdf"``.
 TorqueLimit = float | tuple[float, ...] | str
@@ -54,8 +54,14 @@ class RobotConfig:
         end_effectors: End-effector frames, in task order.
         xacro_args: Values of the file's ``<xacro:arg>`` arguments (a xacro file or
             ``"paper"``); a name the file does not declare is refused.
-        locked_joints: Arm joints to freeze (e.g. gripper fingers): a list of names,
-            locked at 0, or a table of names to values [rad or m].
+        locked_joints: Joints to lock besides those off the arms (which are locked
+            anyway, see :func:`~dffsm.model.robot.load_robot`): names or shell-style
+            patterns (``"*_finger_*"``), locked at 0, or a table of them to values
+            [rad or m].
+        keep_joints: Names or patterns of joints kept moving that the default locks:
+            a joint on no arm's path, or shared by both (a torso).
+        repair_inertia: Replace each unphysical body inertia by the nearest physical
+            one and report it, instead of refusing the robot.
         task: ``"position"`` only: the pose task is model-only (``load_robot(task="pose")``),
             scenarios track position paths.
     """
@@ -65,6 +71,8 @@ class RobotConfig:
     end_effectors: tuple[str, ...] = ("a_ee", "b_ee")
     xacro_args: Mapping[str, Any] = field(default_factory=dict)
     locked_joints: LockedJoints = ()
+    keep_joints: tuple[str, ...] = ()
+    repair_inertia: bool = False
     task: str = "position"
 
 
@@ -114,7 +122,8 @@ class InitialConfig:
     moving (:data:`MOTION_LAYOUTS`).
 
     Attributes:
-        base_position: Base position in the inertial frame [m] (2 planar, 3 spatial).
+        base_position: Base position in the inertial frame [m] (2 planar, 3 spatial);
+            empty: the paper's ``(0, 0.5)`` on a planar root, the origin for a free-flyer.
         base_yaw: Base yaw [rad] (planar).
         base_rpy: Base roll, pitch, yaw [rad] (free-flyer).
         joint_guess: Initial guess of the arm joint angles for the IK [rad]
@@ -128,7 +137,7 @@ class InitialConfig:
             ``[v_x, v_y, v_z, omega_x, omega_y, omega_z]`` [m/s, rad/s]; empty: at rest.
     """
 
-    base_position: tuple[float, ...] = (0.0, 0.5)
+    base_position: tuple[float, ...] = ()
     base_yaw: float = 0.0
     base_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     joint_guess: tuple[float, ...] = ()

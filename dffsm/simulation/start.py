@@ -31,6 +31,11 @@ def _resolve(base: Path, path: str) -> str:
         return path
 
 
+#: The base position of a planar start that gives none [m]: the paper's, whose paths are
+#: out of the arms' reach with the base at the origin.
+PLANAR_BASE_POSITION = (0.0, 0.5)
+
+
 def initial_state(
     robot: FreeFloatingRobot, scenario: Scenario, reference: TaskReference
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -53,7 +58,8 @@ def initial_state(
     init = scenario.initial
     nb, n = robot.nb, robot.n
     q = robot.neutral()
-    pos = np.asarray(init.base_position, dtype=float)
+    default = PLANAR_BASE_POSITION if robot.root == "planar" else (0.0, 0.0, 0.0)
+    pos = np.asarray(init.base_position or default, dtype=float)
     if robot.root == "planar":
         if pos.shape != (2,):
             raise ScenarioError("initial.base_position", "a planar base takes [x, y] [m]")
@@ -70,7 +76,7 @@ def initial_state(
             raise ScenarioError(
                 "initial.joint_guess", f"has {len(init.joint_guess)} angles, the robot {n} joints"
             )
-        q[robot.nq - n :] = init.joint_guess
+        q = robot.with_joint_angles(q, init.joint_guess)
     x0 = reference.evaluate(0.0)[0]
     target = x0.copy()
     p = len(robot.pos_rows)
@@ -164,6 +170,8 @@ def scenario_robot(scenario: Scenario) -> FreeFloatingRobot:
         task=rc.task,
         xacro_args=dict(rc.xacro_args) or None,
         locked_joints=rc.locked_joints,
+        keep_joints=rc.keep_joints,
+        repair_inertia=rc.repair_inertia,
     )
 
 

@@ -306,7 +306,7 @@ def _scaling_scenario(base: Scenario, links: int, root: str) -> Scenario:
     q[:2] = base.initial.base_position[:2]
     if root == "planar":
         q[2], q[3] = 1.0, 0.0
-    q[robot.nq - robot.n :] = joint_guess
+    q = robot.with_joint_angles(q, joint_guess)
     x = robot.task_position(q)
     p = len(robot.pos_rows)
     from ..paths import CirclePath
