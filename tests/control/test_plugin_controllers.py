@@ -154,3 +154,17 @@ def test_builtins_refuse_plugin_parameter_tables(tmp_path):
     data["observer_params"] = {"lambda_1": 3.0}
     with pytest.raises(PluginError, match=r"built-in, whose gains are in \[observer\]"):
         simulate(scenario_from_dict(data, str(tmp_path / "s.toml")), duration=0.01)
+
+
+def test_a_plugin_imports_the_module_beside_it(tmp_path):
+    """The plug-in's folder is importable while it loads; the path does not stay behind."""
+    import sys
+    import uuid
+
+    helper = f"my_gains_{uuid.uuid4().hex[:8]}"  # a name no earlier test imported
+    (tmp_path / f"{helper}.py").write_text("GAIN = 0.0\n")
+    source = GOOD.replace("import dffsm\n", f"import dffsm\nfrom {helper} import GAIN\n")
+    scenario = _scenario_with(tmp_path, "mine.py:Mine", source, {"gain": 1.0})
+    result = simulate(scenario, duration=0.01)
+    assert result.info["controller"] == "mine.py:Mine" and not np.any(result.tau)
+    assert str(tmp_path) not in sys.path
