@@ -10,8 +10,12 @@ out for the robot at hand from what ``dffsm check`` measures along the paths
 overrides that method to report its own, or reports nothing.
 
 The figures are the textbook ones for the dominant part of each loop, linear
-and decoupled; they are necessary conditions, not proofs: a set that fails
-one cannot be stable, one that passes them all can still fail elsewhere.
+and decoupled, evaluated at the worst sample. Where a figure adds two terms
+whose worst cases need not fall on the same direction or configuration (the
+ADSC's c_2 and c_2_scaled together) it is an upper bound, and the ct-pd
+figure reads the task loop through the joint-space inertia ratio: so a figure
+past its bound means the loop, as linearised, grows in the worst direction,
+not a proof; and a set within every bound can still fail elsewhere.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ class StabilitySample:
         inertia_min_t: When it occurs [s].
         plant_inertia_min: Smallest eigenvalue of the plant's reduced inertia ``M*``
             along the paths [kg m^2] (what the torques actually move).
+        plant_inertia_min_t: When it occurs [s].
         ratio_min: Smallest eigenvalue of ``M*^-1 M0`` along the paths [-]: how much
             the plant's inertia exceeds the model's (1 when they agree).
         ratio_max: Largest eigenvalue of ``M*^-1 M0`` along the paths [-].
@@ -46,6 +51,7 @@ class StabilitySample:
     inertia_min: float
     inertia_min_t: float
     plant_inertia_min: float
+    plant_inertia_min_t: float
     ratio_min: float
     ratio_max: float
     speed_max: float
@@ -53,7 +59,7 @@ class StabilitySample:
 
 @dataclass(frozen=True)
 class StabilityFigure:
-    """One loop's factor per tick, and the bound beyond which it cannot be stable.
+    """One loop's factor per tick, and the bound beyond which it grows.
 
     Attributes:
         owner: The member whose loop it is (``"adsc-smdo"``, ``"smdo"``, ...).

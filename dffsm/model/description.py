@@ -106,13 +106,22 @@ def resolve_package_uri(uri: str) -> Path:
         The file.
 
     Raises:
-        RobotDescriptionError: If no package folder holds it (the message lists
-            where it looked).
+        RobotDescriptionError: If the URI is not ``package://NAME/path`` with a
+            relative path that stays in the package, or no package folder holds
+            it (the message lists where it looked).
     """
-    rest = uri[len("package://") :]
+    # Path("package://x") collapses to "package:/x": take either
+    scheme, sep, rest = uri.partition(":/")
+    rest = rest.lstrip("/")
+    name, _, inner = rest.partition("/")
+    parts = Path(inner).parts
+    if scheme != "package" or not sep or not name or not inner or ".." in parts:
+        raise RobotDescriptionError(
+            f"{uri}: write package://NAME/path/in/package, with no '..' in the path", uri
+        )
     tried = []
     for folder in package_dirs():
-        candidate = folder / rest
+        candidate = folder / name / inner
         tried.append(str(folder))
         if candidate.is_file():
             return candidate
@@ -151,7 +160,7 @@ def read_description(path: str | Path, xacro_args: Mapping[str, object] | None =
         XacroArgumentError: If an argument is not declared in the file.
         InertiaError: If a link has a negative mass or a mass or inertia beyond the bounds.
     """
-    if str(path).startswith("package://"):
+    if str(path).startswith("package:/"):
         path = resolve_package_uri(str(path))
     path = Path(path)
     name = path.name.lower()

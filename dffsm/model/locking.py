@@ -83,16 +83,43 @@ def _paths(model: pin.Model, frame_ids: Sequence[int]) -> dict[int, list[int]]:
     return on
 
 
-def _match(patterns: Sequence[str], joints: Sequence[str], key: str) -> dict[str, str]:
-    """Joint -> the first pattern that names it; a pattern that names none is an error."""
-    out: dict[str, str] = {}
+def _patterns(value: object, key: str) -> list[str]:
+    """The names or patterns of ``locked_joints`` or ``keep_joints``, checked."""
+    if isinstance(value, str):  # list("torso") would be five one-letter names
+        raise InvalidParameterError(key, value, f'must be a list of names or patterns: ["{value}"]')
+    names = list(value)  # type: ignore[call-overload]
+    bad = [v for v in names if not isinstance(v, str) or not v]
+    if bad:
+        raise InvalidParameterError(key, bad, "must be joint names or patterns (strings)")
+    return names
+
+
+def _match(patterns: Sequence[str], joints: Sequence[str], key: str) -> dict[str, list[str]]:
+    """Joint -> the patterns that name it, an exact name first; one naming none is an error."""
+    out: dict[str, list[str]] = {}
     for pattern in patterns:
         hits = [j for j in joints if fnmatch.fnmatchcase(j, pattern)]
         if not hits:
             raise UnknownNameError("joint", pattern, list(joints), where=key)
         for j in hits:
-            out.setdefault(j, pattern)
+            out.setdefault(j, []).append(pattern)
+    for j, named in out.items():
+        named.sort(key=lambda pattern: pattern != j)  # the joint's own name beats a pattern
     return out
+
+
+def _given(locked: Mapping[str, object], joint: str, patterns: list[str]) -> object:
+    """The value a table of locked joints gives ``joint``: its own entry, or one pattern's."""
+    if patterns[0] == joint:
+        return locked[joint]
+    values = {repr(locked[p]) for p in patterns}
+    if len(values) > 1:
+        raise InvalidParameterError(
+            "locked_joints",
+            {p: locked[p] for p in patterns},
+            f"these patterns give {joint} different values; name {joint} itself to choose",
+        )
+    return locked[patterns[0]]
 
 
 def _value(model: pin.Model, k: int, given: object, key: str) -> tuple[float, str]:
@@ -116,7 +143,11 @@ def _value(model: pin.Model, k: int, given: object, key: str) -> tuple[float, st
     if not is_finite_number(given):
         raise InvalidParameterError(f"{key}[{name!r}]", given, "must be a finite number [rad or m]")
     if one_angle:
-        return float(given), ""  # type: ignore[arg-type]
+        value = float(given)  # type: ignore[arg-type]
+        lo, hi = float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
+        if nq == 1 and -_NO_LIMIT < lo <= hi < _NO_LIMIT and not lo <= value <= hi:
+            return value, f" (outside its limits [{lo:g}, {hi:g}])"
+        return value, ""
     raise InvalidParameterError(
         f"{key}[{name!r}]", given, "only a joint of one angle or length takes a value"
     )
@@ -145,18 +176,21 @@ def plan_locks(
         The joints to lock, in model order.
 
     Raises:
-        UnknownNameError: A name or pattern that matches no arm joint (the message
+        UnknownNameError: A name or pattern that matches no joint (the message
             lists them).
-        InvalidParameterError: A joint both locked and kept, a value that is not
-            a finite number, or a value for a joint of several coordinates.
+        InvalidParameterError: A joint both locked and kept, one string instead of
+            a list, a value that is not a finite number, a value for a joint of
+            several coordinates, or two patterns giving one joint different values.
     """
     joints = [model.names[k] for k in range(2, model.njoints)]
-    named = _match(list(locked), joints, "locked_joints")
-    kept = _match(list(keep), joints, "keep_joints")
+    named = _match(_patterns(locked, "locked_joints"), joints, "locked_joints")
+    kept = _match(_patterns(keep, "keep_joints"), joints, "keep_joints")
     both = sorted(set(named) & set(kept), key=joints.index)
     if both:
         raise InvalidParameterError(
-            "keep_joints", list(keep), f"{', '.join(both)} are also in locked_joints"
+            "keep_joints",
+            list(keep),
+            f"{', '.join(both)} {'is' if len(both) == 1 else 'are'} also in locked_joints",
         )
     paths = _paths(model, frame_ids)
     out = []
@@ -172,7 +206,9 @@ def plan_locks(
         else:
             tools = [end_effectors[i] if i < len(end_effectors) else str(i) for i in on]
             reason = f"{SHARED} {', '.join(tools)}"
-        given = locked[named[name]] if isinstance(locked, Mapping) and name in named else None
+        given = None
+        if isinstance(locked, Mapping) and name in named:
+            given = _given(locked, name, named[name])
         value, note = _value(model, k, given, "locked_joints")
         out.append(LockedJoint(name, value, reason + note))
     return tuple(out)
@@ -223,8 +259,9 @@ def load_notes(
         lines.append(f"locked       {len(locked)} joints (keep_joints or --keep keeps one moving)")
         groups: dict[str, list[str]] = {}
         for j in locked:
+            why, _, note = j.reason.partition(" (")  # a note on the limits is the joint's own
             shown = j.name if j.value == 0 or math.isnan(j.value) else f"{j.name} = {j.value:g}"
-            groups.setdefault(j.reason, []).append(shown)
+            groups.setdefault(why, []).append(shown + (f" ({note}" if note else ""))
         for reason, names in groups.items():
             text = f"{reason} ({len(names)}): {', '.join(names)}"
             lines += textwrap.wrap(text, width, initial_indent="  ", subsequent_indent="      ")

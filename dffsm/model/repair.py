@@ -91,6 +91,7 @@ def _project(moments: np.ndarray, floor: float) -> np.ndarray:
     b = np.array([floor] * 3 + [0.0] * 3)
     if np.all(_A @ moments >= b):
         return moments.copy()
+    tol = 1e-12 * max(float(np.abs(moments).max()), floor)  # the input's round-off
     best, best_dist = None, np.inf
     for size in (1, 2, 3):
         for active in itertools.combinations(range(6), size):
@@ -99,18 +100,22 @@ def _project(moments: np.ndarray, floor: float) -> np.ndarray:
             if abs(np.linalg.det(gram)) < 1e-12:
                 continue
             mu = np.linalg.solve(gram, b[list(active)] - A @ moments)
-            if np.any(mu < -1e-15):
+            if np.any(mu < -tol):
                 continue
             x = moments + A.T @ mu
-            slack = 1e-12 * max(1.0, float(np.abs(x).max()))
-            if np.all(_A @ x >= b - slack):
+            if np.all(_A @ x >= b - tol):
                 dist = float(np.sum((x - moments) ** 2))
                 if dist < best_dist:
                     best, best_dist = x, dist
-    if best is None:  # cannot happen: the set is closed, convex and not empty
-        raise RuntimeError(f"no projection found for principal moments {moments}")
-    # round-off may leave a floor a hair short; the floor is the one strict bound
-    return np.maximum(best, floor)
+    if best is None:  # the set is closed, convex and not empty: some candidate is its optimum
+        raise ArithmeticError(f"no projection found for principal moments {moments}")
+    # the result can be far smaller than the input (a -500 moment repaired to 1e-7), so the
+    # input's round-off is not small against it: put it on the set exactly, floor first
+    x = np.maximum(best, floor)
+    order = np.argsort(x)
+    if x[order[0]] + x[order[1]] < x[order[2]]:
+        x[order[2]] = x[order[0]] + x[order[1]]
+    return x
 
 
 def nearest_physical_inertia(mass: float, inertia: np.ndarray) -> np.ndarray:

@@ -58,7 +58,7 @@ def robot_from_urdf(
     end_effectors: Sequence[str] | None = None,
     task: str = "position",
     source: str = "<string>",
-    locked_joints: Sequence[str] | Mapping[str, float] = (),
+    locked_joints: Sequence[str] | Mapping[str, float | None] = (),
     keep_joints: Sequence[str] = (),
     repair_inertia: bool = False,
 ) -> FreeFloatingRobot:
@@ -104,11 +104,23 @@ def robot_from_urdf(
     end_effectors = resolve_end_effectors(model, end_effectors, source)
     frame_ids = [model.getFrameId(name) for name in end_effectors]
     plan = plan_locks(model, frame_ids, locked_joints, keep_joints, end_effectors)
+    moving = [ee for ee, f in zip(end_effectors, frame_ids, strict=True)
+              if model.frames[f].parentJoint > 1]  # fmt: skip
     model = lock_joints(model, plan)
     if model.njoints <= 2:
         raise RobotDescriptionError(
             f"{source}: no joint is left to move the end effectors {', '.join(end_effectors)} "
             "(each is on the base, or every joint on its path is locked)",
+            source,
+        )
+    # a tool the file puts on the base is the user's choice; one whose joints were all locked
+    # would move only through the base's reaction
+    still = [ee for ee in moving if model.frames[model.getFrameId(ee)].parentJoint <= 1]
+    if still:
+        raise RobotDescriptionError(
+            f"{source}: every joint on the path to end effector{'s' if len(still) > 1 else ''} "
+            f"{', '.join(still)} is locked ({len(plan)} locked; check locked_joints and "
+            "keep_joints)",
             source,
         )
     if root == "planar":
@@ -135,7 +147,7 @@ def load_robot(
     end_effectors: Sequence[str] | None = None,
     task: str = "position",
     xacro_args: Mapping[str, object] | None = None,
-    locked_joints: Sequence[str] | Mapping[str, float] = (),
+    locked_joints: Sequence[str] | Mapping[str, float | None] = (),
     keep_joints: Sequence[str] = (),
     repair_inertia: bool = False,
 ) -> FreeFloatingRobot:
@@ -203,7 +215,7 @@ def load_robot(
                 keep_joints=keep_joints,
                 repair_inertia=repair_inertia,
             )
-    elif Path(key).suffix == "" and not Path(key).is_file():
+    elif Path(key).suffix == "" and not key.startswith("package:/") and not Path(key).is_file():
         raise RobotDescriptionError(
             f"{key!r} is neither a file nor a shipped robot; shipped robots: "
             + ", ".join(BUILTIN_ROBOTS),

@@ -38,7 +38,7 @@ __all__ = [
 
 Scale = float | Mapping[str, float]
 #: ``[robot] locked_joints``: joint names or patterns (locked at 0) or a table of them to values.
-LockedJoints = tuple[str, ...] | Mapping[str, float]
+LockedJoints = tuple[str, ...] | Mapping[str, float | None]
 #: ``[plant] torque_limit``: one number, one per arm joint, or ``"urdf"``.
 TorqueLimit = float | tuple[float, ...] | str
 

@@ -175,6 +175,7 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
     data = robot.model.createData()
     zero = np.zeros(robot.n)
     inertia = _Inertia(robot, plant.robot)
+    inertia.add(q, robot.reduced_dynamics(q, zero).M, 0.0)  # the start, if no sample follows
     for t in np.linspace(0.0, duration, samples):
         target = reference.evaluate(float(t))[0]
         closest = np.inf
@@ -208,17 +209,21 @@ class _Inertia:
 
     def __init__(self, robot: FreeFloatingRobot, plant: FreeFloatingRobot) -> None:
         self.robot, self.plant = robot, plant
-        self.low, self.low_t, self.plant_low = np.inf, 0.0, np.inf
+        self.low, self.low_t = np.inf, 0.0
+        self.plant_low, self.plant_low_t = np.inf, 0.0
         self.ratio = [np.inf, 0.0]
         self.speed = 0.0
         self.last: tuple[np.ndarray, float] | None = None
 
     def add(self, q: np.ndarray, M0: np.ndarray, t: float) -> None:
+        """Take the sample at ``q`` (time ``t`` [s]), ``M0`` the nominal model's M* there."""
         low = float(np.linalg.eigvalsh(M0)[0])
         if low < self.low:
             self.low, self.low_t = low, t
         Mp = self.plant.reduced_dynamics(q, np.zeros(self.robot.n)).M
-        self.plant_low = min(self.plant_low, float(np.linalg.eigvalsh(Mp)[0]))
+        plant_low = float(np.linalg.eigvalsh(Mp)[0])
+        if plant_low < self.plant_low:
+            self.plant_low, self.plant_low_t = plant_low, t
         L = np.linalg.cholesky(Mp)  # M*^-1 M0 ~ L^-1 M0 L^-T, symmetric
         S = np.linalg.solve(L, np.linalg.solve(L, M0).T)
         r = np.linalg.eigvalsh(0.5 * (S + S.T))
@@ -229,8 +234,9 @@ class _Inertia:
         self.last = (q.copy(), t)
 
     def sample(self, h: float) -> StabilitySample:
-        return StabilitySample(h, self.low, self.low_t, self.plant_low, self.ratio[0],
-                               self.ratio[1], self.speed)  # fmt: skip
+        """What was seen, for a control period ``h`` [s]."""
+        return StabilitySample(h, self.low, self.low_t, self.plant_low, self.plant_low_t,
+                               self.ratio[0], self.ratio[1], self.speed)  # fmt: skip
 
 
 def _measure(
@@ -285,8 +291,8 @@ def _problems(report: CheckReport, rate: float) -> None:
     for fig in report.gains:
         if fig.unstable:
             out.append(
-                f"{fig.owner}'s {fig.loop} cannot be stable at {rate:g} Hz: {fig.name} = "
-                f"{fig.value:.3g}, at or beyond {fig.limit:g}; {fig.remedy}"
+                f"{fig.owner}'s {fig.loop} is past its per-tick bound at {rate:g} Hz: "
+                f"{fig.name} = {fig.value:.3g}, at or beyond {fig.limit:g}; {fig.remedy}"
             )
     for joint in report.joints:
         if joint.min_margin < 0:

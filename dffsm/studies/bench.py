@@ -291,6 +291,7 @@ def _floor_timer(scenario: Scenario, steps: int) -> Callable[[], float]:
 def _scaling_scenario(base: Scenario, links: int, root: str) -> Scenario:
     """The paper scenario on a robot with ``links`` links per arm, paths at its reach."""
     from ..model.robot import load_robot
+    from ..simulation.start import PLANAR_BASE_POSITION
 
     length = 1.7 / links
     args = {
@@ -303,7 +304,7 @@ def _scaling_scenario(base: Scenario, links: int, root: str) -> Scenario:
     joint_guess = tuple(guess + [-g for g in guess])
     robot = load_robot("paper", root=root, xacro_args=args)
     q = robot.neutral()
-    q[:2] = base.initial.base_position[:2]
+    q[:2] = (base.initial.base_position or PLANAR_BASE_POSITION)[:2]
     if root == "planar":
         q[2], q[3] = 1.0, 0.0
     q = robot.with_joint_angles(q, joint_guess)

@@ -73,3 +73,31 @@ def test_check_flags_a_c_2_the_wrists_cannot_take_and_the_run_agrees():
     fine_report = check_scenario(fine, samples=60)
     assert not [f for f in fine_report.gains if f.unstable]
     assert np.isfinite(dffsm.simulate(fine).q).all()
+
+
+def test_the_scaled_gain_has_its_own_bound():
+    """c_2_scaled h r_max past 2: flagged, and the wrists run away as the figure says."""
+    scenario = _tiago(0.0).with_table("adsc", c_2_scaled=2500.0)
+    (figure,) = [f for f in check_scenario(scenario, samples=60).gains if "c_2" in f.name]
+    assert figure.unstable and 2.0 < figure.value < 3.5
+    with pytest.raises(dffsm.SimulationDiverged):
+        dffsm.simulate(scenario)
+    ok = _tiago(0.0).with_table("adsc", c_2_scaled=1500.0)
+    assert not [f for f in check_scenario(ok, samples=60).gains if f.unstable]
+
+
+@pytest.mark.parametrize("controller", ["adsc-smdo", "ct-pd"])
+def test_figures_when_the_first_path_sample_is_out_of_reach(controller):
+    """The start is measured even when no path sample can be followed: finite figures."""
+    from dffsm.scenario import scenario_from_dict
+    from dffsm.toml_files import read_toml
+
+    data = read_toml(SIMS / "spatial_ur5.toml")
+    data["paths"][0]["center"][0] += (
+        2.0  # 2 m out of reach; the offset keeps the start where it was
+    )
+    data["initial"]["offsets"][0][0] -= 2.0
+    data["control"]["controller"] = controller
+    report = check_scenario(scenario_from_dict(data, str(SIMS / "far.toml")), samples=20)
+    assert report.unreachable_t == 0.0 and report.gains
+    assert all(np.isfinite(f.value) for f in report.gains)

@@ -96,6 +96,15 @@ def test_keep_patterns_and_values():
     assert why["wheel_j"].value == 0.5  # a continuous joint's value is its angle [rad]
 
 
+def test_a_name_beats_a_pattern_and_a_given_value_outside_the_limits_is_noted():
+    robot = load(locked_joints={"*_j0": 0.1, "r_j0": 0.2, "head_tilt": 5.0})
+    why = {j.name: j for j in robot.locked}
+    assert (why["l_j0"].value, why["r_j0"].value) == (0.1, 0.2)
+    assert (
+        why["head_tilt"].value == 5.0 and "outside its limits [0.2, 0.9]" in why["head_tilt"].reason
+    )
+
+
 def test_continuous_joint_locked_at_an_angle_is_placed_there():
     robot = load(locked_joints={"wheel_j": math.pi / 2})
     wheel = robot.model.getFrameId("wheel")
@@ -111,12 +120,24 @@ def test_lock_errors_name_the_options():
     assert "head_tilt" in str(err.value)
     with pytest.raises(dffsm.UnknownNameError, match="keep_joints"):
         load(keep_joints=["neck"])
-    with pytest.raises(dffsm.InvalidParameterError, match="torso_j are also in locked_joints"):
+    with pytest.raises(dffsm.InvalidParameterError, match="torso_j is also in locked_joints"):
         load(locked_joints=["torso_j"], keep_joints=["torso*"])
     with pytest.raises(dffsm.InvalidParameterError, match="finite number"):
         load(locked_joints={"head_tilt": "up"})
-    with pytest.raises(dffsm.DffsmError, match="no joint is left to move"):
+    with pytest.raises(dffsm.DffsmError, match="no joint is left to move the end effectors"):
         load(locked_joints=["l_*", "r_*"])
+    # one arm locked whole: its tool moves only through the base's reaction, so refused
+    with pytest.raises(dffsm.DffsmError, match="every joint on the path to end effector l_tool"):
+        load(locked_joints=["l_*"])
+    # one string is not a list of one-letter names; a name is a string
+    with pytest.raises(
+        dffsm.InvalidParameterError, match=r'list of names or patterns: \["torso_j"\]'
+    ):
+        load(keep_joints="torso_j")
+    with pytest.raises(dffsm.InvalidParameterError, match="strings"):
+        load(keep_joints=[3])
+    with pytest.raises(dffsm.InvalidParameterError, match="different values; name l_j0 itself"):
+        load(locked_joints={"l_j*": 0.1, "*_j0": 0.2})
 
 
 def test_info_lists_the_locks(tmp_path, capsys):

@@ -279,3 +279,6 @@ def test_package_uris_resolve_through_example_robot_data_and_ros_package_path(
         dffsm.RobotDescriptionError, match=r"not found; looked in .*" + tmp_path.name
     ):
         dffsm.load_robot("package://my_robot_description/urdf/missing.urdf")
+    for bad in ("package://my_robot_description/../../etc/r.urdf", "package://", "package://x"):
+        with pytest.raises(dffsm.RobotDescriptionError, match="write package://NAME/path"):
+            dffsm.load_robot(bad)

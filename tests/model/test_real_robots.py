@@ -2,7 +2,8 @@
 
 Each is loaded with only its root and two tool frames named, as a new user
 would. What must hold for every entry: only arm joints move (each on exactly
-one tool's path, and every joint that is on one path moves), the reduced
+one tool's path, and every joint that is on one path moves; the paths are read
+independently, from Pinocchio's support sets of the unlocked file), the reduced
 model is sound (M* symmetric positive definite, the generalized Jacobian the
 virtual manipulator rebuilds), and a file that needs the inertia repair says so
 without it. Two of them (Baxter, PR2) also run the property tests of the model
@@ -14,11 +15,13 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import dffsm
 from dffsm.exceptions import DffsmWarning
 from dffsm.model.description import example_robot_data_dir
+from dffsm.model.locking import OFF_PATH, SHARED
 
 TIAGO = ("arm_left_tool_link", "arm_right_tool_link")
 TALOS = ("gripper_left_base_link", "gripper_right_base_link")
@@ -70,14 +73,15 @@ def _load(name: str) -> dffsm.FreeFloatingRobot:
                                 repair_inertia=repair)  # fmt: skip
 
 
-def _on_paths(robot: dffsm.FreeFloatingRobot) -> dict[str, int]:
-    """Arm joint -> how many tool paths it is on, from the reduced model's tree."""
-    model, count = robot.model, {}
-    for fid in robot.frame_ids:
-        k = model.frames[fid].parentJoint
-        while k > 1:
-            count[model.names[k]] = count.get(model.names[k], 0) + 1
-            k = model.parents[k]
+def _tool_paths(name: str) -> dict[str, int]:
+    """Joint -> how many tool paths it is on, in the file's full model (Pinocchio's supports)."""
+    tools = DUAL_ARM[name][0]
+    full = pin.buildModelFromUrdf(str(_path(name)), pin.JointModelFreeFlyer())
+    count = {full.names[k]: 0 for k in range(2, full.njoints)}
+    for tool in tools:
+        for k in full.supports[full.frames[full.getFrameId(tool)].parentJoint]:
+            if k > 1:
+                count[full.names[k]] += 1
     return count
 
 
@@ -86,20 +90,12 @@ def test_real_robot_loads_with_only_its_arms_moving(name):
     robot = _load(name)
     _, n, repair = DUAL_ARM[name]
     assert robot.n == n and robot.nb == 6
-    on = _on_paths(robot)
-    assert set(on) == set(robot.joint_names) and set(on.values()) == {1}
-    assert [len(_arm(robot, f)) for f in robot.frame_ids] == [n // 2, n // 2]
-    assert all(lock.reason for lock in robot.locked) and len(robot.locked) > 0
+    count = _tool_paths(name)
+    assert list(robot.joint_names) == [j for j, c in count.items() if c == 1]
+    assert {lock.name for lock in robot.locked} == {j for j, c in count.items() if c != 1}
+    for lock in robot.locked:
+        assert lock.reason.startswith(OFF_PATH if count[lock.name] == 0 else SHARED)
     assert bool(robot.repairs) == repair
-
-
-def _arm(robot: dffsm.FreeFloatingRobot, fid: int) -> set[str]:
-    model, out = robot.model, set()
-    k = model.frames[fid].parentJoint
-    while k > 1:
-        out.add(model.names[k])
-        k = model.parents[k]
-    return out
 
 
 @pytest.mark.parametrize("name", list(DUAL_ARM))

@@ -53,6 +53,20 @@ def test_repair_gives_a_physical_inertia_with_the_same_axes(moments, mass, seed)
         np.testing.assert_allclose(fixed, 0.5 * (inertia + inertia.T), rtol=1e-12, atol=1e-15)
 
 
+@settings(max_examples=300, deadline=None)
+@given(
+    moments=st.tuples(moment, moment, moment),
+    scale=st.floats(-6.0, 3.0),
+    mass=st.floats(-3.0, 2.0),
+    seed=st.integers(0, 99),
+)
+def test_repair_is_physical_at_every_scale(moments, scale, mass, seed):
+    """A -500 kg m^2 moment repaired to 1e-7: the input's round-off must not break the result."""
+    R = _rotation(seed)
+    inertia = 10**scale * (R @ np.diag(moments) @ R.T)
+    assert inertia_problem(10**mass, nearest_physical_inertia(10**mass, inertia)) is None
+
+
 @settings(max_examples=60, deadline=None)
 @given(moments=st.tuples(moment, moment, moment), mass=st.floats(0.5, 20.0))
 def test_repair_is_the_nearest_point_of_a_brute_force_grid(moments, mass):

@@ -400,7 +400,8 @@ class AdscController(CompiledController):
         The velocity loop is the one light arms break: the plant answers
         ``-c_2 z_2`` with ``M*^-1 c_2 z_2``, so in the lightest direction one tick
         removes ``c_2 h / min eig M*`` of the error; beyond 2 it grows. With
-        ``c_2_scaled`` the factor adds ``c_2_scaled h`` times the inertia ratio.
+        ``c_2_scaled`` the factor adds ``c_2_scaled h`` times the largest inertia
+        ratio: exact for either gain alone, an upper bound for both.
 
         Args:
             sample: Along the paths.
@@ -420,7 +421,8 @@ class AdscController(CompiledController):
                 velocity,
                 2.0,
                 f"joint velocity loop in the lightest direction (min eig M* = "
-                f"{sample.plant_inertia_min:.3g} kg m^2 near t = {sample.inertia_min_t:.2f} s)",
+                f"{sample.plant_inertia_min:.3g} kg m^2 near t = "
+                f"{sample.plant_inertia_min_t:.2f} s)",
                 "lower c_2, or set c_2 = 0 and c_2_scaled [1/s], which the inertia scales",
             ),
         ]

@@ -239,9 +239,10 @@ class SlidingModeObserver(Observer):
         """The auxiliary system's damping step and the sliding term's step, per tick.
 
         The auxiliary system ``M0 s_dot = -lambda_0 s`` is integrated by forward
-        Euler, so ``lambda_0 h / min eig M0`` must stay below 2 at the fastest
-        joint speed along the paths. The sliding term moves ``s_hat`` by
-        ``lambda_1 h / min eig M0`` every tick: the width of the band it chatters in.
+        Euler, with ``lambda_0 = c_0 ||dq||``: so ``c_0 max||dq|| h / min eig M0``
+        must stay below 2 at the fastest joint speed along the paths. The sliding
+        term moves ``s_hat`` by ``lambda_1 h / min eig M0`` every tick: the width
+        of the band it chatters in.
 
         Args:
             sample: Along the paths.
