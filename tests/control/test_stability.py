@@ -58,6 +58,7 @@ def _tiago(c_2: float) -> dffsm.Scenario:
     return base.with_table("adsc", c_2=c_2, c_2_scaled=0.0).with_control(duration=0.15)
 
 
+@pytest.mark.slow  # TIAGo's kernels are a compile of their own (~30 s on a fresh install)
 def test_check_flags_a_c_2_the_wrists_cannot_take_and_the_run_agrees():
     fast, fine = _tiago(10.0), _tiago(8.0)
     report = check_scenario(fast, samples=60)
@@ -75,6 +76,7 @@ def test_check_flags_a_c_2_the_wrists_cannot_take_and_the_run_agrees():
     assert np.isfinite(dffsm.simulate(fine).q).all()
 
 
+@pytest.mark.slow
 def test_the_scaled_gain_has_its_own_bound():
     """c_2_scaled h r_max past 2: flagged, and the wrists run away as the figure says."""
     scenario = _tiago(0.0).with_table("adsc", c_2_scaled=2500.0)
