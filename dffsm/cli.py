@@ -340,6 +340,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         except DffsmError as exc:
             _report(exc, caught, verbose=args.verbose)
             return 2
+        except KeyboardInterrupt:  # outside a run's loop (which keeps its result and says so)
+            _replay(caught)
+            print("dffsm: interrupted", file=sys.stderr)
+            return 130
         except BrokenPipeError:
             # the reader went away (``dffsm list | head``): nothing more to say, and the
             # interpreter's own flush of stdout at exit must not fail again

@@ -9,6 +9,8 @@ write never leaves a truncated file behind.
 from __future__ import annotations
 
 import json
+import uuid
+import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -88,7 +90,10 @@ class Result:
             building and kernel loading, before both), ``kernels_s`` [s] (the
             part of it spent loading, or on a first run compiling, the
             kernels), ``diverged`` (a message, when the run stopped early or
-            failed a self-check), ``log_every`` (ticks per logged sample),
+            failed a self-check), ``stopped`` (a message, when a part of the run
+            raised or it was interrupted), ``save_id`` (set when saved, the same in
+            ``summary.json``: a folder whose two files differ is half written),
+            ``log_every`` (ticks per logged sample),
             ``simulated_time`` [s] (the ticks run, times the period), ``events``
             (singularity and joint-limit notices,
             :func:`dffsm.simulation.monitor.arm_events`) and ``robot_file``
@@ -182,8 +187,8 @@ class Result:
             "steps": len(self.t),
         }
         out["outputs"] = list(self.outputs)
-        keys = ("controller", "loop", "seed", "robot", "robot_file", "diverged", "events",
-                "events_not_listed", "log_every", "versions")  # fmt: skip
+        keys = ("controller", "loop", "seed", "robot", "robot_file", "diverged", "stopped",
+                "events", "events_not_listed", "log_every", "versions")  # fmt: skip
         for key in (*keys, "scenario"):
             if key in self.info:
                 out[key] = self.info[key]
@@ -237,6 +242,8 @@ class Result:
                 partial is left behind).
         """
         folder = make_folder(folder)
+        # one id in both files: a reader tells a folder whose two files come from two saves
+        self.info["save_id"] = uuid.uuid4().hex
         arrays = {name: getattr(self, name) for name in SCHEMA}
         arrays["info"] = np.array(json.dumps(self.info, default=_json_default))
         npz = folder / "result.npz"
@@ -247,7 +254,8 @@ class Result:
             np.savez(fh, **arrays)
 
         # the summary first: if it cannot be made, neither file is touched
-        made = self.summary() if summary is None else summary
+        made = dict(self.summary() if summary is None else summary)
+        made["save_id"] = self.info["save_id"]
         text = json.dumps(made, indent=2, default=_json_default) + "\n"
         write_atomic(npz, write_npz, binary=True)
         path = folder / "summary.json"
@@ -281,9 +289,47 @@ def load_result(folder: str | Path) -> Result:
                 raise ResultError(f"{npz} lacks arrays {missing}", str(npz))
             arrays = {name: data[name] for name in SCHEMA}
             info = json.loads(str(data["info"])) if "info" in data else {}
-    except (OSError, ValueError) as exc:
-        raise ResultError(f"{npz} is not a readable result: {exc}", str(npz)) from exc
+    except ResultError:
+        raise
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        # truncated, empty, or not an npz at all; a pickled array (allow_pickle) is ValueError
+        why = str(exc) or type(exc).__name__
+        message = f"{npz} is not a readable result ({why}); rerun to write it"
+        raise ResultError(message, str(npz)) from exc
+    _check_arrays(arrays, info, npz)
+    _check_summary(info, npz.parent / "summary.json", npz)
     return Result(**arrays, info=info, folder=str(npz.parent.resolve()))
+
+
+def _check_arrays(arrays: Mapping[str, np.ndarray], info: object, npz: Path) -> None:
+    """Refuse arrays that are not :data:`SCHEMA`'s: N ticks of floats, one row each."""
+    if not isinstance(info, dict):
+        raise ResultError(f"{npz}: its info is not a JSON object; rerun to write it", str(npz))
+    t = arrays["t"]
+    if t.ndim != 1:
+        raise ResultError(f"{npz}: t has shape {t.shape}, expected (N,)", str(npz))
+    for name, a in arrays.items():
+        if not np.issubdtype(a.dtype, np.floating):
+            raise ResultError(f"{npz}: {name} holds {a.dtype}, expected floats", str(npz))
+        if name != "t" and (a.ndim != 2 or a.shape[0] != t.size):
+            shape = SCHEMA[name][0].replace("N", str(t.size))
+            raise ResultError(f"{npz}: {name} has shape {a.shape}, expected {shape}", str(npz))
+
+
+def _check_summary(info: Mapping[str, Any], path: Path, npz: Path) -> None:
+    """Refuse a folder whose ``summary.json`` was written by another save than its arrays."""
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError):
+        return  # no summary (or not ours): the arrays stand alone
+    mine = info.get("save_id")
+    theirs = summary.get("save_id") if isinstance(summary, dict) else None
+    if mine is not None and theirs is not None and mine != theirs:
+        raise ResultError(
+            f"{npz.parent}: result.npz and summary.json come from two different saves (a run "
+            "was stopped while writing, or two wrote at once); rerun into this folder",
+            str(npz.parent),
+        )
 
 
 def _rms(a: np.ndarray) -> float:

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..exceptions import DffsmError
+from ..files import folder_lock
 from . import CLOCK
 
 if TYPE_CHECKING:
@@ -55,10 +56,19 @@ def _figure_options(args: argparse.Namespace) -> tuple[str, float]:
 
 def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> int:
     from ..scenario import load_scenario
-    from ..simulation.runner import SimulationDiverged, simulate
 
     scenario = _with_log_every(load_scenario(args.scenario), args.log_every)
     out = _output_folder(args.out)
+    with folder_lock(out, "dffsm run"):
+        return _run_into(args, scenario, out, worker, fmt, dpi)
+
+
+def _run_into(
+    args: argparse.Namespace, scenario: Any, out: Path, worker: Any, fmt: str, dpi: float
+) -> int:
+    """:func:`_run_with` once the output folder is held."""
+    from ..simulation.runner import SimulationDiverged, simulate
+
     if worker is not None:
         worker.prepare(scenario.to_dict())
     clock = {"start": time.perf_counter()}
@@ -277,14 +287,15 @@ def compare(args: argparse.Namespace) -> int:
         Exit status: 0.
     """
     from .. import registry
-    from ..files import write_atomic
-    from ..playback.plots import compare_errors, comparison_table
-    from ..results import Result
     from ..scenario import load_scenario
-    from ..simulation.runner import SimulationDiverged, simulate
 
     scenario = _with_log_every(load_scenario(args.scenario), args.log_every)
-    names = [c for c in args.controllers.split(",") if c]
+    names = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    if not names:
+        raise DffsmError(
+            f"--controllers {args.controllers!r} names no controller; give a comma-separated "
+            f"list, e.g. adsc-smdo,ct-pd (dffsm list shows them all)"
+        )
     for name in names:
         if name not in registry.CONTROLLERS and not registry.is_plugin_spec(name):
             from ..exceptions import InvalidOptionError
@@ -292,6 +303,17 @@ def compare(args: argparse.Namespace) -> int:
             valid = [*registry.names("controller"), "path/to/file.py:Class"]
             raise InvalidOptionError("controller", name, valid)
     out = _output_folder(args.out)
+    with folder_lock(out, "dffsm compare"):
+        return _compare_into(args, scenario, names, out)
+
+
+def _compare_into(args: argparse.Namespace, scenario: Any, names: list[str], out: Path) -> int:
+    """:func:`compare` once the output folder is held."""
+    from ..files import write_atomic
+    from ..playback.plots import compare_errors, comparison_table
+    from ..results import Result
+    from ..simulation.runner import SimulationDiverged, simulate
+
     results: dict[str, Result] = {}
     for name in names:
         print(f"running {name} ...", flush=True)

@@ -10,6 +10,8 @@ loop's kernels do not pay for them.
 
 from __future__ import annotations
 
+import traceback
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,8 +23,11 @@ from ..model.robot import FreeFloatingRobot
 from ..results import SCHEMA, Result
 
 __all__ = [
+    "INTERRUPTED",
     "MAX_EVENTS",
     "NOTICE_PERIOD_S",
+    "RAISED",
+    "RunStopped",
     "SelfCheckFailed",
     "SimulationDiverged",
     "arm_events",
@@ -31,6 +36,7 @@ __all__ = [
     "momentum_drift",
     "record_events",
     "positive_definite",
+    "stopped_by",
 ]
 
 #: Time between the configurations the singularity notice looks at [s].
@@ -59,6 +65,48 @@ class SimulationDiverged(DffsmError):
         self.time = time
         self.quantity = quantity
         self.result = result
+
+
+#: dffsm's own folder: a frame there is not the plug-in's line.
+_PACKAGE = Path(__file__).resolve().parents[1]
+
+#: The ``quantity`` of a run that a part of it ended by raising (a plug-in's step, say).
+RAISED = "raised"
+#: The ``quantity`` of a run ended by an interrupt (Ctrl-C, SIGINT).
+INTERRUPTED = "interrupted"
+
+
+class RunStopped(SimulationDiverged):
+    """A part of the run raised, or the run was interrupted; the result up to then is kept.
+
+    The state did not blow up: a controller's, observer's or plant's method
+    raised (a plug-in's bug, say), or the user pressed Ctrl-C. The result holds
+    every tick completed before it; ``quantity`` is :data:`RAISED` or
+    :data:`INTERRUPTED`.
+    """
+
+    def __init__(self, time: float, quantity: str, detail: str, result: Result) -> None:
+        """The message: ``interrupted at t = ...`` or ``the run stopped at t = ...: detail``."""
+        super().__init__(time, quantity, detail, result)
+        if quantity == INTERRUPTED:
+            self.args = (f"interrupted at t = {time:.4f} s; {detail}",)
+        else:
+            self.args = (f"the run stopped at t = {time:.4f} s: {detail}",)
+
+
+def stopped_by(part: str, exc: BaseException) -> tuple[str, str]:
+    """The ``(quantity, detail)`` a loop reports when ``part`` (``"Mine.step"``) raised ``exc``."""
+    if isinstance(exc, KeyboardInterrupt):
+        return INTERRUPTED, "the result up to then is kept"
+    lines = str(exc).strip().splitlines()
+    text = f": {lines[0]}" if lines else ""
+    frames = traceback.extract_tb(exc.__traceback__)
+    where = ""
+    # the innermost frame: the plug-in's own line, even when called through ours
+    if frames and not Path(frames[-1].filename).resolve().is_relative_to(_PACKAGE):
+        last = frames[-1]
+        where = f" (in {last.name}, {Path(last.filename).name}:{last.lineno})"
+    return RAISED, f"{part} raised {type(exc).__name__}{text}{where}"
 
 
 class SelfCheckFailed(SimulationDiverged):

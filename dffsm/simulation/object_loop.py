@@ -23,6 +23,7 @@ from ..model.robot import FreeFloatingRobot
 from ..numerics.lie import se2_chart_rate, se2_integrate
 from ..paths import TaskReference
 from .engines.base import PlantBase, speed_problem
+from .monitor import stopped_by
 from .truth import TrueDisturbance
 
 __all__ = ["object_loop", "warm_up"]
@@ -78,7 +79,11 @@ def object_loop(
     """
     nb = robot.nb
     first = plant.measure()
-    ctrl.reset(first)
+    name = type(ctrl).__name__
+    try:
+        ctrl.reset(first)
+    except BaseException as exc:  # noqa: BLE001 - exits too: reported as the run's end
+        return 0, stopped_by(f"{name}.reset", exc)
     done = 0
     problem: tuple[str, str] | None = None
     p = log["theta_hat"].shape[1]
@@ -88,37 +93,50 @@ def object_loop(
     log_theta, log_mom = log["theta_hat"], log["momentum"]
     oracle = TrueDisturbance(robot)
     exact_x = plant.noise[2] == 0
+    # what a tick calls, for the message when one of them raises (a plug-in's bug)
+    step, applied = f"{name}.step", f"{name}.applied"
+    plant_step = f"{type(plant).__name__}.step"
+    part = step
     for k in range(len(times)):
-        t = float(times[k])
-        meas = first if k == 0 else plant.measure()
-        meas.t = t
-        row, logged = divmod(k, every)
-        logged = logged == 0
-        delta_hat = ctrl.delta_hat
-        if delta_hat is not None and logged:
-            log_dhat[row] = delta_hat
-        raw = np.asarray(ctrl.step(t, meas), dtype=float)
-        if raw.shape != (robot.n,):
-            raise ShapeError(f"{type(ctrl).__name__}.step(t={t:g} s) torque", (robot.n,), raw.shape)
-        tau = plant.saturate(raw)
-        if not math.isfinite(float(tau.sum())):
-            problem = ("tau", "is not finite")
+        try:
+            t = float(times[k])
+            meas = first if k == 0 else plant.measure()
+            meas.t = t
+            row, logged = divmod(k, every)
+            logged = logged == 0
+            delta_hat = ctrl.delta_hat
+            if logged:
+                if delta_hat is not None:
+                    log_dhat[row] = delta_hat
+                # before the step: what a controller writes into its measurement is not logged
+                log_x[row] = meas.x if exact_x else plant.task_positions()
+            part = step
+            raw = np.asarray(ctrl.step(t, meas), dtype=float)
+            if raw.shape != (robot.n,):
+                raise ShapeError(f"{name}.step(t={t:g} s) torque", (robot.n,), raw.shape)
+            tau = plant.saturate(raw)
+            if not math.isfinite(float(tau.sum())):
+                problem = ("tau", "is not finite")
+                break
+            part = applied
+            ctrl.applied(tau)
+            q, v = plant.q, plant.v
+            if logged:
+                log_t[row] = t
+                log_q[row] = q
+                log_v[row] = v
+                log_tau[row] = tau
+                log_xd[row] = reference.evaluate(t)[0]
+                if p:
+                    log_theta[row] = ctrl.theta_hat
+                log_mom[row] = plant.momentum()
+            part = plant_step
+            a = plant.step(tau, h)
+            if logged:
+                log_delta[row] = oracle(q, v, a[nb:], tau)
+        except BaseException as exc:  # noqa: BLE001 - exits too: reported as the run's end
+            problem = stopped_by(part, exc)
             break
-        ctrl.applied(tau)
-        q, v = plant.q, plant.v
-        if logged:
-            log_t[row] = t
-            log_q[row] = q
-            log_v[row] = v
-            log_tau[row] = tau
-            log_x[row] = meas.x if exact_x else plant.task_positions()
-            log_xd[row] = reference.evaluate(t)[0]
-            if p:
-                log_theta[row] = ctrl.theta_hat
-            log_mom[row] = plant.momentum()
-        a = plant.step(tau, h)
-        if logged:
-            log_delta[row] = oracle(q, v, a[nb:], tau)
         done = k + 1
         detail = speed_problem(plant.v, robot.velocity_names, robot.velocity_units)
         if detail is not None:

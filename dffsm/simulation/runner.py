@@ -208,8 +208,12 @@ def simulate(
         quantity, detail = problem
         if quantity == "v":
             detail += monitor.divergence_onset(robot, result.t, result.v)
-        info["diverged"] = f"at t = {t_bad:.4f} s: {quantity} {detail}"
         monitor.record_events(result, robot, control.singular_value_limit)
+        if quantity in (monitor.RAISED, monitor.INTERRUPTED):
+            stopped = monitor.RunStopped(t_bad, quantity, detail, result)
+            info["stopped"] = str(stopped)
+            raise stopped
+        info["diverged"] = f"at t = {t_bad:.4f} s: {quantity} {detail}"
         raise SimulationDiverged(t_bad, quantity, detail, result)
     try:
         monitor.check_momentum(result, control.momentum_tolerance)

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scenario_edits import scenario_with as _scenario_with
 
-import dffsm
 from dffsm.exceptions import DffsmError
 from dffsm.plugins import PluginError
 from dffsm.scenario import load_scenario, scenario_from_dict
 from dffsm.simulation import build, simulate
+from dffsm.simulation.monitor import RunStopped
 from dffsm.toml_files import read_toml
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -140,8 +140,8 @@ def test_a_plugin_that_fails_says_so(tmp_path):
     scenario = _scenario_with(tmp_path / "w", "mine.py:Mine", "", {"gain": 1.0})
     (tmp_path / "w").mkdir(exist_ok=True)
     (tmp_path / "w" / "mine.py").write_text(wrong)
-    with pytest.raises(dffsm.ShapeError, match=r"Mine.step\(t=0 s\) torque has shape \(2,\), "
-                       r"expected \(6,\)"):  # fmt: skip
+    with pytest.raises(RunStopped, match=r"Mine.step raised ShapeError: Mine.step\(t=0 s\) torque "
+                       r"has shape \(2,\), expected \(6,\)$"):  # fmt: skip
         simulate(scenario, duration=0.01)
 
 

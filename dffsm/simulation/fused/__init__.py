@@ -28,7 +28,7 @@ from .kernels import (
     V_BAD,
 )
 from .layout import shape_code, stage_code
-from .loop import FusedLoop, fused_loop
+from .loop import RAISED, FusedLoop, fused_loop
 
 __all__ = [
     "BASE_NOT_PD",
@@ -36,6 +36,7 @@ __all__ = [
     "OBSERVER_FAILED",
     "OK",
     "PAST_END",
+    "RAISED",
     "TAU_NOT_FINITE",
     "V_BAD",
     "FusedLoop",

@@ -24,7 +24,7 @@ from ...model.kinematics import fk_tables
 from ...paths import TaskReference
 from ..engines.base import PlantBase, speed_problem
 from ..engines.pinocchio import Plant
-from ..monitor import definiteness, positive_definite
+from ..monitor import definiteness, positive_definite, stopped_by
 from . import compose
 from . import kernels as k
 from . import layout as f
@@ -37,6 +37,10 @@ from .coverage import (
 )
 
 __all__ = ["FusedLoop", "fused_loop"]
+
+#: The status :meth:`FusedLoop.run` returns when a step raised or the run was interrupted
+#: (not a kernel's code: those are >= 0).
+RAISED = -1
 
 #: The log's fields, in column order.
 _LOG_FIELDS = ("q", "v", "tau", "x", "x_des", "delta", "delta_hat", "theta_hat", "a_start",
@@ -157,6 +161,8 @@ class FusedLoop:
         #: The nominal model and the loop's own Pinocchio data for it.
         self.nominal = (robot.model, robot.model.createData())
         self.steps, self.h = steps, float(period)
+        #: What stopped the run when a step raised (``(quantity, detail)``), else None.
+        self.stopped: tuple[str, str] | None = None
         theta = self.layouts[0].leaf("state", form.outputs.get("theta_hat", ""))
         sizes = shape_sizes(plant, robot, 0 if theta is None else theta.size)
         #: The shape code every kernel call passes.
@@ -370,6 +376,8 @@ class FusedLoop:
         form, oform = (None if lay is None else lay.form for lay in self.layouts)
         if status == k.OK:
             return None
+        if status == RAISED and self.stopped is not None:
+            return self.stopped
         if status == k.TAU_NOT_FINITE:
             return ("tau", "is not finite")
         if status == k.V_BAD:
@@ -547,6 +555,13 @@ class FusedLoop:
                 f"the compiled step of {names} indexed past an array at t={done * self.h:g} s: "
                 f"{exc} (a field of its form declared too small?)"
             ) from exc
+        except BaseException as exc:  # noqa: BLE001 - exits too: reported as the run's end
+            # a compiled step that raised (a plug-in's), or Ctrl-C between two kernel calls:
+            # the ticks before this one are whole
+            self._write_back(done)
+            names = " or ".join(type(o).__name__ for o in (self.controller, self.observer) if o)
+            self.stopped = stopped_by(f"the compiled step of {names}", exc)
+            return done, RAISED
         self._write_back(done)
         return done, status
 

@@ -1,0 +1,193 @@
+"""Nothing lost when a part of a run fails: plug-in exceptions, interrupts, half folders, locks.
+
+A plug-in that raises in ``step``, ``reset`` or its compiled step, and Ctrl-C in
+a run, end it with one line naming what raised and when, and the result up to
+the last whole tick. A result folder is read only when whole; one writer holds
+an output folder at a time.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scenario_edits import scenario_with
+
+import dffsm
+from dffsm.cli import main
+from dffsm.exceptions import DffsmWarning
+from dffsm.files import LOCK_NAME, FolderBusyError, folder_lock
+from dffsm.results import ResultError, load_result
+from dffsm.simulation.monitor import INTERRUPTED, RAISED, RunStopped
+
+ROOT = Path(__file__).resolve().parents[2]
+
+FAILING = (
+    "import numpy as np\nimport dffsm\n\n"
+    "class Mine(dffsm.Controller):\n"
+    "    def __init__(self, robot, reference, period, at):\n"
+    "        self.robot, self.h, self.at = robot, period, at\n"
+    "    def reset(self, measurement):\n        pass\n"
+    "    def step(self, t, measurement):\n"
+    "        measurement.x[:] = 99.0  # a plug-in that writes into what it is given\n"
+    "        if t >= self.at:\n"
+    "            raise ValueError(f'no torque at {t}')\n"
+    "        return np.zeros(self.robot.n)\n"
+)
+
+
+def test_a_plugin_that_raises_in_step_ends_the_run_with_the_ticks_before(tmp_path):
+    scenario = scenario_with(tmp_path, "mine.py:Mine", FAILING, {"at": 0.0105})
+    with pytest.raises(RunStopped) as err:
+        dffsm.simulate(scenario, duration=0.05)
+    exc = err.value
+    assert exc.quantity == RAISED and exc.time == pytest.approx(0.011)
+    assert "Mine.step raised ValueError: no torque at 0.011" in str(exc)
+    assert "mine.py:" in str(exc)  # the plug-in's own line
+    result = exc.result
+    assert len(result.t) == 11 and np.isfinite(result.q).all()
+    # the measurement the plug-in scribbled on is not what was logged
+    assert np.abs(result.x).max() < 5.0
+    assert result.info["stopped"] == str(exc)
+
+
+def test_a_plugin_that_raises_in_reset_says_so(tmp_path):
+    source = FAILING.replace("    def reset(self, measurement):\n        pass\n",
+                             "    def reset(self, measurement):\n        1 / 0\n")  # fmt: skip
+    scenario = scenario_with(tmp_path, "mine.py:Mine", source, {"at": 1.0})
+    with pytest.raises(RunStopped, match="Mine.reset raised ZeroDivisionError") as err:
+        dffsm.simulate(scenario, duration=0.01)
+    assert len(err.value.result.t) == 0
+
+
+def test_the_cli_writes_the_partial_result_and_exits_2(tmp_path, capsys):
+    (tmp_path / "mine.py").write_text(FAILING)
+    text = (ROOT / "sims" / "paper.toml").read_text()
+    text = text.replace('controller = "adsc-smdo"', 'controller = "mine.py:Mine"')
+    path = tmp_path / "s.toml"
+    path.write_text(text + "\n[controller_params]\nat = 0.02\n")
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--no-plots", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "Mine.step raised ValueError" in err and "Traceback" not in err
+    assert len(load_result(out).t) == 20
+    assert not (out / LOCK_NAME).exists()
+
+
+def test_interrupt_keeps_the_result_so_far():
+    class Interrupting(dffsm.Controller):
+        def __init__(self, robot):
+            self.robot = robot
+
+        def reset(self, measurement):
+            pass
+
+        def step(self, t, measurement):
+            if t >= 0.005:
+                raise KeyboardInterrupt
+            return np.zeros(self.robot.n)
+
+    scenario = dffsm.load_scenario(ROOT / "sims" / "paper.toml")
+    robot = dffsm.load_robot("paper")
+    with pytest.raises(RunStopped) as err:
+        dffsm.simulate(scenario, controller=Interrupting(robot), duration=0.05)
+    assert err.value.quantity == INTERRUPTED
+    assert str(err.value).startswith("interrupted at t = 0.0050 s")
+    assert len(err.value.result.t) == 5
+
+
+# ---------------------------------------------------------------- whole folders
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    out = tmp_path_factory.mktemp("saved")
+    result = dffsm.simulate(dffsm.load_scenario(ROOT / "sims" / "paper.toml"), duration=0.02)
+    result.save(out)
+    return out
+
+
+def test_a_truncated_or_empty_result_is_one_error(saved, tmp_path):
+    data = (saved / "result.npz").read_bytes()
+    for name, content in (("cut", data[: len(data) // 2]), ("empty", b""), ("text", b"hello")):
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "result.npz").write_bytes(content)
+        with pytest.raises(ResultError, match="is not a readable result"):
+            load_result(folder)
+        assert main(["plot", str(folder), "--out", str(tmp_path / "fig")]) == 2
+
+
+def test_arrays_of_the_wrong_shape_or_info_are_refused(saved, tmp_path):
+    with np.load(saved / "result.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    bad = dict(arrays, q=arrays["q"][:-1])
+    np.savez(tmp_path / "result.npz", **bad)
+    with pytest.raises(ResultError, match=r"q has shape \(19, \d+\), expected \(20, nq\)"):
+        load_result(tmp_path)
+    np.savez(tmp_path / "result.npz", **dict(arrays, info=np.array("[1, 2]")))
+    with pytest.raises(ResultError, match="info is not a JSON object"):
+        load_result(tmp_path)
+
+
+def test_arrays_and_summary_of_two_saves_are_refused(saved, tmp_path):
+    first = load_result(saved)
+    first.save(tmp_path)
+    summary = (tmp_path / "summary.json").read_text()
+    first.save(tmp_path)  # a second save, as if the first one's summary survived a kill
+    (tmp_path / "summary.json").write_text(summary)
+    with pytest.raises(ResultError, match="two different saves"):
+        load_result(tmp_path)
+
+
+# ---------------------------------------------------------------- one writer
+def test_a_second_writer_is_refused_with_the_holder(tmp_path):
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import time; time.sleep(60)"], stdout=subprocess.DEVNULL
+    )
+    try:
+        import socket
+
+        (tmp_path / LOCK_NAME).write_text(f"{holder.pid} {socket.gethostname()} dffsm sweep\n")
+        with pytest.raises(FolderBusyError, match=f"process {holder.pid} .dffsm sweep.") as err:
+            with folder_lock(tmp_path, "dffsm run"):
+                pass
+        assert err.value.pid == holder.pid
+    finally:
+        holder.kill()
+        holder.wait()
+    # the holder is gone: its lock is taken over, said so, and removed after
+    with pytest.warns(DffsmWarning, match="took over process .* no longer runs"):
+        with folder_lock(tmp_path, "dffsm run"):
+            assert (tmp_path / LOCK_NAME).read_text().startswith(str(os.getpid()))
+    assert not (tmp_path / LOCK_NAME).exists()
+
+
+def test_compare_refuses_an_empty_controller_list(capsys):
+    assert main(["compare", str(ROOT / "sims" / "paper.toml"), "--controllers", ",",
+                 "--out", "/tmp/never"]) == 2  # fmt: skip
+    assert "names no controller" in capsys.readouterr().err
+
+
+def test_the_fused_loop_stops_whole_on_an_interrupt_between_ticks():
+    """Ctrl-C between two kernel calls: the ticks before are whole, the objects in their state."""
+    from dffsm.simulation import build
+    from dffsm.simulation import fused as fastloop
+
+    robot, plant, ctrl, reference, q0, v0 = build(dffsm.load_scenario(ROOT / "sims/paper.toml"))
+    steps, h = 500, 1e-3
+    plant.reset(q0, v0)
+    plant.tabulate_disturbance(h, steps)
+    loop = fastloop.fused_loop(plant, ctrl, reference, steps, h)
+
+    def progress(tick: int) -> None:
+        if tick >= 100:
+            raise KeyboardInterrupt
+
+    done, status = loop.run(progress)
+    assert 100 <= done < steps and status == fastloop.RAISED
+    assert loop.problem(status, done) == (INTERRUPTED, "the result up to then is kept")
+    assert plant.t == pytest.approx(done * h)
+    assert len(loop.columns(done)["q"]) == done
