@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from .errors import SweepError
-from .values import check_int, is_number
+from .values import check_seed, is_number
 
 __all__ = [
     "COMMON_KEYS",
@@ -129,7 +129,7 @@ def parse_distribution(spec: Mapping[str, Any], where: str) -> Distribution:
             raise SweepError(f"{where}.{flag}", f"{spec[flag]!r} must be true or false")
     seed = spec.get("seed")
     if seed is not None:
-        check_int(seed, f"{where}.seed")
+        check_seed(seed, f"{where}.seed")
     relative = bool(spec.get("relative", False))
     if kind in ("uniform", "loguniform"):
         return _interval(spec, kind, where, relative, seed)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..files import make_folder, write_atomic
+from ..files import folder_lock, make_folder, write_atomic
 from .executors import Executor
 from .figures import error_plots
 from .metrics import RANK_METRIC
@@ -128,6 +128,20 @@ def run_sweep(
         OutputError: If the folder or a file in it cannot be written.
     """
     out = make_folder(out)
+    with folder_lock(out, "dffsm sweep"):
+        return _sweep_into(spec, out, workers, scheduler, resume, quiet, plots)
+
+
+def _sweep_into(
+    spec: SweepSpec,
+    out: Path,
+    workers: int | None,
+    scheduler: str | None,
+    resume: bool,
+    quiet: bool,
+    plots: bool,
+) -> SweepReport:
+    """:func:`run_sweep` once the output folder is held."""
     state = folder_state(spec, out, resume)
     tasks = spec.tasks()
     # empty unless resuming: folder_state refuses records otherwise

@@ -15,7 +15,7 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from .errors import SweepError
-from .runs import RunTask, execute
+from .runs import RunTask, execute, execute_isolated
 
 __all__ = ["Executor"]
 
@@ -111,13 +111,13 @@ class Executor:
             yield from self._run_pool(tasks)
         else:
             for task in tasks:
-                yield task, execute(task)
+                yield task, execute_isolated(task)
 
     def _run_pool(
         self, tasks: Sequence[RunTask]
     ) -> Iterator[tuple[RunTask, dict[str, Any] | Exception]]:
         assert self._pool is not None
-        futures = {self._pool.submit(execute, t): t for t in tasks}
+        futures = {self._pool.submit(execute_isolated, t): t for t in tasks}
         try:
             for fut in cf.as_completed(futures):
                 task = futures[fut]

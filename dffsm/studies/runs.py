@@ -1,12 +1,19 @@
 """One run of a study: the task (a resolved scenario) and its record.
 
 A run that fails is data, not a crash: :func:`execute` always returns a record,
-whose ``status`` says whether it finished, diverged or raised.
+whose ``status`` says whether it finished, diverged or raised. A plug-in can do
+worse than raise (segfault, ``os._exit``, ``SystemExit``), so a sweep runs each
+task in a forked child of its worker (:func:`execute_isolated`): the child's
+death becomes the run's ``error`` record, with its signal or exit status, and
+the worker and the other runs go on.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
+import pickle
+import signal
 import socket
 import time
 from collections.abc import Mapping
@@ -19,7 +26,10 @@ from ..scenario import scenario_from_dict
 from .metrics import run_metrics
 from .values import plain
 
-__all__ = ["RunTask", "execute"]
+__all__ = ["RunTask", "execute", "execute_isolated"]
+
+#: The exit status of a run's child that an interrupt stopped (as a shell's 128 + SIGINT).
+_INTERRUPTED = 130
 
 
 @dataclass(frozen=True)
@@ -60,6 +70,7 @@ def execute(task: RunTask) -> dict[str, Any]:
         ``diverged_at_s``, ``metrics``, ``run_time_s`` (building and simulating),
         ``host``, ``pid``, ``finished_at`` and ``scenario``.
     """
+    from ..simulation.monitor import INTERRUPTED, RunStopped
     from ..simulation.runner import SimulationDiverged, simulate
 
     status, error, diverged_at, result = "ok", None, None, None
@@ -68,6 +79,10 @@ def execute(task: RunTask) -> dict[str, Any]:
         registry.restore(task.members)
         scenario = scenario_from_dict(task.scenario, task.source)
         result = simulate(scenario)
+    except RunStopped as exc:
+        if exc.quantity == INTERRUPTED:  # not the run's outcome: the sweep's own interrupt
+            raise KeyboardInterrupt from exc
+        status, error, result = "error", str(exc), exc.result
     except SimulationDiverged as exc:
         status, error, diverged_at, result = "diverged", str(exc), exc.time, exc.result
     except Exception as exc:  # noqa: BLE001 - any failure of one run is data, not a crash
@@ -89,6 +104,92 @@ def execute(task: RunTask) -> dict[str, Any]:
         "error": error,
         "diverged_at_s": diverged_at,
         "metrics": metrics,
+        "run_time_s": run_time,
+        "host": socket.gethostname(),
+        "pid": os.getpid(),
+        "finished_at": time.time(),
+        "scenario": plain(task.scenario),
+        "source": task.source,
+    }
+
+
+def execute_isolated(task: RunTask) -> dict[str, Any]:
+    """:func:`execute` in a forked child: a run that kills its process is a record too.
+
+    The child inherits the worker's imports (fork is copy-on-write: a few
+    milliseconds), runs the task and sends its record back through a pipe. A
+    child that dies without sending one (a signal, ``os._exit``, an exit from
+    a plug-in) gives a record of status ``"error"`` with the cause. Where
+    there is no fork (Windows), the task runs in this process.
+
+    Args:
+        task: The run.
+
+    Returns:
+        The record (:func:`execute`'s, or the crash's).
+    """
+    if not hasattr(os, "fork"):  # pragma: no cover - not on Linux or macOS
+        return execute(task)
+    read, write = os.pipe()
+    start = time.perf_counter()
+    pid = os.fork()
+    if pid == 0:  # the child: whatever happens, it ends here
+        os.close(read)
+        status = 1
+        try:
+            payload = pickle.dumps(execute(task))
+            with os.fdopen(write, "wb") as fh:
+                fh.write(payload)
+            status = 0
+        except KeyboardInterrupt:  # the sweep's Ctrl-C reached the child too: no record
+            status = _INTERRUPTED
+        except BaseException:  # noqa: BLE001, S110 - an exit from a plug-in: the parent says
+            pass
+        finally:
+            os._exit(status)
+    os.close(write)
+    try:
+        with os.fdopen(read, "rb") as fh:
+            payload = fh.read()  # until the child closes its end (or dies)
+        _, wait_status = os.waitpid(pid, 0)
+    except BaseException:  # interrupted while waiting: the child goes too
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+        raise
+    if os.WIFEXITED(wait_status) and os.WEXITSTATUS(wait_status) == _INTERRUPTED and not payload:
+        raise KeyboardInterrupt  # lost, not failed: --resume runs it again
+    if payload:
+        try:
+            record: dict[str, Any] = pickle.loads(payload)
+            return record
+        except Exception:  # noqa: BLE001, S110 - a cut payload: the child died writing it
+            pass
+    return _crash_record(task, wait_status, time.perf_counter() - start)
+
+
+def _crash_record(task: RunTask, wait_status: int, run_time: float) -> dict[str, Any]:
+    """The record of a run whose process died: the signal or exit status, as the cause."""
+    if os.WIFSIGNALED(wait_status):
+        number = os.WTERMSIG(wait_status)
+        try:
+            name = signal.Signals(number).name
+        except ValueError:
+            name = f"signal {number}"
+        cause = f"the run's process was killed by {name} (signal {number})"
+    else:
+        code = os.WEXITSTATUS(wait_status) if os.WIFEXITED(wait_status) else wait_status
+        cause = f"the run's process exited with status {code} before it finished"
+    return {
+        "run_id": task.run_id,
+        "sample": task.sample,
+        "controller": task.controller,
+        "seed": task.seed,
+        "values": plain(task.values),
+        "status": "error",
+        "error": cause + " (a plug-in calling os._exit or sys.exit, or a crash in compiled code)",
+        "diverged_at_s": None,
+        "metrics": {},
         "run_time_s": run_time,
         "host": socket.gethostname(),
         "pid": os.getpid(),

@@ -49,6 +49,7 @@ every run as a :class:`~dffsm.studies.runs.RunTask`.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import hashlib
 import json
@@ -66,7 +67,7 @@ from .controllers import check_controllers, run_label
 from .errors import SweepError
 from .parameters import Parameter, parse_parameters
 from .runs import RunTask
-from .values import check_duration, check_int, check_samples, plain
+from .values import check_duration, check_samples, check_seed, plain
 
 __all__ = ["SWEEP_KEYS", "SweepSpec", "load_sweep", "sample_seed", "sweep_from_dict"]
 
@@ -133,7 +134,7 @@ class SweepSpec:
         if duration is not None:
             changes["duration"] = check_duration(duration, "--duration")
         if seed is not None:
-            changes["seed"] = check_int(seed, "--seed")
+            changes["seed"] = check_seed(seed, "--seed")
         return replace(self, **changes) if changes else self
 
     def base_data(self) -> dict[str, Any]:
@@ -145,19 +146,48 @@ class SweepSpec:
     def fingerprint(self) -> dict[str, Any]:
         """What the runs depend on (everything but the sample count and the outputs).
 
+        Besides the tables: the robot's URDF text (xacro expanded), the source of
+        every plug-in file the sweep names (with the Python files beside it, which
+        it may import) and dffsm's version, so a resumed sweep never mixes the
+        runs of two robots or two versions of a plug-in.
+
         Returns:
             A JSON-ready dict with a ``hash`` over the rest.
         """
+        from .. import __version__
+        from ..simulation.start import scenario_robot
+
+        urdf = scenario_robot(self.base).urdf
         parts: dict[str, Any] = {
             "base": self.base_data(),
             "parameters": plain(self.table),
             "seed": self.seed,
             "controllers": list(self.controllers),
             "duration": self.duration,
+            "robot": hashlib.sha256(urdf.encode()).hexdigest()[:16],
+            "plugins": self._plugin_sources(),
+            "dffsm": __version__,
         }
         text = json.dumps(parts, sort_keys=True, default=str)
         parts["hash"] = hashlib.sha256(text.encode()).hexdigest()[:16]
         return parts
+
+    def _plugin_sources(self) -> dict[str, str]:
+        """Plug-in file named anywhere in the sweep -> a hash of it and its folder's .py files."""
+        folder = Path(self.base.source).parent if self.base.source else Path(".")
+        specs = {*self.controllers, *_strings(self.base_data())}
+        out = {}
+        for spec in sorted(s for s in specs if ":" in s and s.rpartition(":")[0].endswith(".py")):
+            path = Path(spec.rpartition(":")[0])
+            path = path if path.is_absolute() else folder / path
+            digest = hashlib.sha256()
+            files = sorted(path.parent.glob("*.py")) if path.is_file() else []
+            for file in files:
+                digest.update(file.name.encode() + b"\0")
+                with contextlib.suppress(OSError):
+                    digest.update(file.read_bytes())
+            out[spec] = digest.hexdigest()[:16] if files else "missing"
+        return out
 
     def values(self, sample: int) -> dict[str, Any]:
         """Every parameter's value in sample ``sample``: a function of ``(seed, sample)`` alone.
@@ -297,7 +327,7 @@ def sweep_from_dict(
     duration = table.get("duration")
     if duration is not None:
         duration = check_duration(duration, "sweep.duration")
-    seed = check_int(table.get("seed", 0), "sweep.seed")
+    seed = check_seed(table.get("seed", 0), "sweep.seed")
     worst = table.get("worst", 5)
     if not isinstance(worst, int) or isinstance(worst, bool) or worst < 0:
         raise SweepError("sweep.worst", f"{worst!r} must be an integer >= 0", value=worst)
@@ -395,3 +425,14 @@ def _check_constants(spec: SweepSpec) -> None:
         scenario_from_dict(consts, spec.base.source)
     except ScenarioError as exc:
         raise SweepError("parameters", f"the constants give an invalid scenario: {exc}") from exc
+
+
+def _strings(value: Any) -> list[str]:
+    """Every string in nested tables and lists (where plug-in specs hide)."""
+    if isinstance(value, str):
+        return [value]
+    if isinstance(value, Mapping):
+        return [s for v in value.values() for s in _strings(v)]
+    if isinstance(value, (list, tuple)):
+        return [s for v in value for s in _strings(v)]
+    return []

@@ -10,7 +10,15 @@ import numpy as np
 
 from .errors import SweepError
 
-__all__ = ["check_duration", "check_int", "check_samples", "is_number", "plain"]
+__all__ = [
+    "MAX_SAMPLES",
+    "check_duration",
+    "check_int",
+    "check_samples",
+    "check_seed",
+    "is_number",
+    "plain",
+]
 
 
 def is_number(value: Any) -> bool:
@@ -61,6 +69,22 @@ def check_int(value: Any, where: str) -> int:
     return value
 
 
+#: The most samples a sweep takes: each run writes a record of ~10 kB and a row; a
+#: million of them is ~10 GB of records and days on a workstation.
+MAX_SAMPLES = 1_000_000
+
+
+def check_seed(value: Any, where: str) -> int:
+    """A seed: an integer in [0, 2^63) (NumPy's generators take no negative seed).
+
+    Raises:
+        SweepError: If it is not such an integer.
+    """
+    if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value < 2**63:
+        raise SweepError(where, f"{value!r} must be an integer from 0 to 2^63 - 1", value=value)
+    return value
+
+
 def check_samples(value: Any, where: str) -> int:
     """A number of samples (a positive integer).
 
@@ -76,6 +100,11 @@ def check_samples(value: Any, where: str) -> int:
     """
     if not isinstance(value, int) or isinstance(value, bool) or value < 1:
         raise SweepError(where, f"{value!r} must be a positive integer (samples)", value=value)
+    if value > MAX_SAMPLES:
+        raise SweepError(
+            where, f"{value} samples is more than {MAX_SAMPLES} (each run writes a record)",
+            value=value,
+        )  # fmt: skip
     return value
 
 

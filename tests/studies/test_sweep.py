@@ -388,3 +388,47 @@ def test_a_sweep_runs_a_plugin_named_by_its_file(tmp_path):
     replay = load_scenario(worst[0])
     assert replay.control.controller.startswith(str(tmp_path))  # absolute: found from anywhere
     assert simulate(replay, duration=0.05).info["loop"] == "fused"
+
+
+CRASHING = """
+import ctypes, os, sys
+import numpy as np
+import dffsm
+
+class Mine(dffsm.Controller):
+    def __init__(self, robot, reference, period, mode=0.0):
+        self.robot, self.mode = robot, int(mode)
+    def reset(self, measurement):
+        pass
+    def step(self, t, measurement):
+        if t > 0.01:
+            if self.mode == 1:
+                ctypes.string_at(0)  # a segfault
+            if self.mode == 2:
+                os._exit(3)
+            if self.mode == 3:
+                sys.exit(0)
+        return np.zeros(self.robot.n)
+"""
+
+
+@pytest.mark.parametrize("workers", [0, pytest.param(1, marks=pytest.mark.slow)])
+def test_a_run_that_kills_its_process_is_that_runs_failure(tmp_path, workers):
+    """A segfault, os._exit and sys.exit in one run each: each its failure, the rest run."""
+    (tmp_path / "mine.py").write_text(CRASHING)
+    text = PAPER.read_text().replace('controller = "adsc-smdo"', 'controller = "mine.py:Mine"')
+    (tmp_path / "base.toml").write_text(text + "\n[controller_params]\nmode = 0.0\n")
+    (tmp_path / "sweep.toml").write_text(
+        '[sweep]\nbase = "base.toml"\ncontrollers = ["mine.py:Mine"]\nduration = 0.05\n\n'
+        '[parameters.controller_params]\nmode = { dist = "grid", values = [0.0, 1.0, 2.0, 3.0] }\n'
+    )
+    out = tmp_path / "out"
+    assert run_sweep_command(tmp_path / "sweep.toml", out, workers=workers, quiet=True) == 0
+    rows = {row["sample"]: row for row in load_table(out)}
+    assert [rows[i]["status"] for i in range(4)] == ["ok", "error", "error", "error"]
+    assert "killed by SIGSEGV" in rows[1]["error"]
+    assert "exited with status 3" in rows[2]["error"]
+    assert "Mine.step raised SystemExit" in rows[3]["error"]
+    # resumed, the recorded failures are not run again, and it finishes
+    assert run_sweep_command(tmp_path / "sweep.toml", out, workers=workers, quiet=True,
+                             resume=True) == 0  # fmt: skip
