@@ -50,9 +50,7 @@ def sweep(args: argparse.Namespace) -> int:
     if args.replay:
         # beside the sweep's own files by default, not in whatever folder the shell is in
         target = Path(args.replay_to or Path(args.out) / "replays" / f"{args.replay}.toml")
-        if args.replay_to is None and Path(args.out).is_dir():
-            target.parent.mkdir(exist_ok=True)
-        path = export_run(args.out, args.replay, target)
+        path = export_run(args.out, args.replay, target, make_parent=args.replay_to is None)
         print(f"wrote {path}; replay it with: dffsm run {path} --out out/{args.replay}")
         return 0
     return run_sweep_command(

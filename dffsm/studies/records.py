@@ -203,13 +203,15 @@ def load_records(out: Path, tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
     return records
 
 
-def export_run(out: str | Path, run_id: str, path: str | Path) -> Path:
+def export_run(out: str | Path, run_id: str, path: str | Path, make_parent: bool = False) -> Path:
     """Write the resolved scenario of any run of a sweep, to replay it with ``dffsm run``.
 
     Args:
         out: The sweep folder.
         run_id: The run (``"00017-adsc"``, as in ``sweep.csv``).
         path: The TOML file to write.
+        make_parent: Create the file's folder (``replays/`` in the sweep folder) once the
+            run is known to be the sweep's.
 
     Returns:
         The path written.
@@ -228,6 +230,8 @@ def export_run(out: str | Path, run_id: str, path: str | Path) -> Path:
             + (", ".join(known[:6]) + (", ..." if len(known) > 6 else "") or "(none)"),
             value=run_id,
         )
+    if make_parent:
+        make_folder(Path(path).parent)
     header = (
         f"Run {rec['run_id']} of the sweep in {out} (sample {rec['sample']}, seed {rec['seed']}, "
         f"{rec['status']})."

@@ -29,3 +29,9 @@ def test_sweep_and_replay_from_the_command_line(tmp_path):
     target = tmp_path / "replay.toml"
     assert main(argv[:4] + ["--replay", run_id, "--replay-to", str(target)]) == 0
     assert "[control]" in target.read_text()
+    # the default target is in the sweep folder; an id that is not the sweep's makes nothing
+    assert main(argv[:4] + ["--replay", run_id]) == 0
+    assert (out / "replays" / f"{run_id}.toml").is_file()
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    assert main(argv[:4] + ["--replay", "../../x"]) == 2
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
