@@ -243,6 +243,24 @@ def check_control(control: ControlConfig) -> None:
         low = 0 if name == "seed" else 1
         if not (isinstance(value, int) and not isinstance(value, bool) and value >= low):
             raise ScenarioError(f"control.{name}", f"{value!r} must be an integer >= {low}")
+    steps = int(round(control.duration * control.rate))
+    if 1 < control.log_every >= steps:
+        raise ScenarioError(
+            "control.log_every",
+            f"{control.log_every} keeps only the first of the run's {steps} ticks; use at most "
+            f"{max(1, steps - 1)}",
+        )
+    last = (steps - 1) // control.log_every * control.log_every / control.rate  # last logged [s]
+    if control.log_every > 1 and control.transient < control.duration and last < control.transient:
+        # the metrics after the transient would be read off no sample at all; any L ticks in
+        # a row hold a multiple of L, so L up to the ticks after the transient logs one
+        most = max(1, steps - int(math.ceil(control.transient * control.rate - 1e-9)))
+        raise ScenarioError(
+            "control.log_every",
+            f"{control.log_every} logs no tick after the transient ({control.transient:g} s of a "
+            f"{control.duration:g} s run, the last logged tick at {last:g} s); use at most "
+            f"{most}, or shorten control.transient",
+        )
     if not (is_finite_number(control.momentum_tolerance) and control.momentum_tolerance > 0):
         raise ScenarioError(
             "control.momentum_tolerance",

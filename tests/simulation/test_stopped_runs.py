@@ -191,3 +191,13 @@ def test_the_fused_loop_stops_whole_on_an_interrupt_between_ticks():
     assert loop.problem(status, done) == (INTERRUPTED, "the result up to then is kept")
     assert plant.t == pytest.approx(done * h)
     assert len(loop.columns(done)["q"]) == done
+
+
+def test_a_log_too_sparse_for_the_run_or_its_transient_is_refused():
+    paper = dffsm.load_scenario(ROOT / "sims" / "paper.toml")  # 60 s, transient 20 s
+    with pytest.raises(dffsm.ScenarioError, match="keeps only the first of the run's 60000"):
+        paper.with_control(log_every=60000)
+    short = paper.with_control(duration=25.0, transient=24.5)  # ticks 0..24999; after: 24500
+    with pytest.raises(dffsm.ScenarioError, match=r"logs no tick after the transient.*at most 500"):
+        short.with_control(log_every=12000)  # logs ticks 0, 12000 and 24000
+    assert short.with_control(log_every=500).control.log_every == 500  # 24500 is logged
