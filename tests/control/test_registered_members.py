@@ -23,7 +23,11 @@ MEMBERS = [
 ]
 
 
-@pytest.mark.parametrize("base", [PAPER, UR5], ids=["paper", "dual-ur5"])
+# The free-flyer column compiles every member's kernels for the UR5's shape (~20 s each
+# on a fresh install): it runs with the slow tests, which CI runs too.
+@pytest.mark.parametrize(
+    "base", [PAPER, pytest.param(UR5, marks=pytest.mark.slow)], ids=["paper", "dual-ur5"]
+)
 @pytest.mark.parametrize("kind, name", MEMBERS, ids=[f"{k}:{n}" for k, n in MEMBERS])
 def test_every_registered_member_runs(base, kind, name):
     result = run_member(kind, name, base)
