@@ -15,7 +15,7 @@ from typing import Any
 import pytest
 from sweep_files import FAST, PAPER, ROOT, RUNS, SMALL, write
 
-from dffsm.exceptions import DffsmError
+from dffsm.exceptions import DffsmError, DffsmWarning
 from dffsm.scenario import ScenarioError, load_scenario
 from dffsm.simulation import simulate
 from dffsm.studies.metrics import TIMING_COLUMNS
@@ -149,7 +149,9 @@ def test_resume_after_kill_reruns_nothing_finished(tmp_path: Path) -> None:
     assert proc.returncode == -signal.SIGKILL
     before = _snapshot(out / "runs")
     assert 3 <= len(before) < RUNS, "the kill came too late to interrupt the sweep"
-    report = run_sweep(load_sweep(path), out, workers=0, resume=True, quiet=True, plots=False)
+    # the killed driver left its lock: taken over, and said so
+    with pytest.warns(DffsmWarning, match=f"took over process {proc.pid}'s lock"):
+        report = run_sweep(load_sweep(path), out, workers=0, resume=True, quiet=True, plots=False)
     assert report.complete and report.skipped == len(before) and report.new == RUNS - len(before)
     after = _snapshot(out / "runs")
     assert len(after) == RUNS and {k: after[k] for k in before} == before  # not rewritten
