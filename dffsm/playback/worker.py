@@ -59,6 +59,7 @@ def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
     ``inherited`` are the parent's ends of the pipes, copied by the fork: closed
     here, or a child would hold its own pipe open and never see the parent close it.
     """
+    _die_with_parent()
     for end in inherited:
         end.close()
     try:
@@ -100,9 +101,33 @@ def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
             os.waitpid(pid, 0)
 
 
+def _die_with_parent() -> None:
+    """Ask Linux to kill this figure process when its parent dies.
+
+    A run killed with SIGKILL cannot stop its children; without this they would
+    go on drawing, and writing figures into its folder, after it. Elsewhere the
+    closed pipe stops them after the figure under way.
+    """
+    parent = os.getppid()
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # not Linux: no prctl
+        return
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(0)
+
+
+#: prctl's option that names the signal a process gets when its parent dies (linux/prctl.h).
+_PR_SET_PDEATHSIG = 1
+
+
 def _copy(conn: Any, conns: Sequence[Any], shared: Any) -> None:
     """A forked copy: serve its own pipe only, then leave without the parent's clean-up."""
     code = 0
+    _die_with_parent()
     try:
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
         for other in conns:

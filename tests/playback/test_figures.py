@@ -529,3 +529,55 @@ def test_the_figure_processes_draw_a_figure_registered_after_they_started(
             written = workers.wait()
     assert [p.stem for p in written] == [*FIGURES, DEMO]
     assert_image(tmp_path / "demo.png")
+
+
+def _descendants(pid: int) -> list[int]:
+    out: list[int] = []
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        for child in (task / "children").read_text().split():
+            out += [int(child), *_descendants(int(child))]
+    return out
+
+
+def _stopped(pid: int) -> bool:
+    """Gone, or a zombie no one has reaped yet (it draws nothing)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return True
+    return "State:\tZ" in status
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs /proc")
+def test_figure_processes_die_with_a_killed_run(tmp_path: Path) -> None:
+    """SIGKILL on `dffsm run`: its figure processes stop too, writing nothing after it."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    root = Path(__file__).resolve().parents[2]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dffsm.cli", "run", str(root / "sims" / "paper.toml"),
+         "--duration", "30", "--out", str(tmp_path / "out"), "--quiet"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    out = tmp_path / "out"
+    deadline = time.monotonic() + 120
+    children: list[int] = []
+    # the arrays are saved while the figures are drawn: kill it then, mid-drawing
+    while not (out / "result.npz").exists() and time.monotonic() < deadline:
+        children = _descendants(proc.pid) or children
+        time.sleep(0.01)
+    assert len(children) >= 2, "the run started no figure processes"
+    proc.send_signal(signal.SIGKILL)
+    killed = time.time()
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while not all(_stopped(c) for c in children) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert all(_stopped(c) for c in children)
+    time.sleep(1.0)  # a figure still being drawn would land now
+    late = [p.name for p in out.glob("*.png") if p.stat().st_mtime > killed + 0.1]
+    assert late == [], f"figures written after the run was killed: {late}"
