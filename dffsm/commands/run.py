@@ -121,7 +121,14 @@ def _write_run(
     def save() -> list[Path]:
         return result.save(out, summary)
 
-    written = save() if worker is None else worker.submit(result, out, fmt, dpi, save)
+    if worker is None:
+        written = save()
+    else:
+        try:
+            written = worker.submit(result, out, fmt, dpi, save)
+        except BaseException:  # no figures beside a result.npz that was not written
+            worker.cancel()
+            raise
     clock["saved"] = time.perf_counter()
     if worker is not None:
         written += worker.wait()

@@ -20,6 +20,7 @@ to copy), and exit when the parent closes their pipe or is gone.
 
 from __future__ import annotations
 
+import contextlib
 import mmap
 import multiprocessing
 import os
@@ -338,6 +339,7 @@ class FigureWorkers:
         self._job: tuple[Path, str, float] = (Path(), "png", 0.0)
         self._result: Result | None = None
         self._spent = [0.0] * len(self._conns)
+        self._submitted = 0.0
         self.draw_s = 0.0
 
     @property
@@ -392,6 +394,7 @@ class FigureWorkers:
         self._job = (folder, fmt, dpi)
         self._result = result
         self._spent = [0.0] * len(self._conns)
+        self._submitted = time.time()
         handoff = _handoff(result, folder, self._shared)
         if handoff is None:  # the children read the file: it must be there first
             saved = save()
@@ -516,6 +519,29 @@ class FigureWorkers:
             if process.is_alive():
                 process.terminate()
                 process.join()
+
+    def cancel(self) -> None:
+        """Stop the children now and remove the figures of the last :meth:`submit`.
+
+        For a save that failed: figures drawn beside a ``result.npz`` that was
+        not written would describe a result the folder does not hold.
+        """
+        for process in self._processes:
+            if process.is_alive():
+                process.terminate()  # the first child takes its copies with it (SIGTERM)
+        for process in self._processes:
+            process.join()
+        for conn in self._conns:
+            conn.close()
+        folder, fmt, _ = self._job
+        for stem in self._order:
+            path = folder / f"{stem}.{fmt}"
+            with contextlib.suppress(OSError):
+                if path.stat().st_mtime >= self._submitted:
+                    path.unlink()
+            self._remove_temporary(stem)
+        self._busy.clear()
+        self._queue.clear()
 
     def __enter__(self) -> FigureWorkers:
         """The workers, already started: the children start in ``__init__``."""

@@ -93,3 +93,13 @@ def test_cli_log_every(tmp_path, capsys):
         assert len(data["t"]) == 5 and np.array_equal(data["t"], np.arange(0, 50, 10) * 1e-3)
     assert main([*argv, "--log-every", "0"]) == 2
     assert "control.log_every" in capsys.readouterr().err
+
+
+def test_no_figures_beside_a_result_that_could_not_be_written(tmp_path, capsys):
+    """The save fails (a folder where result.npz goes): the figures drawn meanwhile go too."""
+    out = tmp_path / "out"
+    (out / "result.npz").mkdir(parents=True)
+    argv = ["run", str(PAPER_TOML), "--duration", "0.2", "--out", str(out)]
+    assert main([*argv, "--quiet"]) == 2
+    assert "cannot write" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["result.npz"]  # the folder in the way
