@@ -133,7 +133,24 @@ def _write_run(
     if worker is not None:
         written += worker.wait()
     clock["figures"] = time.perf_counter()
+    _remove_stale_figures(out, written)
     return written
+
+
+def _remove_stale_figures(out: Path, written: list[Path]) -> None:
+    """Remove the figures an earlier run left in ``out``: they show another result."""
+    from .. import registry
+    from ..playback import FORMATS
+
+    kept = {p.name for p in written}
+    for name in registry.FIGURES:
+        for fmt in FORMATS:
+            path = out / f"{name}.{fmt}"
+            if path.name not in kept and path.is_file():
+                try:
+                    path.unlink()
+                except OSError as exc:
+                    print(f"could not remove the earlier run's {path.name}: {exc}", file=sys.stderr)
 
 
 def _print_summary(summary: dict[str, Any]) -> None:

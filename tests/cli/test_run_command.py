@@ -67,6 +67,13 @@ def test_run_writes_every_file(tmp_path):
     assert summary["scenario"]["observer"]["lambda_1"] == 0.01
     assert summary["loop"] == "fused" and 0 < summary["loop_s"] <= summary["wall_time_s"]
     assert not list(out.glob(".*tmp"))
+    # a second run into the folder: the first one's figures do not stay beside its arrays
+    (out / "notes.txt").write_text("mine")
+    argv = ["run", str(SIMS / "paper.toml"), "--out", str(out), "--duration", "0.1", "--quiet"]
+    assert main([*argv, "--format", "svg"]) == 0
+    assert not list(out.glob("*.png")) and (out / "tracking.svg").is_file()
+    assert main([*argv, "--no-plots"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "result.npz", "summary.json"]
 
 
 def test_results_are_readable_by_others(tmp_path):
