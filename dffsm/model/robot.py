@@ -30,6 +30,7 @@ from .validation import check_description
 
 __all__ = [
     "BUILTIN_ROBOTS",
+    "MAX_ARM_JOINTS",
     "ROOTS",
     "TASKS",
     "Body",
@@ -49,6 +50,17 @@ def _root_joint(root: str) -> pin.JointModel:
     if root == "free-flyer":
         return pin.JointModelFreeFlyer()
     raise InvalidOptionError("root", root, ROOTS)
+
+
+#: The most arm joints a robot may have: the fused loop's kernels pack nq, nv, n and the
+#: body count into 8-bit fields (dffsm.simulation.fused.layout.SHAPE_FIELDS), and the
+#: kinematic parameters grow as the square of n (2 x 160 joints: 4.5 GB in ``dffsm info``).
+MAX_ARM_JOINTS = 240
+
+
+def _memory_gb(n: int) -> float:
+    """About what ``dffsm info`` takes for n arm joints [GB] (measured: 0.74 at 160, 4.5 at 320)."""
+    return 4.5 * (n / 320) ** 2.6
 
 
 def robot_from_urdf(
@@ -121,6 +133,14 @@ def robot_from_urdf(
             f"{source}: every joint on the path to end effector{'s' if len(still) > 1 else ''} "
             f"{', '.join(still)} is locked ({len(plan)} locked; check locked_joints and "
             "keep_joints)",
+            source,
+        )
+    n = model.nv - (3 if root == "planar" else 6)
+    if n > MAX_ARM_JOINTS:
+        raise RobotDescriptionError(
+            f"{source}: {n} arm joints, more than the {MAX_ARM_JOINTS} dffsm takes (its compiled "
+            f"kernels hold sizes in 8 bits, and the model's self-checks alone would take "
+            f"~{_memory_gb(n):.0f} GB); lock joints (locked_joints) or split the robot",
             source,
         )
     if root == "planar":

@@ -130,3 +130,16 @@ def test_mismatched_link_lists_reported_by_xacro():
     # a shorter list must not silently drop the extra masses and inertias
     with pytest.raises(dffsm.RobotDescriptionError, match="they have 2, 3 and 3"):
         dffsm.load_robot("paper", xacro_args={"b_lengths": "0.3 0.5"})
+
+
+def test_a_robot_beyond_the_kernels_sizes_is_refused_before_anything_grows():
+    from dffsm.model.robot import MAX_ARM_JOINTS
+
+    per_arm = MAX_ARM_JOINTS // 2 + 1
+    args = {
+        f"{arm}_{key}": " ".join([value] * per_arm)
+        for arm in "ab"
+        for key, value in (("lengths", "0.01"), ("masses", "1"), ("inertias", "0.01"))
+    }
+    with pytest.raises(dffsm.RobotDescriptionError, match=rf"{2 * per_arm} arm joints, more than"):
+        dffsm.load_robot("paper", xacro_args=args)
