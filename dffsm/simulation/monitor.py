@@ -21,6 +21,7 @@ from ..exceptions import DffsmError
 from ..model.limits import position_limits
 from ..model.robot import FreeFloatingRobot
 from ..results import SCHEMA, Result
+from .reach import reach_distances
 
 __all__ = [
     "INTERRUPTED",
@@ -31,6 +32,7 @@ __all__ = [
     "SelfCheckFailed",
     "SimulationDiverged",
     "arm_events",
+    "reach_events",
     "definiteness",
     "divergence_onset",
     "momentum_drift",
@@ -245,6 +247,8 @@ def record_events(result: Result, robot: FreeFloatingRobot, singular_value_limit
     good = np.isfinite(result.q).all(axis=1) if len(result.t) else np.zeros(0, dtype=bool)
     last = int(np.argmin(good)) if not good.all() else len(good)
     events = arm_events(robot, result.t[:last], result.q[:last], singular_value_limit)
+    events += reach_events(robot, result.t[:last], result.q[:last], result.x_des[:last])
+    events.sort(key=lambda e: (e["t_s"], e["arm"], e["kind"]))
     result.info["events"] = events[:MAX_EVENTS]
     if len(events) > MAX_EVENTS:
         result.info["events_not_listed"] = len(events) - MAX_EVENTS
@@ -326,6 +330,35 @@ def arm_events(
     return events
 
 
+def reach_events(
+    robot: FreeFloatingRobot, t: np.ndarray, q: np.ndarray, x_des: np.ndarray
+) -> list[dict[str, Any]]:
+    """When a desired position lay beyond its arm's reach (once per episode).
+
+    No controller tracks such a path; at zero momentum the run goes on (with a
+    drifting base it stops there: :func:`~dffsm.simulation.reach.reach_problem`),
+    so this notice is what says why its error is large.
+
+    Args:
+        robot: The robot (its geometry).
+        t: Logged times (rows) [s].
+        q: Logged configurations (rows x nq).
+        x_des: Logged desired task positions (rows x m) [m].
+
+    Returns:
+        Events of kind ``"out_of_reach"``: ``value`` the largest distance from the
+        arm's first joint [m], ``limit`` the arm's reach [m].
+    """
+    if not len(t):
+        return []
+    events = []
+    for name, dist, reach in reach_distances(robot, q, x_des):
+        for a, b in _episodes(dist > reach):
+            worst = float(dist[a : b + 1].max())
+            events.append(_event(t, a, b, name, "out_of_reach", worst, reach))
+    return events
+
+
 def _event(
     t: np.ndarray,
     first: int,
@@ -352,6 +385,11 @@ def _event(
 def describe(event: dict[str, Any]) -> str:
     """One console line for an event of :func:`arm_events`."""
     span = f"t = {event['t_s']:.3f} s to {event['until_s']:.3f} s"
+    if event["kind"] == "out_of_reach":
+        return (
+            f"{event['arm']}'s path out of its arm's reach, {span}: up to {event['value']:.3f} m "
+            f"from the arm's first joint (reach {event['limit']:.3f} m); move the path or the base"
+        )
     if event["kind"] == "singularity":
         return (
             f"{event['arm']} near a singularity, {span}: smallest singular value "

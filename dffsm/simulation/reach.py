@@ -16,7 +16,37 @@ import pinocchio as pin
 from ..model.kinematics import arm_reach
 from ..model.robot import FreeFloatingRobot
 
-__all__ = ["reach_problem"]
+__all__ = ["reach_distances", "reach_problem"]
+
+
+def reach_distances(
+    robot: FreeFloatingRobot, q: np.ndarray, x_des: np.ndarray
+) -> list[tuple[str, np.ndarray, float]]:
+    """Each desired position's distance from its arm's first joint, and the arm's reach.
+
+    Args:
+        robot: The robot (its geometry).
+        q: Configurations, one row a tick (N, nq).
+        x_des: Desired task positions (N, m) [m].
+
+    Returns:
+        Per end effector: its name, the distances (N) [m] and its reach [m].
+    """
+    pe = len(robot.pos_rows)
+    p = q[:, :pe]
+    if robot.root == "planar":
+        c, s = q[:, 2], q[:, 3]
+        rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+    else:
+        rot = np.array([pin.Quaternion(*row[[6, 3, 4, 5]]).toRotationMatrix() for row in q])
+    r = len(robot.task_rows)
+    out = []
+    for e, (joint, reach) in enumerate(arm_reach(robot.model, robot.frame_ids)):
+        mount = robot.model.jointPlacements[joint].translation[:pe]
+        shoulder = p + rot @ mount
+        dist = np.linalg.norm(x_des[:, e * r : e * r + pe] - shoulder, axis=1)
+        out.append((robot.end_effectors[e], dist, float(reach)))
+    return out
 
 
 def reach_problem(
@@ -36,25 +66,15 @@ def reach_problem(
     """
     if not len(q):
         return None
-    pe = len(robot.pos_rows)
-    planar = robot.root == "planar"
-    p = q[:, :pe]
-    if planar:
-        c, s = q[:, 2], q[:, 3]
-        rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
-    else:
-        rot = np.array([pin.Quaternion(*row[[6, 3, 4, 5]]).toRotationMatrix() for row in q])
+    p = q[:, : len(robot.pos_rows)]
     first_bad, detail = len(q), ""
-    for e, (joint, reach) in enumerate(arm_reach(robot.model, robot.frame_ids)):
-        mount = robot.model.jointPlacements[joint].translation[:pe]
-        shoulder = p + rot @ mount
-        dist = np.linalg.norm(x_des[:, e * pe : (e + 1) * pe] - shoulder, axis=1)
+    for name, dist, reach in reach_distances(robot, q, x_des):
         bad = np.flatnonzero(dist > reach)
         if bad.size and bad[0] < first_bad:
             k = int(bad[0])
             first_bad = k
             detail = (
-                f"of {robot.end_effectors[e]} is {dist[k]:.3f} m from its arm's first "
+                f"of {name} is {dist[k]:.3f} m from its arm's first "
                 f"joint, beyond the arm's reach of {reach:.3f} m (the base drifted "
                 f"{float(np.linalg.norm(p[k] - p[0])):.3f} m); lower the momentum or shorten "
                 "the run"

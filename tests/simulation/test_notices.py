@@ -78,3 +78,28 @@ def test_joint_limit_notices_and_the_cli_lines(tmp_path, capsys):
         ("b_ee", "singularity"),
     ]
     assert simulate(PAPER, duration=0.05).info["events"] == []
+
+
+def test_a_path_out_of_reach_at_zero_momentum_is_a_notice(tmp_path, capsys):
+    """The run goes on (no drift to blame), but says which path left its arm's reach, and when."""
+    from scenario_edits import base_dict
+
+    from dffsm.scenario import scenario_from_dict
+
+    data = base_dict()
+    data["paths"][0]["center"] = [1.6, 2.2]  # arm a's circle 1.5 m further out
+    data["initial"]["offsets"] = [[-1.5, -0.05], [0.0, -0.05]]  # its start where it was
+    data["control"]["controller"] = "ct-pd"
+    scenario = scenario_from_dict(data, str(PAPER_TOML))
+    result = simulate(scenario, duration=0.3)
+    far = [e for e in result.info["events"] if e["kind"] == "out_of_reach"]
+    assert [e["arm"] for e in far] == ["a_ee"] and far[0]["t_s"] == 0.0
+    assert far[0]["value"] > far[0]["limit"] == pytest.approx(1.7)
+    # and on the console
+    path = tmp_path / "far.toml"
+    text = PAPER_TOML.read_text().replace("center = [0.1, 2.2]", "center = [1.6, 2.2]")
+    text = text.replace("offsets = [[0.0, -0.05]", "offsets = [[-1.5, -0.05]")
+    path.write_text(text.replace('controller = "adsc-smdo"', 'controller = "ct-pd"'))
+    main(["run", str(path), "--duration", "0.3", "--out", str(tmp_path / "o"), "--no-plots",
+          "--quiet"])  # fmt: skip
+    assert "a_ee's path out of its arm's reach" in capsys.readouterr().out
