@@ -60,7 +60,8 @@ def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
     ``inherited`` are the parent's ends of the pipes, copied by the fork: closed
     here, or a child would hold its own pipe open and never see the parent close it.
     """
-    _die_with_parent()
+    run = os.getppid()  # the dffsm process the figures are for
+    _die_with_parent(signal.SIGKILL)
     for end in inherited:
         end.close()
     try:
@@ -92,7 +93,7 @@ def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
             conn.close()
             continue
         if pid == 0:
-            _copy(conn, conns, shared)
+            _copy(conn, conns, shared, run)
         copies.append(pid)
         conn.close()
     try:
@@ -102,8 +103,8 @@ def _start(conns: Sequence[Any], inherited: Sequence[Any], shared: Any) -> None:
             os.waitpid(pid, 0)
 
 
-def _die_with_parent() -> None:
-    """Ask Linux to kill this figure process when its parent dies.
+def _die_with_parent(sig: int) -> None:
+    """Ask Linux to send this figure process ``sig`` when its parent dies.
 
     A run killed with SIGKILL cannot stop its children; without this they would
     go on drawing, and writing figures into its folder, after it. Elsewhere the
@@ -114,21 +115,42 @@ def _die_with_parent() -> None:
         import ctypes
 
         libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        libc.prctl(_PR_SET_PDEATHSIG, sig, 0, 0, 0)
     except (OSError, AttributeError):  # not Linux: no prctl
         return
     if os.getppid() != parent:  # the parent died before the request took effect
-        os._exit(0)
+        os.kill(os.getpid(), sig)
+
+
+def _gone(pid: int) -> bool:
+    """Whether process ``pid`` has ended (a zombie has: it waits only to be reaped)."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            return fh.read().rpartition(")")[2].split()[0] == "Z"
+    except OSError:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return True
+        except OSError:
+            return False
+        return False
 
 
 #: prctl's option that names the signal a process gets when its parent dies (linux/prctl.h).
 _PR_SET_PDEATHSIG = 1
 
 
-def _copy(conn: Any, conns: Sequence[Any], shared: Any) -> None:
-    """A forked copy: serve its own pipe only, then leave without the parent's clean-up."""
+def _copy(conn: Any, conns: Sequence[Any], shared: Any, run: int) -> None:
+    """A forked copy: serve its own pipe only, then leave without the parent's clean-up.
+
+    Its parent is the first child, which may die of one figure while the run
+    goes on: the copy then keeps drawing. It leaves at once when the run itself
+    is gone.
+    """
     code = 0
-    _die_with_parent()
+    signal.signal(signal.SIGUSR1, lambda *_: os._exit(1) if _gone(run) else None)
+    _die_with_parent(signal.SIGUSR1)
     try:
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
         for other in conns:
