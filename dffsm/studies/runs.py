@@ -94,6 +94,18 @@ def execute(task: RunTask) -> dict[str, Any]:
             metrics = run_metrics(result)
         except Exception as exc:  # noqa: BLE001
             status, error = "error", f"metrics: {type(exc).__name__}: {exc}"
+    return _record(task, status, error, diverged_at, metrics, run_time)
+
+
+def _record(
+    task: RunTask,
+    status: str,
+    error: str | None,
+    diverged_at: float | None,
+    metrics: dict[str, float],
+    run_time: float,
+) -> dict[str, Any]:
+    """A run's record (:func:`execute`'s layout), written here and where its process died."""
     return {
         "run_id": task.run_id,
         "sample": task.sample,
@@ -180,20 +192,5 @@ def _crash_record(task: RunTask, wait_status: int, run_time: float) -> dict[str,
     else:
         code = os.WEXITSTATUS(wait_status) if os.WIFEXITED(wait_status) else wait_status
         cause = f"the run's process exited with status {code} before it finished"
-    return {
-        "run_id": task.run_id,
-        "sample": task.sample,
-        "controller": task.controller,
-        "seed": task.seed,
-        "values": plain(task.values),
-        "status": "error",
-        "error": cause + " (a plug-in calling os._exit or sys.exit, or a crash in compiled code)",
-        "diverged_at_s": None,
-        "metrics": {},
-        "run_time_s": run_time,
-        "host": socket.gethostname(),
-        "pid": os.getpid(),
-        "finished_at": time.time(),
-        "scenario": plain(task.scenario),
-        "source": task.source,
-    }
+    why = " (a plug-in calling os._exit or sys.exit, or a crash in compiled code)"
+    return _record(task, "error", cause + why, None, {}, run_time)
