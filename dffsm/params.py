@@ -32,6 +32,7 @@ __all__ = [
     "MIN_DURATION",
     "Params",
     "build_table",
+    "check_count",
     "check_fields",
     "field_unit",
     "freeze",
@@ -152,6 +153,30 @@ def is_finite_number(value: object) -> bool:
         True for a finite number.
     """
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_count(name: str, value: object, low: int, high: int, why: str = "") -> int:
+    """An integer in ``low..high`` (a count, a seed), checked before anything is allocated.
+
+    Args:
+        name: The argument or option, for the message.
+        value: The value given.
+        low: The smallest value allowed.
+        high: The largest value allowed.
+        why: What the upper bound protects (memory, time), for the message.
+
+    Returns:
+        The value.
+
+    Raises:
+        InvalidParameterError: If it is not an integer (a bool is not) in the range.
+    """
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        limit = f"{high:_}".replace("_", " ") if high < 2**62 else "2^63 - 1"
+        raise InvalidParameterError(
+            name, value, f"must be an integer from {low} to {limit}" + (f" ({why})" if why else "")
+        )
+    return value
 
 
 def _numbers(value: Any) -> list[Any] | None:

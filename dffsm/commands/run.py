@@ -55,9 +55,7 @@ def _figure_options(args: argparse.Namespace) -> tuple[str, float]:
 
 
 def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> int:
-    from ..scenario import load_scenario
-
-    scenario = _with_log_every(load_scenario(args.scenario), args.log_every)
+    scenario = _overridden(args)
     out = _output_folder(args.out)
     with folder_lock(out, "dffsm run"):
         return _run_into(args, scenario, out, worker, fmt, dpi)
@@ -76,8 +74,6 @@ def _run_into(
         result = simulate(
             scenario,
             controller=args.controller,
-            duration=args.duration,
-            seed=args.seed,
             progress=not args.quiet and sys.stderr.isatty(),
         )
     except SimulationDiverged as exc:
@@ -216,9 +212,19 @@ def _timings(summary: dict[str, Any], clock: dict[str, float], worker: Any) -> s
     return "\n".join(lines)
 
 
-def _with_log_every(scenario: Any, log_every: int | None) -> Any:
-    """The scenario with ``--log-every`` applied (checked with the rest of ``[control]``)."""
-    return scenario if log_every is None else scenario.with_control(log_every=log_every)
+def _overridden(args: argparse.Namespace) -> Any:
+    """The scenario with ``--duration``, ``--seed`` and ``--log-every`` applied.
+
+    Applied together and before anything runs, so they are checked against each other
+    (a ``--log-every`` against the overridden duration's ticks) with the rest of
+    ``[control]``, and a bad one fails before the first run of a comparison.
+    """
+    from ..scenario import load_scenario
+
+    names = ("duration", "seed", "log_every")
+    changes = {n: getattr(args, n) for n in names if getattr(args, n) is not None}
+    scenario = load_scenario(args.scenario)
+    return scenario.with_control(**changes) if changes else scenario
 
 
 def _output_folder(path: str) -> Path:
@@ -311,9 +317,8 @@ def compare(args: argparse.Namespace) -> int:
         Exit status: 0.
     """
     from .. import registry
-    from ..scenario import load_scenario
 
-    scenario = _with_log_every(load_scenario(args.scenario), args.log_every)
+    scenario = _overridden(args)
     names = [c.strip() for c in args.controllers.split(",") if c.strip()]
     if not names:
         raise DffsmError(
@@ -345,8 +350,6 @@ def _compare_into(args: argparse.Namespace, scenario: Any, names: list[str], out
             result = simulate(
                 scenario,
                 controller=name,
-                duration=args.duration,
-                seed=args.seed,
                 progress=not args.quiet and sys.stderr.isatty(),
             )
         except SimulationDiverged as exc:

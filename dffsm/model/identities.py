@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..params import check_count
 from .robot import FreeFloatingRobot
 
 __all__ = ["SelfCheck", "self_check"]
@@ -43,6 +44,10 @@ class SelfCheck:
     j_hat: float
 
 
+#: The most random states of a self-check (one costs a few milliseconds on the paper robot).
+MAX_CHECK_SAMPLES = 100_000
+
+
 def self_check(robot: FreeFloatingRobot, samples: int = 20, seed: int = 0) -> SelfCheck:
     """Residuals of the reduced model's identities at seeded random states.
 
@@ -53,9 +58,15 @@ def self_check(robot: FreeFloatingRobot, samples: int = 20, seed: int = 0) -> Se
 
     Returns:
         The worst residuals.
+
+    Raises:
+        InvalidParameterError: If ``samples`` is not in 1..100000 or ``seed`` not in
+            0..2^63 - 1.
     """
     from ..exceptions import UnsupportedJointError
 
+    check_count("samples", samples, 1, MAX_CHECK_SAMPLES, "each takes milliseconds")
+    check_count("seed", seed, 0, 2**63 - 1)
     rng = np.random.default_rng(seed)
     worst = dict.fromkeys(("symmetry", "skew", "aba", "jacobian", "momentum"), 0.0)
     worst_kin = {"regressor": 0.0, "j_hat": 0.0}

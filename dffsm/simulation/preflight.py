@@ -24,6 +24,7 @@ from ..model.limits import position_limits
 from ..model.locking import load_notes
 from ..model.robot import FreeFloatingRobot
 from ..model.root import root_note
+from ..params import check_count
 from ..scenario import Scenario
 from .build import build
 
@@ -142,14 +143,17 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
 
     Args:
         scenario: The scenario.
-        samples: Path samples over ``control.duration`` (0: 20 per second, 200 to 4000).
+        samples: Path samples over ``control.duration`` (0: 20 per second, 200 to 4000;
+            at most 10^6).
 
     Returns:
         The report.
 
     Raises:
+        InvalidParameterError: If ``samples`` is negative or above 10^6.
         DffsmError: What a run would raise before its loop (robot, paths, start).
     """
+    check_count("samples", samples, 0, 1_000_000, "0 is the default; each sample is an IK solve")
     robot, plant, controller, reference, q, _ = build(scenario)
     duration = scenario.control.duration
     samples = samples or int(np.clip(20 * duration, 200, 4000))

@@ -39,6 +39,7 @@ import pinocchio as pin
 from ..control.controllers import AdscController
 from ..exceptions import DffsmError
 from ..model.elimination import base_elimination_into
+from ..params import check_count
 from ..scenario import Scenario, load_scenario
 from ..simulation import fused
 from ..simulation.fused import FusedLoop, compose, fused_loop
@@ -390,7 +391,12 @@ def run_benchmark(
 
     Returns:
         The figures [us per control step unless named otherwise].
+
+    Raises:
+        InvalidParameterError: If ``steps`` is not in 1..100000 or ``repeat`` not in 1..1000.
     """
+    check_count("steps", steps, 1, 100_000, "every tick's measurement is kept for the replay")
+    check_count("repeat", repeat, 1, 1000)
     warm_up()
     scenario = load_scenario(scenario_path)
     objects_once = _loop_timer(scenario, steps)

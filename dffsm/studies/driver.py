@@ -127,16 +127,16 @@ def run_sweep(
         SweepError: If the folder holds another sweep (or runs, without ``resume``).
         OutputError: If the folder or a file in it cannot be written.
     """
+    executor = Executor(workers, scheduler)  # checks the options before the folder is made
     out = make_folder(out)
     with folder_lock(out, "dffsm sweep"):
-        return _sweep_into(spec, out, workers, scheduler, resume, quiet, plots)
+        return _sweep_into(spec, out, executor, resume, quiet, plots)
 
 
 def _sweep_into(
     spec: SweepSpec,
     out: Path,
-    workers: int | None,
-    scheduler: str | None,
+    executor: Executor,
     resume: bool,
     quiet: bool,
     plots: bool,
@@ -157,7 +157,7 @@ def _sweep_into(
     skipped = len(tasks) - len(pending)
     write_json(out / "sweep.json", state)
     start = time.perf_counter()
-    with Executor(workers, scheduler) as ex:
+    with executor as ex:
         slots = ex.slots
         if not quiet:
             print(
@@ -186,7 +186,7 @@ def _sweep_into(
         run_time_s=progress.run_time,
         interrupted=progress.interrupted,
     )
-    state["invocations"].append(_invocation(report, scheduler))
+    state["invocations"].append(_invocation(report, executor.scheduler))
     write_json(out / "sweep.json", state)
     _write_outputs(spec, out, records, plots=plots and not report.interrupted)
     return report

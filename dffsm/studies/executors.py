@@ -17,7 +17,10 @@ from typing import Any
 from .errors import SweepError
 from .runs import RunTask, execute, execute_isolated
 
-__all__ = ["Executor"]
+__all__ = ["MAX_WORKERS_PER_CORE", "Executor"]
+
+#: Local worker processes allowed per core: past a few per core they only compete.
+MAX_WORKERS_PER_CORE = 4
 
 
 class Executor:
@@ -38,6 +41,14 @@ class Executor:
             not isinstance(workers, int) or isinstance(workers, bool) or workers < 0
         ):
             raise SweepError("--workers", f"{workers!r} must be an integer >= 0", value=workers)
+        most = MAX_WORKERS_PER_CORE * _cores()
+        if workers is not None and workers > most:
+            raise SweepError(
+                "--workers",
+                f"{workers} processes on {_cores()} cores is more than {most} (each worker "
+                f"holds its own interpreter and compiled kernels, ~250 MB)",
+                value=workers,
+            )
         self.workers = _cores() if workers is None else workers
         self.scheduler = scheduler
         self._pool: cf.ProcessPoolExecutor | None = None

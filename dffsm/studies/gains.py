@@ -9,6 +9,7 @@ from typing import Any
 
 from .controllers import all_gain_tables, gain_tables
 from .errors import TuneError
+from .values import is_number
 
 __all__ = ["TunedParameter", "resolve_parameters"]
 
@@ -57,8 +58,8 @@ def resolve_parameters(
     Raises:
         TuneError: On an unknown, ambiguous, unused or non-positive gain, or bad bounds.
     """
-    if not span > 1:
-        raise TuneError("span", f"{span!r} must be > 1", value=span)
+    if not (is_number(span) and 1 < span <= 1e6):
+        raise TuneError("span", f"{span!r} must be > 1 and at most 1e6", value=span)
     items = [s.strip() for s in params.split(",")] if isinstance(params, str) else list(params)
     items = [s for s in items if s]
     if not items:

@@ -153,6 +153,46 @@ def test_command_line_overrides_are_checked_by_every_command(capsys):
         assert "control.duration" in capsys.readouterr().err
 
 
+SWEEP_TOML = SIMS / "sweep_paper.toml"
+#: A bad value of every numeric option, and the words its one-line error must hold.
+BAD_NUMBERS = [
+    (["info", "paper", "--samples", "0"], "samples=0"),
+    (["info", "paper", "--samples", "100001"], "100 000"),
+    (["info", "paper", "--seed", "-1"], "seed=-1"),
+    (["check", str(PAPER_TOML), "--samples", "-1"], "samples=-1"),
+    (["check", str(PAPER_TOML), "--samples", "99999999999"], "1 000 000"),
+    (["run", str(PAPER_TOML), "--out", "{out}", "--seed", "-1"], "control.seed"),
+    (["run", str(PAPER_TOML), "--out", "{out}", "--duration", "0.1", "--log-every", "500"],
+     "of the run's 100 ticks"),
+    (["compare", str(PAPER_TOML), "--out", "{out}", "--seed", "-1"], "control.seed"),
+    (["compare", str(PAPER_TOML), "--out", "{out}", "--log-every", "0"], "control.log_every"),
+    (["bench", "--scenario", str(PAPER_TOML), "--steps", "10000000000"], "steps="),
+    (["bench", "--scenario", str(PAPER_TOML), "--repeat", "0"], "repeat=0"),
+    (["sweep", str(SWEEP_TOML), "--out", "{out}", "--workers", "100000"], "cores"),
+    (["sweep", str(SWEEP_TOML), "--out", "{out}", "--samples", "0"], "--samples"),
+    (["sweep", str(SWEEP_TOML), "--out", "{out}", "--seed", "-1"], "--seed"),
+    (["tune", str(PAPER_TOML), "--params", "c_1", "--budget", "5", "--out", "{out}/t.toml",
+      "--span", "1e300"], "span"),
+    (["tune", str(PAPER_TOML), "--params", "c_1", "--budget", "5", "--out", "{out}/t.toml",
+      "--plants", "0"], "plants"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"), BAD_NUMBERS, ids=[" ".join(a[:1] + a[-2:]) for a, _ in BAD_NUMBERS]
+)
+def test_every_numeric_option_is_bounded_before_any_work(argv, words, tmp_path, capsys):
+    """A bad count, seed or size is one line and exit 2, before a run, a compile or a folder."""
+    out = tmp_path / "out"
+    argv = [a.replace("{out}", str(out)) for a in argv]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert words in captured.err, captured.err
+    assert captured.err.count("\n") == 1, captured.err
+    assert "running" not in captured.out
+    assert not out.exists() or not any(out.iterdir())
+
+
 def test_run_to_an_unusable_folder_fails_before_simulating(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("")
