@@ -271,6 +271,11 @@ def check_control(control: ControlConfig) -> None:
             "control.singular_value_limit",
             f"{control.singular_value_limit!r} must be a number >= 0 [m/rad]",
         )
+    if not (is_finite_number(control.error_limit) and 0 <= control.error_limit <= MAX_LENGTH):
+        raise ScenarioError(
+            "control.error_limit",
+            f"{control.error_limit!r} must be a number from 0 (no notice) to {MAX_LENGTH:g} [m]",
+        )
 
 
 #: Scale factors (plant and estimate) must lie within these: a body a thousand times

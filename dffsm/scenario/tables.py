@@ -171,6 +171,10 @@ class ControlConfig:
             as failing its self-check.
         singular_value_limit: An arm whose position Jacobian's smallest singular
             value falls below this [m/rad] is reported near a singularity (0: no notice).
+        error_limit: An end effector whose position error exceeds this after the
+            transient is reported [m] (0: no notice): a run that stays finite but
+            stops tracking (a path out of reach, gains too low, a plug-in gone wrong)
+            says so instead of only printing a large RMS error.
     """
 
     controller: str = member("controller", "adsc-smdo")
@@ -183,6 +187,7 @@ class ControlConfig:
     log_every: int = 1
     momentum_tolerance: float = 1e-6
     singular_value_limit: float = 1e-3
+    error_limit: float = 0.05
 
 #: The tables every scenario has, in file order (``name`` is a key, not a table).
 CORE_TABLES = ("name", "robot", "plant", "initial", "paths", "disturbance", "control")

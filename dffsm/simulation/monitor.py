@@ -21,6 +21,7 @@ from ..exceptions import DffsmError
 from ..model.limits import position_limits
 from ..model.robot import FreeFloatingRobot
 from ..results import SCHEMA, Result
+from ..scenario.tables import ControlConfig
 from .reach import reach_distances
 
 __all__ = [
@@ -39,6 +40,7 @@ __all__ = [
     "record_events",
     "positive_definite",
     "stopped_by",
+    "tracking_events",
 ]
 
 #: Time between the configurations the singularity notice looks at [s].
@@ -233,21 +235,26 @@ def divergence_onset(robot: FreeFloatingRobot, t: np.ndarray, v: np.ndarray) -> 
     )
 
 
-def record_events(result: Result, robot: FreeFloatingRobot, singular_value_limit: float) -> None:
-    """Put the run's notices (:func:`arm_events`) into ``result.info``, the first ones listed.
+def record_events(result: Result, robot: FreeFloatingRobot, control: ControlConfig) -> None:
+    """Put the run's notices into ``result.info``, the first ones listed.
 
-    A diverged run's result gets them too, up to its last good tick: what the
-    arms ran into on the way is often why.
+    The notices are those of :func:`arm_events`, :func:`reach_events` and
+    :func:`tracking_events`. A diverged run's result gets them too, up to its last
+    good tick: what the arms ran into on the way is often why.
 
     Args:
         result: The run's result.
         robot: The nominal robot.
-        singular_value_limit: ``control.singular_value_limit`` [m/rad].
+        control: The scenario's ``[control]`` (its limits and transient).
     """
     good = np.isfinite(result.q).all(axis=1) if len(result.t) else np.zeros(0, dtype=bool)
     last = int(np.argmin(good)) if not good.all() else len(good)
-    events = arm_events(robot, result.t[:last], result.q[:last], singular_value_limit)
-    events += reach_events(robot, result.t[:last], result.q[:last], result.x_des[:last])
+    t, q = result.t[:last], result.q[:last]
+    events = arm_events(robot, t, q, control.singular_value_limit)
+    events += reach_events(robot, t, q, result.x_des[:last])
+    events += tracking_events(
+        robot, t, result.x[:last], result.x_des[:last], control.transient, control.error_limit
+    )
     events.sort(key=lambda e: (e["t_s"], e["arm"], e["kind"]))
     result.info["events"] = events[:MAX_EVENTS]
     if len(events) > MAX_EVENTS:
@@ -359,6 +366,52 @@ def reach_events(
     return events
 
 
+def tracking_events(
+    robot: FreeFloatingRobot,
+    t: np.ndarray,
+    x: np.ndarray,
+    x_des: np.ndarray,
+    transient: float,
+    limit: float,
+) -> list[dict[str, Any]]:
+    """When an end effector's position error exceeded ``limit`` after the transient.
+
+    A run whose error grows without bound diverges and says so; one whose error
+    settles at a large value (an arm that stopped tracking) stays finite, and this
+    notice is what says so. Before the transient a large error is the start.
+
+    Args:
+        robot: The robot (its task layout).
+        t: Logged times (rows) [s].
+        x: Logged task positions (rows x m) [m].
+        x_des: Logged desired task positions (rows x m) [m].
+        transient: ``control.transient`` [s]: earlier rows are not looked at.
+        limit: ``control.error_limit`` [m] (0: no notice).
+
+    Returns:
+        Events of kind ``"tracking_error"``: ``value`` the largest position error of
+        the episode [m], ``limit`` the bound [m], ``grew`` whether the error at the
+        episode's end is more than twice that at its start.
+    """
+    after = np.flatnonzero(t >= transient)
+    if limit <= 0 or not len(after):
+        return []
+    first = int(after[0])
+    rows = list(robot.pos_rows)
+    width = len(robot.task_rows)
+    events = []
+    for e, name in enumerate(robot.end_effectors):
+        cols = [e * width + r for r in rows]
+        err = np.linalg.norm(x[first:, cols] - x_des[first:, cols], axis=1)
+        for a, b in _episodes(~(err <= limit)):  # a NaN error is past any bound
+            seg = err[a : b + 1]
+            worst = float(np.nanmax(seg)) if np.isfinite(seg).any() else float("nan")
+            event = _event(t, first + a, first + b, name, "tracking_error", worst, limit)
+            event["grew"] = bool(seg[-1] > 2.0 * seg[0])
+            events.append(event)
+    return events
+
+
 def _event(
     t: np.ndarray,
     first: int,
@@ -389,6 +442,13 @@ def describe(event: dict[str, Any]) -> str:
         return (
             f"{event['arm']}'s path out of its arm's reach, {span}: up to {event['value']:.3f} m "
             f"from the arm's first joint (reach {event['limit']:.3f} m); move the path or the base"
+        )
+    if event["kind"] == "tracking_error":
+        trend = ", growing" if event.get("grew") else ""
+        return (
+            f"{event['arm']}'s position error above {event['limit']:g} m after the transient, "
+            f"{span}: up to {event['value']:.3f} m{trend}; check the gains (dffsm check) and "
+            "the path's reach"
         )
     if event["kind"] == "singularity":
         return (

@@ -208,7 +208,7 @@ def simulate(
         quantity, detail = problem
         if quantity == "v":
             detail += monitor.divergence_onset(robot, result.t, result.v)
-        monitor.record_events(result, robot, control.singular_value_limit)
+        monitor.record_events(result, robot, control)
         if quantity in (monitor.RAISED, monitor.INTERRUPTED):
             stopped = monitor.RunStopped(t_bad, quantity, detail, result)
             info["stopped"] = str(stopped)
@@ -218,7 +218,7 @@ def simulate(
     try:
         monitor.check_momentum(result, control.momentum_tolerance)
     finally:  # notices, not failures: read off the log after the loop (dffsm.simulation.monitor)
-        monitor.record_events(result, robot, control.singular_value_limit)
+        monitor.record_events(result, robot, control)
     return result
 
 

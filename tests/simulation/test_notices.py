@@ -13,7 +13,7 @@ import pytest
 from dffsm.cli import main
 from dffsm.scenario import load_scenario
 from dffsm.simulation import runner, simulate
-from dffsm.simulation.monitor import arm_events
+from dffsm.simulation.monitor import arm_events, tracking_events
 
 PAPER_TOML = Path(__file__).resolve().parents[2] / "sims" / "paper.toml"
 PAPER = load_scenario(PAPER_TOML)
@@ -103,3 +103,44 @@ def test_a_path_out_of_reach_at_zero_momentum_is_a_notice(tmp_path, capsys):
     main(["run", str(path), "--duration", "0.3", "--out", str(tmp_path / "o"), "--no-plots",
           "--quiet"])  # fmt: skip
     assert "a_ee's path out of its arm's reach" in capsys.readouterr().out
+
+
+def test_tracking_error_notices_after_the_transient_only_once_per_episode():
+    robot = runner.build(PAPER)[0]
+    t = np.arange(10) * 1.0
+    x_des = np.zeros((10, robot.m))
+    x = np.zeros((10, robot.m))
+    x[:, 0] = [0.9, 0.9, 0.0, 0.06, 0.07, 0.2, 0.0, 0.0, 0.08, np.nan]  # arm a's x error [m]
+    x[:, 3] = 0.04  # arm b's y error: under the bound throughout
+    events = tracking_events(robot, t, x, x_des, transient=2.0, limit=0.05)
+    assert [(e["arm"], e["t_s"], e["until_s"]) for e in events] == [
+        ("a_ee", 3.0, 5.0),  # the start's 0.9 m is the transient's
+        ("a_ee", 8.0, 9.0),  # a NaN error is past any bound
+    ]
+    assert events[0]["value"] == 0.2 and events[0]["grew"] and events[0]["limit"] == 0.05
+    assert tracking_events(robot, t, x, x_des, transient=2.0, limit=0.0) == []
+    assert tracking_events(robot, t, x, x_des, transient=20.0, limit=0.05) == []
+
+
+def test_an_arm_that_stops_tracking_is_a_notice_with_its_error(tmp_path):
+    """A run that stays finite but leaves an arm 1.5 m off its path says so, for that arm only."""
+    from scenario_edits import base_dict
+
+    from dffsm.scenario import scenario_from_dict
+
+    data = base_dict()
+    data["paths"][0]["center"] = [1.6, 2.2]
+    data["initial"]["offsets"] = [[-1.5, -0.05], [0.0, -0.05]]
+    data["control"].update(controller="ct-pd", transient=0.2)
+    result = simulate(scenario_from_dict(data, str(PAPER_TOML)), duration=0.3)
+    events = [e for e in result.info["events"] if e["kind"] == "tracking_error"]
+    assert [(e["arm"], e["t_s"]) for e in events] == [("a_ee", 0.2)]
+    # the error is the logged one: forward kinematics of the logged q against x_des
+    robot = runner.build(PAPER)[0]
+    frames = robot.model.createData()
+    worst = 0.0
+    for k in np.flatnonzero(result.t >= 0.2):
+        pin.framesForwardKinematics(robot.model, frames, result.q[k])
+        pos = frames.oMf[robot.frame_ids[0]].translation[:2]
+        worst = max(worst, float(np.linalg.norm(pos - result.x_des[k, :2])))
+    assert events[0]["value"] == pytest.approx(worst, rel=1e-9) and worst > 1.0
