@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .exceptions import DffsmError
-from .files import make_folder, write_atomic
+from .files import OutputError, make_folder, write_atomic
 
 __all__ = [
     "SCHEMA",
@@ -257,8 +257,15 @@ class Result:
         made = dict(self.summary() if summary is None else summary)
         made["save_id"] = self.info["save_id"]
         text = json.dumps(made, indent=2, default=_json_default) + "\n"
-        write_atomic(npz, write_npz, binary=True)
         path = folder / "summary.json"
+        # the old summary goes before the new arrays come: stopped anywhere, the folder
+        # holds one whole result (result.npz is complete without its summary, which is
+        # drawn from it), never the arrays of one save beside the summary of another
+        try:
+            path.unlink(missing_ok=True)
+        except OSError as exc:
+            raise OutputError(path, exc) from exc
+        write_atomic(npz, write_npz, binary=True)
         write_atomic(path, lambda fh: fh.write(text))
         return [npz, path]
 

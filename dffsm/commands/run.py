@@ -112,7 +112,12 @@ def _write_run(
     clock: dict[str, float],
     summary: dict[str, Any] | None = None,
 ) -> list[Path]:
-    """Hand the result to the figure processes, write it while they draw, and wait for them."""
+    """Hand the result to the figure processes, write it while they draw, and wait for them.
+
+    The figures of an earlier run in ``out`` are removed first: stopped anywhere after
+    that, the folder holds no figure of another result beside this one's.
+    """
+    _remove_earlier_outputs(out, _figure_files())
 
     def save() -> list[Path]:
         return result.save(out, summary)
@@ -129,24 +134,39 @@ def _write_run(
     if worker is not None:
         written += worker.wait()
     clock["figures"] = time.perf_counter()
-    _remove_stale_figures(out, written)
     return written
 
 
-def _remove_stale_figures(out: Path, written: list[Path]) -> None:
-    """Remove the figures an earlier run left in ``out``: they show another result."""
+def _formats() -> tuple[str, ...]:
+    from ..playback import FORMATS
+
+    return tuple(FORMATS)
+
+
+def _figure_files() -> list[str]:
+    """The names a run's figures can have, in every format."""
     from .. import registry
     from ..playback import FORMATS
 
-    kept = {p.name for p in written}
-    for name in registry.FIGURES:
-        for fmt in FORMATS:
-            path = out / f"{name}.{fmt}"
-            if path.name not in kept and path.is_file():
-                try:
-                    path.unlink()
-                except OSError as exc:
-                    print(f"could not remove the earlier run's {path.name}: {exc}", file=sys.stderr)
+    return [f"{name}.{fmt}" for name in registry.FIGURES for fmt in FORMATS]
+
+
+def _remove_earlier_outputs(out: Path, names: list[str]) -> None:
+    """Remove the files an earlier run or comparison left in ``out``: they show another result.
+
+    Raises:
+        OutputError: If one cannot be removed (it would sit beside the new result).
+    """
+    from ..files import OutputError
+
+    for name in names:
+        path = out / name
+        try:
+            path.unlink(missing_ok=True)
+        except IsADirectoryError:
+            continue  # a folder of the user's that happens to have the name
+        except OSError as exc:
+            raise OutputError(path, exc) from exc
 
 
 def _print_summary(summary: dict[str, Any]) -> None:
@@ -343,6 +363,10 @@ def _compare_into(args: argparse.Namespace, scenario: Any, names: list[str], out
     from ..results import Result
     from ..simulation.runner import SimulationDiverged, simulate
 
+    # the tables and figure of an earlier comparison go first: they compare other runs
+    _remove_earlier_outputs(
+        out, ["comparison.md", "comparison.csv", *(f"errors.{f}" for f in _formats())]
+    )
     results: dict[str, Result] = {}
     for name in names:
         print(f"running {name} ...", flush=True)

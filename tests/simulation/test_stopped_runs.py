@@ -142,6 +142,53 @@ def test_arrays_and_summary_of_two_saves_are_refused(saved, tmp_path):
         load_result(tmp_path)
 
 
+@pytest.mark.parametrize("stop_at", [1, 2])
+def test_a_save_stopped_at_either_file_leaves_one_whole_result(saved, tmp_path, monkeypatch,
+                                                               stop_at):  # fmt: skip
+    """Stopped while writing the arrays (1) or the summary (2): the folder holds one result."""
+    import dffsm.results as results
+
+    old = load_result(saved)
+    old.save(tmp_path)
+    new = dffsm.simulate(dffsm.load_scenario(ROOT / "sims" / "paper.toml"), duration=0.01)
+    calls = []
+    real = results.write_atomic
+
+    def stopping(path, write, binary=False):
+        calls.append(path)
+        if len(calls) == stop_at:
+            raise KeyboardInterrupt  # as a kill would, after what was written so far
+        return real(path, write, binary)
+
+    monkeypatch.setattr(results, "write_atomic", stopping)
+    with pytest.raises(KeyboardInterrupt):
+        new.save(tmp_path)
+    monkeypatch.undo()
+    assert not (tmp_path / "summary.json").exists()  # a summary of the other save is gone
+    survivor = load_result(tmp_path)
+    expected = old if stop_at == 1 else new
+    np.testing.assert_array_equal(survivor.q, expected.q)
+    assert survivor.info["save_id"] == expected.info["save_id"]
+
+
+def test_a_run_removes_the_earlier_figures_before_it_writes(tmp_path, monkeypatch, capsys):
+    """A run that fails while saving leaves no figure of the earlier run beside the folder."""
+    from dffsm.files import OutputError
+
+    for name in ("tracking.png", "torques.pdf", "notes.txt"):
+        (tmp_path / name).write_text("an earlier run's")
+
+    def failing(self, folder, summary=None):
+        raise OutputError(Path(folder) / "result.npz", OSError(28, "No space left on device"))
+
+    monkeypatch.setattr(dffsm.results.Result, "save", failing)
+    argv = ["run", str(ROOT / "sims" / "paper.toml"), "--out", str(tmp_path), "--duration",
+            "0.02", "--no-plots", "--quiet"]  # fmt: skip
+    assert main(argv) == 2
+    assert "No space left on device" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]  # the user's file stays
+
+
 # ---------------------------------------------------------------- one writer
 def test_a_second_writer_is_refused_with_the_holder(tmp_path):
     holder = subprocess.Popen(
