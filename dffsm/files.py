@@ -165,17 +165,23 @@ def make_folder(path: str | Path) -> Path:
     return folder
 
 
-def write_atomic(path: Path, write: Any, binary: bool = False) -> None:
+def write_atomic(
+    path: Path, write: Any, binary: bool = False, stale: tuple[Path, ...] = ()
+) -> None:
     """Write a file through a temporary file in the same folder, then rename it.
 
     Args:
         path: Destination.
         write: Callable receiving the open file.
         binary: Open in binary mode.
+        stale: Files that describe the old ``path`` (a summary of the old arrays):
+            removed once the new file is whole, just before it takes its name, so
+            that neither a failed write nor a kill leaves one beside the other's file.
 
     Raises:
         OutputError: If the file cannot be written (a read-only folder, a full
-            disk, a folder in the way); the temporary file is removed.
+            disk, a folder in the way); the temporary file is removed and the
+            old files are as they were, ``stale`` included.
     """
     path = Path(path)
     try:
@@ -187,6 +193,8 @@ def write_atomic(path: Path, write: Any, binary: bool = False) -> None:
             write(fh)
         # mkstemp makes the file owner-only; give it the permissions open() would
         os.chmod(tmp, 0o666 & ~_umask())
+        for other in stale:
+            Path(other).unlink(missing_ok=True)
         os.replace(tmp, path)
     except BaseException as exc:
         Path(tmp).unlink(missing_ok=True)

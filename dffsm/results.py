@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .exceptions import DffsmError
-from .files import OutputError, make_folder, write_atomic
+from .files import make_folder, write_atomic
 
 __all__ = [
     "SCHEMA",
@@ -258,14 +258,11 @@ class Result:
         made["save_id"] = self.info["save_id"]
         text = json.dumps(made, indent=2, default=_json_default) + "\n"
         path = folder / "summary.json"
-        # the old summary goes before the new arrays come: stopped anywhere, the folder
-        # holds one whole result (result.npz is complete without its summary, which is
-        # drawn from it), never the arrays of one save beside the summary of another
-        try:
-            path.unlink(missing_ok=True)
-        except OSError as exc:
-            raise OutputError(path, exc) from exc
-        write_atomic(npz, write_npz, binary=True)
+        # the old summary goes once the new arrays are whole, before they take the name:
+        # stopped anywhere, the folder holds one whole result (result.npz is complete
+        # without its summary, which is drawn from it), never the arrays of one save
+        # beside the summary of another; a failed write leaves the old files as they were
+        write_atomic(npz, write_npz, binary=True, stale=(path,))
         write_atomic(path, lambda fh: fh.write(text))
         return [npz, path]
 
@@ -290,6 +287,7 @@ def load_result(folder: str | Path) -> Result:
             str(folder),
         )
     try:
+        _check_sizes(npz)
         with np.load(npz, allow_pickle=False) as data:
             missing = [name for name in SCHEMA if name not in data]
             if missing:
@@ -306,6 +304,28 @@ def load_result(folder: str | Path) -> Result:
     _check_arrays(arrays, info, npz)
     _check_summary(info, npz.parent / "summary.json", npz)
     return Result(**arrays, info=info, folder=str(npz.parent.resolve()))
+
+
+def _check_sizes(npz: Path) -> None:
+    """Refuse an array whose header claims more data than its file holds, before reading it.
+
+    ``np.load`` allocates what a header says; a cut or hostile file claiming 10^11 rows
+    would end in a MemoryError (or the out-of-memory killer), not in this error.
+    """
+    with zipfile.ZipFile(npz) as archive:
+        for member in archive.infolist():
+            with archive.open(member) as fh:
+                major, _ = np.lib.format.read_magic(fh)
+                read = (np.lib.format.read_array_header_1_0 if major == 1
+                        else np.lib.format.read_array_header_2_0)  # fmt: skip
+                shape, _, dtype = read(fh)
+                claimed = int(np.prod(shape, dtype=object)) * dtype.itemsize
+                if claimed > member.file_size:
+                    raise ResultError(
+                        f"{npz}: {member.filename} claims {claimed} bytes of data in "
+                        f"{member.file_size}; the file is cut or not a result; rerun to write it",
+                        str(npz),
+                    )
 
 
 def _check_arrays(arrays: Mapping[str, np.ndarray], info: object, npz: Path) -> None:

@@ -142,33 +142,41 @@ def test_arrays_and_summary_of_two_saves_are_refused(saved, tmp_path):
         load_result(tmp_path)
 
 
-@pytest.mark.parametrize("stop_at", [1, 2])
-def test_a_save_stopped_at_either_file_leaves_one_whole_result(saved, tmp_path, monkeypatch,
-                                                               stop_at):  # fmt: skip
-    """Stopped while writing the arrays (1) or the summary (2): the folder holds one result."""
-    import dffsm.results as results
+@pytest.mark.parametrize(
+    ("rename", "when", "survivor", "with_summary"),
+    [(1, "before", "old", False), (1, "after", "new", False), (2, "before", "new", False),
+     (2, "after", "new", True)],
+)  # fmt: skip
+def test_a_save_stopped_at_any_rename_leaves_one_whole_result(
+    saved, tmp_path, monkeypatch, rename, when, survivor, with_summary
+):
+    """Stopped just before or after either file takes its name: the folder holds one result."""
+    import dffsm.files as files
 
     old = load_result(saved)
     old.save(tmp_path)
     new = dffsm.simulate(dffsm.load_scenario(ROOT / "sims" / "paper.toml"), duration=0.01)
     calls = []
-    real = results.write_atomic
+    real = os.replace
 
-    def stopping(path, write, binary=False):
-        calls.append(path)
-        if len(calls) == stop_at:
-            raise KeyboardInterrupt  # as a kill would, after what was written so far
-        return real(path, write, binary)
+    def stopping(src, dst):
+        calls.append(dst)
+        if len(calls) == rename and when == "before":
+            raise KeyboardInterrupt  # as a kill would, with what was written so far
+        real(src, dst)
+        if len(calls) == rename and when == "after":
+            raise KeyboardInterrupt
 
-    monkeypatch.setattr(results, "write_atomic", stopping)
+    monkeypatch.setattr(files.os, "replace", stopping)
     with pytest.raises(KeyboardInterrupt):
         new.save(tmp_path)
     monkeypatch.undo()
-    assert not (tmp_path / "summary.json").exists()  # a summary of the other save is gone
-    survivor = load_result(tmp_path)
-    expected = old if stop_at == 1 else new
-    np.testing.assert_array_equal(survivor.q, expected.q)
-    assert survivor.info["save_id"] == expected.info["save_id"]
+    assert (tmp_path / "summary.json").exists() == with_summary  # never the other save's
+    found = load_result(tmp_path)
+    expected = old if survivor == "old" else new
+    np.testing.assert_array_equal(found.q, expected.q)
+    assert found.info["save_id"] == expected.info["save_id"]
+    assert not list(tmp_path.glob(".*.tmp"))
 
 
 def test_a_run_removes_the_earlier_figures_before_it_writes(tmp_path, monkeypatch, capsys):
