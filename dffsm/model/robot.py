@@ -18,7 +18,7 @@ from typing import Any
 import pinocchio as pin
 
 from .._stderr import capture_stderr
-from ..exceptions import DffsmWarning, InvalidOptionError, RobotDescriptionError
+from ..exceptions import DffsmError, DffsmWarning, InvalidOptionError, RobotDescriptionError
 from .description import read_description, robots_dir
 from .free_floating import ROOTS, TASKS, Body, FreeFloatingRobot
 from .locking import LockedJoint, lock_joints, plan_locks
@@ -111,8 +111,31 @@ def robot_from_urdf(
         )
         error.detail = f"{urdfdom.text}{failure}"
         raise error from failure
+    try:
+        robot = _robot_from_model(
+            model, urdf, root, end_effectors, task, source, locked_joints, keep_joints,
+            repair_inertia,
+        )  # fmt: skip
+    except DffsmError as exc:  # urdfdom's complaint, if any, is the detail behind the error
+        exc.detail = f"{exc.detail}{urdfdom.text}"
+        raise
     if urdfdom.text:  # a warning on a model that did build: pass it on
         sys.stderr.write(urdfdom.text)
+    return robot
+
+
+def _robot_from_model(
+    model: pin.Model,
+    urdf: str,
+    root: str,
+    end_effectors: Sequence[str] | None,
+    task: str,
+    source: str,
+    locked_joints: Sequence[str] | Mapping[str, float | None],
+    keep_joints: Sequence[str],
+    repair_inertia: bool,
+) -> FreeFloatingRobot:
+    """:func:`robot_from_urdf` once Pinocchio has built the model: the locks and the checks."""
     end_effectors = resolve_end_effectors(model, end_effectors, source)
     frame_ids = [model.getFrameId(name) for name in end_effectors]
     plan = plan_locks(model, frame_ids, locked_joints, keep_joints, end_effectors)

@@ -135,6 +135,18 @@ def test_a_urdfdom_complaint_becomes_the_message_not_stderr_noise(tmp_path, pape
     assert capfd.readouterr().err == ""
 
 
+def test_a_complaint_on_a_model_that_builds_then_fails_our_checks_is_its_detail(
+    tmp_path, paper_urdf, capfd
+):
+    """urdfdom builds a link without <inertia> (warning on fd 2); the refusal carries it."""
+    last = list(re.finditer(r"<inertia\b[^>]*/>", paper_urdf))[-1]
+    text = paper_urdf[: last.start()] + paper_urdf[last.end() :]
+    with pytest.raises(dffsm.InertiaError, match="not positive definite") as info:
+        _load(tmp_path, text)
+    assert "Inertial element must have inertia element" in info.value.detail
+    assert capfd.readouterr().err == ""
+
+
 def test_xacro_errors_are_one_line_with_the_chain_in_the_detail():
     with pytest.raises(dffsm.RobotDescriptionError) as info:
         dffsm.load_robot("paper", xacro_args={"a_lengths": "0.2 0.75"})
