@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 DOCS_STAMP := $(VENV)/.installed-docs
 MKDOCS_FLAGS ?=
 
-.PHONY: demo test test-slow lint docs bench figures adaptation sweep-tuned clean
+.PHONY: demo test test-slow fuzz lint docs bench figures adaptation sweep-tuned clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,14 @@ test: $(STAMP)
 # The slow tests: the browser, Dask, signals, the benchmark, long runs (CI runs them too).
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -m slow
+
+# The failure fuzzer on CI's small fixed budget (about 4 minutes here): misbehaving plug-ins,
+# two writers on one folder, kills at every phase of a save, corrupt result and sweep folders.
+# Nonzero exit on any traceback, hang or half folder. FUZZ_CASES=100 for a longer hunt.
+FUZZ_CASES ?= 25
+fuzz: $(STAMP)
+	$(BIN)/python benchmarks/fuzz_failures.py --seed 0 --cases $(FUZZ_CASES)
+	$(BIN)/python benchmarks/fuzz_inputs.py --seed 0 --scenarios 60 --robots 20
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
