@@ -139,6 +139,23 @@ def _add_figure_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--dpi", type=float, default=DPI, help=f"PNG resolution [dots per inch] (default {DPI})"
     )
+    parser.add_argument(
+        "--style",
+        default="screen",
+        choices=("screen", "paper", "paper-wide"),
+        help="screen (default); paper: 3.5 in single column, paper-wide: 7.16 in, no titles, "
+        "fonts embedded",
+    )
+    parser.add_argument("--size", default=None, metavar="W,H", help="every figure's size [in]")
+    parser.add_argument(
+        "--plane",
+        default="auto",
+        choices=("auto", "xy", "xz", "yz", "path", "3d"),
+        help="where tracking draws the paths (default: the plane each path spans)",
+    )
+    parser.add_argument(
+        "--spec-in-titles", action="store_true", help="name the controller in the titles"
+    )
 
 
 def _add_run_commands(sub: Any) -> None:
@@ -200,9 +217,19 @@ def _add_run_commands(sub: Any) -> None:
     _add_figure_options(cmp)
     cmp.set_defaults(func=_compare)
 
-    plot = sub.add_parser("plot", help="redraw every figure of a saved result (no rerun)")
-    plot.add_argument("dir", help="results folder (from dffsm run)")
-    plot.add_argument("--out", default=None, help="where the figures go (default: the folder)")
+    plot = sub.add_parser(
+        "plot", help="redraw the figures of saved results, several overlaid (no rerun)"
+    )
+    plot.add_argument("dir", nargs="+", help="results folders (from dffsm run): one, or several")
+    plot.add_argument(
+        "--out", default=None, help="where the figures go (default: the one folder given)"
+    )
+    plot.add_argument(
+        "--labels", default=None, metavar="A,B,...", help="legend labels, one per result"
+    )
+    plot.add_argument(
+        "--window", default=None, metavar="START:END", help="draw this span only [s] (20:60, 20:)"
+    )
     plot.add_argument(
         "--only",
         default="",

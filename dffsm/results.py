@@ -116,6 +116,18 @@ class Result:
     info: dict[str, Any] = field(default_factory=dict)
     folder: str = ""
 
+    def rows(self, keep: np.ndarray) -> Result:
+        """The result at some of its samples (a time window, say), with the same info.
+
+        Args:
+            keep: A boolean mask over the samples, or their indices.
+
+        Returns:
+            A new result; the arrays are copies.
+        """
+        arrays = {name: np.asarray(getattr(self, name))[keep] for name in SCHEMA}
+        return Result(**arrays, info=dict(self.info), folder=self.folder)
+
     @property
     def n_ee(self) -> int:
         """As many as ``info["end_effectors"]`` names; 2 (a dual arm) when it names none."""

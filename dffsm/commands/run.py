@@ -31,12 +31,12 @@ def run(args: argparse.Namespace) -> int:
     Returns:
         Exit status: 0.
     """
-    fmt, dpi = _figure_options(args)
+    fmt, options = _figure_options(args)
     # the figure process first, before numba and Pinocchio are imported: it forks cheaply
     # and imports matplotlib on the other core while this one builds the model and runs
     worker = None if args.no_plots else _figure_worker()
     try:
-        return _run_with(args, worker, fmt, dpi)
+        return _run_with(args, worker, fmt, options)
     finally:
         if worker is not None:
             worker.close()
@@ -48,21 +48,51 @@ def _figure_worker() -> Any:
     return FigureWorkers()
 
 
-def _figure_options(args: argparse.Namespace) -> tuple[str, float]:
-    from ..playback.figkit import check_dpi, check_format
+def _figure_options(args: argparse.Namespace) -> tuple[str, Any]:
+    """The file format and the :class:`~dffsm.playback.options.FigureOptions` of the options.
 
-    return check_format(args.format), check_dpi(args.dpi)
+    ``--plane``, ``--window`` and ``--spec-in-titles`` are ``dffsm plot``'s only.
+    """
+    from ..playback.figkit import check_format
+    from ..playback.options import FigureOptions
+
+    return check_format(args.format), FigureOptions(
+        style=args.style,
+        size=_pair(args.size, "--size", "W,H", ","),
+        dpi=args.dpi,
+        plane=getattr(args, "plane", "auto"),
+        window=_pair(getattr(args, "window", None), "--window", "START:END", ":"),
+        spec_in_titles=getattr(args, "spec_in_titles", False),
+    )
 
 
-def _run_with(args: argparse.Namespace, worker: Any, fmt: str, dpi: float) -> int:
+def _pair(text: str | None, option: str, form: str, sep: str) -> tuple[float, float] | None:
+    """Two numbers of an option (``3.5,2.6``, ``20:60``); an empty side of a window is open."""
+    if text is None:
+        return None
+    from ..exceptions import InvalidParameterError
+
+    parts = text.split(sep)
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        low = float(parts[0]) if parts[0].strip() or sep != ":" else -1e300
+        high = float(parts[1]) if parts[1].strip() or sep != ":" else 1e300
+    except ValueError:
+        raise InvalidParameterError(option, text, f"give two numbers as {form}") from None
+    return (low, high)
+
+
+def _run_with(args: argparse.Namespace, worker: Any, fmt: str, options: Any) -> int:
     scenario = _overridden(args)
+    _check_plane(scenario, options.plane)
     out = _output_folder(args.out)
     with folder_lock(out, "dffsm run"):
-        return _run_into(args, scenario, out, worker, fmt, dpi)
+        return _run_into(args, scenario, out, worker, fmt, options)
 
 
 def _run_into(
-    args: argparse.Namespace, scenario: Any, out: Path, worker: Any, fmt: str, dpi: float
+    args: argparse.Namespace, scenario: Any, out: Path, worker: Any, fmt: str, options: Any
 ) -> int:
     """:func:`_run_with` once the output folder is held."""
     from ..simulation.runner import SimulationDiverged, simulate
@@ -80,7 +110,7 @@ def _run_into(
         # keep what there is: the arrays up to the blow-up and their plots
         if len(exc.result.t):
             try:
-                written = _write_run(exc.result, out, worker, fmt, dpi, clock)
+                written = _write_run(exc.result, out, worker, fmt, options, clock)
             except DffsmError as fig_exc:  # the divergence is the news, not the figures
                 written = [out / "result.npz", out / "summary.json"]
                 print(f"no figures of the partial result: {fig_exc}", file=sys.stderr)
@@ -93,7 +123,7 @@ def _run_into(
         raise
     clock["simulated"] = time.perf_counter()
     summary = result.summary()
-    written = _write_run(result, out, worker, fmt, dpi, clock, summary)
+    written = _write_run(result, out, worker, fmt, options, clock, summary)
     if args.html:
         written.append(_write_html(result, args.html))
     _print_summary(summary)
@@ -108,7 +138,7 @@ def _write_run(
     out: Path,
     worker: Any,
     fmt: str,
-    dpi: float,
+    options: Any,
     clock: dict[str, float],
     summary: dict[str, Any] | None = None,
 ) -> list[Path]:
@@ -126,7 +156,7 @@ def _write_run(
         written = save()
     else:
         try:
-            written = worker.submit(result, out, fmt, dpi, save)
+            written = worker.submit(result, out, fmt, options, save)
         except BaseException:  # no figures beside a result.npz that was not written
             worker.cancel()
             raise
@@ -232,6 +262,17 @@ def _timings(summary: dict[str, Any], clock: dict[str, float], worker: Any) -> s
     return "\n".join(lines)
 
 
+def _check_plane(scenario: Any, plane: str) -> None:
+    """Refuse a ``--plane`` a planar run's figure cannot take, before the run, not after it."""
+    from ..model.shipped import BUILTIN_ROBOTS
+
+    root = scenario.robot.root or BUILTIN_ROBOTS.get(scenario.robot.path, "planar")
+    if root == "planar" and plane not in ("auto", "xy"):
+        from ..exceptions import InvalidOptionError
+
+        raise InvalidOptionError("plane (a planar task's)", plane, ("auto", "xy"))
+
+
 def _overridden(args: argparse.Namespace) -> Any:
     """The scenario with ``--duration``, ``--seed`` and ``--log-every`` applied.
 
@@ -278,7 +319,7 @@ def view(args: argparse.Namespace) -> int:
 
 
 def plot(args: argparse.Namespace) -> int:
-    """``dffsm plot``: redraw the figures of a saved result.
+    """``dffsm plot``: redraw the figures of saved results, one or several overlaid.
 
     Args:
         args: The parsed command line.
@@ -286,21 +327,28 @@ def plot(args: argparse.Namespace) -> int:
     Returns:
         Exit status: 0.
     """
-    from ..playback.plots import figure_names, save_all
+    from ..playback.options import make_runs
+    from ..playback.plots import draw, figure_names
     from ..results import load_result
 
-    fmt, dpi = _figure_options(args)
-    result = load_result(args.dir)
+    fmt, options = _figure_options(args)
+    labels = [s.strip() for s in args.labels.split(",")] if args.labels is not None else None
+    results = [load_result(d) for d in args.dir]
+    runs = make_runs(results, labels, options.window)
     only = [s for s in args.only.split(",") if s] or None
+    has = figure_names(runs)
     if only is not None:
         from ..exceptions import InvalidOptionError
 
-        has = figure_names(result)
         for name in only:
             if name not in has:
                 raise InvalidOptionError("figure", name, has)
-    out = _output_folder(args.out or args.dir)
-    written = save_all(result, out, fmt=fmt, dpi=dpi, only=only)
+    if args.out is None and len(results) > 1:
+        from ..exceptions import InvalidParameterError
+
+        raise InvalidParameterError("--out", None, "an overlay of several results needs --out DIR")
+    out = _output_folder(args.out or args.dir[0])
+    written = [draw(name, runs, out, fmt, options) for name in has if only is None or name in only]
     print(f"wrote {', '.join(p.name for p in written)} to {out}")
     return 0
 
@@ -359,7 +407,8 @@ def compare(args: argparse.Namespace) -> int:
 def _compare_into(args: argparse.Namespace, scenario: Any, names: list[str], out: Path) -> int:
     """:func:`compare` once the output folder is held."""
     from ..files import write_atomic
-    from ..playback.plots import compare_errors, comparison_table
+    from ..playback.options import make_runs
+    from ..playback.plots import comparison_table, draw
     from ..results import Result
     from ..simulation.runner import SimulationDiverged, simulate
 
@@ -390,8 +439,8 @@ def _compare_into(args: argparse.Namespace, scenario: Any, names: list[str], out
     markdown, csv_text = comparison_table(results)
     write_atomic(out / "comparison.md", lambda fh: fh.write(markdown))
     write_atomic(out / "comparison.csv", lambda fh: fh.write(csv_text))
-    fmt, dpi = _figure_options(args)
-    figure = compare_errors(results, out / f"errors.{fmt}", dpi)
+    fmt, options = _figure_options(args)
+    figure = draw("errors", make_runs(list(results.values()), list(results)), out, fmt, options)
     print(markdown)
     print(
         f"wrote comparison.md, comparison.csv, {figure.name} and one folder per controller to {out}"

@@ -1,10 +1,10 @@
-"""What the 3-D playback raises: the viewer cannot run, its port is taken, the robot differs."""
+"""What the playback raises: the viewer fails, its port is taken, the robot or overlay differs."""
 
 from __future__ import annotations
 
 from ..exceptions import DffsmError
 
-__all__ = ["PortInUseError", "RobotMismatchError", "ViewerError"]
+__all__ = ["OverlayError", "PortInUseError", "RobotMismatchError", "ViewerError"]
 
 
 class ViewerError(DffsmError):
@@ -38,3 +38,11 @@ class RobotMismatchError(DffsmError):
         """``why`` leads the message; the robot's source follows it, in parentheses."""
         super().__init__(f"result is from another robot: {why} (robot {robot})")
         self.robot = robot
+
+
+class OverlayError(DffsmError):
+    """Results that cannot be drawn together.
+
+    None was given, the labels do not match them, their robot layouts differ, or a
+    time window holds none of a result's samples.
+    """

@@ -53,7 +53,6 @@ __all__ = [
     "panel_title",
     "pyplot",
     "save_figure",
-    "title",
     "transient",
 ]
 
@@ -121,8 +120,14 @@ def _place_panels(fig: Any) -> None:
     strings, no drawing), so that millimetres about a metre (``0.9875``) do not
     run into the panel to the left; an offset text (``1e-5``) gets a line.
     """
+    import matplotlib as mpl
     from matplotlib.gridspec import GridSpec
 
+    # the margins are for 10 pt text: a paper style's smaller fonts need less room, though
+    # not in proportion (tick marks and pads keep their length)
+    scale = (float(mpl.rcParams["font.size"]) / 10.0) ** 0.5
+    margins = {k: v * scale for k, v in MARGINS_IN.items()}
+    gaps = {k: v * scale for k, v in GAPS_IN.items()}
     grids = {id(grid): grid for grid in map(_grid_of, fig.axes) if grid is not None}
     if not all(isinstance(grid, GridSpec) for grid in grids.values()):
         fig.tight_layout()  # a grid inside a panel: measured instead (none of dffsm's figures)
@@ -138,14 +143,14 @@ def _place_panels(fig: Any) -> None:
             ticks[spec.colspan.start] = max(ticks[spec.colspan.start], tick_width)
             above[spec.rowspan.start] |= y_offset
             below[spec.rowspan.stop - 1] |= x_offset
-        label, line = _AXIS_LABEL_IN, _OFFSET_IN
-        left = max(MARGINS_IN["left"], ticks[0] + label)
-        across = max([GAPS_IN["across"]] + [w + label + 0.1 for w in ticks[1:]])
-        top = MARGINS_IN["top"] + (MARGINS_IN["suptitle"] if fig.get_suptitle() else 0.0)
+        label, line = _AXIS_LABEL_IN * scale, _OFFSET_IN * scale
+        left = max(margins["left"], ticks[0] + label)
+        across = max([gaps["across"]] + [w + label + 0.1 * scale for w in ticks[1:]])
+        top = margins["top"] + (margins["suptitle"] if fig.get_suptitle() else 0.0)
         top += line * above[0]
-        bottom = MARGINS_IN["bottom"] + line * below[-1]
-        down = GAPS_IN["down"] + line * (any(above[1:]) + any(below[:-1]))
-        right = MARGINS_IN["right"]
+        bottom = margins["bottom"] + line * below[-1]
+        down = gaps["down"] + line * (any(above[1:]) + any(below[:-1]))
+        right = margins["right"]
         grid.update(
             left=left / width,
             right=1.0 - right / width,
@@ -361,11 +366,8 @@ def transient(result: Result) -> float | None:
 def mark_transient(ax: Any, result: Result) -> None:
     """Draw the end of the transient as a vertical dotted line."""
     end = transient(result)
-    if end is not None and end > 0:
+    t = result.t
+    # within the samples only: a short run's (or a window's) axis keeps its own span
+    if end is not None and end > 0 and len(t) and t[0] <= end <= t[-1]:
         ax.axvline(end, color="0.4", linestyle=":", linewidth=1.2, label="transient")
 
-
-def title(result: Result, what: str) -> str:
-    """A figure title naming the controller when the info has one."""
-    controller = result.info.get("controller")
-    return f"{what} ({controller})" if controller else what

@@ -14,7 +14,7 @@ robot) and the plant's Jacobian.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -23,7 +23,6 @@ import numpy as np
 from ..exceptions import ShapeError
 from ..results import Result
 from .figkit import (
-    DPI,
     envelope,
     group_label,
     joint_groups,
@@ -32,14 +31,15 @@ from .figkit import (
     new_figure,
     panel_title,
     save_figure,
-    title,
 )
+from .options import FigureOptions, Run, figure, joint_color, run_color, steady_limits
 
 if TYPE_CHECKING:
     from ..model.robot import FreeFloatingRobot
 
 __all__ = [
     "JHAT_SAMPLES",
+    "MOMENTUM_FLOOR",
     "base_pose",
     "has_jhat_error",
     "has_joint_angles",
@@ -63,37 +63,130 @@ def _base_dims(result: Result) -> tuple[int, int]:
     return nb, (4 if nb == 3 else 7)
 
 
+def _series(result: Result, field: str) -> np.ndarray:
+    """A joint-space series of a result: ``"tau"``, or ``"q"`` (the arm joints' angles)."""
+    if field == "q":
+        return result.q[:, _base_dims(result)[1] :]
+    return np.asarray(getattr(result, field))
+
+
+def _settled(result: Result) -> float:
+    """Where the steady part begins [s]: a tenth of the span (2 digits), at most 2 s in."""
+    t = result.t
+    if not len(t):
+        return 0.0
+    return float(t[0] + float(f"{min(2.0, 0.1 * (t[-1] - t[0])):.2g}"))
+
+
+def _start_reaches_beyond(runs: Sequence[Run], field: str, members: list[int]) -> bool:
+    """Whether a panel's start reaches beyond its steady range (it would set the scale)."""
+    for run in runs:
+        res, start = run.result, _settled(run.result)
+        series = _series(res, field)
+        for j in members:
+            found = steady_limits(res.t, series[:, j], start)
+            early = series[res.t < start, j]
+            if found is None or not early.size:
+                continue
+            middle, span = (found[0] + found[1]) / 2, found[1] - found[0]
+            if np.nanmax(np.abs(early - middle)) > span:
+                return True
+    return False
+
+
 def per_arm(
-    result: Result, series: np.ndarray, ylabel: str, what: str, path: str | Path, dpi: float = DPI
+    runs: Sequence[Run],
+    field: str,
+    ylabel: str,
+    what: str,
+    path: str | Path,
+    options: FigureOptions,
+    steady: bool = False,
 ) -> Path:
-    """Plot joint-space series (N, n) over time, one subplot per arm (from the kinematic tree).
+    """Plot a joint-space series over time, a panel per arm (from the kinematic tree).
+
+    One run: a panel per arm, a colour per joint. An overlay: a panel per joint
+    (a column per arm), a colour per run. With ``steady``, a start that reaches
+    beyond the steady range (a 5 cm offset's first push can be a hundred times the
+    steady torque) gets a narrow panel of its own at full scale, left of a main
+    panel that shows the rest (:func:`_settled` on) at its own scale.
 
     Args:
-        result: The run (for the times, the joint names and the arms).
-        series: One column per arm joint.
+        runs: The runs.
+        field: ``"tau"`` or ``"q"`` (:func:`_series`).
         ylabel: The axis label, with the unit.
         what: The figure's title.
         path: File to write (``.png``, ``.pdf`` or ``.svg``).
-        dpi: Resolution of a PNG [dots per inch].
+        options: How to draw.
+        steady: Split off the start where it sets the scale.
 
     Returns:
         The path written.
     """
-    joints = joint_names(result)
-    groups = joint_groups(result)
-    fig = new_figure(figsize=(9, 2.8 * len(groups) + 0.4))
-    axes = fig.subplots(len(groups), 1, sharex=True)
-    axes = np.atleast_1d(axes)
-    for i, (ax, group) in enumerate(zip(axes, groups, strict=True)):
-        for j in group:
-            ax.plot(*envelope(result.t, series[:, j]), label=joints[j])
-        ax.set_ylabel(ylabel)
-        panel_title(ax, group_label(result, i))
-        ax.grid(True, alpha=0.4)
-        if len(group):
-            ax.legend(fontsize="small", loc="upper right")
-    axes[-1].set_xlabel("t [s]")
-    return save_figure(fig, path, title(result, what), dpi)
+    first = runs[0].result
+    joints, groups = joint_names(first), joint_groups(first)
+    overlay = len(runs) > 1
+    panels = [[[j] for j in g] for g in groups] if overlay else [[list(g)] for g in groups]
+    split = steady and any(_start_reaches_beyond(runs, field, m) for g in panels for m in g)
+    rows = max(len(g) for g in panels)
+    cols = len(groups) if overlay else 1
+    size = (4.5 * cols, 1.3 * rows + 0.9) if overlay else (9, 2.8 * len(groups) + 0.4)
+    fig = new_figure(figsize=options.figsize(*size))
+    ratios = (1, 4) * cols if split else (1,) * cols
+    gs = fig.add_gridspec(rows if overlay else len(groups), len(ratios), width_ratios=ratios)
+    start = _settled(first)
+    for g, arm in enumerate(panels):
+        for p, members in enumerate(arm):
+            r, c = (p, g) if overlay else (g, 0)
+            main = fig.add_subplot(gs[r, 2 * c + 1 if split else c])
+            shown = [main]
+            if split:
+                early = fig.add_subplot(gs[r, 2 * c])
+                _draw_joints(early, runs, field, members, joints, (None, start))
+                panel_title(early, f"start, to {start - first.t[0]:g} s", fontsize="small")
+                early.set_ylabel(ylabel)
+                shown.append(early)
+            _draw_joints(main, runs, field, members, joints, (start if split else None, None))
+            main.set_ylabel("" if split else ylabel)
+            if overlay:
+                panel_title(main, joints[members[0]], fontsize="small")
+            else:
+                panel_title(main, group_label(first, g))
+            if not overlay or (g == 0 and p == 0):
+                main.legend(fontsize="small", loc="upper right", ncol=1 + len(members) // 5)
+            last = p == len(arm) - 1 if overlay else g == len(panels) - 1
+            for ax in shown:
+                ax.grid(True, alpha=0.4)
+                ax.tick_params(labelbottom=last)
+                if last:
+                    ax.set_xlabel("t [s]")
+    return save_figure(fig, path, options.title(first, what), options.dpi)
+
+
+def _draw_joints(
+    ax: Any,
+    runs: Sequence[Run],
+    field: str,
+    members: list[int],
+    joints: list[str],
+    span: tuple[float | None, float | None],
+) -> None:
+    """One panel's curves, over ``span`` [s] (None: the run's own start or end)."""
+    for k, run in enumerate(runs):
+        res = run.result
+        keep = np.ones(len(res.t), dtype=bool)
+        if span[0] is not None:
+            keep &= res.t >= span[0]
+        if span[1] is not None:
+            keep &= res.t <= span[1]
+        t, series = res.t[keep], _series(res, field)[keep]
+        for c, j in enumerate(members):
+            color = joint_color(c) if len(runs) == 1 else run_color(k)
+            label = joints[j] if len(runs) == 1 else run.label
+            ax.plot(*envelope(t, series[:, j]), color=color, label=label)
+    t = runs[0].result.t
+    if len(t):
+        ax.set_xlim(t[0] if span[0] is None else span[0], t[-1] if span[1] is None else span[1])
 
 
 def has_joint_angles(result: Result) -> bool:
@@ -101,13 +194,14 @@ def has_joint_angles(result: Result) -> bool:
     return result.q.shape[1] - _base_dims(result)[1] == result.tau.shape[1]
 
 
-def joint_angles(result: Result, path: str | Path, dpi: float = DPI) -> Path:
-    """Plot the arm joint angles over time, one subplot per arm.
+@figure
+def joint_angles(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Path:
+    """Plot the arm joint angles over time, one panel per arm (an overlay: per joint).
 
     Args:
-        result: The run.
+        runs: The runs.
         path: File to write (``.png``, ``.pdf`` or ``.svg``).
-        dpi: Resolution of a PNG [dots per inch].
+        options: How to draw.
 
     Returns:
         The path written.
@@ -116,10 +210,11 @@ def joint_angles(result: Result, path: str | Path, dpi: float = DPI) -> Path:
         ShapeError: If an arm joint has more configuration than velocity
             coordinates (a continuous joint's cos/sin pair): there is no one angle column.
     """
-    angles = result.q[:, _base_dims(result)[1] :]
-    if not has_joint_angles(result):
-        raise ShapeError("q's arm columns", (result.tau.shape[1],), angles.shape[1:])
-    return per_arm(result, angles, "q [rad]", "joint angles", path, dpi)
+    first = runs[0].result
+    if not has_joint_angles(first):
+        angles = first.q[:, _base_dims(first)[1] :]
+        raise ShapeError("q's arm columns", (first.tau.shape[1],), angles.shape[1:])
+    return per_arm(runs, "q", "q [rad]", "joint angles", path, options)
 
 
 def _rpy(quat: np.ndarray) -> np.ndarray:
@@ -130,79 +225,119 @@ def _rpy(quat: np.ndarray) -> np.ndarray:
     return np.asarray(Rotation.from_quat(quat).as_euler("ZYX"))[:, ::-1]
 
 
-def base_pose(result: Result, path: str | Path, dpi: float = DPI) -> Path:
+def _pose(result: Result) -> tuple[np.ndarray, tuple[str, ...], np.ndarray, tuple[str, ...]]:
+    """The base's position and (unwrapped) angles, and their names."""
+    nb, _ = _base_dims(result)
+    q = result.q
+    names_p: tuple[str, ...]
+    names_a: tuple[str, ...]
+    if nb == 3:
+        position, angles = q[:, :2], np.arctan2(q[:, 3], q[:, 2])[:, None]
+        names_p, names_a = ("x", "y"), ("yaw",)
+    else:
+        position, angles = q[:, :3], _rpy(q[:, 3:7])
+        names_p, names_a = ("x", "y", "z"), ("roll", "pitch", "yaw")
+    return position, names_p, np.unwrap(angles, axis=0), names_a
+
+
+#: Line styles of a vector's components in an overlay, where colour is the run's.
+_COMPONENT_STYLES = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (1, 3)))
+
+
+def _components(
+    ax: Any, runs: Sequence[Run], k: int, t: np.ndarray, series: np.ndarray, names: Sequence[str]
+) -> None:
+    """A vector's components over time: a colour each, or in an overlay the run's colour."""
+    for c, name in enumerate(names):
+        if len(runs) == 1:
+            ax.plot(*envelope(t, series[:, c]), color=f"C{c}", label=name)
+        else:
+            label = f"{runs[k].label}: {name}"
+            ax.plot(*envelope(t, series[:, c]), _COMPONENT_STYLES[c % 6], color=run_color(k),
+                    label=label)  # fmt: skip
+
+
+@figure
+def base_pose(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Path:
     """Plot the base's position and orientation over time.
 
     A planar root shows ``x, y`` and the yaw; a free-flyer ``x, y, z`` and
     roll, pitch, yaw (intrinsic Z-Y-X, unwrapped).
 
     Args:
-        result: The run.
+        runs: The runs.
         path: File to write (``.png``, ``.pdf`` or ``.svg``).
-        dpi: Resolution of a PNG [dots per inch].
+        options: How to draw.
 
     Returns:
         The path written.
     """
-    nb, _ = _base_dims(result)
-    q, t = result.q, result.t
-    axes_p: tuple[str, ...]
-    axes_a: tuple[str, ...]
-    if nb == 3:
-        position, axes_p = q[:, :2], ("x", "y")
-        angles, axes_a = np.arctan2(q[:, 3], q[:, 2])[:, None], ("yaw",)
-    else:
-        position, axes_p = q[:, :3], ("x", "y", "z")
-        angles, axes_a = _rpy(q[:, 3:7]), ("roll", "pitch", "yaw")
-    angles = np.unwrap(angles, axis=0)
-    fig = new_figure(figsize=(9, 6))
+    fig = new_figure(figsize=options.figsize(9, 6))
     (ax_p, ax_a) = fig.subplots(2, 1, sharex=True)
-    for k, name in enumerate(axes_p):
-        ax_p.plot(*envelope(t, position[:, k]), color=f"C{k}", label=name)
-    for k, name in enumerate(axes_a):
-        ax_a.plot(*envelope(t, angles[:, k]), color=f"C{k}", label=name)
+    for k, run in enumerate(runs):
+        position, names_p, angles, names_a = _pose(run.result)
+        _components(ax_p, runs, k, run.result.t, position, names_p)
+        _components(ax_a, runs, k, run.result.t, angles, names_a)
     ax_p.set_ylabel("base position [m]")
     ax_a.set_ylabel("base orientation [rad]")
     ax_a.set_xlabel("t [s]")
     for ax in (ax_p, ax_a):
         ax.grid(True, alpha=0.4)
-        ax.legend(fontsize="small", loc="upper right")
-    return save_figure(fig, path, title(result, "base pose"), dpi)
+        ax.legend(fontsize="small", loc="upper right", ncol=1 + (len(runs) > 1))
+    return save_figure(fig, path, options.title(runs[0].result, "base pose"), options.dpi)
 
 
-def momentum(result: Result, path: str | Path, dpi: float = DPI) -> Path:
-    """Plot the centroidal momentum over time (world axes, about the CoM): linear and angular.
+#: Half the height of a momentum panel whose change is below it [kg m/s, kg m^2/s]: a
+#: conserved momentum's round-off (1e-15) is drawn as the flat line it is.
+MOMENTUM_FLOOR = 1e-12
 
-    It is conserved, so what moves is the integration's drift (docs/math.md 10.1).
+
+@figure
+def momentum(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Path:
+    """Plot the centroidal momentum's change from its start (world axes, about the CoM).
+
+    It is conserved, so what moves is the integration's drift (docs/math.md 10.1);
+    the start value of each component is in the legend, and a panel is at least
+    :data:`MOMENTUM_FLOOR` high, so round-off reads as the constant it is.
 
     Args:
-        result: The run.
+        runs: The runs.
         path: File to write (``.png``, ``.pdf`` or ``.svg``).
-        dpi: Resolution of a PNG [dots per inch].
+        options: How to draw.
 
     Returns:
         The path written.
     """
-    nb = result.momentum.shape[1]
-    t, mom = result.t, result.momentum
-    # planar: (p_x, p_y, L_z); free-flyer: (p_x, p_y, p_z, L_x, L_y, L_z)
-    n_lin = 2 if nb == 3 else 3
-    labels = ("x", "y", "z")
-    angular = ("z",) if nb == 3 else labels
-    fig = new_figure(figsize=(9, 6))
+    fig = new_figure(figsize=options.figsize(9, 6))
     (ax_l, ax_a) = fig.subplots(2, 1, sharex=True)
-    for k in range(n_lin):
-        ax_l.plot(*envelope(t, mom[:, k]), color=f"C{k}", label=f"p_{labels[k]}")
-    for k, name in enumerate(angular):
-        ax_a.plot(*envelope(t, mom[:, n_lin + k]), color=f"C{k}", label=f"L_{name}")
-    ax_l.set_ylabel("linear [kg m/s]")
-    ax_a.set_ylabel("angular [kg m^2/s]")
-    ax_a.set_xlabel("t [s]")
-    for ax in (ax_l, ax_a):
+    reach = [MOMENTUM_FLOOR, MOMENTUM_FLOOR]
+    for k, run in enumerate(runs):
+        t, mom = run.result.t, run.result.momentum
+        if not len(t):
+            continue
+        # planar: (p_x, p_y, L_z); free-flyer: (p_x, p_y, p_z, L_x, L_y, L_z)
+        n_lin = 2 if mom.shape[1] == 3 else 3
+        change = mom - mom[0]
+        axes = "xyz"
+        angular = "z" if n_lin == 2 else axes
+        lin = [f"p_{axes[c]} (start {mom[0, c]:.4g})" for c in range(n_lin)]
+        ang = [f"L_{a} (start {mom[0, n_lin + c]:.4g})" for c, a in enumerate(angular)]
+        _components(ax_l, runs, k, t, change[:, :n_lin], lin)
+        _components(ax_a, runs, k, t, change[:, n_lin:], ang)
+        for side, part in enumerate((change[:, :n_lin], change[:, n_lin:])):
+            finite = part[np.isfinite(part)]
+            if finite.size:
+                reach[side] = max(reach[side], 1.1 * float(np.abs(finite).max()))
+    for ax, half in zip((ax_l, ax_a), reach, strict=True):
+        ax.set_ylim(-half, half)
+        ax.ticklabel_format(axis="y", useOffset=False)
         ax.grid(True, alpha=0.4)
-        ax.legend(fontsize="small", loc="upper right")
-    name = "centroidal momentum (world axes, about the CoM)"
-    return save_figure(fig, path, title(result, name), dpi)
+        ax.legend(fontsize="small", loc="upper right", ncol=1 + (len(runs) > 1))
+    ax_l.set_ylabel("linear change [kg m/s]")
+    ax_a.set_ylabel("angular change [kg m^2/s]")
+    ax_a.set_xlabel("t [s]")
+    name = "centroidal momentum, change from the start (world axes, about the CoM)"
+    return save_figure(fig, path, options.title(runs[0].result, name), options.dpi)
 
 
 def has_jhat_error(result: Result) -> bool:
@@ -297,28 +432,36 @@ def jhat_error_series(
     return result.t[idx], err
 
 
-def jhat_error(result: Result, path: str | Path, dpi: float = DPI, **robots: Any) -> Path:
+@figure
+def jhat_error(
+    runs: Sequence[Run], path: str | Path, options: FigureOptions, **robots: Any
+) -> Path:
     """Plot the kinematic estimate's error ``||J_hat - J||_F`` over time.
 
     Args:
-        result: The run (with ``theta_hat`` and its robot named, see :func:`has_jhat_error`).
+        runs: The runs (each with ``theta_hat`` and its robot named, see
+            :func:`has_jhat_error`).
         path: File to write (``.png``, ``.pdf`` or ``.svg``).
-        dpi: Resolution of a PNG [dots per inch].
+        options: How to draw.
         **robots: ``nominal`` and ``plant``, passed to :func:`jhat_error_series`.
 
     Returns:
         The path written.
 
     Raises:
-        ResultError: If the result does not say which robot it is from.
+        ResultError: If a result does not say which robot it is from.
     """
-    t, err = jhat_error_series(result, **robots)
-    fig = new_figure(figsize=(9, 4))
+    fig = new_figure(figsize=options.figsize(9, 4))
     ax = fig.subplots()
-    ax.plot(t, err, color="k")
-    mark_transient(ax, result)
+    for k, run in enumerate(runs):
+        t, err = jhat_error_series(run.result, **robots)
+        color = "k" if len(runs) == 1 else run_color(k)
+        ax.plot(t, err, color=color, label=None if len(runs) == 1 else run.label)
+    mark_transient(ax, runs[0].result)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("||J_hat - J||_F [m]")
     ax.grid(True, alpha=0.4)
-    panel_title(ax, title(result, "kinematic estimate's error"))
-    return save_figure(fig, path, dpi=dpi)
+    if len(runs) > 1:
+        ax.legend(fontsize="small")
+    title = options.title(runs[0].result, "kinematic estimate's error")
+    return save_figure(fig, path, title, options.dpi)

@@ -1,7 +1,8 @@
 """Figures and tables of simulation results (PNG, PDF or SVG files; markdown and CSV text).
 
-Each figure function draws one figure from a :class:`~dffsm.results.Result`
-and writes it at the path given, in the format its suffix names (``.png``,
+Each figure function draws one figure of one run or of an overlay of several
+(:class:`~dffsm.playback.options.Run`), as :class:`~dffsm.playback.options.FigureOptions`
+say, and writes it at the path given, in the format its suffix names (``.png``,
 ``.pdf``, ``.svg``), atomically; :func:`save_all` writes every figure a result
 has: the ones :data:`dffsm.registry.FIGURES` lists whose ``applies`` test
 passes, each drawn by the function its entry names (a new figure is that
@@ -18,10 +19,11 @@ import io
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from ..exceptions import DffsmError, InvalidOptionError
+from ..exceptions import InvalidOptionError
 from ..files import make_folder
 from ..registry import FIGURES, Entry, FigureEntry
 from ..results import Result
@@ -40,12 +42,21 @@ from .figkit import (
     panel_title,
     pyplot,
     save_figure,
-    title,
 )
+from .options import (
+    FigureOptions,
+    Run,
+    arm_color,
+    figure,
+    joint_color,
+    make_runs,
+    run_color,
+    styled,
+)
+from .planes import Plane, path_plane
 
 __all__ = [
     "DPI",
-    "compare_errors",
     "comparison_table",
     "draw",
     "errors",
@@ -61,140 +72,290 @@ __all__ = [
 ]
 
 _AXES = ("x", "y", "z")
+#: Paths whose centres are further apart than this many times their size get panels of
+#: their own, each with its own scale (two 5 cm circles 0.5 m apart are not two dots).
+_APART = 3.0
 
 
-def tracking(result: Result, path: str | Path, dpi: float = DPI) -> Path:
-    """Plot desired (dashed) against actual (solid) end-effector paths.
+def _colors(runs: Sequence[Run], arm: int) -> list[str]:
+    """Each run's colour for an arm's curves: the arm's own, or in an overlay the run's."""
+    if len(runs) == 1:
+        return [arm_color(arm)]
+    return [run_color(k) for k in range(len(runs))]
 
-    The left panel shows the paths in the x-y plane (for spatial tasks, the
-    projection on the first two coordinates); the right panels show each
-    coordinate over time.
 
-    Args:
-        result: The run.
-        path: File to write (``.png``, ``.pdf`` or ``.svg``).
-        dpi: Resolution of a PNG [dots per inch].
+def _actual_label(runs: Sequence[Run], k: int, ee: str) -> str:
+    return f"{ee} actual" if len(runs) == 1 else runs[k].label
 
-    Returns:
-        The path written.
-    """
-    ees = names(result)
+
+def _path_panels(result: Result, planes: list[Plane]) -> list[list[int]]:
+    """Which end effectors share a path panel: all, unless their planes or places differ."""
     n_ee, dim = result.n_ee, result.ee_dim
+    alone = [[i] for i in range(n_ee)]
+    if n_ee < 2:
+        return [list(range(n_ee))]
+    if len({p.name for p in planes}) > 1 or planes[0].name == "path":
+        return alone  # other planes (an oblique one is each path's own): a panel each
+    boxes = []
+    for i in range(n_ee):
+        uv = planes[i].project(result.x_des[:, i * dim : i * dim + min(dim, 3)])
+        lo, hi = np.nanmin(uv, axis=0), np.nanmax(uv, axis=0)
+        boxes.append(((lo + hi) / 2, float(np.max(hi - lo))))
+    size = max(max(b[1] for b in boxes), 1e-6)
+    apart = max(float(np.linalg.norm(b[0] - c[0])) for b in boxes for c in boxes)
+    return alone if apart > _APART * size else [list(range(n_ee))]
+
+
+@figure
+def tracking(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Path:
+    """Desired (dashed) against actual (solid) paths, each coordinate over time, and the error.
+
+    Each end effector's path is drawn in the plane its desired path spans
+    (:func:`~dffsm.playback.planes.path_plane`; ``options.plane`` chooses
+    another), in a panel of its own when the paths lie in different planes or
+    far apart; the coordinates over time and the error norm on a log axis fill
+    the right column.
+
+    Args:
+        runs: The runs (one, or an overlay).
+        path: File to write (``.png``, ``.pdf`` or ``.svg``).
+        options: How to draw.
+
+    Returns:
+        The path written.
+    """
+    first = runs[0].result
+    ees, n_ee, dim = names(first), first.n_ee, first.ee_dim
     n_coord = min(dim, len(_AXES))
-    fig = new_figure(figsize=(11, 2.4 * max(n_coord, 2) + 0.6))
-    gs = fig.add_gridspec(n_coord, 2, width_ratios=(1.1, 1.0))
-    ax_plane = fig.add_subplot(gs[:, 0])
-    t = result.t
-    # a path is smooth: every k-th point draws it (the envelope would zig-zag in 2-D)
-    every = max(1, len(t) // 4000)
-    for i, name in enumerate(ees[:n_ee]):
-        color = f"C{i}"
-        rows = slice(i * dim, i * dim + 2)
-        xd, xa = result.x_des[::every, rows], result.x[::every, rows]
-        ax_plane.plot(xd[:, 0], xd[:, 1], "--", color=color, label=f"{name} desired")
-        ax_plane.plot(xa[:, 0], xa[:, 1], "-", color=color, alpha=0.85, label=f"{name} actual")
-        ax_plane.plot(xa[:1, 0], xa[:1, 1], "o", color=color, markersize=4)
-    ax_plane.set_xlabel("x [m]")
-    ax_plane.set_ylabel("y [m]")
-    panel_title(ax_plane, "paths (x-y projection)" if dim > 2 else "paths")
-    ax_plane.set_aspect("equal", adjustable="datalim")
-    ax_plane.grid(True, alpha=0.4)
-    ax_plane.legend(fontsize="small")
-    for k in range(n_coord):
-        ax = fig.add_subplot(gs[k, 1])
-        for i, name in enumerate(ees[:n_ee]):
-            color = f"C{i}"
-            col = i * dim + k
-            ax.plot(*envelope(t, result.x_des[:, col]), "--", color=color, label=f"{name} desired")
-            ax.plot(
-                *envelope(t, result.x[:, col]), "-", color=color, alpha=0.85, label=f"{name} actual"
-            )
-        ax.set_ylabel(f"{_AXES[k]} [m]")
+    pos = [slice(i * dim, i * dim + n_coord) for i in range(n_ee)]
+    three_d = options.plane == "3d"
+    if three_d and n_coord < 3:
+        from ..exceptions import InvalidOptionError
+
+        raise InvalidOptionError("plane (a planar task's)", "3d", ("auto", "xy"))
+    planes = [] if three_d else [path_plane(first.x_des[:, pos[i]], options.plane)
+                                 for i in range(n_ee)]  # fmt: skip
+    groups = [list(range(n_ee))] if three_d else _path_panels(first, planes)
+    # a column's width is no room for the coordinates over time: paths and error only
+    roomy = options.size is not None or (options.look.width or 99.0) >= 7.0
+    coords = n_coord if roomy else 0
+    right = coords + 1
+    if roomy:  # the paths left, the coordinates and the error right
+        fig = new_figure(figsize=options.figsize(11, 1.9 * right + 0.8))
+        rows = right * len(groups) if len(groups) > 1 else right
+        gs = fig.add_gridspec(rows, 2, width_ratios=(1.1, 1.0))
+        span, across = rows // len(groups), rows // right
+        path_cells = [gs[g * span : (g + 1) * span, 0] for g in range(len(groups))]
+        time_cells = [gs[c * across : (c + 1) * across, 1] for c in range(right)]
+    else:  # a column: the paths side by side, the error below them
+        fig = new_figure(figsize=options.figsize(9, 7.5))
+        gs = fig.add_gridspec(2, len(groups))
+        path_cells = [gs[0, g] for g in range(len(groups))]
+        time_cells = [gs[1, :]]
+    every = max(1, len(first.t) // 4000)  # a smooth path: every k-th point draws it
+    for g, members in enumerate(groups):
+        cell = path_cells[g]
+        ax = fig.add_subplot(cell, projection="3d") if three_d else fig.add_subplot(cell)
+        for i in members:
+            ee = ees[i]
+            xd = first.x_des[::every, pos[i]]
+            drawn = xd if three_d else planes[i].project(xd)
+            desired = arm_color(i) if len(runs) == 1 else "0.35"
+            ax.plot(*drawn.T, "--", color=desired, label=f"{ee} desired")
+            for k, run in enumerate(runs):
+                xa = run.result.x[::every, pos[i]]
+                drawn = xa if three_d else planes[i].project(xa)
+                color = _colors(runs, i)[k]
+                ax.plot(*drawn.T, "-", color=color, alpha=0.85, label=_actual_label(runs, k, ee))
+                ax.plot(*drawn[:1].T, "o", color=color, markersize=3)
+        if three_d:
+            ax.set_xlabel("x [m]")
+            ax.set_ylabel("y [m]")
+            ax.set_zlabel("z [m]")
+            points = np.vstack([first.x_des[:, pos[i]] for i in members])
+            spans = np.maximum(np.ptp(points, axis=0), 1e-3)
+            # to scale, but no axis flatter than a quarter of the longest (still readable)
+            ax.set_box_aspect(tuple(np.maximum(spans, 0.25 * spans.max())))
+        else:
+            ax.set_xlabel(planes[members[0]].labels[0])
+            ax.set_ylabel(planes[members[0]].labels[1])
+            ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.4)
-        if k == 0:  # the colours and dashes are the paths panel's, whose legend says them
-            panel_title(ax, "coordinates over time")
-        if k == n_coord - 1:
-            ax.set_xlabel("t [s]")
-    return save_figure(fig, path, title(result, "end-effector tracking"), dpi)
+        # an end effector's own panel is titled with its name; the axes say the plane
+        panel_title(ax, "paths" if len(groups) == 1 else ees[members[0]], fontsize="small")
+        _legend(ax, runs, members)
+    _coordinates_and_error(fig, time_cells, runs, ees, pos, coords)
+    return save_figure(fig, path, options.title(first, "end-effector tracking"), options.dpi)
 
 
-def torques(result: Result, path: str | Path, dpi: float = DPI) -> Path:
-    """Plot the joint torques over time, one subplot per arm (from the kinematic tree).
+def _legend(ax: Any, runs: Sequence[Run], members: list[int]) -> None:
+    """A path panel's legend, its entries unrepeated (an overlay names each run once)."""
+    handles, labels = ax.get_legend_handles_labels()
+    seen: dict[str, Any] = {}
+    for h, label in zip(handles, labels, strict=True):
+        if label not in seen and not label.startswith("_"):
+            seen[label] = h
+    if len(runs) > 1 or len(members) == 1:  # the panel's title or colours name the arm
+        seen = {k.rsplit(" ", 1)[-1] if k.endswith((" desired", " actual")) else k: v
+                for k, v in seen.items()}  # fmt: skip
+    ax.legend(list(seen.values()), list(seen), fontsize="small", loc="best")
+
+
+def _coordinates_and_error(
+    fig: Any, cells: list[Any], runs: Sequence[Run], ees: list[str], pos: list[slice],
+    n_coord: int,
+) -> None:  # fmt: skip
+    """``n_coord`` coordinates over time, then the error on a log axis, in ``cells``."""
+    first = runs[0].result
+    axes: list[Any] = []
+    for cell in cells:
+        ax = fig.add_subplot(cell, sharex=axes[0] if axes else None)
+        axes.append(ax)
+        ax.grid(True, alpha=0.4)
+    for i, ee in enumerate(ees[: first.n_ee]):
+        for c in range(n_coord):
+            col = pos[i].start + c
+            desired = arm_color(i) if len(runs) == 1 else "0.35"
+            axes[c].plot(*envelope(first.t, first.x_des[:, col]), "--", color=desired)
+            for k, run in enumerate(runs):
+                axes[c].plot(*envelope(run.result.t, run.result.x[:, col]), "-",
+                             color=_colors(runs, i)[k], alpha=0.85)  # fmt: skip
+        for k, run in enumerate(runs):
+            e = np.maximum(run.result.error_norms()[:, i], LOG_FLOOR)
+            style = "-" if len(runs) == 1 else ("-", "--", ":", "-.")[i % 4]
+            label = ee if len(runs) == 1 else f"{run.label}, {ee}"
+            axes[-1].semilogy(*envelope(run.result.t, e), style, color=_colors(runs, i)[k],
+                              label=label)  # fmt: skip
+    for c in range(n_coord):
+        axes[c].set_ylabel(f"{_AXES[c]} [m]")
+        axes[c].tick_params(labelbottom=False)
+    if n_coord:
+        panel_title(axes[0], "coordinates over time")
+    else:
+        panel_title(axes[0], "tracking error")
+    mark_transient(axes[-1], first)
+    axes[-1].set_ylabel("||e|| [m]")
+    axes[-1].set_xlabel("t [s]")
+    axes[-1].grid(True, which="both", alpha=0.4)
+    axes[-1].legend(fontsize="small", ncol=2 if n_coord else 1, loc="best")
+
+
+@figure
+def torques(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Path:
+    """The joint torques over time, one panel per arm, scaled to the part after the start.
+
+    The start (a 5 cm offset's first push, say) can be a hundred times the steady
+    torque; the main axes show the steady part and an inset the start at full scale.
 
     Args:
-        result: The run.
+        runs: The runs (one, or an overlay: then a panel per joint).
         path: File to write (``.png``, ``.pdf`` or ``.svg``).
-        dpi: Resolution of a PNG [dots per inch].
+        options: How to draw.
 
     Returns:
         The path written.
     """
-    return motion.per_arm(result, result.tau, "tau [N m]", "joint torques", path, dpi)
+    return motion.per_arm(runs, "tau", "tau [N m]", "joint torques", path, options, steady=True)
 
 
-def errors(result: Result, path: str | Path, dpi: float = DPI) -> Path:
-    """Plot the tracking error norm ``||z_1||`` per arm over time on a log axis.
+@figure
+def errors(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Path:
+    """The tracking error norm ``||z_1||`` per arm over time, on a log axis.
+
+    One run: one panel, a colour per arm. An overlay (``dffsm compare``'s figure):
+    a panel per arm, a colour per run.
 
     Args:
-        result: The run.
+        runs: The runs.
         path: File to write (``.png``, ``.pdf`` or ``.svg``).
-        dpi: Resolution of a PNG [dots per inch].
+        options: How to draw.
 
     Returns:
         The path written.
     """
-    e = np.maximum(result.error_norms(), LOG_FLOOR)
-    fig = new_figure(figsize=(9, 4))
-    ax = fig.subplots()
-    for i, name in enumerate(names(result)[: e.shape[1]]):
-        ax.semilogy(*envelope(result.t, e[:, i]), color=f"C{i}", label=name)
-    mark_transient(ax, result)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("||z_1|| [m]")
-    ax.grid(True, which="both", alpha=0.4)
-    ax.legend(fontsize="small")
-    panel_title(ax, title(result, "tracking error"))
-    return save_figure(fig, path, dpi=dpi)
+    first = runs[0].result
+    ees = names(first)
+    panels = 1 if len(runs) == 1 else first.n_ee
+    fig = new_figure(figsize=options.figsize(9, 3.0 * panels + 1.0))
+    axes = np.atleast_1d(fig.subplots(panels, 1, sharex=True))
+    for k, run in enumerate(runs):
+        e = np.maximum(run.result.error_norms(), LOG_FLOOR)
+        for i in range(e.shape[1]):
+            ax = axes[0 if panels == 1 else i]
+            label = ees[i] if len(runs) == 1 else run.label
+            ax.semilogy(*envelope(run.result.t, e[:, i]), color=_colors(runs, i)[k], label=label)
+    for i, ax in enumerate(axes):
+        mark_transient(ax, first)
+        ax.set_ylabel("||z_1|| [m]")
+        ax.grid(True, which="both", alpha=0.4)
+        ax.legend(fontsize="small")
+        if panels > 1:
+            panel_title(ax, f"arm {ees[i] if i < len(ees) else i}")
+    axes[-1].set_xlabel("t [s]")
+    return save_figure(fig, path, options.title(first, "tracking error"), options.dpi)
 
 
-def observer(result: Result, path: str | Path, dpi: float = DPI) -> Path:
-    """Plot the disturbance against its observer estimate, one panel per arm.
+#: An arm of more joints than this has its disturbance drawn a panel per joint.
+_JOINTS_IN_ONE_PANEL = 4
 
-    In an arm's panel each joint has a colour: the disturbance solid, its
-    estimate dashed. A last panel has the estimation error norm
-    ``||delta - delta_hat||``.
+
+@figure
+def observer(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Path:
+    """The disturbance (solid) against its observer estimate (dashed), and the error norm.
+
+    Up to four joints an arm, one panel per arm with a colour per joint; more, or
+    an overlay, a panel per joint. A last panel has ``||delta - delta_hat||``.
 
     Args:
-        result: The run.
+        runs: The runs.
         path: File to write (``.png``, ``.pdf`` or ``.svg``).
-        dpi: Resolution of a PNG [dots per inch].
+        options: How to draw.
 
     Returns:
         The path written.
     """
-    joints = joint_names(result)
-    groups = joint_groups(result)
-    fig = new_figure(figsize=(9, 2.6 * (len(groups) + 1) + 0.4))
-    axes = np.atleast_1d(fig.subplots(len(groups) + 1, 1, sharex=True))
-    t = result.t
-    for i, (ax, group) in enumerate(zip(axes, groups, strict=False)):
+    first = runs[0].result
+    joints, groups = joint_names(first), joint_groups(first)
+    widest = max((len(g) for g in groups), default=0)
+    single = len(runs) == 1 and widest <= _JOINTS_IN_ONE_PANEL
+    rows = 1 if single else widest
+    cols = len(groups) if not single else 1
+    height = 2.6 * (len(groups) + 1) if single else 1.5 * (rows + 1) + 0.6
+    fig = new_figure(figsize=options.figsize(9 if single else 4.5 * cols, height))
+    gs = fig.add_gridspec((len(groups) if single else rows) + 1, cols)
+    t = first.t
+    ax_norm = fig.add_subplot(gs[-1, :])
+    for g, group in enumerate(groups):
         for c, j in enumerate(group):
-            color = f"C{c}"
-            ax.plot(*envelope(t, result.delta[:, j]), "-", color=color, label=joints[j])
-            ax.plot(*envelope(t, result.delta_hat[:, j]), "--", color=color)
-        panel_title(ax, f"{group_label(result, i)}: delta (solid), delta_hat (dashed)")
-        ax.set_ylabel("[N m]")
-        ax.grid(True, alpha=0.4)
-        if len(group):
-            ax.legend(fontsize="small", loc="upper right")
-    ax_norm = axes[-1]
-    dd = np.linalg.norm(result.delta - result.delta_hat, axis=1)
-    ax_norm.plot(*envelope(t, dd), color="k")
-    mark_transient(ax_norm, result)
+            r = g if single else c
+            ax = fig.add_subplot(gs[r, 0 if single else g], sharex=ax_norm)
+            for k, run in enumerate(runs):
+                color = joint_color(c) if len(runs) == 1 else run_color(k)
+                label = joints[j] if len(runs) == 1 else run.label
+                res = run.result
+                ax.plot(*envelope(res.t, res.delta[:, j]), "-", color=color, label=label)
+                ax.plot(*envelope(res.t, res.delta_hat[:, j]), "--", color=color)
+            if single and c == len(group) - 1:
+                panel_title(ax, f"{group_label(first, g)}: delta (solid), delta_hat (dashed)")
+                ax.legend(fontsize="small", loc="upper right", ncol=2)
+            elif not single:
+                panel_title(ax, joints[j], fontsize="small")
+                if c == 0 and g == 0 and len(runs) > 1:
+                    ax.legend(fontsize="small", loc="upper right")
+            ax.set_ylabel("[N m]")
+            ax.grid(True, alpha=0.4)
+            ax.tick_params(labelbottom=False)
+    for k, run in enumerate(runs):
+        dd = np.linalg.norm(run.result.delta - run.result.delta_hat, axis=1)
+        ax_norm.plot(*envelope(run.result.t, dd), color="k" if len(runs) == 1 else run_color(k))
+    mark_transient(ax_norm, first)
+    if len(t):
+        ax_norm.set_xlim(t[0], t[-1])
     ax_norm.set_xlabel("t [s]")
     ax_norm.set_ylabel("||delta - delta_hat|| [N m]", fontsize="small")
     ax_norm.grid(True, alpha=0.4)
-    return save_figure(fig, path, title(result, "disturbance observer"), dpi)
+    title = "disturbance observer" if single else "disturbance (solid) and estimate (dashed)"
+    return save_figure(fig, path, options.title(first, title), options.dpi)
 
 
 def has_observer(result: Result) -> bool:
@@ -202,8 +363,8 @@ def has_observer(result: Result) -> bool:
     return "delta_hat" in result.outputs
 
 
-def figures(result: Result) -> list[FigureEntry]:
-    """The figures :func:`save_all` draws for a result: the registered ones that apply.
+def figures(result: Result | Sequence[Run]) -> list[FigureEntry]:
+    """The figures :func:`save_all` draws for a result or an overlay: the ones that apply.
 
     The figures are :data:`dffsm.registry.FIGURES`, in registry order; each
     one's ``applies`` test (none: every result) says whether the result has
@@ -211,22 +372,25 @@ def figures(result: Result) -> list[FigureEntry]:
     ``joints`` one angle column per arm joint,
     :func:`~dffsm.playback.motion.has_joint_angles`; ``jhat_error`` an
     estimated ``theta_k`` and a named robot,
-    :func:`~dffsm.playback.motion.has_jhat_error`).
+    :func:`~dffsm.playback.motion.has_jhat_error`). An overlay has the figures
+    that apply to every run in it.
 
     Args:
-        result: The run.
+        result: The run, or the runs of an overlay.
 
     Returns:
         Their registry entries, in drawing order.
     """
-    return [entry for entry in map(_as_figure, FIGURES.values()) if entry.applies_to(result)]
+    results = [result] if isinstance(result, Result) else [r.result for r in result]
+    entries = map(_as_figure, FIGURES.values())
+    return [e for e in entries if all(e.applies_to(r) for r in results)]
 
 
-def figure_names(result: Result) -> list[str]:
-    """The names (file stems) of the figures :func:`save_all` draws for a result.
+def figure_names(result: Result | Sequence[Run]) -> list[str]:
+    """The names (file stems) of the figures :func:`save_all` draws for a result (or runs).
 
     Args:
-        result: The run.
+        result: The run, or the runs of an overlay.
 
     Returns:
         The names of :func:`figures`, in drawing order.
@@ -236,23 +400,23 @@ def figure_names(result: Result) -> list[str]:
 
 def draw(
     figure: str | FigureEntry,
-    result: Result,
+    runs: Result | Sequence[Run],
     folder: str | Path,
     fmt: str = "png",
-    dpi: float = DPI,
+    options: FigureOptions | None = None,
 ) -> Path:
-    """Draw one registered figure of a result into ``folder``, as ``<name>.<fmt>``.
+    """Draw one registered figure of a result (or an overlay) into ``folder``, as ``<name>.<fmt>``.
 
-    The entry names its function, ``draw(result, path, dpi) -> Path``; it is
-    imported now. The figure is drawn whether or not it applies to the result
-    (:func:`figures` says which do).
+    The entry names its function, ``draw(runs, path, options) -> Path``; it is
+    imported now, and called in the style's settings. The figure is drawn whether or
+    not it applies (:func:`figures` says which do).
 
     Args:
         figure: The figure's entry, or its name in :data:`dffsm.registry.FIGURES`.
-        result: The run.
+        runs: The result, or the runs of an overlay (:func:`~dffsm.playback.options.make_runs`).
         folder: Output folder (created if missing).
         fmt: ``"png"``, ``"pdf"`` or ``"svg"``.
-        dpi: Resolution of a PNG [dots per inch].
+        options: How to draw (default: :class:`~dffsm.playback.options.FigureOptions`'s).
 
     Returns:
         The path written.
@@ -262,8 +426,11 @@ def draw(
             supported format.
     """
     entry = _entry(figure)
+    options = options or FigureOptions()
     path = make_folder(folder) / f"{entry.name}.{check_format(fmt)}"
-    written = entry.load()(result, path, dpi)
+    chosen = make_runs(runs, window=options.window) if isinstance(runs, Result) else list(runs)
+    with styled(options):
+        written = entry.load()(chosen, path, options)
     return path if written is None else Path(written)
 
 
@@ -284,68 +451,40 @@ def _as_figure(entry: Entry) -> FigureEntry:
 
 
 def save_all(
-    result: Result,
+    results: Result | Sequence[Result],
     folder: str | Path,
     fmt: str = "png",
-    dpi: float = DPI,
+    options: FigureOptions | None = None,
     only: Sequence[str] | None = None,
+    labels: Sequence[str] | None = None,
 ) -> list[Path]:
     """Write every figure of :func:`figure_names` into ``folder``, as ``<name>.<fmt>``.
 
+    Several results are overlaid on each figure (same robot layout), with
+    ``labels`` in the legends.
+
     Args:
-        result: The run.
+        results: The run, or several runs of one robot.
         folder: Output folder (created if missing).
         fmt: ``"png"``, ``"pdf"`` or ``"svg"``.
-        dpi: Resolution of PNGs [dots per inch].
+        options: How to draw (style, size, resolution, plane, time window).
         only: Draw just these of the figures (default: all).
+        labels: One legend label per result (default: their controllers).
 
     Returns:
         The files written, in that order.
 
     Raises:
         InvalidOptionError: If ``fmt`` is not a supported format.
+        OverlayError: If the results cannot share figures, or the window holds
+            no sample of one.
     """
     fmt = check_format(fmt)
+    options = options or FigureOptions()
+    runs = make_runs(results, labels, options.window)
     folder = make_folder(folder)
-    chosen = [e for e in figures(result) if only is None or e.name in only]
-    return [draw(entry, result, folder, fmt, dpi) for entry in chosen]
-
-
-def compare_errors(results: Mapping[str, Result], path: str | Path, dpi: float = DPI) -> Path:
-    """Overlay the tracking error curves of several controllers on one scenario.
-
-    Args:
-        results: Controller label -> its run (all with the same end effectors).
-        path: File to write (``.png``, ``.pdf`` or ``.svg``).
-        dpi: Resolution of a PNG [dots per inch].
-
-    Returns:
-        The path written.
-
-    Raises:
-        DffsmError: If ``results`` is empty.
-    """
-    if not results:
-        raise DffsmError("compare_errors needs at least one result")
-    first = next(iter(results.values()))
-    ees = names(first)
-    n_ee = first.n_ee
-    fig = new_figure(figsize=(9, 3.0 * n_ee + 0.4))
-    axes = fig.subplots(n_ee, 1, sharex=True)
-    axes = np.atleast_1d(axes)
-    for k, (label, res) in enumerate(results.items()):
-        e = np.maximum(res.error_norms(), LOG_FLOOR)
-        for i, ax in enumerate(axes):
-            if i < e.shape[1]:
-                ax.semilogy(*envelope(res.t, e[:, i]), color=f"C{k}", label=label)
-    for i, ax in enumerate(axes):
-        mark_transient(ax, first)
-        ax.set_ylabel("||z_1|| [m]")
-        panel_title(ax, f"arm {ees[i] if i < len(ees) else i}")
-        ax.grid(True, which="both", alpha=0.4)
-        ax.legend(fontsize="small")
-    axes[-1].set_xlabel("t [s]")
-    return save_figure(fig, path, "tracking error by controller", dpi)
+    chosen = [e for e in figures(runs) if only is None or e.name in only]
+    return [draw(entry, runs, folder, fmt, options) for entry in chosen]
 
 
 def comparison_table(results: Mapping[str, Result]) -> tuple[str, str]:

@@ -38,6 +38,7 @@ import numpy as np
 from ..exceptions import DffsmError
 from ..registry import FIGURES, FigureEntry
 from ..results import SCHEMA, Result
+from .options import FigureOptions
 
 __all__ = ["SHARED_BYTES", "FigureWorkers", "by_cost", "next_figure"]
 
@@ -202,12 +203,12 @@ def _serve(conn: Any, shared: Any) -> None:
                 except Exception as exc:  # any: each figure then reports it
                     result, unreadable = None, f"{type(exc).__name__}: {exc}"
                 continue
-            _, entry, folder, fmt, dpi = job
+            _, entry, folder, fmt, options = job
             start = time.perf_counter()
             try:
                 if result is None:
                     raise DffsmError(f"no result to draw: {unreadable}")
-                written = draw(entry, result, folder, fmt, dpi)
+                written = draw(entry, result, folder, fmt, options)
             except Exception as exc:  # any: the parent reports it (a dead child says nothing)
                 reply = ("error", f"{entry.name}: {type(exc).__name__}: {exc}", 0.0)
             else:
@@ -358,7 +359,7 @@ class FigureWorkers:
         self._kept: str | None = None
         self._busy: dict[int, str] = {}
         self._order: list[str] = []
-        self._job: tuple[Path, str, float] = (Path(), "png", 0.0)
+        self._job: tuple[Path, str, FigureOptions] = (Path(), "png", FigureOptions())
         self._result: Result | None = None
         self._spent = [0.0] * len(self._conns)
         self._submitted = 0.0
@@ -379,7 +380,12 @@ class FigureWorkers:
         self._send(self._prepared, ("prepare", dict(scenario)))
 
     def submit(
-        self, result: Result, folder: str | Path, fmt: str, dpi: float, save: Callable[[], T]
+        self,
+        result: Result,
+        folder: str | Path,
+        fmt: str,
+        options: FigureOptions,
+        save: Callable[[], T],
     ) -> T:
         """Hand the children a result to draw into ``folder``, and save it meanwhile.
 
@@ -391,7 +397,7 @@ class FigureWorkers:
             result: The run.
             folder: Where the figures go (created if missing).
             fmt: ``"png"``, ``"pdf"`` or ``"svg"``.
-            dpi: Resolution of PNGs [dots per inch].
+            options: How to draw (style, size, resolution, plane).
             save: Writes ``result.npz`` into ``folder`` (:meth:`~dffsm.results.Result.save`).
 
         Returns:
@@ -413,7 +419,7 @@ class FigureWorkers:
         self._order = list(self._figures)
         self._queue = by_cost(chosen)
         self._kept = self._queue[0] if self._queue else None
-        self._job = (folder, fmt, dpi)
+        self._job = (folder, fmt, options)
         self._result = result
         self._spent = [0.0] * len(self._conns)
         self._submitted = time.time()
@@ -484,8 +490,8 @@ class FigureWorkers:
         stem = next_figure(self._queue, self._kept, k == self._prepared, alive)
         if stem is None or k not in self._alive:
             return
-        folder, fmt, dpi = self._job
-        if self._send(k, ("draw", self._figures[stem], folder, fmt, dpi)):
+        folder, fmt, options = self._job
+        if self._send(k, ("draw", self._figures[stem], folder, fmt, options)):
             self._queue.remove(stem)
             self._busy[k] = stem
 
@@ -495,13 +501,13 @@ class FigureWorkers:
 
         left, self._queue = self._queue, []
         result, self._result = self._result, None
-        folder, fmt, dpi = self._job
+        folder, fmt, options = self._job
         written: list[Path] = []
         if result is None:
             return written
         for stem in left:
             try:
-                written.append(draw(self._figures[stem], result, folder, fmt, dpi))
+                written.append(draw(self._figures[stem], result, folder, fmt, options))
             except Exception as exc:  # any: reported as a child's failure would be
                 problems.append(f"{stem}: {type(exc).__name__}: {exc}")
         return written

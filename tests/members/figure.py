@@ -7,14 +7,16 @@ from typing import Any
 
 import numpy as np
 
-from dffsm.playback.figkit import new_figure, save_figure, title
+from dffsm.playback.figkit import new_figure, save_figure
 
 
-def joint_speed(result: Any, path: str | Path, dpi: float = 120) -> Path:
-    fig = new_figure(figsize=(6, 3))
+def joint_speed(runs: Any, path: str | Path, options: Any) -> Path:
+    fig = new_figure(figsize=options.figsize(6, 3))
     ax = fig.add_subplot(1, 1, 1)
-    nb = result.v.shape[1] - result.tau.shape[1]
-    ax.plot(result.t, np.linalg.norm(result.v[:, nb:], axis=1))
+    for run in runs:
+        result = run.result
+        nb = result.v.shape[1] - result.tau.shape[1]
+        ax.plot(result.t, np.linalg.norm(result.v[:, nb:], axis=1), label=run.label)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("||dq|| [rad/s]")
-    return save_figure(fig, path, title(result, "joint speed"), dpi)
+    return save_figure(fig, path, options.title(runs[0].result, "joint speed"), options.dpi)

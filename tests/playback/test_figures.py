@@ -20,9 +20,12 @@ from dffsm import registry  # noqa: E402
 from dffsm.cli import main  # noqa: E402
 from dffsm.exceptions import InvalidOptionError, InvalidParameterError  # noqa: E402
 from dffsm.playback import figkit, motion, plots, worker  # noqa: E402
+from dffsm.playback.options import FigureOptions  # noqa: E402
 from dffsm.results import load_result  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
+#: Small PNGs, for the tests that only count and name the files.
+LOW = FigureOptions(dpi=60)
 
 
 def _captured(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
@@ -43,7 +46,7 @@ def test_torques_are_grouped_per_arm_from_the_info(monkeypatch: pytest.MonkeyPat
     res.info["arm_joints"] = [[0, 1, 2, 3], [4, 5]]
     figures = _captured(monkeypatch)
     plots.torques(res, "unused.png")
-    axes = figures[0].axes
+    axes = [ax for ax in figures[0].axes if not ax.get_title().startswith("start")]
     assert [ax.get_title() for ax in axes] == ["arm a_ee", "arm b_ee"]
     assert [ax.get_legend_handles_labels()[1] for ax in axes] == [
         ["a1", "a2", "a3", "a4"],
@@ -72,7 +75,7 @@ def test_bad_format_and_dpi_are_refused(tmp_path: Path) -> None:
         plots.errors(synthetic_result(), tmp_path / "e.jpg")
     assert info.value.value == ".jpg"
     with pytest.raises(InvalidParameterError, match="dpi"):
-        plots.errors(synthetic_result(), tmp_path / "e.png", dpi=0)
+        plots.errors(synthetic_result(), tmp_path / "e.png", FigureOptions(dpi=0))
     with pytest.raises(InvalidOptionError):
         plots.save_all(synthetic_result(), tmp_path, fmt="gif")
     assert not list(tmp_path.iterdir())
@@ -81,8 +84,8 @@ def test_bad_format_and_dpi_are_refused(tmp_path: Path) -> None:
 def test_dpi_sets_the_pixels(tmp_path: Path) -> None:
     from matplotlib.image import imread
 
-    low = imread(plots.errors(synthetic_result(), tmp_path / "low.png", dpi=50))
-    high = imread(plots.errors(synthetic_result(), tmp_path / "high.png", dpi=100))
+    low = imread(plots.errors(synthetic_result(), tmp_path / "low.png", FigureOptions(dpi=50)))
+    high = imread(plots.errors(synthetic_result(), tmp_path / "high.png", FigureOptions(dpi=100)))
     assert high.shape[1] == pytest.approx(2 * low.shape[1], abs=2)
 
 
@@ -110,7 +113,9 @@ def test_motion_figures_of_a_free_flyer(tmp_path: Path, monkeypatch: pytest.Monk
     q = np.zeros((N, 7 + 6))
     q[:, 2] = 0.5
     q[:, 5], q[:, 6] = np.sin(yaw / 2), np.cos(yaw / 2)  # a turn about z
-    res.q, res.v, res.momentum = q, np.zeros((N, 12)), np.zeros((N, 6))
+    start = np.array([0.5, -1.0, 0.0, 0.0, 0.2, 3.0])
+    drift = np.outer(res.t, [0, 0, 0, 0, 0, 1e-15])  # round-off
+    res.q, res.v, res.momentum = q, np.zeros((N, 12)), start + drift
     figures = _captured(monkeypatch)
     motion.base_pose(res, "unused.png")
     position, orientation = figures[0].axes
@@ -118,10 +123,16 @@ def test_motion_figures_of_a_free_flyer(tmp_path: Path, monkeypatch: pytest.Monk
     yaw_line = orientation.get_lines()[2]
     assert np.allclose(yaw_line.get_ydata(), np.interp(yaw_line.get_xdata(), res.t, yaw))
     motion.momentum(res, "unused.png")
+    linear, angular = figures[1].axes
     assert [ax.get_legend_handles_labels()[1] for ax in figures[1].axes] == [
-        ["p_x", "p_y", "p_z"],
-        ["L_x", "L_y", "L_z"],
+        ["p_x (start 0.5)", "p_y (start -1)", "p_z (start 0)"],
+        ["L_x (start 0)", "L_y (start 0.2)", "L_z (start 3)"],
     ]
+    # the change from the start is drawn, on an axis no smaller than the floor: a
+    # conserved momentum is a flat line, not round-off blown up to fill the panel
+    l_z = angular.get_lines()[2]
+    assert np.allclose(l_z.get_ydata(), np.interp(l_z.get_xdata(), res.t, drift[:, 5]))
+    assert angular.get_ylim() == pytest.approx((-motion.MOMENTUM_FLOOR, motion.MOMENTUM_FLOOR))
     monkeypatch.undo()
     for path in plots.save_all(res, tmp_path):
         assert_image(path)
@@ -201,6 +212,37 @@ def test_plot_redraws_a_saved_result(
     assert "result.npz is missing" in capsys.readouterr().err
 
 
+def test_plot_overlays_saved_results_in_a_window_and_a_style(
+    short_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "both"
+    argv = ["plot", str(short_run), str(short_run), "--labels", "first,second", "--window",
+            "0.01:", "--style", "paper", "--format", "pdf", "--only", "errors,tracking",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    written = sorted(p.name for p in out.iterdir())
+    assert written == ["errors.pdf", "tracking.pdf"]
+    data = (out / "errors.pdf").read_bytes()
+    assert b"/FontFile2" in data and b"Type3" not in data  # TrueType fonts, embedded
+    bad = {
+        ("--window", "0.04:0.01"): "window=(0.04, 0.01)",
+        ("--window", "soon"): "give two numbers as START:END",
+        ("--window", "5:9"): "holds no sample",
+        ("--labels", "one"): "1 labels for 2 results",
+        ("--size", "0,2"): "size=(0.0, 2.0)",
+        ("--plane", "3d"): "planar task's",
+    }
+    for (option, value), words in bad.items():
+        argv = ["plot", str(short_run), str(short_run), "--out", str(tmp_path / "bad"),
+                option, value]  # fmt: skip
+        assert main(argv) == 2, option
+        err = capsys.readouterr().err
+        assert words in err and err.count("\n") == 1, (option, err)
+    assert main(["plot", str(short_run), str(short_run)]) == 2
+    assert "needs --out" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())
+
+
 STEMS = [*FIGURES, "jhat_error"]
 
 
@@ -247,16 +289,16 @@ def test_the_children_get_the_result_whole(
         return res.save(folder)
 
     with worker.FigureWorkers(2) as workers:
-        assert [p.name for p in workers.submit(res, folder, "png", 60, save)] == [
+        assert [p.name for p in workers.submit(res, folder, "png", LOW, save)] == [
             "result.npz",
             "summary.json",
         ]
         with pytest.raises(dffsm.DffsmError, match="wait"):
-            workers.submit(res, folder, "png", 60, save)
+            workers.submit(res, folder, "png", LOW, save)
         written = workers.wait()
     assert seen == [False] and [p.stem for p in written] == plots.figure_names(res)
     # the same bytes as drawn here: nothing was lost or reordered on the way
-    for p in plots.save_all(res, tmp_path / "here", dpi=60):
+    for p in plots.save_all(res, tmp_path / "here", options=LOW):
         assert (folder / p.name).read_bytes() == p.read_bytes(), p.name
 
 
@@ -271,7 +313,7 @@ def test_a_figure_process_that_dies_is_named_and_the_rest_are_drawn(
     monkeypatch.setattr(plots, "errors", die)  # the children are forked with it
     res = synthetic_result()
     with worker.FigureWorkers(2) as workers:
-        workers.submit(res, tmp_path, "png", 60, lambda: [])
+        workers.submit(res, tmp_path, "png", LOW, lambda: [])
         with pytest.raises(dffsm.DffsmError, match="errors: its figure process died"):
             workers.wait()
     drawn = sorted(p.stem for p in tmp_path.glob("*.png"))
@@ -282,11 +324,11 @@ def test_a_failing_figure_process_is_a_clean_error(tmp_path: Path) -> None:
     res = synthetic_result()
     res.info["arm_joints"] = "not a list"  # harmless: ignored
     with worker.FigureWorkers(2) as workers:
-        workers.submit(res, tmp_path / "ok", "png", 60, lambda: res.save(tmp_path / "ok"))
+        workers.submit(res, tmp_path / "ok", "png", LOW, lambda: res.save(tmp_path / "ok"))
         assert [p.stem for p in workers.wait()] == plots.figure_names(res)
         res.info["scenario"] = {"robot": {"path": "no/such.urdf"}}
         res.info["outputs"] = ["theta_hat"]
-        workers.submit(res, tmp_path / "bad", "png", 60, lambda: res.save(tmp_path / "bad"))
+        workers.submit(res, tmp_path / "bad", "png", LOW, lambda: res.save(tmp_path / "bad"))
         with pytest.raises(dffsm.DffsmError, match="no/such.urdf"):
             workers.wait()
 
@@ -306,7 +348,7 @@ def test_a_child_that_dies_with_its_jobs_unread_is_named(
     res = synthetic_result()
     with worker.FigureWorkers(2) as workers:
         workers.prepare({"robot": {"path": "paper"}})
-        workers.submit(res, tmp_path, "png", 60, lambda: [])
+        workers.submit(res, tmp_path, "png", LOW, lambda: [])
         with pytest.raises(dffsm.DffsmError, match="tracking: its figure process died"):
             workers.wait()
     drawn = sorted(p.stem for p in tmp_path.glob("*.png"))
@@ -323,7 +365,7 @@ def test_figures_no_child_is_left_for_are_drawn_here(
     with worker.FigureWorkers(2) as workers:
         workers._processes[0].join(timeout=30)
         assert workers._processes[0].exitcode == 5
-        workers.submit(res, tmp_path, "png", 60, lambda: [])
+        workers.submit(res, tmp_path, "png", LOW, lambda: [])
         written = workers.wait()
     assert [p.stem for p in written] == plots.figure_names(res)
     assert all(p.stat().st_size > 0 for p in written)
@@ -379,11 +421,20 @@ def _drawn_texts(fig: Any, renderer: Any) -> list[tuple[int, str, Any]]:
     return out
 
 
-@pytest.mark.parametrize("case", list(LAYOUTS))
+#: The looks the layouts are checked in: every layout on screen, and the paper styles and
+#: an overlay (its panels per joint) on the plainest and the most crowded layout.
+LOOKS = [(case, "screen") for case in LAYOUTS] + [
+    ("as made", "paper"), ("as made", "paper-wide"), ("7 joints, long names", "paper"),
+    ("as made", "overlay"), ("7 joints, long names", "overlay"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("case", "look"), LOOKS)
 def test_no_label_runs_into_another_panel_or_off_the_figure(
-    case: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    case: str, look: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The fixed margins widen for long tick labels and offset texts (what tight_layout did)."""
+    """The fixed margins widen for long tick labels and offset texts (what tight_layout did),
+    and shrink with a paper style's fonts without labels running into each other."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -396,13 +447,19 @@ def test_no_label_runs_into_another_panel_or_off_the_figure(
 
     monkeypatch.setattr(Figure, "savefig", keep)
     res = LAYOUTS[case](synthetic_result(ee_dim=3, n=14))
-    plots.save_all(res, tmp_path, dpi=60)
+    results = [res]
+    if look == "overlay":
+        other = LAYOUTS[case](synthetic_result(ee_dim=3, n=14, rate=0.5, seed=1))
+        results.append(other)
+    style = "screen" if look == "overlay" else look
+    plots.save_all(results, tmp_path, options=FigureOptions(style=style, dpi=60))
     assert len(figures) == len(plots.figure_names(res))
     problems = []
     for fig in figures:
         FigureCanvasAgg(fig).draw()
         renderer, frame = fig.canvas.get_renderer(), fig.bbox
-        name = fig.get_suptitle() or fig.axes[0].get_title()
+        name = fig.get_suptitle() or next((a.get_title() for a in fig.axes if a.get_title()), "")
+        name = f"{name} ({fig.axes[0].get_ylabel()})"
         texts = _drawn_texts(fig, renderer)
         for i, text, bb in texts:
             if bb.x0 < frame.x0 or bb.x1 > frame.x1 or bb.y0 < frame.y0 or bb.y1 > frame.y1:
@@ -525,7 +582,7 @@ def test_the_figure_processes_draw_a_figure_registered_after_they_started(
     with worker.FigureWorkers(2) as workers:
         # the costliest: kept for the child that prepared, whatever its name
         with _demo_registered(cost=5.0):
-            workers.submit(res, tmp_path, "png", 60, lambda: [])
+            workers.submit(res, tmp_path, "png", LOW, lambda: [])
             written = workers.wait()
     assert [p.stem for p in written] == [*FIGURES, DEMO]
     assert_image(tmp_path / "demo.png")

@@ -14,7 +14,9 @@ pytest.importorskip("matplotlib")
 from plot_helpers import EES, FIGURES, assert_image, synthetic_result  # noqa: E402
 
 from dffsm.exceptions import InvalidOptionError  # noqa: E402
-from dffsm.playback import plots  # noqa: E402
+from dffsm.playback import motion, plots  # noqa: E402
+from dffsm.playback.errors import OverlayError  # noqa: E402
+from dffsm.playback.options import FigureOptions, make_runs, run_color  # noqa: E402
 from dffsm.results import Result  # noqa: E402
 
 
@@ -42,7 +44,8 @@ def test_the_figures_of_a_result_with_and_without_an_observer(tmp_path: Path) ->
     assert [p.stem for p in paths] == plots.figure_names(without)
     assert not (tmp_path / "observer.png").exists()
     # asked for by name, a figure that does not apply is drawn anyway; an unknown one is not
-    assert_image(plots.draw("observer", without, tmp_path / "named", dpi=60))
+    low = FigureOptions(dpi=60)
+    assert_image(plots.draw("observer", without, tmp_path / "named", options=low))
     with pytest.raises(InvalidOptionError, match="'tracking'"):
         plots.draw("nonsense", with_observer, tmp_path)
 
@@ -66,12 +69,56 @@ def test_zero_error_is_plotted_on_log_axis(tmp_path: Path) -> None:
     assert_image(plots.errors(res, tmp_path / "e.png"))
 
 
-def test_compare_errors(tmp_path: Path) -> None:
-    results = {
-        "adsc-smdo": synthetic_result(rate=3.0),
-        "pd": synthetic_result(controller="pd", rate=0.5, seed=1),
-    }
-    assert_image(plots.compare_errors(results, tmp_path / "cmp.png"))
+def _kept(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, object]]:
+    """Keep every figure drawn (its file name and the figure) instead of writing it."""
+    kept: list[tuple[str, object]] = []
+
+    def keep(fig: object, path: object, title: object = None, dpi: object = None) -> Path:
+        kept.append((Path(str(path)).stem, fig))
+        return Path(str(path))
+
+    monkeypatch.setattr(plots, "save_figure", keep)
+    monkeypatch.setattr(motion, "save_figure", keep)
+    return kept
+
+
+@pytest.mark.parametrize("ee_dim", [2, 3])
+def test_an_overlay_of_two_runs_has_both_in_every_figure(tmp_path, monkeypatch, ee_dim):
+    """Each figure holds curves in both runs' colours, and the legends name both labels."""
+    first = synthetic_result(ee_dim=ee_dim, rate=3.0)
+    second = synthetic_result(ee_dim=ee_dim, controller="pd", rate=0.5, seed=1)
+    kept = _kept(monkeypatch)
+    plots.save_all([first, second], tmp_path, labels=["fast", "slow"])
+    assert [name for name, _ in kept] == FIGURES
+    for name, fig in kept:
+        colours = {line.get_color() for ax in fig.axes for line in ax.get_lines()}
+        assert {run_color(0), run_color(1)} <= colours, name
+        legend = " ".join(t.get_text() for ax in fig.axes if ax.get_legend()
+                          for t in ax.get_legend().get_texts())  # fmt: skip
+        assert "fast" in legend and "slow" in legend, (name, legend)
+
+
+def test_overlays_of_other_robots_labels_or_empty_windows_are_refused():
+    planar, spatial = synthetic_result(), synthetic_result(ee_dim=3)
+    with pytest.raises(OverlayError, match="another robot layout.*2 of 3 rows.*2 of 2 rows"):
+        make_runs([planar, spatial], ["p", "s"])
+    with pytest.raises(OverlayError, match="2 labels for 1 results"):
+        make_runs([planar], ["a", "b"])
+    with pytest.raises(OverlayError, match=r"window 7:9 s holds no sample of pd \(0 to 5 s\)"):
+        make_runs([synthetic_result(controller="pd")], window=(7.0, 9.0))
+    with pytest.raises(OverlayError, match="no result"):
+        make_runs([])
+
+
+def test_a_window_keeps_its_span_only(monkeypatch):
+    res = synthetic_result()
+    (run,) = make_runs(res, window=(1.0, 2.5))
+    assert run.result.t[0] >= 1.0 and run.result.t[-1] <= 2.5
+    np.testing.assert_array_equal(run.result.tau, res.tau[(res.t >= 1.0) & (res.t <= 2.5)])
+    kept = _kept(monkeypatch)
+    plots.errors(res, "unused.png", FigureOptions(window=(1.0, 2.5)))
+    (line,) = [ln for ln in kept[0][1].axes[0].get_lines() if ln.get_label() == "a_ee"]
+    assert min(line.get_xdata()) >= 1.0 and max(line.get_xdata()) <= 2.5
 
 
 def _rms_mm(res: Result, i: int, after: bool = False) -> float:
@@ -120,10 +167,3 @@ def test_comparison_table() -> None:
         assert float(cells["max_tau [N m]"]) == pytest.approx(np.abs(res.tau).max(), rel=1e-3)
         # the rows of the markdown carry the same cells
         assert any(line.startswith(f"| {row[0]} |") and cells["rtf"] in line for line in md_lines)
-
-
-def test_compare_errors_needs_results(tmp_path: Path) -> None:
-    from dffsm.exceptions import DffsmError
-
-    with pytest.raises(DffsmError):
-        plots.compare_errors({}, tmp_path / "x.png")

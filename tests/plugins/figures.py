@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from dffsm.playback.figkit import DPI, envelope, new_figure, panel_title, save_figure, title
+from dffsm.playback.figkit import envelope, new_figure, panel_title, save_figure
 
 #: ``(path, columns)`` of each figure drawn in this process.
 DRAWN: list[tuple[Path, int]] = []
@@ -24,9 +24,10 @@ def has_estimate(result: Any) -> bool:
     return "theta_hat" in result.outputs and result.theta_hat.shape[1] > 0
 
 
-def estimate(result: Any, path: str | Path, dpi: float = DPI) -> Path:
-    """Plot each kinematic parameter's estimate ``theta_hat`` over time."""
-    fig = new_figure(figsize=(9, 4))
+def estimate(runs: Any, path: str | Path, options: Any) -> Path:
+    """Plot each kinematic parameter's estimate ``theta_hat`` over time (the first run's)."""
+    result = runs[0].result
+    fig = new_figure(figsize=options.figsize(9, 4))
     ax = fig.subplots()
     for k in range(result.theta_hat.shape[1]):
         ax.plot(*envelope(result.t, result.theta_hat[:, k]), label=f"theta_{k}")
@@ -34,7 +35,7 @@ def estimate(result: Any, path: str | Path, dpi: float = DPI) -> Path:
     ax.set_ylabel("theta_hat [m]")
     ax.grid(True, alpha=0.4)
     ax.legend(fontsize="small")
-    panel_title(ax, title(result, "kinematic estimate"))
-    written = save_figure(fig, path, dpi=dpi)
+    panel_title(ax, "kinematic estimate")
+    written = save_figure(fig, path, dpi=options.dpi)
     DRAWN.append((written, int(np.shape(result.theta_hat)[1])))
     return written
