@@ -59,12 +59,14 @@ bench: $(STAMP)
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache site
 
-# The README's figures and comparison tables (60 s runs under three controllers), and the
-# momentum study (error against L_z, four controllers).
+# The README's figures (drawn in the paper-wide style) and comparison tables (60 s runs under
+# three controllers), and the momentum study (error against L_z, four controllers).
 figures: $(STAMP)
 	$(BIN)/dffsm compare sims/paper.toml --controllers adsc-smdo,adsc,ct-pd --out out/compare-paper --quiet
 	$(BIN)/dffsm compare sims/paper_tuned.toml --controllers adsc-smdo,adsc-smdo-fixed,adsc,ct-pd --out out/compare-tuned --quiet
 	$(BIN)/dffsm sweep sims/sweep_momentum.toml --out out/sweep-momentum --quiet
+	$(BIN)/dffsm plot out/compare-paper/adsc-smdo --only tracking --style paper-wide --dpi 150 --out out/readme
+	cp out/readme/tracking.png docs/assets/tracking.png
 
 # theta_hat and ||J_hat - J|| over the tuned run, with the adaptation and without (issue 14).
 adaptation: $(STAMP)
