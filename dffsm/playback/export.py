@@ -1,7 +1,8 @@
 """The offline HTML export: one self-contained file with meshcat's viewer and the scene.
 
 The scene's commands are packed into one binary stream (identical mesh files
-stored once), gzip-compressed and base64-embedded in the page; the page's
+stored once; :func:`to_html` simplifies the robot's meshes first and the
+animation keeps its key frames only), gzip-compressed and base64-embedded in the page; the page's
 boot script (``assets/boot_embedded.js``) decompresses and replays them.
 Nothing is fetched from the network.
 """
@@ -19,6 +20,7 @@ from ..files import make_folder, write_atomic
 from ..results import Result
 from .backend import packb
 from .frames import EXPORT_FPS
+from .meshes import MAX_FACES
 from .page import EMBEDDED_BOOT, render_page, viewer_js
 from .scene import Scene, build_scene
 
@@ -104,7 +106,9 @@ def to_html(
         RobotMismatchError: If the result is from another robot.
         InvalidParameterError: If ``fps`` or ``speed`` is out of range.
     """
-    scene = build_scene(result, fps=fps, speed=speed, loop=loop, robot=robot, title=title)
+    scene = build_scene(
+        result, fps=fps, speed=speed, loop=loop, robot=robot, title=title, mesh_faces=MAX_FACES
+    )
     text = scene_html(scene)
     path = Path(path)
     make_folder(path.parent)

@@ -204,11 +204,66 @@ def _split_pose(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return T[:, :3, 3].copy(), quat, scale
 
 
+#: A key frame is dropped when the animation's interpolation between its neighbours stays
+#: within this of it: position [m] and rotation [rad] (0.1 mm and 0.05 deg, below a pixel).
+KEYFRAME_TOLERANCE = (1e-4, math.radians(0.05))
+
+
+def keyframes(times: np.ndarray, values: np.ndarray, tolerance: float) -> np.ndarray:
+    """The frames to keep so that linear interpolation between them stays within ``tolerance``.
+
+    Douglas-Peucker in time: a segment whose interpolation strays further than
+    ``tolerance`` (Euclidean, per frame) from a frame between its ends is split at
+    the furthest one. Steady motion keeps a few frames a second, a jerk keeps them all.
+
+    Args:
+        times: Frame times (F), increasing [s].
+        values: One row per frame (F, k).
+        tolerance: The largest distance allowed, in the values' unit.
+
+    Returns:
+        The indices kept, increasing, the first and last included.
+    """
+    n = len(times)
+    keep = np.zeros(n, dtype=bool)
+    keep[[0, -1]] = True
+    todo = [(0, n - 1)]
+    while todo:
+        a, b = todo.pop()
+        if b - a < 2:
+            continue
+        span = times[b] - times[a]
+        w = (times[a + 1 : b] - times[a]) / span if span > 0 else np.zeros(b - a - 1)
+        line = values[a] + w[:, None] * (values[b] - values[a])
+        err = np.linalg.norm(values[a + 1 : b] - line, axis=1)
+        k = int(np.argmax(err))
+        if err[k] > tolerance:
+            m = a + 1 + k
+            keep[m] = True
+            todo += [(a, m), (m, b)]
+    return np.flatnonzero(keep)
+
+
 def _track_pair(times: np.ndarray, pos: np.ndarray, quat: np.ndarray) -> list[dict[str, Any]]:
+    """A node's position and quaternion tracks, each cut to its key frames.
+
+    The quaternions are made continuous first (q and -q are one rotation; a sign
+    flip would interpolate through a full turn); a chord of a unit quaternion is
+    half the angle it turns, hence half the rotation tolerance.
+    """
+    quat = np.array(quat, dtype=float)
+    if len(quat) > 1:
+        flip = np.concatenate([[1.0], np.sign(np.sum(quat[1:] * quat[:-1], axis=1))])
+        flip[flip == 0] = 1.0
+        quat *= np.cumprod(flip)[:, None]
+    at_p = keyframes(times, pos, KEYFRAME_TOLERANCE[0])
+    at_q = keyframes(times, quat, 0.5 * KEYFRAME_TOLERANCE[1])
     return [
-        {"name": ".position", "type": "vector3", "times": f32(times), "values": f32(pos)},
-        {"name": ".quaternion", "type": "quaternion", "times": f32(times), "values": f32(quat)},
-    ]
+        {"name": ".position", "type": "vector3", "times": f32(times[at_p]),
+         "values": f32(pos[at_p])},
+        {"name": ".quaternion", "type": "quaternion", "times": f32(times[at_q]),
+         "values": f32(quat[at_q])},
+    ]  # fmt: skip
 
 
 def _fit_camera(

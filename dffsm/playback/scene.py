@@ -318,7 +318,8 @@ def _base_frame_commands(
     if base_geoms:
         c0 = np.concatenate([corners[k][:8] for k in base_geoms])
         half = 0.5 * float((c0.max(axis=0) - c0.min(axis=0)).max())
-        length = max(0.7 * half, 0.05 * extent)
+        # the base's own size: a 10 cm base in a 3 m scene gets 7 cm arrows, not 15 cm
+        length = max(0.7 * half, 0.02 * extent)
     else:
         length = 0.1 * extent
     bpos, bquat, _ = _split_pose(base)
@@ -445,6 +446,12 @@ def _animation(tracks: _Tracks, clip: np.ndarray, play: bool, loop: bool) -> dic
     }
 
 
+def _visual_kind() -> Any:
+    import pinocchio as pin
+
+    return pin.GeometryType.VISUAL
+
+
 def build_scene(
     result: Result,
     *,
@@ -454,6 +461,7 @@ def build_scene(
     play: bool = True,
     robot: FreeFloatingRobot | None = None,
     title: str | None = None,
+    mesh_faces: int | None = None,
 ) -> Scene:
     """Turn a result into meshcat commands and one animation.
 
@@ -465,6 +473,9 @@ def build_scene(
         play: Start playing as soon as a browser shows the scene.
         robot: The robot (default: rebuilt with :func:`robot_for_result`).
         title: Page title (default: scenario, controller and robot).
+        mesh_faces: Simplify each visual mesh to about this many triangles
+            (:func:`~dffsm.playback.meshes.compact_meshes`, for a page to embed);
+            None: the mesh files as they are.
 
     Returns:
         The scene.
@@ -499,6 +510,12 @@ def build_scene(
     # dark, no grid, no origin axes
     viz.setBackgroundColor(col_top=list(_BACKGROUND[0]), col_bot=list(_BACKGROUND[1]))
     cmds = list(recorder.commands)
+    if mesh_faces is not None:
+        from .meshes import compact_meshes
+
+        shown = {vis[viz.getViewerNodeName(g, _visual_kind())].path.lower(): g
+                 for g in viz.visual_model.geometryObjects}  # fmt: skip
+        cmds = compact_meshes(cmds, shown, mesh_faces)
     cmds += [_set_property("/Grid", "visible", False), _set_property("/Axes", "visible", False)]
     names = list(robot.end_effectors)
     cmds += _path_commands(root, names, desired, motion.ee, clip, extent, tracks)

@@ -544,3 +544,18 @@ def test_run_writes_html(tmp_path: Path) -> None:
     assert code == 0
     assert (out / "result.npz").is_file() and html_file.stat().st_size > 500_000
     assert main(["export", str(out), "--html", str(tmp_path / "again.html"), "--fps", "50"]) == 0
+
+
+@pytest.mark.slow
+def test_a_minute_of_a_14_joint_robot_is_a_page_under_2_mb(tmp_path):
+    """Baxter's COLLADA meshes are 20 MB as files: the page simplifies them, keeps key frames."""
+    scenario = dffsm.load_scenario(Path(__file__).resolve().parents[2] / "sims" / "baxter.toml")
+    result = dffsm.simulate(scenario, duration=60.0)
+    assert result.tau.shape[1] == 14
+    page = viz.to_html(result, tmp_path / "baxter.html", fps=30.0)
+    size = page.stat().st_size
+    assert size < 2_000_000, f"{size / 1e6:.2f} MB"
+    scene = viz.build_scene(result, fps=30.0, mesh_faces=1500)
+    meshes = [c for c in scene.commands if c.get("type") == "set_object"
+              and c["object"].get("object", {}).get("type") == "_meshfile_object"]  # fmt: skip
+    assert meshes == []  # every COLLADA file became triangles
