@@ -424,8 +424,9 @@ def _drawn_texts(fig: Any, renderer: Any) -> list[tuple[int, str, Any]]:
 #: The looks the layouts are checked in: every layout on screen, and the paper styles and
 #: an overlay (its panels per joint) on the plainest and the most crowded layout.
 LOOKS = [(case, "screen") for case in LAYOUTS] + [
-    ("as made", "paper"), ("as made", "paper-wide"), ("7 joints, long names", "paper"),
-    ("as made", "overlay"), ("7 joints, long names", "overlay"),
+    ("as made", "paper"), ("7 joints, long names", "paper"), ("7 joints, long names", "overlay"),
+    pytest.param("as made", "paper-wide", marks=pytest.mark.slow),
+    pytest.param("as made", "overlay", marks=pytest.mark.slow),
 ]  # fmt: skip
 
 
