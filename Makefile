@@ -31,7 +31,7 @@ test-slow: $(STAMP)
 FUZZ_CASES ?= 25
 fuzz: $(STAMP)
 	$(BIN)/python benchmarks/fuzz_failures.py --seed 0 --cases $(FUZZ_CASES)
-	$(BIN)/python benchmarks/fuzz_inputs.py --seed 0 --scenarios 60 --robots 20
+	$(BIN)/python benchmarks/fuzz_inputs.py --seed 0 --scenarios 300 --robots 40
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
