@@ -180,8 +180,10 @@ def write_atomic(
 
     Raises:
         OutputError: If the file cannot be written (a read-only folder, a full
-            disk, a folder in the way); the temporary file is removed and the
-            old files are as they were, ``stale`` included.
+            disk, a folder in the way); the temporary file is removed. A failure
+            while writing it leaves the old files as they were, ``stale`` included;
+            one in the rename itself (a folder in the way) comes after ``stale``
+            is gone.
     """
     path = Path(path)
     try:

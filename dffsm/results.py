@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import uuid
 import zipfile
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -308,7 +309,8 @@ def load_result(folder: str | Path) -> Result:
             info = json.loads(str(data["info"])) if "info" in data else {}
     except ResultError:
         raise
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error,
+            RuntimeError, NotImplementedError, MemoryError) as exc:  # fmt: skip
         # truncated, empty, or not an npz at all; a pickled array (allow_pickle) is ValueError
         why = str(exc) or type(exc).__name__
         message = f"{npz} is not a readable result ({why}); rerun to write it"
@@ -318,26 +320,40 @@ def load_result(folder: str | Path) -> Result:
     return Result(**arrays, info=info, folder=str(npz.parent.resolve()))
 
 
+#: The most a deflated member may expand: zlib's limit is about 1032 to 1.
+_DEFLATE_RATIO = 1100
+
+
 def _check_sizes(npz: Path) -> None:
-    """Refuse an array whose header claims more data than its file holds, before reading it.
+    """Refuse an array whose header claims more data than its file can hold, before reading it.
 
     ``np.load`` allocates what a header says; a cut or hostile file claiming 10^11 rows
-    would end in a MemoryError (or the out-of-memory killer), not in this error.
+    would end in a MemoryError (or the out-of-memory killer), not in this error. The
+    bound is the member's bytes as they lie in the file (the zip's own size fields can
+    lie too): all of them for a stored member, zlib's largest ratio for a deflated one.
     """
+    on_disk = npz.stat().st_size
     with zipfile.ZipFile(npz) as archive:
         for member in archive.infolist():
+            if member.header_offset + member.compress_size > on_disk:
+                raise ResultError(
+                    f"{npz}: {member.filename} reaches past the end of the file; the file is "
+                    "cut or not a result; rerun to write it", str(npz),
+                )  # fmt: skip
+            stored = member.compress_type == zipfile.ZIP_STORED
+            room = member.compress_size * (1 if stored else _DEFLATE_RATIO)
             with archive.open(member) as fh:
                 major, _ = np.lib.format.read_magic(fh)
                 read = (np.lib.format.read_array_header_1_0 if major == 1
                         else np.lib.format.read_array_header_2_0)  # fmt: skip
                 shape, _, dtype = read(fh)
                 claimed = int(np.prod(shape, dtype=object)) * dtype.itemsize
-                if claimed > member.file_size:
+                if claimed > min(room, member.file_size):
                     raise ResultError(
                         f"{npz}: {member.filename} claims {claimed} bytes of data in "
-                        f"{member.file_size}; the file is cut or not a result; rerun to write it",
-                        str(npz),
-                    )
+                        f"{member.compress_size}; the file is cut or not a result; rerun to "
+                        "write it", str(npz),
+                    )  # fmt: skip
 
 
 def _check_arrays(arrays: Mapping[str, np.ndarray], info: object, npz: Path) -> None:

@@ -51,7 +51,7 @@ def _figure_worker() -> Any:
 def _figure_options(args: argparse.Namespace) -> tuple[str, Any]:
     """The file format and the :class:`~dffsm.playback.options.FigureOptions` of the options.
 
-    ``--plane``, ``--window`` and ``--spec-in-titles`` are ``dffsm plot``'s only.
+    ``--window`` is ``dffsm plot``'s only (``run`` and ``compare`` draw the whole run).
     """
     from ..playback.figkit import check_format
     from ..playback.options import FigureOptions
@@ -399,6 +399,7 @@ def compare(args: argparse.Namespace) -> int:
 
             valid = [*registry.names("controller"), "path/to/file.py:Class"]
             raise InvalidOptionError("controller", name, valid)
+    _figure_options(args)  # a bad --size or --dpi fails now, not after every run
     out = _output_folder(args.out)
     with folder_lock(out, "dffsm compare"):
         return _compare_into(args, scenario, names, out)

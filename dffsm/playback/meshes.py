@@ -4,7 +4,8 @@ A description's mesh files (COLLADA, STL, OBJ) are sent to meshcat as they
 are, which suits the live viewer; embedded in an offline page they dominate
 it (Baxter's are 20 MB of COLLADA text). :func:`compact_meshes` replaces each
 by the triangles Pinocchio loaded for it (the geometry's own mesh, in its own
-frame, so the node's pose and scale stay as they are), simplified by vertex
+frame, with the description's scale taken out again: the node's transform
+applies it), simplified by vertex
 clustering to about :data:`MAX_FACES` triangles, as a float32 buffer in one
 colour: the lightest of the file's materials that covers a quarter of its
 triangles or more, else the URDF's (the live viewer shows every material).
@@ -73,8 +74,12 @@ def _dominant_diffuse(text: str) -> list[float] | None:
         r'<effect[^>]*\bid="([^"]+)"(.*?)</effect>', text, re.S)}  # fmt: skip
     materials = {m.group(1): m.group(2) for m in re.finditer(
         r'<material[^>]*\bid="([^"]+)"[^>]*>.*?<instance_effect[^>]*url="#([^"]+)"', text, re.S)}
-    symbols = {m.group(1): m.group(2) for m in re.finditer(
-        r'<instance_material[^>]*symbol="([^"]+)"[^>]*target="#([^"]+)"', text)}
+    symbols = {}
+    for m in re.finditer(r"<instance_material\b[^>]*>", text):  # attributes in any order
+        symbol = re.search(r'\bsymbol="([^"]+)"', m.group(0))
+        target = re.search(r'\btarget="#([^"]+)"', m.group(0))
+        if symbol and target:
+            symbols[symbol.group(1)] = target.group(1)
     counts: dict[str, int] = {}
     for m in re.finditer(r'<(?:triangles|polylist|polygons)[^>]*>', text):
         symbol = re.search(r'material="([^"]+)"', m.group(0))
@@ -183,8 +188,8 @@ def compact_meshes(
 
     Args:
         commands: Lowered meshcat commands (a scene's set-up).
-        geometries: Node path (lower case) -> Pinocchio ``GeometryObject`` whose mesh
-            it shows; a mesh without one (or without triangles) is left as it is.
+        geometries: Node path (as the commands spell it) -> Pinocchio ``GeometryObject``
+            whose mesh it shows; a mesh without one (or without triangles) is left as it is.
         max_faces: Triangles per mesh (:func:`cluster`).
 
     Returns:
@@ -193,7 +198,7 @@ def compact_meshes(
     out = []
     for command in commands:
         is_mesh, data = _mesh_data(command)
-        g = geometries.get(str(command.get("path", "")).lower()) if is_mesh else None
+        g = geometries.get(str(command.get("path", ""))) if is_mesh else None
         mesh: Any = getattr(g, "geometry", None)
         try:
             vertices = np.array(mesh.vertices(), dtype=np.float64)
@@ -205,6 +210,10 @@ def compact_meshes(
         if not len(faces):
             out.append(command)
             continue
+        # Pinocchio's triangles are scaled by the description's mesh scale already, and the
+        # node's transform scales too: undo the first (a mirror's -1 included)
+        scale = np.asarray(getattr(g, "meshScale", np.ones(3)), dtype=float)
+        vertices = vertices / np.where(scale != 0.0, scale, 1.0)
         vertices, faces = cluster(vertices, faces, max_faces)
         colour, opacity = _colour(data, np.asarray(getattr(g, "meshColor", (0.8,) * 4)).tolist())
         out.append({**command, "object": _mesh_object(vertices, faces, colour, opacity)})

@@ -79,6 +79,8 @@ STYLES: dict[str, Style] = {
 
 #: The largest figure side [in]: a poster's width, beyond it a slip of a unit.
 MAX_SIZE_IN = 60.0
+#: The most pixels a figure's side may have (a PNG of 20000 x 20000 is 1.6 GB in memory).
+MAX_PIXELS = 20_000
 
 
 @dataclass(frozen=True)
@@ -111,18 +113,24 @@ class FigureOptions:
         if not (isinstance(self.dpi, (int, float)) and 10 <= self.dpi <= 2400):
             raise InvalidParameterError("dpi", self.dpi, "a figure's resolution is 10..2400 dpi")
         if self.size is not None and not (
-            len(self.size) == 2 and all(_finite(s) and 0.5 <= s <= MAX_SIZE_IN for s in self.size)
+            _pair(self.size) and all(0.5 <= s <= MAX_SIZE_IN for s in self.size)
         ):
             raise InvalidParameterError(
                 "size", self.size, f"give a width and a height, each 0.5 to {MAX_SIZE_IN:g} [in]"
             )
-        if self.window is not None and not (
-            len(self.window) == 2 and all(map(_finite, self.window))
-            and self.window[0] < self.window[1]
-        ):  # fmt: skip
+        if self.window is not None and not (_pair(self.window) and self.window[0] < self.window[1]):
             raise InvalidParameterError(
                 "window", self.window, "give a start and a later end, in seconds (20:60)"
             )
+        # the longest side a figure of the style may have [in] (a screen observer of 7-joint
+        # arms is 12 in tall; a column's figures are at most about 5 in)
+        width = STYLES[self.style].width
+        side = max(self.size) if self.size is not None else max(width or 12.0, 5.0)
+        if side * self.dpi > MAX_PIXELS:
+            raise InvalidParameterError(
+                "dpi", self.dpi, f"{side:g} in at {self.dpi:g} dpi is more than {MAX_PIXELS} "
+                "pixels a side (a PNG that size takes gigabytes); lower --dpi or --size",
+            )  # fmt: skip
 
     @property
     def look(self) -> Style:
@@ -156,6 +164,11 @@ class FigureOptions:
 
 def _finite(value: object) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _pair(value: object) -> bool:
+    """Whether a value is two finite numbers (a tuple or a list)."""
+    return isinstance(value, (tuple, list)) and len(value) == 2 and all(map(_finite, value))
 
 
 @contextmanager
@@ -193,9 +206,11 @@ def figure(draw: Callable[..., Any]) -> Callable[..., Any]:
         runs: Result | Sequence[Run], path: Any, options: FigureOptions | None = None, **kw: Any
     ) -> Any:
         options = options or FigureOptions()
-        chosen = make_runs(runs, window=options.window) if isinstance(runs, Result) else runs
+        given: list[Any] = [runs] if isinstance(runs, Result) else list(runs)
+        if not given or isinstance(given[0], Result):  # results, not runs: label and window them
+            given = make_runs(given, window=options.window)
         with styled(options):
-            return draw(list(chosen), path, options, **kw)
+            return draw(given, path, options, **kw)
 
     return drawn
 

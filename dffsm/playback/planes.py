@@ -23,7 +23,9 @@ __all__ = ["ALIGNED_DEG", "Plane", "path_plane"]
 #: A path whose plane's normal is within this of a coordinate axis is drawn in that
 #: coordinate plane (its axes are the world's own) [deg].
 ALIGNED_DEG = 15.0
-#: Spread below this is no spread [m]: a point, or a line, spans no plane of its own.
+#: Spread below this is no spread [m]: a point, or a line, spans no plane of its own (nor
+#: does a line whose second spread is below 1e-4 of its first: a micrometre of jitter on
+#: half a metre gives no plane).
 _FLAT = 1e-9
 
 _COORDINATE = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
@@ -90,7 +92,7 @@ def path_plane(points: np.ndarray, choice: str = "auto") -> Plane:
         return _coordinate("xy", dim)
     centred = finite - finite.mean(axis=0)
     _, spread, vt = np.linalg.svd(centred, full_matrices=False)
-    if spread[1] < _FLAT * math.sqrt(len(finite)):
+    if spread[1] < max(_FLAT * math.sqrt(len(finite)), 1e-4 * spread[0]):
         # a point or a line: the coordinate plane that holds most of it
         k = int(np.argmin(np.abs(vt[0]))) if spread[0] > _FLAT else 2
         return _coordinate({0: "yz", 1: "xz", 2: "xy"}[k], dim)

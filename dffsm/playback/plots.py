@@ -137,7 +137,7 @@ def tracking(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> P
                                  for i in range(n_ee)]  # fmt: skip
     groups = [list(range(n_ee))] if three_d else _path_panels(first, planes)
     # a column's width is no room for the coordinates over time: paths and error only
-    roomy = options.size is not None or (options.look.width or 99.0) >= 7.0
+    roomy = options.figsize(11.0, 8.4)[0] >= 7.0
     coords = n_coord if roomy else 0
     right = coords + 1
     if roomy:  # the paths left, the coordinates and the error right
@@ -326,9 +326,10 @@ def observer(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> P
     t = first.t
     ax_norm = fig.add_subplot(gs[-1, :])
     for g, group in enumerate(groups):
+        arm = fig.add_subplot(gs[g, 0], sharex=ax_norm) if single else None
         for c, j in enumerate(group):
-            r = g if single else c
-            ax = fig.add_subplot(gs[r, 0 if single else g], sharex=ax_norm)
+            # one panel per arm (its joints in colours), or one per joint
+            ax = arm if arm is not None else fig.add_subplot(gs[c, g], sharex=ax_norm)
             for k, run in enumerate(runs):
                 color = joint_color(c) if len(runs) == 1 else run_color(k)
                 label = joints[j] if len(runs) == 1 else run.label

@@ -41,6 +41,7 @@ __all__ = [
     "positive_definite",
     "stopped_by",
     "tracking_events",
+    "TRACKING_GAP_S",
 ]
 
 #: Time between the configurations the singularity notice looks at [s].
@@ -403,13 +404,32 @@ def tracking_events(
     for e, name in enumerate(robot.end_effectors):
         cols = [e * width + r for r in rows]
         err = np.linalg.norm(x[first:, cols] - x_des[first:, cols], axis=1)
-        for a, b in _episodes(~(err <= limit)):  # a NaN error is past any bound
+        # a NaN error is past any bound; crossings less than TRACKING_GAP_S apart are one
+        for a, b in _merged(_episodes(~(err <= limit)), t[first:], TRACKING_GAP_S):
             seg = err[a : b + 1]
             worst = float(np.nanmax(seg)) if np.isfinite(seg).any() else float("nan")
             event = _event(t, first + a, first + b, name, "tracking_error", worst, limit)
             event["grew"] = bool(seg[-1] > 2.0 * seg[0])
             events.append(event)
     return events
+
+
+#: Episodes of a tracking error past its bound closer than this are one [s]: an error
+#: hovering at the bound is one notice, not one per crossing.
+TRACKING_GAP_S = 1.0
+
+
+def _merged(
+    episodes: list[tuple[int, int]], t: np.ndarray, gap: float
+) -> list[tuple[int, int]]:
+    """Episodes joined where the time between one's end and the next one's start is < ``gap``."""
+    out: list[tuple[int, int]] = []
+    for a, b in episodes:
+        if out and t[a] - t[out[-1][1]] < gap:
+            out[-1] = (out[-1][0], b)
+        else:
+            out.append((a, b))
+    return out
 
 
 def _event(

@@ -70,3 +70,38 @@ def test_a_mesh_colour_comes_from_its_file_else_the_description():
     assert _colour(dae, (0.2, 0.2, 0.2, 1.0)) == (0xCC1A1A, 1.0)
     assert _colour("<COLLADA></COLLADA>", (0.2, 0.2, 0.2, 1.0))[0] == 0xD9D9D9  # as meshcat
     assert _colour(b"solid stl", (0.0, 0.5, 1.0, 0.5)) == (0x0080FF, 0.5)
+
+
+class _Mesh:
+    """A stand-in for Pinocchio's loaded mesh (coal's BVH): vertices and triangles."""
+
+    def __init__(self, vertices, faces):
+        self._v, self._f = np.asarray(vertices, dtype=float), [tuple(f) for f in faces]
+        self.num_tris = len(self._f)
+
+    def vertices(self):
+        return self._v
+
+    def tri_indices(self, i):
+        return self._f[i]
+
+
+def test_a_compacted_mesh_takes_the_scale_out_and_keeps_its_node_name_as_spelled():
+    """Pinocchio's triangles carry the URDF's scale, which the node's transform applies again."""
+    import types
+
+    from dffsm.playback.meshes import compact_meshes
+
+    scale = np.array([0.001, 0.001, -0.001])  # a millimetre CAD mesh, mirrored
+    raw = np.array([[1000.0, 0, 0], [0, 1000.0, 0], [0, 0, 1000.0]])
+    geometry = types.SimpleNamespace(geometry=_Mesh(raw * scale, [[0, 1, 2]]), meshScale=scale,
+                                     meshColor=np.array([0.2, 0.4, 0.6, 1.0]))  # fmt: skip
+    path = "/meshcat/robot/visuals/LeftShoulder_0"
+    command = {"type": "set_object", "path": path,
+               "object": {"geometries": [{"type": "_meshfile_geometry", "data": "stl"}]}}
+    (out,) = compact_meshes([command], {path: geometry})
+    (buffer,) = out["object"]["geometries"]
+    assert buffer["type"] == "BufferGeometry"
+    stored = np.frombuffer(buffer["data"]["attributes"]["position"]["array"].data, dtype="<f4")
+    np.testing.assert_allclose(stored.reshape(-1, 3), raw, rtol=1e-6)
+    assert out["object"]["materials"][0]["color"] == 0x336699  # the description's 0.2, 0.4, 0.6

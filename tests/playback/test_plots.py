@@ -98,6 +98,19 @@ def test_an_overlay_of_two_runs_has_both_in_every_figure(tmp_path, monkeypatch, 
         assert "fast" in legend and "slow" in legend, (name, legend)
 
 
+@pytest.mark.parametrize(("n", "panels"), [(6, 3), (14, 15)])
+def test_the_observer_has_a_panel_per_arm_or_per_joint_each_with_its_curves(monkeypatch, n, panels):
+    """Up to 4 joints an arm: the arm's panel holds all of them; beyond, a panel per joint."""
+    res = synthetic_result(n=n)
+    kept = _kept(monkeypatch)
+    plots.observer(res, "unused.png")
+    axes = kept[0][1].axes
+    assert len(axes) == panels  # and the error norm's
+    per_panel = [len(ax.get_lines()) for ax in axes[1:]]
+    expected = [2 * (n // 2)] * 2 if panels == 3 else [2] * n
+    assert per_panel == expected  # delta and delta_hat of each joint shown there
+
+
 def test_overlays_of_other_robots_labels_or_empty_windows_are_refused():
     planar, spatial = synthetic_result(), synthetic_result(ee_dim=3)
     with pytest.raises(OverlayError, match="another robot layout.*2 of 3 rows.*2 of 2 rows"):
@@ -108,6 +121,23 @@ def test_overlays_of_other_robots_labels_or_empty_windows_are_refused():
         make_runs([synthetic_result(controller="pd")], window=(7.0, 9.0))
     with pytest.raises(OverlayError, match="no result"):
         make_runs([])
+
+
+@pytest.mark.parametrize(("options", "words"), [
+    ({"size": (30.0, 30.0), "dpi": 2400}, "more than 20000 pixels a side"),
+    ({"dpi": 2400}, "12 in at 2400 dpi"),
+    ({"size": 5}, "give a width and a height"),
+    ({"window": 5}, "give a start and a later end"),
+    ({"window": (60.0, 20.0)}, "give a start and a later end"),
+    ({"style": "poster"}, "'paper-wide'"),
+    ({"plane": "diagonal"}, "'path'"),
+])  # fmt: skip
+def test_figure_options_are_checked_when_made(options, words):
+    from dffsm.exceptions import DffsmError
+
+    with pytest.raises(DffsmError, match=words):
+        FigureOptions(**options)
+    assert FigureOptions(style="paper", dpi=2400).dpi == 2400  # a column's width takes it
 
 
 def test_a_window_keeps_its_span_only(monkeypatch):

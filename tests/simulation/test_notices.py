@@ -144,3 +144,13 @@ def test_an_arm_that_stops_tracking_is_a_notice_with_its_error(tmp_path):
         pos = frames.oMf[robot.frame_ids[0]].translation[:2]
         worst = max(worst, float(np.linalg.norm(pos - result.x_des[k, :2])))
     assert events[0]["value"] == pytest.approx(worst, rel=1e-9) and worst > 1.0
+
+
+def test_an_error_hovering_at_its_bound_is_one_notice():
+    robot = runner.build(PAPER)[0]
+    t = np.arange(0, 10, 0.01)
+    x, x_des = np.zeros((len(t), robot.m)), np.zeros((len(t), robot.m))
+    x[:, 0] = 0.05 + 0.001 * np.sin(40 * t)  # crosses 5 cm 120 times
+    events = tracking_events(robot, t, x, x_des, transient=0.0, limit=0.05)
+    assert [e["arm"] for e in events] == ["a_ee"] and events[0]["t_s"] < 0.05
+    assert events[0]["until_s"] > 9.9

@@ -120,6 +120,29 @@ def test_a_truncated_or_empty_result_is_one_error(saved, tmp_path):
         assert main(["plot", str(folder), "--out", str(tmp_path / "fig")]) == 2
 
 
+@pytest.mark.parametrize("lie", [False, True])
+def test_a_header_claiming_more_than_the_file_holds_is_refused_before_allocating(tmp_path, lie):
+    """10^11 rows in a 128-byte member (and a zip that says the member is a terabyte)."""
+    import io
+    import zipfile
+
+    from dffsm.results import SCHEMA
+
+    with zipfile.ZipFile(tmp_path / "result.npz", "w", zipfile.ZIP_STORED) as archive:
+        for name in SCHEMA:
+            buf = io.BytesIO()
+            if name == "t":
+                header = {"descr": "<f8", "fortran_order": False, "shape": (10**11,)}
+                np.lib.format.write_array_header_1_0(buf, header)
+            else:
+                np.lib.format.write_array(buf, np.zeros((1, 1)))
+            archive.writestr(f"{name}.npy", buf.getvalue())
+        if lie:
+            archive.getinfo("t.npy").file_size = 10**12
+    with pytest.raises(ResultError, match="t.npy claims 800000000000 bytes"):
+        load_result(tmp_path)
+
+
 def test_arrays_of_the_wrong_shape_or_info_are_refused(saved, tmp_path):
     with np.load(saved / "result.npz") as data:
         arrays = {k: data[k] for k in data.files}
