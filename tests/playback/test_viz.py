@@ -377,7 +377,14 @@ def test_exported_html_plays_in_a_browser(browser: Any, tmp_path: Path, name: st
         assert n_frames == int(duration * fps) + 1 or n_frames == int(duration * fps) + 2
         tracks = page.js("viewer.animator.actions.map(a => a._clip.tracks[0].times.length)")
         assert len(tracks) == len(names) + 2 + 1 + 1  # visuals, targets, base, CoM
-        assert set(tracks) == {n_frames}
+        # each track keeps the key frames its interpolation needs, the first and last ones
+        assert all(2 <= n <= n_frames for n in tracks), (tracks, n_frames)
+        ends = page.js("viewer.animator.actions.map(a => a._clip.tracks.map("
+                       "t => [t.times[0], t.times[t.times.length - 1]]))")  # fmt: skip
+        clip_end = (n_frames - 1) / fps
+        for node in ends:
+            for start, end in node:
+                assert start == 0.0 and end == pytest.approx(clip_end, rel=1e-5, abs=0.05)
         repetitions = page.js("viewer.animator.actions.map(a => a.repetitions === Infinity)")
         assert set(repetitions) == {loop}
         # first frame and a later one: not blank, and different
