@@ -63,6 +63,9 @@ def test_a_run_in_chunks_is_the_run_in_one_bit_for_bit(monkeypatch, log_every):
 @pytest.mark.slow
 def test_a_ten_thousand_second_run_fits_in_a_gigabyte(tmp_path):
     """10^7 ticks of the paper run, every 100th logged: bounded by the chunk, not the run."""
+    # compiled here first (cached on disk), so that the child's memory is the run's, not
+    # LLVM's: on a cold cache (the slow tests alone, on a fresh clone) it was 1.2 GB
+    simulate(PAPER, duration=0.01)
     out = tmp_path / "long"
     argv = ["run", str(PAPER_TOML), "--duration", "10000", "--log-every", "100"]
     proc = subprocess.Popen(
