@@ -6,6 +6,7 @@ import argparse
 import os
 import sys
 import time
+from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -147,7 +148,9 @@ def _write_run(
     The figures of an earlier run in ``out`` are removed first: stopped anywhere after
     that, the folder holds no figure of another result beside this one's.
     """
-    _remove_earlier_outputs(out, _figure_files())
+    from .. import registry
+
+    _remove_earlier_outputs(out, _figure_files(registry.FIGURES))
 
     def save() -> list[Path]:
         return result.save(out, summary)
@@ -167,18 +170,11 @@ def _write_run(
     return written
 
 
-def _formats() -> tuple[str, ...]:
+def _figure_files(names: Iterable[str]) -> list[str]:
+    """The names figures of these stems can have, in every format."""
     from ..playback import FORMATS
 
-    return tuple(FORMATS)
-
-
-def _figure_files() -> list[str]:
-    """The names a run's figures can have, in every format."""
-    from .. import registry
-    from ..playback import FORMATS
-
-    return [f"{name}.{fmt}" for name in registry.FIGURES for fmt in FORMATS]
+    return [f"{name}.{fmt}" for name in names for fmt in FORMATS]
 
 
 def _remove_earlier_outputs(out: Path, names: list[str]) -> None:
@@ -415,7 +411,7 @@ def _compare_into(args: argparse.Namespace, scenario: Any, names: list[str], out
 
     # the tables and figure of an earlier comparison go first: they compare other runs
     _remove_earlier_outputs(
-        out, ["comparison.md", "comparison.csv", *(f"errors.{f}" for f in _formats())]
+        out, ["comparison.md", "comparison.csv", *_figure_files(["errors"])]
     )
     results: dict[str, Result] = {}
     for name in names:

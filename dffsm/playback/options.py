@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import InvalidOptionError, InvalidParameterError
+from ..params import is_finite_number
 from ..results import Result
 from . import DPI
 from .errors import OverlayError
@@ -162,13 +163,11 @@ class FigureOptions:
         return f"{what} ({controller})" if self.spec_in_titles and controller else what
 
 
-def _finite(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-
-
 def _pair(value: object) -> bool:
     """Whether a value is two finite numbers (a tuple or a list)."""
-    return isinstance(value, (tuple, list)) and len(value) == 2 and all(map(_finite, value))
+    if not isinstance(value, (tuple, list)) or len(value) != 2:
+        return False
+    return all(map(is_finite_number, value))
 
 
 @contextmanager
