@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -60,6 +59,20 @@ def test_a_run_in_chunks_is_the_run_in_one_bit_for_bit(monkeypatch, log_every):
         assert np.array_equal(getattr(many, name), getattr(one, name)), name
 
 
+#: The child runs the command and prints its own peak memory: ``VmHWM`` of the process
+#: after ``exec``. A ``wait4`` usage would not do: Linux carries the spawning process's
+#: peak (pytest's, a gigabyte after the other slow tests) across the exec into the child's.
+_PEAK = """
+import sys
+from dffsm.cli import main
+status = main(sys.argv[1:])
+for line in open("/proc/self/status"):
+    if line.startswith("VmHWM:"):
+        print(int(line.split()[1]) * 1024)
+sys.exit(status)
+"""
+
+
 @pytest.mark.slow
 def test_a_ten_thousand_second_run_fits_in_a_gigabyte(tmp_path):
     """10^7 ticks of the paper run, every 100th logged: bounded by the chunk, not the run."""
@@ -68,14 +81,15 @@ def test_a_ten_thousand_second_run_fits_in_a_gigabyte(tmp_path):
     simulate(PAPER, duration=0.01)
     out = tmp_path / "long"
     argv = ["run", str(PAPER_TOML), "--duration", "10000", "--log-every", "100"]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "dffsm.cli", *argv, "--no-plots", "--quiet", "--out", str(out)],
+    proc = subprocess.run(
+        [sys.executable, "-c", _PEAK, *argv, "--no-plots", "--quiet", "--out", str(out)],
         cwd=ROOT,
-        stdout=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        check=False,
     )
-    _, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    assert proc.returncode == 0
-    assert usage.ru_maxrss * 1024 < 1e9  # ru_maxrss is in kB on Linux
+    assert proc.returncode == 0, proc.stderr
+    peak = int(proc.stdout.split()[-1])
+    assert peak < 1e9, f"peak resident memory {peak / 1e6:.0f} MB"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["steps"] == 100_000 and summary["simulated_time_s"] == pytest.approx(1e4)
