@@ -32,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import DffsmError
+from ..numerics.so3 import rotation_vectors
 
 __all__ = ["CENTROIDAL_ROWS", "ReducedDynamics", "ReducedModel"]
 
@@ -256,5 +257,7 @@ class ReducedModel:
                 R = oMf.rotation
                 parts.append(np.array([np.arctan2(R[1, 0], R[0, 0])]))
             elif self.orientation == "log3":
-                parts.append(pin.log3(oMf.rotation))
+                # the loops' log (Pinocchio's log3 round-trips to ~1e-10 only, near pi)
+                R = np.ascontiguousarray(oMf.rotation).reshape(1, 9)
+                parts.append(rotation_vectors(R)[0])
         return np.concatenate(parts)

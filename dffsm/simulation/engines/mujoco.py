@@ -470,6 +470,8 @@ class MujocoPlant(PlantBase):
 
     def task_positions(self) -> np.ndarray:
         """True task coordinates at the current state, from MuJoCo's sites (m) [m, rad]."""
+        from ...numerics.so3 import rotation_vectors  # the loops' log: Pinocchio's loses digits
+
         self._sync()
         d = self.mj_data
         parts = []
@@ -480,7 +482,7 @@ class MujocoPlant(PlantBase):
                 if self._planar:
                     parts.append(np.array([np.arctan2(R[1, 0], R[0, 0])]))
                 else:
-                    parts.append(np.asarray(pin.log3(R)))
+                    parts.append(rotation_vectors(np.ascontiguousarray(R).reshape(1, 9))[0])
         return np.concatenate(parts)
 
     def momentum(self) -> np.ndarray:
