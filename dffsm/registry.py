@@ -33,6 +33,7 @@ __all__ = [
     "FAMILIES",
     "FIGURES",
     "OBSERVERS",
+    "ORIENTATIONS",
     "PATHS",
     "Entry",
     "Family",
@@ -329,6 +330,19 @@ PATHS = Family(
     ],
 )  # fmt: skip
 
+#: Desired end-effector orientations of a pose task (``[paths.orientation] type``).
+ORIENTATIONS = Family(
+    "orientation",
+    "dffsm.orientations.base:Orientation",
+    [
+        Entry("fixed", "dffsm.orientations.fixed:FixedOrientation", "hold one orientation"),
+        Entry("spin", "dffsm.orientations.spin:SpinOrientation",
+              "a constant angular velocity about a world axis"),
+        Entry("waypoints", "dffsm.orientations.waypoints:WaypointOrientation",
+              "slerp through waypoints with minimum-jerk timing"),
+    ],
+)  # fmt: skip
+
 #: Joint torque disturbances of the plant (``[disturbance] type``; ``"none"``: none).
 DISTURBANCES = Family(
     "disturbance",
@@ -373,6 +387,9 @@ FIGURES = Family(
         FigureEntry("torques", f"{_PLOTS}:torques", "the joint torques", cost=0.15),
         FigureEntry("errors", f"{_PLOTS}:errors", "the tracking error of each end effector",
                     cost=0.13),
+        FigureEntry("orientation", f"{_PLOTS}:orientation",
+                    "a pose task's orientation error: the angle of R_d' R per end effector",
+                    applies=f"{_PLOTS}:has_orientation", cost=0.13),
         FigureEntry("observer", f"{_PLOTS}:observer",
                     "the observer's estimate against the true lumped disturbance",
                     applies=f"{_PLOTS}:has_observer", cost=0.22),
@@ -392,7 +409,16 @@ FIGURES = Family(
 #: Every family by its key.
 FAMILIES: Mapping[str, Family] = {
     f.key: f
-    for f in (CONTROLLERS, OBSERVERS, ADAPTIVE_LAWS, PATHS, DISTURBANCES, ENGINES, FIGURES)
+    for f in (
+        CONTROLLERS,
+        OBSERVERS,
+        ADAPTIVE_LAWS,
+        PATHS,
+        ORIENTATIONS,
+        DISTURBANCES,
+        ENGINES,
+        FIGURES,
+    )
 }
 
 

@@ -1,8 +1,14 @@
-"""The desired task: one path per end effector, stacked in task order."""
+"""The desired task: one path per end effector, stacked in task order.
+
+For a pose task each end effector's rows are its position, then its
+orientation (a rotation vector, or a yaw when planar: docs/math.md section 11),
+whose rates are the world angular velocity and acceleration.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -17,9 +23,12 @@ class TaskReference:
 
     Attributes:
         paths: One path per end effector.
+        orientations: One :class:`~dffsm.orientations.Orientation` per end effector
+            for a pose task; empty for a position task.
     """
 
     paths: tuple[Path, ...]
+    orientations: tuple[Any, ...] = ()
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Stacked ``(x_d, x_d_dot, x_d_ddot)`` at time ``t`` [m, m/s, m/s^2].
@@ -40,6 +49,9 @@ class TaskReference:
         if cached is not None and cached[0] == t:
             return cached[1]
         parts = [p.evaluate(t) for p in self.paths]
+        if self.orientations:
+            turns = [o.evaluate(t) for o in self.orientations]
+            parts = [_joined(a, b, 0) for a, b in zip(parts, turns, strict=True)]
         out = (
             np.concatenate([p[0] for p in parts]),
             np.concatenate([p[1] for p in parts]),
@@ -56,9 +68,12 @@ class TaskReference:
             times: Times [s].
 
         Returns:
-            Three arrays of shape (len(times), m) [m, m/s, m/s^2].
+            Three arrays of shape (len(times), m) [m, m/s, m/s^2; rad, rad/s, rad/s^2].
         """
         parts = [p.evaluate_many(times) for p in self.paths]
+        if self.orientations:
+            turns = [o.evaluate_many(times) for o in self.orientations]
+            parts = [_joined(a, b, 1) for a, b in zip(parts, turns, strict=True)]
         x, xd, xdd = (np.concatenate([p[i] for p in parts], axis=1) for i in range(3))
         return x, xd, xdd
 
@@ -74,3 +89,9 @@ class TaskReference:
         x, xd, xdd = self.evaluate_many(times)
         index = {float(tk): k for k, tk in enumerate(times)}
         object.__setattr__(self, "_table", (index, x, xd, xdd))
+
+
+def _joined(position: Any, orientation: Any, axis: int) -> tuple[Any, Any, Any]:
+    """One end effector's rows: its position's, then its orientation's, for each of the three."""
+    x, xd, xdd = (np.concatenate((position[i], orientation[i]), axis=axis) for i in range(3))
+    return x, xd, xdd

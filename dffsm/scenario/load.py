@@ -134,23 +134,18 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         check_scale(f"plant.{key}", getattr(plant, key))
     check_scale("control.estimate_length_scale", control.estimate_length_scale)
     _check_start(initial)
-    if robot.task != "position":
-        raise ScenarioError(
-            "robot.task",
-            f"{robot.task!r}: scenarios track position paths only; the pose task is model-only "
-            '(load_robot(..., task="pose") for its reduced model and Jacobians): use "position"',
-        )
     for name in ("noise_q", "noise_v", "noise_x"):
         if getattr(plant, name) < 0:
             raise ScenarioError(f"plant.{name}", f"{getattr(plant, name)!r} must be >= 0")
     base = Path(source).parent if source and source[0] != "<" else Path()
     selected = _selected(control, plant)
     tables = read_tables(data, selected, base, CORE_TABLES)
-    paths, path_types = read_paths(data.get("paths"), base)
+    paths, path_types, orientations, orientation_types = read_paths(data.get("paths"), base)
     if len(paths) != len(robot.end_effectors):
         raise ScenarioError(
             "paths", f"{len(paths)} paths for {len(robot.end_effectors)} end effectors"
         )
+    _check_orientations(robot, orientations)
     disturbance = read_disturbance(data.get("disturbance", {"type": "none"}), base, control.seed)
     scenario = Scenario(
         name=str(data.get("name", Path(source).stem)),
@@ -159,6 +154,8 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         initial=initial,
         paths=paths,
         path_types=path_types,
+        orientations=orientations,
+        orientation_types=orientation_types,
         disturbance=disturbance,
         control=control,
         tables=tables,
@@ -166,6 +163,31 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     )
     check_members(scenario, selected)
     return scenario
+
+
+def _check_orientations(robot: RobotConfig, orientations: tuple[Any, ...]) -> None:
+    """A pose task needs an orientation on every path; a position task none."""
+    if robot.task not in ("position", "pose"):
+        raise ScenarioError(
+            "robot.task", f"{robot.task!r} is not a task; choose one of: position, pose"
+        )
+    if robot.task != "pose":
+        for i, o in enumerate(orientations):
+            if o is not None:
+                raise ScenarioError(
+                    f"paths[{i}].orientation",
+                    f'given, but robot.task is {robot.task!r}: set [robot] task = "pose" to '
+                    "track it, or remove the table",
+                )
+        return
+    for i in range(len(orientations) or 1):
+        if not orientations or orientations[i] is None:
+            raise ScenarioError(
+                f"paths[{i}].orientation",
+                "a pose task needs the desired orientation of every path: add [paths.orientation] "
+                'type = "fixed" (rpy = [...] or quaternion = [...], or yaw = ... when planar), '
+                '"spin" or "waypoints"',
+            )
 
 
 def _selected(control: ControlConfig, plant: PlantConfig) -> dict[str, tuple[str, str]]:

@@ -180,40 +180,72 @@ def check_members(scenario: Scenario, selected: Mapping[str, Any]) -> None:
                 seen.append((f"{cls.params_table}.{field}", (fam, getattr(table, field))))
 
 
-def read_paths(raw: Any, base: Path) -> tuple[tuple[TaskPath, ...], tuple[str, ...]]:
-    """The ``[[paths]]`` tables as path objects, with the type each names.
+def read_paths(
+    raw: Any, base: Path
+) -> tuple[tuple[TaskPath, ...], tuple[str, ...], tuple[Any, ...], tuple[str, ...]]:
+    """The ``[[paths]]`` tables as path objects, with the type each names, and their orientations.
 
     Args:
         raw: The ``paths`` value as read.
         base: The scenario's folder (for a plug-in path type).
 
     Returns:
-        ``(paths, types)``.
+        ``(paths, types, orientations, orientation types)``; the orientations are
+        empty when no path has an ``orientation`` table, else one per path (None
+        where a path has none).
 
     Raises:
         ScenarioError: No paths, a table that is not one, an unknown type, a bad field.
     """
     if not raw or not isinstance(raw, list):
         raise ScenarioError("paths", f"{raw!r}: give one [[paths]] table per end effector")
-    paths, types = [], []
-    family = registry.PATHS
+    paths: list[Any] = []
+    orientations: list[Any] = []
+    types: list[str] = []
+    orientation_types: list[str] = []
     for i, table in enumerate(raw):
         if not isinstance(table, Mapping):
             raise ScenarioError(f"paths[{i}]", f"{table!r} is not a table: write [[paths]] ...")
         table = dict(table)
-        kind = table.pop("type", None)
-        if not isinstance(kind, str) or not (kind in family or is_plugin_spec(kind)):
-            raise ScenarioError(
-                f"paths[{i}].type",
-                f"{kind!r} is not a path type; choose one of: " + ", ".join(family.choices()),
-            )
-        try:
-            cls, _ = family.resolve(kind, base)
-        except (UnknownNameError, PluginError) as exc:
-            raise ScenarioError(f"paths[{i}].type", str(exc)) from exc
-        paths.append(build_table(cls, table, f"paths[{i}]"))
+        orientation = table.pop("orientation", None)
+        path, kind = _family_member(registry.PATHS, table, f"paths[{i}]", base)
+        paths.append(path)
         types.append(kind)
-    return tuple(paths), tuple(types)
+        if orientation is None:
+            orientations.append(None)
+            orientation_types.append("")
+            continue
+        where = f"paths[{i}].orientation"
+        if not isinstance(orientation, Mapping):
+            raise ScenarioError(
+                where, f"{orientation!r} is not a table: write [paths.orientation] type = ..."
+            )
+        value, kind = _family_member(registry.ORIENTATIONS, dict(orientation), where, base)
+        orientations.append(value)
+        orientation_types.append(kind)
+    if all(o is None for o in orientations):
+        return tuple(paths), tuple(types), (), ()
+    return tuple(paths), tuple(types), tuple(orientations), tuple(orientation_types)
+
+
+def _family_member(family: Any, table: dict[str, Any], where: str, base: Path) -> tuple[Any, str]:
+    """The member a table's ``type`` names, made from the table's other keys."""
+    kind = table.pop("type", None)
+    if not isinstance(kind, str) or not (kind in family or is_plugin_spec(kind)):
+        raise ScenarioError(
+            f"{where}.type",
+            f"{kind!r} is not {_article(family.key)} {family.key} type; choose one of: "
+            + ", ".join(family.choices()),
+        )
+    try:
+        cls, _ = family.resolve(kind, base)
+    except (UnknownNameError, PluginError) as exc:
+        raise ScenarioError(f"{where}.type", str(exc)) from exc
+    return build_table(cls, table, where), kind
+
+
+def _article(word: str) -> str:
+    return "an" if word[0] in "aeiou" else "a"
 
 
 def read_disturbance(raw: Any, base: Path, seed: int) -> Mapping[str, Any]:

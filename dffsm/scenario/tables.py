@@ -21,6 +21,7 @@ from ..params import member
 
 if TYPE_CHECKING:
     from ..disturbances import Disturbance
+    from ..orientations import Orientation
     from ..paths import Path
 
 __all__ = [
@@ -62,8 +63,9 @@ class RobotConfig:
             a joint on no arm's path, or shared by both (a torso).
         repair_inertia: Replace each unphysical body inertia by the nearest physical
             one and report it, instead of refusing the robot.
-        task: ``"position"`` only: the pose task is model-only (``load_robot(task="pose")``),
-            scenarios track position paths.
+        task: ``"position"``: each end effector tracks its path's position;
+            ``"pose"``: its position and the orientation its path's
+            ``[paths.orientation]`` gives (docs/pose.md).
     """
 
     path: str = "paper"
@@ -94,7 +96,8 @@ class PlantConfig:
             limits; 0 for none.
         noise_q: Joint-angle noise std [rad].
         noise_v: Rate noise std [rad/s].
-        noise_x: End-effector position noise std [m].
+        noise_x: End-effector position noise std [m]; a pose task's orientation rows
+            (rotation vector or yaw) take the same number in [rad].
         engine: Dynamics of the true plant, a name of :data:`dffsm.registry.ENGINES`:
             ``"pinocchio"`` (``aba``, :class:`~dffsm.simulation.engines.pinocchio.Plant`)
             or ``"mujoco"`` (MuJoCo on the exported MJCF,
@@ -189,6 +192,7 @@ class ControlConfig:
     singular_value_limit: float = 1e-3
     error_limit: float = 0.05
 
+
 #: The tables every scenario has, in file order (``name`` is a key, not a table).
 CORE_TABLES = ("name", "robot", "plant", "initial", "paths", "disturbance", "control")
 
@@ -212,6 +216,9 @@ class Scenario:
             ``"controller_params"``...): a member's parameters dataclass, or the
             keyword parameters of a plug-in that declares none.
         source: The file it came from (paths in it are relative to its folder).
+        orientations: Each path's desired orientation (``[paths.orientation]``), for
+            a pose task; empty for a position task.
+        orientation_types: Each orientation's type as the scenario names it.
     """
 
     name: str
@@ -224,6 +231,8 @@ class Scenario:
     control: ControlConfig
     tables: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
+    orientations: tuple[Orientation | None, ...] = ()
+    orientation_types: tuple[str, ...] = ()
 
     @property
     def folder(self) -> PathLike:
@@ -299,6 +308,10 @@ class Scenario:
             {"type": kind, **plain(_fields(p))}
             for kind, p in zip(self.path_types, self.paths, strict=True)
         ]
+        for entry, kind, o in zip(out["paths"], self.orientation_types, self.orientations,
+                                  strict=False):  # fmt: skip
+            if o is not None:
+                entry["orientation"] = {"type": kind, **plain(_fields(o))}
         out["disturbance"] = plain(dict(self.disturbance))
         return out
 

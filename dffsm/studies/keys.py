@@ -59,6 +59,7 @@ def member_tables() -> dict[str, list[tuple[str, str, type]]]:
                 out.setdefault(table, []).append((family.key, name, params))
     return out
 
+
 #: How an annotation reads in a TOML file.
 _TYPES = {
     "str": "string",
@@ -76,6 +77,7 @@ _TYPES = {
     "tuple[float, ...]": "list of numbers",
     "tuple[float, float, float]": "list of 3 numbers",
     "tuple[tuple[float, ...], ...]": "list of lists of numbers",
+    "tuple[tuple[float, ...], ...] | None": "list of lists of numbers (optional)",
     "tuple[Any, ...]": "list",
     "tuple[float, ...] | None": "list of numbers (optional)",
 }
@@ -190,7 +192,7 @@ def scenario_keys() -> list[Key]:
 
     Returns:
         The keys, table by table: the core tables, every member's table, every
-        path type and disturbance type, in registry order.
+        path, orientation and disturbance type, in registry order.
     """
     keys = [Key("(top level)", "name", "string", "-", "the file's stem", "Scenario name.")]
     for table, cls in CORE.items():
@@ -204,6 +206,8 @@ def scenario_keys() -> list[Key]:
             keys += _keys(f"{table} ({who})", params)
     for kind, entry in registry.PATHS.items():
         keys += _keys(f'paths (type = "{kind}")', entry.load())
+    for kind, entry in registry.ORIENTATIONS.items():
+        keys += _keys(f'paths.orientation (type = "{kind}"; pose tasks)', entry.load())
     for kind, entry in registry.DISTURBANCES.items():
         cls = entry.load()
         filled = getattr(cls, "scenario_defaults", {})

@@ -21,7 +21,7 @@ LAYERS = [
     {"exceptions", "params", "registry", "plugins", "files", "toml_files", "measurement",
      "numerics", "_lazy", "_stderr", "_cache", "_jit", "_codegen"},
     # what a run is made of: peers that know nothing of each other
-    {"model", "paths", "disturbances", "results", "scenario"},
+    {"model", "paths", "orientations", "disturbances", "results", "scenario"},
     {"control"},
     {"simulation"},
     {"playback"},
@@ -125,7 +125,7 @@ def test_no_module_level_import_cycles():
         state[node] = 1
         for nxt in sorted(graph[node]):
             if state.get(nxt) == 1:
-                cycle = stack[stack.index(nxt):] + [nxt] if nxt in stack else [node, nxt]
+                cycle = stack[stack.index(nxt) :] + [nxt] if nxt in stack else [node, nxt]
                 # a package importing its own submodules (its __init__) is no cycle
                 if not all(c.startswith(cycle[0]) for c in cycle):
                     cycles.append(" -> ".join(cycle))

@@ -244,7 +244,7 @@ def test_bad_duration_override_is_rejected(duration):
 @pytest.mark.parametrize(
     ("key", "value", "match"),
     [
-        ("robot.task", "pose", "the pose task is model-only"),
+        ("robot.task", "orientation", "'orientation' is not a task; choose one of: position, pose"),
         ("plant.torque_limit", "effort", 'or "urdf"'),
         ("plant.torque_limit", [1.0, -1.0], 'or "urdf"'),
         ("robot.locked_joints", 3, "list of joint names or a table"),
