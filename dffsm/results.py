@@ -23,6 +23,7 @@ from .exceptions import DffsmError
 from .files import make_folder, write_atomic
 
 __all__ = [
+    "POSE_SCHEMA",
     "SCHEMA",
     "Result",
     "ResultError",
@@ -35,8 +36,8 @@ SCHEMA: dict[str, tuple[str, str, str]] = {
     "q": ("(N, nq)", "m | rad | -", "plant configuration (Pinocchio: base pose, then joints)"),
     "v": ("(N, nv)", "m/s | rad/s", "plant velocity (base twist in the base frame, then dq)"),
     "tau": ("(N, n)", "N m", "joint torques applied over [t, t + h) (after saturation)"),
-    "x": ("(N, m)", "m", "actual end-effector task positions (plant)"),
-    "x_des": ("(N, m)", "m", "desired end-effector task positions"),
+    "x": ("(N, m)", "m", "actual end-effector positions (plant); a pose task's positions only"),
+    "x_des": ("(N, m)", "m", "desired end-effector positions (a pose task's: POSE_SCHEMA)"),
     "delta": ("(N, n)", "N m", "true lumped disturbance M0* ddq + C0* dq - tau (docs/math.md 8.4)"),
     "delta_hat": (
         "(N, n)",
@@ -50,6 +51,17 @@ SCHEMA: dict[str, tuple[str, str, str]] = {
         "plant centroidal momentum: world axes, angular part about the system CoM, linear first; "
         "planar [p_x, p_y, L_z] (constant; docs/math.md 10.1)",
     ),
+}
+
+
+#: The arrays a pose task's result adds (docs/pose.md). E is the number of end effectors.
+POSE_SCHEMA: dict[str, tuple[str, str, str]] = {
+    "R": (
+        "(N, E, 3, 3)",
+        "-",
+        "actual end-effector rotations, world frame (plant); planar (N, E, 2, 2), the yaw's",
+    ),
+    "R_des": ("(N, E, 3, 3)", "-", "desired end-effector rotations (planar (N, E, 2, 2))"),
 }
 
 
@@ -75,8 +87,9 @@ class Result:
         q: Plant configurations (N, nq).
         v: Plant velocities (N, nv) [m/s, rad/s].
         tau: Applied joint torques (N, n) [N m].
-        x: Actual task positions (N, m) [m].
-        x_des: Desired task positions (N, m) [m].
+        x: Actual end-effector positions (N, m) [m]; a pose task's positions only
+            (its rotations are :attr:`R`).
+        x_des: Desired end-effector positions (N, m) [m].
         delta: True lumped disturbance (N, n) [N m].
         delta_hat: Observer estimate (N, n) [N m].
         theta_hat: Kinematic parameter estimate (N, p) [m].
@@ -102,6 +115,9 @@ class Result:
             URDF text, xacro expanded).
         folder: The folder it was read from (:func:`load_result`; empty for a new
             run): a re-load finds a robot file copied along with the result there.
+        R: A pose task's actual end-effector rotations (N, E, 3, 3), planar
+            (N, E, 2, 2); None for a position task.
+        R_des: The desired rotations, shaped as ``R``; None for a position task.
     """
 
     t: np.ndarray
@@ -116,6 +132,18 @@ class Result:
     momentum: np.ndarray
     info: dict[str, Any] = field(default_factory=dict)
     folder: str = ""
+    R: np.ndarray | None = None
+    R_des: np.ndarray | None = None
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every array the result holds by name: :data:`SCHEMA`'s, and :data:`POSE_SCHEMA`'s if any.
+
+        Returns:
+            Name -> array (the result's own, not copies).
+        """
+        out = {name: getattr(self, name) for name in SCHEMA}
+        out.update({k: getattr(self, k) for k in POSE_SCHEMA if getattr(self, k) is not None})
+        return out
 
     def rows(self, keep: np.ndarray) -> Result:
         """The result at some of its samples (a time window, say), with the same info.
@@ -126,7 +154,7 @@ class Result:
         Returns:
             A new result; the arrays are copies.
         """
-        arrays = {name: np.asarray(getattr(self, name))[keep] for name in SCHEMA}
+        arrays = {name: np.asarray(a)[keep] for name, a in self.arrays().items()}
         return Result(**arrays, info=dict(self.info), folder=self.folder)
 
     @property
@@ -148,9 +176,25 @@ class Result:
         return tuple(self.info.get("outputs", ("delta_hat", "theta_hat")))
 
     def error_norms(self) -> np.ndarray:
-        """``||z_1||`` per end effector over time (N, n_ee) [m]."""
+        """``||x - x_d||`` per end effector over time (N, n_ee) [m]: the position error."""
         err = (self.x - self.x_des).reshape(len(self.t), self.n_ee, self.ee_dim)
         return np.asarray(np.linalg.norm(err, axis=2))
+
+    def orientation_errors(self) -> np.ndarray | None:
+        """The angle of ``R_d' R`` per end effector over time (N, n_ee) [rad], in [0, pi].
+
+        Returns:
+            The angles, or None for a position task.
+        """
+        if self.R is None or self.R_des is None:
+            return None
+        rel = np.swapaxes(self.R_des, -1, -2) @ self.R
+        if rel.shape[-1] == 2:
+            return np.asarray(np.abs(np.arctan2(rel[..., 1, 0], rel[..., 0, 0])))
+        from .numerics.so3 import rotation_vectors
+
+        w = rotation_vectors(np.ascontiguousarray(rel.reshape(-1, 9), dtype=float))
+        return np.asarray(np.linalg.norm(w, axis=1)).reshape(rel.shape[:2])
 
     def summary(self) -> dict[str, Any]:
         """Metrics of the run (what ``summary.json`` holds).
@@ -171,16 +215,7 @@ class Result:
         # with log_every > 1 the log's span is not the run's
         simulated = float(self.info.get("simulated_time", duration + h))
         out: dict[str, Any] = {
-            "tracking_error_m": {
-                name: {
-                    "rms": _rms(e[:, i]),
-                    "max": float(e[:, i].max()),
-                    "rms_after_transient": _rms(e[after, i]),
-                    "max_after_transient": float(e[after, i].max()),
-                    "final": float(e[-1, i]),
-                }
-                for i, name in enumerate(names)
-            },
+            "tracking_error_m": _error_figures(e, after, names),
             "transient_s": transient,
             "max_abs_tau_Nm": float(np.abs(self.tau).max()),
             "observer_error_Nm": {
@@ -199,6 +234,9 @@ class Result:
             "loop_s": float(self.info.get("loop_s", float("nan"))),
             "steps": len(self.t),
         }
+        angles = self.orientation_errors()
+        if angles is not None:
+            out["orientation_error_rad"] = _error_figures(angles, after, names)
         out["outputs"] = list(self.outputs)
         keys = ("controller", "loop", "seed", "robot", "robot_file", "diverged", "stopped",
                 "events", "events_not_listed", "log_every", "versions")  # fmt: skip
@@ -257,7 +295,7 @@ class Result:
         folder = make_folder(folder)
         # one id in both files: a reader tells a folder whose two files come from two saves
         self.info["save_id"] = uuid.uuid4().hex
-        arrays = {name: getattr(self, name) for name in SCHEMA}
+        arrays: dict[str, Any] = dict(self.arrays())
         arrays["info"] = np.array(json.dumps(self.info, default=_json_default))
         npz = folder / "result.npz"
 
@@ -306,6 +344,7 @@ def load_result(folder: str | Path) -> Result:
             if missing:
                 raise ResultError(f"{npz} lacks arrays {missing}", str(npz))
             arrays = {name: data[name] for name in SCHEMA}
+            arrays.update({name: data[name] for name in POSE_SCHEMA if name in data})
             info = json.loads(str(data["info"])) if "info" in data else {}
     except ResultError:
         raise
@@ -357,16 +396,31 @@ def _check_sizes(npz: Path) -> None:
 
 
 def _check_arrays(arrays: Mapping[str, np.ndarray], info: object, npz: Path) -> None:
-    """Refuse arrays that are not :data:`SCHEMA`'s: N ticks of floats, one row each."""
+    """Refuse arrays that are not :data:`SCHEMA`'s (and a pose result's :data:`POSE_SCHEMA`'s)."""
     if not isinstance(info, dict):
         raise ResultError(f"{npz}: its info is not a JSON object; rerun to write it", str(npz))
+    pose = [name for name in POSE_SCHEMA if name in arrays]
+    if pose and len(pose) != len(POSE_SCHEMA):
+        raise ResultError(
+            f"{npz} holds {pose[0]} without {', '.join(set(POSE_SCHEMA) - set(pose))}: a pose "
+            "result has both; rerun to write it",
+            str(npz),
+        )
     t = arrays["t"]
     if t.ndim != 1:
         raise ResultError(f"{npz}: t has shape {t.shape}, expected (N,)", str(npz))
     for name, a in arrays.items():
         if not np.issubdtype(a.dtype, np.floating):
             raise ResultError(f"{npz}: {name} holds {a.dtype}, expected floats", str(npz))
-        if name != "t" and (a.ndim != 2 or a.shape[0] != t.size):
+        if name in POSE_SCHEMA:
+            k = a.shape[-1] if a.ndim == 4 else 0
+            named = info.get("end_effectors")
+            n_ee = len(named) if isinstance(named, list) and named else (a.shape[1:2] or (0,))[0]
+            ok = a.ndim == 4 and a.shape[:3] == (t.size, n_ee, k) and k in (2, 3)
+            if not ok:
+                shape = POSE_SCHEMA[name][0].replace("N", str(t.size))
+                raise ResultError(f"{npz}: {name} has shape {a.shape}, expected {shape}", str(npz))
+        elif name != "t" and (a.ndim != 2 or a.shape[0] != t.size):
             shape = SCHEMA[name][0].replace("N", str(t.size))
             raise ResultError(f"{npz}: {name} has shape {a.shape}, expected {shape}", str(npz))
 
@@ -385,6 +439,20 @@ def _check_summary(info: Mapping[str, Any], path: Path, npz: Path) -> None:
             "was stopped while writing, or two wrote at once); rerun into this folder",
             str(npz.parent),
         )
+
+
+def _error_figures(e: np.ndarray, after: np.ndarray, names: list[str]) -> dict[str, Any]:
+    """RMS, max and final of each end effector's error, over the run and after the transient."""
+    return {
+        name: {
+            "rms": _rms(e[:, i]),
+            "max": float(e[:, i].max()),
+            "rms_after_transient": _rms(e[after, i]),
+            "max_after_transient": float(e[after, i].max()),
+            "final": float(e[-1, i]),
+        }
+        for i, name in enumerate(names)
+    }
 
 
 def _rms(a: np.ndarray) -> float:

@@ -50,8 +50,8 @@ def task_pd_step(tick, gains: Gains, tables, state, work: Work, tau):
         jdq = 0.0
         for c in range(n):
             jdq += J[i, c] * dq[c]
-        acc[i] = (tick.xdd_d[i] - gains.kd * (jdq - tick.xd_d[i])
-                  - gains.kp * (tick.x[i] - tick.x_d[i]))
+        # tick.e is x - x_d, and on a pose task's orientation rows the log map
+        acc[i] = tick.xdd_d[i] - gains.kd * (jdq - tick.xd_d[i]) - gains.kp * tick.e[i]
     # (dls I + J J') [a | B] = [acc | J]: a = (J J')^-1 acc, J# = J' a, J# J = J' B
     dls_gram_into(J.ravel(), work.G.ravel(), m, n, gains.dls)
     for i in range(m):
@@ -92,6 +92,9 @@ class TaskPDCompiled(CompiledController):
         k_null: Null-space joint damping [1/s].
         dls: Damping of the least-squares inverse [m^2].
     """
+
+    #: It reads the task error from ``tick.e``: a pose task's orientation rows work too.
+    tracks_orientation = True
 
     def __init__(self, robot, reference, period, kp=25.0, kd=10.0, k_null=2.0, dls=1e-3):
         """Keep the model and the gains."""

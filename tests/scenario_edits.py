@@ -45,3 +45,12 @@ def scenario_with(tmp_path, controller, source="", params=None, **tables):
         data["controller_params"] = params
     data.update(tables)
     return scenario_from_dict(data, str(tmp_path / "s.toml"))
+
+
+def paper_pose():
+    """The paper scenario as a pose task: arm a holds its start yaw, arm b turns by 0.27 rad."""
+    data = base_dict()
+    data["robot"]["task"] = "pose"
+    data["paths"][0]["orientation"] = {"type": "fixed", "yaw": 2.5}
+    data["paths"][1]["orientation"] = {"type": "waypoints", "yaw": [0.53, 0.8], "times": [0.1, 6.0]}
+    return scenario_from_dict(data, str(PAPER_TOML))

@@ -210,6 +210,11 @@ def _print_summary(summary: dict[str, Any]) -> None:
             else f", after {summary['transient_s']:g} s {1e3 * err['rms_after_transient']:.3f} mm "
             f"(max {1e3 * err['max_after_transient']:.3f} mm)"
         )
+        turn = summary.get("orientation_error_rad", {}).get(ee)
+        if turn is not None:
+            after += f"; orientation RMS {1e3 * turn['rms']:.3f} mrad" + (
+                "" if short else f", after {1e3 * turn['rms_after_transient']:.3f} mrad"
+            )
         print(f"{ee}: RMS error {1e3 * err['rms']:.3f} mm{after}")
     print(
         f"max |tau| {summary['max_abs_tau_Nm']:.4g} N m, max |momentum| "
@@ -410,9 +415,7 @@ def _compare_into(args: argparse.Namespace, scenario: Any, names: list[str], out
     from ..simulation.runner import SimulationDiverged, simulate
 
     # the tables and figure of an earlier comparison go first: they compare other runs
-    _remove_earlier_outputs(
-        out, ["comparison.md", "comparison.csv", *_figure_files(["errors"])]
-    )
+    _remove_earlier_outputs(out, ["comparison.md", "comparison.csv", *_figure_files(["errors"])])
     results: dict[str, Result] = {}
     for name in names:
         print(f"running {name} ...", flush=True)

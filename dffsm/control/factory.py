@@ -189,6 +189,14 @@ def make_controller(
     """
     spec = scenario.control.controller
     cls, options = _resolve("controller", spec, scenario)
+    if robot.task == "pose" and not getattr(cls, "tracks_orientation", False):
+        raise PluginError(
+            "controller",
+            spec,
+            "does not track orientations (its class does not set tracks_orientation = True): "
+            'use task = "position", or a controller that does (adsc-smdo, ct-pd, ...); '
+            "docs/pose.md says what a pose task's controller reads",
+        )
     params = {**member_params("controller", spec, cls, scenario), **options}
     default_observer = str(params.pop("observer", "none"))
     if cls.uses_observer:  # type: ignore[attr-defined]

@@ -38,10 +38,13 @@ class TickSizes(NamedTuple):
     nbod: int
     #: End effectors.
     nee: int
-    #: Task rows per end effector.
+    #: Position rows per end effector (2 planar, 3 spatial).
     pe: int
     #: Entries of the controller's logged ``theta_hat`` (0 if none).
     npar: int
+    #: Orientation rows per end effector, after its positions: 0 (a position
+    #: task), 1 (planar yaw) or 3 (spatial rotation vector); ``m = (pe + po) nee``.
+    po: int = 0
 
 
 class Tick(NamedTuple):
@@ -59,13 +62,14 @@ class Tick(NamedTuple):
     v: np.ndarray
     #: Measured joint rates (n) [rad/s] (the arm part of ``v``).
     dq: np.ndarray
-    #: Measured task positions (m) [m].
+    #: Measured task coordinates (m) [m]: per end effector its position, then for a
+    #: pose task its orientation (rotation vector or yaw [rad]).
     x: np.ndarray
-    #: Desired task positions (m) [m].
+    #: Desired task coordinates (m) [m, rad].
     x_d: np.ndarray
-    #: Desired task velocities (m) [m/s].
+    #: Desired task velocities (m) [m/s; world angular velocity, rad/s].
     xd_d: np.ndarray
-    #: Desired task accelerations (m) [m/s^2].
+    #: Desired task accelerations (m) [m/s^2; rad/s^2].
     xdd_d: np.ndarray
     #: Zero-momentum velocity map ``T`` (nv x n).
     T: np.ndarray
@@ -83,6 +87,9 @@ class Tick(NamedTuple):
     delta_hat: np.ndarray
     #: The sizes.
     sizes: TickSizes
+    #: The task error ``x (-) x_d`` (m): ``x - x_d`` on positions [m], ``log(R R_d')``
+    #: or the wrapped yaw difference on orientations [rad] (docs/math.md 11.2).
+    e: np.ndarray
 
 
 class TickBuilder:
@@ -106,8 +113,9 @@ class TickBuilder:
         self.robot, self.reference, self.h, self.needs = robot, reference, float(period), needs
         model = robot.model
         nq, nv, n, m, nb = robot.nq, robot.nv, robot.n, robot.m, robot.nb
-        pe, nbod = len(robot.pos_rows), model.njoints - 1
-        self.sizes = TickSizes(nq, nv, n, m, nb, nbod, m // pe, pe, int(npar))
+        pe, nbod, nee = len(robot.pos_rows), model.njoints - 1, len(robot.frame_ids)
+        po = len(robot.task_rows) - pe
+        self.sizes = TickSizes(nq, nv, n, m, nb, nbod, nee, pe, int(npar), po)
         self.data = model.createData()
         self.fk = tuple(np.ascontiguousarray(a).ravel() for a in fk_tables(model))
         frames = [model.frames[i] for i in robot.frame_ids]
@@ -118,8 +126,9 @@ class TickBuilder:
         T[nb:] = np.eye(n)
         self.T, self.M, self.C, self.nu = T.ravel(), np.zeros(n * n), np.zeros(n * n), np.zeros(nv)
         self.A, self.L, self.CT = np.zeros(nb * nb), np.zeros(nb * nb), np.zeros(nv * n)
-        self.R, self.P, self.pf = np.zeros(nbod * 9), np.zeros(nbod * 3), np.zeros(m // pe * 3)
+        self.R, self.P, self.pf = np.zeros(nbod * 9), np.zeros(nbod * 3), np.zeros(nee * 3)
         self.Jf, self.J, self.ref = np.zeros(m * nv), np.zeros(m * n), np.zeros(3 * m)
+        self.e, self.so3 = np.zeros(m), np.zeros(27)
 
     def build(self, k: int, t: float, measurement: Any, delta_hat: np.ndarray) -> Tick:
         """A measurement's tick, with the nominal model at its configuration.
@@ -141,6 +150,7 @@ class TickBuilder:
         from ..model.elimination import base_elimination_into, reduced_coriolis_into
         from ..model.forward_kinematics import rotations_into, task_positions_into
         from ..model.jhat import frame_jacobian_into
+        from ..numerics.so3 import task_error_into
 
         s, model, data, fk = self.sizes, self.robot.model, self.data, self.fk
         q = np.ascontiguousarray(measurement.q, dtype=float)
@@ -155,7 +165,7 @@ class TickBuilder:
             task_positions_into(q, fk[0], fk[1], fk[2], fk[3], fk[4], fk[5], self.ee_body,
                                 self.ee_offset, 3, self.R, self.P, self.pf)  # fmt: skip
             frame_jacobian_into(self.pf, self.support, data.J, self.T,
-                                (s.nv, s.n, s.nb, s.pe, s.nee), self.Jf, self.J)  # fmt: skip
+                                (s.nv, s.n, s.nb, s.pe, s.po, s.nee), self.Jf, self.J)  # fmt: skip
         elif "R" in self.needs:
             rotations_into(q, fk[0], fk[1], fk[2], fk[3], fk[4], self.R)
         x_d, xd_d, xdd_d = self.reference.evaluate(t)
@@ -164,8 +174,10 @@ class TickBuilder:
         ref[:m], ref[m : 2 * m], ref[2 * m :] = x_d, xd_d, xdd_d
         x = np.ascontiguousarray(measurement.x, dtype=float)
         d_hat = np.ascontiguousarray(delta_hat, dtype=float)
+        task_error_into(x, ref[:m], s.pe, s.po, s.nee, self.so3, self.e)
         return Tick(
             k, float(t), self.h, q, v, v[s.nb :], x, ref[:m], ref[m : 2 * m], ref[2 * m :],
             self.T.reshape(s.nv, n), self.M.reshape(n, n), self.C.reshape(n, n),
             self.R.reshape(s.nbod, 3, 3), np.asarray(data.J), self.J.reshape(m, n), d_hat, s,
+            self.e,
         )  # fmt: skip

@@ -158,11 +158,13 @@ def momentum_drift_into(
     T: np.ndarray,
     Jw: np.ndarray,
     x: np.ndarray,
-    sizes: tuple[int, int, int, int],
+    sizes: tuple[int, int, int, int, int],
     s: np.ndarray,
     drift: np.ndarray,
 ) -> None:
     """The task drift of a measured velocity off the zero-momentum map (docs/math.md 10.5).
+
+    A pose task's orientation rows drift by the base's angular velocity offset.
 
     ``s_b = v_b - G dq`` is the base twist the momentum adds (the readings'
     measure of it), and ``drift = J_e s``: only the base columns of the frame
@@ -174,20 +176,21 @@ def momentum_drift_into(
         v: Measured full velocity (nv) [m/s, rad/s].
         T: Velocity map, flat (nv x n).
         Jw: World joint Jacobians ``data.J`` at the measured configuration, 2-D (6 x nv).
-        x: Measured task positions (nee * pe) [m].
-        sizes: ``(nb, n, pe, nee)``.
+        x: Measured task coordinates (m) [m, rad].
+        sizes: ``(nb, n, pe, po, nee)``: position and orientation rows per end effector.
         s: Output base offset ``s_b`` (nb) [m/s, rad/s].
-        drift: Output drift (nee * pe) [m/s].
+        drift: Output drift (m) [m/s, rad/s].
     """
-    nb, n, pe, nee = sizes
+    nb, n, pe, po, nee = sizes
+    pt = pe + po
     for c in range(nb):
         acc = 0.0
         for j in range(n):
             acc += T[c * n + j] * v[nb + j]
         s[c] = v[c] - acc
     for e in range(nee):
-        p0, p1 = x[e * pe], x[e * pe + 1]
-        p2 = x[e * pe + 2] if pe == 3 else 0.0
+        p0, p1 = x[e * pt], x[e * pt + 1]
+        p2 = x[e * pt + 2] if pe == 3 else 0.0
         for r in range(pe):
             acc = 0.0
             for c in range(nb):
@@ -199,4 +202,9 @@ def momentum_drift_into(
                 else:
                     cross = w0 * p1 - w1 * p0
                 acc += (Jw[r, c] + cross) * s[c]
-            drift[e * pe + r] = acc
+            drift[e * pt + r] = acc
+        for r in range(po):
+            acc = 0.0
+            for c in range(nb):
+                acc += Jw[5 if po == 1 else 3 + r, c] * s[c]
+            drift[e * pt + pe + r] = acc

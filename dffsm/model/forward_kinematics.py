@@ -14,6 +14,7 @@ import numpy as np
 
 from .._jit import njit
 from ..numerics.lie import quaternion_matrix
+from ..numerics.so3 import log3_into
 
 __all__ = [
     "FREE_FLYER_ROOT",
@@ -22,6 +23,7 @@ __all__ = [
     "REVOLUTE_UNBOUNDED",
     "body_rotations",
     "end_effector_positions",
+    "pose_rows_into",
     "rotations_into",
     "task_positions_into",
 ]
@@ -161,6 +163,50 @@ def task_positions_into(
             )
 
 
+@njit(cache=True, inline="always")
+def pose_rows_into(
+    R: np.ndarray,
+    pf: np.ndarray,
+    ee_body: np.ndarray,
+    ee_rot: np.ndarray,
+    pe: int,
+    po: int,
+    S: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Pose-task coordinates: each end effector's ``pe`` position rows, then its orientation.
+
+    The frame's rotation is its body's times its placement in the body,
+    ``R_b R_f``; its orientation rows are ``log(R_b R_f)`` (``po = 3``) or
+    its yaw ``atan2(r_10, r_00)`` (``po = 1``), as
+    :meth:`~dffsm.model.reduced.ReducedModel.task_coordinates` forms them.
+
+    Args:
+        R: Body rotations (nbod * 9), from :func:`task_positions_into`.
+        pf: The frames' world positions, all three axes (n_ee * 3) [m].
+        ee_body: Body carrying each end-effector frame.
+        ee_rot: Rotation of each frame in its body (n_ee * 9).
+        pe: Position rows per end effector.
+        po: Orientation rows per end effector (1 or 3).
+        S: Scratch (9).
+        out: Output ``x`` (n_ee * (pe + po)) [m, rad].
+    """
+    pt = pe + po
+    for e in range(ee_body.shape[0]):
+        b = ee_body[e]
+        for r in range(pe):
+            out[e * pt + r] = pf[3 * e + r]
+        for i in range(3):
+            for j in range(3):
+                S[3 * i + j] = (R[9 * b + 3 * i] * ee_rot[9 * e + j]
+                                + R[9 * b + 3 * i + 1] * ee_rot[9 * e + 3 + j]
+                                + R[9 * b + 3 * i + 2] * ee_rot[9 * e + 6 + j])  # fmt: skip
+        if po == 1:
+            out[e * pt + pe] = math.atan2(S[3], S[0])
+        else:
+            log3_into(S, out, e * pt + pe)
+
+
 @njit(cache=True)
 def body_rotations(
     q: np.ndarray,
@@ -209,8 +255,13 @@ def end_effector_positions(
     ee_body: np.ndarray,
     ee_offset: np.ndarray,
     p_e: int,
+    ee_rot: np.ndarray,
+    p_o: int,
 ) -> np.ndarray:
     """:func:`task_positions_into` with the tables of :func:`dffsm.model.kinematics.fk_tables`.
+
+    With orientation rows (``p_o`` > 0), each end effector's coordinates are
+    its position, then its orientation (:func:`pose_rows_into`).
 
     Args:
         q: Configuration (nq).
@@ -222,13 +273,17 @@ def end_effector_positions(
         offset: Translation of each joint placement in its parent's frame (n_bodies x 3).
         ee_body: Body carrying each end-effector frame.
         ee_offset: Position of each frame in its body's frame (n_ee x 3).
-        p_e: Task rows per end effector.
+        p_e: Position rows per end effector.
+        ee_rot: Rotation of each frame in its body (n_ee x 3 x 3).
+        p_o: Orientation rows per end effector (0, 1 or 3).
 
     Returns:
-        ``x`` (n_ee * p_e) [m].
+        ``x`` (n_ee * (p_e + p_o)) [m, rad].
     """
     nbod, n_ee = kind.shape[0], ee_body.shape[0]
-    x = np.empty(n_ee * p_e)
+    x = np.empty(n_ee * (p_e + p_o))
+    R = np.empty(nbod * 9)
+    pf = np.empty(n_ee * 3) if p_o > 0 else x
     task_positions_into(
         q,
         kind,
@@ -239,9 +294,12 @@ def end_effector_positions(
         np.ascontiguousarray(offset).reshape(nbod * 3),
         ee_body,
         np.ascontiguousarray(ee_offset).reshape(n_ee * 3),
-        p_e,
-        np.empty(nbod * 9),
+        3 if p_o > 0 else p_e,
+        R,
         np.empty(nbod * 3),
-        x,
+        pf,
     )
+    if p_o > 0:
+        pose_rows_into(R, pf, ee_body, np.ascontiguousarray(ee_rot).reshape(n_ee * 9), p_e, p_o,
+                       np.empty(9), x)  # fmt: skip
     return x

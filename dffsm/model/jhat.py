@@ -156,22 +156,27 @@ def frame_jacobian_into(
     support: np.ndarray,
     Jw: np.ndarray,
     T: np.ndarray,
-    sizes: tuple[int, int, int, int, int],
+    sizes: tuple[int, int, int, int, int, int],
     Jf: np.ndarray,
     Jh: np.ndarray,
 ) -> None:
-    """The generalized Jacobian ``J_g = J_e T`` of the end-effector positions.
+    """The generalized Jacobian ``J_g = J_e T`` of the end-effector positions (and orientations).
+
+    A pose task's orientation rows (``po`` per end effector, after its
+    positions) are the world angular velocity's: the supporting joints' axes,
+    all three (``po = 3``) or z (``po = 1``, planar yaw).
 
     Args:
         pf: The end-effector frames' world positions (nee x 3) [m].
         support: (nee x nv) flat: 1 where a velocity moves the end effector's body.
         Jw: World joint Jacobians ``data.J`` (6 x nv).
         T: Velocity map, flat (nv x n).
-        sizes: ``(nv, n, nb, pe, nee)``.
+        sizes: ``(nv, n, nb, pe, po, nee)``.
         Jf: Output ``J_e``, flat (m x nv).
-        Jh: Output ``J_g``, flat (m x n) [m/rad].
+        Jh: Output ``J_g``, flat (m x n) [m/rad; rad/rad].
     """
-    nv, n, nb, pe, nee = sizes
+    nv, n, nb, pe, po, nee = sizes
+    pt = pe + po
     for e in range(nee):
         p0, p1, p2 = pf[3 * e], pf[3 * e + 1], pf[3 * e + 2]
         for j in range(nv):
@@ -186,8 +191,10 @@ def frame_jacobian_into(
                     val = Jw[1, j] - (p2 * w0 - p0 * w2)
                 else:
                     val = Jw[2, j] - (p0 * w1 - p1 * w0)
-                Jf[(e * pe + r) * nv + j] = val
-    times_T_flat_into(Jf, nee * pe, T, nb, nv, n, Jh)
+                Jf[(e * pt + r) * nv + j] = val
+            for r in range(po):
+                Jf[(e * pt + pe + r) * nv + j] = Jw[5 if po == 1 else 3 + r, j] if on else 0.0
+    times_T_flat_into(Jf, nee * pt, T, nb, nv, n, Jh)
 
 
 def velocity_bodies(model: pin.Model) -> np.ndarray:

@@ -58,6 +58,8 @@ from .planes import Plane, path_plane
 __all__ = [
     "DPI",
     "comparison_table",
+    "has_orientation",
+    "orientation",
     "draw",
     "errors",
     "figure_names",
@@ -273,26 +275,62 @@ def errors(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Pat
     Returns:
         The path written.
     """
+    return _per_arm_log(runs, Result.error_norms, "||z_1|| [m]", "tracking error", path, options)
+
+
+@figure
+def orientation(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Path:
+    """A pose task's orientation error: the angle of ``R_d' R`` per arm over time, log axis.
+
+    Laid out as :func:`errors`: one panel with a colour per arm, or for an
+    overlay a panel per arm with a colour per run.
+
+    Args:
+        runs: The runs (pose tasks, :func:`has_orientation`).
+        path: File to write (``.png``, ``.pdf`` or ``.svg``).
+        options: How to draw.
+
+    Returns:
+        The path written.
+    """
+    return _per_arm_log(runs, Result.orientation_errors, "angle of R_d' R [rad]",
+                        "orientation error", path, options)  # fmt: skip
+
+
+def has_orientation(result: Result) -> bool:
+    """Whether the run tracked orientations (a pose task: the result holds ``R``, ``R_des``)."""
+    return result.R is not None and result.R_des is not None
+
+
+def _per_arm_log(
+    runs: Sequence[Run],
+    series: Any,
+    ylabel: str,
+    title: str,
+    path: str | Path,
+    options: FigureOptions,
+) -> Path:
+    """``series(result)`` (N, arms) on a log axis: one panel, or a panel per arm for an overlay."""
     first = runs[0].result
     ees = names(first)
     panels = 1 if len(runs) == 1 else first.n_ee
     fig = new_figure(figsize=options.figsize(9, 3.0 * panels + 1.0))
     axes = np.atleast_1d(fig.subplots(panels, 1, sharex=True))
     for k, run in enumerate(runs):
-        e = np.maximum(run.result.error_norms(), LOG_FLOOR)
+        e = np.maximum(series(run.result), LOG_FLOOR)
         for i in range(e.shape[1]):
             ax = axes[0 if panels == 1 else i]
             label = ees[i] if len(runs) == 1 else run.label
             ax.semilogy(*envelope(run.result.t, e[:, i]), color=_colors(runs, i)[k], label=label)
     for i, ax in enumerate(axes):
         mark_transient(ax, first)
-        ax.set_ylabel("||z_1|| [m]")
+        ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.4)
         ax.legend(fontsize="small")
         if panels > 1:
             panel_title(ax, f"arm {ees[i] if i < len(ees) else i}")
     axes[-1].set_xlabel("t [s]")
-    return save_figure(fig, path, options.title(first, "tracking error"), options.dpi)
+    return save_figure(fig, path, options.title(first, title), options.dpi)
 
 
 #: An arm of more joints than this has its disturbance drawn a panel per joint.
@@ -492,9 +530,10 @@ def comparison_table(results: Mapping[str, Result]) -> tuple[str, str]:
     """Tabulate the summary metrics of several controllers.
 
     Columns: ``controller``; per end effector ``rms_<ee> [mm]`` and
-    ``rms_after_<ee> [mm]``; ``max_tau [N m]``; ``obs_err_mean [N m]`` (after
-    the transient); ``rtf`` (real-time factor). Numbers have 4 significant
-    digits.
+    ``rms_after_<ee> [mm]`` (and for pose tasks ``rms_after_<ee> [mrad]``, the
+    orientation error after the transient); ``max_tau [N m]``;
+    ``obs_err_mean [N m]`` (after the transient); ``rtf`` (real-time factor).
+    Numbers have 4 significant digits.
 
     Args:
         results: Controller label -> its run.
@@ -508,13 +547,16 @@ def comparison_table(results: Mapping[str, Result]) -> tuple[str, str]:
         for ee in summary["tracking_error_m"]:
             if ee not in ees:
                 ees.append(ee)
+    pose = any("orientation_error_rad" in s for s in summaries.values())
     header = ["controller"]
     for ee in ees:
         header += [f"rms_{ee} [mm]", f"rms_after_{ee} [mm]"]
+        header += [f"rms_after_{ee} [mrad]"] if pose else []
     header += ["max_tau [N m]", "obs_err_mean [N m]", "rtf"]
     rows: list[list[str]] = []
     for label, summary in summaries.items():
         track = summary["tracking_error_m"]
+        turns = summary.get("orientation_error_rad", {})
         row = [str(label)]
         for ee in ees:
             stats = track.get(ee, {})
@@ -522,6 +564,8 @@ def comparison_table(results: Mapping[str, Result]) -> tuple[str, str]:
                 _fmt(1000.0 * stats.get("rms", math.nan)),
                 _fmt(1000.0 * stats.get("rms_after_transient", math.nan)),
             ]
+            if pose:
+                row += [_fmt(1000.0 * turns.get(ee, {}).get("rms_after_transient", math.nan))]
         row += [
             _fmt(summary["max_abs_tau_Nm"]),
             _fmt(summary["observer_error_Nm"]["mean_after_transient"]),

@@ -37,7 +37,7 @@ import numpy as np
 
 from ..exceptions import DffsmError
 from ..registry import FIGURES, FigureEntry
-from ..results import SCHEMA, Result
+from ..results import Result
 from .options import FigureOptions
 
 __all__ = ["SHARED_BYTES", "FigureWorkers", "by_cost", "next_figure"]
@@ -252,7 +252,7 @@ def _handoff(result: Result, folder: Path, shared: Any) -> tuple[Any, ...] | Non
     None when nothing is shared (processes spawned, or no mapping to be had)
     or the arrays do not fit: the children then read ``result.npz``.
     """
-    arrays = {name: np.ascontiguousarray(getattr(result, name)) for name in SCHEMA}
+    arrays = {name: np.ascontiguousarray(a) for name, a in result.arrays().items()}
     if shared is None or sum(a.nbytes + _ALIGN for a in arrays.values()) > len(shared):
         return None
     layout, offset = [], 0

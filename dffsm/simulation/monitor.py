@@ -20,7 +20,7 @@ import pinocchio as pin
 from ..exceptions import DffsmError
 from ..model.limits import position_limits
 from ..model.robot import FreeFloatingRobot
-from ..results import SCHEMA, Result
+from ..results import Result
 from ..scenario.tables import ControlConfig
 from .reach import reach_distances
 
@@ -168,8 +168,8 @@ def check_momentum(result: Result, tolerance: float) -> None:
     if drift is None:
         return
     row, value = drift
-    for name in SCHEMA:  # every logged array, whatever the result holds
-        setattr(result, name, getattr(result, name)[: row + 1])
+    for name, a in result.arrays().items():  # every logged array, whatever the result holds
+        setattr(result, name, a[: row + 1])
     t_bad = float(result.t[row])
     detail = (
         f"drifted by {value:.3g} [kg m/s | kg m^2/s] from its start, beyond "
@@ -286,7 +286,8 @@ def arm_events(
     """When each arm came near a singularity or reached a joint limit (once per episode).
 
     An arm is near a singularity when the smallest singular value of its
-    position Jacobian (its own joints) drops below ``singular_value_limit``
+    task Jacobian (its own joints; a pose task's position and orientation rows,
+    which its controller inverts) drops below ``singular_value_limit``
     [m/rad]; it reaches a joint limit when a joint is at or beyond the
     description's bound (finite bounds only).
 
@@ -311,7 +312,7 @@ def arm_events(
     period = float(t[1] - t[0]) if len(t) > 1 else NOTICE_PERIOD_S
     stride = max(1, int(round(NOTICE_PERIOD_S / period)))
     rows = np.arange(0, len(t), stride)
-    rows_pos = list(robot.pos_rows)
+    rows_task = list(robot.task_rows)
     for name, fid, iv, joints in _arms(robot):
         for joint, i, lower, upper in limits:
             if joint not in joints:
@@ -324,10 +325,10 @@ def arm_events(
                     events.append(_event(t, a, b, name, "joint_limit", worst, float(bound), joint))
         if singular_value_limit <= 0 or not iv:
             continue
-        jac = np.empty((len(rows), len(rows_pos), len(iv)))
+        jac = np.empty((len(rows), len(rows_task), len(iv)))
         for r, k in enumerate(rows):
             full = pin.computeFrameJacobian(model, data, q[k], fid, pin.LOCAL_WORLD_ALIGNED)
-            jac[r] = full[rows_pos][:, iv]
+            jac[r] = full[rows_task][:, iv]
         sigma = np.linalg.svd(jac, compute_uv=False).min(axis=1)
         for a, b in _episodes(sigma < singular_value_limit):
             value = float(sigma[a : b + 1].min())
@@ -398,11 +399,10 @@ def tracking_events(
     if limit <= 0 or not len(after):
         return []
     first = int(after[0])
-    rows = list(robot.pos_rows)
-    width = len(robot.task_rows)
+    pe = len(robot.pos_rows)  # a result's x holds the positions, a pose task's too
     events = []
     for e, name in enumerate(robot.end_effectors):
-        cols = [e * width + r for r in rows]
+        cols = list(range(e * pe, (e + 1) * pe))
         err = np.linalg.norm(x[first:, cols] - x_des[first:, cols], axis=1)
         # a NaN error is past any bound; crossings less than TRACKING_GAP_S apart are one
         for a, b in _merged(_episodes(~(err <= limit)), t[first:], TRACKING_GAP_S):
@@ -419,9 +419,7 @@ def tracking_events(
 TRACKING_GAP_S = 1.0
 
 
-def _merged(
-    episodes: list[tuple[int, int]], t: np.ndarray, gap: float
-) -> list[tuple[int, int]]:
+def _merged(episodes: list[tuple[int, int]], t: np.ndarray, gap: float) -> list[tuple[int, int]]:
     """Episodes joined where the time between one's end and the next one's start is < ``gap``."""
     out: list[tuple[int, int]] = []
     for a, b in episodes:

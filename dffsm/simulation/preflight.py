@@ -24,6 +24,7 @@ from ..model.limits import position_limits
 from ..model.locking import load_notes
 from ..model.robot import FreeFloatingRobot
 from ..model.root import root_note
+from ..numerics.so3 import task_errors
 from ..params import check_count
 from ..scenario import Scenario
 from .build import build
@@ -100,7 +101,8 @@ class CheckReport:
         ik_branch: How the start's IK branch was chosen.
         root_note: How the root was chosen.
         unreachable_t: The first time the paths could not be followed [s] (None: all).
-        unreachable_err: The end effectors' distance from the paths then [m].
+        unreachable_err: The end effectors' distance from the paths then [m] (a pose
+            task's: the norm of the position [m] and orientation [rad] errors).
         gains: The per-tick figures of the controller's and observer's loops.
         problems: One line per problem (empty: the scenario looks runnable).
     """
@@ -157,11 +159,13 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
     robot, plant, controller, reference, q, _ = build(scenario)
     duration = scenario.control.duration
     samples = samples or int(np.clip(20 * duration, 200, 4000))
-    p = len(robot.pos_rows)
+    # each end effector's rows: its p positions, then (a pose task) its po orientation rows
+    p, r = len(robot.pos_rows), len(robot.task_rows)
+    po = r - p
     x0, xd0 = robot.task_position(q), reference.evaluate(0.0)[0]
     chains = arm_reach(robot.model, robot.frame_ids)
     arms = [
-        ArmCheck(ee, x0[e * p : (e + 1) * p].tolist(), xd0[e * p : (e + 1) * p].tolist(), reach)
+        ArmCheck(ee, x0[e * r : e * r + p].tolist(), xd0[e * r : e * r + p].tolist(), reach)
         for e, (ee, (_, reach)) in enumerate(zip(robot.end_effectors, chains, strict=True))
     ]
     limits = position_limits(robot)
@@ -186,7 +190,8 @@ def check_scenario(scenario: Scenario, samples: int = 0) -> CheckReport:
         for _ in range(50):
             red = robot.reduced_dynamics(q, zero)  # J, the task position and T at q, at once
             J = red.J
-            err = target - red.x
+            # target (-) x: the log map on orientation rows (target - x on positions)
+            err = -task_errors(red.x[None], target[None], p, po)[0]
             closest = min(closest, float(np.linalg.norm(err)))
             if closest < FOLLOW_TOL_M:
                 break
@@ -254,7 +259,7 @@ def _measure(
 ) -> None:
     robot = report.robot
     pin.framesForwardKinematics(robot.model, data, q)
-    p = len(robot.pos_rows)
+    r = len(robot.task_rows)  # a pose task's arm: its position and orientation rows
     for e, (arm, (first, _)) in enumerate(zip(report.arms, chains, strict=True)):
         dist = np.linalg.norm(
             data.oMf[robot.frame_ids[e]].translation - data.oMi[first].translation
@@ -262,7 +267,7 @@ def _measure(
         margin = arm.reach - float(dist)
         if margin < arm.min_margin:
             arm.min_margin, arm.min_margin_t = margin, t
-        sigma = np.linalg.svd(J[e * p : (e + 1) * p], compute_uv=False)
+        sigma = np.linalg.svd(J[e * r : (e + 1) * r], compute_uv=False)
         cond = float(sigma[0] / sigma[-1]) if sigma[-1] > 0 else np.inf
         arm.min_sigma = min(arm.min_sigma, float(sigma[-1]))
         if cond > arm.max_condition:
@@ -276,10 +281,12 @@ def _measure(
 def _problems(report: CheckReport, rate: float) -> None:
     out = report.problems
     if report.unreachable_t is not None:
+        pose = len(report.robot.task_rows) > len(report.robot.pos_rows)
+        closest = (f"{report.unreachable_err:.3g} in m and rad of their poses" if pose
+                   else f"{1e3 * report.unreachable_err:.3g} mm")  # fmt: skip
         out.append(
             f"the paths cannot be followed from t = {report.unreachable_t:.3f} s (the end "
-            f"effectors get no closer than {1e3 * report.unreachable_err:.3g} mm): out of reach "
-            "or a singularity"
+            f"effectors get no closer than {closest}): out of reach or a singularity"
         )
     for arm in report.arms:
         if arm.min_margin < REACH_WARNING_M:

@@ -27,7 +27,7 @@ def reach_distances(
     Args:
         robot: The robot (its geometry).
         q: Configurations, one row a tick (N, nq).
-        x_des: Desired task positions (N, m) [m].
+        x_des: Desired task positions (N, nee pe) [m], or a pose task's coordinates (N, m).
 
     Returns:
         Per end effector: its name, the distances (N) [m] and its reach [m].
@@ -39,7 +39,8 @@ def reach_distances(
         rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
     else:
         rot = np.array([pin.Quaternion(*row[[6, 3, 4, 5]]).toRotationMatrix() for row in q])
-    r = len(robot.task_rows)
+    # positions alone (a result's x_des) or each end effector's position and orientation rows
+    r = x_des.shape[1] // len(robot.frame_ids)
     out = []
     for e, (joint, reach) in enumerate(arm_reach(robot.model, robot.frame_ids)):
         mount = robot.model.jointPlacements[joint].translation[:pe]

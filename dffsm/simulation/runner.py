@@ -202,7 +202,7 @@ def simulate(
             done = rows * every
     info["simulated_time"] = done * h
     arrays: dict[str, Any] = {key: val[:rows] for key, val in log.items()}
-    result = Result(**arrays, info=info)
+    result = Result(**_pose_arrays(arrays, robot), info=info)
     if problem is not None:
         t_bad = done * h
         quantity, detail = problem
@@ -277,6 +277,28 @@ def _check_memory(
             f"{0.8 * free / 1e9:.1f} GB there is to spare; shorten the run, lower the rate "
             "or log fewer ticks (control.log_every)",
         )
+
+
+def _pose_arrays(arrays: dict[str, Any], robot: FreeFloatingRobot) -> dict[str, Any]:
+    """A pose task's logged coordinates as the result keeps them: positions, and rotations.
+
+    The loops log each end effector's position and orientation rows together;
+    ``x`` and ``x_des`` keep the positions, ``R`` and ``R_des`` the rotations.
+    """
+    pe = len(robot.pos_rows)
+    po = len(robot.task_rows) - pe
+    if po == 0:
+        return arrays
+    from ..numerics.so3 import rotations_of
+
+    nee = len(robot.frame_ids)
+    out = dict(arrays)
+    for name, rot in (("x", "R"), ("x_des", "R_des")):
+        full = arrays[name]
+        out[rot] = rotations_of(full, pe, po)
+        out[name] = np.ascontiguousarray(full.reshape(len(full), nee, pe + po)[:, :, :pe]
+                                         .reshape(len(full), nee * pe))  # fmt: skip
+    return out
 
 
 def _empty_log(robot: FreeFloatingRobot, ctrl: Controller, steps: int) -> dict[str, np.ndarray]:

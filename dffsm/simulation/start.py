@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from ..model.reduced import ReducedModel
 from ..model.robot import FreeFloatingRobot, load_robot
+from ..numerics.so3 import task_errors
 from ..paths import TaskReference
 from ..scenario import Scenario, ScenarioError, check_initial_motion
 
@@ -85,18 +86,23 @@ def initial_state(
             raise ScenarioError(
                 "initial.offsets", f"give {len(robot.end_effectors)} offsets of {p} coordinates"
             )
-        target += np.concatenate([np.asarray(o, dtype=float) for o in init.offsets])
+        pt = len(robot.task_rows)  # a pose task's orientation rows take no offset
+        for e, o in enumerate(init.offsets):
+            target[e * pt : e * pt + p] += np.asarray(o, dtype=float)
     if target.shape != (robot.m,):
         raise ScenarioError(
             "paths", f"the paths give {target.size} coordinates, the task {robot.m}"
         )
-    red = ReducedModel(robot.model, nb, robot.frame_ids, robot.task_rows, "none")
+    po = len(robot.task_rows) - p
+    orientation = {0: "none", 1: "yaw", 3: "log3"}[po]
+    red = ReducedModel(robot.model, nb, robot.frame_ids, robot.task_rows, orientation)
     err = np.inf
     for _ in range(500):
         pin.computeJointJacobians(robot.model, red.data, q)
         pin.framesForwardKinematics(robot.model, red.data, q)
         x = red.task_coordinates()
-        err_vec = target - x
+        # target (-) x: the log map on orientation rows; -(x - target) is target - x exactly
+        err_vec = -task_errors(x[None], target[None], p, po)[0]
         err = float(np.linalg.norm(err_vec))
         if err < 1e-12:
             break
@@ -117,7 +123,8 @@ def initial_state(
     if err > 1e-8:
         raise ScenarioError(
             "initial",
-            f"unreachable start: the IK from initial.joint_guess ends {err:.3g} m from the "
+            f"unreachable start: the IK from initial.joint_guess ends {err:.3g} "
+            f"{'m' if po == 0 else '(m, rad)'} from the "
             f"targets {np.round(target, 4).tolist()} m (path starts plus offsets) with the base "
             f"at {pos.tolist()} m; move the paths or the base, or change joint_guess",
         )
@@ -195,4 +202,12 @@ def scenario_reference(scenario: Scenario, robot: FreeFloatingRobot) -> TaskRefe
                 f"is {path.dim}-D but the task has {len(robot.pos_rows)} coordinates per end "
                 f"effector (root {robot.root!r})",
             )
-    return TaskReference(scenario.paths)
+    po = len(robot.task_rows) - len(robot.pos_rows)
+    for i, o in enumerate(scenario.orientations):
+        if o is not None and o.rows != po:
+            want = "a yaw (yaw = ..., start_yaw = ...)" if po == 1 else "rpy or a quaternion"
+            raise ScenarioError(
+                f"paths[{i}].orientation",
+                f"has {o.rows} rows but a {robot.root} root's orientation has {po}: give {want}",
+            )
+    return TaskReference(scenario.paths, scenario.orientations)

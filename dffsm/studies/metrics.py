@@ -34,7 +34,9 @@ def run_metrics(result: Any) -> dict[str, float]:
         (RMS of ``||tau||`` after the transient), ``observer_error_Nm`` (mean
         ``||delta - delta_hat||`` after the transient; only for a run with an
         observer estimate), ``max_momentum``,
-        ``wall_time_s`` (the control loop) and ``simulated_s``.
+        ``wall_time_s`` (the control loop) and ``simulated_s``; a pose task's runs
+        add ``rms_<ee>_rad`` and ``max_<ee>_rad`` (the orientation error after the
+        transient) and ``rms_rad`` (the worse arm's).
     """
     s = result.summary()
     out: dict[str, float] = {}
@@ -42,6 +44,12 @@ def run_metrics(result: Any) -> dict[str, float]:
         out[f"rms_{ee}_m"] = e["rms_after_transient"]
         out[f"max_{ee}_m"] = e["max_after_transient"]
     out[RANK_METRIC] = max(e["rms_after_transient"] for e in s["tracking_error_m"].values())
+    turns = s.get("orientation_error_rad")
+    if turns:
+        for ee, e in turns.items():
+            out[f"rms_{ee}_rad"] = e["rms_after_transient"]
+            out[f"max_{ee}_rad"] = e["max_after_transient"]
+        out["rms_rad"] = max(e["rms_after_transient"] for e in turns.values())
     transient = float(result.info.get("transient", 0.0))
     after = result.t >= transient
     if not after.any():

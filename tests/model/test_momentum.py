@@ -102,9 +102,9 @@ def test_momentum_of_the_wrong_length_or_not_finite(paper):
 
 @PROPERTY
 @given(seed=SEEDS)
-def test_compiled_drift_estimate_matches_the_model(position_robot, seed):
-    """From readings alone (q, the full velocity, x) the loops' drift is the model's J_e s."""
-    robot = position_robot
+def test_compiled_drift_estimate_matches_the_model(robot, seed):
+    """From readings alone (q, the full velocity, x) the loops' drift is the model's J_e s
+    (a pose task's angular rows too)."""
     q, dq, h = state_and_momentum(robot, seed)
     red = robot.reduced_dynamics(q, dq, momentum=h)
     builder = TickBuilder(robot, None, 1e-3, ("J",))
@@ -115,8 +115,8 @@ def test_compiled_drift_estimate_matches_the_model(position_robot, seed):
     assert base_elimination_into(H, dq, robot.nb, robot.n, T, M, nu0, np.zeros(36), np.zeros(36))
     pin.computeCoriolisMatrix(robot.model, data, q, nu0)
     s, drift = np.zeros(robot.nb), np.zeros(robot.m)
-    pe = len(robot.pos_rows)
-    sizes = (robot.nb, robot.n, pe, robot.m // pe)
+    pe, nee = len(robot.pos_rows), len(robot.frame_ids)
+    sizes = (robot.nb, robot.n, pe, len(robot.task_rows) - pe, nee)
     momentum_drift_into(red.nu, T, data.J, red.x, sizes, s, drift)
     np.testing.assert_allclose(s, red.nu[: robot.nb] - nu0[: robot.nb], atol=1e-12)
     np.testing.assert_allclose(drift, red.drift, rtol=0, atol=1e-11 * (1 + np.abs(red.drift).max()))

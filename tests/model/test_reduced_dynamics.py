@@ -305,3 +305,35 @@ def test_joint_angles_are_the_coordinates_integrate_moves(robot, seed):
     np.testing.assert_allclose(robot.joint_angles(q), angles, rtol=0, atol=1e-14)
     base = robot.model.joints[2].idx_q  # the root's coordinates come first
     np.testing.assert_array_equal(q[:base], q0[:base])
+
+
+class _Held:
+    """A reference that holds one task point (m), at rest."""
+
+    def __init__(self, x):
+        self.x = np.asarray(x, dtype=float)
+
+    def evaluate(self, t):
+        return self.x, np.zeros_like(self.x), np.zeros_like(self.x)
+
+
+def test_the_compiled_tick_has_pinocchios_jacobian_and_the_log_map_error(robot):
+    """Position and (pose tasks) orientation rows of the loops' J_g, and tick.e."""
+    from dffsm.control.tick import TickBuilder
+    from dffsm.measurement import Measurement
+    from dffsm.numerics.so3 import task_errors
+
+    pe = len(robot.pos_rows)
+    po = len(robot.task_rows) - pe
+    for seed in range(3):
+        q, dq = random_state(robot, seed)
+        v = np.concatenate([np.zeros(robot.nb), dq])  # the base's part is not read
+        target = robot.task_position(random_state(robot, seed + 10)[0])
+        builder = TickBuilder(robot, _Held(target), 1e-3, ("J",))
+        x = robot.task_position(q)
+        tick = builder.build(0, 0.0, Measurement(t=0.0, q=q, v=v, x=x), np.zeros(robot.n))
+        expected = robot.reduced_dynamics(q, dq).J
+        np.testing.assert_allclose(tick.J, expected, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(tick.e, task_errors(x[None], target[None], pe, po)[0])
+        if po:
+            assert np.abs(expected[pe : pe + po]).max() > 0.1  # real angular rows

@@ -384,7 +384,20 @@ LAYOUTS = {
     "0.1 mm about 1.2 m": lambda r: _scaled(r, 1e-4, 1.2345),
     "a kilometre off": lambda r: _scaled(r, 300.0, -1200.0),
     "7 joints, long names": _long_names,
+    "a pose task": lambda r: _posed(r),
 }
+
+
+def _posed(res: Any) -> Any:
+    """The result as a pose task's: turning rotations, the actual one settling onto them."""
+    import pinocchio as pin
+
+    n = len(res.t)
+    res.R_des = np.array([[pin.exp3(np.array([0.0, 0.3 * t, 0.1 * t + e])) for e in (0.0, 1.0)]
+                          for t in res.t])  # fmt: skip
+    tilt = [pin.exp3(np.array([0.05, -0.02, 0.03]) * np.exp(-2.0 * t)) for t in res.t]
+    res.R = np.array([[tilt[k] @ res.R_des[k, e] for e in range(2)] for k in range(n)])
+    return res
 
 
 def _scaled(res: Any, scale: float, offset: float) -> Any:
@@ -425,6 +438,7 @@ def _drawn_texts(fig: Any, renderer: Any) -> list[tuple[int, str, Any]]:
 #: an overlay (its panels per joint) on the plainest and the most crowded layout.
 LOOKS = [(case, "screen") for case in LAYOUTS] + [
     ("as made", "paper"), ("7 joints, long names", "paper"), ("7 joints, long names", "overlay"),
+    pytest.param("a pose task", "overlay", marks=pytest.mark.slow),
     pytest.param("as made", "paper-wide", marks=pytest.mark.slow),
     pytest.param("as made", "overlay", marks=pytest.mark.slow),
 ]  # fmt: skip

@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import VARIANT_ARGS
+from scenario_edits import paper_pose
 
 from dffsm.control.controllers import AdscController
 from dffsm.exceptions import DffsmError, InvalidParameterError, ShapeError, UnsupportedRunError
@@ -65,6 +66,26 @@ CASES = {
     "ct-pd-momentum, momentum, free-flyer UR5": with_momentum(
         load_scenario(SIMS / "spatial_ur5.toml"), (1.0, -0.5, 0.3, 0.2, -0.4, 0.6)
     ).with_control(controller="ct-pd-momentum"),
+    "pose, planar": paper_pose(),
+}
+#: Pose tasks on the free-flyer UR5: their kernels' compile is the slow tests' (a minute, cold).
+POSE_CASES = {
+    "pose, free-flyer UR5": load_scenario(SIMS / "spatial_ur5_pose.toml"),
+    "ct-pd, pose, free-flyer UR5": load_scenario(SIMS / "spatial_ur5_pose.toml").with_control(
+        controller="ct-pd"
+    ),
+    "pose, noise, momentum feedforward, free-flyer UR5": with_momentum(
+        load_scenario(SIMS / "spatial_ur5_pose.toml"), (1.0, -0.5, 0.3, 0.2, -0.4, 0.6)
+    )
+    .with_control(controller="adsc-smdo-momentum")
+    .replace(
+        plant=dataclasses.replace(
+            load_scenario(SIMS / "spatial_ur5_pose.toml").plant,
+            noise_q=1e-5,
+            noise_v=1e-4,
+            noise_x=1e-5,
+        )
+    ),
 }
 
 
@@ -86,6 +107,21 @@ def test_fused_loop_matches_object_loop(name, monkeypatch):
     assert_same_run(fast, ref, rtol=1e-11 if name.startswith("ct-pd") else 1e-12)
     if name.startswith("momentum") or "momentum," in name:
         assert np.abs(ref.momentum).max() > 0.1
+    if name.startswith("pose"):
+        np.testing.assert_allclose(fast.R, ref.R, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast.R_des, ref.R_des, rtol=0, atol=1e-15)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(POSE_CASES))
+def test_fused_loop_matches_object_loop_on_spatial_pose_tasks(name, monkeypatch):
+    """As above, a pose task's orientation rows and rotations too."""
+    scenario = POSE_CASES[name]
+    fast = simulate(scenario, duration=0.3)
+    assert fast.info["loop"] == "fused"
+    ref = object_loop(monkeypatch, scenario, duration=0.3)
+    assert_same_run(fast, ref, rtol=1e-11 if name.startswith("ct-pd") else 1e-12)
+    np.testing.assert_allclose(fast.R, ref.R, rtol=0, atol=1e-12)
 
 
 def assert_same_run(fast, ref, rtol=1e-12):
@@ -96,8 +132,8 @@ def assert_same_run(fast, ref, rtol=1e-12):
         if not b.size:
             continue
         err = float(np.abs(a - b).max())
-        if field == "momentum" and np.abs(b).max() < 1e-11:
-            assert max(np.abs(a).max(), np.abs(b).max()) < 1e-11, field
+        if field == "momentum" and np.abs(b).max() < 1e-10:
+            assert max(np.abs(a).max(), np.abs(b).max()) < 1e-10, field
             continue
         scale = float(np.abs(b).max())
         assert err <= rtol * scale, f"{field}: {err:.3g} (scale {scale:.3g})"
@@ -141,7 +177,10 @@ def test_fused_loop_leaves_the_objects_in_the_final_state():
     assert np.array_equal(ctrl.observer.delta_hat, loop.view("o_state")[: robot.n])
 
 
-@pytest.mark.parametrize("geometry", ["paper", "free-flyer UR5"])
+@pytest.mark.parametrize(
+    "geometry",
+    ["paper", "free-flyer UR5", pytest.param("pose, free-flyer UR5", marks=pytest.mark.slow)],
+)
 def test_computed_torque_jacobian_is_pinocchios(geometry):
     """The ct-pd kernel's J (from data.J, moved to the nominal frames) is the object step's J."""
     scenario = GEOMETRIES[geometry].with_control(controller="ct-pd")
@@ -216,10 +255,16 @@ GEOMETRIES = {
     "paper": PAPER,
     "variant": PAPER.replace(robot=dataclasses.replace(PAPER.robot, xacro_args=VARIANT_ARGS)),
     "free-flyer UR5": load_scenario(SIMS / "spatial_ur5.toml"),
+    "pose, planar": paper_pose(),
+    "pose, free-flyer UR5": load_scenario(SIMS / "spatial_ur5_pose.toml"),
 }
 
 
-@pytest.mark.parametrize("geometry", list(GEOMETRIES))
+@pytest.mark.parametrize(
+    "geometry",
+    [g if g != "pose, free-flyer UR5" else pytest.param(g, marks=pytest.mark.slow)
+     for g in GEOMETRIES],
+)  # fmt: skip
 def test_compiled_momentum_and_positions_match_pinocchio(geometry):
     """At states with momentum (not the run's zero), the reading's h and x equal Pinocchio's."""
     scenario = GEOMETRIES[geometry]

@@ -100,8 +100,11 @@ def test_tabulated_plant_step_matches_direct_evaluation(paper):
     np.testing.assert_allclose(a.v, b.v, atol=1e-12)
 
 
-@pytest.mark.parametrize("name", ["paper", "variant", "dual-ur5", "paper-free-flyer"])
+@pytest.mark.parametrize(
+    "name", ["paper", "variant", "dual-ur5", "paper-free-flyer", "paper-pose", "dual-ur5-pose"]
+)
 def test_compiled_end_effector_positions_match_pinocchio(name):
+    """Positions, and a pose task's yaw or rotation vector (Pinocchio's frame placements)."""
     from conftest import get_robot, random_state
 
     robot = get_robot(name)

@@ -13,6 +13,11 @@
   ``c_2_scaled`` also ``- c_2_scaled M_0 z_2`` (the same Lyapunov argument holds, ``M_0``
   being positive definite; docs/math.md section 5).
 
+A pose task (docs/math.md section 11) takes ``z_1 = x (-) x_d``, the log map on
+the orientation rows, and ``J`` with ``J_hat``'s position rows over the
+nominal angular rows (which are not linear in ``theta``); the adaptive law
+sees the position rows.
+
 States advance by forward Euler at the control rate. The tick is one compiled
 step, :func:`adsc_step`, that both loops run; the adaptive law's own compiled
 step is one of its tables, called from it.
@@ -151,8 +156,14 @@ class Work(NamedTuple):
     W: Scratch
     S: Scratch
     Jf: Scratch
-    #: ``J_hat`` (m x n) [m/rad].
+    #: ``J_hat`` of the positions (nee pe x n) [m/rad].
     Jh: Scratch
+    #: A pose task's ``J_hat``: the positions' rows of ``Jh``, the nominal angular rows
+    #: (m x n); (0 x n) for a position task.
+    Jpose: Scratch
+    #: A pose task's position rows of ``z_1`` and ``x`` (nee pe) [m].
+    zp: Scratch
+    xp: Scratch
     #: ``dls I + J J'`` (m x m, flat) and its factor.
     G: Scratch
     L: Scratch
@@ -178,21 +189,34 @@ def adsc_step(
         :data:`OK`, :data:`DLS_FAILED` or :data:`LS_FAILED` (the law's step failed).
     """
     s = tick.sizes
-    nv, n, nb, pe, nbod, nee, npar = s.nv, s.n, s.nb, s.pe, s.nbod, s.nee, s.npar
-    m = pe * nee
+    nv, n, nb, pe, po, nbod, nee, npar = s.nv, s.n, s.nb, s.pe, s.po, s.nbod, s.nee, s.npar
+    m, mp = s.m, pe * nee
     T, R, Jw = flat(tick.T), flat(tick.R), tick.Jw
     theta, ab = state.theta, state.alpha_bar
     started = state.started[0] != 0.0
-    J = work.Jh
     jhat_into(R, theta, tables.slots, tables.parent, tables.vbody, Jw, T,
-              (nv, n, nb, pe, nbod, nee, npar), work.W, work.S, work.Jf, flat(J))  # fmt: skip
+              (nv, n, nb, pe, nbod, nee, npar), work.W, work.S, work.Jf, flat(work.Jh))  # fmt: skip
     x, z1, y = tick.x, work.z1, work.y
-    # damped least squares: alpha = J' (dls I + J J')^-1 (xd_dot - c_1 z_1)
     for i in range(m):
-        z1[i] = x[i] - tick.x_d[i]
+        z1[i] = tick.e[i]
         y[i] = tick.xd_d[i] - gains.c_1 * z1[i]
+    J, zp, xp = work.Jh, z1, x
+    if po != 0:
+        # a pose task: J_hat's position rows, the nominal angular rows (docs/math.md 11.3);
+        # the adaptation sees the position rows only
+        J, zp, xp = work.Jpose, work.zp, work.xp
+        pt = pe + po
+        for k in range(nee):
+            for r in range(pt):
+                for j in range(n):
+                    J[k * pt + r, j] = (work.Jh[k * pe + r, j] if r < pe
+                                        else tick.J[k * pt + r, j])  # fmt: skip
+            for r in range(pe):
+                zp[k * pe + r] = z1[k * pt + r]
+                xp[k * pe + r] = x[k * pt + r]
+    # damped least squares: alpha = J' (dls I + J J')^-1 (xd_dot - c_1 z_1)
     if gains.feedforward != 0.0:
-        momentum_drift_into(tick.v, T, Jw, x, (nb, n, pe, nee), work.s, work.drift)
+        momentum_drift_into(tick.v, T, Jw, x, (nb, n, pe, po, nee), work.s, work.drift)
         for i in range(m):
             y[i] -= work.drift[i]
     dls_gram_into(flat(J), work.G, m, n, gains.dls)
@@ -226,10 +250,10 @@ def adsc_step(
                 acc += M[i, j] * (dq[j] - ab[j])
             tau[i] -= gains.c_2_scaled * acc
     if tables.adapt != 0:
-        regressor_transpose_into(R, z1, tick.v, tables.slots, tables.parent, tables.vbody, Jw,
+        regressor_transpose_into(R, zp, tick.v, tables.slots, tables.parent, tables.vbody, Jw,
                                  (nv, pe, nbod, npar), work.omega, work.ytz)  # fmt: skip
-        law = LawTick(theta, state.theta0, work.ytz, z1, x, R, tables.slots, started, tick.h,
-                      gains.gamma_k, gains.mu_k, LawSizes(npar, m, pe, nbod))  # fmt: skip
+        law = LawTick(theta, state.theta0, work.ytz, zp, xp, R, tables.slots, started, tick.h,
+                      gains.gamma_k, gains.mu_k, LawSizes(npar, mp, pe, nbod))  # fmt: skip
         if not tables.law.step(law, gains.law, state.law, work.law):
             return LS_FAILED
     for j in range(n):
@@ -245,7 +269,7 @@ class AdscController(CompiledController):
     :class:`AdscGains`, like every controller.
 
     Args:
-        robot: The controller's (nominal) robot model, position task.
+        robot: The controller's (nominal) robot model, position or pose task.
         reference: Desired paths.
         period: Control period [s].
         observer: Disturbance observer, or None to run without one.
@@ -259,6 +283,7 @@ class AdscController(CompiledController):
 
     uses_observer = True
     params_table = "adsc"
+    tracks_orientation = True
     Params = AdscGains
     name = "adsc-smdo"
 
@@ -274,11 +299,7 @@ class AdscController(CompiledController):
         adapt: bool = True,
         **gains: Any,
     ) -> None:
-        """Refuse a task other than positions ``x, y[, z]``; make ``adaptive_law``'s law if none."""
-        if robot.task != "position":
-            raise InvalidParameterError(
-                "robot.task", robot.task, "the ADSC tracks positions: use task = 'position'"
-            )
+        """Refuse task rows other than ``x, y[, z]`` (and an orientation); make the law if none."""
         if robot.pos_rows != tuple(range(len(robot.pos_rows))):
             raise InvalidParameterError(
                 "robot.pos_rows", robot.pos_rows, "the task rows must be x, y[, z]"
@@ -298,7 +319,8 @@ class AdscController(CompiledController):
         self.law: AdaptiveLaw = law
         pe = len(robot.pos_rows)
         nbod = robot.model.njoints - 1
-        self._sizes = LawSizes(self.theta0.size, robot.m, pe, nbod)
+        # the law sees the position rows only (a pose task's too)
+        self._sizes = LawSizes(self.theta0.size, pe * len(robot.frame_ids), pe, nbod)
         compiled = law.compiled(self._sizes)
         #: The law's compiled form, or a step that holds ``theta_hat`` while the
         #: object loop runs the law's own update.
@@ -372,21 +394,25 @@ class AdscController(CompiledController):
         Returns:
             The form.
         """
-        g, nee = self.gains, self.robot.m // len(self.robot.pos_rows)
-        nv, n, m, nb = self.robot.nv, self.robot.n, self.robot.m, self.robot.nb
+        robot = self.robot
+        g, pe, nee = self.gains, len(robot.pos_rows), len(robot.frame_ids)
+        nv, n, m, nb = robot.nv, robot.n, robot.m, robot.nb
         npar, nbod = self.theta0.size, self._sizes.nbod
         k = max(nb, m, n)
         law = self._law_form
+        mp = pe * nee
+        pose = m != mp
         return CompiledForm(
             step=adsc_step,
             gains=Gains(g.c_1, g.c_2, g.c_2_scaled, g.gamma_k, g.mu_k, g.gamma_alpha, g.dls,
                         float(g.momentum_feedforward), law.gains),  # fmt: skip
             tables=self._tables,
             state=self._current_state(),
-            work=Work((nee * nbod * 3,), (nbod * 3,), (m * nv,), (m, n), (m * m,), (k * k,),
-                      (k,), (m,), (n,), (n,), (nbod * 3,), (npar,), (nb,), (m,),
-                      law.work),  # fmt: skip
-            needs=("R",),
+            work=Work((nee * nbod * 3,), (nbod * 3,), (mp * nv,), (mp, n),
+                      (m if pose else 0, n), (mp if pose else 0,), (mp if pose else 0,),
+                      (m * m,), (k * k,), (k,), (m,), (n,), (n,), (nbod * 3,), (npar,), (nb,),
+                      (m,), law.work),  # fmt: skip
+            needs=("R", "J") if pose else ("R",),
             outputs={"theta_hat": "theta"},
             failures={
                 DLS_FAILED: "damped least squares failed",
@@ -449,7 +475,8 @@ class AdscController(CompiledController):
         runner = self._runner
         if self._numpy_law and self._tables.adapt and runner is not None:
             _, _, state, work = runner.layout.views(runner.buffers)
-            state.theta[:] = self.law.update(state.theta.copy(), work.ytz, work.z1, self.h)
+            z = work.zp if work.zp.size else work.z1  # a pose task's position rows
+            state.theta[:] = self.law.update(state.theta.copy(), work.ytz, z, self.h)
         return tau
 
     def _current_state(self) -> State:
@@ -475,4 +502,3 @@ def _copy(value: Any) -> Any:
     if isinstance(value, tuple) and hasattr(type(value), "_fields"):
         return type(value)(*(_copy(v) for v in value))
     return np.array(value, dtype=float)
-

@@ -43,6 +43,10 @@ class Controller(CompiledHooks, ABC):
     Params: ClassVar[type | None] = None
     #: Whether the controller takes a disturbance observer (``observer=`` keyword).
     uses_observer: ClassVar[bool] = False
+    #: Whether it tracks a pose task's orientation rows (docs/pose.md): the task error
+    #: there is the log map (``tick.e``), not ``x - x_d``. A class that leaves this False
+    #: is refused on a pose task rather than handed rotation vectors it would subtract.
+    tracks_orientation: ClassVar[bool] = False
 
     robot: Any
     h: float

@@ -6,7 +6,9 @@ of the redundant joints), ``tau = M0 ddq_cmd + C0 dq``. ``J`` is the nominal
 generalized Jacobian; ``J_dot dq`` is the backward difference of ``J`` over the
 last period; with ``momentum_feedforward`` the task velocity is
 ``J dq + drift_hat``, the drift of the momentum measured from the readings
-(docs/math.md 10.5). No observer, no adaptation (docs/math.md section 7). The tick is
+(docs/math.md 10.5). On a pose task's orientation rows ``x - x_d`` is the log
+map ``x (-) x_d`` and ``J dq`` the angular velocity (docs/math.md 11.4). No
+observer, no adaptation (docs/math.md section 7). The tick is
 one compiled step, :func:`ct_pd_step`, that both loops run.
 """
 
@@ -106,13 +108,13 @@ def ct_pd_step(
         :data:`OK` or :data:`DLS_FAILED`.
     """
     s = tick.sizes
-    m, n, nb, pe = s.m, s.n, s.nb, s.pe
+    m, n, nb, pe, po = s.m, s.n, s.nb, s.pe, s.po
     J, j_prev, dq = tick.J, state.j_prev, tick.dq
     started = state.started[0] != 0.0
     acc, sol, ddq = work.acc, work.sol, work.ddq
     feedforward = gains.feedforward != 0.0
     if feedforward:
-        momentum_drift_into(tick.v, flat(tick.T), tick.Jw, tick.x, (nb, n, pe, m // pe),
+        momentum_drift_into(tick.v, flat(tick.T), tick.Jw, tick.x, (nb, n, pe, po, s.nee),
                             work.s, work.drift)  # fmt: skip
     for i in range(m):
         jdq = 0.0
@@ -126,7 +128,7 @@ def ct_pd_step(
                 jdot_dq += (J[i, c] - j_prev[i, c]) * dq[c]
             jdot_dq = jdot_dq / tick.h
         acc[i] = (tick.xdd_d[i] - gains.kd * (jdq - tick.xd_d[i])
-                  - gains.kp * (tick.x[i] - tick.x_d[i]) - jdot_dq)  # fmt: skip
+                  - gains.kp * tick.e[i] - jdot_dq)  # fmt: skip
     # J is kept before the solve can fail, and the start flag with it
     for i in range(m):
         for c in range(n):
@@ -170,7 +172,7 @@ class ComputedTorquePD(CompiledController):
     """Task-space computed torque + PD.
 
     Args:
-        robot: Nominal robot (position task).
+        robot: Nominal robot (position or pose task).
         reference: Desired paths.
         period: Control period [s].
         **gains: Keys of :class:`ComputedTorqueGains`.
@@ -178,6 +180,7 @@ class ComputedTorquePD(CompiledController):
 
     name = "ct-pd"
     params_table = "ct_pd"
+    tracks_orientation = True
     Params = ComputedTorqueGains
 
     def __init__(

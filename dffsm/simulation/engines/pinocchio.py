@@ -176,7 +176,7 @@ class Plant(PlantBase):
     def ee_tables(self) -> tuple[Any, ...] | None:
         """The compiled end-effector tables (forward kinematics, bodies, offsets), or None.
 
-        None unless the task is end-effector positions on a revolute tree.
+        None unless the task is end-effector positions (and orientations) on a revolute tree.
         """
         return self._ee_tables
 
@@ -189,10 +189,10 @@ class Plant(PlantBase):
     def _end_effector_tables(self) -> tuple[Any, ...] | None:
         """Tables for the compiled end-effector positions, or None (Pinocchio's are used).
 
-        Only position tasks on revolute trees take the compiled path.
+        Revolute trees take the compiled path.
         """
         robot = self.robot
-        if robot.task != "position" or robot.pos_rows != tuple(range(len(robot.pos_rows))):
+        if robot.pos_rows != tuple(range(len(robot.pos_rows))):
             return None
         try:
             tables = fk_tables(self.model)
@@ -201,7 +201,9 @@ class Plant(PlantBase):
         frames = [self.model.frames[f] for f in robot.frame_ids]
         ee_body = np.array([f.parentJoint - 1 for f in frames], dtype=np.int64)
         ee_offset = np.array([f.placement.translation for f in frames])
-        return (*tables, ee_body, ee_offset, len(robot.pos_rows))
+        ee_rot = np.array([f.placement.rotation for f in frames])
+        po = len(robot.task_rows) - len(robot.pos_rows)
+        return (*tables, ee_body, ee_offset, len(robot.pos_rows), ee_rot, po)
 
     def momentum(self) -> np.ndarray:
         """World-frame centroidal momentum at the current state (nb), by Pinocchio."""

@@ -42,8 +42,9 @@ def _defined_in(cls: type, name: str) -> type:
 def _form_problem(obj: Controller | Observer, what: str) -> str | None:
     """Why an object's compiled form cannot run fused, or None."""
     cls = type(obj)
-    step_owner, form_owner = _defined_in(cls, "step" if what == "controller" else "advance"), (
-        _defined_in(cls, "compiled")
+    step_owner, form_owner = (
+        _defined_in(cls, "step" if what == "controller" else "advance"),
+        (_defined_in(cls, "compiled")),
     )
     if form_owner in (Controller, Observer, CompiledHooks):
         return f"the {what} {cls.__name__} has no compiled form (see dffsm.control.compiled)"
@@ -98,13 +99,13 @@ def unsupported(plant: PlantBase, controller: Controller) -> str | None:
         true.model.nq != robot.model.nq
         or list(true.model.parents) != list(robot.model.parents)
         or len(true.frame_ids) != len(robot.frame_ids)
-        or true.pos_rows != robot.pos_rows
+        or true.task_rows != robot.task_rows
         or [true.model.frames[i].parentJoint for i in true.frame_ids]
         != [robot.model.frames[i].parentJoint for i in robot.frame_ids]
     ):
         return "the true and nominal robots differ in structure (tree, end effectors or task)"
     if plant.ee_tables is None:
-        return "the plant's task is not an end-effector position task on revolute joints"
+        return "the plant's task is not an end-effector position or pose task on revolute joints"
     sizes = shape_sizes(plant, robot, output_width(controller.compiled()))
     for name, bits in f.SHAPE_FIELDS:
         if sizes[name] >= 1 << bits:
@@ -124,7 +125,7 @@ def shape_sizes(plant: PlantBase, robot: Any, npar: int) -> dict[str, int]:
         "np": npar,
         "pe": pe,
         "nbod": robot.model.njoints - 1,
-        "nee": robot.m // pe,
+        "nee": len(robot.frame_ids),
         "root": int(robot.model.joints[1].shortname() == "JointModelFreeFlyer"),
     }
 
@@ -166,5 +167,3 @@ def array_kind(a: np.ndarray) -> tuple[Any, ...]:
     """What numba's type of an array depends on: dtype, dimensions, layout, flags."""
     fl = a.flags
     return (a.dtype.str, a.ndim, fl.c_contiguous, fl.f_contiguous, fl.writeable, fl.aligned)
-
-

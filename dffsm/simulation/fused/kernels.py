@@ -19,10 +19,16 @@ import numpy as np
 from ..._jit import njit
 from ...control.tick import Tick, TickSizes
 from ...model.elimination import base_elimination_into, reduced_coriolis_into
-from ...model.forward_kinematics import FREE_FLYER_ROOT, rotations_into, task_positions_into
+from ...model.forward_kinematics import (
+    FREE_FLYER_ROOT,
+    pose_rows_into,
+    rotations_into,
+    task_positions_into,
+)
 from ...model.jhat import frame_jacobian_into
 from ...numerics.lie import se2_chart_rate, se2_integrate, se3_chart_rate, se3_integrate
 from ...numerics.rk4 import rk4_combine_into, rk4_stage_into
+from ...numerics.so3 import task_error_into
 from ...numerics.views import view
 from ..engines.base import MAX_SPEED
 from .layout import (
@@ -40,6 +46,8 @@ from .layout import (
     F_CT,
     F_D_ZERO,
     F_DIST,
+    F_E,
+    F_EE_ROT_TRUE,
     F_FS,
     F_INERTIA_TRUE,
     F_J,
@@ -55,6 +63,7 @@ from .layout import (
     F_OM_T,
     F_P,
     F_PF,
+    F_PFT,
     F_PLACE_NOM,
     F_Q,
     F_QM,
@@ -62,6 +71,7 @@ from .layout import (
     F_R,
     F_REF,
     F_SIGMA,
+    F_SO3,
     F_T,
     F_TAU,
     F_V,
@@ -278,7 +288,8 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  #
 
     Mirrors :meth:`dffsm.simulation.engines.base.PlantBase.measure`: the draws of a tick come in
     the order q, v, x, each only when its std is positive. Also leaves the
-    true task positions in ``xt`` (what the log records), the true body
+    true task coordinates in ``xt`` (what the log records; a pose task's
+    orientation rows after each end effector's position), the true body
     rotations and origins in ``R``, ``P`` and the momentum in ``mom``.
 
     Args:
@@ -288,14 +299,21 @@ def measure_kernel(F: np.ndarray, I: np.ndarray, k: int, shape: int) -> None:  #
         shape: The :func:`shape_code`, a compile-time constant.
     """
     numba.literally(shape)
-    nq, nv, _, m, nb, _, pe, nbod, _, root = sizes_of(shape)
+    nq, nv, _, m, nb, _, pe, nbod, nee, root = sizes_of(shape)
+    po = m // nee - pe
     if not 0 <= k < I[STEPS]:  # no such noise row
         return
     q, v = region(F, I, F_Q), region(F, I, F_V)
     qm, vm, xm, xt = region(F, I, F_QM), region(F, I, F_VM), region(F, I, F_XM), region(F, I, F_XT)
     sig = region(F, I, F_SIGMA)
     noise = row(F, I, F_NOISE, max(I[NOISE_W], 1), k)
-    _task_positions(F, I, q, pe, xt, False)
+    if po == 0:
+        _task_positions(F, I, q, pe, xt, False)
+    else:
+        pft = region(F, I, F_PFT)
+        _task_positions(F, I, q, 3, pft, False)
+        pose_rows_into(region(F, I, F_R), pft, iregion(I, I_EE_BODY),
+                       region(F, I, F_EE_ROT_TRUE), pe, po, region(F, I, F_SO3), xt)  # fmt: skip
     _momentum(F, I, v, nbod, nb)
     c = 0
     if sig[0] > 0.0:
@@ -464,8 +482,6 @@ def finish_kernel(F: np.ndarray, a: np.ndarray, shape: int) -> int:
     return OK
 
 
-
-
 @njit(inline="always")
 def tick_inputs(
     F: np.ndarray,
@@ -491,6 +507,7 @@ def tick_inputs(
         The tick.
     """
     nq, nv, n, m, nb, npar, pe, nbod, nee, _ = sizes_of(shape)
+    po = m // nee - pe
     k = I[TICK]
     T, Mr, Cr, R = region(F, I, F_T), region(F, I, F_MR), region(F, I, F_CR), region(F, I, F_R)
     qm = region(F, I, F_QM)
@@ -500,7 +517,7 @@ def tick_inputs(
         # the frames' full positions (all three rows), as the lever arms of the shift
         pf = region(F, I, F_PF)
         _task_positions(F, I, qm, 3, pf, True)
-        frame_jacobian_into(pf, iregion(I, I_SUPPORT), Jw, T, (nv, n, nb, pe, nee),
+        frame_jacobian_into(pf, iregion(I, I_SUPPORT), Jw, T, (nv, n, nb, pe, po, nee),
                             region(F, I, F_JF), J)  # fmt: skip
     elif needs_r and I[SHARED_R] == 0:  # else the reading left the same rotations in R
         rotations_into(qm, iregion(I, I_KIND_NOM), iregion(I, I_PARENT_NOM),
@@ -510,12 +527,13 @@ def tick_inputs(
     h = region(F, I, F_LOOP)[H]
     kr = k + I[TICK0]  # the run's tick: the tables may hold a later chunk of it
     ref = row(F, I, F_REF, 3 * m, k)
-    vm = region(F, I, F_VM)
+    vm, xm, e = region(F, I, F_VM), region(F, I, F_XM), region(F, I, F_E)
+    task_error_into(xm, ref[:m], pe, po, nee, region(F, I, F_SO3), e)
     return Tick(
-        kr, kr * h, h, qm, vm, vm[nb:], region(F, I, F_XM), ref[:m], ref[m : 2 * m],
+        kr, kr * h, h, qm, vm, vm[nb:], xm, ref[:m], ref[m : 2 * m],
         ref[2 * m :], view(T, (nv, n)), view(Mr, (n, n)), view(Cr, (n, n)),
         view(R, (nbod, 3, 3)), Jw, view(J, (m, n)), d_hat,
-        TickSizes(nq, nv, n, m, nb, nbod, nee, pe, npar),
+        TickSizes(nq, nv, n, m, nb, nbod, nee, pe, npar, po), e,
     )  # fmt: skip
 
 

@@ -194,7 +194,9 @@ class FusedLoop:
         true_tables = plant.ee_tables
         if true_tables is None:  # unsupported() has said so already; this narrows the type
             raise UnsupportedRunError("the plant has no compiled end-effector tables")
-        kind_t, parent_t, iq_t, place_t, axis_t, offset_t, ee_body, ee_offset, _ = true_tables
+        kind_t, parent_t, iq_t, place_t, axis_t, offset_t, ee_body, ee_offset, _, ee_rot, _ = (
+            true_tables
+        )
         kind_n, parent_n, iq_n, place_n, axis_n, offset_n = fk_tables(robot.model)
         same_joints = all(
             np.array_equal(a, b)
@@ -256,6 +258,8 @@ class FusedLoop:
             # the draws of every tick, in the order PlantBase.measure makes them
             "noise": plant.rng.standard_normal((steps, width)) if width else np.zeros(steps),
             "log": np.zeros(self.log_rows * sum(self.cols_width.values())),
+            "ee_rot_true": ee_rot, "pft": np.zeros(nee * 3), "e": np.zeros(m),
+            "so3": np.zeros(27),
         }  # fmt: skip
         b.ints = {
             "kind_nom": kind_n, "parent_nom": parent_n, "iq_nom": iq_n,
