@@ -52,6 +52,7 @@ nav:
       - Robots: robots.md
       - Controllers, observers and adaptive laws: control.md
       - Nonzero momentum: momentum.md
+      - Pose tracking: pose.md
       - "Studies: sweeps, tuning, benchmark": studies.md
       - Figures and 3-D playback: figures.md
       - The command line: cli.md
