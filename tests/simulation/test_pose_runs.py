@@ -102,7 +102,9 @@ def test_the_shipped_pose_scenarios_track(name, controller, position_mm, orienta
         assert err["rms_after_transient"] < position_mm * 1e-3, ee
         turn = summary["orientation_error_rad"][ee]
         assert turn["rms_after_transient"] < orientation_mrad * 1e-3, ee
-        assert turn["max"] > 10 * turn["rms_after_transient"]  # it converged from the start
+        if controller == "adsc-smdo":  # the start offset's turn decays (ct-pd's error grows
+            # with the disturbance it does not observe)
+            assert turn["max"] > 10 * turn["rms_after_transient"]
 
 
 def _free_flyer_paper_pose():
