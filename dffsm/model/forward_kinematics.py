@@ -163,7 +163,7 @@ def task_positions_into(
             )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)  # called, not inlined: compiled once, not typed again in every kernel
 def pose_rows_into(
     R: np.ndarray,
     pf: np.ndarray,

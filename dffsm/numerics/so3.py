@@ -118,7 +118,9 @@ def wrap_angle(d: float) -> float:
     return math.pi if w == -math.pi else w
 
 
-@njit(cache=True, inline="always")
+# not inlined: a kernel calls it (compiled once for all shapes) rather than typing its
+# rotations again in each kernel, which made every kernel's compile a quarter slower
+@njit(cache=True)
 def task_error_into(
     x: np.ndarray, x_d: np.ndarray, pe: int, po: int, nee: int, S: np.ndarray, e: np.ndarray
 ) -> None:
