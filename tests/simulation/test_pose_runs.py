@@ -166,3 +166,15 @@ def test_check_follows_the_shipped_pose_scenarios(name):
     start = scenario.paths[0].evaluate(0.0)[0]
     assert np.linalg.norm(np.array(report.arms[0].path_start) - start) < 1e-12
     assert len(report.arms[0].start) == 3
+
+
+def test_a_controller_that_does_not_track_orientations_is_refused_on_a_pose_task():
+    from dffsm.plugins import PluginError
+
+    data = base_dict()
+    data["robot"]["task"] = "pose"
+    for path, yaw in zip(data["paths"], (2.5, 0.5), strict=True):
+        path["orientation"] = {"type": "fixed", "yaw": yaw}
+    data["control"]["controller"] = "../examples/task_pd.py:TaskPD"  # position only
+    with pytest.raises(PluginError, match="does not track orientations"):
+        build(scenario_from_dict(data, str(SIMS / "paper.toml")))
