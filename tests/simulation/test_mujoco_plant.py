@@ -267,3 +267,19 @@ def test_missing_mujoco_is_a_clear_error(monkeypatch):
     with pytest.raises(MujocoUnavailableError, match=r"dffsm\[mujoco\]") as info:
         build(on_mujoco)
     assert isinstance(info.value, (MjcfError, dffsm.DffsmError))
+
+
+@needs_mujoco
+@pytest.mark.slow
+def test_a_pose_task_on_mujoco_is_the_pinocchio_run():
+    """MuJoCo's sites give the same orientation rows: the planar pose run agrees."""
+    from scenario_edits import paper_pose
+
+    scenario = paper_pose()
+    ref = simulate(scenario, duration=0.5)
+    mj = simulate(scenario.replace(plant=dataclasses.replace(scenario.plant, engine="mujoco")),
+                  duration=0.5)  # fmt: skip
+    assert mj.info["loop"].startswith("objects")
+    np.testing.assert_allclose(mj.x, ref.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(mj.R, ref.R, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(mj.tau, ref.tau, rtol=0, atol=1e-9)
