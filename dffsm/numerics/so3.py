@@ -25,7 +25,6 @@ from .._jit import njit
 __all__ = [
     "exp3_into",
     "log3_into",
-    "orientation_angles",
     "rotation_matrices",
     "rotation_vectors",
     "rotations_of",
@@ -178,26 +177,6 @@ def task_errors(x: np.ndarray, x_d: np.ndarray, pe: int, po: int) -> np.ndarray:
     for k in range(N):
         task_error_into(x[k], x_d[k], pe, po, m // (pe + po), S, out[k])
     return out
-
-
-def orientation_angles(x: np.ndarray, x_d: np.ndarray, pe: int, po: int) -> np.ndarray:
-    """The angle of ``R_d' R`` per end effector and row of a log [rad], in [0, pi].
-
-    Args:
-        x: Measured task coordinates (N, m).
-        x_d: Desired task coordinates (N, m).
-        pe: Position rows per end effector.
-        po: Orientation rows per end effector (1 or 3).
-
-    Returns:
-        (N, end effectors).
-    """
-    e = task_errors(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(x_d, dtype=float),
-                    pe, po)  # fmt: skip
-    pt = pe + po
-    nee = e.shape[1] // pt
-    rows = e.reshape(len(e), nee, pt)[:, :, pe:]
-    return np.asarray(np.sqrt((rows**2).sum(axis=2)))
 
 
 def rotations_of(x: np.ndarray, pe: int, po: int) -> np.ndarray:

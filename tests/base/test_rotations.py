@@ -11,7 +11,6 @@ from hypothesis import strategies as st
 from dffsm.numerics.so3 import (
     exp3_into,
     log3_into,
-    orientation_angles,
     rotation_vectors,
     rotations_of,
     task_error_into,
@@ -151,8 +150,8 @@ def test_the_log_helpers_give_rotations_and_angles_per_end_effector():
     for k in range(5):
         for e in range(2):
             np.testing.assert_allclose(R[k, e], pin.exp3(w[k, e]), atol=1e-15)
-    angles = orientation_angles(x, np.zeros_like(x), 3, 3)
-    np.testing.assert_allclose(angles, np.linalg.norm(w, axis=2), atol=1e-12)
+    errors = task_errors(x, np.zeros_like(x), 3, 3).reshape(5, 2, 6)[:, :, 3:]
+    np.testing.assert_allclose(errors, w, atol=1e-12)
     assert np.array_equal(task_errors(x, x, 3, 3), np.zeros_like(x))
     yaw = rotations_of(np.array([[0.0, 0.0, 0.3, 1.0, 1.0, -2.0]]), 2, 1)
     np.testing.assert_allclose(yaw[0, 1], [[np.cos(2), np.sin(2)], [-np.sin(2), np.cos(2)]])
