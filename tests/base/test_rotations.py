@@ -70,6 +70,19 @@ def test_the_error_is_the_world_rotation_from_desired_to_actual(values):
     assert np.linalg.norm(e[3:]) <= np.pi + 1e-12
 
 
+def _turning_error(R0, Rd0, omega, omega_d):
+    """The task error at time t of R(t) = exp(t omega^) R0 against R_d(t) = exp(t omega_d^) Rd0
+    (world angular velocities omega, omega_d), as a function of t."""
+
+    def error(t):
+        e = np.empty(3)
+        task_error_into(_log(pin.exp3(t * omega) @ R0), _log(pin.exp3(t * omega_d) @ Rd0),
+                        0, 3, 1, np.empty(27), e)  # fmt: skip
+        return e
+
+    return error
+
+
 def test_the_error_rate_gives_the_lyapunov_identity_at_any_size():
     """``d/dt |e|^2 / 2 = e . (omega - omega_d)``: what the controllers' proofs use (math 11.2)."""
     rng = np.random.default_rng(3)
@@ -77,19 +90,11 @@ def test_the_error_rate_gives_the_lyapunov_identity_at_any_size():
     for _ in range(50):
         R0, Rd0 = pin.exp3(rng.uniform(-3, 3, 3)), pin.exp3(rng.uniform(-3, 3, 3))
         omega, omega_d = rng.standard_normal(3), rng.standard_normal(3)
-
-        def half_square(t, R0=R0, Rd0=Rd0, omega=omega, omega_d=omega_d):
-            # world angular velocities: R(t) = exp(t omega^) R0
-            w = _log(pin.exp3(t * omega) @ R0)
-            wd = _log(pin.exp3(t * omega_d) @ Rd0)
-            e = np.empty(3)
-            task_error_into(w, wd, 0, 3, 1, np.empty(27), e)
-            return 0.5 * e @ e, e
-
-        v0, e = half_square(0.0)
+        err = _turning_error(R0, Rd0, omega, omega_d)
+        e = err(0.0)
         if np.linalg.norm(e) > np.pi - 1e-3:  # the log is not differentiable at pi
             continue
-        rate = (half_square(h)[0] - half_square(-h)[0]) / (2 * h)
+        rate = (0.5 * err(h) @ err(h) - 0.5 * err(-h) @ err(-h)) / (2 * h)
         assert rate == pytest.approx(e @ (omega - omega_d), abs=1e-7)
 
 
@@ -100,14 +105,7 @@ def test_the_error_rate_is_the_inverse_left_jacobian_of_the_relative_velocity():
     for _ in range(30):
         R0, Rd0 = pin.exp3(rng.uniform(-2, 2, 3)), pin.exp3(rng.uniform(-2, 2, 3))
         omega, omega_d = rng.standard_normal(3), rng.standard_normal(3)
-
-        def err(t, R0=R0, Rd0=Rd0, omega=omega, omega_d=omega_d):
-            x = _log(pin.exp3(t * omega) @ R0)
-            xd = _log(pin.exp3(t * omega_d) @ Rd0)
-            e = np.empty(3)
-            task_error_into(x, xd, 0, 3, 1, np.empty(27), e)
-            return e
-
+        err = _turning_error(R0, Rd0, omega, omega_d)
         e = err(0.0)
         if np.linalg.norm(e) > 3.0:
             continue
