@@ -23,7 +23,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -474,6 +474,20 @@ class FreeFloatingRobot:
         return np.asarray(pin.integrate(self.model, self.neutral(), v))
 
     # ------------------------------------------------------------------ copies
+    def with_payload(self, payload: Any, grasps: Sequence[tuple[np.ndarray, np.ndarray]]) -> Any:
+        """This robot holding a rigid payload with its first two end effectors: a closed chain.
+
+        Args:
+            payload: A :class:`~dffsm.model.closed_chain.Payload` (mass, inertia).
+            grasps: Tool a's and tool b's frame in the payload's frame: (point [m], rotation).
+
+        Returns:
+            The :class:`~dffsm.model.closed_chain.ClosedChain` (docs/math.md section 12).
+        """
+        from .closed_chain import ClosedChain
+
+        return ClosedChain(self, payload, grasps)
+
     def perturbed(
         self,
         *,
