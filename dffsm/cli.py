@@ -172,6 +172,13 @@ def _add_run_commands(sub: Any) -> None:
         + ", or a plug-in path/to/file.py:Class (relative to the scenario) or module:Class",
     )
     run.add_argument("--seed", type=int, default=None)
+    run.add_argument(
+        "--post-capture",
+        default=None,
+        metavar="NAME",
+        help="override capture.post_capture (what controls the robot once the grasp closes): "
+        + ", ".join((*registry.POST_CAPTURE.extra, *registry.names("post-capture controller"))),
+    )
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
     _add_figure_options(run)
     run.add_argument(

@@ -35,6 +35,7 @@ __all__ = [
     "OBSERVERS",
     "ORIENTATIONS",
     "PATHS",
+    "POST_CAPTURE",
     "Entry",
     "Family",
     "FigureEntry",
@@ -409,6 +410,20 @@ FIGURES = Family(
     plugins=False,
 )  # fmt: skip
 
+#: What controls the robot once a capture's grasp has closed (``"approach"``: the
+#: approach's own controller goes on, on the held points' desired motion).
+POST_CAPTURE = Family(
+    "post-capture controller",
+    "dffsm.detumble.base:PostCaptureController",
+    [
+        Entry("coordinated", "dffsm.detumble.coordinated:CoordinatedDetumbling",
+              "both arms as one closed chain: object-level computed torque on the held "
+              "target, zero internal wrench, a base-rate bound (docs/detumble.md)"),
+    ],
+    extra=("approach",),
+    plugin_table="post_capture_params",
+)  # fmt: skip
+
 #: Every family by its key.
 FAMILIES: Mapping[str, Family] = {
     f.key: f
@@ -421,6 +436,7 @@ FAMILIES: Mapping[str, Family] = {
         DISTURBANCES,
         ENGINES,
         FIGURES,
+        POST_CAPTURE,
     )
 }
 

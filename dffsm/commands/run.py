@@ -292,7 +292,7 @@ def _check_plane(scenario: Any, plane: str) -> None:
 
 
 def _overridden(args: argparse.Namespace) -> Any:
-    """The scenario with ``--duration``, ``--seed`` and ``--log-every`` applied.
+    """The scenario with ``--duration``, ``--seed``, ``--log-every``, ``--post-capture`` applied.
 
     Applied together and before anything runs, so they are checked against each other
     (a ``--log-every`` against the overridden duration's ticks) with the rest of
@@ -303,7 +303,13 @@ def _overridden(args: argparse.Namespace) -> Any:
     names = ("duration", "seed", "log_every")
     changes = {n: getattr(args, n) for n in names if getattr(args, n) is not None}
     scenario = load_scenario(args.scenario)
-    return scenario.with_control(**changes) if changes else scenario
+    scenario = scenario.with_control(**changes) if changes else scenario
+    post = getattr(args, "post_capture", None)
+    if post is not None:
+        if scenario.capture is None:
+            raise DffsmError(f"--post-capture {post!r}: {args.scenario} has no [target] to capture")
+        scenario = scenario.with_table("capture", post_capture=post)
+    return scenario
 
 
 def _output_folder(path: str) -> Path:

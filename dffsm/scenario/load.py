@@ -138,7 +138,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         if getattr(plant, name) < 0:
             raise ScenarioError(f"plant.{name}", f"{getattr(plant, name)!r} must be >= 0")
     base = Path(source).parent if source and source[0] != "<" else Path()
-    selected = _selected(control, plant)
+    selected = _selected(control, plant, data.get("capture"))
     tables = read_tables(data, selected, base, CORE_TABLES)
     paths, path_types, orientations, orientation_types = read_paths(data.get("paths"), base)
     if len(paths) != len(robot.end_effectors):
@@ -212,7 +212,9 @@ def _check_orientations(robot: RobotConfig, orientations: tuple[Any, ...]) -> No
             )
 
 
-def _selected(control: ControlConfig, plant: PlantConfig) -> dict[str, tuple[str, str]]:
+def _selected(
+    control: ControlConfig, plant: PlantConfig, capture: Any = None
+) -> dict[str, tuple[str, str]]:
     """The members the core tables select, by the key that selects each."""
     observer = control.observer
     if not observer:  # the controller's own choice, as its registry entry says
@@ -222,6 +224,8 @@ def _selected(control: ControlConfig, plant: PlantConfig) -> dict[str, tuple[str
     if observer != "none":
         out["control.observer"] = ("observer", observer)
     out["plant.engine"] = ("engine", plant.engine)
+    if isinstance(capture, dict) and "post_capture" in capture:
+        out["capture.post_capture"] = ("post-capture controller", capture["post_capture"])
     return out
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..exceptions import InvalidParameterError, ScenarioError
 from ..numerics.rotations import rotation
-from ..params import MAX_LENGTH, Params, build_table, param
+from ..params import MAX_LENGTH, Params, build_table, member, param
 
 __all__ = [
     "MAX_TARGET_MASS",
@@ -266,6 +266,14 @@ class CaptureConfig(Params):
         damping: Normal contact damping [N s/m], likewise.
         friction: Coulomb friction coefficient of that contact [-].
         pad_radius: Radius of the sphere pad at each tool point (its contact shape) [m].
+        detumble_time: After the closure, bring the held target to rest over this
+            time [s]: the desired motion is its free motion slowed with a
+            minimum-jerk weight (docs/detumble.md); 0: the tools keep following
+            its free motion.
+        post_capture: What controls the robot from the closure on: ``"approach"``
+            (the approach's controller, on the held points' desired motion: the
+            payload is a disturbance to it) or a post-capture controller of the
+            registry (``"coordinated"``: both arms as one closed chain).
     """
 
     table = "capture"
@@ -285,6 +293,8 @@ class CaptureConfig(Params):
     damping: float = param(20.0, unit="N s/m", low=0.0, high=1e9)
     friction: float = param(0.3, unit="-", low=0.0, high=10.0)
     pad_radius: float = param(0.02, unit="m", low=0.0, above=True, high=1.0)
+    detumble_time: float = param(0.0, unit="s", low=0.0, high=1e6)
+    post_capture: str = member("post-capture controller", "approach")
 
 
 def target_from_tables(table: Any, base: Any) -> TargetConfig:

@@ -112,4 +112,5 @@ def approach_reference(
     return ApproachReference(
         start.paths, start.orientations, target=target, approach_time=capture.approach_time,
         position_rows=len(robot.pos_rows), start=start_state(target, robot.root == "planar"),
+        detumble_time=capture.detumble_time,
     )  # fmt: skip

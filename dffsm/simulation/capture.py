@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from ..detumble.metrics import detumble_metrics
 from ..exceptions import InvalidParameterError
 from ..numerics.so3 import rotation_matrices
 from ..scenario.target import CaptureConfig
@@ -41,15 +43,18 @@ class CaptureEpisode:
         rows: Logged rows of the run.
         h: Control period [s].
         seed: The run's seed (the target measurement noise draws from its own stream).
+        switch: The run's :class:`~dffsm.detumble.base.HandOver`, told of the closure,
+            or None (the approach's controller goes on).
     """
 
     def __init__(
         self, plant: CapturePlant, reference: ApproachReference, capture: CaptureConfig,
-        pose: bool, rows: int, h: float, seed: int,
+        pose: bool, rows: int, h: float, seed: int, switch: Any = None,
     ) -> None:  # fmt: skip
         """Allocate the log; the measurement history holds the delay's ticks."""
         self.plant, self.reference, self.capture, self.pose, self.h = (
             plant, reference, capture, pose, h)  # fmt: skip
+        self.switch = switch
         touching = plant.touching()
         if touching:
             raise InvalidParameterError(
@@ -111,14 +116,18 @@ class CaptureEpisode:
                 if self.capture.hold > 0:
                     self.end_tick = k + max(1, int(round(self.capture.hold / self.h)))
                 closed_now = True
-                self.reference.grasped(*plant.grasp_points())
+                held = plant.grasp_points()
+                self.reference.grasped(*held)
                 errors = plant.tool_errors(self.pose)
                 # a measurement from before the impulse would carry the free target on
                 self.history.clear()
         state = plant.target_state()
         self._now = (state, errors, plant.system_momentum())
         self.history.append(state)
-        self.reference.observe(self._noisy(self.history[0], t))
+        measured = self._noisy(self.history[0], t)
+        self.reference.observe(measured)
+        if closed_now and self.switch is not None:
+            self.switch.hand_over(t, *held, measured)
         return closed_now
 
     def _errors_record(self, errors: np.ndarray) -> dict[str, Any]:
@@ -178,12 +187,16 @@ class CaptureEpisode:
         out["momentum"] = self.log["system_momentum"][:rows]
         return out
 
-    def events(self, rows: int, times: np.ndarray) -> dict[str, Any]:
+    def events(
+        self, rows: int, times: np.ndarray, arrays: Mapping[str, Any] | None = None
+    ) -> dict[str, Any]:
         """What ``summary.json`` says of the capture: closure and forces, or why it did not close.
 
         Args:
             rows: The logged rows of the run.
             times: Their times [s].
+            arrays: The result's arrays (``q``, ``tau``, ``momentum``), for the
+                post-capture figures (:func:`~dffsm.detumble.metrics.detumble_metrics`).
 
         Returns:
             A JSON-ready dict.
@@ -204,6 +217,16 @@ class CaptureEpisode:
             out["peak_grasp_force_N"] = float(force[after].max()) if after.any() else 0.0
             held = self.log["tool_distance"][:rows][after]
             out["max_distance_held_m"] = float(held.max()) if held.size else 0.0
+            if self.switch is not None and self.switch.post is not None:
+                out["post_capture"] = {"controller": self.switch.post_name,
+                                       **self.switch.post.events()}  # fmt: skip
+            if arrays is not None:
+                planar = self.plant.robot.root == "planar"
+                logged = {"t": times[:rows], "q": arrays["q"][:rows], "tau": arrays["tau"][:rows],
+                          "momentum": arrays["momentum"][:rows],
+                          "target_v": self.log["target_v"][:rows],
+                          "grasp_force": self.log["grasp_force"][:rows]}  # fmt: skip
+                out["detumble"] = detumble_metrics(logged, closed_at, planar)
             return out
         near = self.nearest
         if near:

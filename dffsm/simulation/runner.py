@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..control.controllers import Controller
+from ..detumble.base import HandOver, hand_over_controller
 from ..exceptions import (
     DffsmError,
     InvalidOptionError,
@@ -145,6 +146,7 @@ def simulate(
     robot, plant, ctrl, reference, q0, v0 = build(scenario)
     if instance is not None:
         ctrl = _check_instance(instance, robot, scenario)
+    ctrl = hand_over_controller(scenario, robot, ctrl, 1.0 / control.rate)
     h = 1.0 / control.rate
     steps = int(round(control.duration * control.rate))
     every = control.log_every
@@ -160,7 +162,7 @@ def simulate(
     t_kernels = time.perf_counter()
     warm_up()
     kernels_s = time.perf_counter() - t_kernels
-    episode = _capture_episode(scenario, plant, reference, robot, len(log["t"]), h)
+    episode = _capture_episode(scenario, plant, reference, robot, len(log["t"]), h, ctrl)
     fused_loop: fused.FusedLoop | None = None
     why_not = "asked for (loop='objects')"
     try:
@@ -211,7 +213,7 @@ def simulate(
     arrays: dict[str, Any] = {key: val[:rows] for key, val in log.items()}
     if episode is not None:
         arrays.update(episode.arrays(arrays, rows))
-        info["capture"] = episode.events(rows, arrays["t"])
+        info["capture"] = episode.events(rows, arrays["t"], arrays)
     result = Result(**_pose_arrays(arrays, robot), info=info)
     if problem is not None:
         t_bad = done * h
@@ -229,7 +231,7 @@ def simulate(
         monitor.check_momentum(result, control.momentum_tolerance)
     finally:  # notices, not failures: read off the log after the loop (dffsm.simulation.monitor)
         if episode is not None:  # the self-check may have cut the result: its events too
-            info["capture"] = episode.events(len(result.t), result.t)
+            info["capture"] = episode.events(len(result.t), result.t, vars(result))
         monitor.record_events(result, robot, control)
     return result
 
@@ -363,7 +365,7 @@ def _run_info(
 
 def _capture_episode(
     scenario: Scenario, plant: PlantBase, reference: TaskReference, robot: FreeFloatingRobot,
-    rows: int, h: float,
+    rows: int, h: float, ctrl: Controller,
 ) -> Any:  # fmt: skip
     """A capture's :class:`~dffsm.simulation.capture.CaptureEpisode`, or None without a target."""
     if scenario.target is None:
@@ -371,7 +373,8 @@ def _capture_episode(
     from .capture import CaptureEpisode
 
     return CaptureEpisode(plant, reference, scenario.capture,  # type: ignore[arg-type]
-                          robot.task == "pose", rows, h, scenario.control.seed)  # fmt: skip
+                          robot.task == "pose", rows, h, scenario.control.seed,
+                          ctrl if isinstance(ctrl, HandOver) else None)  # fmt: skip
 
 
 def _check_instance(ctrl: Any, robot: FreeFloatingRobot, scenario: Scenario) -> Controller:

@@ -30,6 +30,8 @@ __all__ = [
     "TargetState",
     "approach_into",
     "blend_weight",
+    "detumble_into",
+    "detumble_time",
     "handle_motion",
     "predict",
     "quaternion_matrix",
@@ -338,6 +340,65 @@ def reference_into(  # noqa: PLR0913 - the kernel's inputs, spelt out for numba
     predict_into(measured, sigma - t_measured, inertia, inverse, planar, state)
     approach_into(state, inertia, inverse, points, Rhs, psi0, weight, warp, pe, po, planar,
                   x, xd, xdd)  # fmt: skip
+
+
+@njit(cache=True)
+def detumble_time(elapsed: float, duration: float) -> tuple[float, float, float]:
+    """The detumbling ramp's clock on the held target's free motion, and its two rates.
+
+    The desired motion is the free motion from the closure state read at
+    ``tau(t)``, whose rate falls from 1 to 0 with a minimum-jerk weight ``s``:
+    ``tau' = 1 - s``, ``tau'' = -s'``, ``tau = D (u - 5/2 u^4 + 3 u^5 - u^6)``
+    (``u = elapsed / D``), so every velocity of the target (its spin and its
+    drift) ends at zero, ``D / 2`` into its free motion, with its acceleration and
+    jerk starting and ending at zero (docs/detumble.md).
+
+    Args:
+        elapsed: Time since the grasp closed [s].
+        duration: The ramp's length ``D`` [s].
+
+    Returns:
+        ``(tau, tau_dot, tau_ddot)`` [s, -, 1/s], ``tau`` counted from the closure.
+    """
+    s, sd, _ = blend_weight(elapsed, duration)
+    if elapsed >= duration:
+        return 0.5 * duration, 0.0, 0.0
+    if elapsed <= 0.0:
+        return 0.0, 1.0, 0.0
+    u = elapsed / duration
+    return duration * (u - u**4 * (2.5 - 3.0 * u + u * u)), 1.0 - s, -sd
+
+
+@njit(cache=True)
+def detumble_into(  # noqa: PLR0913 - the kernel's inputs, spelt out for numba
+    closed: np.ndarray, elapsed: float, duration: float, inertia: np.ndarray,
+    inverse: np.ndarray, points: np.ndarray, Rhs: np.ndarray, pe: int, po: int, planar: bool,
+    x: np.ndarray, xd: np.ndarray, xdd: np.ndarray,
+) -> None:  # fmt: skip
+    """The held points' rows on the detumbling ramp (:func:`detumble_time`), in place.
+
+    Args:
+        closed: The target's state at closure (13).
+        elapsed: Time since then [s].
+        duration: The ramp's length [s].
+        inertia: The target's inertia, target axes [kg m^2].
+        inverse: Its inverse.
+        points: The held points, target frame (E, 3) [m].
+        Rhs: The tools' rotations in the target frame (E, 3, 3).
+        pe: Position rows per end effector.
+        po: Orientation rows per end effector.
+        planar: A planar target.
+        x: Overwritten with the rows (m).
+        xd: Their rates.
+        xdd: Their second rates.
+    """
+    tau, td, tdd = detumble_time(elapsed, duration)
+    state = np.empty(13)
+    predict_into(closed, tau, inertia, inverse, planar, state)
+    weight = np.array([1.0, 0.0, 0.0])
+    warp = np.array([td, tdd])
+    approach_into(state, inertia, inverse, points, Rhs, np.zeros((points.shape[0], 3)), weight,
+                  warp, pe, po, planar, x, xd, xdd)  # fmt: skip
 
 
 @dataclass(frozen=True)

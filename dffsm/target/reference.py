@@ -17,7 +17,10 @@ own paths give the start; over ``capture.approach_time`` a minimum-jerk weight
   orientation is not used.
 
 When the grasp closes (:meth:`ApproachReference.grasped`) the blend ends and the
-reference follows the points the tools hold.
+reference follows the points the tools hold: on the target's predicted free
+motion, or, with ``capture.detumble_time``, on the detumbling ramp from the first
+measurement after the closure (:func:`~dffsm.target.motion.detumble_time`:
+the free motion slowed to rest; docs/detumble.md).
 """
 
 from __future__ import annotations
@@ -31,7 +34,14 @@ import numpy as np
 from ..numerics.so3 import rotation_matrices, rotation_vectors
 from ..paths import TaskReference
 from ..scenario.target import TargetConfig
-from .motion import TargetState, blend_weight, handle_motion, reference_into, warped_time
+from .motion import (
+    TargetState,
+    blend_weight,
+    detumble_into,
+    handle_motion,
+    reference_into,
+    warped_time,
+)
 
 __all__ = ["ApproachReference", "blend_weight", "warped_time"]
 
@@ -45,12 +55,15 @@ class ApproachReference(TaskReference):
         approach_time: The blend's length [s].
         position_rows: Position rows per end effector (2 planar, 3 spatial).
         start: The target's state at t = 0 (the plan before any measurement).
+        detumble_time: Once held, bring the target to rest over this time [s]
+            (0: follow its free motion).
     """
 
     target: TargetConfig | None = None
     approach_time: float = 1.0
     position_rows: int = 3
     start: TargetState | None = None
+    detumble_time: float = 0.0
 
     def __post_init__(self) -> None:
         """Keep the handles' frames and the start offsets ``psi_0`` the blend shrinks."""
@@ -104,12 +117,25 @@ class ApproachReference(TaskReference):
                 np.ascontiguousarray(rotations, dtype=float), np.zeros_like(offsets))  # fmt: skip
         object.__setattr__(self, "_kernel_args", args)
         object.__setattr__(self, "_held", True)
+        object.__setattr__(self, "_closed", None)  # the ramp starts from the next measurement
         object.__setattr__(self, "_cache", None)
 
     def observe(self, state: TargetState) -> None:
         """Take a new target measurement (the state it gives, and the time it is of)."""
+        if self.detumble_time > 0 and self.__dict__.get("_held") and self._closed_state is None:
+            object.__setattr__(self, "_closed", state)
         object.__setattr__(self, "_measured", state)
         object.__setattr__(self, "_cache", None)
+
+    @property
+    def _closed_state(self) -> TargetState | None:
+        out: TargetState | None = self.__dict__.get("_closed")
+        return out
+
+    @property
+    def closed_state(self) -> TargetState | None:
+        """The measurement the detumbling ramp starts from (None before the closure, or without)."""
+        return self._closed_state
 
     @property
     def measured(self) -> TargetState:
@@ -148,6 +174,13 @@ class ApproachReference(TaskReference):
         plan: TaskReference = self.__dict__["_plan"]
         x, xd, xdd = (np.array(a, dtype=float) for a in plan.evaluate(t))
         inertia, inverse, points, turns, psi0 = self.__dict__["_kernel_args"]
+        closed = self._closed_state
+        if closed is not None:
+            detumble_into(closed.packed(), t - closed.t, self.detumble_time, inertia, inverse,
+                          points, turns, self.position_rows,
+                          len(x) // len(points) - self.position_rows, self.position_rows == 2,
+                          x, xd, xdd)  # fmt: skip
+            return x, xd, xdd
         reference_into(measured.packed(), measured.t, t, self.approach_time,
                        self.__dict__.get("_held", False), inertia, inverse, points, turns, psi0,
                        self.position_rows, len(x) // len(points) - self.position_rows,

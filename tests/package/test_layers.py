@@ -24,6 +24,8 @@ LAYERS = [
     {"model", "paths", "orientations", "disturbances", "results", "scenario"},
     # what reacts to a run's readings: the controllers, a capture's target
     {"control", "target"},
+    # what controls the robot once it holds the target: both of the above, on the closed chain
+    {"detumble"},
     {"simulation"},
     {"playback"},
     {"studies"},

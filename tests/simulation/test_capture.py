@@ -39,7 +39,9 @@ def _quick_capture(**capture: Any) -> Scenario:
     paths = [{"type": "constant", "point": [0.14, 2.25]},
              {"type": "constant", "point": [-0.14, 2.25]}]  # fmt: skip
     return _edited("capture_planar.toml", paths=paths,  # type: ignore[arg-type]
-                   capture={"approach_time": 0.8, "hold": 0.3, **capture},
+                   capture={"approach_time": 0.8, "hold": 0.3, "post_capture": "approach",
+                            "detumble_time": 0.0,
+                            **capture},
                    control={"duration": 3.0, "transient": 0.0})  # fmt: skip
 
 
@@ -169,7 +171,8 @@ def test_the_fused_capture_loop_is_the_object_loop() -> None:
 )
 @pytest.mark.parametrize("controller", ["adsc-smdo", pytest.param("ct-pd", marks=pytest.mark.slow)])
 def test_the_shipped_captures_close_and_hold(name: str, controller: str) -> None:
-    scenario = load_scenario(SIMS / name)
+    """On the baseline (the approach's controller goes on after the closure: the fused loop)."""
+    scenario = load_scenario(SIMS / name).with_table("capture", post_capture="approach")
     r = simulate(scenario, controller=controller)
     events = r.info["capture"]
     assert events["closed"] and events["time_s"] < scenario.capture.approach_time
@@ -178,6 +181,24 @@ def test_the_shipped_captures_close_and_hold(name: str, controller: str) -> None
     assert r.info["loop"] == "fused"
     # the run ends hold after the closure, the target then moving with the robot
     assert abs(r.info["simulated_time"] - events["time_s"] - scenario.capture.hold) < 0.01
+    # and brought to rest by the detumbling ramp, tracked as a disturbance
+    assert events["detumble"]["final_spin_fraction"] < 0.01
+
+
+def test_the_coordinated_controller_takes_over_at_the_closure_and_detumbles() -> None:
+    """capture_planar's tools start at the handles: the closure, then both arms as one chain."""
+    base = _quick_capture(hold=1.6, detumble_time=0.8, post_capture="coordinated")
+    r = simulate(base)
+    events = r.info["capture"]
+    assert events["closed"] and events["post_capture"]["controller"] == "coordinated"
+    d = events["detumble"]
+    assert d["final_spin_fraction"] < 0.01 and d["detumble_time_s"] < 1.6
+    assert d["momentum_change"] <= 1e-9 * (1 + np.linalg.norm(r.momentum[0]))
+    baseline = simulate(base.with_table("capture", post_capture="approach"))
+    # the coordinated grip squeezes the target far less than two arms tracking apart
+    assert d["peak_internal_force_N"] < 0.5 * baseline.info["capture"]["detumble"][
+        "peak_internal_force_N"]
+    assert r.info["loop"].startswith("objects") and baseline.info["loop"] == "fused"
 
 
 def test_pads_that_touch_the_target_at_the_start_are_refused() -> None:
