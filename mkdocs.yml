@@ -54,6 +54,7 @@ nav:
       - Nonzero momentum: momentum.md
       - Pose tracking: pose.md
       - Capturing a spinning target: capture.md
+      - "After the capture: detumbling": detumble.md
       - "Studies: sweeps, tuning, benchmark": studies.md
       - Figures and 3-D playback: figures.md
       - The command line: cli.md
