@@ -406,6 +406,10 @@ FIGURES = Family(
         FigureEntry("capture", "dffsm.playback.capture:capture",
                     "a capture's target spin, tool-to-handle distances and contact forces",
                     applies="dffsm.playback.capture:has_capture", cost=0.2),
+        FigureEntry("detumble", "dffsm.playback.detumble:detumble",
+                    "after a capture's closure: the target's spin, the internal force, the "
+                    "base's attitude and the torques",
+                    applies="dffsm.playback.detumble:has_hold", cost=0.2),
     ],
     plugins=False,
 )  # fmt: skip

@@ -10,7 +10,9 @@ import numpy as np
 __all__ = [
     "RANK_METRIC",
     "TIMING_COLUMNS",
+    "DETUMBLE_COLUMNS",
     "arm_names",
+    "capture_metrics",
     "mean_arm_rms",
     "run_metrics",
     "worse_arm_max",
@@ -36,7 +38,10 @@ def run_metrics(result: Any) -> dict[str, float]:
         observer estimate), ``max_momentum``,
         ``wall_time_s`` (the control loop) and ``simulated_s``; a pose task's runs
         add ``rms_<ee>_rad`` and ``max_<ee>_rad`` (the orientation error after the
-        transient) and ``rms_rad`` (the worse arm's).
+        transient) and ``rms_rad`` (the worse arm's); a capture's add
+        ``grasp_closed`` (1 or 0), ``grasp_s`` (when it closed) and, once closed,
+        the detumbling figures of :func:`~dffsm.detumble.metrics.detumble_metrics`
+        (``detumble_s``: NaN where the spin never stayed under 1 %).
     """
     s = result.summary()
     out: dict[str, float] = {}
@@ -61,8 +66,39 @@ def run_metrics(result: Any) -> dict[str, float]:
     if "delta_hat" in result.outputs:
         out["observer_error_Nm"] = s["observer_error_Nm"]["mean_after_transient"]
     out["max_momentum"] = s["max_abs_momentum"]
+    out.update(capture_metrics(result.info.get("capture")))
     out["wall_time_s"] = s["wall_time_s"]
     out["simulated_s"] = s["simulated_time_s"]
+    return out
+
+
+#: The sweep's column of each detumbling figure (``summary.json["capture"]["detumble"]``).
+DETUMBLE_COLUMNS = {
+    "detumble_time_s": "detumble_s",
+    "final_spin_fraction": "final_spin_fraction",
+    "peak_internal_force_N": "peak_internal_force_N",
+    "peak_base_angle_rad": "peak_base_angle_rad",
+    "peak_torque_after_Nm": "peak_torque_after_Nm",
+    "momentum_change": "momentum_change",
+}
+
+
+def capture_metrics(capture: Mapping[str, Any] | None) -> dict[str, float]:
+    """A capture run's columns (none for a run without a target).
+
+    Args:
+        capture: ``summary.json["capture"]``, or None.
+
+    Returns:
+        ``grasp_closed``, ``grasp_s`` and the :data:`DETUMBLE_COLUMNS` there are.
+    """
+    if not capture:
+        return {}
+    out = {"grasp_closed": 1.0 if capture.get("closed") else 0.0,
+           "grasp_s": float(capture.get("time_s", float("nan")))}  # fmt: skip
+    for key, column in DETUMBLE_COLUMNS.items():
+        value = capture.get("detumble", {}).get(key, float("nan"))
+        out[column] = float("nan") if value is None else float(value)
     return out
 
 
