@@ -224,6 +224,8 @@ def _print_summary(summary: dict[str, Any]) -> None:
     capture = summary.get("capture")
     if capture is not None:
         print(_capture_line(capture))
+        if capture.get("detumble"):
+            print(_detumble_line(capture))
     if summary["kernels_s"] > COMPILE_NOTICE_S:
         print(
             f"compiled the kernels in {summary['kernels_s']:.1f} s (the first run of this "
@@ -242,6 +244,22 @@ def _capture_line(capture: dict[str, Any]) -> str:
         f"handles at {speeds} mm/s), impulse {capture['impulse_Ns']:.3g} N s, peak contact force "
         f"{capture['peak_contact_force_N']:.3g} N before, peak grasp force "
         f"{capture['peak_grasp_force_N']:.3g} N after"
+    )
+
+
+def _detumble_line(capture: dict[str, Any]) -> str:
+    """One line on what followed the closure: how fast the target came to rest, and at what cost."""
+    d = capture["detumble"]
+    who = capture.get("post_capture", {}).get("controller", "the approach's controller")
+    took = d.get("detumble_time_s")
+    rest = (f"spin under 1 % after {took:.2f} s" if took is not None else
+            f"spin at {100 * d.get('final_spin_fraction', float('nan')):.3g} % of its start at "
+            "the end (never under 1 %)")  # fmt: skip
+    return (
+        f"after the grasp ({who}): {rest}, peak internal force "
+        f"{d.get('peak_internal_force_N', float('nan')):.3g} N, peak torque "
+        f"{d.get('peak_torque_after_Nm', float('nan')):.3g} N m, base turned "
+        f"{d['peak_base_angle_rad']:.3g} rad at most, momentum change {d['momentum_change']:.2g}"
     )
 
 
