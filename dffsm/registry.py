@@ -422,7 +422,7 @@ POST_CAPTURE = Family(
     [
         Entry("coordinated", "dffsm.detumble.coordinated:CoordinatedDetumbling",
               "both arms as one closed chain: object-level computed torque on the held "
-              "target, zero internal wrench, a base-rate bound (docs/detumble.md)"),
+              "target, the load split evenly between the arms (docs/detumble.md)"),
     ],
     extra=("approach",),
     plugin_table="post_capture_params",

@@ -252,14 +252,17 @@ def _detumble_line(capture: dict[str, Any]) -> str:
     d = capture["detumble"]
     who = capture.get("post_capture", {}).get("controller", "the approach's controller")
     took = d.get("detumble_time_s")
-    rest = (f"spin under 1 % after {took:.2f} s" if took is not None else
-            f"spin at {100 * d.get('final_spin_fraction', float('nan')):.3g} % of its start at "
+    rest = (f"spin under 1 % of the start's after {took:.2f} s" if took is not None else
+            f"spin at {100 * d.get('final_spin_fraction', float('nan')):.3g} % of the start's at "
             "the end (never under 1 %)")  # fmt: skip
+    nan = float("nan")
     return (
         f"after the grasp ({who}): {rest}, peak internal force "
-        f"{d.get('peak_internal_force_N', float('nan')):.3g} N, peak torque "
-        f"{d.get('peak_torque_after_Nm', float('nan')):.3g} N m, base turned "
-        f"{d['peak_base_angle_rad']:.3g} rad at most, momentum change {d['momentum_change']:.2g}"
+        f"{d.get('peak_internal_force_N', nan):.3g} N, peak torque "
+        f"{d.get('peak_torque_after_Nm', nan):.3g} N m, base turned "
+        f"{d.get('peak_base_angle_rad', nan):.3g} rad at most and left turning at "
+        f"{d.get('final_base_rate_radps', nan):.3g} rad/s, momentum change "
+        f"{d.get('run_momentum_change', nan):.2g}"
     )
 
 

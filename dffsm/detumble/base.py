@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import registry
 from ..control.controllers.base import Controller
+from ..exceptions import ScenarioError
 from ..measurement import Measurement
 from ..model.closed_chain import ClosedChain, Payload
 from ..target.motion import TargetState
@@ -99,7 +100,7 @@ class HandOver(Controller):
         """Wrap the approach's controller; nothing is handed over yet."""
         self.approach, self._make, self.post_name = approach, make, post_name
         self.robot, self.h = approach.robot, approach.h
-        self.name = approach.name
+        self.name = f"{approach.name} + {post_name}"  # what ran, in the summary and a sweep
         self.post: PostCaptureController | None = None
         self.closed_at: float | None = None
 
@@ -152,6 +153,14 @@ def hand_over_controller(
     capture, target = scenario.capture, scenario.target
     if target is None or capture is None or capture.post_capture == "approach":
         return approach
+    tools = tuple(robot.end_effectors)
+    if len(tools) != 2:
+        raise ScenarioError(
+            "capture.post_capture",
+            f"{capture.post_capture!r} holds the target with two arms, and {robot.source} has "
+            f"{len(tools)} end effectors ({', '.join(tools)}): every tool is welded at the "
+            'grasp; use post_capture = "approach", or two end effectors',
+        )
     from ..control.factory import member_params
 
     family = registry.POST_CAPTURE.key

@@ -14,13 +14,15 @@ From the closure on, the robot and the target are one closed chain
    together (least squares, with null-space damping where the arms have joints
    to spare);
 4. picks the grip wrench that splits the target's Newton-Euler wrench evenly
-   between the tools (zero internal wrench, :attr:`ChainState.internal`), and
-   applies ``tau = M* ddq + n* - J_c*' lambda``.
+   between the tools, plus a squeeze along the line between the grasps if asked
+   (the internal wrench, :attr:`ChainState.internal`), and applies
+   ``tau = M* ddq + n* - J_c*' lambda``.
 
-The base's attitude is not a task here: with as many chain freedoms as the
-target's twist has rows (both shipped robots), the momentum the target loses goes
-to the base and arms as conservation says, and the ramp's length is what sets
-how fast (docs/detumble.md).
+The goal is the free motion of the target from where the chain's own kinematics
+put it at the first tick after the closure (the joint readings, not the noisy
+target measurement), brought to rest in inertial space. The base's attitude is
+not a task: the whole system's angular momentum stays, and what the target gives
+up goes to the base and arms as conservation says (docs/detumble.md).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..measurement import Measurement
-from ..model.closed_chain import ClosedChain, Payload
+from ..model.closed_chain import ChainState, ClosedChain, Payload
 from ..numerics.so3 import rotation_vectors
 from ..params import Params, param
 from ..target.motion import TargetState, detumble_time, handle_motion, predict
@@ -53,6 +55,8 @@ class CoordinatedGains(Params):
             in the loop's null space the object rows are damped (damped least
             squares, the damping rising to ``damping`` at zero) [m/rad].
         damping: The damped least squares' largest damping [m/rad].
+        squeeze: Internal force wanted between the grasps [N], compressive positive
+            (0: none), along the line from one grasp point to the other.
         payload_mass: The controller's estimate of the target's mass [kg] (0: the
             scenario's ``target.mass``); its inertia estimate is the target's scaled
             by the same ratio (same shape and density distribution).
@@ -67,6 +71,7 @@ class CoordinatedGains(Params):
     k_null: float = param(2.0, unit="1/s", low=0.0, high=1e6)
     singular_value: float = param(0.01, unit="m/rad", low=0.0, high=1e3)
     damping: float = param(0.02, unit="m/rad", low=0.0, high=1e3)
+    squeeze: float = param(0.0, unit="N", low=-1e6, high=1e6)
     payload_mass: float = param(0.0, unit="kg", low=0.0, high=1e6)
 
 
@@ -94,6 +99,8 @@ class CoordinatedDetumbling(PostCaptureController):
         self.gains = CoordinatedGains(**params)
         self.peak_base_rate = 0.0
         self.peak_damping = 0.0
+        self._start: TargetState | None = None  # the goal's start, from the chain's kinematics
+        self._last: TargetState | None = None  # the last predicted state (the next starts there)
 
     @classmethod
     def payload_estimate(cls, params: Any, mass: float, inertia: np.ndarray) -> Payload:
@@ -104,20 +111,40 @@ class CoordinatedDetumbling(PostCaptureController):
         return Payload(estimate, np.asarray(inertia, dtype=float) * (estimate / mass))
 
     # ------------------------------------------------------------------ the ramp
-    def _clock(self, t: float) -> tuple[float, float, float]:
+    def _clock(self, t: float, start: float) -> tuple[float, float, float]:
         """The ramp's ``(tau, tau_dot, tau_ddot)`` on the free motion at ``t``."""
         if self.detumble_time <= 0:
-            return t - self.closed.t, 1.0, 0.0
-        return detumble_time(t - self.closed.t, self.detumble_time)
+            return t - start, 1.0, 0.0
+        return detumble_time(t - start, self.detumble_time)
 
     def _desired(self, sigma: float, sd: float, sdd: float) -> tuple[np.ndarray, ...]:
         """The target CoM's desired position, rotation, twist and acceleration (world)."""
-        c = self.chain
-        state = predict(self.closed, self.closed.t + sigma, c.payload.inertia, c.planar)
+        c, start, last = self.chain, self._start, self._last
+        assert start is not None and last is not None
+        # on from the last prediction: the cost of a tick does not grow with the hold
+        state = predict(last, start.t + sigma, c.payload.inertia, c.planar)
+        self._last = state
         m = handle_motion(state, c.payload.inertia, np.zeros(3), np.eye(3), c.planar)
         V = np.concatenate([m.v, m.w])
         A = np.concatenate([sdd * m.v + sd * sd * m.a, sdd * m.w + sd * sd * m.alpha])
         return m.p, m.R, sd * V, A
+
+    def _held(self, t: float, s: ChainState) -> TargetState:
+        """The target's state as the chain's kinematics give it (world, at its CoM)."""
+        twist = np.zeros(6)
+        twist[self.chain.rows] = s.twist
+        return TargetState(t, s.position.copy(), s.R.copy(), twist[:3], twist[3:])
+
+    def _squeeze(self, s: ChainState) -> np.ndarray:
+        """The internal wrench wanted at the CoM: ``squeeze`` along the line between the grasps."""
+        f = self.gains.squeeze
+        line = s.lever_a - s.lever_b
+        if f == 0 or not np.any(line):
+            return np.zeros(self.chain.c)
+        force = f * line / np.linalg.norm(line)  # tool b pushes towards tool a
+        moment = np.cross(0.5 * (s.lever_a + s.lever_b), force)
+        wrench = np.concatenate([force, moment])
+        return wrench[[0, 1, 5]] if self.chain.planar else wrench
 
     # ------------------------------------------------------------------ the tick
     def step(self, t: float, measurement: Measurement) -> np.ndarray:
@@ -137,21 +164,20 @@ class CoordinatedDetumbling(PostCaptureController):
         base_rate = abs(float(v[2])) if c.planar else float(np.linalg.norm(v[3:6]))
         self.peak_base_rate = max(self.peak_base_rate, base_rate)
         s = c.dynamics(q, dq, c.momentum(q, v))
-        p_d, R_d, V_d, A_d = self._desired(*self._clock(t))
-        pose = c.data.oMf[c.payload_frame]
-        p, R = np.asarray(pose.translation), np.asarray(pose.rotation)
-        turn = np.ascontiguousarray(R @ R_d.T).reshape(1, 9)
-        e = np.concatenate([p - p_d, rotation_vectors(turn)[0]])
+        if self._start is None:
+            self._start = self._last = self._held(t, s)
+        p_d, R_d, V_d, A_d = self._desired(*self._clock(t, self._start.t))
+        turn = np.ascontiguousarray(s.R @ R_d.T).reshape(1, 9)
+        e = np.concatenate([s.position - p_d, rotation_vectors(turn)[0]])
         rows = c.rows
         accel = A_d[rows] - g.kd * (s.twist - V_d[rows]) - g.kp * e[rows]
-        ddq = self._solve(s.Jo, s.Jc, accel - s.gamma_o, -s.gamma_c - g.k_loop * (s.Jc @ dq), dq)
+        ddq = self._solve(s, accel - s.gamma_o, -s.gamma_c - g.k_loop * (s.Jc @ dq), dq)
         # tool b's share, at the CoM, of what the target's achieved acceleration needs
-        wrench = 0.5 * c.object_wrench(s, s.Jo @ ddq + s.gamma_o)
+        wrench = 0.5 * c.object_wrench(s, s.Jo @ ddq + s.gamma_o) + self._squeeze(s)
         lam = -_at_point(wrench, s.lever_b, c.planar)
         return np.asarray(s.M @ ddq + s.bias - s.Jc.T @ lam)
 
-    def _solve(self, Jo: np.ndarray, Jc: np.ndarray, bo: np.ndarray, bc: np.ndarray,
-               dq: np.ndarray) -> np.ndarray:  # fmt: skip
+    def _solve(self, s: ChainState, bo: np.ndarray, bc: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """``J_c ddq = b_c`` exactly, then ``J_o ddq = b_o`` in the loop's null space.
 
         The object rows are solved by damped least squares near a singularity of
@@ -159,29 +185,28 @@ class CoordinatedDetumbling(PostCaptureController):
         smallest singular value is above ``singular_value`` and rises smoothly to
         ``damping`` at a singularity, so the chain then moves the target less
         exactly, never faster, and the loop (so the internal wrench) stays as
-        commanded. Joints beyond both are damped (``k_null``).
+        commanded. Joints to spare beyond both are damped (``k_null``).
         """
-        g = self.gains
-        Uc, sc, Vct = np.linalg.svd(Jc)
+        g, Jo = self.gains, s.Jo
+        Uc, sc, Vct = np.linalg.svd(s.Jc)
         rank = int((sc > 1e-10 * sc[0]).sum())
-        base = Vct[:rank].T @ ((Uc[:, :rank].T @ bc) / sc[:rank])
+        ddq = Vct[:rank].T @ ((Uc[:, :rank].T @ bc) / sc[:rank])
         N = Vct[rank:].T  # the loop's null space (n x n - rank)
-        U, sv, Vt = np.linalg.svd(Jo @ N, full_matrices=False)
-        low = sv[-1] if len(sv) else 0.0
+        U, sv, Vt = np.linalg.svd(Jo @ N)
+        k = min(len(sv), N.shape[1])
+        low = sv[k - 1] if k else 0.0
         mu2 = 0.0
         if g.singular_value > 0 and low < g.singular_value:
             mu2 = (1.0 - (low / g.singular_value) ** 2) * g.damping**2
         self.peak_damping = max(self.peak_damping, float(np.sqrt(mu2)))
-        gain = np.where(sv > 1e-12 * max(sv[0], 1e-300), sv / (sv * sv + mu2), 0.0)
-        z = Vt.T @ (gain * (U.T @ (bo - Jo @ base)))
-        ddq = base + N @ z
-        free = N @ (np.eye(N.shape[1]) - Vt.T @ Vt)  # neither the loop's nor the object's
-        if free.size and np.abs(free).max() > 0:
-            ddq -= g.k_null * (free @ (free.T @ dq))
-        return np.asarray(ddq)
+        sv = sv[:k]
+        gain = np.where(sv > 1e-12 * max(sv[0] if k else 0.0, 1e-300), sv / (sv * sv + mu2), 0.0)
+        ddq = ddq + N @ (Vt[:k].T @ (gain * (U[:, :k].T @ (bo - Jo @ ddq))))
+        free = N @ Vt[k:].T  # neither the loop's nor the target's (orthonormal columns)
+        return np.asarray(ddq - g.k_null * (free @ (free.T @ dq)))
 
     def events(self) -> dict[str, Any]:
-        """The peak base rate seen, and the damped least squares' largest damping."""
+        """The peak base rate the controller saw, and its solve's largest damping."""
         return {"peak_base_rate_radps": self.peak_base_rate, "peak_damping": self.peak_damping}
 
 

@@ -1,13 +1,17 @@
 """The figures of merit of a post-capture run, read off its logged arrays (docs/detumble.md).
 
 * detumble time: from the closure to the first instant after which the target's
-  spin ``|omega|`` stays under 1 % of its spin at the start;
+  spin ``|omega|`` stays under 1 % of its spin at the start (``detumble_time_s``),
+  and under 1 % of its spin just after the closure (``detumble_from_grasp_s``:
+  the grasp's impulse alone may take most of a light target's spin);
 * peak internal force: ``max |f_a - f_b| / 2`` after the closure, ``f_i`` the
   force of tool i's grasp on the target (its part that the target's motion
   does not need: equal and opposite);
 * peak base attitude excursion: the largest angle between the base's orientation
-  and its start orientation;
-* peak torque, before and after the closure; whole-system momentum change.
+  and its orientation at the closure (and at the start, over the whole run);
+* the base's angular rate at the end (it keeps what momentum the target gave up);
+* peak torque, over the run and after the closure; the whole system's momentum
+  change over the run.
 """
 
 from __future__ import annotations
@@ -47,13 +51,26 @@ def base_angles(q: np.ndarray, planar: bool) -> np.ndarray:
     return 2.0 * np.arccos(dots)
 
 
+def _settled(t: np.ndarray, spin: np.ndarray, after: np.ndarray, level: float,
+             closed_at: float) -> float | None:
+    """From the closure to when ``spin`` stays under ``level`` (None: it does not by the end)."""
+    if level <= 0:  # nothing was spinning
+        return 0.0
+    above = np.nonzero(after & (spin >= level))[0]
+    if not len(above):
+        return 0.0
+    if above[-1] + 1 >= len(t):
+        return None
+    return float(t[above[-1] + 1] - closed_at)
+
+
 def detumble_metrics(
     arrays: dict[str, np.ndarray], closed_at: float, planar: bool
 ) -> dict[str, Any]:
     """The post-capture figures of a run's arrays (rows cut to those run).
 
     Args:
-        arrays: ``t``, ``q``, ``tau``, ``target_v``, ``grasp_force``, ``momentum``.
+        arrays: ``t``, ``q``, ``v``, ``tau``, ``target_v``, ``grasp_force``, ``momentum``.
         closed_at: When the grasp closed [s].
         planar: A planar root.
 
@@ -61,23 +78,29 @@ def detumble_metrics(
         A JSON-ready dict (units in the keys).
     """
     t = arrays["t"]
+    if not len(t):
+        return {}
     after = t >= closed_at
     spin = np.linalg.norm(arrays["target_v"][:, 3:6], axis=1)
-    spin0 = float(spin[0]) if len(spin) else 0.0
-    out: dict[str, Any] = {"start_spin_radps": spin0}
+    spin0 = float(spin[0])
+    angles = base_angles(arrays["q"], planar)
+    out: dict[str, Any] = {"start_spin_radps": spin0,
+                           "peak_torque_Nm": float(np.abs(arrays["tau"]).max()),
+                           "peak_base_angle_run_rad": float(angles.max())}  # fmt: skip
     if after.any():
-        out["final_spin_radps"] = float(spin[after][-1])
-        out["final_spin_fraction"] = float(spin[after][-1] / spin0) if spin0 > 0 else 0.0
-        above = np.nonzero(after & (spin >= SPIN_FRACTION * spin0))[0]
-        if spin0 > 0 and (not len(above) or above[-1] + 1 < len(t)):
-            first = int(above[-1]) + 1 if len(above) else int(np.argmax(after))
-            out["detumble_time_s"] = float(t[first] - closed_at)
-        else:
-            out["detumble_time_s"] = None
+        first = int(np.argmax(after))
+        spin_c = float(spin[first])
+        out["grasp_spin_radps"] = spin_c
+        out["final_spin_radps"] = float(spin[-1])
+        out["final_spin_fraction"] = float(spin[-1] / spin0) if spin0 > 0 else 0.0
+        out["detumble_time_s"] = _settled(t, spin, after, SPIN_FRACTION * spin0, closed_at)
+        out["detumble_from_grasp_s"] = _settled(t, spin, after, SPIN_FRACTION * spin_c,
+                                                closed_at)  # fmt: skip
         out["peak_internal_force_N"] = float(internal_forces(arrays["grasp_force"][after]).max())
         out["peak_torque_after_Nm"] = float(np.abs(arrays["tau"][after]).max())
-    out["peak_torque_Nm"] = float(np.abs(arrays["tau"]).max()) if len(t) else 0.0
-    out["peak_base_angle_rad"] = float(base_angles(arrays["q"], planar).max()) if len(t) else 0.0
+        out["peak_base_angle_rad"] = float(base_angles(arrays["q"][first:], planar).max())
+        v = arrays["v"][-1]
+        out["final_base_rate_radps"] = float(abs(v[2]) if planar else np.linalg.norm(v[3:6]))
     h = arrays["momentum"]
-    out["momentum_change"] = float(np.abs(h - h[0]).max()) if len(h) else 0.0
+    out["run_momentum_change"] = float(np.abs(h - h[0]).max())
     return out

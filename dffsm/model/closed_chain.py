@@ -73,7 +73,10 @@ class ChainState:
 
     Attributes:
         M: Reduced inertia ``M*`` (n x n) [kg m^2].
-        bias: ``n* = T' b(q, nu)`` (n) [N m]: Coriolis, centrifugal and momentum terms.
+        C: Reduced Coriolis matrix ``C* = T' C(q, T dq) T`` (n x n), ``M*_dot - 2 C*``
+            skew-symmetric [kg m^2/s].
+        bias: ``n* = T' b(q, nu) = C* dq + momentum_bias`` (n) [N m].
+        momentum_bias: The momentum's part of ``n*`` (n) [N m] (zeros at zero momentum).
         Jc: Loop Jacobian ``J_c*`` (c x n), world axes at tool b [m/rad, rad/rad].
         gamma_c: Loop drift acceleration (c) [m/s^2, rad/s^2].
         Jo: Payload twist Jacobian ``J_o*`` (o x n), world axes at its centre of mass.
@@ -83,13 +86,18 @@ class ChainState:
         nu: Full velocity (nv) [m/s, rad/s].
         base_drift: Full acceleration at ``ddq = 0``, ``[-H_bb^-1 b_b; 0]`` (nv).
         lever_b: Tool b's point less the payload's centre of mass (3) [m], world.
+        lever_a: Tool a's point less the payload's centre of mass (3) [m], world.
+        position: The payload's centre of mass (3) [m], world.
+        R: The payload's rotation, its frame to world (3 x 3).
         ddq: Arm accelerations (n) [rad/s^2] (after :meth:`ClosedChain.forward`).
         grip: ``lambda``, tool b's grip wrench on tool b (c) [N, N m], world axes at tool b.
         internal: Internal wrench ``(w_b - w_a) / 2`` at the centre of mass (c) [N, N m].
     """
 
     M: np.ndarray
+    C: np.ndarray
     bias: np.ndarray
+    momentum_bias: np.ndarray
     Jc: np.ndarray
     gamma_c: np.ndarray
     Jo: np.ndarray
@@ -99,6 +107,9 @@ class ChainState:
     nu: np.ndarray
     base_drift: np.ndarray
     lever_b: np.ndarray
+    lever_a: np.ndarray
+    position: np.ndarray
+    R: np.ndarray
     ddq: np.ndarray | None = None
     grip: np.ndarray | None = None
     internal: np.ndarray | None = None
@@ -141,9 +152,14 @@ class ClosedChain:
             raise InvalidParameterError(
                 "payload.mass", payload.mass, "must be a positive mass [kg]"
             )
-        if not np.allclose(inertia, inertia.T) or np.linalg.eigvalsh(inertia).min() <= 0:
-            raise InvalidParameterError("payload.inertia", inertia.tolist(),
-                                        "must be symmetric positive definite [kg m^2]")  # fmt: skip
+        moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+        if (not np.allclose(inertia, inertia.T) or moments.min() <= 0
+                or moments[2] > moments[0] + moments[1] * (1 + 1e-9)):  # fmt: skip
+            raise InvalidParameterError(
+                "payload.inertia", inertia.tolist(),
+                "must be symmetric positive definite, its principal moments meeting the "
+                "triangle inequality (a rigid body's) [kg m^2]",
+            )  # fmt: skip
         held = []
         for i, (point, rotation) in enumerate(grasps):
             point, rotation = np.asarray(point, dtype=float), np.asarray(rotation, dtype=float)
@@ -240,10 +256,14 @@ class ClosedChain:
         T = np.zeros((model.nv, self.n))
         T[nb:] = np.eye(self.n)
         T[:nb] = -self._reduced.base_map(H)
-        nu = T @ dq
+        nu0 = T @ dq
+        C = T.T @ pin.computeCoriolisMatrix(model, data, q, nu0) @ T
+        nu = nu0
         if momentum is not None and np.any(momentum):
-            nu = nu + self._reduced.momentum_offset(q, momentum)
+            nu = nu0 + self._reduced.momentum_offset(q, momentum)
         b = pin.rnea(model, data, q, nu, self._zero)
+        # the momentum's part of n*: zero at zero momentum (then T' b = C* dq exactly)
+        extra = T.T @ (b - pin.rnea(model, data, q, nu0, self._zero)) if nu is not nu0 else None
         from scipy.linalg import cho_factor, cho_solve
 
         base_drift = np.zeros(model.nv)
@@ -253,10 +273,16 @@ class ClosedChain:
         Jc, gamma_c, lever = self._loop(data)
         Jo, gamma_o = self._payload(data)
         rows = self.rows
+        pose = data.oMf[self.payload_frame]
+        tool_a = data.oMi[self.joint_a] * self.joint_a_payload * self._held_a
         return ChainState(
-            M=H[nb:] @ T, bias=T.T @ b, Jc=(Jc @ T)[rows], gamma_c=gamma_c[rows] + 0.0,
+            M=H[nb:] @ T, C=C, bias=T.T @ b,
+            momentum_bias=np.zeros(self.n) if extra is None else extra,
+            Jc=(Jc @ T)[rows], gamma_c=gamma_c[rows] + 0.0,
             Jo=(Jo @ T)[rows], gamma_o=(Jo @ base_drift + gamma_o)[rows], twist=(Jo @ nu)[rows],
             T=T, nu=nu, base_drift=base_drift, lever_b=lever,
+            lever_a=np.asarray(tool_a.translation - pose.translation),
+            position=np.array(pose.translation), R=np.array(pose.rotation),
         )  # fmt: skip
 
     def _loop(self, data: pin.Data) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -314,7 +340,11 @@ class ClosedChain:
         n, c = self.n, self.c
         K = np.zeros((n + c, n + c))
         K[:n, :n], K[:n, n:], K[n:, :n] = s.M, -s.Jc.T, s.Jc
-        sol = np.linalg.solve(K, np.concatenate([tau - s.bias, -s.gamma_c]))
+        rhs = np.concatenate([tau - s.bias, -s.gamma_c])
+        try:
+            sol = np.linalg.solve(K, rhs)
+        except np.linalg.LinAlgError:  # a loop that lost rank: ddq is still unique, lambda is not
+            sol = np.linalg.lstsq(K, rhs, rcond=1e-12)[0]
         s.ddq, s.grip = sol[:n], sol[n:]
         s.internal = self.internal_wrench(s, s.grip)
         return s
@@ -359,8 +389,7 @@ class ClosedChain:
 
         Newton-Euler: ``m a``, ``I alpha + omega x I omega`` (world axes; planar rows).
         """
-        R = self.rotation(s)
-        I_w = R @ self.payload.inertia @ R.T
+        I_w = s.R @ self.payload.inertia @ s.R.T
         if self.planar:
             return np.array([self.payload.mass * accel[0], self.payload.mass * accel[1],
                              I_w[2, 2] * accel[2]])  # fmt: skip
@@ -368,10 +397,6 @@ class ClosedChain:
         return np.concatenate(
             [self.payload.mass * accel[:3], I_w @ accel[3:] + np.cross(w, I_w @ w)]
         )
-
-    def rotation(self, s: ChainState) -> np.ndarray:
-        """The payload's rotation (3 x 3) at the state of the last :meth:`dynamics`."""
-        return np.asarray(self.data.oMf[self.payload_frame].rotation)
 
     def at_com(self, wrench_at_b: np.ndarray, lever: np.ndarray) -> np.ndarray:
         """A wrench at tool b's point (world axes, planar rows) moved to the payload's CoM."""
@@ -398,15 +423,9 @@ class ClosedChain:
         tool point, stacked) to their sum at the payload's CoM; the columns returned
         are the stacked pairs that sum to nothing (``[X; -I]``-shaped, orthonormal).
         """
-        G = np.hstack([self._shift(self._lever_a()), self._shift(s.lever_b)])
+        G = np.hstack([self._shift(s.lever_a), self._shift(s.lever_b)])
         _, _, vt = np.linalg.svd(G)
         return np.asarray(vt[self.c :].T)
-
-    def _lever_a(self) -> np.ndarray:
-        data = self.data
-        tool = data.oMi[self.joint_a] * self.joint_a_payload * self._held_a
-        com = data.oMi[self.joint_a] * self.joint_a_payload
-        return np.asarray(tool.translation - com.translation)
 
     def _shift(self, lever: np.ndarray) -> np.ndarray:
         """The map of a wrench at a point ``lever`` from the CoM to the same wrench at the CoM."""

@@ -195,7 +195,7 @@ class CaptureEpisode:
         Args:
             rows: The logged rows of the run.
             times: Their times [s].
-            arrays: The result's arrays (``q``, ``tau``, ``momentum``), for the
+            arrays: The result's arrays (``q``, ``v``, ``tau``, ``momentum``), for the
                 post-capture figures (:func:`~dffsm.detumble.metrics.detumble_metrics`).
 
         Returns:
@@ -222,7 +222,8 @@ class CaptureEpisode:
                                        **self.switch.post.events()}  # fmt: skip
             if arrays is not None:
                 planar = self.plant.robot.root == "planar"
-                logged = {"t": times[:rows], "q": arrays["q"][:rows], "tau": arrays["tau"][:rows],
+                logged = {"t": times[:rows], "q": arrays["q"][:rows], "v": arrays["v"][:rows],
+                          "tau": arrays["tau"][:rows],
                           "momentum": arrays["momentum"][:rows],
                           "target_v": self.log["target_v"][:rows],
                           "grasp_force": self.log["grasp_force"][:rows]}  # fmt: skip

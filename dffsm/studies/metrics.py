@@ -41,7 +41,8 @@ def run_metrics(result: Any) -> dict[str, float]:
         transient) and ``rms_rad`` (the worse arm's); a capture's add
         ``grasp_closed`` (1 or 0), ``grasp_s`` (when it closed) and, once closed,
         the detumbling figures of :func:`~dffsm.detumble.metrics.detumble_metrics`
-        (``detumble_s``: NaN where the spin never stayed under 1 %).
+        (``detumble_s``, ``detumble_from_grasp_s``: NaN where the spin never stayed
+        under 1 %).
     """
     s = result.summary()
     out: dict[str, float] = {}
@@ -75,11 +76,13 @@ def run_metrics(result: Any) -> dict[str, float]:
 #: The sweep's column of each detumbling figure (``summary.json["capture"]["detumble"]``).
 DETUMBLE_COLUMNS = {
     "detumble_time_s": "detumble_s",
+    "detumble_from_grasp_s": "detumble_from_grasp_s",
     "final_spin_fraction": "final_spin_fraction",
     "peak_internal_force_N": "peak_internal_force_N",
     "peak_base_angle_rad": "peak_base_angle_rad",
+    "final_base_rate_radps": "final_base_rate_radps",
     "peak_torque_after_Nm": "peak_torque_after_Nm",
-    "momentum_change": "momentum_change",
+    "run_momentum_change": "run_momentum_change",
 }
 
 

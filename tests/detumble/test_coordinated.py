@@ -76,3 +76,16 @@ def test_a_heavier_true_robot_is_detumbled_too(name: str) -> None:
     true = ClosedChain(robot.perturbed(mass_scale=1.2, inertia_scale=1.2), chain.payload, held)
     _, rows, _ = run(chain, true, q, dq, closed, 3.5)
     assert rows[-1, 1] < 0.02 * (np.abs(closed.v).max() + np.abs(closed.w).max())
+
+
+def test_a_squeeze_is_the_internal_force_asked_for() -> None:
+    _, chain, q, dq, closed = spinning("dual-ur5", 0.5)
+    ctrl = CoordinatedDetumbling(chain, closed, H, 2.0, squeeze=3.0)
+    tau = ctrl.step(0.0, Measurement(0.0, q, chain.velocity(q, dq, None), np.zeros(1)))
+    s = chain.forward(q, dq, tau)
+    assert s.internal is not None
+    line = s.lever_a - s.lever_b
+    np.testing.assert_allclose(s.internal[:3], 3.0 * line / np.linalg.norm(line), atol=1e-9)
+    # the pair acts along the line between the grasps: no net moment of its own
+    np.testing.assert_allclose(s.internal[3:], np.cross(0.5 * (s.lever_a + s.lever_b),
+                                                        s.internal[:3]), atol=1e-9)  # fmt: skip

@@ -118,6 +118,70 @@ def test_a_free_hold_keeps_energy_momentum_and_the_loop(name, seed):
     assert np.abs(chain.loop_error(q)).max() < 1e-6
 
 
+def two_grips(chain: ClosedChain, q, nu, tau):
+    """The payload as a body of its own, free, held by two 6-D welds: both grips from Pinocchio.
+
+    Returns:
+        Tool a's and tool b's wrenches on the payload at its CoM (world), and nu_dot.
+    """
+    robot = chain.robot
+    model = pin.Model(robot.model)
+    body = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "payload")
+    inertia = pin.Inertia(chain.payload.mass, np.zeros(3), np.asarray(chain.payload.inertia))
+    model.appendBodyToJoint(body, inertia, pin.SE3.Identity())
+    data = model.createData()
+    held_b = chain._held_a * chain.joint_a_payload.inverse() * chain.joint_a_handle  # noqa: SLF001
+    ends = []
+    for frame, held in zip(robot.frame_ids[:2], (chain._held_a, held_b), strict=True):  # noqa: SLF001
+        ends.append((int(model.frames[frame].parentJoint), pin.SE3(model.frames[frame].placement),
+                     held))  # fmt: skip
+    pin.framesForwardKinematics(chain.model, chain.data, q)
+    pose = chain.data.oMf[chain.payload_frame]
+    J = pin.computeFrameJacobian(chain.model, chain.data, q, chain.payload_frame, pin.LOCAL)
+    twist = J @ nu
+    Q, V = np.concatenate([q, pin.SE3ToXYZQUAT(pose)]), np.concatenate([nu, twist])
+    models, datas = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
+    for joint, place, held in ends:
+        cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_6D, model, joint, place, body, held,
+                                      pin.ReferenceFrame.LOCAL)  # fmt: skip
+        models.append(cm)
+        datas.append(cm.createData())
+    pin.initConstraintDynamics(model, data, models, datas)
+    full = np.concatenate([np.zeros(robot.nb), tau, np.zeros(6)])
+    a = pin.constraintDynamics(model, data, Q, V, full, models, datas,
+                               pin.ProximalSettings(1e-14, 1e-10, 500))  # fmt: skip
+    pin.framesForwardKinematics(model, data, Q)
+    com = data.oMi[body].translation
+    out = []
+    for k, (joint, place, _) in enumerate(ends):
+        tool = data.oMi[joint] * place
+        lam = data.lambda_c[6 * k : 6 * k + 6]  # on the tool, its frame: the payload feels -lam
+        f, m = -tool.rotation @ lam[:3], -tool.rotation @ lam[3:]
+        out.append(np.concatenate([f, m + np.cross(tool.translation - com, f)]))
+    return out[0], out[1], np.array(a)[: robot.model.nv]
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+@settings(max_examples=5, deadline=None)
+@given(seed=SEEDS)
+def test_the_internal_wrench_is_pinocchios_with_the_payload_a_body_of_its_own(name, seed):
+    """Held by two welds instead of fixed to tool a: the same motion, the same two grips."""
+    robot = get_robot(name)
+    chain, _ = held_chain(robot, seed)
+    rng = np.random.default_rng([seed, 3])
+    q = robot.random_configuration(rng)
+    dq = loop_rates(chain, q, rng)
+    h = rng.standard_normal(robot.nb)
+    tau = 5 * rng.standard_normal(robot.n)
+    s = chain.forward(q, dq, tau, h)
+    w_a, w_b, a = two_grips(chain, q, s.nu, tau)
+    rows = [0, 1, 5] if robot.root == "planar" else list(range(6))
+    assert s.internal is not None
+    scale = 1 + np.abs(w_a).max() + np.abs(w_b).max()
+    np.testing.assert_allclose(s.internal, (0.5 * (w_b - w_a))[rows], atol=1e-8 * scale)
+    np.testing.assert_allclose(s.T @ s.ddq + s.base_drift, a, atol=1e-8 * (1 + np.abs(a).max()))
+
+
 @pytest.mark.parametrize("name", ROBOTS)
 def test_internal_directions_span_the_grasp_maps_null_space(name):
     robot = get_robot(name)
@@ -128,14 +192,27 @@ def test_internal_directions_span_the_grasp_maps_null_space(name):
     c = chain.c
     assert N.shape == (2 * c, c)
     np.testing.assert_allclose(N.T @ N, np.eye(c), atol=1e-12)
-    G = np.hstack([chain._shift(chain._lever_a()), chain._shift(s.lever_b)])  # noqa: SLF001
+    G = np.hstack([chain._shift(s.lever_a), chain._shift(s.lever_b)])  # noqa: SLF001
     np.testing.assert_allclose(G @ N, 0.0, atol=1e-12)
-    # w_a + w_b is the payload's inertial wrench; the internal wrench is what is left over
-    assert s.ddq is not None and s.grip is not None and s.internal is not None
-    F = chain.object_wrench(s, s.Jo @ s.ddq + s.gamma_o)
-    w_b = chain.at_com(-s.grip, s.lever_b)
-    w_a = F - w_b
-    np.testing.assert_allclose(s.internal, 0.5 * (w_b - w_a), atol=1e-10)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_the_reduced_coriolis_matrix_is_skew_and_makes_the_bias(name):
+    """n* = C* dq + the momentum's part, and M*_dot - 2 C* is skew (math section 2.4)."""
+    robot = get_robot(name)
+    chain, q = held_chain(robot, 6)
+    rng = np.random.default_rng(6)
+    dq = loop_rates(chain, q, rng)
+    h = rng.standard_normal(robot.nb)
+    s = chain.dynamics(q, dq, h)
+    np.testing.assert_allclose(s.bias, s.C @ dq + s.momentum_bias, atol=1e-10)
+    assert np.abs(chain.dynamics(q, dq).momentum_bias).max() == 0.0
+    eps = 1e-6
+    nu0 = s.T @ dq  # the motion C* belongs to: zero momentum
+    ahead, behind = (pin.integrate(chain.model, q, k * eps * nu0) for k in (1, -1))
+    M_dot = (chain.dynamics(ahead, dq).M - chain.dynamics(behind, dq).M) / (2 * eps)
+    S = M_dot - 2 * s.C
+    np.testing.assert_allclose(S + S.T, 0.0, atol=1e-6 * (1 + np.abs(M_dot).max()))
 
 
 def test_bad_grasps_and_payloads_are_refused_by_name():
@@ -151,6 +228,8 @@ def test_bad_grasps_and_payloads_are_refused_by_name():
         robot.with_payload(Payload(-1.0, eye), [(np.zeros(3), eye)] * 2)
     with pytest.raises(InvalidParameterError, match="positive definite"):
         robot.with_payload(Payload(1.0, -eye), [(np.zeros(3), eye)] * 2)
+    with pytest.raises(InvalidParameterError, match="triangle inequality"):
+        robot.with_payload(Payload(1.0, np.diag([0.1, 0.1, 0.3])), [(np.zeros(3), eye)] * 2)
     chain, q0 = held_chain(robot, 0)
     with pytest.raises(ShapeError, match="tau"):
         chain.forward(q0, np.zeros(robot.n), np.zeros(robot.n + 1))

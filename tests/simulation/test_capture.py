@@ -193,7 +193,7 @@ def test_the_coordinated_controller_takes_over_at_the_closure_and_detumbles() ->
     assert events["closed"] and events["post_capture"]["controller"] == "coordinated"
     d = events["detumble"]
     assert d["final_spin_fraction"] < 0.01 and d["detumble_time_s"] < 1.6
-    assert d["momentum_change"] <= 1e-9 * (1 + np.linalg.norm(r.momentum[0]))
+    assert d["run_momentum_change"] <= 1e-9 * (1 + np.linalg.norm(r.momentum[0]))
     baseline = simulate(base.with_table("capture", post_capture="approach"))
     # the coordinated grip squeezes the target far less than two arms tracking apart
     assert d["peak_internal_force_N"] < 0.5 * baseline.info["capture"]["detumble"][
@@ -259,3 +259,24 @@ def test_a_delayed_measurement_is_dropped_at_the_grasp() -> None:
     k = int(np.searchsorted(r.t, r.info["capture"]["time_s"]))
     after = np.linalg.norm(r.x[k:] - r.x_des[k:], axis=1)
     assert after.max() < 5e-5
+
+
+def test_a_noisy_target_measurement_does_not_move_the_coordinated_goal() -> None:
+    """The goal starts where the joints put the held target, not where a noisy camera does."""
+    noisy = {"noise_position": 0.005, "noise_angle": 0.05, "noise_velocity": 0.005,
+             "noise_angular_velocity": 0.02}  # fmt: skip
+    r = simulate(_quick_capture(hold=1.6, detumble_time=0.8, post_capture="coordinated", **noisy))
+    d = r.info["capture"]["detumble"]
+    assert d["final_spin_fraction"] < 0.01 and d["peak_torque_after_Nm"] < 0.1
+    assert r.info["controller"] == "adsc-smdo + coordinated"
+
+
+def test_two_arm_post_capture_controllers_refuse_a_third_tool() -> None:
+    from dffsm.detumble.base import hand_over_controller
+    from dffsm.exceptions import ScenarioError
+
+    scenario = _quick_capture(post_capture="coordinated")
+    robot, _, ctrl, *_ = build(scenario)
+    robot.end_effectors = (*robot.end_effectors, "a_link3")
+    with pytest.raises(ScenarioError, match="3 end effectors"):
+        hand_over_controller(scenario, robot, ctrl, 0.002)
