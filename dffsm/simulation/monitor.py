@@ -22,6 +22,7 @@ from ..model.limits import position_limits
 from ..model.robot import FreeFloatingRobot
 from ..results import Result
 from ..scenario.tables import ControlConfig
+from .interrupts import by_signal
 from .reach import reach_distances
 
 __all__ = [
@@ -100,8 +101,13 @@ class RunStopped(SimulationDiverged):
 
 
 def stopped_by(part: str, exc: BaseException) -> tuple[str, str]:
-    """The ``(quantity, detail)`` a loop reports when ``part`` (``"Mine.step"``) raised ``exc``."""
-    if isinstance(exc, KeyboardInterrupt):
+    """The ``(quantity, detail)`` a loop reports when ``part`` (``"Mine.step"``) raised ``exc``.
+
+    A ``KeyboardInterrupt`` is an interrupt of the run only when a signal raised it
+    (:func:`~dffsm.simulation.interrupts.by_signal`); one the plug-in raised itself
+    is the plug-in's failure, named like any other exception.
+    """
+    if by_signal(exc):
         return INTERRUPTED, "the result up to then is kept"
     lines = str(exc).strip().splitlines()
     text = f": {lines[0]}" if lines else ""

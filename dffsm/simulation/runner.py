@@ -28,7 +28,7 @@ from ..model.robot import FreeFloatingRobot, robot_file_record
 from ..paths import TaskReference
 from ..results import Result
 from ..scenario import Scenario, check_control, check_rk4_step
-from . import fused, monitor
+from . import fused, interrupts, monitor
 from .build import Setup, build
 from .engines.base import PlantBase
 from .fused.chunked import chunk_ticks, run_chunked
@@ -189,17 +189,19 @@ def simulate(
     bar = _Progress(steps, progress)
     tolerance = control.momentum_tolerance
     start = time.perf_counter()
+    with interrupts.watching():  # Ctrl-C stops the run; a plug-in's own KeyboardInterrupt fails it
+        if fused_loop is not None:
+            done, problem = _run_fused(fused_loop, reference, steps, log, bar, tolerance)
+            info["loop_s"] = time.perf_counter() - start
+        else:
+            assert times is not None
+            done, problem = object_loop(plant, ctrl, reference, robot, log, times, h, bar,
+                                        every, episode)  # fmt: skip
+            info["loop_s"] = time.perf_counter() - start
     if fused_loop is not None:
-        done, problem = _run_fused(fused_loop, reference, steps, log, bar, tolerance)
-        info["loop_s"] = time.perf_counter() - start
         if plant.noise[0] > 0 or plant.noise[1] > 0:
             true_disturbance_log(robot, log, log.pop("a_start"), len(log["t"]))
         log.pop("a_start", None)
-    else:
-        assert times is not None
-        done, problem = object_loop(plant, ctrl, reference, robot, log, times, h, bar, every,
-                                    episode)  # fmt: skip
-        info["loop_s"] = time.perf_counter() - start
     bar.close()
     info["wall_time"] = time.perf_counter() - start
     rows = (done - 1) // every + 1 if done else 0

@@ -273,10 +273,6 @@ def _write_outputs(
         error_plots(out, records)
 
 
-def _interrupt(signum: int, frame: Any) -> None:
-    raise KeyboardInterrupt
-
-
 def run_sweep_command(
     path: str | Path,
     out: str | Path,
@@ -312,8 +308,10 @@ def run_sweep_command(
     spec = load_sweep(path).with_overrides(samples=samples, duration=duration, seed=seed)
     # SIGTERM (a batch system's stop, `kill`) stops like Ctrl-C: the finished runs are kept
     # and the workers are shut down, so that --resume goes on from there
+    from ..simulation.interrupts import on_signal  # marked as a signal: see runs.execute
+
     main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _interrupt) if main else None
+    previous = signal.signal(signal.SIGTERM, on_signal) if main else None
     try:
         report = run_sweep(
             spec, out, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet

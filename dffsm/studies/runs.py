@@ -5,7 +5,9 @@ whose ``status`` says whether it finished, diverged or raised. A plug-in can do
 worse than raise (segfault, ``os._exit``, ``SystemExit``), so a sweep runs each
 task in a forked child of its worker (:func:`execute_isolated`): the child's
 death becomes the run's ``error`` record, with its signal or exit status, and
-the worker and the other runs go on.
+the worker and the other runs go on. A ``KeyboardInterrupt`` a plug-in raises
+is its run's failure too; only one a signal raised (Ctrl-C, the sweep's SIGTERM)
+stops the sweep (:func:`dffsm.simulation.interrupts.by_signal`).
 """
 
 from __future__ import annotations
@@ -30,6 +32,9 @@ __all__ = ["RunTask", "execute", "execute_isolated"]
 
 #: The exit status of a run's child that an interrupt stopped (as a shell's 128 + SIGINT).
 _INTERRUPTED = 130
+#: What that child sends instead of a record: its exit status alone could be a plug-in's
+#: ``os._exit(130)``, which is that run's failure, not the sweep's interrupt.
+_INTERRUPT_MARK = b"dffsm: interrupted\n"
 
 
 @dataclass(frozen=True)
@@ -70,21 +75,28 @@ def execute(task: RunTask) -> dict[str, Any]:
         ``diverged_at_s``, ``metrics``, ``run_time_s`` (building and simulating),
         ``host``, ``pid``, ``finished_at`` and ``scenario``.
     """
+    from ..simulation.interrupts import by_signal, watching
     from ..simulation.monitor import INTERRUPTED, RunStopped
     from ..simulation.runner import SimulationDiverged, simulate
 
     status, error, diverged_at, result = "ok", None, None, None
     start = time.perf_counter()
     try:
-        registry.restore(task.members)
-        scenario = scenario_from_dict(task.scenario, task.source)
-        result = simulate(scenario)
+        with watching():
+            registry.restore(task.members)
+            scenario = scenario_from_dict(task.scenario, task.source)
+            result = simulate(scenario)
     except RunStopped as exc:
         if exc.quantity == INTERRUPTED:  # not the run's outcome: the sweep's own interrupt
             raise KeyboardInterrupt from exc
         status, error, result = "error", str(exc), exc.result
     except SimulationDiverged as exc:
         status, error, diverged_at, result = "diverged", str(exc), exc.time, exc.result
+    except KeyboardInterrupt as exc:
+        if by_signal(exc):  # Ctrl-C while the run was built: the sweep's, as above
+            raise
+        # a plug-in's own raise (in its __init__, say): this run's failure, the sweep goes on
+        status, error = "error", "KeyboardInterrupt raised before the run's loop, not by a signal"
     except Exception as exc:  # noqa: BLE001 - any failure of one run is data, not a crash
         status, error = "error", f"{type(exc).__name__}: {exc}"
     run_time = time.perf_counter() - start
@@ -149,12 +161,13 @@ def execute_isolated(task: RunTask) -> dict[str, Any]:
         os.close(read)
         status = 1
         try:
-            payload = pickle.dumps(execute(task))
+            try:
+                payload, done = pickle.dumps(execute(task)), 0
+            except KeyboardInterrupt:  # the sweep's Ctrl-C reached the child too: no record
+                payload, done = _INTERRUPT_MARK, _INTERRUPTED
             with os.fdopen(write, "wb") as fh:
                 fh.write(payload)
-            status = 0
-        except KeyboardInterrupt:  # the sweep's Ctrl-C reached the child too: no record
-            status = _INTERRUPTED
+            status = done
         except BaseException:  # noqa: BLE001, S110 - an exit from a plug-in: the parent says
             pass
         finally:
@@ -169,7 +182,7 @@ def execute_isolated(task: RunTask) -> dict[str, Any]:
             os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)
         raise
-    if os.WIFEXITED(wait_status) and os.WEXITSTATUS(wait_status) == _INTERRUPTED and not payload:
+    if payload == _INTERRUPT_MARK:
         raise KeyboardInterrupt  # lost, not failed: --resume runs it again
     if payload:
         try:

@@ -9,6 +9,7 @@ an output folder at a time.
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -78,26 +79,56 @@ def test_the_cli_writes_the_partial_result_and_exits_2(tmp_path, capsys):
     assert not (out / LOCK_NAME).exists()
 
 
+class Interrupting(dffsm.Controller):
+    """Stops at 5 ms: by SIGINT to its own process (as Ctrl-C), or by raising the exception."""
+
+    def __init__(self, robot, by_signal):
+        self.robot, self.by_signal = robot, by_signal
+
+    def reset(self, measurement):
+        pass
+
+    def step(self, t, measurement):
+        if t >= 0.005:
+            if self.by_signal:
+                os.kill(os.getpid(), signal.SIGINT)
+            raise KeyboardInterrupt
+        return np.zeros(self.robot.n)
+
+
 def test_interrupt_keeps_the_result_so_far():
-    class Interrupting(dffsm.Controller):
-        def __init__(self, robot):
-            self.robot = robot
-
-        def reset(self, measurement):
-            pass
-
-        def step(self, t, measurement):
-            if t >= 0.005:
-                raise KeyboardInterrupt
-            return np.zeros(self.robot.n)
-
     scenario = dffsm.load_scenario(ROOT / "sims" / "paper.toml")
     robot = dffsm.load_robot("paper")
     with pytest.raises(RunStopped) as err:
-        dffsm.simulate(scenario, controller=Interrupting(robot), duration=0.05)
+        dffsm.simulate(scenario, controller=Interrupting(robot, True), duration=0.05)
     assert err.value.quantity == INTERRUPTED
     assert str(err.value).startswith("interrupted at t = 0.0050 s")
     assert len(err.value.result.t) == 5
+    # the handler that told the signal apart is gone with the run
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_plugins_own_keyboard_interrupt_is_its_failure_not_an_interrupt(tmp_path, capsys):
+    """Not a signal: named like any plug-in exception, in simulate and in dffsm run."""
+    scenario = dffsm.load_scenario(ROOT / "sims" / "paper.toml")
+    robot = dffsm.load_robot("paper")
+    with pytest.raises(RunStopped) as err:
+        dffsm.simulate(scenario, controller=Interrupting(robot, False), duration=0.05)
+    assert err.value.quantity == RAISED
+    assert "at t = 0.0050 s: Interrupting.step raised KeyboardInterrupt" in str(err.value)
+    assert len(err.value.result.t) == 5
+    source = FAILING.replace("raise ValueError(f'no torque at {t}')", "raise KeyboardInterrupt")
+    (tmp_path / "mine.py").write_text(source)
+    text = (ROOT / "sims" / "paper.toml").read_text()
+    path = tmp_path / "s.toml"
+    path.write_text(text.replace('controller = "adsc-smdo"', 'controller = "mine.py:Mine"')
+                    + "\n[controller_params]\nat = 0.02\n")  # fmt: skip
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--no-plots", "--quiet"]) == 2
+    err_text = capsys.readouterr().err
+    assert "Mine.step raised KeyboardInterrupt (in step, mine.py:" in err_text
+    assert "interrupted" not in err_text and "Traceback" not in err_text
+    assert len(load_result(out).t) == 20
 
 
 # ---------------------------------------------------------------- whole folders

@@ -393,7 +393,7 @@ def test_a_sweep_runs_a_plugin_named_by_its_file(tmp_path):
 
 
 CRASHING = """
-import ctypes, os, sys
+import ctypes, os, signal, sys
 import numpy as np
 import dffsm
 
@@ -410,27 +410,50 @@ class Mine(dffsm.Controller):
                 os._exit(3)
             if self.mode == 3:
                 sys.exit(0)
+            if self.mode == 4:
+                raise KeyboardInterrupt  # the plug-in's own: not the sweep's Ctrl-C
+            if self.mode == 5:
+                os._exit(130)  # the status of an interrupted child, yet not an interrupt
+            if self.mode == 6:
+                os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C, as it reaches the run's process
         return np.zeros(self.robot.n)
 """
 
 
 @pytest.mark.parametrize("workers", [0, pytest.param(1, marks=pytest.mark.slow)])
 def test_a_run_that_kills_its_process_is_that_runs_failure(tmp_path, workers):
-    """A segfault, os._exit and sys.exit in one run each: each its failure, the rest run."""
-    (tmp_path / "mine.py").write_text(CRASHING)
-    text = PAPER.read_text().replace('controller = "adsc-smdo"', 'controller = "mine.py:Mine"')
-    (tmp_path / "base.toml").write_text(text + "\n[controller_params]\nmode = 0.0\n")
-    (tmp_path / "sweep.toml").write_text(
-        '[sweep]\nbase = "base.toml"\ncontrollers = ["mine.py:Mine"]\nduration = 0.05\n\n'
-        '[parameters.controller_params]\nmode = { dist = "grid", values = [0.0, 1.0, 2.0, 3.0] }\n'
-    )
+    """A segfault, os._exit, sys.exit and a raised KeyboardInterrupt: each its run's failure."""
+    _crashing_sweep(tmp_path, [0, 1, 2, 3, 4, 5])
     out = tmp_path / "out"
     assert run_sweep_command(tmp_path / "sweep.toml", out, workers=workers, quiet=True) == 0
     rows = {row["sample"]: row for row in load_table(out)}
-    assert [rows[i]["status"] for i in range(4)] == ["ok", "error", "error", "error"]
+    assert [rows[i]["status"] for i in range(6)] == ["ok"] + ["error"] * 5
     assert "killed by SIGSEGV" in rows[1]["error"]
     assert "exited with status 3" in rows[2]["error"]
     assert "Mine.step raised SystemExit" in rows[3]["error"]
+    assert "Mine.step raised KeyboardInterrupt" in rows[4]["error"]
+    assert "exited with status 130" in rows[5]["error"]
     # resumed, the recorded failures are not run again, and it finishes
     assert run_sweep_command(tmp_path / "sweep.toml", out, workers=workers, quiet=True,
                              resume=True) == 0  # fmt: skip
+
+
+def _crashing_sweep(tmp_path: Path, modes: list[int]) -> None:
+    """A sweep in ``tmp_path`` of CRASHING's plug-in, one sample per mode (in that order)."""
+    (tmp_path / "mine.py").write_text(CRASHING)
+    text = PAPER.read_text().replace('controller = "adsc-smdo"', 'controller = "mine.py:Mine"')
+    (tmp_path / "base.toml").write_text(text + "\n[controller_params]\nmode = 0.0\n")
+    values = ", ".join(f"{m:.1f}" for m in modes)
+    (tmp_path / "sweep.toml").write_text(
+        '[sweep]\nbase = "base.toml"\ncontrollers = ["mine.py:Mine"]\nduration = 0.05\n\n'
+        f'[parameters.controller_params]\nmode = {{ dist = "grid", values = [{values}] }}\n'
+    )
+
+
+def test_ctrl_c_in_a_run_still_stops_the_sweep(tmp_path, capsys):
+    """SIGINT delivered to a run's process is the sweep's interrupt: the run is lost, not failed."""
+    _crashing_sweep(tmp_path, [0, 6, 0])
+    out = tmp_path / "out"
+    assert run_sweep_command(tmp_path / "sweep.toml", out, workers=0, quiet=True) == 130
+    assert [p.stem[:5] for p in sorted((out / "runs").glob("*.json"))] == ["00000"]
+    assert "1/3 runs recorded" in capsys.readouterr().out
