@@ -21,10 +21,13 @@ through dffsm). For a function defined in
   each is written once, and its name digests what it is built from), the stamp
   is the file's content digest. Entries go to ``cache_root()/numba/generated/``;
 * a plug-in file loaded by :mod:`dffsm.plugins` (or a module of the folder
-  it lives in), the stamp digests the file, the ``.py`` files of that folder
-  it imports, and the dffsm modules it imports (a compiled plug-in inlines
-  ``dffsm.numerics.linalg``, say), each with its own closure. Entries go to
-  ``cache_root()/numba/plugins/<folder>-<digest>/``.
+  it lives in, or one a plug-in imports from anywhere), the stamp digests the
+  file and every file it imports, transitively, wherever it lives (beside it,
+  in a folder the plug-in put on ``sys.path``; found as Python finds it), up
+  to the Python installation (the standard library and site-packages, which
+  change only with an install), and the dffsm modules it imports (a compiled
+  plug-in inlines ``dffsm.numerics.linalg``, say), each with its own closure.
+  Entries go to ``cache_root()/numba/plugins/<folder>-<digest>/``.
 
 Anything else is left to numba's own locators. :func:`closure_digest` gives
 the same digest for any modules or files, for what keys on sources outside
@@ -49,6 +52,7 @@ forth compiles each flavour once.
 from __future__ import annotations
 
 import ast
+import contextlib
 import hashlib
 import os
 import sys
@@ -199,27 +203,102 @@ def _module_level_imports(tree: ast.Module) -> Iterable[ast.Import | ast.ImportF
         stack.extend(reversed(children))
 
 
-def _absolute_base(name: str, source: Path) -> Path | None:
-    """The folder an absolute import of ``name`` is looked up in, for ``source``; None: not ours.
+@cache
+def _installed_folders() -> tuple[Path, ...]:
+    """The folders of the Python installation: the standard library and site-packages.
 
-    ``dffsm...`` is the installed package; any other name is looked up beside a file
-    outside the package (a plug-in's helper), and not at all for the package's files.
+    A plug-in's closure stops there: numba, NumPy and the standard library change
+    only with an install, and numba keys its cache on its own version.
     """
-    if name == "dffsm" or name.startswith("dffsm."):
-        return _PACKAGE.parent
-    if _in_package(source):
+    import site
+    import sysconfig
+
+    keys = ("stdlib", "platstdlib", "purelib", "platlib")
+    bases = {"base": sys.base_prefix, "platbase": sys.base_exec_prefix}
+    found = [sysconfig.get_paths()[k] for k in keys]
+    found += [sysconfig.get_paths(vars=bases)[k] for k in keys]
+    with contextlib.suppress(AttributeError):  # not in every virtualenv's site module
+        found += [*site.getsitepackages(), site.getusersitepackages()]
+    out: list[Path] = []
+    for folder in found:
+        with contextlib.suppress(OSError):
+            path = Path(folder).resolve()
+            if path not in out:
+                out.append(path)
+    return tuple(out)
+
+
+def _installed(path: Path) -> bool:
+    return any(path.is_relative_to(folder) for folder in _installed_folders())
+
+
+def _loaded_target(name: str) -> Path | None:
+    """Where a module this process imported lives (``pkg/mod`` for ``pkg/mod.py``); else None."""
+    file = getattr(sys.modules.get(name), "__file__", None)
+    if not file or not file.endswith(".py"):
+        return None  # not imported, a built-in or an extension: nothing numba inlines
+    path = Path(file).resolve()
+    return path.parent if path.name == "__init__.py" else path.with_suffix("")
+
+
+def _absolute_target(name: str, source: Path) -> Path | None:
+    """Where an absolute import of ``name`` in ``source`` leads (a module path, no suffix).
+
+    ``dffsm...`` is the installed package. For a file outside the package (a plug-in,
+    its helpers) the name is looked up as Python would find it: beside the file (a
+    plug-in's folder is first on ``sys.path`` while it loads), then the module already
+    imported under that name, then ``sys.path``; a module of the Python installation
+    (the standard library, site-packages) is not followed. A dffsm file follows dffsm
+    only.
+
+    Returns:
+        The module's path without suffix, or None when it is not followed.
+    """
+    parts = name.split(".")
+    if parts[0] == "dffsm":
+        return _PACKAGE.parent.joinpath(*parts)
+    if _in_package(source) or not name:
         return None
-    return source.parent
+    beside = source.parent.joinpath(*parts)
+    if _module_file(beside) is not None:
+        return beside
+    loaded = _loaded_target(name)
+    if loaded is None and name not in sys.modules:
+        for entry in sys.path:
+            with contextlib.suppress(OSError):
+                candidate = Path(entry or ".").resolve().joinpath(*parts)
+                if _module_file(candidate) is not None:
+                    loaded = candidate
+                    break
+    if loaded is None or _installed(loaded):
+        return None
+    return loaded
+
+
+_Import = tuple[int, str, tuple[str, ...]]
 
 
 @cache
-def _direct_imports(path: str, mtime_ns: int, size: int) -> tuple[Path, ...]:
-    """The files a source imports at module level that the closure follows (memoised)."""
-    source = Path(path)
+def _import_statements(path: str, mtime_ns: int, size: int) -> tuple[_Import, ...]:
+    """``(level, module, names)`` of each module-level import of a source (memoised).
+
+    ``import a.b`` is ``(0, "a.b", ())``; ``from ..c import d`` is ``(2, "c", ("d",))``.
+    """
     try:
-        tree = ast.parse(source.read_bytes(), filename=path)
+        tree = ast.parse(Path(path).read_bytes(), filename=path)
     except (SyntaxError, ValueError):
         return ()  # being edited, say: its own bytes still count
+    out: list[_Import] = []
+    for node in _module_level_imports(tree):
+        if isinstance(node, ast.Import):
+            out += [(0, alias.name, ()) for alias in node.names]
+        else:
+            out.append((node.level, node.module or "", tuple(a.name for a in node.names)))
+    return tuple(out)
+
+
+def _resolved(source: Path, statements: tuple[_Import, ...]) -> tuple[Path, ...]:
+    """The files ``statements`` (those of ``source``) import that the closure follows."""
     found: list[Path] = []
 
     def add(candidate: Path | None) -> None:
@@ -227,29 +306,44 @@ def _direct_imports(path: str, mtime_ns: int, size: int) -> tuple[Path, ...]:
             if not _in_package(source) or _in_package(candidate):
                 found.append(candidate)
 
-    for node in _module_level_imports(tree):
-        if isinstance(node, ast.Import):
-            for alias in node.names:
-                base = _absolute_base(alias.name, source)
-                if base is not None:
-                    add(_module_file(base.joinpath(*alias.name.split("."))))
-            continue
-        if node.level:
+    for level, module, names in statements:
+        if level:
             folder = source.parent
-            for _ in range(node.level - 1):
+            for _ in range(level - 1):
                 folder = folder.parent
-            target = folder.joinpath(*node.module.split(".")) if node.module else folder
+            target: Path | None = folder.joinpath(*module.split(".")) if module else folder
         else:
-            base = _absolute_base(node.module or "", source)
-            if base is None or not node.module:
-                continue
-            target = base.joinpath(*node.module.split("."))
+            target = _absolute_target(module, source)
+        if target is None:
+            continue
         add(_module_file(target))
         if (target / "__init__.py").is_file():  # a package: a name may be a submodule
-            for alias in node.names:
-                if alias.name != "*":
-                    add(_module_file(target / alias.name))
+            for name in names:
+                if name != "*":
+                    add(_module_file(target / name))
     return tuple(found)
+
+
+@cache
+def _package_imports(path: str, mtime_ns: int, size: int) -> tuple[Path, ...]:
+    """A dffsm file's imports that the closure follows: its own, so memoised by its stat."""
+    return _resolved(Path(path), _import_statements(path, mtime_ns, size))
+
+
+def _direct_imports(source: Path) -> tuple[Path, ...]:
+    """The files a source imports at module level that the closure follows.
+
+    A dffsm file's depend on its text alone (memoised); a file outside the package is
+    resolved anew each time, as where its imports lead depends on ``sys.path`` and on
+    what is imported.
+
+    Raises:
+        OSError: If the source cannot be read.
+    """
+    key = _stat_key(source)
+    if _in_package(source):
+        return _package_imports(*key)
+    return _resolved(source, _import_statements(*key))
 
 
 def _closure(starts: Iterable[Path]) -> list[Path]:
@@ -262,7 +356,7 @@ def _closure(starts: Iterable[Path]) -> list[Path]:
             continue
         seen[path] = None
         try:
-            todo.extend(_direct_imports(*_stat_key(path)))
+            todo.extend(_direct_imports(path))
         except OSError:
             pass  # gone: counted as missing by the digest
     return list(seen)
@@ -320,7 +414,8 @@ def closure_digest(*targets: str | os.PathLike[str]) -> str:
     inside functions or under ``if TYPE_CHECKING:`` do not count; relative imports
     are resolved; ``from pkg import name`` counts ``pkg/name.py`` when that exists;
     a dffsm module follows dffsm modules only, a file outside the package follows
-    dffsm modules and the files of its own folder it imports.
+    dffsm modules and the files it imports outside the Python installation (beside
+    it first, then the module of that name already imported, then ``sys.path``).
 
     Args:
         *targets: Module names (``"dffsm.control.controllers.adsc"``; a name outside
@@ -372,16 +467,29 @@ def _install_tag() -> str:
     return hashlib.sha256(where.encode()).hexdigest()[:12]
 
 
-def _plugin_folders() -> set[Path]:
-    """The folders of the plug-in files loaded (or being loaded) in this process."""
+def _plugin_paths() -> set[Path]:
+    """The plug-in files loaded (or being loaded) in this process."""
     from .plugins import plugin_files  # light: no numba; imported here, not by `import dffsm`
 
-    folders = {Path(f).resolve().parent for f in plugin_files().values()}
+    paths = {Path(f).resolve() for f in plugin_files().values()}
     for name, module in list(sys.modules.items()):
         file = getattr(module, "__file__", None) if name.startswith("dffsm_plugin_") else None
         if file:
-            folders.add(Path(file).resolve().parent)
-    return folders
+            paths.add(Path(file).resolve())
+    return paths
+
+
+def _plugin_source(path: Path) -> bool:
+    """Whether ``path`` is a plug-in's, a module of a plug-in's folder or one a plug-in imports.
+
+    The last: a helper in a folder of its own (``sys.path`` set by the plug-in) whose
+    compiled function calls another module's would otherwise be cached by numba on
+    its own file alone, and keep that module's old code after an edit.
+    """
+    plugins = _plugin_paths()
+    if path.parent in {p.parent for p in plugins}:
+        return True
+    return not _in_package(path) and path in _closure(plugins)
 
 
 def _is_generated(path: Path, module: str | None) -> bool:
@@ -418,7 +526,7 @@ def locate(py_file: str, module: str | None = None) -> Location | None:
         if _is_generated(path, module):
             stamp = _content_digest(*_stat_key(path)).hex()
             return Location(_numba_root() / f"generated{variant}", stamp + suffix)
-        if (module or "").startswith("dffsm_plugin_") or path.parent in _plugin_folders():
+        if (module or "").startswith("dffsm_plugin_") or _plugin_source(path):
             where = hashlib.sha256(f"{path.parent}\0{_install_tag()}".encode()).hexdigest()[:12]
             folder = _numba_root() / "plugins" / f"{path.parent.name}-{where}{variant}"
             return Location(folder, closure_digest(path) + suffix)

@@ -21,6 +21,9 @@ plug-in that imports only numba) gets numba's own locators; importing
 ``dffsm._jit`` first gives it dffsm's. A user's ``NUMBA_CACHE_LOCATOR_CLASSES``
 replaces numba's list, and dffsm's locator with it, unless it names
 ``dffsm._jit.DffsmCacheLocator``.
+
+An index in dffsm's folders that numba cannot unpickle (it names a plug-in's
+module of before an edit, say) is read as empty, a miss: see :func:`_guard_index`.
 """
 
 from __future__ import annotations
@@ -70,6 +73,7 @@ class DffsmCacheLocator(caching._CacheLocator):
             self.ensure_cache_path()
         except OSError:
             return None  # not writable: numba's own locators may find a place
+        _FOLDERS.add(self.get_cache_path())
         return self
 
 
@@ -82,4 +86,39 @@ def _install() -> None:
     classes.insert(0, DffsmCacheLocator)
 
 
+#: The folders :class:`DffsmCacheLocator` has given out in this process.
+_FOLDERS: set[str] = set()
+
+
+def _guard_index() -> None:
+    """An index of dffsm's folders that cannot be read is a cache miss, not a traceback.
+
+    numba unpickles an index's stamp and signatures together, before it compares
+    the stamp: a signature holding a plug-in's ``NamedTuple`` names the class by its
+    module, ``dffsm_plugin_<digest>_<file>``, whose digest changes with every edit
+    of the file, so the stale index of an edited plug-in would raise
+    ``ModuleNotFoundError`` instead of being ignored. In dffsm's folders such an
+    index (or a class gone from a helper, a cut file) reads as empty: the function
+    is compiled again and its new index replaces the old one. Other folders are
+    left to numba's own behaviour.
+    """
+    cls = caching.IndexDataCacheFile
+    if getattr(cls._load_index, "_dffsm_guard", False):
+        return
+    original = cls._load_index
+
+    def _load_index(self: Any) -> Any:
+        try:
+            return original(self)
+        except Exception:
+            if str(self._cache_path) not in _FOLDERS:
+                raise
+            caching._cache_log("[cache] index %r cannot be read: a miss", self._index_path)
+            return {}
+
+    _load_index._dffsm_guard = True  # type: ignore[attr-defined]
+    cls._load_index = _load_index  # type: ignore[method-assign]
+
+
 _install()
+_guard_index()

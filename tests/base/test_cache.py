@@ -85,6 +85,7 @@ def test_a_plugin_digest_covers_its_helpers_beside_it_and_the_dffsm_modules_it_u
         tmp_path / "plug" / "step.py",
         """
         import helper
+        import numpy
         from dffsm.numerics.linalg import cholesky_into
         """,
     )
@@ -92,6 +93,7 @@ def test_a_plugin_digest_covers_its_helpers_beside_it_and_the_dffsm_modules_it_u
     write(tmp_path / "plug" / "other.py", "o = 1\n")
     closure = {_cache._label(p) for p in _cache._closure([plug])}
     assert str(helper) in closure and "dffsm/numerics/linalg.py" in closure
+    assert not [p for p in closure if "numpy" in p]  # the installation's: not followed
     assert str(tmp_path / "plug" / "other.py") not in closure
     before = _cache.closure_digest(plug)
     write(helper, "def h(): return 22\n")
@@ -206,6 +208,109 @@ def test_a_plugin_kernel_is_cached_until_its_helper_is_edited(cache_dir, tmp_pat
     assert (checked["misses"], checked["hits"]) == (1, 0)
     assert checked["path"] != edited["path"] and checked["path"].endswith("-boundscheck")
     assert run()["hits"] == 1
+
+
+def _plugin_runner(cache_dir: Path, plug: Path, script: str = _RUN_PLUGIN):
+    """A function that runs ``script`` on ``plug`` in a fresh process: its JSON line, as a dict."""
+    env = {**os.environ, "DFFSM_CACHE_DIR": str(cache_dir)}
+    for name in ("NUMBA_CACHE_DIR", "DFFSM_BOUNDSCHECK", "NUMBA_BOUNDSCHECK"):
+        env.pop(name, None)
+
+    def run() -> dict:
+        done = subprocess.run([sys.executable, "-c", script, str(plug)], env=env,
+                              capture_output=True, text=True, check=False)  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        return json.loads(done.stdout.splitlines()[-1])
+
+    return run
+
+
+def test_a_plugin_kernel_is_cached_until_a_helper_in_another_folder_is_edited(cache_dir, tmp_path):
+    """The helper's folder is on sys.path by the plug-in's own doing; its own import follows too."""
+    plug = write(
+        tmp_path / "plug" / "kern.py",
+        """
+        import sys
+
+        sys.path.insert(0, __file__.rsplit("/", 2)[0] + "/lib")  # a folder not the plug-in's
+        from numba import njit
+
+        from extlib import scale
+
+
+        @njit(cache=True)
+        def f(x):
+            return scale(x)
+        """,
+    )
+    # the helpers cached too, as the shipped example's are: each has an index of its own
+    helper = _CACHED_HELPER.format
+    extlib = helper(head="from deep import k", name="scale", args="x", body="k() * x")
+    write(tmp_path / "lib" / "extlib.py", extlib)
+    deep = write(tmp_path / "lib" / "deep.py", helper(head="", name="k", args="", body="2.0"))
+    run = _plugin_runner(cache_dir, plug)
+    first, second = run(), run()
+    assert (first["misses"], first["hits"], first["value"]) == (1, 0, 6.0)
+    assert (second["misses"], second["hits"], second["value"]) == (0, 1, 6.0)
+    write(tmp_path / "lib" / "extlib.py", extlib.replace("k() * x", "k() * x + 1"))
+    edited = run()
+    assert (edited["misses"], edited["hits"], edited["value"]) == (1, 0, 7.0)
+    write(deep, helper(head="", name="k", args="", body="3.0  # edited"))
+    assert run()["value"] == 10.0  # imported by the helper, not by the plug-in
+    assert run()["hits"] == 1
+
+
+_CACHED_HELPER = """
+from numba import njit
+{head}
+
+
+@njit(cache=True)
+def {name}({args}):
+    return {body}
+"""
+
+
+_RUN_TUPLE_PLUGIN = """
+import json, sys
+import dffsm._jit
+from dffsm.plugins import load_plugin
+
+f = load_plugin("controller", sys.argv[1] + ":f")
+value = load_plugin("controller", sys.argv[1] + ":call")()
+print(json.dumps({"value": value, "hits": sum(f.stats.cache_hits.values()),
+                  "misses": sum(f.stats.cache_misses.values())}))
+"""
+
+_TUPLE_PLUGIN = """
+from typing import NamedTuple
+
+from numba import njit
+
+
+class Gains(NamedTuple):
+    k: float
+
+
+@njit(cache=True)
+def f(gains):
+    return gains.k * {factor}
+
+
+def call():
+    return f(Gains(3.0))
+"""
+
+
+def test_an_edited_plugin_whose_kernel_takes_its_named_tuple_is_compiled_again(cache_dir, tmp_path):
+    """The index names the tuple's class by the module of the old contents: a miss, no traceback."""
+    plug = write(tmp_path / "plug" / "kern.py", _TUPLE_PLUGIN.format(factor="2.0"))
+    run = _plugin_runner(cache_dir, plug, _RUN_TUPLE_PLUGIN)
+    assert [run()["misses"], run()["hits"]] == [1, 1]
+    write(plug, _TUPLE_PLUGIN.format(factor="4.0"))  # f on the same line: the same index file
+    edited = run()
+    assert (edited["misses"], edited["hits"], edited["value"]) == (1, 0, 12.0)
+    assert run()["hits"] == 1  # the new index replaced the old one
 
 
 def test_generated_modules_go_to_the_cache_folder(tmp_path, monkeypatch):
