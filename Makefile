@@ -28,7 +28,8 @@ test-slow: $(STAMP)
 # The failure fuzzer on CI's small fixed budget (about 4 minutes here): misbehaving plug-ins,
 # two writers on one folder, kills at every phase of a save, corrupt result and sweep folders.
 # Nonzero exit on any traceback, hang or half folder. FUZZ_CASES=100 for a longer hunt.
-FUZZ_CASES ?= 25
+# The budget is the largest family's number of kinds (corrupt folders: 28), so CI takes each once.
+FUZZ_CASES ?= 28
 fuzz: $(STAMP)
 	$(BIN)/python benchmarks/fuzz_failures.py --seed 0 --cases $(FUZZ_CASES)
 	$(BIN)/python benchmarks/fuzz_inputs.py --seed 0 --scenarios 300 --robots 40

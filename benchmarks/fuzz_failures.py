@@ -20,7 +20,8 @@ covers them all (the kinds are listed in ``--help``'s epilog):
   k-th file replacement or removal (every phase of a save), or at a random time;
   then a run into the same folder (a dead run's lock is taken over).
 * **corrupt**: a result folder or a sweep folder broken one way (cut, flipped
-  bytes, arrays of other shapes or types, a header claiming 10^11 rows, a
+  bytes, arrays of other shapes or types, a header claiming 10^11 rows, an
+  info whose end effectors or joint names do not fit the arrays, a
   malformed or non-UTF-8 summary, a missing file), read by ``load_result``,
   ``dffsm plot``, ``dffsm export`` and ``dffsm sweep --resume``.
 
@@ -540,6 +541,12 @@ def _corrupt_result(kind: str, good: Path, folder: Path, rng: random.Random) -> 
         _npz_with(npz, npz, lambda a: a.update(info=np.array("{not json")))
     elif kind == "info a list":
         _npz_with(npz, npz, lambda a: a.update(info=np.array("[1]")))
+    elif kind in INFO_CHANGES:  # an info key the figures read, of another type or length
+        def edit(a: dict[str, object]) -> None:
+            info = {**json.loads(str(a["info"])), **INFO_CHANGES[kind]}
+            a["info"] = np.array(json.dumps(info))
+
+        _npz_with(npz, npz, edit)
     elif kind == "a header of 10^11 rows":
         _huge_header(good / "result.npz", npz)
     elif kind == "a folder named result.npz":
@@ -552,7 +559,14 @@ RESULT_KINDS = [
     "non-UTF-8 summary", "summary is a list", "summary of another save", "an array missing",
     "rows of another length", "t is 2-D", "integer arrays", "object arrays", "info not JSON",
     "info a list", "a header of 10^11 rows", "a folder named result.npz",
+    "info: end_effectors a number", "info: one end effector of two", "info: joint_names a number",
 ]  # fmt: skip
+#: The corrupt kinds that change one key of a result's info.
+INFO_CHANGES: dict[str, dict[str, object]] = {
+    "info: end_effectors a number": {"end_effectors": 5},
+    "info: one end effector of two": {"end_effectors": ["a_ee"]},
+    "info: joint_names a number": {"joint_names": 7},
+}
 SWEEP_KINDS = [
     "a record cut", "a record not JSON", "sweep.json cut", "sweep.json non-UTF-8", "no sweep.json",
     "sweep.csv garbage", "no runs folder", "runs is a file",

@@ -400,6 +400,7 @@ def load_result(folder: str | Path) -> Result:
         message = f"{npz} is not a readable result ({why}); rerun to write it"
         raise ResultError(message, str(npz)) from exc
     _check_arrays(arrays, info, npz)
+    _check_info(info, arrays, npz)
     _check_summary(info, npz.parent / "summary.json", npz)
     return Result(**arrays, info=info, folder=str(npz.parent.resolve()))
 
@@ -476,6 +477,76 @@ def _check_arrays(arrays: Mapping[str, np.ndarray], info: object, npz: Path) -> 
         elif name != "t" and (a.ndim != 2 or a.shape[0] != t.size):
             shape = SCHEMA[name][0].replace("N", str(t.size))
             raise ResultError(f"{npz}: {name} has shape {a.shape}, expected {shape}", str(npz))
+
+
+#: The info keys readers take as numbers (``float()``): a number each, when present.
+_INFO_NUMBERS = ("transient", "control_period", "wall_time", "startup_s", "kernels_s", "loop_s",
+                 "simulated_time")  # fmt: skip
+#: The info keys readers take as tables (``.get()``): a JSON object each, when present.
+_INFO_TABLES = ("scenario", "capture", "robot_file")
+
+
+def _check_info(info: Mapping[str, Any], arrays: Mapping[str, np.ndarray], npz: Path) -> None:
+    """Refuse an info whose keys the readers use do not fit its arrays (types and lengths).
+
+    The figures split ``x`` by ``end_effectors`` and ``ee_dim``, label joints with
+    ``joint_names`` and group them by ``arm_joints``; a wrong one would end in a
+    traceback deep in a plot, so it is refused here, named, with what was expected.
+    """
+
+    def refuse(key: str, expected: str) -> None:
+        value = json.dumps(info[key], default=str)
+        value = value if len(value) <= 40 else value[:37] + "..."
+        raise ResultError(f"{npz}: info[{key!r}] is {value}, expected {expected}; rerun to "
+                          "write it", str(npz))  # fmt: skip
+
+    def number(value: object) -> bool:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+    def integer(value: object) -> bool:
+        return isinstance(value, int) and not isinstance(value, bool)
+
+    def strings(value: object) -> bool:
+        return isinstance(value, list) and all(isinstance(v, str) for v in value)
+
+    m, n = arrays["x"].shape[1], arrays["tau"].shape[1]
+    names = info.get("end_effectors")
+    if "end_effectors" in info and not (strings(names) and names):
+        refuse("end_effectors", "a list of end-effector names")
+    n_ee = len(names) if names else 2  # none named: a dual arm (Result.n_ee)
+    ee_dim = info.get("ee_dim", m // n_ee)
+    if "ee_dim" in info and (not integer(ee_dim) or ee_dim not in (2, 3)):
+        refuse("ee_dim", "2 (planar) or 3 (task rows per end effector)")
+    if n_ee * ee_dim != m:
+        which = ", ".join(names) if names else "none named: 2"
+        raise ResultError(
+            f"{npz}: x has {m} columns, not {ee_dim} task rows for each of the info's end "
+            f"effectors ({which}); rerun to write it", str(npz),
+        )  # fmt: skip
+    for name in ("R", "grasp_force", "tool_distance", "tool_speed"):
+        if name in arrays and arrays[name].shape[1] != n_ee:
+            raise ResultError(f"{npz}: {name} has {arrays[name].shape[1]} end effectors, the "
+                              f"info {n_ee}; rerun to write it", str(npz))  # fmt: skip
+    joints = info.get("joint_names", [])
+    if "joint_names" in info and not (strings(joints) and len(joints) <= n):
+        refuse("joint_names", f"a list of at most {n} joint names (tau has {n} columns)")
+    groups = info.get("arm_joints")
+    if "arm_joints" in info and not (
+        isinstance(groups, list) and all(isinstance(g, list) for g in groups)
+        and all(integer(j) and 0 <= j < n for g in groups for j in g)
+    ):  # fmt: skip
+        refuse("arm_joints", f"lists of joint indices in 0..{n - 1}, one per arm")
+    outputs = info.get("outputs", [])
+    if "outputs" in info and not (strings(outputs) and set(outputs) <= {"delta_hat", "theta_hat"}):
+        refuse("outputs", "a list of 'delta_hat', 'theta_hat'")
+    for key in _INFO_NUMBERS:
+        if key in info and not number(info[key]):
+            refuse(key, "a number")
+    if "log_every" in info and not (integer(info["log_every"]) and info["log_every"] >= 1):
+        refuse("log_every", "an integer >= 1")
+    for key in _INFO_TABLES:
+        if key in info and not isinstance(info[key], dict):
+            refuse(key, "a JSON object")
 
 
 def _check_summary(info: Mapping[str, Any], path: Path, npz: Path) -> None:
