@@ -69,6 +69,7 @@ __all__ = [
     "closure_digest",
     "configure_numba",
     "locate",
+    "text_digest",
 ]
 
 #: The package folder (``.../dffsm``), resolved.
@@ -288,6 +289,10 @@ def _import_statements(path: str, mtime_ns: int, size: int) -> tuple[_Import, ..
         tree = ast.parse(Path(path).read_bytes(), filename=path)
     except (SyntaxError, ValueError):
         return ()  # being edited, say: its own bytes still count
+    return _statements(tree)
+
+
+def _statements(tree: ast.Module) -> tuple[_Import, ...]:
     out: list[_Import] = []
     for node in _module_level_imports(tree):
         if isinstance(node, ast.Import):
@@ -441,6 +446,28 @@ def closure_digest(*targets: str | os.PathLike[str]) -> str:
         else:
             files.append(path)
     return _digest(_closure(files), nameless)
+
+
+def text_digest(text: str) -> str:
+    """A digest of the dffsm modules a module's text imports at module level, transitively.
+
+    For generated code (:mod:`dffsm._codegen`), written once under a name that must
+    change when a kernel it calls or inlines (``dffsm.simulation.fused.kernels``) is
+    edited: its own text does not.
+
+    Args:
+        text: Python source.
+
+    Returns:
+        Hex digest (sha256) of those modules' files, by the rules of :func:`closure_digest`
+        for a dffsm module (other imports do not count).
+    """
+    try:
+        statements = _statements(ast.parse(text))
+    except (SyntaxError, ValueError):
+        statements = ()
+    as_if = _PACKAGE / "_generated.py"  # read as a dffsm module's: it follows dffsm only
+    return _digest(_closure(_resolved(as_if, statements)))
 
 
 # -- the locator's decisions (the numba class is in dffsm._jit) -----------------------------

@@ -7,9 +7,10 @@ object loop's step wrapper) is written out as a small module whose globals are
 those steps and the named tuples they take, and compiled from that file:
 numba's disk cache then serves it to the next run and to other processes.
 
-A module's name is a digest of its text and of the sources of everything it is
-given (the modules that define the steps and the tuples, and what those import),
-so an edit gives a new file and a stale compiled kernel is never reused. Files
+A module's name is a digest of its text, of the dffsm modules it imports (the
+kernels compiled into it) and of the sources of everything it is given (the
+modules that define the steps and the tuples, and what those import), so an
+edit gives a new file and a stale compiled kernel is never reused. Files
 go to ``generated/`` in dffsm's cache folder (:func:`dffsm._cache.cache_root`)
 and are written once, never touched again.
 """
@@ -104,6 +105,8 @@ def load_generated(prefix: str, text: str, injected: Mapping[str, Any]) -> Modul
         DffsmError: If the file cannot be written or loaded.
     """
     h = hashlib.sha256(text.encode())
+    # the dffsm kernels it imports are compiled into it: an edit of one is a new module too
+    h.update(_cache.text_digest(text).encode())
     for key in sorted(injected):
         h.update(key.encode())
         h.update(source_key(injected[key]))

@@ -320,3 +320,20 @@ def test_generated_modules_go_to_the_cache_folder(tmp_path, monkeypatch):
     assert _codegen.generated_dir() == tmp_path / "cache" / "generated"
     monkeypatch.setenv("DFFSM_CACHE_DIR", "/proc/no-such-place")  # not writable: the next one
     assert _codegen.generated_dir().is_dir()
+
+
+def test_a_generated_module_is_renamed_when_a_dffsm_module_it_imports_is_edited(tmp_path,
+                                                                                monkeypatch):
+    """Its text is the same, but the kernels it compiles in (fused/kernels.py, say) are not."""
+    from dffsm import _codegen
+
+    monkeypatch.setenv("DFFSM_CACHE_DIR", str(tmp_path / "cache"))
+    text = "from dffsm.numerics import linalg\nX = 1\n"
+    first = _codegen.load_generated("dffsm_test", text, {})
+    linalg = str(Path(_cache.__file__).parent / "numerics" / "linalg.py")
+    real = _cache._content_digest
+    monkeypatch.setattr(_cache, "_content_digest",
+                        lambda p, m, s: b"edited" if p == linalg else real(p, m, s))  # fmt: skip
+    second = _codegen.load_generated("dffsm_test", text, {})
+    assert first.__name__ != second.__name__ and second.X == 1
+    assert _cache.text_digest("import numpy\nimport json\n") == _cache.text_digest("")
