@@ -116,8 +116,10 @@ def object_loop(
             if logged:
                 if delta_hat is not None:
                     log_dhat[row] = delta_hat
-                # before the step: what a controller writes into its measurement is not logged
+                # before the step: what a controller writes into its measurement, or into
+                # the reference's arrays (the path's table, shared), is not logged
                 log_x[row] = meas.x if exact_x else plant.task_positions()
+                log_xd[row] = reference.evaluate(t)[0]
             part = step
             raw = np.asarray(ctrl.step(t, meas), dtype=float)
             if raw.shape != (robot.n,):
@@ -134,7 +136,6 @@ def object_loop(
                 log_q[row] = q
                 log_v[row] = v
                 log_tau[row] = tau
-                log_xd[row] = reference.evaluate(t)[0]
                 if p:
                     log_theta[row] = ctrl.theta_hat
                 log_mom[row] = plant.momentum()

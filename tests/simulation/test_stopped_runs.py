@@ -131,6 +131,37 @@ def test_a_plugins_own_keyboard_interrupt_is_its_failure_not_an_interrupt(tmp_pa
     assert len(load_result(out).t) == 20
 
 
+WRITES_REFERENCE = (
+    "import dffsm\n\n"
+    "class Mine(dffsm.Controller):\n"
+    "    def __init__(self, robot, reference, period, scribble=0.0):\n"
+    "        self.robot, self.reference, self.scribble = robot, reference, scribble\n"
+    "    def reset(self, measurement):\n        pass\n"
+    "    def step(self, t, measurement):\n"
+    "        x_d, xd_d, _ = self.reference.evaluate(t)  # the path's table, shared\n"
+    "        if self.scribble:\n"
+    "            x_d[:] = 99.0\n"
+    "        return -measurement.v[-self.robot.n:]\n"
+)
+
+
+@pytest.mark.parametrize(
+    ("loop", "spec", "source"),
+    [("fused", f"{ROOT / 'tests' / 'plugins' / 'scribbler.py'}:Scribbler", ""),
+     ("objects", "mine.py:Mine", WRITES_REFERENCE)],
+)  # fmt: skip
+def test_a_step_that_writes_into_its_reference_does_not_change_the_log(tmp_path, loop, spec,
+                                                                       source):  # fmt: skip
+    """The logged x_des is the path's, whatever a step wrote into tick.x_d or the path's table."""
+    clean = dffsm.simulate(scenario_with(tmp_path, spec, source), duration=0.02, loop=loop)
+    scenario = scenario_with(tmp_path, spec, source, params={"scribble": 1.0})
+    written = dffsm.simulate(scenario, duration=0.02, loop=loop)
+    assert written.info["loop"].startswith(loop)
+    assert np.abs(written.x_des).max() < 5.0
+    np.testing.assert_array_equal(written.x_des, clean.x_des)
+    np.testing.assert_array_equal(written.q, clean.q)  # what the step wrote went nowhere
+
+
 # ---------------------------------------------------------------- whole folders
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):

@@ -78,6 +78,7 @@ from .layout import (
     F_VM,
     F_VO_T,
     F_VS,
+    F_XD,
     F_XI,
     F_XM,
     F_XT,
@@ -564,6 +565,11 @@ def tick_inputs(
     h = region(F, I, F_LOOP)[H]
     kr = k + I[TICK0]  # the run's tick: the tables may hold a later chunk of it
     ref = row(F, I, F_REF, 3 * m, k)
+    # the log's copy, taken before the steps: what one writes into tick.x_d (a view of the
+    # table) is not what end_of_control logs
+    xd = region(F, I, F_XD)
+    for i in range(m):
+        xd[i] = ref[i]
     vm, xm, e = region(F, I, F_VM), region(F, I, F_XM), region(F, I, F_E)
     task_error_into(xm, ref[:m], pe, po, nee, region(F, I, F_SO3), e)
     return Tick(
@@ -608,7 +614,7 @@ def end_of_control(F: np.ndarray, I: np.ndarray, shape: int) -> None:  # noqa: E
     log(F, I, I[LV], k, region(F, I, F_V), nv)
     log(F, I, I[LTAU], k, region(F, I, F_TAU), n)
     log(F, I, I[LX], k, region(F, I, F_XT), m)
-    log(F, I, I[LXD], k, row(F, I, F_REF, 3 * m, k), m)
+    log(F, I, I[LXD], k, region(F, I, F_XD), m)
     theta = region(F, I, F_C_STATE)
     o = I[THETA_OFF]
     log(F, I, I[LTHETA], k, theta[o : o + npar], npar)

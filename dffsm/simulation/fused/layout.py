@@ -106,6 +106,7 @@ FLOAT_REGIONS = (
     "pft",  # scratch: true end-effector frame positions (nee x 3) [m], pose tasks
     "e",  # the task error x (-) x_d (m) [m, rad]
     "so3",  # scratch of the orientation rows (27)
+    "xd",  # the tick's x_d, copied before the steps: what is logged, whatever they write (m)
 )
 #: The "loop" region: control period, RK4 step, then the torque limit of each joint.
 LOOP_FIELDS = ("h", "dt", "torque_limit")
@@ -130,7 +131,7 @@ INT_REGIONS = (
  F_PLACE_TRUE, F_AXIS_TRUE, F_OFFSET_TRUE, F_EE_OFFSET, F_MASS_TRUE, F_COM_TRUE,
  F_INERTIA_TRUE, F_MOM, F_OM_T, F_VO_T, F_R, F_P, F_XT, F_CT, F_A, F_LB, F_JF, F_J, F_PF,
  F_C_GAINS, F_C_STATE, F_C_WORK, F_O_GAINS, F_O_STATE, F_O_WORK, F_REF, F_DIST, F_NOISE,
- F_LOG, F_EE_ROT_TRUE, F_PFT, F_E, F_SO3) = range(len(FLOAT_REGIONS))  # fmt: skip
+ F_LOG, F_EE_ROT_TRUE, F_PFT, F_E, F_SO3, F_XD) = range(len(FLOAT_REGIONS))  # fmt: skip
 (I_KIND_NOM, I_PARENT_NOM, I_IQ_NOM, I_KIND_TRUE, I_PARENT_TRUE, I_IQ_TRUE, I_EE_BODY,
  I_SUPPORT, I_C_TABLES, I_O_TABLES) = range(len(INT_REGIONS))  # fmt: skip
 INT_BASE = NSCALARS + 2 * len(FLOAT_REGIONS)

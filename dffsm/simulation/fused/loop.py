@@ -274,7 +274,7 @@ class FusedLoop:
             "noise": plant.rng.standard_normal((steps, width)) if width else np.zeros(steps),
             "log": np.zeros(self.log_rows * sum(self.cols_width.values())),
             "ee_rot_true": ee_rot, "pft": np.zeros(nee * 3), "e": np.zeros(m),
-            "so3": np.zeros(27),
+            "so3": np.zeros(27), "xd": np.zeros(m),
         }  # fmt: skip
         b.ints = {
             "kind_nom": kind_n, "parent_nom": parent_n, "iq_nom": iq_n,
