@@ -248,7 +248,8 @@ def _add_run_commands(sub: Any) -> None:
 
     view = sub.add_parser("view", help="play a result in meshcat (a local server; Ctrl-C stops)")
     view.add_argument("dir", help="results folder (from dffsm run)")
-    view.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
+    view.add_argument("--speed", type=float, default=1.0,
+                      help="playback speed, 0.001 to 1e4 (1 = real time)")  # fmt: skip
     view.add_argument("--loop", action="store_true", help="repeat forever")
     view.add_argument("--port", type=int, default=None, help="web port on 127.0.0.1")
     view.add_argument("--fps", type=float, default=60.0, help="display rate [frames/s]")
@@ -258,7 +259,8 @@ def _add_run_commands(sub: Any) -> None:
     export.add_argument("dir", help="results folder (from dffsm run)")
     export.add_argument("--html", metavar="FILE", required=True, help="the HTML file to write")
     export.add_argument("--fps", type=float, default=30.0, help="display rate [frames/s]")
-    export.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
+    export.add_argument("--speed", type=float, default=1.0,
+                        help="playback speed, 0.001 to 1e4 (1 = real time)")  # fmt: skip
     export.add_argument("--loop", action="store_true", help="repeat forever")
     export.set_defaults(func=_export)
 

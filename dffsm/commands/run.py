@@ -334,9 +334,11 @@ def view(args: argparse.Namespace) -> int:
     Returns:
         Exit status: 0.
     """
+    from ..playback.frames import check_rates
     from ..playback.viz import show
     from ..results import load_result
 
+    check_rates(args.fps, args.speed)  # before the result is read
     result = load_result(args.dir)
     show(result, speed=args.speed, loop=args.loop, fps=args.fps, port=args.port, block=True)
     return 0
@@ -386,9 +388,11 @@ def export(args: argparse.Namespace) -> int:
     Returns:
         Exit status: 0.
     """
+    from ..playback.frames import check_rates
     from ..playback.viz import frame_indices, to_html
     from ..results import load_result
 
+    check_rates(args.fps, args.speed)  # before the result is read
     result = load_result(args.dir)
     path = to_html(result, args.html, fps=args.fps, speed=args.speed, loop=args.loop)
     frames = len(frame_indices(result.t, args.fps, args.speed))

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..results import Result, ResultError
 from .backend import _PoseCapture, _Recorder, meshcat_module
-from .frames import EXPORT_FPS, _check_rates, frame_indices
+from .frames import EXPORT_FPS, check_rates, frame_indices
 from .geometry import (
     _colour_track,
     _crosshair,
@@ -503,7 +503,7 @@ def build_scene(
         InvalidParameterError: If ``fps`` or ``speed`` is out of range.
     """
     mc = meshcat_module()
-    _check_rates(fps, speed)
+    check_rates(fps, speed)
     if robot is None:
         robot = robot_for_result(result)
     else:

@@ -175,6 +175,10 @@ BAD_NUMBERS = [
       "--span", "1e300"], "span"),
     (["tune", str(PAPER_TOML), "--params", "c_1", "--budget", "5", "--out", "{out}/t.toml",
       "--plants", "0"], "plants"),
+    # before the folder is read (it does not exist here): the option is the first problem
+    (["export", "{out}", "--html", "{out}.html", "--speed", "1e-12"], "speed=1e-12"),
+    (["export", "{out}", "--html", "{out}.html", "--fps", "1000"], "fps=1000"),
+    (["view", "{out}", "--speed", "1e-12"], "[0.001, 10000]"),
 ]  # fmt: skip
 
 

@@ -209,6 +209,26 @@ def test_frame_indices_decimate_to_the_display_rate() -> None:
         viz.frame_indices(t, fps=30.0, speed=-1.0)
 
 
+def test_frame_counts_are_bounded_before_the_frames_are_made() -> None:
+    """A speed near 0 is refused; a grid finer than the ticks is every tick, not 10^14 times."""
+    from dffsm.playback.frames import MAX_FRAMES
+
+    t = np.arange(2000) / 1000.0
+    with pytest.raises(InvalidParameterError, match=r"speed=1e-12: .* \[0.001, 10000\]"):
+        viz.frame_indices(t, fps=30.0, speed=1e-12)
+    slow = viz.frame_indices(t, fps=30.0, speed=1e-3)  # a frame time of 33 us: every tick
+    assert np.array_equal(slow, np.arange(2000))
+    assert np.array_equal(viz.frame_indices(t, fps=30.0, speed=0.02), np.arange(2000))
+    long_run = np.arange(4_000_000) / 1000.0  # 4000 s at 1 kHz: 120 000 frames at 30 fps
+    with pytest.raises(InvalidParameterError) as err:
+        viz.frame_indices(long_run, fps=30.0)
+    assert f"120000 frames of the run's 4000 s at 30 frames/s, more than the {MAX_FRAMES}" in (
+        str(err.value))
+    with pytest.raises(InvalidParameterError, match="4000000 frames"):  # every tick, too many
+        viz.frame_indices(long_run, fps=30.0, speed=1e-3)
+    assert len(viz.frame_indices(long_run, fps=15.0)) == 60001
+
+
 def test_scene_has_robot_paths_base_com_and_one_animation(paper_result: Result) -> None:
     scene = viz.build_scene(paper_result, fps=30.0)
     robot = viz.robot_for_result(paper_result)
