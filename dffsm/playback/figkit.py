@@ -11,7 +11,11 @@ inches (:data:`MARGINS_IN`, :data:`GAPS_IN`), instead of where
 ``tight_layout`` would measure them to fit: measuring draws every tick label
 once more, a third of a figure's time. :func:`panel_title` likewise pins a
 panel's title above it, where matplotlib would measure the ticks again to
-move it clear of them.
+move it clear of them. Rows over a shared time axis close up (no tick labels
+between them), and a short panel keeps the y ticks its height holds apart, so
+that ``--size`` can make a figure shorter. Measured, once the panels are placed,
+is only what cannot be read off text: whether a legend (:func:`legend`) fits its
+panel.
 
 A run logs every control tick (60 000 points for the paper's 60 s), far more
 than a figure has pixels across. :func:`envelope` keeps, in each of
@@ -47,6 +51,7 @@ __all__ = [
     "group_label",
     "joint_groups",
     "joint_names",
+    "legend",
     "mark_transient",
     "names",
     "new_figure",
@@ -65,8 +70,10 @@ LOG_FLOOR = 1e-12
 #: more at the top for a figure title (``suptitle``).
 MARGINS_IN = {"left": 0.9, "right": 0.25, "bottom": 0.55, "top": 0.35, "suptitle": 0.35}
 #: Room between neighbouring panels [in]: across, the right one's tick labels and
-#: axis label; down, the upper one's tick labels and the lower one's title.
-GAPS_IN = {"across": 0.85, "down": 0.7}
+#: axis label; down, the upper one's tick labels and the lower one's title, or where
+#: the upper ones show no x tick labels (a shared time axis, labelled at the bottom)
+#: the lower one's title only ("titled"), or nothing ("bare").
+GAPS_IN = {"across": 0.85, "down": 0.7, "titled": 0.35, "bare": 0.15}
 #: zlib level of PNG files: 1 writes them 3x faster than the default 6, 12 % larger.
 PNG_COMPRESSION = 1
 
@@ -136,6 +143,7 @@ def _place_panels(fig: Any) -> None:
     for grid in grids.values():
         rows, cols = grid.get_geometry()
         ticks, above, below = [0.0] * cols, [False] * rows, [False] * rows
+        labelled, titled = [False] * rows, [False] * rows
         panels = [ax for ax in fig.axes if _grid_of(ax) is grid]
         for ax in panels:
             spec = ax.get_subplotspec()
@@ -143,13 +151,20 @@ def _place_panels(fig: Any) -> None:
             ticks[spec.colspan.start] = max(ticks[spec.colspan.start], tick_width)
             above[spec.rowspan.start] |= y_offset
             below[spec.rowspan.stop - 1] |= x_offset
+            shows = ax.xaxis.get_tick_params().get("labelbottom", True) or ax.get_xlabel()
+            labelled[spec.rowspan.stop - 1] |= bool(shows)
+            titled[spec.rowspan.start] |= bool(ax.get_title())
         label, line = _AXIS_LABEL_IN * scale, _OFFSET_IN * scale
         left = max(margins["left"], ticks[0] + label)
         across = max([gaps["across"]] + [w + label + 0.1 * scale for w in ticks[1:]])
-        top = margins["top"] + (margins["suptitle"] if fig.get_suptitle() else 0.0)
+        lines = fig.get_suptitle().count("\n") + 1 if fig.get_suptitle() else 0
+        top = margins["top"] + margins["suptitle"] * lines
         top += line * above[0]
         bottom = margins["bottom"] + line * below[-1]
-        down = gaps["down"] + line * (any(above[1:]) + any(below[:-1]))
+        # panels over a shared time axis need no room for tick labels between them: a
+        # 7-joint arm's rows keep their height in a short figure
+        kind = "down" if any(labelled[:-1]) else "titled" if any(titled[1:]) else "bare"
+        down = gaps[kind] + line * (any(above[1:]) + any(below[:-1]))
         right = margins["right"]
         grid.update(
             left=left / width,
@@ -161,6 +176,44 @@ def _place_panels(fig: Any) -> None:
         )
         for ax in panels:  # a grid moves the panels of pyplot's figures only
             ax.set_position(ax.get_subplotspec().get_position(fig))
+            _fit_y_ticks(ax, height)
+
+
+def _fit_y_ticks(ax: Any, height: float) -> None:
+    """Give a short panel's y axis no more ticks than its height holds apart.
+
+    matplotlib's own count (a tick per two label heights) still asks for two ticks in
+    view, and to get them takes a step so small that the labels of a 0.3 in panel (a
+    joint's row in a short figure) run into each other; here a tick has 1.6 label
+    heights to itself, and a view that would hold one tick only is widened to the
+    ticks about it (two labels at its ends say its scale). Panels taller than 8 label
+    heights, log axes and locators chosen by hand keep matplotlib's.
+
+    Args:
+        ax: The panel, placed.
+        height: The figure's height [in].
+    """
+    import matplotlib as mpl
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.ticker import AutoLocator, MaxNLocator
+
+    if hasattr(ax, "zaxis") or ax.get_yscale() != "linear":
+        return
+    if type(ax.yaxis.get_major_locator()) is not AutoLocator:
+        return
+    size = FontProperties(size=mpl.rcParams["ytick.labelsize"]).get_size_in_points()
+    room = ax.get_position().height * height * 72.0  # [pt]
+    if room >= 8 * size:
+        return
+    locator = MaxNLocator(nbins=max(1, int(room // (1.6 * size))), steps=[1, 2, 2.5, 5, 10],
+                          min_n_ticks=1)  # fmt: skip
+    lo, hi = sorted(ax.get_ylim())
+    ticks = locator.tick_values(lo, hi)  # multiples of its step, one beyond each end
+    if np.count_nonzero((ticks >= lo) & (ticks <= hi)) < 2 and len(ticks) >= 2:
+        below, above = ticks[ticks <= lo], ticks[ticks >= hi]
+        if below.size and above.size:
+            ax.set_ylim(below.max(), above.min())
+    ax.yaxis.set_major_locator(locator)
 
 
 def _grid_of(ax: Any) -> Any:
@@ -202,6 +255,25 @@ def _ems(text: str) -> float:
     return sum(_EM.get(c, 0.64) for c in plain)
 
 
+def _wrapped(title: str, width: float) -> str:
+    """A figure's title broken into lines that fit its width [in] (a narrow ``--size``).
+
+    Widths are read off the text, as the tick labels' are (:func:`_ems`).
+    """
+    import matplotlib as mpl
+    from matplotlib.font_manager import FontProperties
+
+    size = FontProperties(size=mpl.rcParams["figure.titlesize"]).get_size_in_points()
+    room = 0.9 * width * 72.0 / size  # [em]
+    lines: list[str] = []
+    for word in title.split(" "):
+        if lines and _ems(f"{lines[-1]} {word}") <= room:
+            lines[-1] = f"{lines[-1]} {word}"
+        else:
+            lines.append(word)
+    return "\n".join(lines)
+
+
 def _relative_gap(gap: float, span: float, count: int) -> float:
     """A gap between panels as matplotlib takes it: a fraction of the mean panel size.
 
@@ -211,6 +283,84 @@ def _relative_gap(gap: float, span: float, count: int) -> float:
         return 0.0
     panel = max((span - (count - 1) * gap) / count, 0.1 * span / count)
     return gap / panel
+
+
+#: The attribute a legend of :func:`legend` keeps its entries and options in: what
+#: :func:`_fit_legends` needs to make it again (on the legend, not in a table here: its
+#: entries hold their figure, which a table would keep alive).
+_REMAKE = "_dffsm_remake"
+#: Smaller legend fonts :func:`save_figure` tries when a legend does not fit its panel.
+_LEGEND_FONTS = ("x-small", "xx-small")
+
+
+def legend(ax: Any, handles: Any = None, labels: Any = None, **kwargs: Any) -> Any:
+    """A panel's legend that :func:`save_figure` keeps within the panel.
+
+    A legend wider or taller than its panel (long joint names in a column's width,
+    an overlay's runs times arms) covers the tick labels beside it; once the panels
+    are placed, one that does not fit is made again in other columns, then smaller.
+
+    Args:
+        ax: The panel.
+        handles: The entries' artists (default: the panel's labelled ones).
+        labels: Their labels (default: theirs).
+        **kwargs: For :meth:`matplotlib.axes.Axes.legend` (``loc``, ``ncol``, ``fontsize``).
+
+    Returns:
+        The legend.
+    """
+    if handles is None:
+        handles, labels = ax.get_legend_handles_labels()
+    elif labels is None:
+        labels = [h.get_label() for h in handles]
+    made = ax.legend(list(handles), list(labels), **kwargs)
+    setattr(made, _REMAKE, (list(handles), list(labels), dict(kwargs)))
+    return made
+
+
+def _fit_legends(fig: Any, renderer: Any) -> None:
+    """Make each legend of :func:`legend` that leaves its panel again, so that it fits.
+
+    Tried in turn: the other column counts (1 to 4) at its own font, then at each of
+    :data:`_LEGEND_FONTS`; the first that fits is kept, else the one that reaches out
+    least (a panel too small for any).
+    """
+    for ax in fig.axes:
+        made = ax.get_legend()
+        remake = getattr(made, _REMAKE, None)
+        if remake is None or hasattr(ax, "zaxis"):
+            continue
+        panel = ax.get_window_extent(renderer)
+        if _beyond(made.get_window_extent(renderer), panel) == 0:
+            continue
+        handles, labels, kwargs = remake
+        own = int(kwargs.get("ncol", 1))
+        counts = [own] + [n for n in range(1, min(len(labels), 4) + 1) if n != own]
+        fonts = [kwargs.get("fontsize")] + list(_LEGEND_FONTS)
+        best: tuple[float, dict[str, Any]] | None = None
+        for font in fonts:
+            for ncol in counts:
+                tried = {**kwargs, "ncol": ncol, "fontsize": font}
+                if font is None:
+                    del tried["fontsize"]
+                reach = _beyond(ax.legend(handles, labels, **tried).get_window_extent(renderer),
+                                panel)  # fmt: skip
+                if best is None or reach < best[0]:
+                    best = (reach, tried)
+                if reach == 0:
+                    break
+            if best is not None and best[0] == 0:
+                break
+        if best is not None:
+            legend(ax, handles, labels, **best[1])
+
+
+def _beyond(box: Any, panel: Any) -> float:
+    """How far a drawn box reaches beyond a panel [px], summed over its four sides."""
+    return float(
+        max(0.0, panel.x0 - box.x0 - 1) + max(0.0, box.x1 - panel.x1 - 1)
+        + max(0.0, panel.y0 - box.y0 - 1) + max(0.0, box.y1 - panel.y1 - 1)
+    )  # fmt: skip
 
 
 def panel_title(ax: Any, text: str, **kwargs: Any) -> None:
@@ -267,9 +417,11 @@ def save_figure(fig: Any, path: str | Path, title: str | None = None, dpi: float
     """Title ``fig``, write it at ``path`` atomically, and close it.
 
     A figure without a layout engine (:func:`new_figure`'s) has its panels
-    placed :data:`MARGINS_IN` from the edges and :data:`GAPS_IN` apart; one
-    with an engine, or laid out already (``fig.tight_layout()``), keeps its
-    layout. (An engine makes matplotlib draw the figure twice to save it.)
+    placed :data:`MARGINS_IN` from the edges and :data:`GAPS_IN` apart, then its
+    legends fitted to their panels; one with an
+    engine, or laid out already (``fig.tight_layout()``), keeps its layout. (An
+    engine makes matplotlib draw the figure twice to save it.) A title wider than
+    the figure is broken into lines.
 
     Args:
         fig: The matplotlib figure.
@@ -289,9 +441,10 @@ def save_figure(fig: Any, path: str | Path, title: str | None = None, dpi: float
         fmt = check_format(path.suffix or "(none)")
         check_dpi(dpi)
         if title is not None:
-            fig.suptitle(title)
+            fig.suptitle(_wrapped(title, fig.get_size_inches()[0]))
         if fig.get_layout_engine() is None:
             _place_panels(fig)
+            _fit_legends(fig, _renderer(fig))
         options: dict[str, Any] = {"format": fmt, "dpi": dpi}
         if fmt == "png":
             options["pil_kwargs"] = {"compress_level": PNG_COMPRESSION}
@@ -301,6 +454,20 @@ def save_figure(fig: Any, path: str | Path, title: str | None = None, dpi: float
         if getattr(fig.canvas, "manager", None) is not None:  # one of pyplot's: let go of it
             pyplot().close(fig)
     return path
+
+
+def _renderer(fig: Any) -> Any:
+    """A renderer to measure ``fig``'s text with: its canvas's, or an Agg canvas's.
+
+    A figure of :func:`new_figure` has a plain canvas, which draws nothing; an Agg
+    canvas is given to it (saving as PDF or SVG still switches to that format's).
+    """
+    get = getattr(fig.canvas, "get_renderer", None)
+    if get is None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        get = FigureCanvasAgg(fig).get_renderer
+    return get()
 
 
 def envelope(t: np.ndarray, y: np.ndarray, buckets: int = ENVELOPE_BUCKETS) -> tuple[Any, Any]:

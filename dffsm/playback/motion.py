@@ -27,6 +27,7 @@ from .figkit import (
     group_label,
     joint_groups,
     joint_names,
+    legend,
     mark_transient,
     new_figure,
     panel_title,
@@ -153,7 +154,7 @@ def per_arm(
             else:
                 panel_title(main, group_label(first, g))
             if not overlay or (g == 0 and p == 0):
-                main.legend(fontsize="small", loc="upper right", ncol=1 + len(members) // 5)
+                legend(main, fontsize="small", loc="upper right", ncol=1 + len(members) // 5)
             last = p == len(arm) - 1 if overlay else g == len(panels) - 1
             for ax in shown:
                 ax.grid(True, alpha=0.4)
@@ -283,7 +284,7 @@ def base_pose(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> 
     ax_a.set_xlabel("t [s]")
     for ax in (ax_p, ax_a):
         ax.grid(True, alpha=0.4)
-        ax.legend(fontsize="small", loc="upper right", ncol=1 + (len(runs) > 1))
+        legend(ax, fontsize="small", loc="upper right", ncol=1 + (len(runs) > 1))
     return save_figure(fig, path, options.title(runs[0].result, "base pose"), options.dpi)
 
 
@@ -462,6 +463,6 @@ def jhat_error(
     ax.set_ylabel("||J_hat - J||_F [m]")
     ax.grid(True, alpha=0.4)
     if len(runs) > 1:
-        ax.legend(fontsize="small")
+        legend(ax, fontsize="small")
     title = options.title(runs[0].result, "kinematic estimate's error")
     return save_figure(fig, path, title, options.dpi)

@@ -36,6 +36,7 @@ from .figkit import (
     group_label,
     joint_groups,
     joint_names,
+    legend,
     mark_transient,
     names,
     new_figure,
@@ -200,7 +201,11 @@ def _legend(ax: Any, runs: Sequence[Run], members: list[int]) -> None:
     if len(runs) > 1 or len(members) == 1:  # the panel's title or colours name the arm
         seen = {k.rsplit(" ", 1)[-1] if k.endswith((" desired", " actual")) else k: v
                 for k, v in seen.items()}  # fmt: skip
-    ax.legend(list(seen.values()), list(seen), fontsize="small", loc="best")
+    legend(ax, list(seen.values()), list(seen), fontsize="small", loc="best")
+
+
+#: Line styles of the arms' errors in an overlay, where a colour is a run's.
+_ARM_STYLES: tuple[Any, ...] = ("-", "--", ":", "-.")
 
 
 def _coordinates_and_error(
@@ -224,10 +229,9 @@ def _coordinates_and_error(
                              color=_colors(runs, i)[k], alpha=0.85)  # fmt: skip
         for k, run in enumerate(runs):
             e = np.maximum(run.result.error_norms()[:, i], LOG_FLOOR)
-            style = "-" if len(runs) == 1 else ("-", "--", ":", "-.")[i % 4]
-            label = ee if len(runs) == 1 else f"{run.label}, {ee}"
-            axes[-1].semilogy(*envelope(run.result.t, e), style, color=_colors(runs, i)[k],
-                              label=label)  # fmt: skip
+            label = ee if len(runs) == 1 else None  # an overlay's legend: runs, then arms
+            axes[-1].semilogy(*envelope(run.result.t, e), _ARM_STYLES[i % 4] if label is None
+                              else "-", color=_colors(runs, i)[k], label=label)  # fmt: skip
     for c in range(n_coord):
         axes[c].set_ylabel(f"{_AXES[c]} [m]")
         axes[c].tick_params(labelbottom=False)
@@ -239,7 +243,15 @@ def _coordinates_and_error(
     axes[-1].set_ylabel("||e|| [m]")
     axes[-1].set_xlabel("t [s]")
     axes[-1].grid(True, which="both", alpha=0.4)
-    axes[-1].legend(fontsize="small", ncol=2 if n_coord else 1, loc="best")
+    handles, labels = axes[-1].get_legend_handles_labels()  # the arms' (one run), transient
+    if len(runs) > 1:  # a colour per run, a line style per arm: runs + arms entries, not both
+        from matplotlib.lines import Line2D
+
+        keys = [Line2D([], [], color=run_color(k), label=run.label) for k, run in enumerate(runs)]
+        keys += [Line2D([], [], color="0.35", linestyle=_ARM_STYLES[i % 4], label=ee)
+                 for i, ee in enumerate(ees[: first.n_ee])]  # fmt: skip
+        handles, labels = keys + handles, [h.get_label() for h in keys] + labels
+    legend(axes[-1], handles, labels, fontsize="small", ncol=2 if n_coord else 1, loc="best")
 
 
 @figure
@@ -326,7 +338,7 @@ def _per_arm_log(
         mark_transient(ax, first)
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.4)
-        ax.legend(fontsize="small")
+        legend(ax, fontsize="small")
         if panels > 1:
             panel_title(ax, f"arm {ees[i] if i < len(ees) else i}")
     axes[-1].set_xlabel("t [s]")
@@ -376,11 +388,11 @@ def observer(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> P
                 ax.plot(*envelope(res.t, res.delta_hat[:, j]), "--", color=color)
             if single and c == len(group) - 1:
                 panel_title(ax, f"{group_label(first, g)}: delta (solid), delta_hat (dashed)")
-                ax.legend(fontsize="small", loc="upper right", ncol=2)
+                legend(ax, fontsize="small", loc="upper right", ncol=2)
             elif not single:
                 panel_title(ax, joints[j], fontsize="small")
                 if c == 0 and g == 0 and len(runs) > 1:
-                    ax.legend(fontsize="small", loc="upper right")
+                    legend(ax, fontsize="small", loc="upper right")
             ax.set_ylabel("[N m]")
             ax.grid(True, alpha=0.4)
             ax.tick_params(labelbottom=False)
@@ -391,7 +403,9 @@ def observer(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> P
     if len(t):
         ax_norm.set_xlim(t[0], t[-1])
     ax_norm.set_xlabel("t [s]")
-    ax_norm.set_ylabel("||delta - delta_hat|| [N m]", fontsize="small")
+    # what it is above it, the unit beside it: a one-row panel is shorter than the name
+    panel_title(ax_norm, "||delta - delta_hat||", fontsize="small")
+    ax_norm.set_ylabel("[N m]")
     ax_norm.grid(True, alpha=0.4)
     title = "disturbance observer" if single else "disturbance (solid) and estimate (dashed)"
     return save_figure(fig, path, options.title(first, title), options.dpi)
