@@ -14,8 +14,9 @@ panel's title above it, where matplotlib would measure the ticks again to
 move it clear of them. Rows over a shared time axis close up (no tick labels
 between them), and a short panel keeps the y ticks its height holds apart, so
 that ``--size`` can make a figure shorter. Measured, once the panels are placed,
-is only what cannot be read off text: whether a legend (:func:`legend`) fits its
-panel.
+are only what cannot be read off text: whether a legend (:func:`legend`) fits its
+panel, and where a 3-D panel's projection puts its labels
+(:mod:`~dffsm.playback.panels3d`).
 
 A run logs every control tick (60 000 points for the paper's 60 s), far more
 than a figure has pixels across. :func:`envelope` keeps, in each of
@@ -418,7 +419,7 @@ def save_figure(fig: Any, path: str | Path, title: str | None = None, dpi: float
 
     A figure without a layout engine (:func:`new_figure`'s) has its panels
     placed :data:`MARGINS_IN` from the edges and :data:`GAPS_IN` apart, then its
-    legends fitted to their panels; one with an
+    legends fitted to their panels and its 3-D panels settled; one with an
     engine, or laid out already (``fig.tight_layout()``), keeps its layout. (An
     engine makes matplotlib draw the figure twice to save it.) A title wider than
     the figure is broken into lines.
@@ -445,6 +446,10 @@ def save_figure(fig: Any, path: str | Path, title: str | None = None, dpi: float
         if fig.get_layout_engine() is None:
             _place_panels(fig)
             _fit_legends(fig, _renderer(fig))
+            if any(hasattr(ax, "zaxis") for ax in fig.axes):  # labels where projected: measured
+                from .panels3d import settle
+
+                settle(fig, _renderer(fig))
         options: dict[str, Any] = {"format": fmt, "dpi": dpi}
         if fmt == "png":
             options["pil_kwargs"] = {"compress_level": PNG_COMPRESSION}

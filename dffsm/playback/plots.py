@@ -27,7 +27,7 @@ from ..exceptions import InvalidOptionError
 from ..files import make_folder
 from ..registry import FIGURES, Entry, FigureEntry
 from ..results import Result
-from . import motion
+from . import motion, panels3d
 from .figkit import (
     DPI,
     LOG_FLOOR,
@@ -146,7 +146,8 @@ def tracking(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> P
     if roomy:  # the paths left, the coordinates and the error right
         fig = new_figure(figsize=options.figsize(11, 1.9 * right + 0.8))
         rows = right * len(groups) if len(groups) > 1 else right
-        gs = fig.add_gridspec(rows, 2, width_ratios=(1.1, 1.0))
+        # a 3-D box is as wide as it is high: it takes more of the width than a flat plane
+        gs = fig.add_gridspec(rows, 2, width_ratios=(1.5 if three_d else 1.1, 1.0))
         span, across = rows // len(groups), rows // right
         path_cells = [gs[g * span : (g + 1) * span, 0] for g in range(len(groups))]
         time_cells = [gs[c * across : (c + 1) * across, 1] for c in range(right)]
@@ -172,13 +173,8 @@ def tracking(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> P
                 ax.plot(*drawn.T, "-", color=color, alpha=0.85, label=_actual_label(runs, k, ee))
                 ax.plot(*drawn[:1].T, "o", color=color, markersize=3)
         if three_d:
-            ax.set_xlabel("x [m]")
-            ax.set_ylabel("y [m]")
-            ax.set_zlabel("z [m]")
             points = np.vstack([first.x_des[:, pos[i]] for i in members])
-            spans = np.maximum(np.ptp(points, axis=0), 1e-3)
-            # to scale, but no axis flatter than a quarter of the longest (still readable)
-            ax.set_box_aspect(tuple(np.maximum(spans, 0.25 * spans.max())))
+            panels3d.setup(ax, points, ("x [m]", "y [m]", "z [m]"))
         else:
             ax.set_xlabel(planes[members[0]].labels[0])
             ax.set_ylabel(planes[members[0]].labels[1])
