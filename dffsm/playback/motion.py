@@ -14,6 +14,7 @@ robot) and the plant's Jacobian.
 from __future__ import annotations
 
 import json
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -40,7 +41,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "JHAT_SAMPLES",
-    "MOMENTUM_FLOOR",
+    "MOMENTUM_ROUNDOFF",
+    "MOMENTUM_SPEED",
+    "UNKNOWN_MASS",
     "base_pose",
     "has_jhat_error",
     "has_joint_angles",
@@ -48,8 +51,10 @@ __all__ = [
     "jhat_error_series",
     "joint_angles",
     "momentum",
+    "momentum_tolerance",
     "per_arm",
     "prepare",
+    "robot_mass",
 ]
 
 #: Ticks at which ``||J_hat - J||`` is evaluated (evenly spaced; a model call each).
@@ -288,18 +293,89 @@ def base_pose(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> 
     return save_figure(fig, path, options.title(runs[0].result, "base pose"), options.dpi)
 
 
-#: Half the height of a momentum panel whose change is below it [kg m/s, kg m^2/s]: a
-#: conserved momentum's round-off (1e-15) is drawn as the flat line it is.
-MOMENTUM_FLOOR = 1e-12
+#: A momentum change below this share of the momentum's size is round-off [-]: a
+#: conserved momentum's integration drifts by 1e-16 of it per step (Baxter's 3 s: 8e-11
+#: kg m/s of a 151 kg robot at rest), far below any change a controller makes.
+MOMENTUM_ROUNDOFF = 1e-9
+#: The speed that sets a momentum's size when it is near zero [m/s]: the whole robot at
+#: a millimetre a second (the angular part: at its reach), the least motion worth drawing.
+MOMENTUM_SPEED = 1e-3
+#: The mass taken for a result whose robot cannot be rebuilt (it names none) [kg].
+UNKNOWN_MASS = 1.0
+# the robots' masses robot_mass found, by _robot_key
+_MASSES: dict[str, float] = {}
+
+
+def robot_mass(result: Result) -> float:
+    """The plant's total mass [kg]: its robot rebuilt (once a process), or :data:`UNKNOWN_MASS`.
+
+    Args:
+        result: The run.
+
+    Returns:
+        The mass, with the plant's mass scales.
+    """
+    from ..exceptions import DffsmError
+    from .robot import nominal_robot, plant_of
+
+    scenario = result.info.get("scenario")
+    key = _robot_key(scenario)
+    if not key:
+        return UNKNOWN_MASS
+    if key not in _MASSES:
+        try:
+            with warnings.catch_warnings():  # a changed robot file: jhat_error says it
+                warnings.simplefilter("ignore")
+                nominal = _NOMINAL.get(key) or nominal_robot(scenario, result)
+                _MASSES[key] = plant_of(scenario, nominal).total_mass
+        except DffsmError:
+            _MASSES[key] = UNKNOWN_MASS
+    return _MASSES[key]
+
+
+def _reach(result: Result) -> float:
+    """The end effectors' furthest distance from the base [m] (at least 0.1 m)."""
+    nb, _ = _base_dims(result)
+    k = min(2 if nb == 3 else 3, result.ee_dim)
+    base = result.q[:, :k]
+    far = [np.linalg.norm(result.x[:, i * result.ee_dim : i * result.ee_dim + k] - base, axis=1)
+           for i in range(result.n_ee)]  # fmt: skip
+    found = float(np.nanmax(far)) if far and np.isfinite(far).any() else 1.0
+    return max(found, 0.1)
+
+
+def momentum_tolerance(result: Result) -> tuple[float, float]:
+    """The round-off of a run's linear and angular momentum [kg m/s, kg m^2/s].
+
+    :data:`MOMENTUM_ROUNDOFF` of each part's size: the largest of its start value's
+    norm and the robot's mass at :data:`MOMENTUM_SPEED` (for the angular part, at the
+    end effectors' reach from the base).
+
+    Args:
+        result: The run.
+
+    Returns:
+        ``(linear, angular)`` tolerances.
+    """
+    mom = result.momentum
+    n_lin = 2 if mom.shape[1] == 3 else 3
+    start = mom[0] if len(mom) else np.zeros(mom.shape[1])
+    least = robot_mass(result) * MOMENTUM_SPEED
+    linear = max(float(np.linalg.norm(start[:n_lin])), least)
+    angular = max(float(np.linalg.norm(start[n_lin:])), least * _reach(result))
+    return MOMENTUM_ROUNDOFF * linear, MOMENTUM_ROUNDOFF * angular
 
 
 @figure
 def momentum(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Path:
     """Plot the centroidal momentum's change from its start (world axes, about the CoM).
 
-    It is conserved, so what moves is the integration's drift (docs/math.md 10.1);
-    the start value of each component is in the legend, and a panel is at least
-    :data:`MOMENTUM_FLOOR` high, so round-off reads as the constant it is.
+    It is conserved, so what moves is the integration's drift (docs/math.md 10.1); the
+    start value of each component is in the legend. A part (linear, angular) whose
+    change stays within its round-off (:func:`momentum_tolerance`) in every run is
+    drawn as the flat line it is, the largest change and the tolerance written in its
+    panel: autoscaled, round-off would fill the panel and read as a step at the start.
+    A larger change is drawn to scale, on an axis no smaller than the tolerance.
 
     Args:
         runs: The runs.
@@ -311,34 +387,55 @@ def momentum(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> P
     """
     fig = new_figure(figsize=options.figsize(9, 6))
     (ax_l, ax_a) = fig.subplots(2, 1, sharex=True)
-    reach = [MOMENTUM_FLOOR, MOMENTUM_FLOOR]
-    for k, run in enumerate(runs):
-        t, mom = run.result.t, run.result.momentum
-        if not len(t):
-            continue
-        # planar: (p_x, p_y, L_z); free-flyer: (p_x, p_y, p_z, L_x, L_y, L_z)
-        n_lin = 2 if mom.shape[1] == 3 else 3
-        change = mom - mom[0]
-        axes = "xyz"
-        angular = "z" if n_lin == 2 else axes
-        lin = [f"p_{axes[c]} (start {mom[0, c]:.4g})" for c in range(n_lin)]
-        ang = [f"L_{a} (start {mom[0, n_lin + c]:.4g})" for c, a in enumerate(angular)]
-        _components(ax_l, runs, k, t, change[:, :n_lin], lin)
-        _components(ax_a, runs, k, t, change[:, n_lin:], ang)
+    changes: list[list[np.ndarray]] = [[], []]
+    tolerances: list[list[float]] = [[], []]
+    for run in runs:
+        mom = run.result.momentum
+        n_lin = 2 if mom.shape[1] == 3 else 3  # planar: (p_x, p_y, L_z); else 3 + 3
+        change = mom - mom[0] if len(mom) else mom
         for side, part in enumerate((change[:, :n_lin], change[:, n_lin:])):
-            finite = part[np.isfinite(part)]
-            if finite.size:
-                reach[side] = max(reach[side], 1.1 * float(np.abs(finite).max()))
-    for ax, half in zip((ax_l, ax_a), reach, strict=True):
+            changes[side].append(part)
+            tolerances[side].append(momentum_tolerance(run.result)[side])
+    units = ("kg m/s", "kg m^2/s")
+    for side, ax in enumerate((ax_l, ax_a)):
+        sizes = [_largest(part) for part in changes[side]]
+        # every run within its own round-off: flat, and said so; else all to scale
+        flat = all(size <= tol for size, tol in zip(sizes, tolerances[side], strict=True))
+        for k, run in enumerate(runs):
+            mom, part = run.result.momentum, changes[side][k]
+            if not len(run.result.t):
+                continue
+            n_lin = 2 if mom.shape[1] == 3 else 3
+            names = [f"p_{a}" for a in "xyz"[:n_lin]] if side == 0 else (
+                ["L_z"] if n_lin == 2 else [f"L_{a}" for a in "xyz"])  # fmt: skip
+            first = mom[0, :n_lin] if side == 0 else mom[0, n_lin:]
+            # a start within round-off of zero is zero (not -2.776e-17)
+            tol = tolerances[side][k]
+            labels = [f"{n} (start {v if abs(v) > tol else 0.0:.4g})"
+                      for n, v in zip(names, first, strict=True)]  # fmt: skip
+            _components(ax, runs, k, run.result.t, np.zeros_like(part) if flat else part, labels)
+        band = max(tolerances[side], default=0.0)
+        largest = max(sizes, default=0.0)
+        half = band if flat else max(1.1 * largest, band)
         ax.set_ylim(-half, half)
         ax.ticklabel_format(axis="y", useOffset=False)
+        if flat:
+            ax.text(0.01, 0.04, f"constant to round-off:\nlargest change {largest:.2g} "
+                    f"{units[side]}, tolerance {band:.2g}", transform=ax.transAxes,
+                    fontsize="small", color="0.3")  # fmt: skip
         ax.grid(True, alpha=0.4)
-        ax.legend(fontsize="small", loc="upper right", ncol=1 + (len(runs) > 1))
-    ax_l.set_ylabel("linear change [kg m/s]")
-    ax_a.set_ylabel("angular change [kg m^2/s]")
+        legend(ax, fontsize="small", loc="upper right", ncol=1 + (len(runs) > 1))
+    ax_l.set_ylabel("p - p(0) [kg m/s]")
+    ax_a.set_ylabel("L - L(0) [kg m^2/s]")
     ax_a.set_xlabel("t [s]")
     name = "centroidal momentum, change from the start (world axes, about the CoM)"
     return save_figure(fig, path, options.title(runs[0].result, name), options.dpi)
+
+
+def _largest(part: np.ndarray) -> float:
+    """The largest finite magnitude of a series (0 for none)."""
+    finite = np.abs(part[np.isfinite(part)])
+    return float(finite.max()) if finite.size else 0.0
 
 
 def has_jhat_error(result: Result) -> bool:

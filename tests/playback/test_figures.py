@@ -128,14 +128,72 @@ def test_motion_figures_of_a_free_flyer(tmp_path: Path, monkeypatch: pytest.Monk
         ["p_x (start 0.5)", "p_y (start -1)", "p_z (start 0)"],
         ["L_x (start 0)", "L_y (start 0.2)", "L_z (start 3)"],
     ]
-    # the change from the start is drawn, on an axis no smaller than the floor: a
-    # conserved momentum is a flat line, not round-off blown up to fill the panel
-    l_z = angular.get_lines()[2]
-    assert np.allclose(l_z.get_ydata(), np.interp(l_z.get_xdata(), res.t, drift[:, 5]))
-    assert angular.get_ylim() == pytest.approx((-motion.MOMENTUM_FLOOR, motion.MOMENTUM_FLOOR))
     monkeypatch.undo()
     for path in plots.save_all(res, tmp_path):
         assert_image(path)
+
+
+def _momentum_panels(res: Any, monkeypatch: pytest.MonkeyPatch) -> list[Any]:
+    """The momentum figure's two panels (linear, angular), drawn and kept."""
+    figures = _captured(monkeypatch)
+    motion.momentum(res, "unused.png")
+    return list(figures[-1].axes)
+
+
+def _spatial_momentum(start: list[float], step: list[float]) -> Any:
+    """A free-flyer run whose momentum steps by ``step`` at its second sample, then stays."""
+    res = synthetic_result(ee_dim=3, n=6)
+    N = len(res.t)
+    res.q = np.zeros((N, 7 + 6))
+    res.q[:, 6] = 1.0  # the base at rest at the origin, the arms' ends 0.8 m off
+    res.v = np.zeros((N, 12))
+    res.momentum = np.tile(start, (N, 1)) + np.outer(res.t > 0, step)
+    return res
+
+
+def test_momentum_round_off_is_a_flat_line_and_a_real_change_is_to_scale(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Baxter's conserved momentum changed by 8e-11 in its first tick, and autoscaled that
+    read as a step at t = 0: within round-off of the momentum's size it is drawn flat,
+    on an axis that holds the tolerance, with the change and the tolerance written."""
+    start = [0.5, -1.0, 0.0, 0.0, 0.0, 0.0]  # |p0| = 1.1 kg m/s; L0 = 0
+    res = _spatial_momentum(start, [3e-10, 0.0, 0.0, 0.0, 0.0, 4e-13])
+    linear_tol, angular_tol = motion.momentum_tolerance(res)
+    # no robot named: 1 kg; the angular part at the arms' reach from the base (0.8..1.2 m)
+    assert linear_tol == pytest.approx(1e-9 * np.hypot(0.5, 1.0))
+    reach = max(np.linalg.norm(res.x[:, 3 * i : 3 * i + 3], axis=1).max() for i in range(2))
+    assert angular_tol == pytest.approx(1e-9 * motion.UNKNOWN_MASS * 1e-3 * reach)
+    linear, angular = _momentum_panels(res, monkeypatch)
+    for ax, tol, largest in ((linear, linear_tol, "3e-10"), (angular, angular_tol, "4e-13")):
+        assert all(np.all(line.get_ydata() == 0.0) for line in ax.get_lines())  # no step
+        low, high = ax.get_ylim()
+        assert low <= -tol and high >= tol  # the band round-off lies in is on the axis
+        (note,) = [t.get_text() for t in ax.texts]
+        assert f"largest change {largest}" in note and f"tolerance {tol:.2g}" in note
+    assert [t.get_text() for t in linear.get_legend().get_texts()][:2] == [
+        "p_x (start 0.5)", "p_y (start -1)",
+    ]  # fmt: skip
+    # a change that is not round-off (1e-6 of |p0|, in the linear part only) is drawn to scale
+    res = _spatial_momentum(start, [1.1e-6, -0.4e-6, 0.0, 0.0, 0.0, 4e-13])
+    linear, angular = _momentum_panels(res, monkeypatch)
+    p_x = linear.get_lines()[0]
+    assert np.allclose(p_x.get_ydata(), np.interp(p_x.get_xdata(), res.t, 1.1e-6 * (res.t > 0)))
+    assert linear.get_ylim() == pytest.approx((-1.21e-6, 1.21e-6))
+    assert not linear.texts and len(angular.texts) == 1  # the angular part is still flat
+
+
+def test_the_momentum_tolerance_takes_the_robots_mass(short_run: Path) -> None:
+    """At zero momentum the tolerance is the plant's mass at 1 mm/s, not the momentum's."""
+    from dffsm.playback.robot import robot_for_result
+
+    result = load_result(short_run)
+    mass = robot_for_result(result).total_mass  # the plant's: its masses 10 % up
+    assert motion.robot_mass(result) == pytest.approx(mass)
+    result.momentum = np.zeros_like(result.momentum)
+    assert motion.momentum_tolerance(result)[0] == pytest.approx(1e-9 * mass * 1e-3)
+    del result.info["scenario"]  # no robot to rebuild: 1 kg
+    assert motion.momentum_tolerance(result)[0] == pytest.approx(1e-12)
 
 
 @pytest.fixture(scope="module")
