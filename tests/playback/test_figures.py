@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +21,7 @@ from dffsm import registry  # noqa: E402
 from dffsm.cli import main  # noqa: E402
 from dffsm.exceptions import InvalidOptionError, InvalidParameterError  # noqa: E402
 from dffsm.playback import figkit, motion, plots, worker  # noqa: E402
-from dffsm.playback.options import FigureOptions  # noqa: E402
+from dffsm.playback.options import PLANES, FigureOptions  # noqa: E402
 from dffsm.results import load_result  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -443,6 +444,8 @@ LAYOUTS = {
     "a kilometre off": lambda r: _scaled(r, 300.0, -1200.0),
     "7 joints, long names": _long_names,
     "a pose task": lambda r: _posed(r),
+    # Baxter's: 5 cm circles in the y-z plane 0.6 m apart, a few cm of x (crowded 3-D ticks)
+    "circles in y-z": lambda r: _upright(r),
 }
 
 
@@ -464,11 +467,25 @@ def _scaled(res: Any, scale: float, offset: float) -> Any:
     return res
 
 
+def _upright(res: Any) -> Any:
+    """Circles of 5 cm in the y-z plane, at y = +-0.3 m, drifting 4 cm in x (Baxter's)."""
+    t, error = res.t, res.x - res.x_des
+    w = 2 * np.pi * 0.3 * t
+    for i, side in enumerate((1.0, -1.0)):
+        res.x_des[:, 3 * i : 3 * i + 3] = np.column_stack(
+            [0.62 - 0.008 * t, side * 0.3 + 0.05 * np.cos(w), 0.15 + 0.05 * np.sin(w)]
+        )
+    res.x = res.x_des + error
+    return res
+
+
 def _drawn_texts(fig: Any, renderer: Any) -> list[tuple[int, str, Any]]:
-    """``(panel, text, box)`` of every visible label of a drawn figure (panel -1: the figure's)."""
+    """``(panel, text, box)`` of every visible label and legend of a drawn figure (panel -1:
+    the figure's), a 3-D panel's z labels included."""
     out = [(-1, t.get_text(), t.get_window_extent(renderer)) for t in fig.texts if t.get_text()]
     for i, ax in enumerate(fig.axes):
         box = ax.get_window_extent(renderer)
+        axes_3d = hasattr(ax, "zaxis")
 
         def inside(t: Any, horizontal: bool, box: Any = box) -> bool:
             # a tick beyond the view is made but not drawn
@@ -480,25 +497,76 @@ def _drawn_texts(fig: Any, renderer: Any) -> list[tuple[int, str, Any]]:
             )
             return hi[0] - 1 <= lo <= hi[1] + 1
 
-        shown = [t for t in ax.get_xticklabels() if inside(t, True)]
-        shown += [t for t in ax.get_yticklabels() if inside(t, False)]
-        shown += [ax.xaxis.label, ax.yaxis.label, ax.title]
-        shown += [ax.xaxis.get_offset_text(), ax.yaxis.get_offset_text()]
+        def in_view(axis: Any) -> list[Any]:
+            # a 3-D axis draws the ticks within its view interval, placed as drawn (asking
+            # for its tick labels would place them again, as a flat axis's)
+            lo, hi = sorted(axis.get_view_interval())
+            ticks = axis.majorTicks[: len(axis.get_majorticklocs())]
+            return [tick.label1 for tick in ticks if lo <= tick.get_loc() <= hi]
+
+        if axes_3d:
+            shown = [t for axis in (ax.xaxis, ax.yaxis, ax.zaxis) for t in in_view(axis)]
+            shown += [ax.zaxis.label]
+        else:
+            shown = [t for t in ax.get_xticklabels() if inside(t, True)]
+            shown += [t for t in ax.get_yticklabels() if inside(t, False)]
+            shown += [ax.xaxis.get_offset_text(), ax.yaxis.get_offset_text()]
+        shown += [ax.xaxis.label, ax.yaxis.label, ax.title, *ax.texts]
         out += [
             (i, t.get_text(), t.get_window_extent(renderer))
             for t in shown
             if t.get_visible() and t.get_text()
         ]
+        legend = ax.get_legend()
+        if legend is not None and legend.get_visible():
+            out.append((i, "legend", legend.get_window_extent(renderer)))
     return out
 
 
+@dataclass(frozen=True)
+class Look:
+    """How a layout is drawn: two runs overlaid or one, the options, the figures (all)."""
+
+    overlay: bool = False
+    options: dict[str, Any] = field(default_factory=dict)
+    only: tuple[str, ...] | None = None
+
+
+#: ``dffsm plot``'s looks: the styles, an overlay, each ``--plane`` (tracking is the one
+#: figure it changes), a ``--size`` and a ``--window``.
+LOOK = {
+    "screen": Look(),
+    "paper": Look(options={"style": "paper"}),
+    "paper-wide": Look(options={"style": "paper-wide"}),
+    "overlay": Look(overlay=True),
+    **{f"plane {p}": Look(options={"plane": p}, only=("tracking",)) for p in PLANES[1:]},
+    # what `dffsm plot bx bx2 --plane 3d --style paper-wide` drew on Baxter
+    "3d, overlay, paper-wide": Look(True, {"plane": "3d", "style": "paper-wide"}, ("tracking",)),
+    "plane path, paper": Look(options={"plane": "path", "style": "paper"}, only=("tracking",)),
+    "size 8x6": Look(options={"size": (8.0, 6.0)}),
+    # the figures of two panels, narrower than their titles
+    "size 5x4": Look(options={"size": (5.0, 4.0)}, only=("momentum", "base", "errors")),
+    "size 7.16x5, paper-wide, overlay": Look(True, {"size": (7.16, 5.0), "style": "paper-wide"}),
+    "window 1.5:4, overlay": Look(True, {"window": (1.5, 4.0)}),
+}
+
 #: The looks the layouts are checked in: every layout on screen, and the paper styles and
-#: an overlay (its panels per joint) on the plainest and the most crowded layout.
-LOOKS = [(case, "screen") for case in LAYOUTS] + [
+#: an overlay (its panels per joint) on the plainest and the most crowded layout; the planes
+#: on the plainest and on Baxter's, sizes and a window on the plainest and the most crowded
+#: (three of them in the default suite, cheap ones: one to three figures each).
+LOOKS = [(case, "screen") for case in LAYOUTS if case != "circles in y-z"] + [
     ("as made", "paper"), ("7 joints, long names", "paper"), ("7 joints, long names", "overlay"),
+    ("circles in y-z", "3d, overlay, paper-wide"), ("circles in y-z", "plane path, paper"),
+    ("as made", "size 5x4"),
     pytest.param("a pose task", "overlay", marks=pytest.mark.slow),
     pytest.param("as made", "paper-wide", marks=pytest.mark.slow),
     pytest.param("as made", "overlay", marks=pytest.mark.slow),
+    pytest.param("circles in y-z", "screen", marks=pytest.mark.slow),
+    *[pytest.param(case, f"plane {p}", marks=pytest.mark.slow)
+      for case in ("as made", "circles in y-z") for p in PLANES[1:]],
+    *[pytest.param(case, look, marks=pytest.mark.slow)
+      for case in ("as made", "7 joints, long names")
+      for look in ("size 8x6", "size 7.16x5, paper-wide, overlay", "window 1.5:4, overlay")],
 ]  # fmt: skip
 
 
@@ -507,7 +575,8 @@ def test_no_label_runs_into_another_panel_or_off_the_figure(
     case: str, look: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The fixed margins widen for long tick labels and offset texts (what tight_layout did),
-    and shrink with a paper style's fonts without labels running into each other."""
+    and shrink with a paper style's fonts without labels running into each other; no legend
+    covers a label, and no label another of its own panel (a 3-D panel's ticks)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -519,14 +588,15 @@ def test_no_label_runs_into_another_panel_or_off_the_figure(
         return save(fig, *args, **kwargs)
 
     monkeypatch.setattr(Figure, "savefig", keep)
+    how = LOOK[look]
     res = LAYOUTS[case](synthetic_result(ee_dim=3, n=14))
     results = [res]
-    if look == "overlay":
+    if how.overlay:
         other = LAYOUTS[case](synthetic_result(ee_dim=3, n=14, rate=0.5, seed=1))
         results.append(other)
-    style = "screen" if look == "overlay" else look
-    plots.save_all(results, tmp_path, options=FigureOptions(style=style, dpi=60))
-    assert len(figures) == len(plots.figure_names(res))
+    options = FigureOptions(dpi=60, **how.options)
+    plots.save_all(results, tmp_path, options=options, only=how.only)
+    assert len(figures) == len(how.only or plots.figure_names(res))
     problems = []
     for fig in figures:
         FigureCanvasAgg(fig).draw()
@@ -534,14 +604,14 @@ def test_no_label_runs_into_another_panel_or_off_the_figure(
         name = fig.get_suptitle() or next((a.get_title() for a in fig.axes if a.get_title()), "")
         name = f"{name} ({fig.axes[0].get_ylabel()})"
         texts = _drawn_texts(fig, renderer)
-        for i, text, bb in texts:
+        for a, (i, text, bb) in enumerate(texts):
             if bb.x0 < frame.x0 or bb.x1 > frame.x1 or bb.y0 < frame.y0 or bb.y1 > frame.y1:
                 problems.append(f"{name}: {text!r} leaves the figure")
             for j, other in enumerate(fig.axes):
                 if j != i and bb.overlaps(other.get_window_extent(renderer)):
                     problems.append(f"{name}: {text!r} of panel {i} runs into panel {j}")
-            for j, other_text, other_bb in texts:
-                if j > i and bb.overlaps(other_bb):
+            for j, other_text, other_bb in texts[a + 1 :]:
+                if bb.overlaps(other_bb):
                     problems.append(f"{name}: {text!r} of panel {i} over {other_text!r} of {j}")
     assert not problems, problems
 
