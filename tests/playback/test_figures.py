@@ -616,6 +616,46 @@ def test_no_label_runs_into_another_panel_or_off_the_figure(
     assert not problems, problems
 
 
+def _both_runs_in_every_figure(kept: list[Any], labels: tuple[str, str]) -> None:
+    """Each kept figure has curves in both runs' colours, and its legends name both."""
+    from dffsm.playback.options import run_color
+
+    for fig in kept:
+        colours = {line.get_color() for ax in fig.axes for line in ax.get_lines()}
+        assert {run_color(0), run_color(1)} <= colours, fig.axes[0].get_ylabel()
+        legend = " ".join(t.get_text() for ax in fig.axes if ax.get_legend()
+                          for t in ax.get_legend().get_texts())  # fmt: skip
+        assert all(label in legend for label in labels), legend
+
+
+def test_an_overlay_of_pose_runs_in_3d_has_both_in_every_figure(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The figures the plain overlay test does not reach: orientation, and 3-D paths."""
+    figures = _captured(monkeypatch)
+    monkeypatch.setattr(plots, "save_figure", motion.save_figure)
+    first = _posed(synthetic_result(ee_dim=3, rate=3.0))
+    second = _posed(synthetic_result(ee_dim=3, controller="pd", rate=0.5, seed=1))
+    options = FigureOptions(plane="3d")
+    plots.save_all([first, second], tmp_path, options=options, labels=["fast", "slow"])
+    assert len(figures) == len(FIGURES) + 1  # and orientation
+    assert figures[0].axes[0].name == "3d"
+    _both_runs_in_every_figure(figures, ("fast", "slow"))
+
+
+def test_an_overlay_has_both_runs_kinematic_errors(
+    short_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    figures = _captured(monkeypatch)
+    first, second = load_result(short_run), load_result(short_run)
+    second.theta_hat = 0.9 * second.theta_hat
+    plots.save_all([first, second], tmp_path, only=["jhat_error"], labels=["as run", "off"])
+    (fig,) = figures
+    _both_runs_in_every_figure(figures, ("as run", "off"))
+    as_run, off = fig.axes[0].get_lines()[:2]
+    assert not np.allclose(as_run.get_ydata(), off.get_ydata())  # each run's own error
+
+
 DEMO = "demo"
 
 

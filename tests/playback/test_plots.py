@@ -98,6 +98,46 @@ def test_an_overlay_of_two_runs_has_both_in_every_figure(tmp_path, monkeypatch, 
         assert "fast" in legend and "slow" in legend, (name, legend)
 
 
+def _circles_in_yz(apart: float) -> Result:
+    """Two 5 cm circles in the y-z plane, ``apart`` [m] apart in y (Baxter's), tracked."""
+    res = synthetic_result(ee_dim=3)
+    w = 2 * np.pi * 0.3 * res.t
+    error = res.x - res.x_des
+    for i, side in enumerate((0.5, -0.5)):
+        res.x_des[:, 3 * i : 3 * i + 3] = np.column_stack(
+            [np.full_like(w, 0.6), side * apart + 0.05 * np.cos(w), 0.2 + 0.05 * np.sin(w)]
+        )
+    res.x = res.x_des + 0.1 * error
+    return res
+
+
+def test_tracking_draws_a_yz_circle_in_y_z_and_far_apart_paths_each_at_its_scale(monkeypatch):
+    """The figure itself: a y-z circle's panel has world y and z axes and draws the path's
+    y and z; paths 0.6 m apart get a panel each at their own (5 cm) scale, paths 10 cm
+    apart share one; the error is on a log axis; ``plane`` overrides the choice."""
+    kept = _kept(monkeypatch)
+    res = _circles_in_yz(0.6)
+    plots.tracking(res, "unused.png")
+    axes = kept[-1][1].axes
+    paths = [ax for ax in axes if ax.get_title() in EES]
+    assert [ax.get_title() for ax in paths] == EES
+    for i, ax in enumerate(paths):
+        assert (ax.get_xlabel(), ax.get_ylabel()) == ("y [m]", "z [m]")
+        desired = ax.get_lines()[0]
+        np.testing.assert_allclose(desired.get_xdata(), res.x_des[:, 3 * i + 1])
+        np.testing.assert_allclose(desired.get_ydata(), res.x_des[:, 3 * i + 2])
+        assert np.ptp(ax.get_xlim()) < 0.2  # about its own circle, not across both
+    assert axes[-1].get_yscale() == "log" and axes[-1].get_ylabel() == "||e|| [m]"
+    plots.tracking(_circles_in_yz(0.1), "unused.png")
+    (shared,) = [ax for ax in kept[-1][1].axes if ax.get_title() == "paths"]
+    assert len(shared.get_lines()) == 2 * 3  # desired, actual and start of each
+    plots.tracking(res, "unused.png", FigureOptions(plane="xz"))  # edge on: one place
+    (edge_on,) = [ax for ax in kept[-1][1].axes if ax.get_title() == "paths"]
+    assert (edge_on.get_xlabel(), edge_on.get_ylabel()) == ("x [m]", "z [m]")
+    plots.tracking(res, "unused.png", FigureOptions(plane="3d"))
+    assert kept[-1][1].axes[0].name == "3d"
+
+
 @pytest.mark.parametrize(("n", "panels"), [(6, 3), (14, 15)])
 def test_the_observer_has_a_panel_per_arm_or_per_joint_each_with_its_curves(monkeypatch, n, panels):
     """Up to 4 joints an arm: the arm's panel holds all of them; beyond, a panel per joint."""
