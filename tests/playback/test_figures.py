@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +21,7 @@ from dffsm import registry  # noqa: E402
 from dffsm.cli import main  # noqa: E402
 from dffsm.exceptions import InvalidOptionError, InvalidParameterError  # noqa: E402
 from dffsm.playback import figkit, motion, plots, worker  # noqa: E402
-from dffsm.playback.options import FigureOptions  # noqa: E402
+from dffsm.playback.options import PLANES, FigureOptions  # noqa: E402
 from dffsm.results import load_result  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -128,14 +129,72 @@ def test_motion_figures_of_a_free_flyer(tmp_path: Path, monkeypatch: pytest.Monk
         ["p_x (start 0.5)", "p_y (start -1)", "p_z (start 0)"],
         ["L_x (start 0)", "L_y (start 0.2)", "L_z (start 3)"],
     ]
-    # the change from the start is drawn, on an axis no smaller than the floor: a
-    # conserved momentum is a flat line, not round-off blown up to fill the panel
-    l_z = angular.get_lines()[2]
-    assert np.allclose(l_z.get_ydata(), np.interp(l_z.get_xdata(), res.t, drift[:, 5]))
-    assert angular.get_ylim() == pytest.approx((-motion.MOMENTUM_FLOOR, motion.MOMENTUM_FLOOR))
     monkeypatch.undo()
     for path in plots.save_all(res, tmp_path):
         assert_image(path)
+
+
+def _momentum_panels(res: Any, monkeypatch: pytest.MonkeyPatch) -> list[Any]:
+    """The momentum figure's two panels (linear, angular), drawn and kept."""
+    figures = _captured(monkeypatch)
+    motion.momentum(res, "unused.png")
+    return list(figures[-1].axes)
+
+
+def _spatial_momentum(start: list[float], step: list[float]) -> Any:
+    """A free-flyer run whose momentum steps by ``step`` at its second sample, then stays."""
+    res = synthetic_result(ee_dim=3, n=6)
+    N = len(res.t)
+    res.q = np.zeros((N, 7 + 6))
+    res.q[:, 6] = 1.0  # the base at rest at the origin, the arms' ends 0.8 m off
+    res.v = np.zeros((N, 12))
+    res.momentum = np.tile(start, (N, 1)) + np.outer(res.t > 0, step)
+    return res
+
+
+def test_momentum_round_off_is_a_flat_line_and_a_real_change_is_to_scale(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Baxter's conserved momentum changed by 8e-11 in its first tick, and autoscaled that
+    read as a step at t = 0: within round-off of the momentum's size it is drawn flat,
+    on an axis that holds the tolerance, with the change and the tolerance written."""
+    start = [0.5, -1.0, 0.0, 0.0, 0.0, 0.0]  # |p0| = 1.1 kg m/s; L0 = 0
+    res = _spatial_momentum(start, [3e-10, 0.0, 0.0, 0.0, 0.0, 4e-13])
+    linear_tol, angular_tol = motion.momentum_tolerance(res)
+    # no robot named: 1 kg; the angular part at the arms' reach from the base (0.8..1.2 m)
+    assert linear_tol == pytest.approx(1e-9 * np.hypot(0.5, 1.0))
+    reach = max(np.linalg.norm(res.x[:, 3 * i : 3 * i + 3], axis=1).max() for i in range(2))
+    assert angular_tol == pytest.approx(1e-9 * motion.UNKNOWN_MASS * 1e-3 * reach)
+    linear, angular = _momentum_panels(res, monkeypatch)
+    for ax, tol, largest in ((linear, linear_tol, "3e-10"), (angular, angular_tol, "4e-13")):
+        assert all(np.all(line.get_ydata() == 0.0) for line in ax.get_lines())  # no step
+        low, high = ax.get_ylim()
+        assert low <= -tol and high >= tol  # the band round-off lies in is on the axis
+        (note,) = [t.get_text() for t in ax.texts]
+        assert f"largest change {largest}" in note and f"tolerance {tol:.2g}" in note
+    assert [t.get_text() for t in linear.get_legend().get_texts()][:2] == [
+        "p_x (start 0.5)", "p_y (start -1)",
+    ]  # fmt: skip
+    # a change that is not round-off (1e-6 of |p0|, in the linear part only) is drawn to scale
+    res = _spatial_momentum(start, [1.1e-6, -0.4e-6, 0.0, 0.0, 0.0, 4e-13])
+    linear, angular = _momentum_panels(res, monkeypatch)
+    p_x = linear.get_lines()[0]
+    assert np.allclose(p_x.get_ydata(), np.interp(p_x.get_xdata(), res.t, 1.1e-6 * (res.t > 0)))
+    assert linear.get_ylim() == pytest.approx((-1.21e-6, 1.21e-6))
+    assert not linear.texts and len(angular.texts) == 1  # the angular part is still flat
+
+
+def test_the_momentum_tolerance_takes_the_robots_mass(short_run: Path) -> None:
+    """At zero momentum the tolerance is the plant's mass at 1 mm/s, not the momentum's."""
+    from dffsm.playback.robot import robot_for_result
+
+    result = load_result(short_run)
+    mass = robot_for_result(result).total_mass  # the plant's: its masses 10 % up
+    assert motion.robot_mass(result) == pytest.approx(mass)
+    result.momentum = np.zeros_like(result.momentum)
+    assert motion.momentum_tolerance(result)[0] == pytest.approx(1e-9 * mass * 1e-3)
+    del result.info["scenario"]  # no robot to rebuild: 1 kg
+    assert motion.momentum_tolerance(result)[0] == pytest.approx(1e-12)
 
 
 @pytest.fixture(scope="module")
@@ -385,6 +444,8 @@ LAYOUTS = {
     "a kilometre off": lambda r: _scaled(r, 300.0, -1200.0),
     "7 joints, long names": _long_names,
     "a pose task": lambda r: _posed(r),
+    # Baxter's: 5 cm circles in the y-z plane 0.6 m apart, a few cm of x (crowded 3-D ticks)
+    "circles in y-z": lambda r: _upright(r),
 }
 
 
@@ -406,11 +467,25 @@ def _scaled(res: Any, scale: float, offset: float) -> Any:
     return res
 
 
+def _upright(res: Any) -> Any:
+    """Circles of 5 cm in the y-z plane, at y = +-0.3 m, drifting 4 cm in x (Baxter's)."""
+    t, error = res.t, res.x - res.x_des
+    w = 2 * np.pi * 0.3 * t
+    for i, side in enumerate((1.0, -1.0)):
+        res.x_des[:, 3 * i : 3 * i + 3] = np.column_stack(
+            [0.62 - 0.008 * t, side * 0.3 + 0.05 * np.cos(w), 0.15 + 0.05 * np.sin(w)]
+        )
+    res.x = res.x_des + error
+    return res
+
+
 def _drawn_texts(fig: Any, renderer: Any) -> list[tuple[int, str, Any]]:
-    """``(panel, text, box)`` of every visible label of a drawn figure (panel -1: the figure's)."""
+    """``(panel, text, box)`` of every visible label and legend of a drawn figure (panel -1:
+    the figure's), a 3-D panel's z labels included."""
     out = [(-1, t.get_text(), t.get_window_extent(renderer)) for t in fig.texts if t.get_text()]
     for i, ax in enumerate(fig.axes):
         box = ax.get_window_extent(renderer)
+        axes_3d = hasattr(ax, "zaxis")
 
         def inside(t: Any, horizontal: bool, box: Any = box) -> bool:
             # a tick beyond the view is made but not drawn
@@ -422,25 +497,76 @@ def _drawn_texts(fig: Any, renderer: Any) -> list[tuple[int, str, Any]]:
             )
             return hi[0] - 1 <= lo <= hi[1] + 1
 
-        shown = [t for t in ax.get_xticklabels() if inside(t, True)]
-        shown += [t for t in ax.get_yticklabels() if inside(t, False)]
-        shown += [ax.xaxis.label, ax.yaxis.label, ax.title]
-        shown += [ax.xaxis.get_offset_text(), ax.yaxis.get_offset_text()]
+        def in_view(axis: Any) -> list[Any]:
+            # a 3-D axis draws the ticks within its view interval, placed as drawn (asking
+            # for its tick labels would place them again, as a flat axis's)
+            lo, hi = sorted(axis.get_view_interval())
+            ticks = axis.majorTicks[: len(axis.get_majorticklocs())]
+            return [tick.label1 for tick in ticks if lo <= tick.get_loc() <= hi]
+
+        if axes_3d:
+            shown = [t for axis in (ax.xaxis, ax.yaxis, ax.zaxis) for t in in_view(axis)]
+            shown += [ax.zaxis.label]
+        else:
+            shown = [t for t in ax.get_xticklabels() if inside(t, True)]
+            shown += [t for t in ax.get_yticklabels() if inside(t, False)]
+            shown += [ax.xaxis.get_offset_text(), ax.yaxis.get_offset_text()]
+        shown += [ax.xaxis.label, ax.yaxis.label, ax.title, *ax.texts]
         out += [
             (i, t.get_text(), t.get_window_extent(renderer))
             for t in shown
             if t.get_visible() and t.get_text()
         ]
+        legend = ax.get_legend()
+        if legend is not None and legend.get_visible():
+            out.append((i, "legend", legend.get_window_extent(renderer)))
     return out
 
 
+@dataclass(frozen=True)
+class Look:
+    """How a layout is drawn: two runs overlaid or one, the options, the figures (all)."""
+
+    overlay: bool = False
+    options: dict[str, Any] = field(default_factory=dict)
+    only: tuple[str, ...] | None = None
+
+
+#: ``dffsm plot``'s looks: the styles, an overlay, each ``--plane`` (tracking is the one
+#: figure it changes), a ``--size`` and a ``--window``.
+LOOK = {
+    "screen": Look(),
+    "paper": Look(options={"style": "paper"}),
+    "paper-wide": Look(options={"style": "paper-wide"}),
+    "overlay": Look(overlay=True),
+    **{f"plane {p}": Look(options={"plane": p}, only=("tracking",)) for p in PLANES[1:]},
+    # what `dffsm plot bx bx2 --plane 3d --style paper-wide` drew on Baxter
+    "3d, overlay, paper-wide": Look(True, {"plane": "3d", "style": "paper-wide"}, ("tracking",)),
+    "plane path, paper": Look(options={"plane": "path", "style": "paper"}, only=("tracking",)),
+    "size 8x6": Look(options={"size": (8.0, 6.0)}),
+    # the figures of two panels, narrower than their titles
+    "size 5x4": Look(options={"size": (5.0, 4.0)}, only=("momentum", "base", "errors")),
+    "size 7.16x5, paper-wide, overlay": Look(True, {"size": (7.16, 5.0), "style": "paper-wide"}),
+    "window 1.5:4, overlay": Look(True, {"window": (1.5, 4.0)}),
+}
+
 #: The looks the layouts are checked in: every layout on screen, and the paper styles and
-#: an overlay (its panels per joint) on the plainest and the most crowded layout.
-LOOKS = [(case, "screen") for case in LAYOUTS] + [
+#: an overlay (its panels per joint) on the plainest and the most crowded layout; the planes
+#: on the plainest and on Baxter's, sizes and a window on the plainest and the most crowded
+#: (three of them in the default suite, cheap ones: one to three figures each).
+LOOKS = [(case, "screen") for case in LAYOUTS if case != "circles in y-z"] + [
     ("as made", "paper"), ("7 joints, long names", "paper"), ("7 joints, long names", "overlay"),
+    ("circles in y-z", "3d, overlay, paper-wide"), ("circles in y-z", "plane path, paper"),
+    ("as made", "size 5x4"),
     pytest.param("a pose task", "overlay", marks=pytest.mark.slow),
     pytest.param("as made", "paper-wide", marks=pytest.mark.slow),
     pytest.param("as made", "overlay", marks=pytest.mark.slow),
+    pytest.param("circles in y-z", "screen", marks=pytest.mark.slow),
+    *[pytest.param(case, f"plane {p}", marks=pytest.mark.slow)
+      for case in ("as made", "circles in y-z") for p in PLANES[1:]],
+    *[pytest.param(case, look, marks=pytest.mark.slow)
+      for case in ("as made", "7 joints, long names")
+      for look in ("size 8x6", "size 7.16x5, paper-wide, overlay", "window 1.5:4, overlay")],
 ]  # fmt: skip
 
 
@@ -449,7 +575,8 @@ def test_no_label_runs_into_another_panel_or_off_the_figure(
     case: str, look: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The fixed margins widen for long tick labels and offset texts (what tight_layout did),
-    and shrink with a paper style's fonts without labels running into each other."""
+    and shrink with a paper style's fonts without labels running into each other; no legend
+    covers a label, and no label another of its own panel (a 3-D panel's ticks)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -461,14 +588,15 @@ def test_no_label_runs_into_another_panel_or_off_the_figure(
         return save(fig, *args, **kwargs)
 
     monkeypatch.setattr(Figure, "savefig", keep)
+    how = LOOK[look]
     res = LAYOUTS[case](synthetic_result(ee_dim=3, n=14))
     results = [res]
-    if look == "overlay":
+    if how.overlay:
         other = LAYOUTS[case](synthetic_result(ee_dim=3, n=14, rate=0.5, seed=1))
         results.append(other)
-    style = "screen" if look == "overlay" else look
-    plots.save_all(results, tmp_path, options=FigureOptions(style=style, dpi=60))
-    assert len(figures) == len(plots.figure_names(res))
+    options = FigureOptions(dpi=60, **how.options)
+    plots.save_all(results, tmp_path, options=options, only=how.only)
+    assert len(figures) == len(how.only or plots.figure_names(res))
     problems = []
     for fig in figures:
         FigureCanvasAgg(fig).draw()
@@ -476,16 +604,56 @@ def test_no_label_runs_into_another_panel_or_off_the_figure(
         name = fig.get_suptitle() or next((a.get_title() for a in fig.axes if a.get_title()), "")
         name = f"{name} ({fig.axes[0].get_ylabel()})"
         texts = _drawn_texts(fig, renderer)
-        for i, text, bb in texts:
+        for a, (i, text, bb) in enumerate(texts):
             if bb.x0 < frame.x0 or bb.x1 > frame.x1 or bb.y0 < frame.y0 or bb.y1 > frame.y1:
                 problems.append(f"{name}: {text!r} leaves the figure")
             for j, other in enumerate(fig.axes):
                 if j != i and bb.overlaps(other.get_window_extent(renderer)):
                     problems.append(f"{name}: {text!r} of panel {i} runs into panel {j}")
-            for j, other_text, other_bb in texts:
-                if j > i and bb.overlaps(other_bb):
+            for j, other_text, other_bb in texts[a + 1 :]:
+                if bb.overlaps(other_bb):
                     problems.append(f"{name}: {text!r} of panel {i} over {other_text!r} of {j}")
     assert not problems, problems
+
+
+def _both_runs_in_every_figure(kept: list[Any], labels: tuple[str, str]) -> None:
+    """Each kept figure has curves in both runs' colours, and its legends name both."""
+    from dffsm.playback.options import run_color
+
+    for fig in kept:
+        colours = {line.get_color() for ax in fig.axes for line in ax.get_lines()}
+        assert {run_color(0), run_color(1)} <= colours, fig.axes[0].get_ylabel()
+        legend = " ".join(t.get_text() for ax in fig.axes if ax.get_legend()
+                          for t in ax.get_legend().get_texts())  # fmt: skip
+        assert all(label in legend for label in labels), legend
+
+
+def test_an_overlay_of_pose_runs_in_3d_has_both_in_every_figure(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The figures the plain overlay test does not reach: orientation, and 3-D paths."""
+    figures = _captured(monkeypatch)
+    monkeypatch.setattr(plots, "save_figure", motion.save_figure)
+    first = _posed(synthetic_result(ee_dim=3, rate=3.0))
+    second = _posed(synthetic_result(ee_dim=3, controller="pd", rate=0.5, seed=1))
+    options = FigureOptions(plane="3d")
+    plots.save_all([first, second], tmp_path, options=options, labels=["fast", "slow"])
+    assert len(figures) == len(FIGURES) + 1  # and orientation
+    assert figures[0].axes[0].name == "3d"
+    _both_runs_in_every_figure(figures, ("fast", "slow"))
+
+
+def test_an_overlay_has_both_runs_kinematic_errors(
+    short_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    figures = _captured(monkeypatch)
+    first, second = load_result(short_run), load_result(short_run)
+    second.theta_hat = 0.9 * second.theta_hat
+    plots.save_all([first, second], tmp_path, only=["jhat_error"], labels=["as run", "off"])
+    (fig,) = figures
+    _both_runs_in_every_figure(figures, ("as run", "off"))
+    as_run, off = fig.axes[0].get_lines()[:2]
+    assert not np.allclose(as_run.get_ydata(), off.get_ydata())  # each run's own error
 
 
 DEMO = "demo"
