@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..results import Result
-from .figkit import LOG_FLOOR, envelope, mark_transient, names, new_figure, save_figure
+from .figkit import LOG_FLOOR, envelope, legend, mark_transient, names, new_figure, save_figure
 from .options import FigureOptions, Run, arm_color
 
 __all__ = ["capture", "has_capture"]
@@ -76,7 +76,7 @@ def capture(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Pa
     for ax in (ax_w, ax_d, ax_f):
         mark_transient(ax, first)
         ax.grid(True, alpha=0.4)
-        ax.legend(fontsize="small", loc="upper right")
+        legend(ax, fontsize="small", loc="upper right")
     ax_w.set_ylabel("target angular\nvelocity [rad/s]")
     ax_d.set_ylabel("tool to handle [m]")
     ax_f.set_ylabel("force on tool [N]")

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..detumble.metrics import SPIN_FRACTION, base_angles, internal_forces
 from ..results import Result
-from .figkit import LOG_FLOOR, envelope, new_figure, save_figure
+from .figkit import LOG_FLOOR, envelope, legend, new_figure, save_figure
 from .options import FigureOptions, Run, arm_color
 
 __all__ = ["detumble", "has_hold"]
@@ -80,7 +80,7 @@ def detumble(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> P
                 ax.axvline(closed, color="k", lw=0.8, ls=style, label=label)
     for ax in (ax_w, ax_f, ax_b):
         ax.grid(True, alpha=0.4)
-        ax.legend(fontsize="small", loc="upper right")
+        legend(ax, fontsize="small", loc="upper right")
     ax_t.grid(True, alpha=0.4)
     ax_w.set_ylabel("target spin\n[rad/s]")
     ax_f.set_ylabel("internal force\n[N]")
