@@ -68,7 +68,8 @@ def test_the_held_target_comes_to_rest_with_no_internal_wrench_on_its_own_model(
     assert np.abs(chain.loop_error(q_end)).max() < 1e-5  # RK4 alone; the loop feedback holds it
 
 
-@pytest.mark.parametrize("name", ["paper", "dual-ur5"])
+# the dual UR5's case takes ~8 s: a slow test
+@pytest.mark.parametrize("name", ["paper", pytest.param("dual-ur5", marks=pytest.mark.slow)])
 def test_a_heavier_true_robot_is_detumbled_too(name: str) -> None:
     robot, chain, q, dq, closed = spinning(name, 1.0)
     held = [(p.translation, p.rotation) for p in (chain._held_a, chain._held_a * (  # noqa: SLF001
