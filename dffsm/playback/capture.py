@@ -9,7 +9,8 @@ the closure, contact and weld after).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +20,7 @@ from ..results import Result
 from .figkit import LOG_FLOOR, envelope, legend, mark_transient, names, new_figure, save_figure
 from .options import FigureOptions, Run, arm_color
 
-__all__ = ["capture", "has_capture"]
+__all__ = ["capture", "closure_time", "has_capture"]
 
 
 def has_capture(result: Result) -> bool:
@@ -27,9 +28,16 @@ def has_capture(result: Result) -> bool:
     return result.target_v is not None and result.tool_distance is not None
 
 
-def _closure(result: Result) -> float | None:
-    events = result.info.get("capture", {})
-    return events.get("time_s") if isinstance(events, dict) else None
+def closure_time(result: Result) -> float | None:
+    """When the run's grasp closed [s] (``info["capture"]``), or None if it did not close."""
+    events = result.info.get("capture")
+    if not isinstance(events, Mapping) or not events.get("closed"):
+        return None
+    try:
+        t = float(events["time_s"])
+    except (KeyError, TypeError, ValueError):
+        return None
+    return t if math.isfinite(t) else None
 
 
 def capture(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Path:
@@ -65,7 +73,7 @@ def capture(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> Pa
             ax_d.semilogy(*envelope(r.t, np.maximum(r.tool_distance[:, i], LOG_FLOOR)), style,
                           color=color, label=f"{ee}{suffix}")  # fmt: skip
             ax_f.plot(*envelope(r.t, force[:, i]), style, color=color, label=f"{ee}{suffix}")
-        closed = _closure(r)
+        closed = closure_time(r)
         for ax in (ax_w, ax_d, ax_f):
             if closed is not None:
                 label = f"grasp closes, {closed:.3f} s{suffix}" if ax is ax_d else None

@@ -17,21 +17,17 @@ import numpy as np
 
 from ..detumble.metrics import SPIN_FRACTION, base_angles, internal_forces
 from ..results import Result
+from .capture import closure_time
 from .figkit import LOG_FLOOR, envelope, legend, new_figure, save_figure
 from .options import FigureOptions, Run, arm_color
 
 __all__ = ["detumble", "has_hold"]
 
 
-def _closure(result: Result) -> float | None:
-    events = result.info.get("capture", {})
-    return events.get("time_s") if isinstance(events, dict) else None
-
-
 def has_hold(result: Result) -> bool:
     """Whether the run is a capture whose grasp closed (there is a hold to show)."""
     return result.target_v is not None and result.grasp_force is not None and (
-        _closure(result) is not None
+        closure_time(result) is not None
     )
 
 
@@ -62,7 +58,7 @@ def detumble(runs: Sequence[Run], path: str | Path, options: FigureOptions) -> P
         if len(spin) and k == 0:
             ax_w.axhline(SPIN_FRACTION * spin[0], color="0.5", lw=0.8, ls=":",
                          label=f"{SPIN_FRACTION:.0%} of the start spin")  # fmt: skip
-        closed = _closure(r)
+        closed = closure_time(r)
         after = r.t >= closed if closed is not None else np.zeros(len(r.t), dtype=bool)
         force = np.where(after, internal_forces(r.grasp_force), np.nan)
         ax_f.plot(*envelope(r.t, force), style, color="C3", label=f"internal force{suffix}")

@@ -17,7 +17,6 @@ draws nothing.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..results import Result
+from .capture import closure_time
 from .geometry import _box_geometry, _material, _Obj, _points_geometry, _set_object
 
 __all__ = ["FREE_COLOUR", "HELD_COLOUR", "TargetMotion", "target_motion"]
@@ -216,18 +216,6 @@ def _box_edges(size: np.ndarray) -> np.ndarray:
     return np.array(pts)
 
 
-def _closure_time(result: Result) -> float | None:
-    """The grasp's closure time [s] (``info["capture"]``), or None if it did not close."""
-    events = result.info.get("capture")
-    if not isinstance(events, Mapping) or not events.get("closed"):
-        return None
-    try:
-        t = float(events["time_s"])
-    except (KeyError, TypeError, ValueError):
-        return None
-    return t if math.isfinite(t) else None
-
-
 def target_motion(
     result: Result,
     idx: np.ndarray,
@@ -269,6 +257,6 @@ def target_motion(
     quat = np.where(norm > 0, quat / np.where(norm > 0, norm, 1.0), [0.0, 0.0, 0.0, 1.0])
     if planar:
         _planar(pos, quat, ee[:, :, 2].mean(axis=1))
-    closed_s = _closure_time(result)
+    closed_s = closure_time(result)
     closed_at = None if closed_s is None else (closed_s - float(times[0])) / speed
     return TargetMotion(size=size, pos=pos, quat=quat, closed_at=closed_at, closed_s=closed_s)
