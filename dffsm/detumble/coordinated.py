@@ -148,15 +148,7 @@ class CoordinatedDetumbling(PostCaptureController):
 
     # ------------------------------------------------------------------ the tick
     def step(self, t: float, measurement: Measurement) -> np.ndarray:
-        """The torque at ``t``.
-
-        Args:
-            t: Time [s].
-            measurement: Readings at ``t``.
-
-        Returns:
-            Joint torques (n) [N m].
-        """
+        """The torque at ``t`` (:meth:`PostCaptureController.step`), steps 1-4 of the module's."""
         c, g = self.chain, self.gains
         q, v = measurement.q, measurement.v
         nb = c.nb
